@@ -1,0 +1,244 @@
+//! The public calibration API: [`calibrate`] a recording, [`apply`] a saved [`Calibration`]
+//! to another one. Results are plain serialisable structs.
+
+use crate::error::{Error, ErrorCode, Result};
+use crate::options::CalibrationOptions;
+use crate::params::{block_of, param_names, SensorModel, N_PARAMS};
+use crate::recording::{Recording, Warning};
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Format version of [`Calibration`] JSON.
+pub const CALIBRATION_VERSION: u32 = 1;
+
+/// One of the 42 parameters as reported to the user.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParameterReport {
+    /// e.g. `b_g.z`.
+    pub name: String,
+    /// Block name, e.g. `b_g`.
+    pub block: String,
+    /// Unit of value and sigma.
+    pub unit: String,
+    pub value: f64,
+    /// Posterior standard deviation (1σ).
+    pub sigma: f64,
+    /// Prior standard deviation.
+    pub prior_sigma: f64,
+    /// The motion excited this parameter (posterior σ / prior σ ≤ 0.9).
+    pub observable: bool,
+    /// The parameter was part of the adjustment (false: held at its prior).
+    pub estimated: bool,
+}
+
+/// Noise levels (per sample) that the adjustment used.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NoiseLevels {
+    /// m/s²
+    pub acc: f64,
+    /// rad/s
+    pub gyr: f64,
+    /// µT
+    pub mag: f64,
+    /// Whether each level was estimated from the rest periods (else given by the user).
+    pub estimated: bool,
+}
+
+/// A saved calibration: everything needed to correct another recording of the same sensor,
+/// or to serve as the prior of a new adjustment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    pub version: u32,
+    /// The 42 parameters in X order; the hard iron in µT.
+    pub model: SensorModel,
+    /// Covariance diagonal (1σ²) in the units of `model`.
+    pub sigma: Vec<f64>,
+    /// Per-parameter report (names, units, 1σ, observability).
+    pub parameters: Vec<ParameterReport>,
+    /// Local gravity the calibration assumed (m/s²).
+    pub gravity: f64,
+    /// Field magnitude used to normalise the magnetometer (µT); 0 when 6-DoF.
+    pub mag_reference_ut: f64,
+    pub noise: NoiseLevels,
+}
+
+impl Calibration {
+    /// Build the per-parameter reports from values, sigmas and flags.
+    pub fn new(
+        model: SensorModel,
+        sigma: [f64; N_PARAMS],
+        prior_sigma: [f64; N_PARAMS],
+        estimated: [bool; N_PARAMS],
+        gravity: f64,
+        mag_reference_ut: f64,
+        noise: NoiseLevels,
+    ) -> Calibration {
+        let names = param_names();
+        let parameters = (0..N_PARAMS)
+            .map(|i| {
+                let b = block_of(i);
+                ParameterReport {
+                    name: names[i].clone(),
+                    block: b.name.to_string(),
+                    unit: b.unit.to_string(),
+                    value: model.x[i],
+                    sigma: sigma[i],
+                    prior_sigma: prior_sigma[i],
+                    observable: estimated[i] && sigma[i] <= 0.9 * prior_sigma[i],
+                    estimated: estimated[i],
+                }
+            })
+            .collect();
+        Calibration {
+            version: CALIBRATION_VERSION,
+            model,
+            sigma: sigma.to_vec(),
+            parameters,
+            gravity,
+            mag_reference_ut,
+            noise,
+        }
+    }
+
+    /// Parse and check a calibration JSON.
+    pub fn from_json(text: &str) -> Result<Calibration> {
+        let c: Calibration = serde_json::from_str(text).map_err(|e| {
+            Error::new(ErrorCode::InvalidCalibration, format!("calibration JSON: {e}"))
+                .at_line(e.line())
+                .at_column(e.column())
+        })?;
+        if c.version != CALIBRATION_VERSION {
+            return Err(Error::new(
+                ErrorCode::InvalidCalibration,
+                format!("calibration version {} is not supported (expected {CALIBRATION_VERSION})", c.version),
+            ));
+        }
+        if let Some(i) = c.model.x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::new(
+                ErrorCode::InvalidCalibration,
+                format!("parameter {} is not finite", param_names()[i]),
+            ));
+        }
+        if c.model.matrices().is_none() {
+            return Err(Error::new(
+                ErrorCode::InvalidCalibration,
+                "a model matrix (scale, non-orthogonality or soft iron) is singular".to_string(),
+            ));
+        }
+        Ok(c)
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("calibration serialises")
+    }
+}
+
+/// A rest period found by the detector (sample indices at the input rate, end exclusive).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Span {
+    pub start: usize,
+    pub end: usize,
+    pub t_start: f64,
+    pub t_end: f64,
+}
+
+/// What the solver did (in the spirit of Ceres' `Solver::Summary`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Summary {
+    pub iterations: usize,
+    pub initial_cost: f64,
+    pub final_cost: f64,
+    /// Why the solver stopped: `converged (cost)`, `converged (step)`, `max iterations`, …
+    pub termination: String,
+    /// Wall time of the adjustment (ms), when a clock is available.
+    pub time_ms: f64,
+    /// Samples of the input and samples the adjustment used (after block averaging).
+    pub samples: usize,
+    pub solver_samples: usize,
+    /// Number of constraints of each type.
+    pub factor_counts: BTreeMap<String, usize>,
+    /// Share of each constraint type with a robust weight below 0.5 at the end.
+    pub downweighted_fraction: BTreeMap<String, f64>,
+    pub rest_periods: usize,
+    pub disturbed_spans: usize,
+    pub glrt_rounds: usize,
+    /// Non-fatal findings (input validation, detection, solver).
+    pub warnings: Vec<Warning>,
+}
+
+/// The navigation solution, one entry per input sample (DESIGN §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Navigation {
+    pub t: Vec<f64>,
+    /// Orientation of the sensor frame w.r.t. ENU (`q_ns`).
+    pub q: Vec<DQuat>,
+    pub v: Vec<DVec3>,
+    pub p: Vec<DVec3>,
+    pub rest: Vec<bool>,
+    /// Magnetometer weight in [0, 1] (1 = homogeneous field, 0 = disturbed or absent).
+    pub mag_weight: Vec<f64>,
+    /// `absolute` (magnetic north) or `relative` (heading at start = 0).
+    pub heading: String,
+}
+
+/// Everything [`calibrate`] returns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationResult {
+    pub calibration: Calibration,
+    pub summary: Summary,
+    /// The corrected recording (same samples as the input).
+    pub corrected: Recording,
+    pub navigation: Navigation,
+    pub rest_periods: Vec<Span>,
+    pub disturbed_spans: Vec<Span>,
+}
+
+/// Progress report passed to the callback of [`calibrate`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Progress {
+    /// `detect`, `solve`, `glrt`, `navigate`, `done`.
+    pub stage: &'static str,
+    pub iteration: usize,
+    pub cost: f64,
+    /// Rough overall completion in [0, 1].
+    pub fraction: f64,
+}
+
+/// Correct a recording with a calibration (out-of-sample use).
+pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
+    let mm = cal.model.matrices().ok_or_else(|| {
+        Error::new(ErrorCode::InvalidCalibration, "the calibration's model matrices are singular")
+    })?;
+    if rec.has_mag() && cal.mag_reference_ut <= 0.0 {
+        // A 6-DoF calibration leaves the magnetometer uncorrected: say so.
+    }
+    let acc: Vec<DVec3> = rec.acc.iter().map(|&y| mm.correct_acc(y)).collect();
+    let gyr: Vec<DVec3> = rec
+        .gyr
+        .iter()
+        .zip(acc.iter())
+        .map(|(&y, &a)| mm.correct_gyr(y, a))
+        .collect();
+    let mag = rec
+        .mag
+        .as_ref()
+        .map(|m| m.iter().map(|&y| mm.correct_mag(y)).collect());
+    Ok(Recording {
+        t: rec.t.clone(),
+        acc,
+        gyr,
+        mag,
+        warnings: rec.warnings.clone(),
+    })
+}
+
+/// Calibrate a recording: detection, robust adjustment of the 42 parameters, navigation.
+/// `progress` is called now and then; returning `false` cancels (error code `CANCELLED`).
+pub fn calibrate(
+    rec: &Recording,
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<CalibrationResult> {
+    crate::solver::run(rec, opts, progress)
+}

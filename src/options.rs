@@ -1,0 +1,367 @@
+//! Every tunable of the calibration in one documented, serialisable struct (VQF style).
+//! Each field has its unit and meaning; `CalibrationOptions::default()` is what the product
+//! uses. In JSON every field is optional (missing fields take their default).
+
+use crate::error::{Error, ErrorCode, Result};
+use crate::recording::STANDARD_GRAVITY;
+use serde::{Deserialize, Serialize};
+
+/// White-noise standard deviations per sample. `None` = estimate from the rest periods.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default)]
+pub struct NoiseOptions {
+    /// Accelerometer noise per sample (m/s²).
+    pub acc: Option<f64>,
+    /// Gyroscope noise per sample (rad/s).
+    pub gyr: Option<f64>,
+    /// Magnetometer noise per sample (µT).
+    pub mag: Option<f64>,
+}
+
+/// Rest (quasi-static) period detector, SHOE-style (Skog et al. 2010) on variances.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RestOptions {
+    /// Sliding window length (s).
+    pub window_s: f64,
+    /// Minimum duration of a rest period (s).
+    pub min_duration_s: f64,
+    /// Largest accelerometer standard deviation inside a window at rest, per axis (m/s²).
+    pub acc_std_max: f64,
+    /// Largest gyroscope standard deviation inside a window at rest, per axis (rad/s).
+    pub gyr_std_max: f64,
+    /// Loose gate on the accelerometer magnitude at rest: |‖f‖ − g| below this (m/s²).
+    pub acc_magnitude_gate: f64,
+    /// Loose gate on the gyro magnitude at rest (rad/s); generous, the bias is unknown.
+    pub gyr_magnitude_gate: f64,
+}
+
+impl Default for RestOptions {
+    fn default() -> Self {
+        RestOptions {
+            window_s: 0.25,
+            min_duration_s: 0.5,
+            acc_std_max: 0.06,
+            gyr_std_max: 0.012,
+            acc_magnitude_gate: 1.0,
+            gyr_magnitude_gate: 0.15,
+        }
+    }
+}
+
+/// Prior standard deviations per parameter block (the L2 regularisation, DESIGN §5 #7).
+/// Units as the blocks: m/s², 1, rad, rad/s, 1, rad, rad/s per m/s², rad, 1, µT.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PriorSigmas {
+    pub b_a: f64,
+    pub s_a: f64,
+    pub n_a: f64,
+    pub b_g: f64,
+    pub s_g: f64,
+    pub n_g: f64,
+    #[serde(rename = "G_g")]
+    pub g_g: f64,
+    pub r_g: f64,
+    #[serde(rename = "D_m")]
+    pub d_m: f64,
+    /// Hard iron (µT).
+    pub o_m: f64,
+}
+
+impl Default for PriorSigmas {
+    fn default() -> Self {
+        PriorSigmas {
+            b_a: 0.5,
+            s_a: 0.05,
+            n_a: 0.02,
+            b_g: 0.05,
+            s_g: 0.05,
+            n_g: 0.02,
+            g_g: 0.002,
+            r_g: 0.02,
+            d_m: 0.2,
+            o_m: 100.0,
+        }
+    }
+}
+
+impl PriorSigmas {
+    /// Sigma of one block by its name (as in [`crate::params::BLOCKS`]).
+    pub fn of_block(&self, name: &str) -> f64 {
+        match name {
+            "b_a" => self.b_a,
+            "s_a" => self.s_a,
+            "n_a" => self.n_a,
+            "b_g" => self.b_g,
+            "s_g" => self.s_g,
+            "n_g" => self.n_g,
+            "G_g" => self.g_g,
+            "r_g" => self.r_g,
+            "D_m" => self.d_m,
+            _ => self.o_m,
+        }
+    }
+}
+
+/// Which blocks are estimated; a block not estimated stays at its prior.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EstimateBlocks {
+    pub b_a: bool,
+    pub s_a: bool,
+    pub n_a: bool,
+    pub b_g: bool,
+    pub s_g: bool,
+    pub n_g: bool,
+    #[serde(rename = "G_g")]
+    pub g_g: bool,
+    pub r_g: bool,
+    #[serde(rename = "D_m")]
+    pub d_m: bool,
+    pub o_m: bool,
+}
+
+impl Default for EstimateBlocks {
+    fn default() -> Self {
+        EstimateBlocks {
+            b_a: true,
+            s_a: true,
+            n_a: true,
+            b_g: true,
+            s_g: true,
+            n_g: true,
+            g_g: true,
+            r_g: true,
+            d_m: true,
+            o_m: true,
+        }
+    }
+}
+
+impl EstimateBlocks {
+    pub fn of_block(&self, name: &str) -> bool {
+        match name {
+            "b_a" => self.b_a,
+            "s_a" => self.s_a,
+            "n_a" => self.n_a,
+            "b_g" => self.b_g,
+            "s_g" => self.s_g,
+            "n_g" => self.n_g,
+            "G_g" => self.g_g,
+            "r_g" => self.r_g,
+            "D_m" => self.d_m,
+            _ => self.o_m,
+        }
+    }
+}
+
+/// A user-declared coordinate update (CUPT, DESIGN §5 #6): the sensor was at the same place at
+/// `t_a` (inside or at the end of a rest period) and at `t_b`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LoopClosure {
+    /// Time (s) of the first visit; it should lie in a rest period.
+    pub t_a: f64,
+    /// Time (s) of the return.
+    pub t_b: f64,
+    /// How well the two places agree (m, 1σ per axis). Default: `cupt_sigma_m`.
+    #[serde(default)]
+    pub sigma_m: Option<f64>,
+}
+
+/// GLRT for gradual magnetic disturbances (DESIGN §6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GlrtOptions {
+    /// Sliding window (s).
+    pub window_s: f64,
+    /// False-alarm probability of the χ² test per window.
+    pub p_value: f64,
+    /// Maximum number of re-adjustment rounds.
+    pub max_rounds: usize,
+}
+
+impl Default for GlrtOptions {
+    fn default() -> Self {
+        GlrtOptions {
+            window_s: 1.0,
+            p_value: 0.001,
+            max_rounds: 3,
+        }
+    }
+}
+
+/// All options of [`crate::calibrate`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CalibrationOptions {
+    /// Local gravity (m/s²).
+    pub gravity: f64,
+    /// Noise levels; missing ones are estimated from the rest periods.
+    pub noise: NoiseOptions,
+    /// Rest detector.
+    pub rest: RestOptions,
+    /// Spans of the relative magnetic updates (s). Default: 0.01 s and 0.1 s ("100 Hz and 10 Hz").
+    pub mag_spans_s: Vec<f64>,
+    /// Use the magnetometer at all (false = 6-DoF calibration).
+    pub use_magnetometer: bool,
+    /// Robust weights (Huber/Tukey) and GLRT; false = plain least squares (for comparisons).
+    pub robust: bool,
+    /// Huber threshold (standardised residual).
+    pub huber_k: f64,
+    /// Tukey threshold (standardised residual).
+    pub tukey_c: f64,
+    /// Gauss–Newton iterations with Huber on the magnetometer before switching it to Tukey.
+    pub huber_warmup_iterations: usize,
+    /// Maximum Gauss–Newton/LM iterations per GLRT round.
+    pub max_iterations: usize,
+    /// Stop when the relative cost change falls below this.
+    pub cost_tolerance: f64,
+    /// Stop when the largest step, in prior sigmas, falls below this.
+    pub step_tolerance: f64,
+    /// GLRT settings.
+    pub glrt: GlrtOptions,
+    /// Prior standard deviations.
+    pub prior_sigma: PriorSigmas,
+    /// Prior mean: a previous calibration (JSON of [`crate::Calibration`]), else zero.
+    pub prior: Option<Box<crate::calibration::Calibration>>,
+    /// Blocks to estimate.
+    pub estimate: EstimateBlocks,
+    /// User-declared loop closures.
+    pub loop_closures: Vec<LoopClosure>,
+    /// The recording ends where it started (adds a loop closure from the first to the last rest).
+    pub returns_to_start: bool,
+    /// Default σ of a loop closure (m, per axis).
+    pub cupt_sigma_m: f64,
+    /// Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never.
+    pub solver_rate_hz: f64,
+}
+
+impl Default for CalibrationOptions {
+    fn default() -> Self {
+        CalibrationOptions {
+            gravity: STANDARD_GRAVITY,
+            noise: NoiseOptions::default(),
+            rest: RestOptions::default(),
+            mag_spans_s: vec![0.01, 0.1],
+            use_magnetometer: true,
+            robust: true,
+            huber_k: 1.345,
+            tukey_c: 4.685,
+            huber_warmup_iterations: 4,
+            max_iterations: 30,
+            cost_tolerance: 1e-6,
+            step_tolerance: 1e-4,
+            glrt: GlrtOptions::default(),
+            prior_sigma: PriorSigmas::default(),
+            prior: None,
+            estimate: EstimateBlocks::default(),
+            loop_closures: Vec::new(),
+            returns_to_start: false,
+            cupt_sigma_m: 0.10,
+            solver_rate_hz: 100.0,
+        }
+    }
+}
+
+impl CalibrationOptions {
+    /// Check ranges; the error names the offending field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |field: &str, why: String| {
+            Err(Error::new(ErrorCode::InvalidOptions, format!("option `{field}` {why}")))
+        };
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !(pos(self.gravity) && (9.7..=9.9).contains(&self.gravity)) {
+            return bad("gravity", format!("must be the local gravity in m/s^2 (9.7–9.9), got {}", self.gravity));
+        }
+        for (name, v) in [("noise.acc", self.noise.acc), ("noise.gyr", self.noise.gyr), ("noise.mag", self.noise.mag)] {
+            if let Some(v) = v {
+                if !pos(v) {
+                    return bad(name, format!("must be a positive number, got {v}"));
+                }
+            }
+        }
+        if self.mag_spans_s.iter().any(|s| !pos(*s) || *s > 10.0) {
+            return bad("mag_spans_s", format!("must hold spans in seconds between 0 and 10, got {:?}", self.mag_spans_s));
+        }
+        for (name, v) in [
+            ("rest.window_s", self.rest.window_s),
+            ("rest.min_duration_s", self.rest.min_duration_s),
+            ("rest.acc_std_max", self.rest.acc_std_max),
+            ("rest.gyr_std_max", self.rest.gyr_std_max),
+            ("rest.acc_magnitude_gate", self.rest.acc_magnitude_gate),
+            ("rest.gyr_magnitude_gate", self.rest.gyr_magnitude_gate),
+            ("huber_k", self.huber_k),
+            ("tukey_c", self.tukey_c),
+            ("cupt_sigma_m", self.cupt_sigma_m),
+            ("glrt.window_s", self.glrt.window_s),
+            ("cost_tolerance", self.cost_tolerance),
+            ("step_tolerance", self.step_tolerance),
+        ] {
+            if !pos(v) {
+                return bad(name, format!("must be a positive number, got {v}"));
+            }
+        }
+        if !(self.glrt.p_value > 0.0 && self.glrt.p_value < 0.5) {
+            return bad("glrt.p_value", format!("must lie in (0, 0.5), got {}", self.glrt.p_value));
+        }
+        if self.max_iterations == 0 || self.max_iterations > 1000 {
+            return bad("max_iterations", format!("must be 1–1000, got {}", self.max_iterations));
+        }
+        if !(self.solver_rate_hz.is_finite() && self.solver_rate_hz >= 0.0) {
+            return bad("solver_rate_hz", format!("must be ≥ 0, got {}", self.solver_rate_hz));
+        }
+        let p = &self.prior_sigma;
+        for (name, v) in [
+            ("prior_sigma.b_a", p.b_a), ("prior_sigma.s_a", p.s_a), ("prior_sigma.n_a", p.n_a),
+            ("prior_sigma.b_g", p.b_g), ("prior_sigma.s_g", p.s_g), ("prior_sigma.n_g", p.n_g),
+            ("prior_sigma.G_g", p.g_g), ("prior_sigma.r_g", p.r_g), ("prior_sigma.D_m", p.d_m),
+            ("prior_sigma.o_m", p.o_m),
+        ] {
+            if !pos(v) {
+                return bad(name, format!("must be a positive number, got {v}"));
+            }
+        }
+        for (i, lc) in self.loop_closures.iter().enumerate() {
+            if !(lc.t_a.is_finite() && lc.t_b.is_finite() && lc.t_b > lc.t_a) {
+                return bad(&format!("loop_closures[{i}]"), format!("needs finite t_a < t_b, got {} and {}", lc.t_a, lc.t_b));
+            }
+            if let Some(s) = lc.sigma_m {
+                if !pos(s) {
+                    return bad(&format!("loop_closures[{i}].sigma_m"), format!("must be positive, got {s}"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_roundtrip_json() {
+        let o = CalibrationOptions::default();
+        o.validate().unwrap();
+        let s = serde_json::to_string(&o).unwrap();
+        let back: CalibrationOptions = serde_json::from_str(&s).unwrap();
+        assert_eq!(o, back);
+        // partial JSON takes defaults for the rest
+        let p: CalibrationOptions = serde_json::from_str(r#"{"gravity": 9.81, "rest": {"min_duration_s": 1.0}}"#).unwrap();
+        assert_eq!(p.gravity, 9.81);
+        assert_eq!(p.rest.min_duration_s, 1.0);
+        assert_eq!(p.rest.window_s, RestOptions::default().window_s);
+    }
+
+    #[test]
+    fn invalid_options_name_the_field() {
+        let o = CalibrationOptions { gravity: 98.0, ..Default::default() };
+        let e = o.validate().unwrap_err();
+        assert_eq!(e.code, ErrorCode::InvalidOptions);
+        assert!(e.message.contains("gravity"));
+        let mut o = CalibrationOptions::default();
+        o.noise.gyr = Some(-1.0);
+        assert!(o.validate().unwrap_err().message.contains("noise.gyr"));
+    }
+}

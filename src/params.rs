@@ -1,0 +1,501 @@
+//! The 42 systematic-error parameters of a 9-DoF IMU (DESIGN §3, Chow 2017 eqs. 1–3).
+//!
+//! Forward models (true → measured):
+//!
+//! ```text
+//! y_a = S_a N_a a + b_a
+//! y_ω = S_ω N_ω R_ω ω + b_ω + G_ω a
+//! y_m = D_m m + o_m
+//! ```
+//!
+//! Inverse models (measured → corrected), which is what the solver differentiates:
+//!
+//! ```text
+//! a = (S_a N_a)⁻¹ (y_a − b_a)
+//! ω = (S_ω N_ω R_ω)⁻¹ (y_ω − b_ω − G_ω a)
+//! m = D_m⁻¹ (y_m − o_m)
+//! ```
+//!
+//! `X = 0` is the identity model. The magnetometer blocks act on the field *normalised* by a
+//! reference magnitude (the solver uses the median raw magnitude), so `o_m` is dimensionless
+//! inside the solver; [`Calibration`](crate::Calibration) reports it in µT.
+
+use glam::{DMat3, DVec3};
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+/// Number of calibration parameters.
+pub const N_PARAMS: usize = 42;
+
+/// A 3×42 Jacobian of a corrected 3-vector with respect to X.
+pub type Jac3 = SMatrix<f64, 3, N_PARAMS>;
+/// A parameter vector.
+pub type ParamVector = SVector<f64, N_PARAMS>;
+
+/// Offsets of the parameter blocks in X.
+pub mod idx {
+    pub const B_A: usize = 0;
+    pub const S_A: usize = 3;
+    pub const N_A: usize = 6;
+    pub const B_G: usize = 9;
+    pub const S_G: usize = 12;
+    pub const N_G: usize = 15;
+    pub const G_G: usize = 18;
+    pub const R_G: usize = 27;
+    pub const D_M: usize = 30;
+    pub const O_M: usize = 39;
+}
+
+/// Description of one parameter block.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BlockInfo {
+    /// Short name used in JSON (`b_a`, `s_a`, …).
+    pub name: &'static str,
+    /// Offset in X.
+    pub offset: usize,
+    /// Number of parameters.
+    pub len: usize,
+    /// Unit of the block in reports (SI; the magnetometer hard iron in µT).
+    pub unit: &'static str,
+    /// What the block means.
+    pub meaning: &'static str,
+}
+
+/// The ten parameter blocks in X order.
+pub const BLOCKS: [BlockInfo; 10] = [
+    BlockInfo { name: "b_a", offset: idx::B_A, len: 3, unit: "m/s^2", meaning: "accelerometer bias" },
+    BlockInfo { name: "s_a", offset: idx::S_A, len: 3, unit: "1", meaning: "accelerometer scale-factor error, S_a = diag(1 + s_a)" },
+    BlockInfo { name: "n_a", offset: idx::N_A, len: 3, unit: "rad", meaning: "accelerometer non-orthogonality, N_a = [[1,0,0],[n1,1,0],[n2,n3,1]]" },
+    BlockInfo { name: "b_g", offset: idx::B_G, len: 3, unit: "rad/s", meaning: "gyroscope bias" },
+    BlockInfo { name: "s_g", offset: idx::S_G, len: 3, unit: "1", meaning: "gyroscope scale-factor error, S_g = diag(1 + s_g)" },
+    BlockInfo { name: "n_g", offset: idx::N_G, len: 3, unit: "rad", meaning: "gyroscope non-orthogonality (lower triangular, as N_a)" },
+    BlockInfo { name: "G_g", offset: idx::G_G, len: 9, unit: "rad/s per m/s^2", meaning: "gyroscope g-sensitivity, full 3x3, row-major" },
+    BlockInfo { name: "r_g", offset: idx::R_G, len: 3, unit: "rad", meaning: "gyro-to-accelerometer misalignment, R_g = Exp([r_g]x)" },
+    BlockInfo { name: "D_m", offset: idx::D_M, len: 9, unit: "1", meaning: "magnetometer soft iron, D_m = I + d, row-major" },
+    BlockInfo { name: "o_m", offset: idx::O_M, len: 3, unit: "uT", meaning: "magnetometer hard iron" },
+];
+
+/// Names of the 42 parameters, e.g. `b_a.x`, `G_g.xy`, `D_m.zz`.
+pub fn param_names() -> Vec<String> {
+    const AX: [&str; 3] = ["x", "y", "z"];
+    const NON_ORTHO: [&str; 3] = ["yx", "zx", "zy"];
+    let mut out = Vec::with_capacity(N_PARAMS);
+    for b in BLOCKS.iter() {
+        for i in 0..b.len {
+            let suffix = match (b.len, b.name) {
+                (9, _) => format!("{}{}", AX[i / 3], AX[i % 3]),
+                (3, "n_a") | (3, "n_g") => NON_ORTHO[i].to_string(),
+                _ => AX[i].to_string(),
+            };
+            out.push(format!("{}.{}", b.name, suffix));
+        }
+    }
+    out
+}
+
+/// The block a parameter index belongs to.
+pub fn block_of(index: usize) -> &'static BlockInfo {
+    BLOCKS
+        .iter()
+        .find(|b| index >= b.offset && index < b.offset + b.len)
+        .expect("parameter index < 42")
+}
+
+/// Skew-symmetric matrix `[v]×`.
+pub fn skew(v: DVec3) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(0.0, v.z, -v.y),
+        DVec3::new(-v.z, 0.0, v.x),
+        DVec3::new(v.y, -v.x, 0.0),
+    )
+}
+
+/// SO(3) exponential map (Rodrigues).
+pub fn exp_so3(phi: DVec3) -> DMat3 {
+    let th2 = phi.length_squared();
+    let k = skew(phi);
+    let (a, b) = if th2 < 1e-12 {
+        (1.0 - th2 / 6.0, 0.5 - th2 / 24.0)
+    } else {
+        let th = th2.sqrt();
+        (th.sin() / th, (1.0 - th.cos()) / th2)
+    };
+    DMat3::IDENTITY + k * a + (k * k) * b
+}
+
+/// Right Jacobian of SO(3): `Exp(φ + δ) ≈ Exp(φ) Exp(J_r(φ) δ)`.
+pub fn right_jacobian_so3(phi: DVec3) -> DMat3 {
+    let th2 = phi.length_squared();
+    let k = skew(phi);
+    let (a, b) = if th2 < 1e-10 {
+        (0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0)
+    } else {
+        let th = th2.sqrt();
+        ((1.0 - th.cos()) / th2, (th - th.sin()) / (th2 * th))
+    };
+    DMat3::IDENTITY - k * a + (k * k) * b
+}
+
+/// Convert a glam matrix into nalgebra's.
+pub fn to_na3(m: DMat3) -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::from_column_slice(&m.to_cols_array())
+}
+
+/// Convert a glam vector into nalgebra's.
+pub fn to_na(v: DVec3) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(v.x, v.y, v.z)
+}
+
+/// The 42 calibration parameters (DESIGN §3), in X order. All zero = identity model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SensorModel {
+    /// X, in the order of [`BLOCKS`]. The hard iron `o_m` here is in the same unit as the
+    /// magnetometer samples the model is applied to.
+    #[serde(with = "serde_x")]
+    pub x: [f64; N_PARAMS],
+}
+
+mod serde_x {
+    use super::N_PARAMS;
+    use serde::{Deserialize, Deserializer, Serializer};
+    pub fn serialize<S: Serializer>(x: &[f64; N_PARAMS], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(x.iter())
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; N_PARAMS], D::Error> {
+        let v: Vec<f64> = Vec::deserialize(d)?;
+        v.try_into()
+            .map_err(|v: Vec<f64>| serde::de::Error::invalid_length(v.len(), &"42 numbers"))
+    }
+}
+
+impl Default for SensorModel {
+    fn default() -> Self {
+        SensorModel { x: [0.0; N_PARAMS] }
+    }
+}
+
+fn v3(x: &[f64], o: usize) -> DVec3 {
+    DVec3::new(x[o], x[o + 1], x[o + 2])
+}
+
+fn lower_tri(n: DVec3) -> DMat3 {
+    // rows: [1,0,0],[n1,1,0],[n2,n3,1] (glam is column-major)
+    DMat3::from_cols(
+        DVec3::new(1.0, n.x, n.y),
+        DVec3::new(0.0, 1.0, n.z),
+        DVec3::new(0.0, 0.0, 1.0),
+    )
+}
+
+fn full3(x: &[f64], o: usize) -> DMat3 {
+    // row-major storage in X
+    DMat3::from_cols(
+        DVec3::new(x[o], x[o + 3], x[o + 6]),
+        DVec3::new(x[o + 1], x[o + 4], x[o + 7]),
+        DVec3::new(x[o + 2], x[o + 5], x[o + 8]),
+    )
+}
+
+/// Matrices derived from X once, so that correcting a sample is a few mat-vec products.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelMatrices {
+    pub b_a: DVec3,
+    pub s_a: DVec3,
+    pub n_a: DMat3,
+    /// `(S_a N_a)⁻¹`
+    pub m_a_inv: DMat3,
+    pub b_g: DVec3,
+    pub s_g: DVec3,
+    pub n_g: DMat3,
+    pub r_g: DMat3,
+    pub r_g_vec: DVec3,
+    pub g_g: DMat3,
+    /// `S_g N_g R_g`
+    pub m_g: DMat3,
+    /// `(S_g N_g R_g)⁻¹`
+    pub m_g_inv: DMat3,
+    pub d_m: DMat3,
+    pub d_m_inv: DMat3,
+    pub o_m: DVec3,
+}
+
+impl SensorModel {
+    pub fn from_vector(x: &ParamVector) -> Self {
+        let mut out = SensorModel::default();
+        out.x.copy_from_slice(x.as_slice());
+        out
+    }
+    pub fn to_vector(&self) -> ParamVector {
+        ParamVector::from_column_slice(&self.x)
+    }
+    pub fn b_a(&self) -> DVec3 {
+        v3(&self.x, idx::B_A)
+    }
+    pub fn b_g(&self) -> DVec3 {
+        v3(&self.x, idx::B_G)
+    }
+    pub fn o_m(&self) -> DVec3 {
+        v3(&self.x, idx::O_M)
+    }
+
+    /// Precompute the model matrices. Returns `None` when a model matrix is singular
+    /// (scale factors of −100 %, soft iron that collapses an axis).
+    pub fn matrices(&self) -> Option<ModelMatrices> {
+        let x = &self.x;
+        let s_a = v3(x, idx::S_A);
+        let n_a = lower_tri(v3(x, idx::N_A));
+        let m_a = DMat3::from_diagonal(DVec3::ONE + s_a) * n_a;
+        let s_g = v3(x, idx::S_G);
+        let n_g = lower_tri(v3(x, idx::N_G));
+        let r_g_vec = v3(x, idx::R_G);
+        let r_g = exp_so3(r_g_vec);
+        let m_g = DMat3::from_diagonal(DVec3::ONE + s_g) * n_g * r_g;
+        let d_m = DMat3::IDENTITY + full3(x, idx::D_M);
+        let ok = |m: &DMat3| m.determinant().abs() > 1e-6 && m.is_finite();
+        if !ok(&m_a) || !ok(&m_g) || !ok(&d_m) {
+            return None;
+        }
+        Some(ModelMatrices {
+            b_a: v3(x, idx::B_A),
+            s_a,
+            n_a,
+            m_a_inv: m_a.inverse(),
+            b_g: v3(x, idx::B_G),
+            s_g,
+            n_g,
+            r_g,
+            r_g_vec,
+            g_g: full3(x, idx::G_G),
+            m_g,
+            m_g_inv: m_g.inverse(),
+            d_m,
+            d_m_inv: d_m.inverse(),
+            o_m: v3(x, idx::O_M),
+        })
+    }
+}
+
+impl ModelMatrices {
+    /// Forward accelerometer model: true specific force → measurement (noise-free).
+    pub fn forward_acc(&self, a: DVec3) -> DVec3 {
+        DMat3::from_diagonal(DVec3::ONE + self.s_a) * self.n_a * a + self.b_a
+    }
+    /// Forward gyroscope model: true angular rate (and true specific force) → measurement.
+    pub fn forward_gyr(&self, w: DVec3, a: DVec3) -> DVec3 {
+        self.m_g * w + self.b_g + self.g_g * a
+    }
+    /// Forward magnetometer model: true field → measurement.
+    pub fn forward_mag(&self, m: DVec3) -> DVec3 {
+        self.d_m * m + self.o_m
+    }
+    /// Inverse accelerometer model.
+    pub fn correct_acc(&self, y: DVec3) -> DVec3 {
+        self.m_a_inv * (y - self.b_a)
+    }
+    /// Inverse gyroscope model; `a` is the corrected accelerometer of the same sample.
+    pub fn correct_gyr(&self, y: DVec3, a: DVec3) -> DVec3 {
+        self.m_g_inv * (y - self.b_g - self.g_g * a)
+    }
+    /// Inverse magnetometer model.
+    pub fn correct_mag(&self, y: DVec3) -> DVec3 {
+        self.d_m_inv * (y - self.o_m)
+    }
+
+    /// Corrected accelerometer and its Jacobian w.r.t. X (non-zero in columns 0..9).
+    pub fn correct_acc_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
+        let a = self.correct_acc(y);
+        jac.fill(0.0);
+        let minv = to_na3(self.m_a_inv);
+        // ∂a/∂b_a = −M⁻¹
+        jac.fixed_view_mut::<3, 3>(0, idx::B_A).copy_from(&(-minv));
+        // ∂a/∂θ = −M⁻¹ (∂M/∂θ) a, M = diag(1+s) N
+        let na = self.n_a * a; // N a
+        let sc = DVec3::ONE + self.s_a;
+        for i in 0..3 {
+            // ∂M/∂s_i a = e_i (N a)_i
+            let mut d = DVec3::ZERO;
+            d[i] = na[i];
+            set_col(jac, idx::S_A + i, -(self.m_a_inv * d));
+        }
+        // n1 at (1,0), n2 at (2,0), n3 at (2,1): ∂M/∂n a = diag(1+s) E_rc a
+        let entries = [(1usize, 0usize), (2, 0), (2, 1)];
+        for (k, (r, c)) in entries.iter().enumerate() {
+            let mut d = DVec3::ZERO;
+            d[*r] = sc[*r] * a[*c];
+            set_col(jac, idx::N_A + k, -(self.m_a_inv * d));
+        }
+        a
+    }
+
+    /// Corrected gyroscope and its Jacobian w.r.t. X (columns 0..30), given the corrected
+    /// accelerometer of the same sample and its Jacobian.
+    pub fn correct_gyr_jac(&self, y: DVec3, a: DVec3, jac_a: &Jac3, jac: &mut Jac3) -> DVec3 {
+        let w = self.correct_gyr(y, a);
+        let minv = to_na3(self.m_g_inv);
+        // through a: −M⁻¹ G ∂a/∂X (columns 0..9)
+        let mg = -(minv * to_na3(self.g_g));
+        jac.fill(0.0);
+        let ja = jac_a.fixed_view::<3, 9>(0, 0);
+        jac.fixed_view_mut::<3, 9>(0, 0).copy_from(&(mg * ja));
+        jac.fixed_view_mut::<3, 3>(0, idx::B_G).copy_from(&(-minv));
+        // M = diag(1+s) N R ; ∂M/∂s_i ω = e_i (N R ω)_i
+        let nrw = self.n_g * (self.r_g * w);
+        let rw = self.r_g * w;
+        let sc = DVec3::ONE + self.s_g;
+        for i in 0..3 {
+            let mut d = DVec3::ZERO;
+            d[i] = nrw[i];
+            set_col(jac, idx::S_G + i, -(self.m_g_inv * d));
+        }
+        let entries = [(1usize, 0usize), (2, 0), (2, 1)];
+        for (k, (r, c)) in entries.iter().enumerate() {
+            let mut d = DVec3::ZERO;
+            d[*r] = sc[*r] * rw[*c];
+            set_col(jac, idx::N_G + k, -(self.m_g_inv * d));
+        }
+        // G (row-major): ∂(G a)/∂G_ij = e_i a_j
+        for i in 0..3 {
+            for j in 0..3 {
+                let col = (self.m_g_inv.col(i)) * (-a[j]);
+                set_col(jac, idx::G_G + 3 * i + j, col);
+            }
+        }
+        // R = Exp([r]×), R(r+δ) ≈ R Exp(J_r δ) ⇒ ∂ω/∂r = [ω]× J_r(r)
+        let jr = skew(w) * right_jacobian_so3(self.r_g_vec);
+        jac.fixed_view_mut::<3, 3>(0, idx::R_G).copy_from(&to_na3(jr));
+        w
+    }
+
+    /// Corrected magnetometer and its Jacobian w.r.t. X (columns 30..42).
+    pub fn correct_mag_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
+        let m = self.correct_mag(y);
+        jac.fill(0.0);
+        for i in 0..3 {
+            for j in 0..3 {
+                set_col(jac, idx::D_M + 3 * i + j, self.d_m_inv.col(i) * (-m[j]));
+            }
+        }
+        jac.fixed_view_mut::<3, 3>(0, idx::O_M)
+            .copy_from(&(-to_na3(self.d_m_inv)));
+        m
+    }
+}
+
+fn set_col(jac: &mut Jac3, c: usize, v: DVec3) {
+    jac[(0, c)] = v.x;
+    jac[(1, c)] = v.y;
+    jac[(2, c)] = v.z;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random_model(rng: &mut rand::rngs::StdRng) -> SensorModel {
+        let mut m = SensorModel::default();
+        for v in m.x.iter_mut() {
+            *v = rng.gen_range(-0.05..0.05);
+        }
+        m
+    }
+
+    /// Largest relative error between an analytic and a central-difference Jacobian.
+    fn check(f: impl Fn(&SensorModel) -> (DVec3, Jac3), model: &SensorModel) -> f64 {
+        let (_, ja) = f(model);
+        let h = 1e-6;
+        let mut worst: f64 = 0.0;
+        let scale = ja.abs().max().max(1e-9);
+        for k in 0..N_PARAMS {
+            let mut p = *model;
+            p.x[k] += h;
+            let mut q = *model;
+            q.x[k] -= h;
+            let d = (f(&p).0 - f(&q).0) / (2.0 * h);
+            for r in 0..3 {
+                let err = (d[r] - ja[(r, k)]).abs() / scale;
+                worst = worst.max(err);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn inverse_undoes_forward() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let model = random_model(&mut rng);
+        let mm = model.matrices().unwrap();
+        let a = DVec3::new(1.0, -2.0, 9.5);
+        let w = DVec3::new(0.3, -0.7, 1.1);
+        let m = DVec3::new(0.2, 0.5, -0.8);
+        let ya = mm.forward_acc(a);
+        let yw = mm.forward_gyr(w, a);
+        let ym = mm.forward_mag(m);
+        let a2 = mm.correct_acc(ya);
+        assert!((a2 - a).length() < 1e-12);
+        assert!((mm.correct_gyr(yw, a2) - w).length() < 1e-12);
+        assert!((mm.correct_mag(ym) - m).length() < 1e-12);
+    }
+
+    #[test]
+    fn analytic_jacobians_match_finite_differences() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        for _ in 0..5 {
+            let model = random_model(&mut rng);
+            let ya = DVec3::new(rng.gen_range(-12.0..12.0), rng.gen_range(-12.0..12.0), 9.0);
+            let yw = DVec3::new(rng.gen_range(-3.0..3.0), rng.gen_range(-3.0..3.0), 0.5);
+            let ym = DVec3::new(0.3, -0.6, 0.7);
+            let acc = |m: &SensorModel| {
+                let mut j = Jac3::zeros();
+                let a = m.matrices().unwrap().correct_acc_jac(ya, &mut j);
+                (a, j)
+            };
+            let gyr = |m: &SensorModel| {
+                let mm = m.matrices().unwrap();
+                let mut ja = Jac3::zeros();
+                let a = mm.correct_acc_jac(ya, &mut ja);
+                let mut j = Jac3::zeros();
+                let w = mm.correct_gyr_jac(yw, a, &ja, &mut j);
+                (w, j)
+            };
+            let mag = |m: &SensorModel| {
+                let mut j = Jac3::zeros();
+                let v = m.matrices().unwrap().correct_mag_jac(ym, &mut j);
+                (v, j)
+            };
+            let (ea, eg, em) = (check(acc, &model), check(gyr, &model), check(mag, &model));
+            assert!(ea < 1e-7, "acc jacobian rel err {ea}");
+            assert!(eg < 1e-7, "gyr jacobian rel err {eg}");
+            assert!(em < 1e-7, "mag jacobian rel err {em}");
+        }
+    }
+
+    #[test]
+    fn right_jacobian_matches_finite_differences() {
+        let phi = DVec3::new(0.4, -0.3, 0.8);
+        let jr = right_jacobian_so3(phi);
+        let r0 = exp_so3(phi);
+        let h = 1e-6;
+        for k in 0..3 {
+            let mut d = DVec3::ZERO;
+            d[k] = h;
+            // log(R0ᵀ Exp(φ+δ)) ≈ J_r δ ; for small rotation, vee of skew part
+            let m = r0.transpose() * exp_so3(phi + d);
+            let v = DVec3::new(m.y_axis.z - m.z_axis.y, m.z_axis.x - m.x_axis.z, m.x_axis.y - m.y_axis.x) * 0.5 / h;
+            assert!((v - jr.col(k)).length() < 1e-6, "{v} vs {}", jr.col(k));
+        }
+    }
+
+    #[test]
+    fn names_are_42_and_unique() {
+        let n = param_names();
+        assert_eq!(n.len(), 42);
+        let set: std::collections::HashSet<_> = n.iter().collect();
+        assert_eq!(set.len(), 42);
+        assert_eq!(n[0], "b_a.x");
+        assert_eq!(n[7], "n_a.zx");
+        assert_eq!(n[19], "G_g.xy");
+        assert_eq!(n[41], "o_m.z");
+        assert_eq!(block_of(29).name, "r_g");
+    }
+}

@@ -1,0 +1,495 @@
+//! A validated 9-DoF (or 6-DoF) recording on one time base, and resampling of asynchronous
+//! per-sensor streams (as phones deliver them) onto a uniform time base.
+//!
+//! Units inside: seconds, m/s², rad/s, µT.
+
+use crate::error::{Error, ErrorCode, Result};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Standard gravity (m/s²), the default local gravity.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Plausibility limits used by [`Recording::new`].
+pub mod limits {
+    /// Lowest supported sampling rate (Hz).
+    pub const MIN_RATE_HZ: f64 = 1.0;
+    /// Highest supported sampling rate (Hz).
+    pub const MAX_RATE_HZ: f64 = 4000.0;
+    /// The median accelerometer magnitude must lie in this range (m/s²): catches data in g.
+    pub const ACC_MEDIAN_RANGE: (f64, f64) = (4.0, 40.0);
+    /// No gyro axis may exceed this (rad/s, ≈ 2900 °/s): catches deg/s passed as rad/s.
+    pub const GYR_MAX: f64 = 50.0;
+    /// The median gyro magnitude above this (rad/s) is implausible for human motion.
+    pub const GYR_MEDIAN_MAX: f64 = 8.0;
+    /// The median magnetometer magnitude must lie in this range (µT): catches Gauss, mG, nT.
+    pub const MAG_MEDIAN_RANGE: (f64, f64) = (5.0, 1000.0);
+}
+
+/// A problem that does not stop processing but that the user should know about.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Warning {
+    pub code: String,
+    pub message: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample: Option<usize>,
+}
+
+/// Validated, time-ordered IMU samples. Build with [`Recording::new`] (arrays on one time
+/// base) or [`Recording::from_streams`] (one stream per sensor, each with its timestamps).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recording {
+    /// Sample times (s), strictly increasing.
+    pub t: Vec<f64>,
+    /// Accelerometer (specific force, m/s²): reads +g upwards at rest.
+    pub acc: Vec<DVec3>,
+    /// Gyroscope (rad/s).
+    pub gyr: Vec<DVec3>,
+    /// Magnetometer (µT), absent for a 6-DoF recording.
+    pub mag: Option<Vec<DVec3>>,
+    /// Non-fatal findings of validation (gaps, jitter, …).
+    #[serde(default)]
+    pub warnings: Vec<Warning>,
+}
+
+/// One sensor's samples with their own timestamps (s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Stream {
+    pub t: Vec<f64>,
+    pub v: Vec<DVec3>,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    v[mid]
+}
+
+fn check_finite(name: &str, v: &[DVec3], problems: &mut Vec<Error>) {
+    let mut bad = v.iter().enumerate().filter(|(_, x)| !x.is_finite());
+    if let Some((i, x)) = bad.next() {
+        let axis = ["x", "y", "z"][(0..3).find(|&k| !x[k].is_finite()).unwrap_or(0)];
+        let more = bad.count();
+        let tail = if more > 0 {
+            format!(" ({more} more samples of {name} are not finite)")
+        } else {
+            String::new()
+        };
+        problems.push(
+            Error::new(
+                ErrorCode::NonFinite,
+                format!("{name}.{axis} is {} at sample {i}{tail}", x[
+                    (0..3).find(|&k| !x[k].is_finite()).unwrap_or(0)
+                ]),
+            )
+            .at_sample(i),
+        );
+    }
+}
+
+impl Recording {
+    /// Validate and build a recording. Every problem found is reported: the returned error is
+    /// the first one, and its message lists how many others there are and what they are.
+    pub fn new(
+        t: Vec<f64>,
+        acc: Vec<DVec3>,
+        gyr: Vec<DVec3>,
+        mag: Option<Vec<DVec3>>,
+    ) -> Result<Recording> {
+        let mut problems: Vec<Error> = Vec::new();
+        let n = t.len();
+        if n < 2 {
+            return Err(Error::new(
+                ErrorCode::TooFewSamples,
+                format!("a recording needs at least 2 samples, got {n}"),
+            ));
+        }
+        for (name, len) in [("acc", acc.len()), ("gyr", gyr.len())]
+            .into_iter()
+            .chain(mag.as_ref().map(|m| ("mag", m.len())))
+        {
+            if len != n {
+                problems.push(Error::new(
+                    ErrorCode::LengthMismatch,
+                    format!("{name} has {len} samples but the time base has {n}"),
+                ));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(combine(problems));
+        }
+        if let Some(i) = t.iter().position(|x| !x.is_finite()) {
+            problems.push(
+                Error::new(ErrorCode::NonFinite, format!("time is {} at sample {i}", t[i]))
+                    .at_sample(i),
+            );
+        }
+        check_finite("acc", &acc, &mut problems);
+        check_finite("gyr", &gyr, &mut problems);
+        if let Some(m) = &mag {
+            check_finite("mag", m, &mut problems);
+        }
+        if let Some(i) = (1..n).find(|&i| t[i] <= t[i - 1]) {
+            let what = if t[i] == t[i - 1] { "repeats" } else { "goes backwards from" };
+            problems.push(
+                Error::new(
+                    ErrorCode::NonMonotonicTime,
+                    format!(
+                        "time {what} {:.6} s to {:.6} s at sample {i}; timestamps must be strictly increasing",
+                        t[i - 1],
+                        t[i]
+                    ),
+                )
+                .at_sample(i),
+            );
+        }
+        if !problems.is_empty() {
+            return Err(combine(problems));
+        }
+        let mut warnings = Vec::new();
+        let dts: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        let dt_med = median(dts.clone());
+        let rate = 1.0 / dt_med;
+        if !(limits::MIN_RATE_HZ..=limits::MAX_RATE_HZ).contains(&rate) {
+            problems.push(Error::new(
+                ErrorCode::BadSampling,
+                format!(
+                    "median sampling rate is {rate:.3} Hz; supported range is {}–{} Hz (are the timestamps in seconds?)",
+                    limits::MIN_RATE_HZ,
+                    limits::MAX_RATE_HZ
+                ),
+            ));
+        }
+        if let Some(i) = dts.iter().position(|&d| d > 10.0 * dt_med && d > 0.05) {
+            let count = dts.iter().filter(|&&d| d > 10.0 * dt_med && d > 0.05).count();
+            warnings.push(Warning {
+                code: "GAP".into(),
+                message: format!(
+                    "{count} gap(s) in the time base; the first is {:.3} s long after sample {i} (median interval {:.4} s)",
+                    dts[i], dt_med
+                ),
+                sample: Some(i),
+            });
+        }
+        // Units: medians are robust to motion and a few spikes.
+        let acc_med = median(acc.iter().map(|a| a.length()).collect());
+        if !(limits::ACC_MEDIAN_RANGE.0..=limits::ACC_MEDIAN_RANGE.1).contains(&acc_med) {
+            let hint = if (0.4..4.0).contains(&acc_med) {
+                " — it looks like the accelerometer is in g; multiply by 9.80665"
+            } else {
+                ""
+            };
+            problems.push(Error::new(
+                ErrorCode::ImplausibleUnits,
+                format!(
+                    "median accelerometer magnitude is {acc_med:.4}, expected about 9.81 m/s^2{hint}"
+                ),
+            ));
+        }
+        let gyr_med = median(gyr.iter().map(|w| w.length()).collect());
+        if let Some(i) = gyr.iter().position(|w| w.abs().max_element() > limits::GYR_MAX) {
+            problems.push(
+                Error::new(
+                    ErrorCode::ImplausibleUnits,
+                    format!(
+                        "gyroscope reads {:.1} rad/s at sample {i}, beyond {} rad/s — is it in deg/s?",
+                        gyr[i].abs().max_element(),
+                        limits::GYR_MAX
+                    ),
+                )
+                .at_sample(i),
+            );
+        } else if gyr_med > limits::GYR_MEDIAN_MAX {
+            problems.push(Error::new(
+                ErrorCode::ImplausibleUnits,
+                format!("median gyroscope magnitude is {gyr_med:.2} rad/s — is it in deg/s?"),
+            ));
+        }
+        if let Some(m) = &mag {
+            let mag_med = median(m.iter().map(|v| v.length()).collect());
+            if !(limits::MAG_MEDIAN_RANGE.0..=limits::MAG_MEDIAN_RANGE.1).contains(&mag_med) {
+                let hint = if mag_med < 5.0 {
+                    " — Gauss? (1 G = 100 uT)"
+                } else if mag_med < 1e4 {
+                    " — milligauss? (1 mG = 0.1 uT)"
+                } else {
+                    " — nanotesla? (1 nT = 0.001 uT)"
+                };
+                problems.push(Error::new(
+                    ErrorCode::ImplausibleUnits,
+                    format!(
+                        "median magnetometer magnitude is {mag_med:.3}, expected 5–1000 uT{hint}"
+                    ),
+                ));
+            }
+            if m.iter().all(|v| *v == m[0]) {
+                warnings.push(Warning {
+                    code: "MAG_CONSTANT".into(),
+                    message: "the magnetometer never changes; it will not be used".into(),
+                    sample: None,
+                });
+            }
+        }
+        if !problems.is_empty() {
+            return Err(combine(problems));
+        }
+        for (name, v) in [("accelerometer", &acc), ("gyroscope", &gyr)] {
+            if v.iter().all(|x| *x == v[0]) {
+                warnings.push(Warning {
+                    code: "SENSOR_CONSTANT".into(),
+                    message: format!("the {name} never changes (stuck sensor?)"),
+                    sample: None,
+                });
+            }
+        }
+        Ok(Recording {
+            t,
+            acc,
+            gyr,
+            mag,
+            warnings,
+        })
+    }
+
+    /// Resample asynchronous streams onto one uniform time base by linear interpolation.
+    /// The base spans the interval covered by every stream; `rate_hz` defaults to the median
+    /// rate of the gyroscope stream.
+    pub fn from_streams(
+        acc: &Stream,
+        gyr: &Stream,
+        mag: Option<&Stream>,
+        rate_hz: Option<f64>,
+    ) -> Result<Recording> {
+        let streams: Vec<(&str, &Stream)> = [("acc", acc), ("gyr", gyr)]
+            .into_iter()
+            .chain(mag.map(|m| ("mag", m)))
+            .collect();
+        for (name, s) in &streams {
+            if s.t.len() != s.v.len() {
+                return Err(Error::new(
+                    ErrorCode::LengthMismatch,
+                    format!("{name} stream has {} timestamps but {} samples", s.t.len(), s.v.len()),
+                ));
+            }
+            if s.t.len() < 2 {
+                return Err(Error::new(
+                    ErrorCode::TooFewSamples,
+                    format!("{name} stream has {} samples, need at least 2", s.t.len()),
+                ));
+            }
+            if let Some(i) = s.t.iter().position(|x| !x.is_finite()) {
+                return Err(Error::new(
+                    ErrorCode::NonFinite,
+                    format!("{name} stream time is not finite at sample {i}"),
+                )
+                .at_sample(i));
+            }
+            if let Some(i) = (1..s.t.len()).find(|&i| s.t[i] <= s.t[i - 1]) {
+                return Err(Error::new(
+                    ErrorCode::NonMonotonicTime,
+                    format!(
+                        "{name} stream time is not strictly increasing at sample {i} ({:.6} s after {:.6} s)",
+                        s.t[i],
+                        s.t[i - 1]
+                    ),
+                )
+                .at_sample(i));
+            }
+        }
+        let t0 = streams.iter().map(|(_, s)| s.t[0]).fold(f64::MIN, f64::max);
+        let t1 = streams
+            .iter()
+            .map(|(_, s)| *s.t.last().unwrap())
+            .fold(f64::MAX, f64::min);
+        if t1 <= t0 {
+            return Err(Error::new(
+                ErrorCode::BadSampling,
+                format!("the sensor streams do not overlap in time ({t0:.3} s .. {t1:.3} s)"),
+            ));
+        }
+        let rate = match rate_hz {
+            Some(r) if r.is_finite() && r > 0.0 => r,
+            Some(r) => {
+                return Err(Error::new(
+                    ErrorCode::InvalidOptions,
+                    format!("resampling rate must be a positive number of Hz, got {r}"),
+                ))
+            }
+            None => 1.0 / median(gyr.t.windows(2).map(|w| w[1] - w[0]).collect()),
+        };
+        let n = ((t1 - t0) * rate).floor() as usize + 1;
+        if n > 200_000_000 {
+            return Err(Error::new(
+                ErrorCode::BadSampling,
+                format!("resampling would create {n} samples; check the timestamps' unit"),
+            ));
+        }
+        let t: Vec<f64> = (0..n).map(|i| t0 + i as f64 / rate).collect();
+        let acc_v = interpolate(acc, &t);
+        let gyr_v = interpolate(gyr, &t);
+        let mag_v = mag.map(|m| interpolate(m, &t));
+        let mut rec = Recording::new(t, acc_v, gyr_v, mag_v)?;
+        rec.warnings.insert(
+            0,
+            Warning {
+                code: "RESAMPLED".into(),
+                message: format!(
+                    "streams resampled onto a uniform {rate:.3} Hz time base from {t0:.4} s to {t1:.4} s ({n} samples)"
+                ),
+                sample: None,
+            },
+        );
+        Ok(rec)
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Always false for a validated recording (kept for clippy's `len_without_is_empty`).
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.t[self.t.len() - 1] - self.t[0]
+    }
+    /// Median sampling interval (s).
+    pub fn median_dt(&self) -> f64 {
+        median(self.t.windows(2).map(|w| w[1] - w[0]).collect())
+    }
+    /// Whether a magnetometer is present.
+    pub fn has_mag(&self) -> bool {
+        self.mag.is_some()
+    }
+    /// Interval after sample k (the last sample reuses the previous one).
+    #[inline]
+    pub fn dt(&self, k: usize) -> f64 {
+        let n = self.t.len();
+        if k + 1 < n {
+            self.t[k + 1] - self.t[k]
+        } else {
+            self.t[n - 1] - self.t[n - 2]
+        }
+    }
+}
+
+fn combine(mut problems: Vec<Error>) -> Error {
+    let mut first = problems.remove(0);
+    if !problems.is_empty() {
+        let rest: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+        first.message = format!(
+            "{} (and {} more problem(s): {})",
+            first.message,
+            rest.len(),
+            rest.join("; ")
+        );
+    }
+    first
+}
+
+/// Linear interpolation of a stream at times `t` (clamped at the ends).
+fn interpolate(s: &Stream, t: &[f64]) -> Vec<DVec3> {
+    let mut out = Vec::with_capacity(t.len());
+    let mut j = 0usize;
+    for &ti in t {
+        while j + 2 < s.t.len() && s.t[j + 1] < ti {
+            j += 1;
+        }
+        let (ta, tb) = (s.t[j], s.t[j + 1]);
+        let u = ((ti - ta) / (tb - ta)).clamp(0.0, 1.0);
+        out.push(s.v[j].lerp(s.v[j + 1], u));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn still(n: usize) -> (Vec<f64>, Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
+        let t = (0..n).map(|i| i as f64 * 0.01).collect();
+        (
+            t,
+            vec![DVec3::new(0.0, 0.0, 9.81); n],
+            vec![DVec3::new(0.001, 0.0, 0.0); n],
+            vec![DVec3::new(20.0, 0.0, -40.0); n],
+        )
+    }
+
+    #[test]
+    fn accepts_valid() {
+        let (t, a, g, m) = still(100);
+        let r = Recording::new(t, a, g, Some(m)).unwrap();
+        assert_eq!(r.len(), 100);
+        assert!((r.median_dt() - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn reports_nan_with_sample_index() {
+        let (t, mut a, g, m) = still(100);
+        a[42].y = f64::NAN;
+        let e = Recording::new(t, a, g, Some(m)).unwrap_err();
+        assert_eq!(e.code, ErrorCode::NonFinite);
+        assert_eq!(e.sample, Some(42));
+        assert!(e.message.contains("acc.y"), "{}", e.message);
+    }
+
+    #[test]
+    fn reports_every_problem() {
+        let (mut t, mut a, g, m) = still(100);
+        a[3].x = f64::INFINITY;
+        t[50] = t[49];
+        let e = Recording::new(t, a, g, Some(m)).unwrap_err();
+        assert_eq!(e.code, ErrorCode::NonFinite);
+        assert!(e.message.contains("1 more problem"), "{}", e.message);
+        assert!(e.message.contains("sample 50"), "{}", e.message);
+    }
+
+    #[test]
+    fn rejects_duplicate_time() {
+        let (mut t, a, g, m) = still(100);
+        t[10] = t[9];
+        let e = Recording::new(t, a, g, Some(m)).unwrap_err();
+        assert_eq!(e.code, ErrorCode::NonMonotonicTime);
+        assert_eq!(e.sample, Some(10));
+    }
+
+    #[test]
+    fn rejects_length_mismatch_and_units() {
+        let (t, a, mut g, m) = still(100);
+        g.pop();
+        let e = Recording::new(t.clone(), a.clone(), g, Some(m.clone())).unwrap_err();
+        assert_eq!(e.code, ErrorCode::LengthMismatch);
+        let a_in_g: Vec<DVec3> = a.iter().map(|v| *v / 9.81).collect();
+        let e = Recording::new(t.clone(), a_in_g, vec![DVec3::ZERO; 100], Some(m.clone()))
+            .unwrap_err();
+        assert_eq!(e.code, ErrorCode::ImplausibleUnits);
+        assert!(e.message.contains("in g"));
+        let mag_gauss: Vec<DVec3> = m.iter().map(|v| *v / 100.0).collect();
+        let e = Recording::new(t, a, vec![DVec3::ZERO; 100], Some(mag_gauss)).unwrap_err();
+        assert_eq!(e.code, ErrorCode::ImplausibleUnits);
+        assert!(e.message.contains("Gauss"));
+    }
+
+    #[test]
+    fn resamples_streams() {
+        let acc = Stream {
+            t: (0..200).map(|i| i as f64 * 0.0101).collect(),
+            v: (0..200).map(|i| DVec3::new(i as f64 * 0.01, 0.0, 9.81)).collect(),
+        };
+        let gyr = Stream {
+            t: (0..200).map(|i| 0.003 + i as f64 * 0.01).collect(),
+            v: vec![DVec3::ZERO; 200],
+        };
+        let r = Recording::from_streams(&acc, &gyr, None, None).unwrap();
+        assert!((r.t[0] - 0.003).abs() < 1e-12);
+        // acc.x = t/1.01 along the stream
+        let k = 50;
+        assert!((r.acc[k].x - r.t[k] / 1.01).abs() < 1e-9);
+        assert_eq!(r.warnings[0].code, "RESAMPLED");
+    }
+}

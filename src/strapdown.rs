@@ -1,0 +1,265 @@
+//! Strapdown integration (DESIGN §5): rotation, velocity and position increments over a
+//! window, with their forward-propagated Jacobians with respect to the 42 parameters.
+//!
+//! Discretisation (zero-order hold over each interval `[t_k, t_k+1)`, as in the paper):
+//!
+//! ```text
+//! ΔR_{a,k+1} = ΔR_{a,k} Exp(ω_k Δt_k)
+//! Δv_{a,k+1} = Δv_{a,k} + ΔR_{a,k} f_k Δt_k
+//! Δp_{a,k+1} = Δp_{a,k} + Δv_{a,k} Δt_k + ½ ΔR_{a,k} f_k Δt_k²
+//! ```
+//!
+//! Jacobians (right perturbation `ΔR(X + δ) ≈ ΔR(X) Exp(J_θ δ)`):
+//!
+//! ```text
+//! J_θ(k+1) = Exp(φ_k)ᵀ J_θ(k) + J_r(φ_k) Δt ∂ω_k/∂X
+//! ∂Δv(k+1) = ∂Δv(k) + ΔR_{a,k} (∂f_k/∂X − [f_k]× J_θ(k)) Δt
+//! ∂Δp(k+1) = ∂Δp(k) + ∂Δv(k) Δt + ½ ΔR_{a,k} (∂f_k/∂X − [f_k]× J_θ(k)) Δt²
+//! ```
+
+use crate::params::{exp_so3, right_jacobian_so3, skew, to_na3, Jac3};
+use glam::{DMat3, DQuat, DVec3};
+
+/// Rotation, velocity and position increments since the start of a window, with (optionally)
+/// their Jacobians w.r.t. X.
+#[derive(Debug, Clone)]
+pub struct Preintegration {
+    /// `ΔR_{a,k}`: sensor frame at k → sensor frame at the window start.
+    pub rot: DMat3,
+    /// `Δv_{a,k}` (m/s), gravity not included.
+    pub vel: DVec3,
+    /// `Δp_{a,k}` (m), gravity not included.
+    pub pos: DVec3,
+    /// Elapsed time (s).
+    pub dt_sum: f64,
+    pub j_rot: Jac3,
+    pub j_vel: Jac3,
+    pub j_pos: Jac3,
+}
+
+impl Default for Preintegration {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Preintegration {
+    pub fn new() -> Self {
+        Preintegration {
+            rot: DMat3::IDENTITY,
+            vel: DVec3::ZERO,
+            pos: DVec3::ZERO,
+            dt_sum: 0.0,
+            j_rot: Jac3::zeros(),
+            j_vel: Jac3::zeros(),
+            j_pos: Jac3::zeros(),
+        }
+    }
+
+    /// Advance by one interval without Jacobians.
+    #[inline]
+    pub fn step(&mut self, w: DVec3, f: DVec3, dt: f64) {
+        let rf = self.rot * f;
+        self.pos += self.vel * dt + rf * (0.5 * dt * dt);
+        self.vel += rf * dt;
+        self.rot *= exp_so3(w * dt);
+        self.dt_sum += dt;
+    }
+
+    /// Advance by one interval, propagating the Jacobians; `dw`, `df` are ∂ω_k/∂X, ∂f_k/∂X.
+    pub fn step_with_jacobians(&mut self, w: DVec3, dw: &Jac3, f: DVec3, df: &Jac3, dt: f64) {
+        let phi = w * dt;
+        let exp_phi = exp_so3(phi);
+        let rot_na = to_na3(self.rot);
+        // ∂(ΔR f)/∂X = ΔR (∂f − [f]× J_θ)
+        let d_rf = rot_na * (df - to_na3(skew(f)) * self.j_rot);
+        self.j_pos += self.j_vel * dt + d_rf * (0.5 * dt * dt);
+        self.j_vel += d_rf * dt;
+        self.j_rot = to_na3(exp_phi.transpose()) * self.j_rot
+            + to_na3(right_jacobian_so3(phi)) * (dw * dt);
+        self.step(w, f, dt);
+    }
+}
+
+/// Hamilton quaternion of a rotation matrix, normalised.
+pub fn quat_from_mat(m: DMat3) -> DQuat {
+    DQuat::from_mat3(&m).normalize()
+}
+
+/// Gravity vector in ENU for local gravity `g` (m/s²).
+pub fn gravity_enu(g: f64) -> DVec3 {
+    DVec3::new(0.0, 0.0, -g)
+}
+
+/// Orientation by strapdown of a gyro signal from `q0` (q_ns at `t[0]`). One output per sample.
+pub fn integrate_orientation(q0: DQuat, t: &[f64], gyr: &[DVec3]) -> Vec<DQuat> {
+    let mut out = Vec::with_capacity(t.len());
+    let mut q = q0.normalize();
+    for k in 0..t.len() {
+        out.push(q);
+        if k + 1 < t.len() {
+            let phi = gyr[k] * (t[k + 1] - t[k]);
+            q = (q * quat_exp(phi)).normalize();
+        }
+    }
+    out
+}
+
+/// Unit quaternion of a rotation vector.
+pub fn quat_exp(phi: DVec3) -> DQuat {
+    let th = phi.length();
+    if th < 1e-12 {
+        DQuat::from_xyzw(phi.x * 0.5, phi.y * 0.5, phi.z * 0.5, 1.0).normalize()
+    } else {
+        DQuat::from_axis_angle(phi / th, th)
+    }
+}
+
+/// Rotation vector of a unit quaternion (angle ≤ π).
+pub fn quat_log(q: DQuat) -> DVec3 {
+    let q = if q.w < 0.0 { -q } else { q };
+    let v = DVec3::new(q.x, q.y, q.z);
+    let s = v.length();
+    if s < 1e-12 {
+        return v * 2.0;
+    }
+    v * (2.0 * s.atan2(q.w) / s)
+}
+
+/// Navigation state along a trajectory (one entry per sample).
+#[derive(Debug, Clone, Default)]
+pub struct NavStates {
+    pub q: Vec<DQuat>,
+    pub v: Vec<DVec3>,
+    pub p: Vec<DVec3>,
+}
+
+/// Full strapdown in ENU with gravity `g_n = [0,0,-g]`, from `(q0, v0, p0)` at `t[0]`.
+pub fn integrate_navigation(
+    q0: DQuat,
+    v0: DVec3,
+    p0: DVec3,
+    t: &[f64],
+    gyr: &[DVec3],
+    acc: &[DVec3],
+    g: f64,
+) -> NavStates {
+    let n = t.len();
+    let mut out = NavStates {
+        q: Vec::with_capacity(n),
+        v: Vec::with_capacity(n),
+        p: Vec::with_capacity(n),
+    };
+    let gn = gravity_enu(g);
+    let (mut q, mut v, mut p) = (q0.normalize(), v0, p0);
+    for k in 0..n {
+        out.q.push(q);
+        out.v.push(v);
+        out.p.push(p);
+        if k + 1 < n {
+            let dt = t[k + 1] - t[k];
+            let a = q * acc[k] + gn;
+            p += v * dt + a * (0.5 * dt * dt);
+            v += a * dt;
+            q = (q * quat_exp(gyr[k] * dt)).normalize();
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{SensorModel, N_PARAMS};
+    use rand::{Rng, SeedableRng};
+
+    fn log_mat(m: DMat3) -> DVec3 {
+        quat_log(quat_from_mat(m))
+    }
+
+    /// Preintegrate corrected signals of raw samples under model X; optional Jacobians.
+    fn preint(model: &SensorModel, ya: &[DVec3], yw: &[DVec3], dt: f64) -> Preintegration {
+        let mm = model.matrices().unwrap();
+        let mut p = Preintegration::new();
+        let mut ja = Jac3::zeros();
+        let mut jw = Jac3::zeros();
+        for k in 0..ya.len() {
+            let a = mm.correct_acc_jac(ya[k], &mut ja);
+            let w = mm.correct_gyr_jac(yw[k], a, &ja, &mut jw);
+            p.step_with_jacobians(w, &jw, a, &ja, dt);
+        }
+        p
+    }
+
+    #[test]
+    fn preintegration_jacobians_match_finite_differences() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let mut model = SensorModel::default();
+        for v in model.x[..30].iter_mut() {
+            *v = rng.gen_range(-0.02..0.02);
+        }
+        let n = 300;
+        let dt = 0.01;
+        let ya: Vec<DVec3> = (0..n)
+            .map(|k| {
+                let s = k as f64 * dt;
+                DVec3::new((3.0 * s).sin() * 2.0, (2.0 * s).cos(), 9.8 + (5.0 * s).sin())
+            })
+            .collect();
+        let yw: Vec<DVec3> = (0..n)
+            .map(|k| {
+                let s = k as f64 * dt;
+                DVec3::new((2.0 * s).sin(), 0.5 * (1.5 * s).cos(), 0.8 * (s).sin() + 0.3)
+            })
+            .collect();
+        let base = preint(&model, &ya, &yw, dt);
+        let h = 1e-6;
+        let (mut er, mut ev, mut ep) = (0.0f64, 0.0f64, 0.0f64);
+        let sr = base.j_rot.abs().max();
+        let sv = base.j_vel.abs().max();
+        let sp = base.j_pos.abs().max();
+        for k in 0..N_PARAMS {
+            let mut a = model;
+            a.x[k] += h;
+            let mut b = model;
+            b.x[k] -= h;
+            let pa = preint(&a, &ya, &yw, dt);
+            let pb = preint(&b, &ya, &yw, dt);
+            // rotation: log(ΔR₀ᵀ ΔR(X±h)) / 2h
+            let dr = (log_mat(base.rot.transpose() * pa.rot) - log_mat(base.rot.transpose() * pb.rot))
+                / (2.0 * h);
+            let dv = (pa.vel - pb.vel) / (2.0 * h);
+            let dp = (pa.pos - pb.pos) / (2.0 * h);
+            for r in 0..3 {
+                er = er.max((dr[r] - base.j_rot[(r, k)]).abs() / sr);
+                ev = ev.max((dv[r] - base.j_vel[(r, k)]).abs() / sv);
+                ep = ep.max((dp[r] - base.j_pos[(r, k)]).abs() / sp);
+            }
+        }
+        assert!(er < 1e-5, "rotation jacobian rel err {er}");
+        assert!(ev < 1e-5, "velocity jacobian rel err {ev}");
+        assert!(ep < 1e-5, "position jacobian rel err {ep}");
+    }
+
+    #[test]
+    fn quaternion_and_matrix_strapdown_agree() {
+        let t: Vec<f64> = (0..500).map(|k| k as f64 * 0.01).collect();
+        let w: Vec<DVec3> = t
+            .iter()
+            .map(|s| DVec3::new(s.sin(), 0.3, (2.0 * s).cos()))
+            .collect();
+        let q = integrate_orientation(DQuat::IDENTITY, &t, &w);
+        let mut p = Preintegration::new();
+        for k in 0..t.len() - 1 {
+            p.step(w[k], DVec3::ZERO, 0.01);
+        }
+        let qm = quat_from_mat(p.rot);
+        assert!(q.last().unwrap().angle_between(qm) < 1e-9);
+    }
+
+    #[test]
+    fn log_exp_roundtrip() {
+        let phi = DVec3::new(0.3, -1.2, 2.0);
+        assert!((quat_log(quat_exp(phi)) - phi).length() < 1e-12);
+    }
+}
