@@ -81,6 +81,32 @@ impl Preintegration {
     }
 }
 
+/// The increment from window start `a` to `b`, both integrated from a common origin
+/// (the solver integrates once from the first sample and snapshots where windows begin and
+/// end, which keeps every window factor O(1) and the whole pass O(N)):
+///
+/// ```text
+/// ΔR_{a,b} = R_aᵀ R_b                      J_θ = J_b − ΔR_{a,b}ᵀ J_a
+/// Δv_{a,b} = R_aᵀ (V_b − V_a)              ∂Δv = [Δv]× J_a + R_aᵀ (∂V_b − ∂V_a)
+/// Δp_{a,b} = R_aᵀ (P_b − P_a − V_a T)      ∂Δp = [Δp]× J_a + R_aᵀ (∂P_b − ∂P_a − ∂V_a T)
+/// ```
+pub fn relative(a: &Preintegration, b: &Preintegration) -> Preintegration {
+    let rot = a.rot.transpose() * b.rot;
+    let t = b.dt_sum - a.dt_sum;
+    let vel = a.rot.transpose() * (b.vel - a.vel);
+    let pos = a.rot.transpose() * (b.pos - a.pos - a.vel * t);
+    let rat = to_na3(a.rot.transpose());
+    Preintegration {
+        rot,
+        vel,
+        pos,
+        dt_sum: t,
+        j_rot: b.j_rot - to_na3(rot.transpose()) * a.j_rot,
+        j_vel: to_na3(skew(vel)) * a.j_rot + rat * (b.j_vel - a.j_vel),
+        j_pos: to_na3(skew(pos)) * a.j_rot + rat * (b.j_pos - a.j_pos - a.j_vel * t),
+    }
+}
+
 /// Hamilton quaternion of a rotation matrix, normalised.
 pub fn quat_from_mat(m: DMat3) -> DQuat {
     DQuat::from_mat3(&m).normalize()
@@ -239,6 +265,47 @@ mod tests {
         assert!(er < 1e-5, "rotation jacobian rel err {er}");
         assert!(ev < 1e-5, "velocity jacobian rel err {ev}");
         assert!(ep < 1e-5, "position jacobian rel err {ep}");
+    }
+
+    #[test]
+    fn relative_increment_equals_direct_integration() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let mut model = SensorModel::default();
+        for v in model.x[..30].iter_mut() {
+            *v = rng.gen_range(-0.02..0.02);
+        }
+        let mm = model.matrices().unwrap();
+        let n = 400;
+        let (ia, ib) = (120, 350);
+        let dt = 0.01;
+        let mut global = Preintegration::new();
+        let mut direct = Preintegration::new();
+        let mut snap_a = None;
+        let (mut ja, mut jw) = (Jac3::zeros(), Jac3::zeros());
+        for k in 0..n {
+            if k == ia {
+                snap_a = Some(global.clone());
+            }
+            if k == ib {
+                break;
+            }
+            let s = k as f64 * dt;
+            let ya = DVec3::new(s.sin(), (2.0 * s).cos(), 9.8);
+            let yw = DVec3::new(0.5 * s.cos(), 0.8, -(3.0 * s).sin());
+            let a = mm.correct_acc_jac(ya, &mut ja);
+            let w = mm.correct_gyr_jac(yw, a, &ja, &mut jw);
+            global.step_with_jacobians(w, &jw, a, &ja, dt);
+            if k >= ia {
+                direct.step_with_jacobians(w, &jw, a, &ja, dt);
+            }
+        }
+        let rel = relative(&snap_a.unwrap(), &global);
+        assert!((rel.rot - direct.rot).abs_diff_eq(DMat3::ZERO, 1e-12));
+        assert!((rel.vel - direct.vel).length() < 1e-10);
+        assert!((rel.pos - direct.pos).length() < 1e-10);
+        assert!((rel.j_rot - direct.j_rot).abs().max() < 1e-9);
+        assert!((rel.j_vel - direct.j_vel).abs().max() < 1e-8);
+        assert!((rel.j_pos - direct.j_pos).abs().max() < 1e-8);
     }
 
     #[test]
