@@ -1,1 +1,195 @@
-//! (in progress)
+//! One small type per constraint of DESIGN §5 (GTSAM/Ceres style): each knows its residual,
+//! its Jacobian with respect to the 42 parameters and its (propagated) noise. They are pure
+//! functions of already-evaluated quantities (corrected signals with their Jacobians, window
+//! increments from [`crate::strapdown`]), so the solver decides how to stream the data and the
+//! factors know nothing about it. Robust losses are applied by the solver ([`crate::robust`]).
+
+pub mod cupt;
+pub mod gravity;
+pub mod levelling;
+pub mod rel_mag;
+pub mod zero_rate;
+pub mod zupt;
+
+pub use cupt::CuptFactor;
+pub use gravity::GravityFactor;
+pub use levelling::LevellingFactor;
+pub use rel_mag::RelMagFactor;
+pub use zero_rate::ZeroRateFactor;
+pub use zupt::ZuptFactor;
+
+use crate::params::Jac3;
+use glam::{DMat3, DVec3};
+
+/// A linearised factor: residual r (first `dim` entries used), Jacobian ∂r/∂X, and an
+/// isotropic per-axis standard deviation σ (all noise models here are isotropic per axis).
+#[derive(Debug, Clone)]
+pub struct Linearized {
+    pub dim: usize,
+    pub r: DVec3,
+    pub j: Jac3,
+    pub sigma: f64,
+}
+
+impl Linearized {
+    /// Standardised residual norm u = ‖r‖/σ (the Mahalanobis norm for isotropic noise).
+    pub fn u(&self) -> f64 {
+        self.r.length() / self.sigma
+    }
+}
+
+/// The kinds of factor, for summaries and weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum FactorKind {
+    Gravity,
+    ZeroRate,
+    RelMag,
+    Levelling,
+    Zupt,
+    Cupt,
+}
+
+impl FactorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FactorKind::Gravity => "gravity",
+            FactorKind::ZeroRate => "zero_rate",
+            FactorKind::RelMag => "rel_mag",
+            FactorKind::Levelling => "levelling",
+            FactorKind::Zupt => "zupt",
+            FactorKind::Cupt => "cupt",
+        }
+    }
+}
+
+/// Mean corrected accelerometer over a rest period, with its Jacobian and sample count.
+#[derive(Debug, Clone)]
+pub struct RestMean {
+    pub f: DVec3,
+    pub j: Jac3,
+    pub n: usize,
+}
+
+impl RestMean {
+    pub fn new() -> Self {
+        RestMean { f: DVec3::ZERO, j: Jac3::zeros(), n: 0 }
+    }
+    pub fn add(&mut self, f: DVec3, j: &Jac3) {
+        self.f += f;
+        self.j += j;
+        self.n += 1;
+    }
+    /// Turn the running sums into means.
+    pub fn finish(&mut self) {
+        if self.n > 0 {
+            self.f /= self.n as f64;
+            self.j /= self.n as f64;
+        }
+    }
+}
+
+impl Default for RestMean {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// `[v]×` as an nalgebra matrix.
+pub(crate) fn skew_na(v: DVec3) -> nalgebra::Matrix3<f64> {
+    crate::params::to_na3(crate::params::skew(v))
+}
+
+pub(crate) fn na(m: DMat3) -> nalgebra::Matrix3<f64> {
+    crate::params::to_na3(m)
+}
+
+#[cfg(test)]
+pub(crate) mod testutil {
+    //! A small synthetic recording and a finite-difference checker shared by the factor tests.
+    use crate::params::{Jac3, SensorModel, N_PARAMS};
+    use crate::strapdown::Preintegration;
+    use glam::DVec3;
+    use rand::{Rng, SeedableRng};
+
+    pub struct Seq {
+        pub ya: Vec<DVec3>,
+        pub yw: Vec<DVec3>,
+        pub ym: Vec<DVec3>,
+        pub dt: f64,
+    }
+
+    pub fn seq(n: usize) -> Seq {
+        let dt = 0.01;
+        Seq {
+            ya: (0..n)
+                .map(|k| {
+                    let s = k as f64 * dt;
+                    DVec3::new(s.sin(), 0.5 * (2.0 * s).cos(), 9.7 + 0.3 * (3.0 * s).sin())
+                })
+                .collect(),
+            yw: (0..n)
+                .map(|k| {
+                    let s = k as f64 * dt;
+                    DVec3::new(0.6 * s.cos(), 0.4, -0.7 * (1.3 * s).sin())
+                })
+                .collect(),
+            ym: (0..n)
+                .map(|k| {
+                    let s = k as f64 * dt;
+                    DVec3::new(0.3 + 0.1 * s.sin(), -0.5, 0.8 * s.cos())
+                })
+                .collect(),
+            dt,
+        }
+    }
+
+    pub fn model(seed: u64) -> SensorModel {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let mut m = SensorModel::default();
+        for v in m.x.iter_mut() {
+            *v = rng.gen_range(-0.02..0.02);
+        }
+        m
+    }
+
+    /// Corrected (a, ω, m) with Jacobians at sample k.
+    pub fn corrected(m: &SensorModel, s: &Seq, k: usize) -> ([DVec3; 3], [Jac3; 3]) {
+        let mm = m.matrices().unwrap();
+        let mut ja = Jac3::zeros();
+        let mut jw = Jac3::zeros();
+        let mut jm = Jac3::zeros();
+        let a = mm.correct_acc_jac(s.ya[k], &mut ja);
+        let w = mm.correct_gyr_jac(s.yw[k], a, &ja, &mut jw);
+        let mg = mm.correct_mag_jac(s.ym[k], &mut jm);
+        ([a, w, mg], [ja, jw, jm])
+    }
+
+    /// Preintegration over samples [a, b).
+    pub fn preint(m: &SensorModel, s: &Seq, a: usize, b: usize) -> Preintegration {
+        let mut p = Preintegration::new();
+        for k in a..b {
+            let ([acc, w, _], [ja, jw, _]) = corrected(m, s, k);
+            p.step_with_jacobians(w, &jw, acc, &ja, s.dt);
+        }
+        p
+    }
+
+    /// Largest error of an analytic Jacobian vs central differences, relative to its largest entry.
+    pub fn fd_check(f: impl Fn(&SensorModel) -> super::Linearized, m: &SensorModel) -> f64 {
+        let base = f(m);
+        let h = 1e-6;
+        let scale = base.j.abs().max().max(1e-12);
+        let mut worst: f64 = 0.0;
+        for k in 0..N_PARAMS {
+            let mut p = *m;
+            p.x[k] += h;
+            let mut q = *m;
+            q.x[k] -= h;
+            let d = (f(&p).r - f(&q).r) / (2.0 * h);
+            for r in 0..base.dim {
+                worst = worst.max((d[r] - base.j[(r, k)]).abs() / scale);
+            }
+        }
+        worst
+    }
+}

@@ -1,0 +1,69 @@
+//! Levelling between two rest periods (DESIGN §5 #4): the gravity direction seen at rest a
+//! and at rest b must agree after rotating by the gyro between them:
+//! `r = ĝ_a × (ΔR_{a,b} ĝ_b)`, `ĝ = f̄/‖f̄‖`. Huber.
+//!
+//! Noise per axis: the accelerometer noise of both means (σ_a²/(n g²) each) plus the gyro's
+//! angle random walk over the window (σ_ω² Δt T).
+
+use super::{na, skew_na, Linearized, RestMean};
+use crate::params::Jac3;
+use crate::strapdown::Preintegration;
+use glam::DVec3;
+
+pub struct LevellingFactor;
+
+fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
+    let n = m.f.length().max(1e-9);
+    let u = m.f / n;
+    let p = nalgebra::Matrix3::identity() - crate::params::to_na(u) * crate::params::to_na(u).transpose();
+    (u, p * m.j / n)
+}
+
+impl LevellingFactor {
+    /// `a`, `b`: rest means; `inc`: increment from the end of rest a to the start of rest b.
+    pub fn linearize(a: &RestMean, b: &RestMean, inc: &Preintegration, sigma_a: f64, sigma_w: f64, dt: f64) -> Linearized {
+        let (ga, jga) = unit_with_jacobian(a);
+        let (gb, jgb) = unit_with_jacobian(b);
+        let rgb = inc.rot * gb;
+        let r = ga.cross(rgb);
+        let rot = na(inc.rot);
+        // ∂(ga × rgb) = −[rgb]× ∂ga + [ga]× ∂rgb,  ∂rgb = ΔR ∂gb − ΔR [gb]× J_θ
+        let d_rgb = rot * jgb - rot * skew_na(gb) * inc.j_rot;
+        let j = -skew_na(rgb) * jga + skew_na(ga) * d_rgb;
+        let g2 = a.f.length_squared().max(1e-9);
+        let var = sigma_a * sigma_a / g2 * (1.0 / a.n.max(1) as f64 + 1.0 / b.n.max(1) as f64)
+            + sigma_w * sigma_w * dt * inc.dt_sum;
+        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+
+    fn mean(m: &crate::params::SensorModel, s: &Seq, a: usize, b: usize) -> RestMean {
+        let mut r = RestMean::new();
+        for k in a..b {
+            let ([acc, _, _], [ja, _, _]) = corrected(m, s, k);
+            r.add(acc, &ja);
+        }
+        r.finish();
+        r
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let s = seq(120);
+        let err = fd_check(
+            |m| {
+                let a = mean(m, &s, 0, 20);
+                let b = mean(m, &s, 90, 110);
+                let inc = preint(m, &s, 20, 90);
+                LevellingFactor::linearize(&a, &b, &inc, 0.02, 0.002, s.dt)
+            },
+            &model(4),
+        );
+        assert!(err < 1e-6, "{err}");
+    }
+}

@@ -1,0 +1,58 @@
+//! Relative magnetic update (DESIGN §5 #3, Chow eq. 6): the field, constant in the navigation
+//! frame over a short span T, seen at t and t+T must agree after rotating by the gyro:
+//! `r = m_t − ΔR_{t,t+T} m_{t+T}`. Tukey (after a Huber warm-up).
+//!
+//! With `ΔR(X+δ) ≈ ΔR Exp(J_θ δ)`: `∂r = ∂m_t − ΔR ∂m_{t+T} + ΔR [m_{t+T}]× J_θ`.
+//! Noise per axis: `2σ_m² + ‖m‖² σ_ω² T Δt` (two magnetometer samples plus the gyro's angle
+//! random walk over the span, acting on a vector of length ‖m‖).
+
+use super::{na, skew_na, Linearized};
+use crate::params::Jac3;
+use crate::strapdown::Preintegration;
+use glam::DVec3;
+
+pub struct RelMagFactor;
+
+impl RelMagFactor {
+    /// `m_t`, `m_tt` and Jacobians: corrected (normalised) field at both ends; `inc`: the
+    /// rotation increment from t to t+T with its Jacobian; noise per sample (normalised σ_m,
+    /// σ_ω in rad/s) and the sampling interval `dt`.
+    pub fn linearize(
+        m_t: DVec3,
+        jm_t: &Jac3,
+        m_tt: DVec3,
+        jm_tt: &Jac3,
+        inc: &Preintegration,
+        sigma_m: f64,
+        sigma_w: f64,
+        dt: f64,
+    ) -> Linearized {
+        let rm = inc.rot * m_tt;
+        let r = m_t - rm;
+        let rot = na(inc.rot);
+        let j = jm_t - rot * jm_tt + rot * skew_na(m_tt) * inc.j_rot;
+        let var = 2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * inc.dt_sum * dt;
+        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let s = seq(40);
+        let err = fd_check(
+            |m| {
+                let ([_, _, m0], [_, _, j0]) = corrected(m, &s, 5);
+                let ([_, _, m1], [_, _, j1]) = corrected(m, &s, 15);
+                let inc = preint(m, &s, 5, 15);
+                RelMagFactor::linearize(m0, &j0, m1, &j1, &inc, 0.01, 0.002, s.dt)
+            },
+            &model(3),
+        );
+        assert!(err < 1e-6, "{err}");
+    }
+}

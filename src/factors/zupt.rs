@@ -1,0 +1,50 @@
+//! Zero-velocity update between two rest periods (DESIGN §5 #5, Chow eq. 9): the velocity is
+//! zero at the end of rest a and at the start of rest b, so the integrated specific force in
+//! frame a must cancel gravity: `r = Δv_{a,b} − f̄_a T`. Huber.
+//!
+//! Noise per axis (window starting at rest, closed form of DESIGN §5):
+//! `σ_a² Δt T + g² σ_ω² Δt T³/3`, plus the noise of the rest mean, `σ_a² T²/n_a`.
+
+use super::{Linearized, RestMean};
+use crate::strapdown::Preintegration;
+
+pub struct ZuptFactor;
+
+impl ZuptFactor {
+    /// `a`: mean of rest a; `inc`: increment from the end of rest a to the start of rest b.
+    pub fn linearize(a: &RestMean, inc: &Preintegration, sigma_a: f64, sigma_w: f64, dt: f64) -> Linearized {
+        let t = inc.dt_sum;
+        let r = inc.vel - a.f * t;
+        let j = inc.j_vel - a.j * t;
+        let g2 = a.f.length_squared();
+        let var = sigma_a * sigma_a * dt * t
+            + g2 * sigma_w * sigma_w * dt * t.powi(3) / 3.0
+            + sigma_a * sigma_a * t * t / a.n.max(1) as f64;
+        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let s = seq(150);
+        let err = fd_check(
+            |m| {
+                let mut a = RestMean::new();
+                for k in 0..20 {
+                    let ([acc, _, _], [ja, _, _]) = corrected(m, &s, k);
+                    a.add(acc, &ja);
+                }
+                a.finish();
+                let inc = preint(m, &s, 20, 140);
+                ZuptFactor::linearize(&a, &inc, 0.02, 0.002, s.dt)
+            },
+            &model(5),
+        );
+        assert!(err < 1e-6, "{err}");
+    }
+}
