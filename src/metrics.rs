@@ -1,1 +1,799 @@
-//! (in progress)
+//! Evaluation metrics of DESIGN §8 (the paper's Tables 1–3), the trivial calibration baseline,
+//! and BROAD's fused-orientation error metric.
+//!
+//! A [`Reference`] holds the ground truth on the time base of the recording: the simulation truth
+//! ([`Reference::from_truth`]) or an optical reference read from a BROAD `*.ref.csv` file
+//! ([`Reference::from_csv`]). [`evaluate`] scores a set of (raw, baseline or calibrated) signals
+//! against it; every metric is computed in one or two linear passes.
+//!
+//! Choices made where DESIGN §8 is silent (also stated on each item):
+//! - RMSE of a vector quantity uses the norm of the 3-D error: `sqrt(mean ‖e‖²)`.
+//! - Scored samples: the simulation scores every sample; BROAD scores the samples flagged
+//!   `movement` whose reference is valid (the benchmark's own convention), see
+//!   [`Reference::score_all_samples`].
+//! - Windows of 10 s start every 5 s from the first sample with a valid reference orientation;
+//!   a window counts when the reference orientation, position and velocity are valid at its
+//!   start and end and the reference orientation is valid on every sample inside it (the
+//!   integrated-acceleration metric rotates the accelerometer with it).
+//! - Without a reference velocity (BROAD), it is the smoothing central difference of the
+//!   reference position over ±[`VELOCITY_HALF_WINDOW_S`]: `v_k = (p_{k+N} − p_{k−N}) / (t_{k+N} − t_{k−N})`.
+
+use crate::error::{Error, ErrorCode, Result};
+use crate::recording::{Recording, Warning};
+use crate::strapdown::{gravity_enu, integrate_navigation, integrate_orientation};
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// Length of a velocity/position window (s).
+pub const WINDOW_S: f64 = 10.0;
+/// A new window starts every this many seconds (s).
+pub const WINDOW_STEP_S: f64 = 5.0;
+/// Half-width (s) of the central difference that derives a reference velocity from positions.
+/// 0.05 s: at BROAD's 285.7 Hz that is ±14 samples, which averages the optical position noise
+/// (≈0.1 mm → ≈1.5 mm/s velocity noise) while the smoothing bias on human motion stays below
+/// a few mm/s.
+pub const VELOCITY_HALF_WINDOW_S: f64 = 0.05;
+
+/// Header of a BROAD reference file (`*.ref.csv`).
+pub const REFERENCE_CSV_COLUMNS: [&str; 9] = [
+    "t_s", "qw", "qx", "qy", "qz", "pos_x_m", "pos_y_m", "pos_z_m", "movement",
+];
+
+/// Ground truth on the time base of a recording (one entry per sample).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Orientation `q_ns` (sensor → ENU); all components NaN where the reference is missing.
+    pub q: Vec<DQuat>,
+    /// Position (m, ENU); NaN where missing.
+    pub p: Vec<DVec3>,
+    /// Velocity (m/s, ENU) when the reference has one; otherwise [`evaluate`] derives it from
+    /// `p` (see [`velocity_from_positions`]).
+    pub v: Option<Vec<DVec3>>,
+    /// Samples during motion (BROAD's `movement` flag; in a simulation: not at rest).
+    pub movement: Vec<bool>,
+    /// True specific force in the sensor frame (m/s²), simulation only.
+    pub specific_force: Option<Vec<DVec3>>,
+    /// True angular rate in the sensor frame (rad/s), simulation only.
+    pub angular_rate: Option<Vec<DVec3>>,
+    /// Score every sample with a valid reference in [`evaluate`]'s orientation RMSE (simulation);
+    /// false: only the `movement` samples (BROAD's convention).
+    pub score_all_samples: bool,
+}
+
+/// Is every component of a quaternion finite?
+fn q_valid(q: &DQuat) -> bool {
+    q.is_finite()
+}
+
+impl Reference {
+    /// Parse a BROAD reference file (`t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement`).
+    ///
+    /// The columns are found by name (any order; unknown extra columns are ignored). `nan` (any
+    /// case) marks a missing value: a quaternion or position with any missing component is
+    /// missing as a whole, a missing `movement` counts as not scored. Quaternions are normalised;
+    /// a norm outside 0.9–1.1 is an error. Errors carry the file name, the 1-based line and the
+    /// 1-based column.
+    pub fn from_csv(text: &str, file_name: &str) -> Result<Reference> {
+        let err = |code: ErrorCode, msg: String, line: usize, col: Option<usize>| {
+            let e = Error::new(code, msg).in_file(file_name).at_line(line);
+            match col {
+                Some(c) => e.at_column(c),
+                None => e,
+            }
+        };
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+            .filter(|(_, l)| !l.trim().is_empty());
+        let (hline, header) = lines.next().ok_or_else(|| {
+            Error::new(ErrorCode::TooFewSamples, "the reference file is empty").in_file(file_name)
+        })?;
+        let names: Vec<String> = header
+            .split(',')
+            .map(|s| s.trim().trim_matches('"').to_ascii_lowercase())
+            .collect();
+        let mut idx = [0usize; 9];
+        for (k, want) in REFERENCE_CSV_COLUMNS.iter().enumerate() {
+            let found: Vec<usize> = names
+                .iter()
+                .enumerate()
+                .filter(|(_, n)| n == want)
+                .map(|(i, _)| i)
+                .collect();
+            match found.as_slice() {
+                [i] => idx[k] = *i,
+                [] => {
+                    return Err(err(
+                        ErrorCode::MissingColumn,
+                        format!(
+                            "reference header has no column `{want}` (expected {})",
+                            REFERENCE_CSV_COLUMNS.join(",")
+                        ),
+                        hline,
+                        None,
+                    ))
+                }
+                [_, second, ..] => {
+                    return Err(err(
+                        ErrorCode::Parse,
+                        format!("reference header names column `{want}` twice"),
+                        hline,
+                        Some(second + 1),
+                    ))
+                }
+            }
+        }
+        let ncols = names.len();
+        let mut t = Vec::new();
+        let mut q = Vec::new();
+        let mut p = Vec::new();
+        let mut movement = Vec::new();
+        let nan3 = DVec3::splat(f64::NAN);
+        let nanq = DQuat::from_xyzw(f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        let mut cells: Vec<&str> = Vec::with_capacity(ncols);
+        let mut vals = [0.0f64; 9];
+        for (line, l) in lines {
+            cells.clear();
+            cells.extend(l.split(','));
+            if cells.len() != ncols {
+                return Err(err(
+                    ErrorCode::Parse,
+                    format!("{} fields, the header has {ncols}", cells.len()),
+                    line,
+                    Some(cells.len().min(ncols) + 1),
+                ));
+            }
+            for k in 0..9 {
+                let c = idx[k];
+                let s = cells[c].trim();
+                vals[k] = if s.eq_ignore_ascii_case("nan") {
+                    f64::NAN
+                } else {
+                    match s.parse::<f64>() {
+                        Ok(v) if v.is_finite() => v,
+                        _ => {
+                            return Err(err(
+                                ErrorCode::Parse,
+                                format!(
+                                    "`{s}` in column `{}` is not a number",
+                                    REFERENCE_CSV_COLUMNS[k]
+                                ),
+                                line,
+                                Some(c + 1),
+                            ))
+                        }
+                    }
+                };
+            }
+            let ti = vals[0];
+            if !ti.is_finite() {
+                return Err(err(
+                    ErrorCode::NonFinite,
+                    "the time t_s is missing (nan)".into(),
+                    line,
+                    Some(idx[0] + 1),
+                ));
+            }
+            if let Some(&prev) = t.last() {
+                if ti <= prev {
+                    return Err(err(
+                        ErrorCode::NonMonotonicTime,
+                        format!("time {ti} s does not follow {prev} s; it must increase"),
+                        line,
+                        Some(idx[0] + 1),
+                    ));
+                }
+            }
+            let qi = DQuat::from_xyzw(vals[2], vals[3], vals[4], vals[1]);
+            let qi = if q_valid(&qi) {
+                let norm = qi.length();
+                if !(0.9..=1.1).contains(&norm) {
+                    return Err(err(
+                        ErrorCode::ImplausibleUnits,
+                        format!("quaternion norm is {norm:.4}, expected 1"),
+                        line,
+                        Some(idx[1] + 1),
+                    ));
+                }
+                qi / norm
+            } else {
+                nanq
+            };
+            let pi = DVec3::new(vals[5], vals[6], vals[7]);
+            let m = vals[8];
+            if m.is_finite() && m != 0.0 && m != 1.0 {
+                return Err(err(
+                    ErrorCode::Parse,
+                    format!("movement is {m}, expected 0 or 1"),
+                    line,
+                    Some(idx[8] + 1),
+                ));
+            }
+            t.push(ti);
+            q.push(qi);
+            p.push(if pi.is_finite() { pi } else { nan3 });
+            movement.push(m == 1.0);
+        }
+        if t.len() < 2 {
+            return Err(Error::new(
+                ErrorCode::TooFewSamples,
+                format!(
+                    "the reference file has {} data rows, at least 2 are needed",
+                    t.len()
+                ),
+            )
+            .in_file(file_name));
+        }
+        Ok(Reference {
+            t,
+            q,
+            p,
+            v: None,
+            movement,
+            specific_force: None,
+            angular_rate: None,
+            score_all_samples: false,
+        })
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// True when the reference has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// Velocity (m/s) by the smoothing central difference of positions over ±`half_window_s`
+/// (at least ±1 sample, one-sided nowhere: NaN within the half window of either end and where a
+/// position it needs is missing).
+pub fn velocity_from_positions(t: &[f64], p: &[DVec3], half_window_s: f64) -> Vec<DVec3> {
+    let n = t.len().min(p.len());
+    let mut v = vec![DVec3::splat(f64::NAN); n];
+    if n < 3 {
+        return v;
+    }
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let h = ((half_window_s / dt).round() as usize).max(1);
+    for k in h..n.saturating_sub(h) {
+        let (a, b) = (p[k - h], p[k + h]);
+        if a.is_finite() && b.is_finite() {
+            v[k] = (b - a) / (t[k + h] - t[k - h]);
+        }
+    }
+    v
+}
+
+/// The figures of DESIGN §8 for one set of signals (serialised as JSON; NaN becomes `null`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Accelerometer vs true specific force, `sqrt(mean ‖e‖²)` over all samples (m/s²);
+    /// simulation only.
+    pub acc_rmse_mps2: Option<f64>,
+    /// Gyroscope vs true angular rate, `sqrt(mean ‖e‖²)` over all samples (deg/s);
+    /// simulation only.
+    pub gyr_rmse_dps: Option<f64>,
+    /// Gyro-only strapdown over the whole recording vs the reference orientation (deg).
+    pub orientation_rmse_deg: f64,
+    /// Velocity error after 10 s of free strapdown, RMSE over windows (m/s); NaN without windows.
+    pub velocity_10s_mps: f64,
+    /// Position error after 10 s of free strapdown, RMSE over windows (m); NaN without windows.
+    pub position_10s_m: f64,
+    /// Velocity error after 10 s of integrating the accelerometer rotated with the reference
+    /// orientation, RMSE over windows (m/s); isolates the accelerometer errors.
+    pub integrated_acc_10s_mps: f64,
+    /// Number of 10-s windows scored.
+    pub windows: usize,
+}
+
+/// Rotation angle (rad) between two unit quaternions: `2·acos(|⟨q1, q2⟩|)`.
+#[inline]
+pub fn angle_between(q1: DQuat, q2: DQuat) -> f64 {
+    2.0 * q1.dot(q2).abs().min(1.0).acos()
+}
+
+fn rmse_vec(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let n = a.len().min(b.len());
+    if n == 0 {
+        return f64::NAN;
+    }
+    let s: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (*x - *y).length_squared())
+        .sum();
+    (s / n as f64).sqrt()
+}
+
+fn check_lengths(what: &str, len: usize, n: usize) -> Result<()> {
+    if len != n {
+        return Err(Error::new(
+            ErrorCode::LengthMismatch,
+            format!("{what} has {len} samples but the reference has {n}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Score `signals` (raw, baseline or calibrated; the same samples as the reference) against
+/// `reference` with local gravity `gravity` (m/s²). See the module docs for the conventions.
+///
+/// Errors: `LENGTH_MISMATCH` when the sample counts or times differ (by more than half a
+/// sample interval), `TOO_FEW_SAMPLES` when the reference orientation is never valid.
+pub fn evaluate(signals: &Recording, reference: &Reference, gravity: f64) -> Result<Metrics> {
+    let n = reference.t.len();
+    check_lengths("the recording", signals.t.len(), n)?;
+    check_lengths("the reference orientation", reference.q.len(), n)?;
+    check_lengths("the reference position", reference.p.len(), n)?;
+    check_lengths("the reference movement flag", reference.movement.len(), n)?;
+    check_lengths("the accelerometer", signals.acc.len(), n)?;
+    check_lengths("the gyroscope", signals.gyr.len(), n)?;
+    if let Some(v) = &reference.v {
+        check_lengths("the reference velocity", v.len(), n)?;
+    }
+    if n < 2 {
+        return Err(Error::new(
+            ErrorCode::TooFewSamples,
+            format!("evaluation needs at least 2 samples, got {n}"),
+        ));
+    }
+    let half_dt = 0.5 * (reference.t[n - 1] - reference.t[0]) / (n - 1) as f64;
+    if let Some(i) = (0..n).find(|&i| (signals.t[i] - reference.t[i]).abs() > half_dt) {
+        return Err(Error::new(
+            ErrorCode::LengthMismatch,
+            format!(
+                "the recording's time {:.6} s differs from the reference's {:.6} s at sample {i}",
+                signals.t[i], reference.t[i]
+            ),
+        )
+        .at_sample(i));
+    }
+    if !gravity.is_finite() || gravity <= 0.0 {
+        return Err(Error::new(
+            ErrorCode::InvalidOptions,
+            format!("gravity must be a positive number of m/s^2, got {gravity}"),
+        ));
+    }
+
+    let acc_rmse_mps2 = match &reference.specific_force {
+        Some(f) => {
+            check_lengths("the reference specific force", f.len(), n)?;
+            Some(rmse_vec(&signals.acc, f))
+        }
+        None => None,
+    };
+    let gyr_rmse_dps = match &reference.angular_rate {
+        Some(w) => {
+            check_lengths("the reference angular rate", w.len(), n)?;
+            Some(rmse_vec(&signals.gyr, w).to_degrees())
+        }
+        None => None,
+    };
+
+    // Orientation: gyro-only strapdown from the first valid reference orientation to the end.
+    let k0 = reference.q.iter().position(q_valid).ok_or_else(|| {
+        Error::new(
+            ErrorCode::TooFewSamples,
+            "the reference orientation is missing on every sample",
+        )
+    })?;
+    let q_sd = integrate_orientation(reference.q[k0], &reference.t[k0..], &signals.gyr[k0..]);
+    let mut sum = 0.0;
+    let mut count = 0usize;
+    for (j, qs) in q_sd.iter().enumerate() {
+        let k = k0 + j;
+        if q_valid(&reference.q[k]) && (reference.score_all_samples || reference.movement[k]) {
+            sum += angle_between(*qs, reference.q[k]).powi(2);
+            count += 1;
+        }
+    }
+    let orientation_rmse_deg = if count > 0 {
+        (sum / count as f64).sqrt().to_degrees()
+    } else {
+        f64::NAN
+    };
+
+    // Windows of 10 s.
+    let derived;
+    let v_ref: &[DVec3] = match &reference.v {
+        Some(v) => v,
+        None => {
+            derived = velocity_from_positions(&reference.t, &reference.p, VELOCITY_HALF_WINDOW_S);
+            &derived
+        }
+    };
+    // Prefix count of samples with a missing reference orientation: O(1) window check.
+    let mut q_missing = Vec::with_capacity(n + 1);
+    q_missing.push(0usize);
+    for q in &reference.q {
+        let last = q_missing.last().copied().unwrap_or(0);
+        q_missing.push(last + usize::from(!q_valid(q)));
+    }
+    let gn = gravity_enu(gravity);
+    let (mut sv, mut sp, mut sa) = (0.0, 0.0, 0.0);
+    let mut windows = 0usize;
+    let t = &reference.t;
+    // Window j starts at the first sample at or after t[k0] + 5 j s (within half a sample) and
+    // ends at the first sample at or after its start + 10 s.
+    for j in 0.. {
+        let t_start = t[k0] + j as f64 * WINDOW_STEP_S;
+        let start = t.partition_point(|&x| x < t_start - half_dt);
+        let end = t.partition_point(|&x| x < t[start.min(n - 1)] + WINDOW_S - half_dt);
+        if end >= n {
+            break;
+        }
+        let ok = q_missing[end + 1] == q_missing[start]
+            && reference.p[start].is_finite()
+            && reference.p[end].is_finite()
+            && v_ref[start].is_finite()
+            && v_ref[end].is_finite();
+        if !ok {
+            continue;
+        }
+        let nav = integrate_navigation(
+            reference.q[start],
+            v_ref[start],
+            reference.p[start],
+            &t[start..=end],
+            &signals.gyr[start..=end],
+            &signals.acc[start..=end],
+            gravity,
+        );
+        if let (Some(ve), Some(pe)) = (nav.v.last(), nav.p.last()) {
+            sv += (*ve - v_ref[end]).length_squared();
+            sp += (*pe - reference.p[end]).length_squared();
+        }
+        // Accelerometer rotated with the reference orientation (zero-order hold, as the
+        // strapdown does).
+        let mut va = v_ref[start];
+        for k in start..end {
+            va += (reference.q[k] * signals.acc[k] + gn) * (t[k + 1] - t[k]);
+        }
+        sa += (va - v_ref[end]).length_squared();
+        windows += 1;
+    }
+    let w = windows as f64;
+    let (velocity_10s_mps, position_10s_m, integrated_acc_10s_mps) = if windows > 0 {
+        ((sv / w).sqrt(), (sp / w).sqrt(), (sa / w).sqrt())
+    } else {
+        (f64::NAN, f64::NAN, f64::NAN)
+    };
+    Ok(Metrics {
+        acc_rmse_mps2,
+        gyr_rmse_dps,
+        orientation_rmse_deg,
+        velocity_10s_mps,
+        position_10s_m,
+        integrated_acc_10s_mps,
+        windows,
+    })
+}
+
+/// Improvement (%) of `after` over `before`: `(before − after) / before × 100`. NaN when
+/// `before` is zero or either value is not finite (the improvement is undefined).
+pub fn improvement_pct(before: f64, after: f64) -> f64 {
+    if !before.is_finite() || !after.is_finite() || before == 0.0 {
+        return f64::NAN;
+    }
+    (before - after) / before * 100.0
+}
+
+/// Errors of a fused orientation estimate (RMSE over the scored samples, degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OrientationErrors {
+    /// Total rotation angle of the error.
+    pub total_deg: f64,
+    /// Heading (rotation about the vertical) part.
+    pub heading_deg: f64,
+    /// Inclination (tilt) part.
+    pub inclination_deg: f64,
+}
+
+/// BROAD's orientation error metric for a fused estimate `q_est` (`q_ns`, one per sample): the
+/// error quaternion in the navigation frame `q_e = q_est ⊗ q_ref⁻¹` splits into a heading error
+/// `2·|atan2(q_e.z, q_e.w)|` (in [0, 180°]) and an inclination error
+/// `2·acos(sqrt(q_e.w² + q_e.z²))`; the total is `2·acos(|q_e.w|)`. RMSE of each over the
+/// `movement` samples with a valid reference (always BROAD's convention, also for a simulation).
+///
+/// Errors: `LENGTH_MISMATCH`, `NON_FINITE` (an estimate is not finite on a scored sample),
+/// `TOO_FEW_SAMPLES` (no scored sample).
+pub fn fused_orientation_rmse(q_est: &[DQuat], reference: &Reference) -> Result<OrientationErrors> {
+    let n = reference.q.len();
+    check_lengths("the orientation estimate", q_est.len(), n)?;
+    check_lengths("the reference movement flag", reference.movement.len(), n)?;
+    let (mut st, mut sh, mut si) = (0.0, 0.0, 0.0);
+    let mut count = 0usize;
+    for k in 0..n {
+        let qr = reference.q[k];
+        if !reference.movement[k] || !q_valid(&qr) {
+            continue;
+        }
+        let qe = q_est[k];
+        if !q_valid(&qe) || qe.length_squared() == 0.0 {
+            return Err(Error::new(
+                ErrorCode::NonFinite,
+                format!("the orientation estimate is not a finite unit quaternion at sample {k}"),
+            )
+            .at_sample(k));
+        }
+        let mut e = qe.normalize() * qr.conjugate();
+        // q and −q are the same rotation: take w ≥ 0 so that atan2 stays within ±90°.
+        if e.w < 0.0 {
+            e = -e;
+        }
+        let heading = 2.0 * e.z.atan2(e.w).abs();
+        let incl = 2.0 * (e.w * e.w + e.z * e.z).sqrt().min(1.0).acos();
+        let total = 2.0 * e.w.min(1.0).acos();
+        st += total * total;
+        sh += heading * heading;
+        si += incl * incl;
+        count += 1;
+    }
+    if count == 0 {
+        return Err(Error::new(
+            ErrorCode::TooFewSamples,
+            "no movement sample with a valid reference orientation to score",
+        ));
+    }
+    let c = count as f64;
+    Ok(OrientationErrors {
+        total_deg: (st / c).sqrt().to_degrees(),
+        heading_deg: (sh / c).sqrt().to_degrees(),
+        inclination_deg: (si / c).sqrt().to_degrees(),
+    })
+}
+
+/// The trivial calibration anyone could do (the baseline the product must beat): subtract the
+/// mean gyro of the rest periods, and scale the accelerometer by one factor so that its
+/// magnitude at rest is `gravity` (m/s²). Rest periods come from [`crate::detect::detect_rest`]
+/// with the default [`crate::options::RestOptions`].
+///
+/// The rest magnitude is the length of each rest period's mean specific force (averaging
+/// first removes the noise's upward bias of `E‖f‖`), weighted by the period's sample count.
+/// Without a rest period the input is returned unchanged with a `NO_REST` warning.
+pub fn trivial_baseline(rec: &Recording, gravity: f64) -> Recording {
+    let rests = crate::detect::detect_rest(rec, &crate::options::RestOptions::default(), gravity);
+    let n = rec.t.len().min(rec.acc.len()).min(rec.gyr.len());
+    let mut gyr_sum = DVec3::ZERO;
+    let mut mag_sum = 0.0;
+    let mut count = 0usize;
+    for s in &rests {
+        let (a, b) = (s.start.min(n), s.end.min(n));
+        if a >= b {
+            continue;
+        }
+        let len = b - a;
+        gyr_sum += rec.gyr[a..b].iter().copied().sum::<DVec3>();
+        let f_mean = rec.acc[a..b].iter().copied().sum::<DVec3>() / len as f64;
+        mag_sum += f_mean.length() * len as f64;
+        count += len;
+    }
+    let mut out = rec.clone();
+    if count == 0 || mag_sum <= 0.0 || !gravity.is_finite() || gravity <= 0.0 {
+        out.warnings.push(Warning {
+            code: "NO_REST".into(),
+            message: "no rest period found: the trivial baseline leaves the signals unchanged"
+                .into(),
+            sample: None,
+        });
+        return out;
+    }
+    let bias = gyr_sum / count as f64;
+    let scale = gravity / (mag_sum / count as f64);
+    out.gyr.iter_mut().for_each(|w| *w -= bias);
+    out.acc.iter_mut().for_each(|f| *f *= scale);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::strapdown::quat_exp;
+
+    const G: f64 = 9.80665;
+
+    /// A stationary-position recording rotating at constant rate `w` (rad/s, sensor frame)
+    /// from `q0`, sampled at `rate` Hz for `secs` s, with perfect signals; and its reference.
+    fn rotating(w: DVec3, q0: DQuat, rate: f64, secs: f64) -> (Recording, Reference) {
+        let n = (secs * rate).round() as usize + 1;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
+        let q: Vec<DQuat> = t.iter().map(|&s| q0 * quat_exp(w * s)).collect();
+        let acc: Vec<DVec3> = q
+            .iter()
+            .map(|q| q.conjugate() * DVec3::new(0.0, 0.0, G))
+            .collect();
+        let gyr = vec![w; n];
+        let rec = Recording::new(t.clone(), acc, gyr, None).unwrap();
+        let r = Reference {
+            t,
+            q,
+            p: vec![DVec3::new(1.0, 2.0, 3.0); n],
+            v: Some(vec![DVec3::ZERO; n]),
+            movement: vec![true; n],
+            specific_force: Some(rec.acc.clone()),
+            angular_rate: Some(rec.gyr.clone()),
+            score_all_samples: true,
+        };
+        (rec, r)
+    }
+
+    #[test]
+    fn perfect_signals_score_zero_and_windows_are_counted() {
+        let q0 = DQuat::from_rotation_x(0.3) * DQuat::from_rotation_y(-0.2);
+        let (rec, r) = rotating(DVec3::new(0.1, -0.2, 0.4), q0, 100.0, 60.0);
+        let m = evaluate(&rec, &r, G).unwrap();
+        assert!(m.acc_rmse_mps2.unwrap() < 1e-12);
+        assert!(m.gyr_rmse_dps.unwrap() < 1e-12);
+        assert!(m.orientation_rmse_deg < 1e-6, "{}", m.orientation_rmse_deg);
+        assert!(m.velocity_10s_mps < 1e-9, "{}", m.velocity_10s_mps);
+        assert!(m.position_10s_m < 1e-9);
+        assert!(m.integrated_acc_10s_mps < 1e-9);
+        // starts at 0, 5, …, 50 s: 11 windows end within the 60 s
+        assert_eq!(m.windows, 11);
+    }
+
+    #[test]
+    fn gyro_bias_error_grows_linearly() {
+        // Constant rate about z with a bias along the same axis: the error angle is |b| t.
+        let w = DVec3::new(0.0, 0.0, 0.5);
+        let b = DVec3::new(0.0, 0.0, 0.01);
+        let rate = 100.0;
+        let (mut rec, r) = rotating(w, DQuat::IDENTITY, rate, 30.0);
+        rec.gyr.iter_mut().for_each(|g| *g += b);
+        let m = evaluate(&rec, &r, G).unwrap();
+        let n = rec.len();
+        let expect = ((0..n)
+            .map(|k| (0.01 * k as f64 / rate).powi(2))
+            .sum::<f64>()
+            / n as f64)
+            .sqrt()
+            .to_degrees();
+        assert!(
+            (m.orientation_rmse_deg - expect).abs() < 1e-6 * expect,
+            "{} vs {expect}",
+            m.orientation_rmse_deg
+        );
+        // ≈ |b| T / √3 for a linear growth
+        assert!((expect - 0.01f64.to_degrees() * 30.0 / 3f64.sqrt()).abs() < 0.01);
+        assert!((m.gyr_rmse_dps.unwrap() - 0.01f64.to_degrees()).abs() < 1e-9);
+        // the heading error does not tilt: no gravity leak, velocity stays exact
+        assert!(m.velocity_10s_mps < 1e-9);
+    }
+
+    #[test]
+    fn tilt_bias_leaks_gravity_into_velocity() {
+        // Stationary, a bias about x: the attitude tilts by b t and gravity leaks horizontally:
+        // after 10 s, |Δv| = g ∫ sin(b t) dt ≈ g b T² / 2.
+        let b = 0.002;
+        let (mut rec, r) = rotating(DVec3::ZERO, DQuat::IDENTITY, 100.0, 20.0);
+        rec.gyr.iter_mut().for_each(|g| g.x += b);
+        let m = evaluate(&rec, &r, G).unwrap();
+        let expect = G * b * 100.0 / 2.0;
+        assert!(
+            (m.velocity_10s_mps - expect).abs() < 0.02 * expect,
+            "{} vs {expect}",
+            m.velocity_10s_mps
+        );
+        assert!(
+            m.integrated_acc_10s_mps < 1e-9,
+            "reference attitude: no leak"
+        );
+    }
+
+    #[test]
+    fn only_movement_samples_are_scored_when_asked() {
+        let b = DVec3::new(0.0, 0.0, 0.02);
+        let (mut rec, mut r) = rotating(DVec3::ZERO, DQuat::IDENTITY, 50.0, 20.0);
+        rec.gyr.iter_mut().for_each(|g| *g += b);
+        r.score_all_samples = false;
+        // score only the first second: the error there is tiny
+        r.movement
+            .iter_mut()
+            .enumerate()
+            .for_each(|(k, m)| *m = k <= 50);
+        let m = evaluate(&rec, &r, G).unwrap();
+        assert!(
+            m.orientation_rmse_deg < 0.02f64.to_degrees(),
+            "{}",
+            m.orientation_rmse_deg
+        );
+        r.score_all_samples = true;
+        let m2 = evaluate(&rec, &r, G).unwrap();
+        assert!(m2.orientation_rmse_deg > 5.0 * m.orientation_rmse_deg);
+    }
+
+    #[test]
+    fn missing_reference_is_skipped() {
+        let (rec, mut r) = rotating(DVec3::new(0.0, 0.1, 0.0), DQuat::IDENTITY, 100.0, 40.0);
+        let nanq = DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0);
+        // missing orientation at the start: the strapdown starts at the first valid sample
+        for k in 0..300 {
+            r.q[k] = nanq;
+        }
+        // a gap inside the window starting at t = 3 s (+5 s steps from the first valid sample)
+        r.q[1500] = nanq;
+        r.p[3800] = DVec3::splat(f64::NAN);
+        let m = evaluate(&rec, &r, G).unwrap();
+        assert!(m.orientation_rmse_deg < 1e-6);
+        // starts 3, 8, …, 28 s (6 windows fit in 40 s); the gap at 15 s drops 8 s and 13 s,
+        // the missing position at 38 s drops the window 28–38 s
+        assert_eq!(m.windows, 3);
+        assert!(m.position_10s_m < 1e-9);
+        // no reference velocity: derived from the (constant) positions
+        r.v = None;
+        let m = evaluate(&rec, &r, G).unwrap();
+        assert!(m.velocity_10s_mps < 1e-9);
+    }
+
+    #[test]
+    fn mismatched_lengths_are_an_error() {
+        let (rec, mut r) = rotating(DVec3::ZERO, DQuat::IDENTITY, 100.0, 5.0);
+        r.t.pop();
+        r.q.pop();
+        r.p.pop();
+        r.movement.pop();
+        let e = evaluate(&rec, &r, G).unwrap_err();
+        assert_eq!(e.code, ErrorCode::LengthMismatch);
+        let (rec, mut r) = rotating(DVec3::ZERO, DQuat::IDENTITY, 100.0, 5.0);
+        r.t.iter_mut().for_each(|t| *t += 0.3);
+        assert_eq!(
+            evaluate(&rec, &r, G).unwrap_err().code,
+            ErrorCode::LengthMismatch
+        );
+    }
+
+    #[test]
+    fn velocity_from_positions_differentiates_exactly_on_lines() {
+        let t: Vec<f64> = (0..200).map(|k| k as f64 * 0.01).collect();
+        let p: Vec<DVec3> = t.iter().map(|&s| DVec3::new(2.0 * s, -s, 0.5)).collect();
+        let v = velocity_from_positions(&t, &p, 0.05);
+        assert!(!v[4].is_finite() && !v[195].is_finite());
+        for x in &v[5..195] {
+            assert!((*x - DVec3::new(2.0, -1.0, 0.0)).length() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn fused_errors_split_heading_and_inclination() {
+        let (_, mut r) = rotating(DVec3::new(0.2, 0.1, 0.3), DQuat::IDENTITY, 10.0, 10.0);
+        // a heading error of 10° in the navigation frame
+        let yaw = DQuat::from_rotation_z(10f64.to_radians());
+        let q: Vec<DQuat> = r.q.iter().map(|q| yaw * *q).collect();
+        let e = fused_orientation_rmse(&q, &r).unwrap();
+        assert!((e.heading_deg - 10.0).abs() < 1e-9);
+        assert!(e.inclination_deg < 1e-6);
+        assert!((e.total_deg - 10.0).abs() < 1e-9);
+        // a tilt of 4°, with the sign of the quaternion flipped (same rotation)
+        let tilt = DQuat::from_rotation_x(4f64.to_radians());
+        let q: Vec<DQuat> = r.q.iter().map(|q| -(tilt * *q)).collect();
+        let e = fused_orientation_rmse(&q, &r).unwrap();
+        assert!(e.heading_deg < 1e-6);
+        assert!((e.inclination_deg - 4.0).abs() < 1e-9);
+        // heading error near 180° stays in [0, 180]
+        let yaw = DQuat::from_rotation_z(179f64.to_radians());
+        let q: Vec<DQuat> = r.q.iter().map(|q| yaw * *q).collect();
+        let e = fused_orientation_rmse(&q, &r).unwrap();
+        assert!((e.heading_deg - 179.0).abs() < 1e-9);
+        // no scored sample
+        r.movement.iter_mut().for_each(|m| *m = false);
+        assert_eq!(
+            fused_orientation_rmse(&q, &r).unwrap_err().code,
+            ErrorCode::TooFewSamples
+        );
+    }
+
+    #[test]
+    fn improvement_is_relative_to_before() {
+        assert!((improvement_pct(2.0, 0.5) - 75.0).abs() < 1e-12);
+        assert!((improvement_pct(1.0, 1.5) + 50.0).abs() < 1e-12);
+        assert!(improvement_pct(0.0, 1.0).is_nan());
+        assert!(improvement_pct(f64::NAN, 1.0).is_nan());
+    }
+}
