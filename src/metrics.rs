@@ -510,12 +510,15 @@ pub fn fused_orientation_rmse(q_est: &[DQuat], reference: &Reference) -> Result<
     check_lengths("the reference movement flag", reference.movement.len(), n)?;
     let (mut st, mut sh, mut si) = (0.0, 0.0, 0.0);
     let mut count = 0usize;
-    for k in 0..n {
-        let qr = reference.q[k];
-        if !reference.movement[k] || !q_valid(&qr) {
+    for (k, ((&qe, &qr), &moving)) in q_est
+        .iter()
+        .zip(&reference.q)
+        .zip(&reference.movement)
+        .enumerate()
+    {
+        if !moving || !q_valid(&qr) {
             continue;
         }
-        let qe = q_est[k];
         if !q_valid(&qe) || qe.length_squared() == 0.0 {
             return Err(Error::new(
                 ErrorCode::NonFinite,
