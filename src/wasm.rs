@@ -1,0 +1,1044 @@
+//! The wasm-bindgen layer: typed arrays and plain objects in, typed arrays and plain objects
+//! out. It holds no state and no logic of its own beyond converting between JS values and the
+//! crate's types (units, axis layouts, DeviceMotion conventions); everything else is plain Rust.
+//!
+//! # Data passed across the boundary
+//!
+//! A *recording* crosses the boundary as a plain object (no wasm-side handle, so nothing to
+//! free, and it can be posted to a Web Worker as is):
+//!
+//! ```text
+//! { t: Float64Array (s), acc: Float64Array (3n, interleaved x,y,z, m/s²),
+//!   gyr: Float64Array (3n, rad/s), mag: Float64Array (3n, µT) | null, warnings: [...] }
+//! ```
+//!
+//! Inputs accept `Float64Array`, `Float32Array` (any typed array) or arrays of numbers, each
+//! sensor either interleaved (`[x0,y0,z0,x1,…]`) or per axis (`{x, y, z}` or `[x, y, z]`).
+//!
+//! # Errors
+//!
+//! Every entry point returns a JS `Error` with a stable `code` property (the
+//! [`crate::ErrorCode`] string, e.g. `"NON_FINITE"`), a message naming the problem and where
+//! it is, and `file` / `line` / `column` / `sample` properties when known. Every entry point
+//! runs inside `catch_unwind`; a panic becomes an `Error` with code `"INTERNAL"`. (On
+//! `wasm32-unknown-unknown` the standard library is built with `panic=abort`, so a panic traps
+//! instead of unwinding; the panic hook records the message, [`take_panic_message`] hands it
+//! to the JS façade, which turns the trap into the same `INTERNAL` error.)
+//!
+//! # DeviceMotionEvent conventions ([`recording_from_device_motion`])
+//!
+//! - `accelerationIncludingGravity` (m/s²): the W3C specification's convention is that a device
+//!   lying flat, screen up, reads `z ≈ +9.81` — the same as this crate's (specific force, +g
+//!   up at rest), so it is used as is. Some browsers (older iOS Safari) report the opposite
+//!   sign; pass `accelerationSign: -1` for them.
+//! - `rotationRate` (deg/s): `alpha` is the rate about the device z axis, `beta` about x,
+//!   `gamma` about y, so `gyr = (beta, gamma, alpha)·π/180` rad/s. Pass
+//!   `rotationRateUnit: "rad/s"` for the few old browsers that reported rad/s.
+//! - Time: `timeStamp` (ms) when it is strictly increasing, otherwise the running sum of
+//!   `interval` (ms; the spec's interval between events).
+
+use crate::calibration::{Calibration, CalibrationResult, Navigation, Progress};
+use crate::error::{Error, ErrorCode};
+use crate::options::CalibrationOptions;
+use crate::recording::{Recording, Stream, Warning};
+use glam::{DQuat, DVec3};
+use js_sys::{Array, Float32Array, Float64Array, Function, Object, Reflect, Uint8Array};
+use serde::Serialize;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Mutex, Once};
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+
+type JsResult<T> = std::result::Result<T, JsValue>;
+
+static HOOK: Once = Once::new();
+static LAST_PANIC: Mutex<Option<String>> = Mutex::new(None);
+
+/// Install the panic hook: log to the console (console_error_panic_hook) and remember the
+/// message so that the façade can report it in an `INTERNAL` error.
+fn install_hook() {
+    HOOK.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            if let Ok(mut slot) = LAST_PANIC.lock() {
+                *slot = Some(info.to_string());
+            }
+            console_error_panic_hook::hook(info);
+        }));
+    });
+}
+
+#[wasm_bindgen(start)]
+fn start() {
+    install_hook();
+}
+
+/// The message of the last Rust panic (if any), cleared by reading it.
+#[wasm_bindgen(js_name = takePanicMessage)]
+pub fn take_panic_message() -> Option<String> {
+    LAST_PANIC.lock().ok().and_then(|mut s| s.take())
+}
+
+/// Convert a crate error into a JS `Error` with `code`, `file`, `line`, `column`, `sample`.
+fn js_error(e: &Error) -> JsValue {
+    let full = e.to_string();
+    // Display is "CODE: location: message"; the code is a property of its own.
+    let prefix = format!("{}: ", e.code.as_str());
+    let msg = full.strip_prefix(&prefix).unwrap_or(&full);
+    let err = js_sys::Error::new(msg);
+    err.set_name("ImuSelfcalError");
+    let o: &JsValue = err.as_ref();
+    let _ = Reflect::set(o, &"code".into(), &e.code.as_str().into());
+    if let Some(f) = &e.file {
+        let _ = Reflect::set(o, &"file".into(), &f.into());
+    }
+    for (k, v) in [("line", e.line), ("column", e.column), ("sample", e.sample)] {
+        if let Some(v) = v {
+            let _ = Reflect::set(o, &k.into(), &(v as f64).into());
+        }
+    }
+    err.into()
+}
+
+fn err(code: ErrorCode, msg: impl Into<String>) -> JsValue {
+    js_error(&Error::new(code, msg))
+}
+
+fn opt_err(msg: impl Into<String>) -> JsValue {
+    err(ErrorCode::InvalidOptions, msg)
+}
+
+/// Run an entry point with the panic hook installed and panics caught.
+fn guard<T>(f: impl FnOnce() -> JsResult<T>) -> JsResult<T> {
+    install_hook();
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            let what = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(err(
+                ErrorCode::Internal,
+                format!("internal error (a bug in imu-selfcal, please report it): {what}"),
+            ))
+        }
+    }
+}
+
+fn to_js<T: Serialize + ?Sized>(v: &T) -> JsResult<JsValue> {
+    // json_compatible: maps become plain objects, NaN/None become null.
+    v.serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(|e| err(ErrorCode::Internal, format!("serialising a result: {e}")))
+}
+
+fn get(o: &JsValue, key: &str) -> JsValue {
+    if o.is_object() {
+        Reflect::get(o, &key.into()).unwrap_or(JsValue::UNDEFINED)
+    } else {
+        JsValue::UNDEFINED
+    }
+}
+
+fn present(v: &JsValue) -> bool {
+    !(v.is_undefined() || v.is_null())
+}
+
+fn set(o: &Object, key: &str, v: impl Into<JsValue>) {
+    let _ = Reflect::set(o, &key.into(), &v.into());
+}
+
+fn opt_f64(o: &JsValue, key: &str) -> JsResult<Option<f64>> {
+    let v = get(o, key);
+    if !present(&v) {
+        return Ok(None);
+    }
+    v.as_f64()
+        .map(Some)
+        .ok_or_else(|| opt_err(format!("`{key}` must be a number")))
+}
+
+fn opt_str(o: &JsValue, key: &str) -> JsResult<Option<String>> {
+    let v = get(o, key);
+    if !present(&v) {
+        return Ok(None);
+    }
+    v.as_string()
+        .map(Some)
+        .ok_or_else(|| opt_err(format!("`{key}` must be a string")))
+}
+
+fn is_array_like(v: &JsValue) -> bool {
+    Array::is_array(v)
+        || v.is_instance_of::<Float64Array>()
+        || v.is_instance_of::<Float32Array>()
+        || ArrayBufferViewCheck::is_typed_array(v)
+}
+
+/// Helper to recognise any typed array (Int16Array from a raw sensor dump, …).
+struct ArrayBufferViewCheck;
+impl ArrayBufferViewCheck {
+    fn is_typed_array(v: &JsValue) -> bool {
+        v.is_object() && js_sys::ArrayBuffer::is_view(v) && !v.is_instance_of::<js_sys::DataView>()
+    }
+}
+
+/// Numbers from a typed array or an array of numbers.
+fn numbers(v: &JsValue, what: &str) -> JsResult<Vec<f64>> {
+    if v.is_instance_of::<Float64Array>() {
+        return Ok(v.unchecked_ref::<Float64Array>().to_vec());
+    }
+    if ArrayBufferViewCheck::is_typed_array(v) {
+        // Float32Array, Int16Array, …: widen through a Float64Array copy.
+        return Ok(Float64Array::new(v).to_vec());
+    }
+    if Array::is_array(v) {
+        let a: &Array = v.unchecked_ref();
+        let mut out = Vec::with_capacity(a.length() as usize);
+        for (i, x) in a.iter().enumerate() {
+            match x.as_f64() {
+                Some(f) => out.push(f),
+                None if x.is_null() => out.push(f64::NAN),
+                None => {
+                    return Err(js_error(
+                        &Error::new(
+                            ErrorCode::InvalidOptions,
+                            format!("`{what}[{i}]` is not a number"),
+                        )
+                        .at_sample(i),
+                    ))
+                }
+            }
+        }
+        return Ok(out);
+    }
+    Err(opt_err(format!(
+        "`{what}` must be a Float64Array, Float32Array or an array of numbers"
+    )))
+}
+
+/// A sensor's vectors: interleaved `[x0,y0,z0,…]`, or per axis `{x,y,z}` / `[x,y,z]`.
+fn vectors(v: &JsValue, what: &str) -> JsResult<Vec<DVec3>> {
+    let per_axis: Option<[JsValue; 3]> = if Array::is_array(v) {
+        let a: &Array = v.unchecked_ref();
+        if a.length() == 3 && is_array_like(&a.get(0)) {
+            Some([a.get(0), a.get(1), a.get(2)])
+        } else {
+            None
+        }
+    } else if !is_array_like(v) && v.is_object() && present(&get(v, "x")) {
+        Some([get(v, "x"), get(v, "y"), get(v, "z")])
+    } else {
+        None
+    };
+    if let Some([x, y, z]) = per_axis {
+        let x = numbers(&x, &format!("{what}.x"))?;
+        let y = numbers(&y, &format!("{what}.y"))?;
+        let z = numbers(&z, &format!("{what}.z"))?;
+        if x.len() != y.len() || x.len() != z.len() {
+            return Err(err(
+                ErrorCode::LengthMismatch,
+                format!(
+                    "`{what}` axes have different lengths: x {}, y {}, z {}",
+                    x.len(),
+                    y.len(),
+                    z.len()
+                ),
+            ));
+        }
+        return Ok((0..x.len()).map(|i| DVec3::new(x[i], y[i], z[i])).collect());
+    }
+    if !present(v) {
+        return Err(err(
+            ErrorCode::MissingColumn,
+            format!("`{what}` is missing"),
+        ));
+    }
+    let flat = numbers(v, what)?;
+    if flat.len() % 3 != 0 {
+        return Err(err(
+            ErrorCode::LengthMismatch,
+            format!(
+                "`{what}` holds {} numbers, not a multiple of 3 (interleaved x,y,z)",
+                flat.len()
+            ),
+        ));
+    }
+    Ok(flat
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect())
+}
+
+fn f64_array(v: &[f64]) -> Float64Array {
+    Float64Array::from(v)
+}
+
+fn flat3(v: &[DVec3]) -> Float64Array {
+    let mut out = Vec::with_capacity(v.len() * 3);
+    for x in v {
+        out.extend_from_slice(&[x.x, x.y, x.z]);
+    }
+    Float64Array::from(&out[..])
+}
+
+/// Unit factors to SI (s, m/s², rad/s, µT).
+fn time_factor(unit: Option<String>) -> JsResult<f64> {
+    Ok(match unit.as_deref().unwrap_or("s") {
+        "s" => 1.0,
+        "ms" => 1e-3,
+        "us" | "µs" => 1e-6,
+        "ns" => 1e-9,
+        u => return Err(opt_err(format!("unknown time unit `{u}` (s, ms, us, ns)"))),
+    })
+}
+fn acc_factor(unit: Option<String>) -> JsResult<f64> {
+    Ok(match unit.as_deref().unwrap_or("m/s^2") {
+        "m/s^2" | "m/s2" | "mps2" | "m/s²" => 1.0,
+        "g" => crate::recording::STANDARD_GRAVITY,
+        u => {
+            return Err(opt_err(format!(
+                "unknown accelerometer unit `{u}` (m/s^2, g)"
+            )))
+        }
+    })
+}
+fn gyr_factor(unit: Option<String>) -> JsResult<f64> {
+    Ok(match unit.as_deref().unwrap_or("rad/s") {
+        "rad/s" | "radps" => 1.0,
+        "deg/s" | "dps" | "°/s" => std::f64::consts::PI / 180.0,
+        u => {
+            return Err(opt_err(format!(
+                "unknown gyroscope unit `{u}` (rad/s, deg/s)"
+            )))
+        }
+    })
+}
+fn mag_factor(unit: Option<String>) -> JsResult<f64> {
+    Ok(match unit.as_deref().unwrap_or("uT") {
+        "uT" | "µT" => 1.0,
+        "nT" => 1e-3,
+        "mG" => 0.1,
+        "G" | "gauss" => 100.0,
+        "T" => 1e6,
+        u => {
+            return Err(opt_err(format!(
+                "unknown magnetometer unit `{u}` (uT, nT, mG, G, T)"
+            )))
+        }
+    })
+}
+
+fn scaled(v: Vec<DVec3>, k: f64) -> Vec<DVec3> {
+    if k == 1.0 {
+        v
+    } else {
+        v.into_iter().map(|x| x * k).collect()
+    }
+}
+
+/// A recording as the plain object described in the module docs.
+fn recording_to_js(r: &Recording) -> JsResult<JsValue> {
+    let o = Object::new();
+    set(&o, "t", f64_array(&r.t));
+    set(&o, "acc", flat3(&r.acc));
+    set(&o, "gyr", flat3(&r.gyr));
+    match &r.mag {
+        Some(m) => set(&o, "mag", flat3(m)),
+        None => set(&o, "mag", JsValue::NULL),
+    }
+    set(&o, "warnings", to_js(&r.warnings)?);
+    Ok(o.into())
+}
+
+/// Read back a recording object (validated again: it may come from anywhere).
+fn recording_from_js(v: &JsValue) -> JsResult<Recording> {
+    if !v.is_object() {
+        return Err(opt_err(
+            "expected a recording object {t, acc, gyr, mag?} (see Recording.fromArrays)",
+        ));
+    }
+    let t = numbers(&get(v, "t"), "t")?;
+    let acc = vectors(&get(v, "acc"), "acc")?;
+    let gyr = vectors(&get(v, "gyr"), "gyr")?;
+    let m = get(v, "mag");
+    let mag = if present(&m) {
+        Some(vectors(&m, "mag")?)
+    } else {
+        None
+    };
+    let mut rec = Recording::new(t, acc, gyr, mag).map_err(|e| js_error(&e))?;
+    // Keep the warnings found when the recording was first built (resampling, import report).
+    let w = get(v, "warnings");
+    if present(&w) {
+        if let Ok(ws) = serde_wasm_bindgen::from_value::<Vec<Warning>>(w) {
+            let fresh = std::mem::take(&mut rec.warnings);
+            rec.warnings = ws;
+            for f in fresh {
+                if !rec.warnings.iter().any(|x| x.code == f.code) {
+                    rec.warnings.push(f);
+                }
+            }
+        }
+    }
+    Ok(rec)
+}
+
+/// Build a recording from arrays on one time base.
+///
+/// `input`: `{t, acc, gyr, mag?}`; `units` (optional): `{time: "s"|"ms"|"us"|"ns",
+/// acc: "m/s^2"|"g", gyr: "rad/s"|"deg/s", mag: "uT"|"nT"|"mG"|"G"}`.
+#[wasm_bindgen(js_name = recordingFromArrays)]
+pub fn recording_from_arrays(input: JsValue, units: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        if !input.is_object() {
+            return Err(opt_err("expected an object {t, acc, gyr, mag?}"));
+        }
+        let kt = time_factor(opt_str(&units, "time")?)?;
+        let ka = acc_factor(opt_str(&units, "acc")?)?;
+        let kg = gyr_factor(opt_str(&units, "gyr")?)?;
+        let km = mag_factor(opt_str(&units, "mag")?)?;
+        let t: Vec<f64> = numbers(&get(&input, "t"), "t")?
+            .into_iter()
+            .map(|x| x * kt)
+            .collect();
+        let acc = scaled(vectors(&get(&input, "acc"), "acc")?, ka);
+        let gyr = scaled(vectors(&get(&input, "gyr"), "gyr")?, kg);
+        let m = get(&input, "mag");
+        let mag = if present(&m) {
+            Some(scaled(vectors(&m, "mag")?, km))
+        } else {
+            None
+        };
+        let rec = Recording::new(t, acc, gyr, mag).map_err(|e| js_error(&e))?;
+        recording_to_js(&rec)
+    })
+}
+
+fn stream_from_js(v: &JsValue, name: &str, kt: f64, kv: f64) -> JsResult<Stream> {
+    if !v.is_object() {
+        return Err(err(
+            ErrorCode::MissingColumn,
+            format!("the `{name}` stream {{t, values}} is missing"),
+        ));
+    }
+    let kt = match opt_str(v, "timeUnit")? {
+        Some(u) => time_factor(Some(u))?,
+        None => kt,
+    };
+    let t: Vec<f64> = numbers(&get(v, "t"), &format!("{name}.t"))?
+        .into_iter()
+        .map(|x| x * kt)
+        .collect();
+    let vals = get(v, "values");
+    let vals = if present(&vals) { vals } else { v.clone() };
+    let values = scaled(vectors(&vals, &format!("{name}.values"))?, kv);
+    Ok(Stream { t, v: values })
+}
+
+/// Build a recording from one stream per sensor, each with its own timestamps, resampled onto
+/// a uniform time base (linear interpolation over the common interval).
+///
+/// `input`: `{acc: {t, values | x,y,z}, gyr: {...}, mag?: {...}, rateHz?, timeUnit?, units?}`
+/// where `values` is interleaved or per axis, `timeUnit` is "s" (default), "ms", "us", "ns"
+/// (the Generic Sensor API's `timestamp` is in ms), `units` as in [`recording_from_arrays`].
+#[wasm_bindgen(js_name = recordingFromStreams)]
+pub fn recording_from_streams(input: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        if !input.is_object() {
+            return Err(opt_err("expected an object {acc, gyr, mag?, rateHz?}"));
+        }
+        let units = get(&input, "units");
+        let kt = time_factor(opt_str(&input, "timeUnit")?)?;
+        let ka = acc_factor(opt_str(&units, "acc")?)?;
+        let kg = gyr_factor(opt_str(&units, "gyr")?)?;
+        let km = mag_factor(opt_str(&units, "mag")?)?;
+        let acc = stream_from_js(&get(&input, "acc"), "acc", kt, ka)?;
+        let gyr = stream_from_js(&get(&input, "gyr"), "gyr", kt, kg)?;
+        let m = get(&input, "mag");
+        let mag = if present(&m) {
+            Some(stream_from_js(&m, "mag", kt, km)?)
+        } else {
+            None
+        };
+        let rate = opt_f64(&input, "rateHz")?;
+        let rec =
+            Recording::from_streams(&acc, &gyr, mag.as_ref(), rate).map_err(|e| js_error(&e))?;
+        recording_to_js(&rec)
+    })
+}
+
+/// Build a recording from `DeviceMotionEvent`s (see the module docs for the conventions).
+///
+/// `input`: `{timeStamp: ms[], interval?: ms[], acc: interleaved accelerationIncludingGravity
+/// (m/s²), rotationRate: interleaved [alpha, beta, gamma] (deg/s), accelerationSign?: 1 | -1,
+/// rotationRateUnit?: "deg/s" | "rad/s", mag?: {t (ms), values (µT)}, rateHz?}`.
+/// A magnetometer stream (Generic Sensor `Magnetometer`) may be added; the result is
+/// resampled onto a uniform base when the events are irregular or a magnetometer is given.
+#[wasm_bindgen(js_name = recordingFromDeviceMotion)]
+pub fn recording_from_device_motion(input: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        if !input.is_object() {
+            return Err(opt_err(
+                "expected an object {timeStamp, interval, acc, rotationRate}",
+            ));
+        }
+        let acc = vectors(&get(&input, "acc"), "acc")?;
+        let rot = vectors(&get(&input, "rotationRate"), "rotationRate")?;
+        let n = acc.len();
+        if rot.len() != n {
+            return Err(err(
+                ErrorCode::LengthMismatch,
+                format!(
+                    "{n} accelerationIncludingGravity samples but {} rotationRate samples",
+                    rot.len()
+                ),
+            ));
+        }
+        let sign = opt_f64(&input, "accelerationSign")?.unwrap_or(1.0);
+        if sign != 1.0 && sign != -1.0 {
+            return Err(opt_err(format!(
+                "`accelerationSign` must be 1 or -1, got {sign}"
+            )));
+        }
+        let kg = match opt_str(&input, "rotationRateUnit")?.as_deref() {
+            None | Some("deg/s") => std::f64::consts::PI / 180.0,
+            Some("rad/s") => 1.0,
+            Some(u) => {
+                return Err(opt_err(format!(
+                    "unknown rotationRateUnit `{u}` (deg/s, rad/s)"
+                )))
+            }
+        };
+        let ts = get(&input, "timeStamp");
+        let stamps = if present(&ts) {
+            numbers(&ts, "timeStamp")?
+        } else {
+            Vec::new()
+        };
+        let iv = get(&input, "interval");
+        let intervals = if present(&iv) {
+            numbers(&iv, "interval")?
+        } else {
+            Vec::new()
+        };
+        let increasing = |v: &[f64]| {
+            v.len() == n && v.windows(2).all(|w| w[1] > w[0]) && v.iter().all(|x| x.is_finite())
+        };
+        let t: Vec<f64> = if increasing(&stamps) {
+            stamps.iter().map(|x| (x - stamps[0]) * 1e-3).collect()
+        } else if intervals.len() == n {
+            // interval[k] is the time since the previous event (ms).
+            let mut acc_t = 0.0;
+            let mut out = Vec::with_capacity(n);
+            for (k, dt) in intervals.iter().enumerate() {
+                if k > 0 {
+                    if !(dt.is_finite() && *dt > 0.0) {
+                        return Err(js_error(
+                            &Error::new(
+                                ErrorCode::NonMonotonicTime,
+                                format!("event {k}: interval is {dt} ms, must be positive"),
+                            )
+                            .at_sample(k),
+                        ));
+                    }
+                    acc_t += dt * 1e-3;
+                }
+                out.push(acc_t);
+            }
+            out
+        } else if stamps.len() == n {
+            // Report the first bad timestamp through the normal validation.
+            stamps.iter().map(|x| x * 1e-3).collect()
+        } else {
+            return Err(err(
+                ErrorCode::LengthMismatch,
+                format!(
+                    "{n} events but {} timeStamp and {} interval values",
+                    stamps.len(),
+                    intervals.len()
+                ),
+            ));
+        };
+        // Axes: alpha about z, beta about x, gamma about y.
+        let gyr: Vec<DVec3> = rot.iter().map(|r| DVec3::new(r.y, r.z, r.x) * kg).collect();
+        let acc: Vec<DVec3> = acc.into_iter().map(|a| a * sign).collect();
+        let m = get(&input, "mag");
+        let rate = opt_f64(&input, "rateHz")?;
+        let rec = if present(&m) {
+            let t0_ms = stamps.first().copied().unwrap_or(0.0);
+            let mut mag = stream_from_js(&m, "mag", 1e-3, 1.0)?;
+            // Same time origin as the events' timeStamp.
+            mag.t.iter_mut().for_each(|x| *x -= t0_ms * 1e-3);
+            let a = Stream {
+                t: t.clone(),
+                v: acc,
+            };
+            let g = Stream { t, v: gyr };
+            Recording::from_streams(&a, &g, Some(&mag), rate)
+        } else if let Some(r) = rate {
+            let a = Stream {
+                t: t.clone(),
+                v: acc,
+            };
+            let g = Stream { t, v: gyr };
+            Recording::from_streams(&a, &g, None, Some(r))
+        } else {
+            Recording::new(t, acc, gyr, None)
+        }
+        .map_err(|e| js_error(&e))?;
+        recording_to_js(&rec)
+    })
+}
+
+/// Validate a recording object (as produced by the constructors) and return a summary
+/// `{samples, duration, rateHz, hasMag, warnings}`.
+#[wasm_bindgen(js_name = describeRecording)]
+pub fn describe_recording(rec: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        let r = recording_from_js(&rec)?;
+        let o = Object::new();
+        set(&o, "samples", r.len() as f64);
+        set(&o, "duration", r.duration());
+        set(&o, "rateHz", 1.0 / r.median_dt());
+        set(&o, "hasMag", r.has_mag());
+        set(&o, "warnings", to_js(&r.warnings)?);
+        Ok(o.into())
+    })
+}
+
+fn options_from_js(v: &JsValue) -> JsResult<CalibrationOptions> {
+    let opts: CalibrationOptions = if present(v) {
+        if !v.is_object() {
+            return Err(opt_err("options must be an object"));
+        }
+        // Through JSON text so that serde reports the field path and unknown values plainly.
+        let text = js_sys::JSON::stringify(v)
+            .map_err(|_| opt_err("options cannot be converted to JSON"))?
+            .as_string()
+            .unwrap_or_default();
+        serde_json::from_str(&text).map_err(|e| opt_err(format!("options: {e}")))?
+    } else {
+        CalibrationOptions::default()
+    };
+    opts.validate().map_err(|e| js_error(&e))?;
+    Ok(opts)
+}
+
+/// The default calibration options (every field, as a plain object).
+#[wasm_bindgen(js_name = defaultOptions)]
+pub fn default_options() -> JsResult<JsValue> {
+    guard(|| to_js(&CalibrationOptions::default()))
+}
+
+/// Check options (a partial object; missing fields take their defaults) and return the full
+/// set that would be used.
+#[wasm_bindgen(js_name = validateOptions)]
+pub fn validate_options(options: JsValue) -> JsResult<JsValue> {
+    guard(|| to_js(&options_from_js(&options)?))
+}
+
+fn navigation_to_js(nav: &Navigation) -> JsResult<JsValue> {
+    let o = Object::new();
+    set(&o, "t", f64_array(&nav.t));
+    let mut q = Vec::with_capacity(nav.q.len() * 4);
+    for x in &nav.q {
+        q.extend_from_slice(&[x.w, x.x, x.y, x.z]);
+    }
+    set(&o, "q", Float64Array::from(&q[..]));
+    set(&o, "p", flat3(&nav.p));
+    set(&o, "v", flat3(&nav.v));
+    let rest: Vec<u8> = nav.rest.iter().map(|&b| b as u8).collect();
+    set(&o, "rest", Uint8Array::from(&rest[..]));
+    set(&o, "magWeight", f64_array(&nav.mag_weight));
+    set(&o, "heading", nav.heading.clone());
+    Ok(o.into())
+}
+
+fn navigation_from_js(v: &JsValue) -> JsResult<Navigation> {
+    if !v.is_object() {
+        return Err(opt_err(
+            "expected a trajectory object {t, q, p, v, rest, magWeight}",
+        ));
+    }
+    let t = numbers(&get(v, "t"), "trajectory.t")?;
+    let n = t.len();
+    let qf = numbers(&get(v, "q"), "trajectory.q")?;
+    let p = vectors(&get(v, "p"), "trajectory.p")?;
+    let vel = vectors(&get(v, "v"), "trajectory.v")?;
+    let rest = numbers(&get(v, "rest"), "trajectory.rest")?;
+    let mw = numbers(&get(v, "magWeight"), "trajectory.magWeight")?;
+    for (what, len) in [
+        ("q (4 per sample)", qf.len() / 4),
+        ("p", p.len()),
+        ("v", vel.len()),
+        ("rest", rest.len()),
+        ("magWeight", mw.len()),
+    ] {
+        if len != n || (what.starts_with('q') && qf.len() % 4 != 0) {
+            return Err(err(
+                ErrorCode::LengthMismatch,
+                format!("trajectory.{what} has {len} entries but trajectory.t has {n}"),
+            ));
+        }
+    }
+    let q = qf
+        .chunks_exact(4)
+        .map(|c| DQuat::from_xyzw(c[1], c[2], c[3], c[0]))
+        .collect();
+    Ok(Navigation {
+        t,
+        q,
+        v: vel,
+        p,
+        rest: rest.iter().map(|&x| x != 0.0).collect(),
+        mag_weight: mw,
+        heading: opt_str(v, "heading")?.unwrap_or_else(|| "relative".into()),
+    })
+}
+
+fn result_to_js(r: &CalibrationResult) -> JsResult<JsValue> {
+    let o = Object::new();
+    set(&o, "calibration", to_js(&r.calibration)?);
+    set(&o, "calibrationJson", r.calibration.to_json());
+    set(&o, "parameters", to_js(&r.calibration.parameters)?);
+    set(&o, "summary", to_js(&r.summary)?);
+    set(&o, "corrected", recording_to_js(&r.corrected)?);
+    set(&o, "trajectory", navigation_to_js(&r.navigation)?);
+    set(&o, "restPeriods", to_js(&r.rest_periods)?);
+    set(&o, "disturbedSpans", to_js(&r.disturbed_spans)?);
+    Ok(o.into())
+}
+
+/// Calibrate a recording. `options`: a (partial) [`CalibrationOptions`] object;
+/// `on_progress({stage, iteration, cost, fraction})` is called now and then, returning
+/// `false` cancels (error code `CANCELLED`); an exception thrown by it cancels and is rethrown.
+#[wasm_bindgen]
+pub fn calibrate(
+    rec: JsValue,
+    options: JsValue,
+    on_progress: Option<Function>,
+) -> JsResult<JsValue> {
+    guard(|| {
+        let r = recording_from_js(&rec)?;
+        let opts = options_from_js(&options)?;
+        let mut thrown: Option<JsValue> = None;
+        let mut cb = |p: Progress| -> bool {
+            let Some(f) = &on_progress else { return true };
+            let o = Object::new();
+            set(&o, "stage", p.stage);
+            set(&o, "iteration", p.iteration as f64);
+            set(&o, "cost", p.cost);
+            set(&o, "fraction", p.fraction);
+            match f.call1(&JsValue::NULL, &o) {
+                // Only an explicit `false` cancels; `undefined` continues.
+                Ok(v) => v.as_bool() != Some(false),
+                Err(e) => {
+                    thrown = Some(e);
+                    false
+                }
+            }
+        };
+        let result = crate::calibrate(&r, &opts, &mut cb);
+        if let Some(e) = thrown {
+            return Err(e);
+        }
+        result_to_js(&result.map_err(|e| js_error(&e))?)
+    })
+}
+
+/// Apply a saved calibration (its JSON text) to a recording: returns the corrected recording.
+#[wasm_bindgen]
+pub fn apply(calibration_json: &str, rec: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        let cal = Calibration::from_json(calibration_json).map_err(|e| js_error(&e))?;
+        let r = recording_from_js(&rec)?;
+        let out = crate::apply(&r, &cal).map_err(|e| js_error(&e))?;
+        recording_to_js(&out)
+    })
+}
+
+/// Parse and check a calibration JSON; returns it as a plain object.
+#[wasm_bindgen(js_name = parseCalibration)]
+pub fn parse_calibration(calibration_json: &str) -> JsResult<JsValue> {
+    guard(|| {
+        let cal = Calibration::from_json(calibration_json).map_err(|e| js_error(&e))?;
+        to_js(&cal)
+    })
+}
+
+/// Names of the simulated scenarios.
+#[wasm_bindgen]
+pub fn scenarios() -> JsResult<JsValue> {
+    guard(|| to_js(&crate::sim::Scenario::names()))
+}
+
+/// Run the simulator. `options`: `{seed?, duration? (s), rate? (Hz), withMag?, gravity?
+/// (m/s²), strongDipole?}`. Returns `{recording, refCsv, truth: {parameters: [{name, block,
+/// unit, value}], model}}`.
+#[wasm_bindgen]
+pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        let sc = crate::sim::Scenario::from_name(scenario).map_err(|e| js_error(&e))?;
+        let seed = opt_f64(&options, "seed")?.unwrap_or(1.0);
+        if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.007e15) {
+            return Err(opt_err(format!(
+                "`seed` must be a non-negative integer, got {seed}"
+            )));
+        }
+        let mut cfg = crate::sim::SimConfig::new(sc, seed as u64);
+        if let Some(d) = opt_f64(&options, "duration")? {
+            if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
+                return Err(opt_err(format!(
+                    "`duration` must be in (0, 3600] s, got {d}"
+                )));
+            }
+            cfg.duration_s = d;
+        }
+        if let Some(r) = opt_f64(&options, "rate")? {
+            if !(r.is_finite() && (10.0..=2000.0).contains(&r)) {
+                return Err(opt_err(format!("`rate` must be 10–2000 Hz, got {r}")));
+            }
+            cfg.rate_hz = r;
+        }
+        if let Some(g) = opt_f64(&options, "gravity")? {
+            if !(9.7..=9.9).contains(&g) {
+                return Err(opt_err(format!("`gravity` must be 9.7–9.9 m/s^2, got {g}")));
+            }
+            cfg.gravity = g;
+        }
+        let wm = get(&options, "withMag");
+        if present(&wm) {
+            cfg.with_mag = wm
+                .as_bool()
+                .ok_or_else(|| opt_err("`withMag` must be a boolean"))?;
+        }
+        let sd = get(&options, "strongDipole");
+        if present(&sd) {
+            cfg.strong_dipole = sd
+                .as_bool()
+                .ok_or_else(|| opt_err("`strongDipole` must be a boolean"))?;
+        }
+        let sim = crate::sim::simulate(&cfg).map_err(|e| js_error(&e))?;
+        let o = Object::new();
+        set(&o, "scenario", scenario);
+        set(&o, "recording", recording_to_js(&sim.recording)?);
+        set(&o, "refCsv", sim.truth.to_ref_csv());
+        let truth = Object::new();
+        set(
+            &truth,
+            "parameters",
+            to_js(&truth_parameters(&sim.truth.model))?,
+        );
+        set(&truth, "model", to_js(&sim.truth.model)?);
+        set(&o, "truth", truth);
+        Ok(o.into())
+    })
+}
+
+/// The true parameters with their names, blocks and units (for `<stem>.truth.json`).
+#[derive(Serialize)]
+struct NamedParameter {
+    name: String,
+    block: &'static str,
+    unit: &'static str,
+    value: f64,
+}
+
+fn truth_parameters(model: &crate::params::SensorModel) -> Vec<NamedParameter> {
+    let names = crate::params::param_names();
+    (0..crate::params::N_PARAMS)
+        .map(|i| {
+            let b = crate::params::block_of(i);
+            NamedParameter {
+                name: names.get(i).cloned().unwrap_or_default(),
+                block: b.name,
+                unit: b.unit,
+                value: model.x[i],
+            }
+        })
+        .collect()
+}
+
+/// The 42 parameters' names, blocks, units and meanings, in X order.
+#[wasm_bindgen(js_name = parameterInfo)]
+pub fn parameter_info() -> JsResult<JsValue> {
+    guard(|| {
+        #[derive(Serialize)]
+        struct Info {
+            name: String,
+            block: &'static str,
+            unit: &'static str,
+            meaning: &'static str,
+        }
+        let names = crate::params::param_names();
+        let v: Vec<Info> = (0..crate::params::N_PARAMS)
+            .map(|i| {
+                let b = crate::params::block_of(i);
+                Info {
+                    name: names.get(i).cloned().unwrap_or_default(),
+                    block: b.name,
+                    unit: b.unit,
+                    meaning: b.meaning,
+                }
+            })
+            .collect();
+        to_js(&v)
+    })
+}
+
+/// Import recordings from files. `files`: `[{name, bytes: Uint8Array}]` (several for a
+/// Sensor Logger export, or one zip); `options`: an `ImportOptions` object (format, column
+/// mapping, …). Returns `{recording, format, report, platform}`.
+#[wasm_bindgen(js_name = importFiles)]
+pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        if !Array::is_array(&files) {
+            return Err(opt_err("files must be an array of {name, bytes}"));
+        }
+        let arr: &Array = files.unchecked_ref();
+        let mut inputs = Vec::with_capacity(arr.length() as usize);
+        for (i, f) in arr.iter().enumerate() {
+            let name = opt_str(&f, "name")?.unwrap_or_else(|| format!("file{i}"));
+            let b = get(&f, "bytes");
+            let bytes = if b.is_instance_of::<Uint8Array>() {
+                b.unchecked_ref::<Uint8Array>().to_vec()
+            } else if b.is_instance_of::<js_sys::ArrayBuffer>() {
+                Uint8Array::new(&b).to_vec()
+            } else if let Some(s) = b.as_string() {
+                s.into_bytes()
+            } else {
+                return Err(opt_err(format!(
+                    "files[{i}].bytes must be a Uint8Array, an ArrayBuffer or a string"
+                )));
+            };
+            inputs.push(crate::import::InputFile { name, bytes });
+        }
+        let opts: crate::import::ImportOptions = if present(&options) {
+            let text = js_sys::JSON::stringify(&options)
+                .map_err(|_| opt_err("import options cannot be converted to JSON"))?
+                .as_string()
+                .unwrap_or_default();
+            serde_json::from_str(&text).map_err(|e| opt_err(format!("import options: {e}")))?
+        } else {
+            Default::default()
+        };
+        let imp = crate::import::import(&inputs, &opts).map_err(|e| js_error(&e))?;
+        let o = Object::new();
+        set(&o, "recording", recording_to_js(&imp.recording)?);
+        set(&o, "format", to_js(&imp.format)?);
+        set(&o, "report", to_js(&imp.report)?);
+        set(&o, "platform", to_js(&imp.platform)?);
+        Ok(o.into())
+    })
+}
+
+/// The recording in the generic CSV format (`t_s,acc_x_mps2,…`; mag columns when present).
+#[wasm_bindgen(js_name = toGenericCsv)]
+pub fn to_generic_csv(rec: JsValue) -> JsResult<String> {
+    guard(|| Ok(crate::import::to_generic_csv(&recording_from_js(&rec)?)))
+}
+
+/// The trajectory as CSV (`t_s,qw,qx,qy,qz,pos_x_m,…,rest,mag_weight`).
+#[wasm_bindgen(js_name = toTrajectoryCsv)]
+pub fn to_trajectory_csv(trajectory: JsValue) -> JsResult<String> {
+    guard(|| {
+        Ok(crate::import::trajectory_csv(&navigation_from_js(
+            &trajectory,
+        )?))
+    })
+}
+
+/// The trajectory as GeoJSON; `origin`: `{lat, lon, heading?}` (degrees; heading of the
+/// navigation x axis clockwise from north) or null for local coordinates.
+#[wasm_bindgen(js_name = toGeoJson)]
+pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
+    guard(|| {
+        let nav = navigation_from_js(&trajectory)?;
+        let origin: Option<crate::import::GeoOrigin> = if present(&origin) {
+            let text = js_sys::JSON::stringify(&origin)
+                .map_err(|_| opt_err("origin cannot be converted to JSON"))?
+                .as_string()
+                .unwrap_or_default();
+            Some(serde_json::from_str(&text).map_err(|e| opt_err(format!("origin: {e}")))?)
+        } else {
+            None
+        };
+        Ok(crate::import::trajectory_geojson(&nav, origin.as_ref()))
+    })
+}
+
+/// Score signals against a reference CSV (BROAD `*.ref.csv` or a simulation's `refCsv`).
+/// Returns the metrics of DESIGN §8 (null where not available).
+#[wasm_bindgen]
+pub fn evaluate(
+    rec: JsValue,
+    reference_csv: &str,
+    reference_name: Option<String>,
+    gravity: Option<f64>,
+) -> JsResult<JsValue> {
+    guard(|| {
+        let r = recording_from_js(&rec)?;
+        let name = reference_name.unwrap_or_else(|| "reference.csv".into());
+        let reference =
+            crate::metrics::Reference::from_csv(reference_csv, &name).map_err(|e| js_error(&e))?;
+        let g = gravity.unwrap_or(crate::recording::STANDARD_GRAVITY);
+        let m = crate::metrics::evaluate(&r, &reference, g).map_err(|e| js_error(&e))?;
+        to_js(&m)
+    })
+}
+
+/// The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g).
+#[wasm_bindgen(js_name = trivialBaseline)]
+pub fn trivial_baseline(rec: JsValue, gravity: Option<f64>) -> JsResult<JsValue> {
+    guard(|| {
+        let r = recording_from_js(&rec)?;
+        let g = gravity.unwrap_or(crate::recording::STANDARD_GRAVITY);
+        recording_to_js(&crate::metrics::trivial_baseline(&r, g))
+    })
+}
+
+/// The crate version.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}
+
+/// Every error code the library can return, in declaration order.
+#[wasm_bindgen(js_name = errorCodes)]
+pub fn error_codes() -> Array {
+    use ErrorCode::*;
+    [
+        TooFewSamples,
+        LengthMismatch,
+        NonFinite,
+        NonMonotonicTime,
+        BadSampling,
+        ImplausibleUnits,
+        Parse,
+        MissingColumn,
+        UnknownFormat,
+        InvalidOptions,
+        InvalidCalibration,
+        SolverFailure,
+        Io,
+        Cancelled,
+        Internal,
+    ]
+    .iter()
+    .map(|c| JsValue::from_str(c.as_str()))
+    .collect()
+}
+
+/// Panics on purpose inside Rust: lets tests check that a panic reaches JS as an `Error`
+/// with code `INTERNAL` and leaves the library usable. Not for production use.
+#[wasm_bindgen(js_name = debugPanic)]
+pub fn debug_panic(message: &str) -> JsResult<JsValue> {
+    guard(|| {
+        let v: Vec<u8> = Vec::new();
+        // An out-of-bounds index: the kind of bug catch_unwind is there for.
+        let i = message.len() + 1;
+        let x = v[i];
+        Ok(JsValue::from(x))
+    })
+}
