@@ -1,1 +1,300 @@
-//! (in progress)
+//! Navigation with the calibrated signals (DESIGN §7).
+//!
+//! Orientation: strapdown of the corrected gyro, smoothed by a two-filter smoother (a forward
+//! and a backward error-state Kalman filter on the 3-D attitude error, fused by their
+//! covariances). Measurements: the accelerometer's gravity direction (tight at rest, loose in
+//! motion, scaled by how far ‖f‖ is from g and how fast the sensor turns), and the magnetic
+//! heading where the field was judged homogeneous by the adjustment *and* its magnitude and dip
+//! match the reference field (the field of the first undisturbed rest), so a locally constant
+//! but deflected field does not pull the heading.
+//!
+//! Position: strapdown with the local gravity, zero velocity at every rest period, the
+//! velocity drift between two rests removed linearly, and loop closures applied as a linear
+//! position correction over their span.
+
+use crate::calibration::{Navigation, Span};
+use crate::error::Result;
+use crate::options::CalibrationOptions;
+use crate::recording::Recording;
+use crate::strapdown::{gravity_enu, quat_exp};
+use glam::{DMat3, DQuat, DVec3};
+
+/// Attitude error-state Kalman filter (3 states: rotation error in the navigation frame).
+#[derive(Clone, Copy)]
+struct AttFilter {
+    q: DQuat,
+    p: DMat3,
+}
+
+/// Tunables of the orientation smoother (rad, per sample unless stated).
+struct AttNoise {
+    /// Gyro noise per sample (rad/s).
+    gyr: f64,
+    /// Gravity direction σ at rest (rad).
+    acc_rest: f64,
+    /// Gravity direction σ in motion (rad), before inflation.
+    acc_move: f64,
+    /// Magnetic heading σ (rad).
+    mag: f64,
+}
+
+fn axis_angle_between_h(a: DVec3, b: DVec3) -> f64 {
+    // signed angle about +z from the horizontal part of a to that of b
+    (a.x * b.y - a.y * b.x).atan2(a.x * b.x + a.y * b.y)
+}
+
+impl AttFilter {
+    fn predict(&mut self, w: DVec3, dt: f64, sign: f64, noise: &AttNoise) {
+        // q_{k+1} = q_k Exp(ω dt) (forward) or q_{k-1} = q_k Exp(−ω dt) (backward)
+        self.q = (self.q * quat_exp(w * (sign * dt))).normalize();
+        let qn = noise.gyr * noise.gyr * dt * dt + 1e-12;
+        self.p += DMat3::from_diagonal(DVec3::splat(qn));
+    }
+
+    /// Generic update with measurement z = H δθ + n, n ~ N(0, σ² I), H 3×3 (rows may be zero).
+    fn update(&mut self, h: DMat3, z: DVec3, sigma: f64) {
+        let s = h * self.p * h.transpose() + DMat3::from_diagonal(DVec3::splat(sigma * sigma));
+        if s.determinant().abs() < 1e-30 {
+            return;
+        }
+        let k = self.p * h.transpose() * s.inverse();
+        let dx = k * z;
+        self.q = (quat_exp(dx) * self.q).normalize();
+        self.p = (DMat3::IDENTITY - k * h) * self.p;
+        self.p = (self.p + self.p.transpose()) * 0.5;
+    }
+
+    fn update_gravity(&mut self, f: DVec3, sigma: f64) {
+        let v = (self.q * f).normalize_or_zero();
+        if v == DVec3::ZERO {
+            return;
+        }
+        // Exp(δθ) v = ẑ  ⇒  −[v]× δθ = ẑ − v
+        let h = -crate::params::skew(v);
+        self.update(h, DVec3::Z - v, sigma);
+    }
+
+    fn update_heading(&mut self, m: DVec3, m_ref: DVec3, sigma: f64) {
+        let v = self.q * m;
+        let dpsi = axis_angle_between_h(v, m_ref);
+        let h = DMat3::from_cols(DVec3::ZERO, DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0)).transpose();
+        // only the z row is meaningful: rows x and y of h are zero, z = [0,0,δψ]
+        self.update(h, DVec3::new(0.0, 0.0, dpsi), sigma);
+    }
+}
+
+/// Initial attitude from a mean specific force (roll, pitch) and optionally a field (yaw):
+/// the rotation that maps `f` to +z and the horizontal field to +y (north).
+pub fn initial_attitude(f: DVec3, m: Option<DVec3>) -> DQuat {
+    let up = f.normalize();
+    let q_tilt = DQuat::from_rotation_arc(up, DVec3::Z);
+    match m {
+        Some(m) => {
+            let mn = q_tilt * m;
+            let yaw = (mn.x).atan2(mn.y); // rotate the horizontal field onto +y
+            (DQuat::from_rotation_z(yaw) * q_tilt).normalize()
+        }
+        None => q_tilt,
+    }
+}
+
+/// Navigation output for a corrected recording.
+pub fn navigate(
+    rec: &Recording,
+    rests: &[Span],
+    mag_weight: &[f64],
+    opts: &CalibrationOptions,
+    use_mag: bool,
+) -> Result<Navigation> {
+    let n = rec.len();
+    let g = opts.gravity;
+    let mut rest = vec![false; n];
+    for r in rests {
+        rest[r.start..r.end].iter_mut().for_each(|x| *x = true);
+    }
+    let mean = |v: &[DVec3], s: usize, e: usize| v[s..e].iter().copied().sum::<DVec3>() / (e - s) as f64;
+    let (s0, e0) = rests.first().map(|r| (r.start, r.end)).unwrap_or((0, n.min(10)));
+    let f0 = mean(&rec.acc, s0, e0);
+    // Reference field: the mean field of the first rest whose magnetic weight is high.
+    let mag = rec.mag.as_ref().filter(|_| use_mag);
+    let mut m_ref_sensor = None;
+    let mut q_ref_rest = None;
+    if let Some(m) = mag {
+        for r in rests.iter() {
+            let w = mag_weight[r.start..r.end].iter().sum::<f64>() / (r.end - r.start) as f64;
+            if w > 0.7 {
+                m_ref_sensor = Some((mean(m, r.start, r.end), mean(&rec.acc, r.start, r.end), r.start));
+                break;
+            }
+        }
+        if m_ref_sensor.is_none() {
+            // No undisturbed rest: use the first second of data.
+            let e = n.min((1.0 / rec.median_dt()) as usize + 1);
+            m_ref_sensor = Some((mean(m, 0, e), mean(&rec.acc, 0, e), 0));
+        }
+        let (mr, fr, _) = m_ref_sensor.unwrap();
+        q_ref_rest = Some(initial_attitude(fr, Some(mr)));
+    }
+    // Reference field in ENU (horizontal part points north), its magnitude and dip.
+    let m_ref_n = match (m_ref_sensor, q_ref_rest) {
+        (Some((mr, _, _)), Some(q)) => Some(q * mr),
+        _ => None,
+    };
+    let heading = if m_ref_n.is_some() { "absolute" } else { "relative" };
+    let q0 = match (m_ref_n, mag) {
+        (Some(mrn), Some(m)) => {
+            // yaw at the start from the start's field, compared with the reference field
+            let m0 = mean(m, s0, e0);
+            let tilt = initial_attitude(f0, None);
+            let v = tilt * m0;
+            let yaw = axis_angle_between_h(v, mrn);
+            (DQuat::from_rotation_z(yaw) * tilt).normalize()
+        }
+        _ => initial_attitude(f0, None),
+    };
+    let dt_med = rec.median_dt();
+    let noise = AttNoise {
+        gyr: opts.noise.gyr.unwrap_or(0.003).max(1e-4) * 3.0,
+        acc_rest: 0.003,
+        acc_move: 0.03,
+        mag: 0.05,
+    };
+    let mag_ok = |k: usize| -> Option<(DVec3, DVec3)> {
+        let (m, mrn) = (mag?, m_ref_n?);
+        if mag_weight[k] < 0.5 {
+            return None;
+        }
+        let mk = m[k];
+        let (nm, nr) = (mk.length(), mrn.length());
+        if (nm - nr).abs() > 0.05 * nr {
+            return None;
+        }
+        // dip: the angle between field and gravity must match the reference's
+        let dip = (mk.dot(rec.acc[k]) / (nm * rec.acc[k].length()).max(1e-9)).clamp(-1.0, 1.0).acos();
+        let dip_ref = (-mrn.z / nr).clamp(-1.0, 1.0).acos();
+        if (dip - dip_ref).abs() > 3f64.to_radians() {
+            return None;
+        }
+        Some((mk, mrn))
+    };
+    let acc_sigma = |k: usize| -> f64 {
+        if rest[k] {
+            noise.acc_rest
+        } else {
+            let f = rec.acc[k];
+            let dev = (f.length() - g).abs() / g;
+            let turn = rec.gyr[k].length();
+            noise.acc_move * (1.0 + 30.0 * dev + 2.0 * turn)
+        }
+    };
+    let every = ((0.01 / dt_med).round() as usize).max(1); // measurement updates at ≤ 100 Hz
+    // Forward filter.
+    let mut fw = Vec::with_capacity(n);
+    let mut f = AttFilter { q: q0, p: DMat3::from_diagonal(DVec3::new(1e-4, 1e-4, if heading == "absolute" { 0.05 } else { 1e-6 })) };
+    for k in 0..n {
+        if k > 0 {
+            f.predict(rec.gyr[k - 1], rec.t[k] - rec.t[k - 1], 1.0, &noise);
+        }
+        if k % every == 0 {
+            f.update_gravity(rec.acc[k], acc_sigma(k));
+            if let Some((m, mrn)) = mag_ok(k) {
+                f.update_heading(m, mrn, noise.mag);
+            }
+        }
+        fw.push(f);
+    }
+    // Backward filter, started from the forward end state with a wide covariance.
+    let mut b = AttFilter { q: fw[n - 1].q, p: DMat3::from_diagonal(DVec3::splat(1.0)) };
+    let mut q_out = vec![DQuat::IDENTITY; n];
+    for k in (0..n).rev() {
+        if k + 1 < n {
+            b.predict(rec.gyr[k], rec.t[k + 1] - rec.t[k], -1.0, &noise);
+        }
+        // fuse before updating with sample k (the forward filter already used it)
+        let pf = fw[k].p;
+        let pb = b.p;
+        let d = crate::strapdown::quat_log(b.q * fw[k].q.inverse()); // backward − forward, nav frame
+        let s = pf + pb;
+        let delta = if s.determinant().abs() > 1e-30 { pf * s.inverse() * d } else { DVec3::ZERO };
+        q_out[k] = (quat_exp(delta) * fw[k].q).normalize();
+        if k % every == 0 {
+            b.update_gravity(rec.acc[k], acc_sigma(k));
+            if let Some((m, mrn)) = mag_ok(k) {
+                b.update_heading(m, mrn, noise.mag);
+            }
+        }
+    }
+
+    // Velocity and position.
+    let gn = gravity_enu(g);
+    let mut v = vec![DVec3::ZERO; n];
+    let mut p = vec![DVec3::ZERO; n];
+    for k in 0..n.saturating_sub(1) {
+        let dt = rec.t[k + 1] - rec.t[k];
+        let a = q_out[k] * rec.acc[k] + gn;
+        v[k + 1] = if rest[k + 1] { DVec3::ZERO } else { v[k] + a * dt };
+    }
+    // Remove the velocity drift between rests: at the start of a rest the velocity is zero.
+    let mut seg_start = 0usize;
+    for k in 1..n {
+        let is_seg_end = rest[k] && !rest[k - 1];
+        if is_seg_end && k > seg_start + 1 {
+            // velocity just before the rest (integrated) should be 0
+            let a = q_out[k - 1] * rec.acc[k - 1] + gn;
+            let v_end = v[k - 1] + a * (rec.t[k] - rec.t[k - 1]);
+            let (ta, tb) = (rec.t[seg_start], rec.t[k]);
+            for j in seg_start..k {
+                v[j] -= v_end * ((rec.t[j] - ta) / (tb - ta));
+            }
+        }
+        if rest[k - 1] && !rest[k] {
+            seg_start = k - 1;
+        }
+    }
+    for k in 0..n.saturating_sub(1) {
+        let dt = rec.t[k + 1] - rec.t[k];
+        p[k + 1] = p[k] + (v[k] + v[k + 1]) * (0.5 * dt);
+    }
+    // Loop closures: the position error at t_b is removed linearly over [t_a, t_b].
+    let mut closures: Vec<(f64, f64)> = opts.loop_closures.iter().map(|l| (l.t_a, l.t_b)).collect();
+    if opts.returns_to_start && rests.len() >= 2 {
+        closures.push((rests[0].t_end, rests[rests.len() - 1].t_start));
+    }
+    for (ta, tb) in closures {
+        let ka = rec.t.partition_point(|&x| x < ta).min(n - 1);
+        let kb = rec.t.partition_point(|&x| x < tb).min(n - 1);
+        if kb <= ka {
+            continue;
+        }
+        let e = p[kb] - p[ka];
+        let (ta, tb) = (rec.t[ka], rec.t[kb]);
+        for (j, pj) in p.iter_mut().enumerate().skip(ka + 1) {
+            let s = ((rec.t[j] - ta) / (tb - ta)).min(1.0);
+            *pj -= e * s;
+        }
+    }
+    Ok(Navigation {
+        t: rec.t.clone(),
+        q: q_out,
+        v,
+        p,
+        rest,
+        mag_weight: mag_weight.to_vec(),
+        heading: heading.to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn initial_attitude_levels_and_points_north() {
+        // sensor rotated 90° about z: its x axis points north; field has a north and down part
+        let q_true = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2);
+        let f = q_true.inverse() * DVec3::new(0.0, 0.0, 9.81);
+        let m = q_true.inverse() * DVec3::new(0.0, 20.0, -40.0);
+        let q = initial_attitude(f, Some(m));
+        assert!(q.angle_between(q_true) < 1e-9, "{}", q.angle_between(q_true));
+    }
+}

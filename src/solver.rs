@@ -1,13 +1,693 @@
-//! (in progress)
-use crate::calibration::{CalibrationResult, Progress};
-use crate::error::{Error, ErrorCode, Result};
-use crate::options::CalibrationOptions;
-use crate::recording::Recording;
+//! The robust batch adjustment (DESIGN §6): iteratively reweighted Gauss–Newton with
+//! Levenberg–Marquardt damping over the 42 unknowns only.
+//!
+//! Each iteration streams once over the (block-averaged) samples: it corrects each sample with
+//! the current X, integrates the strapdown once from the first sample with its Jacobians
+//! (window factors are differences of snapshots, see [`crate::strapdown::relative`]), evaluates
+//! every factor as soon as its inputs are known and accumulates `H = Σ w JᵀJ/σ²` and
+//! `g = Σ w Jᵀr/σ²` into the dense 42×42 normal equations. The full Jacobian is never built:
+//! memory is O(N) for the data and O(42²) for the normal equations.
+//!
+//! Robust weights: Huber for the accelerometer-driven factors, Huber then Tukey for the
+//! magnetometer (a redescending loss needs a good start). After convergence, a GLRT over
+//! sliding windows marks gradual magnetic disturbances; their factors get weight 0 and the
+//! adjustment is repeated until the set stops changing.
 
-pub fn run(
-    _rec: &Recording,
-    _opts: &CalibrationOptions,
-    _progress: &mut dyn FnMut(Progress) -> bool,
-) -> Result<CalibrationResult> {
-    Err(Error::new(ErrorCode::SolverFailure, "in progress"))
+use crate::calibration::{Calibration, CalibrationResult, NoiseLevels, Progress, Span, Summary};
+use crate::detect::{detect_rest, estimate_noise};
+use crate::error::{Error, ErrorCode, Result};
+use crate::factors::*;
+use crate::options::CalibrationOptions;
+use crate::params::{idx, Jac3, ParamVector, SensorModel, BLOCKS, N_PARAMS};
+use crate::recording::{Recording, Warning};
+use crate::robust::Loss;
+use crate::strapdown::{relative, Preintegration};
+use glam::{DMat3, DVec3};
+use nalgebra::SMatrix;
+use std::collections::BTreeMap;
+
+type Mat42 = SMatrix<f64, N_PARAMS, N_PARAMS>;
+
+/// χ² quantile with 3 degrees of freedom at 1 − p (Wilson–Hilferty approximation).
+pub fn chi2_3_quantile(p: f64) -> f64 {
+    // z for the upper tail p via a rational approximation of the inverse normal (Abramowitz–Stegun 26.2.23)
+    let t = (-2.0 * p.ln()).sqrt();
+    let z = t - (2.515517 + 0.802853 * t + 0.010328 * t * t) / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
+    let k: f64 = 3.0;
+    k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
+}
+
+/// Samples as the adjustment sees them (block-averaged, magnetometer normalised).
+struct SolverData {
+    t: Vec<f64>,
+    acc: Vec<DVec3>,
+    gyr: Vec<DVec3>,
+    mag: Option<Vec<DVec3>>,
+}
+
+impl SolverData {
+    fn new(rec: &Recording, block: usize, mag_scale: f64, use_mag: bool) -> SolverData {
+        let n = rec.len() / block;
+        let avg = |v: &[DVec3], k: usize| v[k * block..(k + 1) * block].iter().copied().sum::<DVec3>() / block as f64;
+        SolverData {
+            t: (0..n).map(|k| rec.t[k * block..(k + 1) * block].iter().sum::<f64>() / block as f64).collect(),
+            acc: (0..n).map(|k| avg(&rec.acc, k)).collect(),
+            gyr: (0..n).map(|k| avg(&rec.gyr, k)).collect(),
+            mag: rec.mag.as_ref().filter(|_| use_mag).map(|m| (0..n).map(|k| avg(m, k) / mag_scale).collect()),
+        }
+    }
+    fn len(&self) -> usize {
+        self.t.len()
+    }
+    fn dt(&self, k: usize) -> f64 {
+        let n = self.t.len();
+        if k + 1 < n {
+            self.t[k + 1] - self.t[k]
+        } else {
+            self.t[n - 1] - self.t[n - 2]
+        }
+    }
+}
+
+/// A window factor between two snapshot indices.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    kind: FactorKind,
+    /// Rest period (index into `rests`) whose mean is used at the start.
+    rest_a: usize,
+    /// Second rest (levelling only).
+    rest_b: usize,
+    from: usize,
+    to: usize,
+    sigma_place: f64,
+}
+
+/// Everything fixed during the adjustment.
+struct Problem<'a> {
+    data: &'a SolverData,
+    rests: Vec<Span>,
+    in_rest: Vec<Option<usize>>,
+    windows: Vec<Window>,
+    /// Sorted unique snapshot indices.
+    snaps: Vec<usize>,
+    spans: Vec<usize>,
+    sigma_a: f64,
+    sigma_w: f64,
+    /// Normalised σ_m per span (after variance-component scaling).
+    sigma_m: Vec<f64>,
+    gravity: f64,
+    robust: bool,
+    huber: Loss,
+    tukey: Loss,
+    prior: ParamVector,
+    prior_sigma: ParamVector,
+    free: [bool; N_PARAMS],
+}
+
+/// Result of one pass.
+struct Pass {
+    cost: f64,
+    h: Mat42,
+    g: ParamVector,
+    counts: BTreeMap<FactorKind, (usize, usize)>,
+    /// Per solver sample, the robust weight of the shortest-span magnetic factor ending there.
+    mag_weight: Vec<f64>,
+    /// Robust scale estimate per span: median standardised residual norm / median of χ(3).
+    mag_scale: Vec<f64>,
+    /// Global rotation and corrected field per sample (only when asked for, for the GLRT).
+    rot: Vec<DMat3>,
+    mag: Vec<DVec3>,
+}
+
+struct RingEntry {
+    m: DVec3,
+    jm: Jac3,
+    rot: DMat3,
+    j_rot: Jac3,
+    t: f64,
+}
+
+impl<'a> Problem<'a> {
+    fn mag_loss(&self, tukey: bool) -> Loss {
+        if !self.robust {
+            Loss::Trivial
+        } else if tukey {
+            self.tukey
+        } else {
+            self.huber
+        }
+    }
+
+    /// One streaming pass: cost, and (with `jac`) the normal equations.
+    fn pass(&self, model: &SensorModel, jac: bool, tukey: bool, disturbed: &[bool], keep: bool) -> Result<Pass> {
+        let mm = model
+            .matrices()
+            .ok_or_else(|| Error::new(ErrorCode::SolverFailure, "the model matrices became singular during the adjustment"))?;
+        let d = self.data;
+        let n = d.len();
+        let acc_loss = if self.robust { self.huber } else { Loss::Trivial };
+        let mag_loss = self.mag_loss(tukey);
+        let mut out = Pass {
+            cost: 0.0,
+            h: Mat42::zeros(),
+            g: ParamVector::zeros(),
+            counts: BTreeMap::new(),
+            mag_weight: vec![0.0; n],
+            mag_scale: vec![1.0; self.spans.len()],
+            rot: Vec::new(),
+            mag: Vec::new(),
+        };
+        let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
+        let add = |out: &mut Pass, kind: FactorKind, lin: &Linearized, loss: Loss, ext: f64| -> f64 {
+            let u = lin.u();
+            let w = loss.weight(u) * ext;
+            out.cost += loss.rho(u) * ext;
+            let e = out.counts.entry(kind).or_insert((0, 0));
+            e.0 += 1;
+            if w < 0.5 {
+                e.1 += 1;
+            }
+            if jac && w > 0.0 {
+                let s = w / (lin.sigma * lin.sigma);
+                let j = lin.j.rows(0, lin.dim);
+                out.h.gemm_tr(s, &j, &j, 1.0);
+                let r = nalgebra::DVector::from_column_slice(&[lin.r.x, lin.r.y, lin.r.z][..lin.dim]);
+                out.g.gemm_tr(s, &j, &r, 1.0);
+            }
+            w
+        };
+        let mut pre = Preintegration::new();
+        let mut snaps: Vec<Preintegration> = Vec::with_capacity(self.snaps.len());
+        let mut snap_i = 0;
+        let mut means: Vec<RestMean> = vec![RestMean::new(); self.rests.len()];
+        let ring_len = self.spans.iter().max().copied().unwrap_or(0) + 1;
+        let mut ring: Vec<RingEntry> = Vec::with_capacity(ring_len);
+        let (mut ja, mut jw, mut jm) = (Jac3::zeros(), Jac3::zeros(), Jac3::zeros());
+        if keep {
+            out.rot.reserve(n);
+            out.mag.reserve(n);
+        }
+        for k in 0..n {
+            while snap_i < self.snaps.len() && self.snaps[snap_i] == k {
+                snaps.push(pre.clone());
+                snap_i += 1;
+            }
+            let a = mm.correct_acc_jac(d.acc[k], &mut ja);
+            let w = mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw);
+            if let Some(r) = self.in_rest[k] {
+                means[r].add(a, &ja);
+                add(&mut out, FactorKind::Gravity, &GravityFactor::linearize(a, &ja, self.gravity, self.sigma_a), acc_loss, 1.0);
+                add(&mut out, FactorKind::ZeroRate, &ZeroRateFactor::linearize(w, &jw, self.sigma_w), acc_loss, 1.0);
+            }
+            if let Some(mag) = &d.mag {
+                let m = mm.correct_mag_jac(mag[k], &mut jm);
+                let entry = RingEntry { m, jm, rot: pre.rot, j_rot: pre.j_rot, t: pre.dt_sum };
+                if keep {
+                    out.rot.push(pre.rot);
+                    out.mag.push(m);
+                }
+                if ring.len() < ring_len {
+                    ring.push(entry);
+                } else {
+                    ring[k % ring_len] = entry;
+                }
+                let cur = &ring[k % ring_len];
+                for (si, &span) in self.spans.iter().enumerate() {
+                    if k < span {
+                        continue;
+                    }
+                    let i = k - span;
+                    let old = &ring[i % ring_len];
+                    let rot = old.rot.transpose() * cur.rot;
+                    let inc = Preintegration {
+                        rot,
+                        vel: DVec3::ZERO,
+                        pos: DVec3::ZERO,
+                        dt_sum: cur.t - old.t,
+                        j_rot: cur.j_rot - crate::params::to_na3(rot.transpose()) * old.j_rot,
+                        j_vel: Jac3::zeros(),
+                        j_pos: Jac3::zeros(),
+                    };
+                    let lin = RelMagFactor::linearize(old.m, &old.jm, cur.m, &cur.jm, &inc, self.sigma_m[si], self.sigma_w, d.dt(k));
+                    let ext = if disturbed[i] || disturbed[k] { 0.0 } else { 1.0 };
+                    if ext > 0.0 {
+                        mag_u[si].push(lin.u());
+                    }
+                    let wgt = add(&mut out, FactorKind::RelMag, &lin, mag_loss, ext);
+                    if si == 0 {
+                        out.mag_weight[k] = wgt;
+                        if k == span {
+                            out.mag_weight[i] = wgt;
+                        }
+                    }
+                }
+            } else if keep {
+                out.rot.push(pre.rot);
+            }
+            if k + 1 < n {
+                if jac {
+                    pre.step_with_jacobians(w, &jw, a, &ja, d.dt(k));
+                } else {
+                    pre.step(w, a, d.dt(k));
+                }
+            }
+        }
+        while snap_i < self.snaps.len() {
+            snaps.push(pre.clone());
+            snap_i += 1;
+        }
+        for m in means.iter_mut() {
+            m.finish();
+        }
+        let snap = |k: usize| &snaps[self.snaps.binary_search(&k).expect("snapshot index registered")];
+        let dt = d.dt(0);
+        for win in &self.windows {
+            let inc = relative(snap(win.from), snap(win.to));
+            let lin = match win.kind {
+                FactorKind::Levelling => LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, self.sigma_a, self.sigma_w, dt),
+                FactorKind::Zupt => ZuptFactor::linearize(&means[win.rest_a], &inc, self.sigma_a, self.sigma_w, dt),
+                _ => CuptFactor::linearize(&means[win.rest_a], &inc, win.sigma_place, self.sigma_a, self.sigma_w, dt),
+            };
+            add(&mut out, win.kind, &lin, acc_loss, 1.0);
+        }
+        // L2 prior (DESIGN §5 #7)
+        for i in 0..N_PARAMS {
+            let r = (model.x[i] - self.prior[i]) / self.prior_sigma[i];
+            out.cost += 0.5 * r * r;
+            if jac {
+                let s = 1.0 / (self.prior_sigma[i] * self.prior_sigma[i]);
+                out.h[(i, i)] += s;
+                out.g[i] += s * (model.x[i] - self.prior[i]);
+            }
+        }
+        const CHI3_MEDIAN: f64 = 1.5382; // median of a χ(3) variable
+        for (si, u) in mag_u.iter_mut().enumerate() {
+            if !u.is_empty() {
+                let mid = u.len() / 2;
+                u.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+                out.mag_scale[si] = u[mid] / CHI3_MEDIAN;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Outcome of a series of LM iterations.
+struct Solve {
+    model: SensorModel,
+    iterations: usize,
+    termination: String,
+    last: Pass,
+}
+
+fn lm_iterations(
+    prob: &mut Problem,
+    start: SensorModel,
+    max_iter: usize,
+    tukey: bool,
+    disturbed: &[bool],
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    stage: &'static str,
+    fraction: (f64, f64),
+) -> Result<Solve> {
+    let mut model = start;
+    let mut lambda = 1e-6;
+    let mut termination = "max iterations".to_string();
+    let mut it = 0;
+    let mut cur = prob.pass(&model, true, tukey, disturbed, false)?;
+    while it < max_iter {
+        it += 1;
+        if !progress(Progress { stage, iteration: it, cost: cur.cost, fraction: fraction.0 + (fraction.1 - fraction.0) * it as f64 / max_iter as f64 }) {
+            return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+        }
+        let mut accepted = false;
+        for _ in 0..8 {
+            let mut h = cur.h;
+            for i in 0..N_PARAMS {
+                if prob.free[i] {
+                    h[(i, i)] *= 1.0 + lambda;
+                } else {
+                    h.row_mut(i).fill(0.0);
+                    h.column_mut(i).fill(0.0);
+                    h[(i, i)] = 1.0;
+                }
+            }
+            let mut g = cur.g;
+            for i in 0..N_PARAMS {
+                if !prob.free[i] {
+                    g[i] = 0.0;
+                }
+            }
+            let Some(chol) = nalgebra::Cholesky::new(h) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let step = -chol.solve(&g);
+            let mut trial = model;
+            for i in 0..N_PARAMS {
+                trial.x[i] += step[i];
+            }
+            let trial_cost = match prob.pass(&trial, false, tukey, disturbed, false) {
+                Ok(p) => p.cost,
+                Err(_) => f64::INFINITY,
+            };
+            if trial_cost.is_finite() && trial_cost <= cur.cost {
+                let rel = (cur.cost - trial_cost) / cur.cost.max(1e-300);
+                let max_step = (0..N_PARAMS).map(|i| (step[i] / prob.prior_sigma[i]).abs()).fold(0.0, f64::max);
+                model = trial;
+                cur = prob.pass(&model, true, tukey, disturbed, false)?;
+                lambda = (lambda / 3.0).max(1e-9);
+                accepted = true;
+                if rel < opts.cost_tolerance {
+                    termination = "converged (cost)".into();
+                } else if max_step < opts.step_tolerance {
+                    termination = "converged (step)".into();
+                } else {
+                    break;
+                }
+                return Ok(Solve { model, iterations: it, termination, last: cur });
+            }
+            lambda *= 10.0;
+        }
+        if !accepted {
+            termination = "converged (no decrease)".into();
+            break;
+        }
+    }
+    Ok(Solve { model, iterations: it, termination, last: cur })
+}
+
+/// GLRT (DESIGN §6): over sliding windows of length W, the shortest-span relative updates
+/// telescope to the update across the whole window, `m_a − ΔR_{a,b} m_b`, whose mean shift is
+/// tested against χ²(3) at level p. Windows that fail mark their samples as disturbed.
+fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
+    let d = prob.data;
+    let n = d.len();
+    let mut out = vec![false; n];
+    if pass.mag.len() != n {
+        return out;
+    }
+    let dt = d.dt(0);
+    let w = ((opts.glrt.window_s / dt).round() as usize).max(2).min(n - 1);
+    let thr = chi2_3_quantile(opts.glrt.p_value);
+    let sig_m = prob.sigma_m[0];
+    let step = (w / 4).max(1);
+    let mut a = 0;
+    while a + w < n {
+        let b = a + w;
+        let rot = pass.rot[a].transpose() * pass.rot[b];
+        let r = pass.mag[a] - rot * pass.mag[b];
+        let t = d.t[b] - d.t[a];
+        let var = 2.0 * sig_m * sig_m + pass.mag[b].length_squared() * prob.sigma_w * prob.sigma_w * t * dt;
+        if r.length_squared() / var > thr {
+            out[a..=b].iter_mut().for_each(|x| *x = true);
+        }
+        a += step;
+    }
+    out
+}
+
+fn spans_of(flags: &[bool], t: &[f64], block: usize) -> Vec<Span> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < flags.len() {
+        if flags[k] {
+            let s = k;
+            while k < flags.len() && flags[k] {
+                k += 1;
+            }
+            out.push(Span { start: s * block, end: k * block, t_start: t[s], t_end: t[k - 1] });
+        } else {
+            k += 1;
+        }
+    }
+    out
+}
+
+fn now_ms() -> f64 {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use std::time::{SystemTime, UNIX_EPOCH};
+        SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs_f64() * 1e3).unwrap_or(0.0)
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        js_sys::Date::now()
+    }
+}
+
+/// The whole calibration: detection, adjustment, GLRT rounds, covariance, navigation.
+pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(Progress) -> bool) -> Result<CalibrationResult> {
+    opts.validate()?;
+    let t_start = now_ms();
+    if rec.len() < 20 {
+        return Err(Error::new(ErrorCode::TooFewSamples, format!("calibration needs at least 20 samples, got {}", rec.len())));
+    }
+    if !progress(Progress { stage: "detect", iteration: 0, cost: 0.0, fraction: 0.0 }) {
+        return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+    }
+    let mut warnings: Vec<Warning> = rec.warnings.clone();
+    let g = opts.gravity;
+    let rests_in = detect_rest(rec, &opts.rest, g);
+    let noise_in = estimate_noise(rec, &rests_in, &opts.noise);
+    if rests_in.is_empty() {
+        warnings.push(Warning {
+            code: "NO_REST".into(),
+            message: "no rest period found: accelerometer and gyro bias rest on the magnetometer and the prior only; keep the device still for a second at the start and end".into(),
+            sample: None,
+        });
+    }
+    // Block averaging to about solver_rate_hz (DESIGN §6: the models are affine in y).
+    let rate = 1.0 / rec.median_dt();
+    let block = if opts.solver_rate_hz > 0.0 { ((rate / opts.solver_rate_hz).round() as usize).max(1) } else { 1 };
+    let use_mag = opts.use_magnetometer && rec.mag.as_ref().is_some_and(|m| m.iter().any(|v| *v != m[0]));
+    let mag_ref = rec
+        .mag
+        .as_ref()
+        .map(|m| {
+            let mut v: Vec<f64> = m.iter().map(|x| x.length()).collect();
+            let mid = v.len() / 2;
+            v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+            v[mid]
+        })
+        .unwrap_or(0.0);
+    let data = SolverData::new(rec, block, if mag_ref > 0.0 { mag_ref } else { 1.0 }, use_mag);
+    let n = data.len();
+    if n < 10 {
+        return Err(Error::new(ErrorCode::TooFewSamples, format!("only {n} samples after block averaging")));
+    }
+    let sb = (block as f64).sqrt();
+    let (sigma_a, sigma_w) = (noise_in.acc / sb, noise_in.gyr / sb);
+    let sigma_m0 = noise_in.mag / sb / mag_ref.max(1e-9);
+
+    // Rest periods at the solver rate (shrunk to whole blocks inside the input span).
+    let rests: Vec<Span> = rests_in
+        .iter()
+        .filter_map(|r| {
+            let s = r.start.div_ceil(block);
+            let e = (r.end / block).min(n);
+            (e > s + 1).then(|| Span { start: s, end: e, t_start: data.t[s], t_end: data.t[e - 1] })
+        })
+        .collect();
+    let mut in_rest = vec![None; n];
+    for (i, r) in rests.iter().enumerate() {
+        in_rest[r.start..r.end].iter_mut().for_each(|x| *x = Some(i));
+    }
+    let mut windows = Vec::new();
+    for i in 0..rests.len().saturating_sub(1) {
+        let (from, to) = (rests[i].end - 1, rests[i + 1].start);
+        windows.push(Window { kind: FactorKind::Levelling, rest_a: i, rest_b: i + 1, from, to, sigma_place: 0.0 });
+        windows.push(Window { kind: FactorKind::Zupt, rest_a: i, rest_b: i + 1, from, to, sigma_place: 0.0 });
+    }
+    let index_at = |t: f64| data.t.partition_point(|&x| x < t).min(n - 1);
+    let mut closures: Vec<(f64, f64, f64)> = opts
+        .loop_closures
+        .iter()
+        .map(|lc| (lc.t_a, lc.t_b, lc.sigma_m.unwrap_or(opts.cupt_sigma_m)))
+        .collect();
+    if opts.returns_to_start {
+        if rests.len() >= 2 {
+            closures.push((rests[0].t_end, rests[rests.len() - 1].t_start, opts.cupt_sigma_m));
+        } else {
+            warnings.push(Warning { code: "LOOP_CLOSURE_SKIPPED".into(), message: "returns_to_start needs a rest period at the start and at the end; none found".into(), sample: None });
+        }
+    }
+    for (ta, tb, sigma) in closures {
+        let ka = index_at(ta);
+        match in_rest[ka].or_else(|| rests.iter().position(|r| (r.t_end - ta).abs() < 0.5)) {
+            Some(ra) => {
+                let from = rests[ra].end - 1;
+                let to = index_at(tb);
+                if to > from + 1 {
+                    windows.push(Window { kind: FactorKind::Cupt, rest_a: ra, rest_b: ra, from, to, sigma_place: sigma });
+                }
+            }
+            None => warnings.push(Warning {
+                code: "LOOP_CLOSURE_SKIPPED".into(),
+                message: format!("loop closure from t = {ta:.3} s: that time is not in a rest period, so the velocity there is unknown; skipped"),
+                sample: Some(ka * block),
+            }),
+        }
+    }
+    let mut snaps: Vec<usize> = windows.iter().flat_map(|w| [w.from, w.to]).collect();
+    snaps.sort_unstable();
+    snaps.dedup();
+    let dt_s = data.dt(0);
+    let mut spans: Vec<usize> = opts.mag_spans_s.iter().map(|s| ((s / dt_s).round() as usize).max(1)).filter(|&s| s < n).collect();
+    spans.sort_unstable();
+    spans.dedup();
+    if !use_mag {
+        spans.clear();
+    }
+
+    // Prior and free parameters.
+    let mut prior = ParamVector::zeros();
+    if let Some(p) = &opts.prior {
+        let mut x = p.model.x;
+        // the prior's hard iron is in µT; the solver works on the normalised field
+        for v in x[idx::O_M..idx::O_M + 3].iter_mut() {
+            *v /= mag_ref.max(1e-9);
+        }
+        prior = ParamVector::from_column_slice(&x);
+    }
+    let mut prior_sigma = ParamVector::zeros();
+    let mut free = [false; N_PARAMS];
+    for b in BLOCKS.iter() {
+        let mut s = opts.prior_sigma.of_block(b.name);
+        if b.name == "o_m" {
+            s /= mag_ref.max(1e-9);
+        }
+        let is_mag = b.offset >= idx::D_M;
+        let est = opts.estimate.of_block(b.name) && (!is_mag || use_mag);
+        for i in b.offset..b.offset + b.len {
+            prior_sigma[i] = s;
+            free[i] = est;
+        }
+    }
+    let mut prob = Problem {
+        data: &data,
+        rests: rests.clone(),
+        in_rest,
+        windows,
+        snaps,
+        spans: spans.clone(),
+        sigma_a,
+        sigma_w,
+        sigma_m: vec![sigma_m0; spans.len()],
+        gravity: g,
+        robust: opts.robust,
+        huber: Loss::Huber(opts.huber_k),
+        tukey: Loss::Tukey(opts.tukey_c),
+        prior,
+        prior_sigma,
+        free,
+    };
+
+    // Huber warm-up, variance-component scaling of the magnetometer noise, then Tukey.
+    let mut disturbed = vec![false; n];
+    let start = SensorModel::from_vector(&prior);
+    let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
+    let warm = lm_iterations(&mut prob, start, opts.huber_warmup_iterations.max(1), false, &disturbed, opts, progress, "solve", (0.05, 0.3))?;
+    let mut total_iter = warm.iterations;
+    for (si, s) in warm.last.mag_scale.iter().enumerate() {
+        prob.sigma_m[si] *= s.clamp(0.3, 30.0);
+    }
+    let mut sol = lm_iterations(&mut prob, warm.model, opts.max_iterations, true, &disturbed, opts, progress, "solve", (0.3, 0.7))?;
+    total_iter += sol.iterations;
+    let mut rounds = 0;
+    if use_mag && opts.robust {
+        while rounds < opts.glrt.max_rounds {
+            let full = prob.pass(&sol.model, false, true, &disturbed, true)?;
+            let new = glrt(&prob, &full, opts);
+            let merged: Vec<bool> = new.iter().zip(&disturbed).map(|(a, b)| *a || *b).collect();
+            if merged == disturbed {
+                break;
+            }
+            rounds += 1;
+            disturbed = merged;
+            if !progress(Progress { stage: "glrt", iteration: rounds, cost: sol.last.cost, fraction: 0.7 + 0.05 * rounds as f64 }) {
+                return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+            }
+            sol = lm_iterations(&mut prob, sol.model, opts.max_iterations, true, &disturbed, opts, progress, "solve", (0.75, 0.85))?;
+            total_iter += sol.iterations;
+        }
+    }
+
+    // Covariance from the undamped normal equations at the solution.
+    let final_pass = prob.pass(&sol.model, true, true, &disturbed, false)?;
+    let mut h = final_pass.h;
+    for i in 0..N_PARAMS {
+        if !free[i] {
+            h.row_mut(i).fill(0.0);
+            h.column_mut(i).fill(0.0);
+            h[(i, i)] = 1.0;
+        }
+    }
+    let cov = h
+        .try_inverse()
+        .ok_or_else(|| Error::new(ErrorCode::SolverFailure, "the normal equations are singular at the solution"))?;
+    let mut model = sol.model;
+    let mut sigma = [0.0; N_PARAMS];
+    let mut psig = [0.0; N_PARAMS];
+    for i in 0..N_PARAMS {
+        sigma[i] = if free[i] { cov[(i, i)].max(0.0).sqrt() } else { prior_sigma[i] };
+        psig[i] = prior_sigma[i];
+    }
+    for i in idx::O_M..idx::O_M + 3 {
+        model.x[i] *= mag_ref;
+        sigma[i] *= mag_ref;
+        psig[i] *= mag_ref;
+    }
+    let noise = NoiseLevels { acc: noise_in.acc, gyr: noise_in.gyr, mag: if use_mag { prob.sigma_m[0] * sb * mag_ref } else { noise_in.mag }, estimated: noise_in.estimated };
+    let calibration = Calibration::new(model, sigma, psig, free, g, if use_mag { mag_ref } else { 0.0 }, noise);
+    if !progress(Progress { stage: "navigate", iteration: total_iter, cost: final_pass.cost, fraction: 0.9 }) {
+        return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+    }
+    let corrected = crate::calibration::apply(rec, &calibration)?;
+    // Per input sample magnetic weight: the solver weight of its block, 0 where disturbed.
+    let mut mag_weight = vec![0.0; rec.len()];
+    if use_mag {
+        for (k, w) in mag_weight.iter_mut().enumerate() {
+            let j = (k / block).min(n - 1);
+            *w = if disturbed[j] { 0.0 } else { final_pass.mag_weight[j] };
+        }
+    }
+    let disturbed_spans = spans_of(&disturbed, &data.t, block);
+    let navigation = crate::navigate::navigate(&corrected, &rests_in, &mag_weight, opts, use_mag)?;
+    let mut factor_counts = BTreeMap::new();
+    let mut downweighted = BTreeMap::new();
+    for (k, (c, dw)) in &final_pass.counts {
+        factor_counts.insert(k.name().to_string(), *c);
+        downweighted.insert(k.name().to_string(), if *c > 0 { *dw as f64 / *c as f64 } else { 0.0 });
+    }
+    let summary = Summary {
+        iterations: total_iter,
+        initial_cost,
+        final_cost: final_pass.cost,
+        termination: sol.termination,
+        time_ms: now_ms() - t_start,
+        samples: rec.len(),
+        solver_samples: n,
+        factor_counts,
+        downweighted_fraction: downweighted,
+        rest_periods: rests_in.len(),
+        disturbed_spans: disturbed_spans.len(),
+        glrt_rounds: rounds,
+        warnings,
+    };
+    progress(Progress { stage: "done", iteration: total_iter, cost: final_pass.cost, fraction: 1.0 });
+    Ok(CalibrationResult { calibration, summary, corrected, navigation, rest_periods: rests_in, disturbed_spans })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chi2_quantile_is_close() {
+        // χ²₃ 0.999 quantile = 16.266, 0.95 quantile = 7.815
+        assert!((chi2_3_quantile(0.001) - 16.266).abs() < 0.3, "{}", chi2_3_quantile(0.001));
+        assert!((chi2_3_quantile(0.05) - 7.815).abs() < 0.1, "{}", chi2_3_quantile(0.05));
+    }
 }
