@@ -68,6 +68,28 @@ fn q_valid(q: &DQuat) -> bool {
 }
 
 impl Reference {
+    /// Reference from a simulation's truth; `movement` = not inside a rest period.
+    pub fn from_truth(truth: &crate::sim::Truth) -> Reference {
+        let n = truth.t.len();
+        let mut movement = vec![true; n];
+        for &(a, b) in &truth.rest {
+            let (a, b) = (a.min(n), b.min(n));
+            if a < b {
+                movement[a..b].iter_mut().for_each(|m| *m = false);
+            }
+        }
+        Reference {
+            t: truth.t.clone(),
+            q: truth.q.clone(),
+            p: truth.p.clone(),
+            v: Some(truth.v.clone()),
+            movement,
+            specific_force: Some(truth.specific_force.clone()),
+            angular_rate: Some(truth.angular_rate.clone()),
+            score_all_samples: true,
+        }
+    }
+
     /// Parse a BROAD reference file (`t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement`).
     ///
     /// The columns are found by name (any order; unknown extra columns are ignored). `nan` (any
