@@ -1,0 +1,361 @@
+//! Physics checks on imported signals, and the automatic fixes (`ImportOptions::auto_fix`).
+//!
+//! What is checked, and why it can be decided from the data:
+//!
+//! - **Accelerometer unit.** At rest an accelerometer reads the magnitude of gravity. The
+//!   "rest magnitude" is the median magnitude of the quietest 20 % of short windows (32 samples);
+//!   ≈ 1 means g (→ × 9.80665), ≈ 1000 means milli-g.
+//! - **Gravity-free accelerometer** (Android "linear acceleration", iOS "user acceleration"):
+//!   a rest magnitude below 0.5 (in any unit) is impossible for a real accelerometer; this is
+//!   an error (never fixed), whose message names the file to use instead.
+//! - **Accelerometer sign.** A sign flip of all three axes cannot be seen in the data: gravity
+//!   "up" versus "down" is a convention, and flipping all axes of the accelerometer leaves the
+//!   relation between its direction change and the gyro unchanged (`d(−u)/dt = −ω × (−u)`).
+//!   So the sign comes from the platform: iOS (Core Motion) reports acceleration with the
+//!   opposite sign to Android and to this crate (+g up at rest); the phone-app readers negate
+//!   it when the metadata says iOS.
+//! - **Gyroscope unit.** An axis above 50 rad/s or a median magnitude above 8 rad/s is deg/s
+//!   labelled rad/s (→ × π/180). Subtler cases, and axis order or sign mismatches, are found by
+//!   [`check_gyro_consistency`].
+//! - **Magnetometer unit.** The geomagnetic field is 25–65 µT; the median magnitude tells
+//!   Gauss (0.15–1.5), milli-tesla (0.005–0.15), milli-Gauss (150–1500), nano-tesla
+//!   (5 000–150 000) and tesla (< 0.001).
+
+use crate::error::{Error, ErrorCode, Result};
+use crate::recording::{Recording, STANDARD_GRAVITY};
+use glam::{DMat3, DQuat, DVec3};
+use std::f64::consts::PI;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    v[mid]
+}
+
+/// Median magnitude of the quietest windows: the magnitude an accelerometer reads at rest.
+pub(crate) fn rest_magnitude(v: &[DVec3]) -> f64 {
+    const W: usize = 32;
+    if v.len() < 2 * W {
+        return median(v.iter().map(|x| x.length()).collect());
+    }
+    let mut stats: Vec<(f64, f64)> = v
+        .chunks_exact(W)
+        .map(|c| {
+            let m: Vec<f64> = c.iter().map(|x| x.length()).collect();
+            let mean = m.iter().sum::<f64>() / W as f64;
+            let var = m.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / W as f64;
+            (var, mean)
+        })
+        .collect();
+    stats.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let keep = (stats.len() / 5).max(1);
+    median(stats[..keep].iter().map(|s| s.1).collect())
+}
+
+/// What the caller knows about where the accelerometer came from, for error messages.
+pub(crate) struct AccSource<'a> {
+    /// e.g. "file Accelerometer.csv".
+    pub what: &'a str,
+    /// What to use instead when it turns out gravity-free.
+    pub instead: &'a str,
+}
+
+/// Unit checks and fixes on SI-converted values (see the module docs). Errors only for a
+/// gravity-free accelerometer; everything else is left to [`Recording::new`]'s validation
+/// when `auto_fix` is false.
+pub(crate) fn fix_units(
+    acc: &mut [DVec3],
+    gyr: &mut [DVec3],
+    mag: Option<&mut [DVec3]>,
+    auto_fix: bool,
+    src: &AccSource,
+    report: &mut Vec<String>,
+) -> Result<()> {
+    let rest = rest_magnitude(acc);
+    let med = median(acc.iter().map(|a| a.length()).collect());
+    if rest < 0.5 && med < 3.0 {
+        return Err(Error::new(
+            ErrorCode::ImplausibleUnits,
+            format!(
+                "the accelerometer in {} has gravity removed (it reads {rest:.3} at rest, a real accelerometer reads 9.81 m/s^2): self-calibration needs the raw accelerometer; {}",
+                src.what, src.instead
+            ),
+        ));
+    }
+    let scale = if (0.75..1.3).contains(&rest) {
+        Some((STANDARD_GRAVITY, "g"))
+    } else if (750.0..1300.0).contains(&rest) {
+        Some((STANDARD_GRAVITY * 1e-3, "milli-g"))
+    } else {
+        None
+    };
+    if let Some((k, unit)) = scale {
+        if auto_fix {
+            acc.iter_mut().for_each(|a| *a *= k);
+            report.push(format!(
+                "The accelerometer reads {rest:.4} at rest, so it is in {unit}: multiplied by {k} to get m/s^2."
+            ));
+        } else {
+            report.push(format!(
+                "The accelerometer reads {rest:.4} at rest: it looks like {unit} (auto_fix is off, not converted)."
+            ));
+        }
+    }
+    let gmax = gyr
+        .iter()
+        .map(|w| w.abs().max_element())
+        .fold(0.0, f64::max);
+    let gmed = median(gyr.iter().map(|w| w.length()).collect());
+    if gmax > crate::recording::limits::GYR_MAX || gmed > crate::recording::limits::GYR_MEDIAN_MAX {
+        if auto_fix {
+            gyr.iter_mut().for_each(|w| *w *= PI / 180.0);
+            report.push(format!(
+                "The gyroscope reaches {gmax:.1} (median {gmed:.2}), impossible in rad/s for a hand-held device: it is in deg/s, converted to rad/s."
+            ));
+        } else {
+            report.push(format!(
+                "The gyroscope reaches {gmax:.1}: it looks like deg/s (auto_fix is off, not converted)."
+            ));
+        }
+    }
+    if let Some(mag) = mag {
+        let mmed = median(mag.iter().map(|m| m.length()).collect());
+        let fix = if mmed > 0.0 && mmed < 1e-3 {
+            Some((1e6, "tesla"))
+        } else if (0.005..0.15).contains(&mmed) {
+            Some((1e3, "millitesla"))
+        } else if (0.15..1.5).contains(&mmed) {
+            Some((100.0, "Gauss"))
+        } else if (150.0..1500.0).contains(&mmed) {
+            Some((0.1, "milligauss"))
+        } else if (5e3..1.5e5).contains(&mmed) {
+            Some((1e-3, "nanotesla"))
+        } else {
+            None
+        };
+        if let Some((k, unit)) = fix {
+            if auto_fix {
+                mag.iter_mut().for_each(|m| *m *= k);
+                report.push(format!(
+                    "The magnetometer's median magnitude is {mmed:.4}, far from the Earth's 25-65 uT: it is in {unit}, multiplied by {k} to get uT."
+                ));
+            } else {
+                report.push(format!(
+                    "The magnetometer's median magnitude is {mmed:.4}: it looks like {unit} (auto_fix is off, not converted)."
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Negate the accelerometer for the iOS sign convention (see the module docs).
+pub(crate) fn apply_platform_sign(
+    acc: &mut [DVec3],
+    platform: Option<&str>,
+    report: &mut Vec<String>,
+) {
+    if platform.is_some_and(|p| p.eq_ignore_ascii_case("ios")) {
+        acc.iter_mut().for_each(|a| *a = -*a);
+        report.push(
+            "iOS reports acceleration with the opposite sign (-1 g up at rest): the accelerometer was negated to read +g up."
+                .into(),
+        );
+    }
+}
+
+/// A correction the gyro consistency check found: `ω_fixed = matrix · ω`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GyroFinding {
+    pub matrix: DMat3,
+    pub message: String,
+    /// Median angle (deg) between the observed and predicted gravity direction, before/after.
+    pub before_deg: f64,
+    pub after_deg: f64,
+}
+
+/// The 48 signed permutation matrices, identity first, then sign-only, then permutations.
+fn signed_permutations() -> Vec<(DMat3, String)> {
+    let perms: [[usize; 3]; 6] = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
+    let axes = ["x", "y", "z"];
+    let mut out = Vec::with_capacity(48);
+    for p in perms {
+        for signs in 0..8u32 {
+            let s = [
+                if signs & 1 != 0 { -1.0 } else { 1.0 },
+                if signs & 2 != 0 { -1.0 } else { 1.0 },
+                if signs & 4 != 0 { -1.0 } else { 1.0 },
+            ];
+            // Row i of the matrix picks input axis p[i] with sign s[i]: fixed_i = s_i ω_{p_i}.
+            let mut cols = [DVec3::ZERO; 3];
+            for i in 0..3 {
+                cols[p[i]][i] = s[i];
+            }
+            let m = DMat3::from_cols(cols[0], cols[1], cols[2]);
+            let desc: Vec<String> = (0..3)
+                .map(|i| format!("{}{}", if s[i] < 0.0 { "-" } else { "" }, axes[p[i]]))
+                .collect();
+            out.push((m, format!("({})", desc.join(", "))));
+        }
+    }
+    out
+}
+
+/// Windows used by the consistency check: (start, end) sample indices.
+fn windows(rec: &Recording) -> (Vec<(usize, usize)>, usize) {
+    let n = rec.len();
+    let dt = rec.median_dt();
+    let w = ((0.5 / dt).round() as usize).max(5);
+    let a = ((0.05 / dt).round() as usize).clamp(1, w / 3);
+    let g_ref = rest_magnitude(&rec.acc);
+    let mean = |i0: usize, i1: usize| -> DVec3 {
+        rec.acc[i0..i1].iter().copied().sum::<DVec3>() / (i1 - i0) as f64
+    };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k + w < n {
+        let m0 = mean(k, k + a);
+        let m1 = mean(k + w - a, k + w);
+        // Only windows whose ends are near-static: linear acceleration would tilt the
+        // apparent gravity direction.
+        if (m0.length() - g_ref).abs() < 0.1 * g_ref && (m1.length() - g_ref).abs() < 0.1 * g_ref {
+            out.push((k, k + w));
+        }
+        k += w;
+    }
+    // Bound the cost: at most 400 windows, evenly chosen.
+    if out.len() > 400 {
+        let step = out.len() as f64 / 400.0;
+        out = (0..400).map(|i| out[(i as f64 * step) as usize]).collect();
+    }
+    (out, a)
+}
+
+/// Compare, over windows of about 0.5 s, how the gravity direction seen by the accelerometer
+/// turned with how the integrated gyroscope says it turned. Tries the gyro as given, scaled by
+/// π/180 or 180/π (a deg/s ↔ rad/s mix-up), and with each of the 48 axis orders and signs.
+/// Returns the best correction when it explains the accelerometer much better than the gyro as
+/// given (median disagreement at least halved and above 2° before), else `None` (also when the
+/// recording has too few near-static windows or too little rotation to decide).
+pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
+    let (wins, a) = windows(rec);
+    if wins.len() < 5 {
+        return None;
+    }
+    let dirs: Vec<(DVec3, DVec3)> = wins
+        .iter()
+        .map(|&(i0, i1)| {
+            let m0: DVec3 = rec.acc[i0..i0 + a].iter().copied().sum::<DVec3>();
+            let m1: DVec3 = rec.acc[i1 - a..i1].iter().copied().sum::<DVec3>();
+            (m0.normalize_or_zero(), m1.normalize_or_zero())
+        })
+        .collect();
+    // Only windows with motion carry information (at rest every candidate fits): those where
+    // the accelerometer direction turned, or the gyro as given says the device turned, by more
+    // than 1°. Scores are medians over these windows only.
+    let one_deg = 1f64.to_radians();
+    let keep: Vec<usize> = (0..wins.len())
+        .filter(|&i| {
+            let (i0, i1) = wins[i];
+            let turned: f64 = (i0..i1)
+                .map(|k| rec.gyr[k].length() * (rec.t[k + 1] - rec.t[k]))
+                .sum();
+            dirs[i].0.angle_between(dirs[i].1) > one_deg || turned > one_deg
+        })
+        .collect();
+    if keep.len() < 5 {
+        return None;
+    }
+    let wins: Vec<(usize, usize)> = keep.iter().map(|&i| wins[i]).collect();
+    let dirs: Vec<(DVec3, DVec3)> = keep.iter().map(|&i| dirs[i]).collect();
+    let observed: Vec<f64> = dirs.iter().map(|(u0, u1)| u0.angle_between(*u1)).collect();
+    let informative = observed.iter().filter(|&&x| x > 2f64.to_radians()).count();
+    let score = |m: DMat3| -> f64 {
+        let errs: Vec<f64> = wins
+            .iter()
+            .zip(&dirs)
+            .map(|(&(i0, i1), &(u0, u1))| {
+                // The gravity direction is averaged over `a` samples at each end: integrate
+                // between the centres of the two averaging blocks.
+                let c0 = i0 + a / 2;
+                let c1 = i1 - a + a / 2;
+                let mut q = DQuat::IDENTITY;
+                for k in c0..c1 {
+                    let phi = m * rec.gyr[k] * (rec.t[k + 1] - rec.t[k]);
+                    q *= crate::strapdown::quat_exp(phi);
+                }
+                // u1 = ΔRᵀ u0 with ΔR the rotation from the end frame to the start frame.
+                let pred = q.inverse() * u0;
+                pred.angle_between(u1)
+            })
+            .collect();
+        median(errs)
+    };
+    let ident = score(DMat3::IDENTITY);
+    if !ident.is_finite() || ident < 2f64.to_radians() {
+        return None;
+    }
+    // First the unit (identity axes), then the axis order and signs at that unit: 3 + 48
+    // candidates instead of 144 (a unit error dominates any axis error).
+    let mut best_scale = (ident, 1.0, "");
+    for (scale, sname) in [
+        (PI / 180.0, "deg/s read as rad/s"),
+        (180.0 / PI, "rad/s read as deg/s"),
+    ] {
+        let s = score(DMat3::IDENTITY * scale);
+        if s < best_scale.0 * 0.999 {
+            best_scale = (s, scale, sname);
+        }
+    }
+    let (_, scale, sname) = best_scale;
+    let mut best: Option<(f64, DMat3, String)> = None;
+    for (p, pname) in signed_permutations() {
+        let m = p * scale;
+        let s = score(m);
+        if best.as_ref().map_or(true, |b| s < b.0 * 0.999) {
+            let mut what = Vec::new();
+            if !sname.is_empty() {
+                what.push(format!("unit {sname} (scale {scale:.6})"));
+            }
+            if p != DMat3::IDENTITY {
+                what.push(format!("axes taken as {pname}"));
+            }
+            best = Some((s, m, what.join(", ")));
+        }
+    }
+    let (s, m, what) = best?;
+    if m == DMat3::IDENTITY || s > 0.5 * ident || (informative < 3 && what.contains("axes")) {
+        return None;
+    }
+    Some(GyroFinding {
+        matrix: m,
+        message: format!(
+            "The accelerometer's gravity direction does not turn the way the integrated gyroscope says (median disagreement {:.1} deg per 0.5 s over {} windows); it does with the gyroscope corrected by {} (disagreement {:.1} deg).",
+            ident.to_degrees(),
+            wins.len(),
+            what,
+            s.to_degrees()
+        ),
+        before_deg: ident.to_degrees(),
+        after_deg: s.to_degrees(),
+    })
+}
+
+/// Check that the gravity direction seen by the accelerometer rotates as the integrated
+/// gyroscope says, over windows of about 0.5 s. Detects a wrong gyro unit (ratio ≈ 57.3) and
+/// axis order or sign mismatches between gyro and accelerometer. `None` when consistent or
+/// when the recording cannot tell (too little near-static tilting); otherwise a sentence
+/// saying what is wrong and which correction fits.
+pub fn check_gyro_consistency(rec: &Recording) -> Option<String> {
+    gyro_finding(rec).map(|f| f.message)
+}

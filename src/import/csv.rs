@@ -1,0 +1,688 @@
+//! A small, allocation-light CSV reader shared by every CSV-based format, and the header
+//! vocabulary of the generic CSV format (column names and unit spellings).
+//!
+//! What it handles: UTF-8 BOM, CRLF or LF line ends, `,` `;` `\t` `|` separators (detected on the
+//! header line), decimal commas when the separator is not `,`, quoted fields (quotes inside a
+//! field doubled, no line breaks inside quotes), blank lines, a truncated last line (dropped
+//! with a report line). Numeric cells are parsed straight from the input slice: only cells with
+//! a decimal comma are copied, into a stack buffer.
+
+use crate::error::{Error, ErrorCode, Result};
+
+/// Physical quantity of a column, used to interpret unit spellings (`g` is gravity for the
+/// accelerometer but Gauss for the magnetometer).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Quantity {
+    Time,
+    Acc,
+    Gyr,
+    Mag,
+}
+
+impl Quantity {
+    pub(crate) fn si_name(self) -> &'static str {
+        match self {
+            Quantity::Time => "s",
+            Quantity::Acc => "m/s^2",
+            Quantity::Gyr => "rad/s",
+            Quantity::Mag => "uT",
+        }
+    }
+}
+
+/// Standard gravity (m/s²) used to convert g to m/s².
+const G0: f64 = crate::recording::STANDARD_GRAVITY;
+
+/// Normalise a unit spelling: lower case, no spaces, `µ`/`μ` → `u`, `²` → `2`, `°` → `deg`,
+/// `^` and `*` removed.
+fn normalize_unit(u: &str) -> String {
+    let mut s = String::with_capacity(u.len());
+    for c in u.trim().chars() {
+        match c {
+            'µ' | 'μ' => s.push('u'),
+            '²' => s.push('2'),
+            '°' => s.push_str("deg"),
+            '^' | '*' | ' ' | '"' | '\'' => {}
+            c => s.extend(c.to_lowercase()),
+        }
+    }
+    s
+}
+
+/// Factor converting a value in unit `unit` of quantity `q` to the crate's internal unit
+/// (s, m/s², rad/s, µT). `None` if the spelling is unknown.
+pub(crate) fn unit_factor(q: Quantity, unit: &str) -> Option<f64> {
+    let u = normalize_unit(unit);
+    let u = u.as_str();
+    let f = match q {
+        Quantity::Time => match u {
+            "s" | "sec" | "secs" | "second" | "seconds" => 1.0,
+            "ms" | "msec" | "millis" | "millisecond" | "milliseconds" => 1e-3,
+            "us" | "usec" | "micros" | "microsecond" | "microseconds" => 1e-6,
+            "ns" | "nsec" | "nanos" | "nanosecond" | "nanoseconds" => 1e-9,
+            _ => return None,
+        },
+        Quantity::Acc => match u {
+            "m/s2" | "mps2" | "ms2" | "m/s/s" | "ms-2" | "m/sec2" | "m.s-2" | "m/s²" => 1.0,
+            "g" | "g0" | "gee" => G0,
+            "mg" | "millig" => G0 * 1e-3,
+            _ => return None,
+        },
+        Quantity::Gyr => match u {
+            "rad/s" | "radps" | "rads" | "rps" | "rad/sec" | "rads-1" | "rad.s-1" => 1.0,
+            "deg/s" | "dps" | "degps" | "degs" | "deg/sec" | "degs-1" | "deg.s-1" => {
+                std::f64::consts::PI / 180.0
+            }
+            _ => return None,
+        },
+        Quantity::Mag => match u {
+            "ut" | "microtesla" => 1.0,
+            "mt" | "millitesla" => 1e3,
+            "nt" | "nanotesla" => 1e-3,
+            "t" | "tesla" => 1e6,
+            "g" | "gauss" | "gs" => 100.0,
+            "mg" | "mgauss" | "milligauss" => 0.1,
+            _ => return None,
+        },
+    };
+    Some(f)
+}
+
+/// Whether `token` is a unit spelling of any quantity (used to split `acc_x_mps2`).
+fn is_unit_token(token: &str) -> bool {
+    [Quantity::Time, Quantity::Acc, Quantity::Gyr, Quantity::Mag]
+        .iter()
+        .any(|&q| unit_factor(q, token).is_some())
+}
+
+/// What a column holds, as recognised from its header name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Role {
+    Time,
+    /// Accelerometer axis (0 = x) including gravity.
+    Acc(usize),
+    /// Gravity-free ("linear", "user") acceleration axis: not usable for calibration.
+    LinAcc(usize),
+    Gyr(usize),
+    Mag(usize),
+}
+
+/// Split a header name into its base (letters and digits only, lower case) and its unit:
+/// `acc_x_mps2` → (`accx`, `mps2`), `Acceleration x (m/s^2)` → (`accelerationx`, `m/s^2`),
+/// `gyro_x[deg/s]` → (`gyrox`, `deg/s`).
+pub(crate) fn split_unit(name: &str) -> (String, Option<String>) {
+    let name = name.trim().trim_start_matches('\u{feff}');
+    let (base, unit) = if let Some(open) = name.rfind(['(', '[', '{']) {
+        let close = name[open..].find([')', ']', '}']).map(|c| open + c);
+        let inner = match close {
+            Some(c) => &name[open + 1..c],
+            None => &name[open + 1..],
+        };
+        (name[..open].to_string(), Some(inner.trim().to_string()))
+    } else {
+        let tokens: Vec<&str> = name
+            .split(['_', ' ', '.', '-'])
+            .filter(|t| !t.is_empty())
+            .collect();
+        match tokens.split_last() {
+            Some((last, rest)) if !rest.is_empty() && is_unit_token(last) => {
+                // `acc_x_mps2`: strip the unit token. Recompose the rest of the name from the
+                // original text so that e.g. `ms-2` stays one token.
+                (rest.join("_"), Some(last.to_string()))
+            }
+            _ => {
+                // `ms-2` is split by '-': retry with '-' kept.
+                let t2: Vec<&str> = name.split(['_', ' ']).filter(|t| !t.is_empty()).collect();
+                match t2.split_last() {
+                    Some((last, rest)) if !rest.is_empty() && is_unit_token(last) => {
+                        (rest.join("_"), Some(last.to_string()))
+                    }
+                    _ => (name.to_string(), None),
+                }
+            }
+        }
+    };
+    let base: String = base
+        .chars()
+        .filter(|c| c.is_alphanumeric())
+        .flat_map(|c| c.to_lowercase())
+        .collect();
+    (base, unit.filter(|u| !u.is_empty()))
+}
+
+/// Recognise a header name. Returns the role and the unit spelling found in the name.
+pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
+    let (base, unit) = split_unit(name);
+    const TIME: &[&str] = &[
+        "t",
+        "time",
+        "times",
+        "timestamp",
+        "timestamps",
+        "ts",
+        "sec",
+        "secs",
+        "seconds",
+        "secondselapsed",
+        "elapsed",
+        "elapsedtime",
+        "timeelapsed",
+        "timesec",
+        "timestampns",
+        "sensortimestamp",
+    ];
+    if TIME.contains(&base.as_str()) {
+        return (Some(Role::Time), unit);
+    }
+    let axis = match base.chars().last() {
+        Some('x') => 0,
+        Some('y') => 1,
+        Some('z') => 2,
+        _ => return (None, unit),
+    };
+    let prefix = &base[..base.len() - 1];
+    let role = if (prefix.contains("linear") || prefix.contains("user") || prefix == "la")
+        && prefix.contains("acc")
+        || prefix == "linacc"
+        || prefix == "la"
+    {
+        Some(Role::LinAcc(axis))
+    } else if prefix == "a"
+        || prefix.starts_with("acc")
+        || prefix == "totalacc"
+        || prefix == "totalacceleration"
+        || prefix == "rawacc"
+        || prefix == "f"
+        || prefix == "specificforce"
+    {
+        Some(Role::Acc(axis))
+    } else if prefix == "g"
+        || prefix == "w"
+        || prefix == "omega"
+        || prefix.starts_with("gyr")
+        || prefix.starts_with("angularvel")
+        || prefix.starts_with("angvel")
+        || prefix.starts_with("rotationrate")
+        || prefix == "rate"
+        || prefix == "rawgyr"
+    {
+        Some(Role::Gyr(axis))
+    } else if prefix == "m"
+        || prefix == "b"
+        || prefix == "h"
+        || prefix.starts_with("mag")
+        || prefix == "field"
+        || prefix == "rawmag"
+        || prefix == "compass"
+    {
+        Some(Role::Mag(axis))
+    } else {
+        None
+    };
+    (role, unit)
+}
+
+/// Why a numeric cell could not be read.
+enum NumErr {
+    Empty,
+    NonFinite,
+    Bad,
+}
+
+/// Parse one numeric cell without allocating. With `decimal_comma`, `,` is read as `.`.
+#[inline]
+fn parse_num(cell: &str, decimal_comma: bool) -> std::result::Result<f64, NumErr> {
+    let cell = cell.trim();
+    if cell.is_empty() {
+        return Err(NumErr::Empty);
+    }
+    let v = if decimal_comma && cell.as_bytes().contains(&b',') {
+        let mut buf = [0u8; 64];
+        let b = cell.as_bytes();
+        if b.len() > buf.len() {
+            return Err(NumErr::Bad);
+        }
+        for (o, &c) in buf.iter_mut().zip(b) {
+            *o = if c == b',' { b'.' } else { c };
+        }
+        // Only ASCII bytes were replaced by ASCII bytes: still valid UTF-8.
+        let s = std::str::from_utf8(&buf[..b.len()]).map_err(|_| NumErr::Bad)?;
+        s.parse::<f64>().map_err(|_| NumErr::Bad)?
+    } else {
+        cell.parse::<f64>().map_err(|_| NumErr::Bad)?
+    };
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(NumErr::NonFinite)
+    }
+}
+
+/// Split one line into fields (slices of `line`), reusing `out`. Quoted fields lose their
+/// enclosing quotes; doubled quotes inside are left as they are (only header names need them
+/// unescaped, see [`unquote`]).
+#[inline]
+fn split_fields<'b>(line: &'b str, sep: u8, out: &mut Vec<&'b str>) {
+    out.clear();
+    let bytes = line.as_bytes();
+    if !bytes.contains(&b'"') {
+        // Fast path: no quotes anywhere on the line.
+        let mut start = 0;
+        for (i, &c) in bytes.iter().enumerate() {
+            if c == sep {
+                out.push(&line[start..i]);
+                start = i + 1;
+            }
+        }
+        out.push(&line[start..]);
+        return;
+    }
+    let mut i = 0;
+    let n = bytes.len();
+    loop {
+        // Skip spaces before a quote.
+        let mut j = i;
+        while j < n && bytes[j] == b' ' {
+            j += 1;
+        }
+        if j < n && bytes[j] == b'"' {
+            let start = j + 1;
+            let mut k = start;
+            let mut end = n;
+            while k < n {
+                if bytes[k] == b'"' {
+                    if k + 1 < n && bytes[k + 1] == b'"' {
+                        k += 2;
+                        continue;
+                    }
+                    end = k;
+                    break;
+                }
+                k += 1;
+            }
+            out.push(&line[start..end]);
+            // Move past the closing quote to the next separator.
+            let mut m = (end + 1).min(n);
+            while m < n && bytes[m] != sep {
+                m += 1;
+            }
+            if m >= n {
+                return;
+            }
+            i = m + 1;
+        } else {
+            let mut m = i;
+            while m < n && bytes[m] != sep {
+                m += 1;
+            }
+            out.push(&line[i..m]);
+            if m >= n {
+                return;
+            }
+            i = m + 1;
+        }
+    }
+}
+
+/// Undo doubled quotes in a quoted header field.
+fn unquote(s: &str) -> String {
+    s.replace("\"\"", "\"").trim().to_string()
+}
+
+/// A CSV file split into its header and its body (not yet parsed).
+pub(crate) struct Csv<'a> {
+    pub file: String,
+    pub sep: u8,
+    /// Whether `,` inside numeric cells is a decimal separator (separator is not `,`).
+    pub decimal_comma: bool,
+    pub header: Vec<String>,
+    /// 1-based line number of the header.
+    pub header_line: usize,
+    /// Whether the first line was data, not names (the "header" then holds the first row).
+    pub headerless: bool,
+    body: &'a str,
+    /// 1-based line number of the first body line.
+    body_line: usize,
+}
+
+/// Numeric columns read from a CSV body.
+pub(crate) struct Columns {
+    /// One vector per requested column, in the requested order.
+    pub data: Vec<Vec<f64>>,
+    /// For the time column read as integers (epoch ns…): the first row's integer value, which
+    /// was subtracted from every row so that the offsets are exact in f64. 0 otherwise.
+    pub time_base: i64,
+    /// 1-based file line of each row (to turn a sample index into a line number).
+    pub lines: Vec<u32>,
+}
+
+fn parse_err(file: &str, line: usize, col: usize, msg: String) -> Error {
+    Error::new(ErrorCode::Parse, msg)
+        .in_file(file)
+        .at_line(line)
+        .at_column(col)
+}
+
+impl<'a> Csv<'a> {
+    /// Split `text` into header and body. Leading blank lines and comment lines (`#`, `%`, `//`)
+    /// are skipped.
+    pub(crate) fn parse(text: &'a str, file: &str) -> Result<Csv<'a>> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut pos = 0usize;
+        let mut line_no = 0usize;
+        loop {
+            if pos >= text.len() {
+                return Err(Error::new(
+                    ErrorCode::Parse,
+                    "the file is empty (no header line)".to_string(),
+                )
+                .in_file(file));
+            }
+            let end = text[pos..]
+                .find('\n')
+                .map(|e| pos + e)
+                .unwrap_or(text.len());
+            line_no += 1;
+            let line = text[pos..end].trim_end_matches('\r');
+            let trimmed = line.trim();
+            let next = (end + 1).min(text.len());
+            if trimmed.is_empty()
+                || trimmed.starts_with('#')
+                || trimmed.starts_with('%')
+                || trimmed.starts_with("//")
+            {
+                pos = next;
+                continue;
+            }
+            let sep = detect_sep(line);
+            let mut fields = Vec::new();
+            split_fields(line, sep, &mut fields);
+            let header: Vec<String> = fields.iter().map(|f| unquote(f)).collect();
+            let headerless = header.iter().all(|h| parse_num(h, sep != b',').is_ok());
+            let (body, body_line) = if headerless {
+                (&text[pos..], line_no)
+            } else {
+                (&text[next..], line_no + 1)
+            };
+            return Ok(Csv {
+                file: file.to_string(),
+                sep,
+                decimal_comma: sep != b',',
+                header,
+                header_line: line_no,
+                headerless,
+                body,
+                body_line,
+            });
+        }
+    }
+
+    /// Index of the column whose header equals `name` (case-insensitive, trimmed).
+    pub(crate) fn find(&self, name: &str) -> Option<usize> {
+        let name = name.trim();
+        self.header
+            .iter()
+            .position(|h| h.eq_ignore_ascii_case(name))
+    }
+
+    /// The first `max` non-blank body rows as text fields (for metadata files).
+    pub(crate) fn text_rows(&self, max: usize) -> Vec<Vec<String>> {
+        let mut out = Vec::new();
+        let mut fields = Vec::new();
+        for line in self.body.lines() {
+            if out.len() >= max {
+                break;
+            }
+            if line.trim().is_empty() {
+                continue;
+            }
+            split_fields(line.trim_end_matches('\r'), self.sep, &mut fields);
+            out.push(fields.iter().map(|f| unquote(f)).collect());
+        }
+        out
+    }
+
+    /// Read the numeric columns `cols` (0-based field indices). `time` is the position in
+    /// `cols` of the time column, whose large integers (epoch ns) are read exactly.
+    /// A last line with too few fields, or an unreadable last line without a line end, is
+    /// dropped with a sentence in `report` (a recording cut off while writing).
+    pub(crate) fn read_columns(
+        &self,
+        cols: &[usize],
+        time: Option<usize>,
+        report: &mut Vec<String>,
+    ) -> Result<Columns> {
+        let file = self.file.as_str();
+        let need = cols.iter().copied().max().map(|m| m + 1).unwrap_or(0);
+        // Rough row count for the allocation: the body length over the first line's length.
+        let est = self
+            .body
+            .find('\n')
+            .map(|l| self.body.len() / (l + 1).max(8) + 2)
+            .unwrap_or(2);
+        let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(est)).collect();
+        let mut lines: Vec<u32> = Vec::with_capacity(est);
+        let mut fields: Vec<&str> = Vec::with_capacity(need.max(16));
+        let mut time_base: Option<i64> = None;
+        let body = self.body;
+        let mut pos = 0usize;
+        let mut line_no = self.body_line - 1;
+        while pos < body.len() {
+            let (end, terminated) = match body[pos..].find('\n') {
+                Some(e) => (pos + e, true),
+                None => (body.len(), false),
+            };
+            line_no += 1;
+            let line = body[pos..end].trim_end_matches('\r');
+            pos = end + 1;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let is_last = pos >= body.len() || body[pos.min(body.len())..].trim().is_empty();
+            split_fields(line, self.sep, &mut fields);
+            if fields.len() < need {
+                if is_last {
+                    report.push(format!(
+                        "{file}: the last line ({line_no}) has only {} of {} fields (file cut off while writing?); it was dropped",
+                        fields.len(),
+                        self.header.len()
+                    ));
+                    break;
+                }
+                return Err(parse_err(
+                    file,
+                    line_no,
+                    fields.len() + 1,
+                    format!(
+                        "line {line_no} has {} fields but column {} ('{}') is needed",
+                        fields.len(),
+                        need,
+                        self.header.get(need - 1).map(String::as_str).unwrap_or("?")
+                    ),
+                ));
+            }
+            // Parse this row's cells first, so a truncated last row leaves no partial row.
+            let mut row = [0f64; 16];
+            let mut row_vec: Vec<f64> = Vec::new();
+            let use_vec = cols.len() > row.len();
+            if use_vec {
+                row_vec.resize(cols.len(), 0.0);
+            }
+            let mut failed: Option<Error> = None;
+            for (k, &c) in cols.iter().enumerate() {
+                let cell = fields[c];
+                let parsed = if time == Some(k) {
+                    parse_time_cell(cell, self.decimal_comma, &mut time_base)
+                } else {
+                    parse_num(cell, self.decimal_comma)
+                };
+                match parsed {
+                    Ok(v) => {
+                        if use_vec {
+                            row_vec[k] = v;
+                        } else {
+                            row[k] = v;
+                        }
+                    }
+                    Err(e) => {
+                        let name = self.header.get(c).map(String::as_str).unwrap_or("?");
+                        let shown: String = cell.trim().chars().take(40).collect();
+                        let err = match e {
+                            NumErr::Empty => parse_err(
+                                file,
+                                line_no,
+                                c + 1,
+                                format!("empty cell in column {} ('{name}')", c + 1),
+                            ),
+                            NumErr::NonFinite => Error::new(
+                                ErrorCode::NonFinite,
+                                format!(
+                                    "'{shown}' in column {} ('{name}') is not a finite number",
+                                    c + 1
+                                ),
+                            )
+                            .in_file(file)
+                            .at_line(line_no)
+                            .at_column(c + 1),
+                            NumErr::Bad => parse_err(
+                                file,
+                                line_no,
+                                c + 1,
+                                format!(
+                                    "cannot read '{shown}' in column {} ('{name}') as a number",
+                                    c + 1
+                                ),
+                            ),
+                        };
+                        failed = Some(err);
+                        break;
+                    }
+                }
+            }
+            if let Some(err) = failed {
+                if is_last && !terminated {
+                    report.push(format!(
+                        "{file}: the last line ({line_no}) could not be read and has no line end (file cut off while writing?); it was dropped"
+                    ));
+                    break;
+                }
+                return Err(err);
+            }
+            for (k, d) in data.iter_mut().enumerate() {
+                d.push(if use_vec { row_vec[k] } else { row[k] });
+            }
+            lines.push(line_no.min(u32::MAX as usize) as u32);
+        }
+        Ok(Columns {
+            data,
+            time_base: time_base.unwrap_or(0),
+            lines,
+        })
+    }
+}
+
+/// Time cells: integers of 16 digits or more (epoch nanoseconds) lose precision in f64, so they
+/// are read as i64 and stored relative to the first such value.
+#[inline]
+fn parse_time_cell(
+    cell: &str,
+    decimal_comma: bool,
+    base: &mut Option<i64>,
+) -> std::result::Result<f64, NumErr> {
+    let c = cell.trim();
+    let digits = c.strip_prefix('-').unwrap_or(c);
+    if digits.len() >= 16 && digits.bytes().all(|b| b.is_ascii_digit()) {
+        if let Ok(v) = c.parse::<i64>() {
+            let b = *base.get_or_insert(v);
+            return Ok(v.wrapping_sub(b) as f64);
+        }
+    }
+    let v = parse_num(c, decimal_comma)?;
+    Ok(match base {
+        Some(b) => v - *b as f64,
+        None => v,
+    })
+}
+
+/// Pick the separator that occurs most often outside quotes on the header line.
+fn detect_sep(line: &str) -> u8 {
+    let mut counts = [0usize; 4];
+    let cands = [b',', b';', b'\t', b'|'];
+    let mut in_q = false;
+    for &c in line.as_bytes() {
+        if c == b'"' {
+            in_q = !in_q;
+        } else if !in_q {
+            if let Some(k) = cands.iter().position(|&s| s == c) {
+                counts[k] += 1;
+            }
+        }
+    }
+    let mut best = 0;
+    for k in 1..4 {
+        if counts[k] > counts[best] {
+            best = k;
+        }
+    }
+    cands[best]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splits_units() {
+        assert_eq!(
+            split_unit("acc_x_mps2"),
+            ("accx".into(), Some("mps2".into()))
+        );
+        assert_eq!(
+            split_unit("Acceleration x (m/s^2)"),
+            ("accelerationx".into(), Some("m/s^2".into()))
+        );
+        assert_eq!(
+            split_unit("gyro_x[deg/s]"),
+            ("gyrox".into(), Some("deg/s".into()))
+        );
+        assert_eq!(split_unit("t_s"), ("t".into(), Some("s".into())));
+        assert_eq!(split_unit("ax"), ("ax".into(), None));
+        assert_eq!(
+            split_unit("acc_z_ms-2"),
+            ("accz".into(), Some("ms-2".into()))
+        );
+        assert_eq!(
+            classify("Magnetic field x (µT)"),
+            (Some(Role::Mag(0)), Some("µT".into()))
+        );
+        assert_eq!(classify("wz").0, Some(Role::Gyr(2)));
+        assert_eq!(
+            classify("Linear Acceleration y (m/s^2)").0,
+            Some(Role::LinAcc(1))
+        );
+        assert_eq!(
+            classify("timestamp_ns"),
+            (Some(Role::Time), Some("ns".into()))
+        );
+        assert_eq!(classify("label").0, None);
+        assert!((unit_factor(Quantity::Gyr, "°/s").unwrap() - 0.017453292519943295).abs() < 1e-15);
+        assert_eq!(unit_factor(Quantity::Mag, "G"), Some(100.0));
+        assert_eq!(unit_factor(Quantity::Acc, "G"), Some(G0));
+    }
+
+    #[test]
+    fn splits_quoted_fields() {
+        let mut out = Vec::new();
+        split_fields(r#""Time (s)","Acc ""x""",3"#, b',', &mut out);
+        assert_eq!(out, vec!["Time (s)", r#"Acc ""x"""#, "3"]);
+        split_fields("1;2,5;;", b';', &mut out);
+        assert_eq!(out, vec!["1", "2,5", "", ""]);
+    }
+
+    #[test]
+    fn reads_decimal_commas() {
+        assert!(matches!(parse_num("2,5", true), Ok(v) if v == 2.5));
+        assert!(matches!(parse_num("nan", false), Err(NumErr::NonFinite)));
+        assert!(matches!(parse_num("1.2.3", false), Err(NumErr::Bad)));
+    }
+}

@@ -1,0 +1,168 @@
+//! Exporters: the recording as generic CSV, the trajectory as CSV and as GeoJSON.
+
+use crate::calibration::Navigation;
+use crate::error::{Error, ErrorCode, Result};
+use crate::recording::Recording;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use std::fmt::Write;
+
+/// The recording as generic CSV: header
+/// `t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps[,mag_x_uT,mag_y_uT,mag_z_uT]`
+/// (magnetometer columns only when present), one row per sample. Numbers are written in
+/// the shortest form that reads back to the same `f64`, so the export round-trips exactly.
+pub fn to_generic_csv(rec: &Recording) -> String {
+    let mag = rec.mag.as_deref();
+    let mut s = String::with_capacity(rec.len() * if mag.is_some() { 200 } else { 140 } + 128);
+    s.push_str("t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps");
+    if mag.is_some() {
+        s.push_str(",mag_x_uT,mag_y_uT,mag_z_uT");
+    }
+    s.push('\n');
+    for (k, &t) in rec.t.iter().enumerate() {
+        let (a, g) = (rec.acc[k], rec.gyr[k]);
+        // Writing to a String cannot fail.
+        let _ = write!(s, "{t},{},{},{},{},{},{}", a.x, a.y, a.z, g.x, g.y, g.z);
+        if let Some(m) = mag.and_then(|m| m.get(k)) {
+            let _ = write!(s, ",{},{},{}", m.x, m.y, m.z);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The trajectory as CSV: header
+/// `t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight`;
+/// `q` is `q_ns` (sensor → ENU navigation frame, Hamilton, scalar first), `rest` is 0/1.
+pub fn trajectory_csv(nav: &Navigation) -> String {
+    let mut s = String::with_capacity(nav.t.len() * 160 + 128);
+    s.push_str(
+        "t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight\n",
+    );
+    for (k, &t) in nav.t.iter().enumerate() {
+        let (Some(q), Some(p), Some(v)) = (nav.q.get(k), nav.p.get(k), nav.v.get(k)) else {
+            break;
+        };
+        let rest = nav.rest.get(k).copied().unwrap_or(false) as u8;
+        let w = nav.mag_weight.get(k).copied().unwrap_or(0.0);
+        let _ = writeln!(
+            s,
+            "{t:.6},{:.9},{:.9},{:.9},{:.9},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{rest},{w:.4}",
+            q.w, q.x, q.y, q.z, p.x, p.y, p.z, v.x, v.y, v.z
+        );
+    }
+    s
+}
+
+/// Where the local navigation frame is on Earth, for [`trajectory_geojson`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GeoOrigin {
+    /// Latitude (deg, WGS84) of the trajectory's origin `p = 0`.
+    pub lat_deg: f64,
+    /// Longitude (deg, WGS84) of the origin.
+    pub lon_deg: f64,
+    /// Rotation (deg) of the local frame about the vertical, counter-clockwise seen from above,
+    /// from true east to the local x-axis. 0 when the local frame is true ENU; use the magnetic
+    /// declination (east positive) when the heading is `absolute` (x = magnetic east), or the
+    /// start direction's angle from east when it is `relative`.
+    pub heading_deg: f64,
+}
+
+/// The trajectory as a GeoJSON `FeatureCollection`: one `LineString` with a position
+/// `[lon, lat, up_m]` per navigation sample, and one `Point` per rest period (at its mean
+/// position, with `t_start_s`, `t_end_s`). Local metres are mapped to degrees with the WGS84
+/// radii of curvature at the origin (fine for indoor distances). Without `origin`, the
+/// origin is (0°, 0°) with heading 0 and the `LineString` has `"origin_arbitrary": true`.
+pub fn trajectory_geojson(nav: &Navigation, origin: Option<&GeoOrigin>) -> Result<String> {
+    let o = origin.copied().unwrap_or(GeoOrigin {
+        lat_deg: 0.0,
+        lon_deg: 0.0,
+        heading_deg: 0.0,
+    });
+    let lat_ok = o.lat_deg.is_finite() && o.lat_deg.abs() <= 89.9;
+    let lon_ok = o.lon_deg.is_finite() && o.lon_deg.abs() <= 180.0;
+    if !lat_ok || !lon_ok || !o.heading_deg.is_finite() {
+        return Err(Error::new(
+            ErrorCode::InvalidOptions,
+            format!(
+                "geographic origin out of range: lat {} (|lat| <= 89.9), lon {} (|lon| <= 180), heading {}",
+                o.lat_deg, o.lon_deg, o.heading_deg
+            ),
+        ));
+    }
+    let n = nav.t.len().min(nav.p.len());
+    if n == 0 {
+        return Err(Error::new(
+            ErrorCode::TooFewSamples,
+            "the trajectory is empty",
+        ));
+    }
+    if let Some(i) = nav.p[..n].iter().position(|p| !p.is_finite()) {
+        return Err(Error::new(
+            ErrorCode::NonFinite,
+            format!("trajectory position at sample {i} is not finite"),
+        )
+        .at_sample(i));
+    }
+    // WGS84 meridian (M) and prime-vertical (N) radii of curvature at the origin.
+    const A: f64 = 6_378_137.0;
+    const E2: f64 = 6.694_379_990_14e-3;
+    let phi = o.lat_deg.to_radians();
+    let s2 = 1.0 - E2 * phi.sin().powi(2);
+    let m_rad = A * (1.0 - E2) / s2.powf(1.5);
+    let n_rad = A / s2.sqrt();
+    let (sh, ch) = o.heading_deg.to_radians().sin_cos();
+    let to_geo = |x: f64, y: f64, z: f64| -> Value {
+        let east = ch * x - sh * y;
+        let north = sh * x + ch * y;
+        let lat = o.lat_deg + (north / m_rad).to_degrees();
+        let lon = o.lon_deg + (east / (n_rad * phi.cos())).to_degrees();
+        // 1e-9 deg is 0.1 mm: enough for indoor paths, keeps the file small.
+        let r = |v: f64, k: f64| (v * k).round() / k;
+        json!([r(lon, 1e9), r(lat, 1e9), r(z, 1e4)])
+    };
+    let coords: Vec<Value> = nav.p[..n].iter().map(|p| to_geo(p.x, p.y, p.z)).collect();
+    let mut features = vec![json!({
+        "type": "Feature",
+        "geometry": { "type": "LineString", "coordinates": coords },
+        "properties": {
+            "name": "trajectory",
+            "t_start_s": nav.t[0],
+            "t_end_s": nav.t[n - 1],
+            "samples": n,
+            "heading": nav.heading,
+            "origin_arbitrary": origin.is_none(),
+            "origin": { "lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "heading_deg": o.heading_deg },
+        }
+    })];
+    let mut k = 0;
+    while k < n {
+        if !nav.rest.get(k).copied().unwrap_or(false) {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < n && nav.rest.get(k).copied().unwrap_or(false) {
+            k += 1;
+        }
+        let mean = nav.p[start..k].iter().copied().sum::<glam::DVec3>() / (k - start) as f64;
+        features.push(json!({
+            "type": "Feature",
+            "geometry": { "type": "Point", "coordinates": to_geo(mean.x, mean.y, mean.z) },
+            "properties": {
+                "name": "rest",
+                "t_start_s": nav.t[start],
+                "t_end_s": nav.t[k - 1],
+                "duration_s": nav.t[k - 1] - nav.t[start],
+                "origin_arbitrary": origin.is_none(),
+            }
+        }));
+    }
+    let fc = json!({ "type": "FeatureCollection", "features": features });
+    serde_json::to_string(&fc).map_err(|e| {
+        Error::new(
+            ErrorCode::Internal,
+            format!("GeoJSON serialisation failed: {e}"),
+        )
+    })
+}

@@ -1,0 +1,876 @@
+//! Importers: every format, detection, zips, mapping, CSV dialects, errors with locations,
+//! physics checks and automatic fixes, exports. Fixtures are made in code.
+
+use glam::{DQuat, DVec3};
+use imu_selfcal::calibration::Navigation;
+use imu_selfcal::import::{
+    check_gyro_consistency, import, read_generic_csv, to_generic_csv, trajectory_csv,
+    trajectory_geojson, ColumnMapping, ColumnRef, Format, GeoOrigin, ImportOptions, InputFile,
+};
+use imu_selfcal::{ErrorCode, Recording};
+use std::f64::consts::PI;
+use std::io::Write;
+
+const G: f64 = 9.80665;
+
+/// A deterministic rotating IMU (at the rotation centre, so |acc| = g): 1 s rest in every 4 s,
+/// smooth rotation about all axes in between. Returns true signals plus small noise.
+struct Sim {
+    t: Vec<f64>,
+    acc: Vec<DVec3>,
+    gyr: Vec<DVec3>,
+    mag: Vec<DVec3>,
+}
+
+fn sim(seconds: f64, rate: f64, amp: f64) -> Sim {
+    let n = (seconds * rate) as usize;
+    let dt = 1.0 / rate;
+    let mut seed = 12345u64;
+    let mut noise = move |s: f64| {
+        // xorshift, uniform in [-s, s]
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        ((seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * s
+    };
+    let mut q = DQuat::from_rotation_x(0.3);
+    let (mut t, mut acc, mut gyr, mut mag) = (vec![], vec![], vec![], vec![]);
+    for k in 0..n {
+        let tk = k as f64 * dt;
+        let ph = tk % 4.0;
+        let env = if ph > 1.0 {
+            (PI * (ph - 1.0) / 3.0).sin().powi(2)
+        } else {
+            0.0
+        };
+        let w = amp
+            * env
+            * DVec3::new(
+                (1.3 * tk + 0.2).sin(),
+                (0.7 * tk + 1.0).sin(),
+                (0.9 * tk).cos(),
+            );
+        let inv = q.inverse();
+        t.push(tk);
+        acc.push(inv * DVec3::new(0.0, 0.0, G) + DVec3::new(noise(0.01), noise(0.01), noise(0.01)));
+        gyr.push(w + DVec3::new(noise(0.002), noise(0.002), noise(0.002)));
+        mag.push(
+            inv * DVec3::new(0.0, 20.0, -40.0) + DVec3::new(noise(0.1), noise(0.1), noise(0.1)),
+        );
+        q = (q * DQuat::from_scaled_axis(w * dt)).normalize();
+    }
+    Sim { t, acc, gyr, mag }
+}
+
+/// CSV text with a header and per-column scale factors applied to the SI values.
+fn csv_text(s: &Sim, header: &str, sep: &str, scale: [f64; 4], with_mag: bool) -> String {
+    let mut out = String::new();
+    out.push_str(header);
+    out.push('\n');
+    for k in 0..s.t.len() {
+        let mut cells = vec![s.t[k] * scale[0]];
+        cells.extend([s.acc[k].x, s.acc[k].y, s.acc[k].z].map(|v| v * scale[1]));
+        cells.extend([s.gyr[k].x, s.gyr[k].y, s.gyr[k].z].map(|v| v * scale[2]));
+        if with_mag {
+            cells.extend([s.mag[k].x, s.mag[k].y, s.mag[k].z].map(|v| v * scale[3]));
+        }
+        let row: Vec<String> = cells.iter().map(|v| format!("{v:.9}")).collect();
+        out.push_str(&row.join(sep));
+        out.push('\n');
+    }
+    out
+}
+
+const STD_HEADER: &str =
+    "t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps,mag_x_uT,mag_y_uT,mag_z_uT";
+
+fn close(a: DVec3, b: DVec3, tol: f64) -> bool {
+    (a - b).abs().max_element() <= tol
+}
+
+fn assert_matches(rec: &Recording, s: &Sim, tol: f64) {
+    assert_eq!(rec.len(), s.t.len());
+    for k in (0..s.t.len()).step_by(97) {
+        assert!(
+            (rec.t[k] - s.t[k]).abs() < 1e-6,
+            "t[{k}] {} vs {}",
+            rec.t[k],
+            s.t[k]
+        );
+        assert!(
+            close(rec.acc[k], s.acc[k], tol),
+            "acc[{k}] {} vs {}",
+            rec.acc[k],
+            s.acc[k]
+        );
+        assert!(
+            close(rec.gyr[k], s.gyr[k], tol),
+            "gyr[{k}] {} vs {}",
+            rec.gyr[k],
+            s.gyr[k]
+        );
+        if let Some(m) = &rec.mag {
+            assert!(
+                close(m[k], s.mag[k], tol * 10.0),
+                "mag[{k}] {} vs {}",
+                m[k],
+                s.mag[k]
+            );
+        }
+    }
+}
+
+fn file<'a>(name: &'a str, bytes: &'a [u8]) -> InputFile<'a> {
+    InputFile { name, bytes }
+}
+
+fn opts() -> ImportOptions {
+    ImportOptions::default()
+}
+
+// ---------------------------------------------------------------- generic CSV
+
+#[test]
+fn generic_csv_standard_header() {
+    let s = sim(12.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let imp = read_generic_csv(&text, "rec.csv", None).unwrap();
+    assert_eq!(imp.format, Format::GenericCsv);
+    assert_matches(&imp.recording, &s, 1e-8);
+    // Detection through `import` gives the same recording.
+    let imp2 = import(&[file("rec.csv", text.as_bytes())], &opts()).unwrap();
+    assert_eq!(imp2.recording, imp.recording);
+    assert!(
+        imp2.report.iter().any(|r| r.contains("generic_csv")),
+        "{:?}",
+        imp2.report
+    );
+}
+
+#[test]
+fn generic_csv_six_dof_and_unit_spellings() {
+    let s = sim(12.0, 100.0, 1.0);
+    // ms, g, deg/s, mG: all declared in the header, so converted without any auto-fix.
+    let header = "Time (ms),ax [g],ay [g],az [g],gyro_x (deg/s),gyro_y (deg/s),gyro_z (deg/s),mx(mG),my(mG),mz(mG)";
+    let text = csv_text(&s, header, ",", [1e3, 1.0 / G, 180.0 / PI, 10.0], true);
+    let o = ImportOptions {
+        auto_fix: false,
+        ..opts()
+    };
+    let imp = import(&[file("x.csv", text.as_bytes())], &o).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+    // 6-DoF with `accel`/`wx` spellings and `_dps` suffixes.
+    let header = "timestamp_s,accel_x_mps2,accel_y_mps2,accel_z_mps2,wx_dps,wy_dps,wz_dps";
+    let text = csv_text(&s, header, ",", [1.0, 1.0, 180.0 / PI, 1.0], false);
+    let imp = read_generic_csv(&text, "six.csv", None).unwrap();
+    assert!(imp.recording.mag.is_none());
+    assert_matches(&imp.recording, &s, 1e-6);
+}
+
+#[test]
+fn generic_csv_reordered_and_extra_columns() {
+    let s = sim(8.0, 100.0, 1.0);
+    let mut text = String::from("label,gyr_z_radps,acc_x_mps2,temperature,t_s,gyr_y_radps,acc_z_mps2,acc_y_mps2,gyr_x_radps\n");
+    for k in 0..s.t.len() {
+        text.push_str(&format!(
+            "walk,{},{},{},{},{},{},{},{}\n",
+            s.gyr[k].z, s.acc[k].x, 21.5, s.t[k], s.gyr[k].y, s.acc[k].z, s.acc[k].y, s.gyr[k].x
+        ));
+    }
+    let imp = read_generic_csv(&text, "r.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-12);
+}
+
+#[test]
+fn generic_csv_bom_crlf_semicolon_decimal_comma_quotes() {
+    let s = sim(8.0, 100.0, 1.0);
+    let plain = csv_text(&s, STD_HEADER, ";", [1.0; 4], true);
+    let mut text = String::from("\u{feff}");
+    for (i, line) in plain.lines().enumerate() {
+        if i == 0 {
+            let quoted: Vec<String> = line.split(',').map(|h| format!("\"{h}\"")).collect();
+            text.push_str(&quoted.join(";"));
+        } else {
+            text.push_str(&line.replace('.', ","));
+        }
+        text.push_str("\r\n");
+    }
+    text.push_str("\r\n\r\n");
+    let imp = import(&[file("eu.csv", text.as_bytes())], &opts()).unwrap();
+    assert_matches(&imp.recording, &s, 1e-8);
+    assert!(
+        imp.report.iter().any(|r| r.contains("decimal commas")),
+        "{:?}",
+        imp.report
+    );
+}
+
+#[test]
+fn generic_csv_mapping_override() {
+    let s = sim(8.0, 100.0, 1.0);
+    // Names nobody could guess, units in a mapping, by name and by index.
+    let header = "clock,A,B,C,D,E,F";
+    let text = csv_text(&s, header, ",", [1e6, 1.0 / G, 180.0 / PI, 1.0], false);
+    let mapping = ColumnMapping {
+        t: Some(ColumnRef::Name("clock".into())),
+        acc_x: Some(ColumnRef::Index(1)),
+        acc_y: Some(ColumnRef::Name("b".into())),
+        acc_z: Some(ColumnRef::Index(3)),
+        gyr_x: Some(ColumnRef::Index(4)),
+        gyr_y: Some(ColumnRef::Index(5)),
+        gyr_z: Some(ColumnRef::Name("F".into())),
+        time_unit: Some("us".into()),
+        acc_unit: Some("g".into()),
+        gyr_unit: Some("dps".into()),
+        ..Default::default()
+    };
+    let imp = read_generic_csv(&text, "m.csv", Some(&mapping)).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+    // The mapping is serde: the JSON form used by the JS layer.
+    let m: ColumnMapping =
+        serde_json::from_str(r#"{"t":"clock","acc_x":1,"acc_y":2,"acc_z":3,"gyr_x":4,"gyr_y":5,"gyr_z":6,"time_unit":"us","acc_unit":"g","gyr_unit":"dps"}"#).unwrap();
+    let o = ImportOptions {
+        mapping: Some(m),
+        ..opts()
+    };
+    let imp2 = import(&[file("m.csv", text.as_bytes())], &o).unwrap();
+    assert_eq!(imp2.recording, imp.recording);
+    // A mapping naming an absent column is a MISSING_COLUMN error naming it.
+    let bad = ColumnMapping {
+        gyr_z: Some(ColumnRef::Name("nope".into())),
+        ..mapping
+    };
+    let e = read_generic_csv(&text, "m.csv", Some(&bad)).unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn);
+    assert!(e.message.contains("nope"), "{e}");
+}
+
+#[test]
+fn generic_csv_missing_column_is_named() {
+    let text = "t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps\n0,0,0,9.8,0,0\n0.01,0,0,9.8,0,0\n";
+    let e = read_generic_csv(text, "few.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn);
+    assert!(e.message.contains("gyr_z"), "{e}");
+    assert_eq!(e.file.as_deref(), Some("few.csv"));
+    assert_eq!(e.line, Some(1));
+}
+
+#[test]
+fn generic_csv_garbage_and_nan_cells_have_line_and_column() {
+    let s = sim(4.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[5].split(',').map(String::from).collect();
+    cells[3] = "9.8x".into();
+    lines[5] = cells.join(",");
+    let e = read_generic_csv(&lines.join("\n"), "g.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!((e.line, e.column), (Some(6), Some(4)), "{e}");
+    assert!(
+        e.message.contains("9.8x") && e.message.contains("acc_z_mps2"),
+        "{e}"
+    );
+    cells[3] = "9.8".into();
+    cells[8] = "nan".into();
+    lines[5] = cells.join(",");
+    let e = read_generic_csv(&lines.join("\n"), "g.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonFinite);
+    assert_eq!((e.line, e.column), (Some(6), Some(9)), "{e}");
+    assert_eq!(e.file.as_deref(), Some("g.csv"));
+    // A short row in the middle of the file is an error too (not a truncated end).
+    cells.truncate(5);
+    lines[5] = cells.join(",");
+    let e = read_generic_csv(&lines.join("\n"), "g.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!(e.line, Some(6));
+}
+
+#[test]
+fn generic_csv_truncated_last_line_is_dropped() {
+    let s = sim(4.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let cut = &text[..text.len() - 30]; // cuts the last row in its magnetometer cells
+    let imp = read_generic_csv(cut, "cut.csv", None).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len() - 1);
+    assert!(
+        imp.report.iter().any(|r| r.contains("dropped")),
+        "{:?}",
+        imp.report
+    );
+    // Cut inside a number ("9." reads, "-" does not): the unreadable unterminated line is dropped.
+    let mut t2 = text.trim_end().to_string();
+    t2.truncate(t2.rfind(',').unwrap() + 1);
+    t2.push('-');
+    let imp = read_generic_csv(&t2, "cut.csv", None).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len() - 1);
+}
+
+#[test]
+fn binary_empty_and_header_only_inputs_fail_cleanly() {
+    let garbage: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
+    let e = import(&[file("blob.bin", &garbage)], &opts()).unwrap_err();
+    assert!(
+        matches!(e.code, ErrorCode::UnknownFormat | ErrorCode::Parse),
+        "{e}"
+    );
+    let e = import(&[file("empty.csv", b"")], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!(e.file.as_deref(), Some("empty.csv"));
+    let e = read_generic_csv("", "empty.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    let e = read_generic_csv(&format!("{STD_HEADER}\n"), "h.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::TooFewSamples);
+    // A fake zip (magic bytes, then garbage) is a PARSE error, not a panic.
+    let mut fake = b"PK\x03\x04".to_vec();
+    fake.extend_from_slice(&garbage[..200]);
+    let e = import(&[file("fake.zip", &fake)], &opts()).unwrap_err();
+    assert!(
+        matches!(e.code, ErrorCode::Parse | ErrorCode::UnknownFormat),
+        "{e}"
+    );
+    let e = import(&[], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::InvalidOptions);
+    // Every prefix of a valid file either imports or fails with an error (no panic).
+    let s = sim(2.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    for cut in (0..text.len()).step_by(523) {
+        let _ = read_generic_csv(&text[..cut], "p.csv", None);
+    }
+}
+
+// ---------------------------------------------------------------- physics checks
+
+#[test]
+fn auto_fix_g_dps_gauss() {
+    let s = sim(12.0, 100.0, 1.0);
+    // Units claimed SI in the header but the values are g, deg/s, Gauss.
+    let text = csv_text(&s, STD_HEADER, ",", [1.0, 1.0 / G, 180.0 / PI, 0.01], true);
+    let imp = read_generic_csv(&text, "u.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("in g"), "{rep}");
+    assert!(rep.contains("deg/s"), "{rep}");
+    assert!(rep.contains("Gauss"), "{rep}");
+    // Without auto-fix: IMPLAUSIBLE_UNITS.
+    let o = ImportOptions {
+        auto_fix: false,
+        ..opts()
+    };
+    let e = import(&[file("u.csv", text.as_bytes())], &o).unwrap_err();
+    assert_eq!(e.code, ErrorCode::ImplausibleUnits);
+    // nT and milli-g.
+    let text = csv_text(&s, STD_HEADER, ",", [1.0, 1000.0 / G, 1.0, 1000.0], true);
+    let imp = read_generic_csv(&text, "u.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+}
+
+#[test]
+fn gyro_consistency_detects_slow_deg_per_s_and_swapped_axes() {
+    // Slow motion in deg/s passed as rad/s: max 6.9 "rad/s", below the magnitude limits.
+    let s = sim(24.0, 100.0, 0.12);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0, 1.0, 180.0 / PI, 1.0], true);
+    let imp = read_generic_csv(&text, "slow.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("deg/s read as rad/s"), "{rep}");
+    assert_matches(&imp.recording, &s, 1e-6);
+    // The same without auto-fix: validation passes, the check reports it.
+    let o = ImportOptions {
+        auto_fix: false,
+        ..opts()
+    };
+    let raw = import(&[file("slow.csv", text.as_bytes())], &o).unwrap();
+    let msg = check_gyro_consistency(&raw.recording).expect("must detect the unit");
+    assert!(msg.contains("deg/s read as rad/s"), "{msg}");
+    // Consistent data: nothing to report.
+    let good = read_generic_csv(
+        &csv_text(&s, STD_HEADER, ",", [1.0; 4], true),
+        "ok.csv",
+        None,
+    )
+    .unwrap();
+    assert_eq!(check_gyro_consistency(&good.recording), None);
+    assert!(!good.report.join(" ").contains("disagreement"));
+    // Gyro x and y columns swapped relative to the accelerometer.
+    let s = sim(24.0, 100.0, 1.0);
+    let swapped_header =
+        "t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_y_radps,gyr_x_radps,gyr_z_radps,mag_x_uT,mag_y_uT,mag_z_uT";
+    let text = csv_text(&s, swapped_header, ",", [1.0; 4], true);
+    // The header says y,x: read correctly, nothing to fix.
+    let imp = read_generic_csv(&text, "sw.csv", None).unwrap();
+    assert_eq!(check_gyro_consistency(&imp.recording), None);
+    // Mislabelled (header says x,y but the data are y,x): detected and fixed.
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    for l in lines.iter_mut().skip(1) {
+        let mut c: Vec<&str> = l.split(',').collect();
+        c.swap(4, 5);
+        *l = c.join(",");
+    }
+    let imp = read_generic_csv(&lines.join("\n"), "sw.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("axes taken as (y, x, z)"), "{rep}");
+    assert_matches(&imp.recording, &s, 1e-6);
+}
+
+// ---------------------------------------------------------------- Sensor Logger
+
+const EPOCH_NS: i64 = 1_700_000_000_123_456_789;
+
+/// A Sensor Logger CSV (`time,seconds_elapsed,z,y,x`) of one stream sampled from the
+/// simulation with its own rate and start offset.
+fn sl_csv(s: &Sim, v: &[DVec3], rate: f64, offset_s: f64, scale: f64) -> String {
+    let mut out = String::from("time,seconds_elapsed,z,y,x\n");
+    let dt_sim = s.t[1] - s.t[0];
+    let mut k = 0usize;
+    loop {
+        let t = offset_s + k as f64 / rate;
+        let j = (t / dt_sim).floor() as usize;
+        if j + 1 >= s.t.len() {
+            break;
+        }
+        let u = t / dt_sim - j as f64;
+        let x = v[j].lerp(v[j + 1], u) * scale;
+        let ns = EPOCH_NS + (t * 1e9).round() as i64;
+        out.push_str(&format!("{ns},{t:.9},{},{},{}\n", x.z, x.y, x.x));
+        k += 1;
+    }
+    out
+}
+
+fn metadata(platform: &str) -> String {
+    format!(
+        "version,device name,recording epoch time,recording time,recording timezone,platform,appVersion,device id,sensors,sampleRateMs\n3,Test Phone,1700000000123,2023-11-14_22-13-20,Europe/Berlin,{platform},1.31.2,abc123,\"Accelerometer|Gyroscope|Magnetometer\",10\n"
+    )
+}
+
+fn zip_of(entries: &[(&str, &[u8])]) -> Vec<u8> {
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let o = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    for (name, data) in entries {
+        w.start_file(*name, o).unwrap();
+        w.write_all(data).unwrap();
+    }
+    w.finish().unwrap().into_inner()
+}
+
+#[test]
+fn sensor_logger_android_zip_prefers_raw_streams() {
+    let s = sim(12.0, 400.0, 1.0);
+    let lin: Vec<DVec3> = s
+        .acc
+        .iter()
+        .map(|_| DVec3::new(0.01, -0.02, 0.03))
+        .collect();
+    let total = sl_csv(&s, &s.acc, 100.0, 0.002, 1.0);
+    let linear = sl_csv(&s, &lin, 100.0, 0.002, 1.0);
+    let gyr = sl_csv(&s, &s.gyr, 200.0, 0.004, 1.0);
+    let mag = sl_csv(&s, &s.mag, 50.0, 0.0, 1.0);
+    let meta = metadata("android");
+    let z = zip_of(&[
+        ("Accelerometer.csv", linear.as_bytes()),
+        ("TotalAcceleration.csv", total.as_bytes()),
+        ("GyroscopeUncalibrated.csv", gyr.as_bytes()),
+        ("MagnetometerUncalibrated.csv", mag.as_bytes()),
+        ("Metadata.csv", meta.as_bytes()),
+        ("Annotation.csv", b"time,seconds_elapsed,text\n"),
+    ]);
+    let imp = import(&[file("rec.zip", &z)], &opts()).unwrap();
+    assert_eq!(imp.format, Format::SensorLogger);
+    assert_eq!(imp.platform.as_deref(), Some("android"));
+    let rec = &imp.recording;
+    // Resampled at the gyro rate (200 Hz), starting where all streams overlap, times relative.
+    assert!((1.0 / rec.median_dt() - 200.0).abs() < 0.5);
+    assert!(rec.t[0] >= 0.0 && rec.t[0] < 0.01, "{}", rec.t[0]);
+    // Compare with the simulation at the same times (streams are linear interpolations).
+    for k in (0..rec.len()).step_by(211) {
+        let t = rec.t[k];
+        let j = (t * 400.0).round() as usize;
+        assert!(
+            close(rec.acc[k], s.acc[j], 0.2),
+            "acc at {t}: {} vs {}",
+            rec.acc[k],
+            s.acc[j]
+        );
+        assert!(close(rec.gyr[k], s.gyr[j], 0.05), "gyr at {t}");
+        assert!(
+            close(rec.mag.as_ref().unwrap()[k], s.mag[j], 1.5),
+            "mag at {t}"
+        );
+    }
+    // Files given loose and in another order give the same result.
+    let names = [
+        "Metadata.csv",
+        "MagnetometerUncalibrated.csv",
+        "TotalAcceleration.csv",
+        "Accelerometer.csv",
+        "GyroscopeUncalibrated.csv",
+    ];
+    let datas = [
+        meta.as_bytes(),
+        mag.as_bytes(),
+        total.as_bytes(),
+        linear.as_bytes(),
+        gyr.as_bytes(),
+    ];
+    let loose: Vec<InputFile> = names.iter().zip(datas).map(|(n, d)| file(n, d)).collect();
+    let a = import(&loose, &opts()).unwrap();
+    let mut rev = loose.clone();
+    rev.reverse();
+    let b = import(&rev, &opts()).unwrap();
+    assert_eq!(a.recording, b.recording);
+    assert_eq!(a.recording, imp.recording);
+}
+
+#[test]
+fn sensor_logger_ios_sign_and_g() {
+    let s = sim(12.0, 400.0, 1.0);
+    // iOS: uncalibrated accelerometer in g with the opposite sign; calibrated gyro fallback.
+    let acc = sl_csv(&s, &s.acc, 100.0, 0.0, -1.0 / G);
+    let gyr = sl_csv(&s, &s.gyr, 100.0, 0.0, 1.0);
+    let meta = metadata("ios");
+    let imp = import(
+        &[
+            file("AccelerometerUncalibrated.csv", acc.as_bytes()),
+            file("Gyroscope.csv", gyr.as_bytes()),
+            file("Metadata.csv", meta.as_bytes()),
+        ],
+        &opts(),
+    )
+    .unwrap();
+    assert_eq!(imp.platform.as_deref(), Some("ios"));
+    assert!(imp.recording.mag.is_none());
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("negated"), "{rep}");
+    assert!(rep.contains("in g"), "{rep}");
+    assert!(rep.contains("Gyroscope.csv"), "{rep}");
+    for k in (0..imp.recording.len()).step_by(101) {
+        let j = (imp.recording.t[k] * 400.0).round() as usize;
+        assert!(close(imp.recording.acc[k], s.acc[j], 0.2));
+    }
+}
+
+#[test]
+fn sensor_logger_android_accelerometer_only_is_a_clear_error() {
+    let s = sim(12.0, 400.0, 1.0);
+    // Gravity removed: small linear acceleration only.
+    let lin: Vec<DVec3> = s.gyr.iter().map(|w| *w * 0.05).collect();
+    let acc = sl_csv(&s, &lin, 100.0, 0.0, 1.0);
+    let gyr = sl_csv(&s, &s.gyr, 100.0, 0.0, 1.0);
+    let meta = metadata("android");
+    let z = zip_of(&[
+        ("Accelerometer.csv", acc.as_bytes()),
+        ("Gyroscope.csv", gyr.as_bytes()),
+        ("Metadata.csv", meta.as_bytes()),
+    ]);
+    let e = import(&[file("a.zip", &z)], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::ImplausibleUnits);
+    assert!(e.message.contains("gravity removed"), "{e}");
+    assert!(e.message.contains("TotalAcceleration.csv"), "{e}");
+    assert!(e.message.contains("Accelerometer.csv"), "{e}");
+}
+
+// ---------------------------------------------------------------- phyphox
+
+fn phyphox_csv(s: &Sim, header: [&str; 3], v: &[DVec3], step: usize, t0: f64) -> String {
+    let mut out = format!(
+        "\"Time (s)\",\"{}\",\"{}\",\"{}\"\n",
+        header[0], header[1], header[2]
+    );
+    for k in (0..s.t.len()).step_by(step) {
+        out.push_str(&format!(
+            "{:.9E},{:.9E},{:.9E},{:.9E}\n",
+            s.t[k] + t0,
+            v[k].x,
+            v[k].y,
+            v[k].z
+        ));
+    }
+    out
+}
+
+#[test]
+fn phyphox_zip_and_linear_acceleration_rejected() {
+    let s = sim(12.0, 200.0, 1.0);
+    let acc = phyphox_csv(
+        &s,
+        [
+            "Acceleration x (m/s^2)",
+            "Acceleration y (m/s^2)",
+            "Acceleration z (m/s^2)",
+        ],
+        &s.acc,
+        1,
+        0.0,
+    );
+    let gyr = phyphox_csv(
+        &s,
+        [
+            "Gyroscope x (rad/s)",
+            "Gyroscope y (rad/s)",
+            "Gyroscope z (rad/s)",
+        ],
+        &s.gyr,
+        2,
+        0.0,
+    );
+    let mag = phyphox_csv(
+        &s,
+        [
+            "Magnetic field x (µT)",
+            "Magnetic field y (µT)",
+            "Magnetic field z (µT)",
+        ],
+        &s.mag,
+        4,
+        0.0,
+    );
+    let device =
+        "\"property\",\"value\"\n\"deviceModel\",\"Pixel 7\"\n\"deviceBaseOS\",\"Android 14\"\n";
+    let z = zip_of(&[
+        ("Accelerometer.csv", acc.as_bytes()),
+        ("Gyroscope.csv", gyr.as_bytes()),
+        ("Magnetometer.csv", mag.as_bytes()),
+        ("meta/device.csv", device.as_bytes()),
+        (
+            "meta/time.csv",
+            b"\"event\",\"experiment time\"\n\"START\",0.0\n",
+        ),
+    ]);
+    let imp = import(&[file("phyphox.zip", &z)], &opts()).unwrap();
+    assert_eq!(imp.format, Format::Phyphox);
+    assert_eq!(imp.platform.as_deref(), Some("android"));
+    let rec = &imp.recording;
+    assert!((1.0 / rec.median_dt() - 100.0).abs() < 0.5, "gyro rate");
+    for k in (0..rec.len()).step_by(53) {
+        let j = (rec.t[k] * 200.0).round() as usize;
+        assert!(close(rec.gyr[k], s.gyr[j], 1e-6), "gyr at {}", rec.t[k]);
+        assert!(close(rec.acc[k], s.acc[j], 1e-6), "acc at {}", rec.acc[k]);
+        assert!(close(rec.mag.as_ref().unwrap()[k], s.mag[j], 2.0));
+    }
+    // One file holding all sensors on one time base: no resampling.
+    let mut all = String::from("\"Time (s)\",\"Acceleration x (m/s^2)\",\"Acceleration y (m/s^2)\",\"Acceleration z (m/s^2)\",\"Gyroscope x (rad/s)\",\"Gyroscope y (rad/s)\",\"Gyroscope z (rad/s)\"\n");
+    for k in 0..s.t.len() {
+        let (a, g) = (s.acc[k], s.gyr[k]);
+        all.push_str(&format!(
+            "{:.9E},{:.9E},{:.9E},{:.9E},{:.9E},{:.9E},{:.9E}\n",
+            s.t[k], a.x, a.y, a.z, g.x, g.y, g.z
+        ));
+    }
+    let imp = import(&[file("Raw Data.csv", all.as_bytes())], &opts()).unwrap();
+    assert_eq!(imp.format, Format::Phyphox);
+    assert_matches(&imp.recording, &s, 1e-6);
+    // Only "Linear Acceleration": rejected with the reason.
+    let lin = phyphox_csv(
+        &s,
+        [
+            "Linear Acceleration x (m/s^2)",
+            "Linear Acceleration y (m/s^2)",
+            "Linear Acceleration z (m/s^2)",
+        ],
+        &s.gyr,
+        1,
+        0.0,
+    );
+    let e = import(
+        &[
+            file("Linear Accelerometer.csv", lin.as_bytes()),
+            file("Gyroscope.csv", gyr.as_bytes()),
+        ],
+        &opts(),
+    )
+    .unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn);
+    assert!(e.message.contains("gravity removed"), "{e}");
+}
+
+// ---------------------------------------------------------------- JSON
+
+#[test]
+fn json_arrays_axis_objects_streams_and_errors() {
+    let s = sim(8.0, 100.0, 1.0);
+    let v3 =
+        |v: &[DVec3], k: f64| -> Vec<[f64; 3]> { v.iter().map(|x| (*x * k).to_array()).collect() };
+    let doc = serde_json::json!({
+        "t": s.t, "acc": v3(&s.acc, 1.0), "gyr": v3(&s.gyr, 180.0 / PI), "gyr_unit": "dps",
+        "mag": { "x": s.mag.iter().map(|m| m.x).collect::<Vec<_>>(), "y": s.mag.iter().map(|m| m.y).collect::<Vec<_>>(), "z": s.mag.iter().map(|m| m.z).collect::<Vec<_>>() },
+    });
+    let text = doc.to_string();
+    let imp = import(&[file("r.json", text.as_bytes())], &opts()).unwrap();
+    assert_eq!(imp.format, Format::Json);
+    assert_matches(&imp.recording, &s, 1e-9);
+    // A serialised Recording is accepted as is.
+    let again = serde_json::to_string(&imp.recording).unwrap();
+    let imp2 = import(&[file("rec.json", again.as_bytes())], &opts()).unwrap();
+    assert_eq!(imp2.recording.acc, imp.recording.acc);
+    // Streams with their own times.
+    let stream = |v: &[DVec3], step: usize| {
+        let idx: Vec<usize> = (0..s.t.len()).step_by(step).collect();
+        serde_json::json!({
+            "t": idx.iter().map(|&i| s.t[i] * 1e3).collect::<Vec<_>>(),
+            "x": idx.iter().map(|&i| v[i].x).collect::<Vec<_>>(),
+            "y": idx.iter().map(|&i| v[i].y).collect::<Vec<_>>(),
+            "z": idx.iter().map(|&i| v[i].z).collect::<Vec<_>>(),
+        })
+    };
+    let doc = serde_json::json!({ "time_unit": "ms", "acc": stream(&s.acc, 1), "gyr": stream(&s.gyr, 2) });
+    let imp = import(&[file("s.json", doc.to_string().as_bytes())], &opts()).unwrap();
+    assert!(imp.recording.mag.is_none());
+    assert!((1.0 / imp.recording.median_dt() - 50.0).abs() < 0.1);
+    // Errors: syntax (with line/column), missing field, null value (with sample).
+    let e = import(&[file("bad.json", b"{\n \"t\": [0, 0.01,\n ]\n}")], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!(e.line, Some(3), "{e}");
+    let e = import(
+        &[file(
+            "bad.json",
+            br#"{"t":[0,0.01],"acc":[[0,0,9.8],[0,0,9.8]]}"#,
+        )],
+        &opts(),
+    )
+    .unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn);
+    assert!(e.message.contains("gyr"), "{e}");
+    let e = import(
+        &[file(
+            "bad.json",
+            br#"{"t":[0,0.01],"acc":[[0,0,9.8],[0,null,9.8]],"gyr":[[0,0,0],[0,0,0]]}"#,
+        )],
+        &opts(),
+    )
+    .unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonFinite);
+    assert!(e.message.contains("acc[1]"), "{e}");
+}
+
+// ---------------------------------------------------------------- formats, exports
+
+#[test]
+fn format_names_and_forced_format() {
+    for f in [
+        Format::GenericCsv,
+        Format::SensorLogger,
+        Format::Phyphox,
+        Format::Json,
+    ] {
+        assert_eq!(Format::from_name(f.name()).unwrap(), f);
+        assert_eq!(
+            serde_json::to_string(&f).unwrap(),
+            format!("\"{}\"", f.name())
+        );
+    }
+    assert_eq!(Format::from_name("CSV").unwrap(), Format::GenericCsv);
+    assert_eq!(
+        Format::from_name("xml").unwrap_err().code,
+        ErrorCode::InvalidOptions
+    );
+    let o: ImportOptions = serde_json::from_str(r#"{"format":"json"}"#).unwrap();
+    assert!(o.auto_fix, "auto_fix defaults to true");
+    // Forcing JSON on a CSV is a parse error, not a silent success.
+    let s = sim(2.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let e = import(&[file("r.csv", text.as_bytes())], &o).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+}
+
+#[test]
+fn export_round_trip_and_trajectory() {
+    let s = sim(8.0, 100.0, 1.0);
+    for with_mag in [true, false] {
+        let text = csv_text(
+            &s,
+            if with_mag {
+                STD_HEADER
+            } else {
+                &STD_HEADER[..STD_HEADER.len() - 27]
+            },
+            ",",
+            [1.0; 4],
+            with_mag,
+        );
+        let rec = read_generic_csv(&text, "r.csv", None).unwrap().recording;
+        let out = to_generic_csv(&rec);
+        let header = out.lines().next().unwrap();
+        assert_eq!(
+            header,
+            if with_mag {
+                STD_HEADER
+            } else {
+                "t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps"
+            }
+        );
+        assert_eq!(out.lines().count(), rec.len() + 1);
+        let back = read_generic_csv(&out, "out.csv", None).unwrap().recording;
+        assert_eq!(back.t, rec.t);
+        assert_eq!(back.acc, rec.acc);
+        assert_eq!(back.gyr, rec.gyr);
+        assert_eq!(back.mag, rec.mag);
+    }
+    // A small trajectory: a 2 m square walked east then north, rest at the ends.
+    let n = 401;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+    let p: Vec<DVec3> = (0..n)
+        .map(|i| {
+            let u = i as f64 / 100.0;
+            if u < 2.0 {
+                DVec3::new(u, 0.0, 0.0)
+            } else {
+                DVec3::new(2.0, u - 2.0, 0.0)
+            }
+        })
+        .collect();
+    let nav = Navigation {
+        t: t.clone(),
+        q: vec![DQuat::IDENTITY; n],
+        v: vec![DVec3::ZERO; n],
+        p,
+        rest: (0..n).map(|i| !(20..380).contains(&i)).collect(),
+        mag_weight: vec![1.0; n],
+        heading: "relative".into(),
+    };
+    let csv = trajectory_csv(&nav);
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight"
+    );
+    assert_eq!(csv.lines().count(), n + 1);
+    assert!(csv.lines().nth(1).unwrap().ends_with(",1,1.0000"));
+    let gj: serde_json::Value =
+        serde_json::from_str(&trajectory_geojson(&nav, None).unwrap()).unwrap();
+    assert_eq!(gj["type"], "FeatureCollection");
+    let feats = gj["features"].as_array().unwrap();
+    assert_eq!(feats[0]["geometry"]["type"], "LineString");
+    assert_eq!(
+        feats[0]["geometry"]["coordinates"]
+            .as_array()
+            .unwrap()
+            .len(),
+        n
+    );
+    assert_eq!(feats[0]["properties"]["origin_arbitrary"], true);
+    assert_eq!(feats.len(), 3, "line + two rest points");
+    assert_eq!(feats[1]["geometry"]["type"], "Point");
+    // With an origin and a 90° heading, local +x (east before rotation) points north.
+    let o = GeoOrigin {
+        lat_deg: 52.5,
+        lon_deg: 13.4,
+        heading_deg: 90.0,
+    };
+    let gj: serde_json::Value =
+        serde_json::from_str(&trajectory_geojson(&nav, Some(&o)).unwrap()).unwrap();
+    let c = gj["features"][0]["geometry"]["coordinates"]
+        .as_array()
+        .unwrap();
+    let end_x = &c[200]; // p = (2, 0): 2 m north of the origin
+    let dlat_m = (end_x[1].as_f64().unwrap() - 52.5).to_radians() * 6_365_000.0;
+    assert!((dlat_m - 2.0).abs() < 0.02, "{dlat_m}");
+    assert!((end_x[0].as_f64().unwrap() - 13.4).abs() < 1e-8);
+    assert_eq!(gj["features"][0]["properties"]["origin_arbitrary"], false);
+    let bad = GeoOrigin { lat_deg: 95.0, ..o };
+    assert_eq!(
+        trajectory_geojson(&nav, Some(&bad)).unwrap_err().code,
+        ErrorCode::InvalidOptions
+    );
+}
