@@ -202,6 +202,8 @@ pub struct ModelMatrices {
     pub b_a: DVec3,
     pub s_a: DVec3,
     pub n_a: DMat3,
+    /// `S_a N_a`
+    pub m_a: DMat3,
     /// `(S_a N_a)⁻¹`
     pub m_a_inv: DMat3,
     pub b_g: DVec3,
@@ -259,6 +261,7 @@ impl SensorModel {
             b_a: v3(x, idx::B_A),
             s_a,
             n_a,
+            m_a,
             m_a_inv: m_a.inverse(),
             b_g: v3(x, idx::B_G),
             s_g,
@@ -325,6 +328,20 @@ impl ModelMatrices {
             set_col(jac, idx::N_A + k, -(self.m_a_inv * d));
         }
         a
+    }
+
+    /// `∂(S_a N_a v)/∂X` for a fixed vector v (columns of s_a and n_a; the rest zero). Used to
+    /// express accelerometer residuals back in raw units (`M_a r`).
+    pub fn acc_gain_derivative(&self, v: DVec3, jac: &mut Jac3) {
+        jac.fill(0.0);
+        let nv = self.n_a * v;
+        let sc = DVec3::ONE + self.s_a;
+        for i in 0..3 {
+            jac[(i, idx::S_A + i)] = nv[i];
+        }
+        for (k, (r, c)) in [(1usize, 0usize), (2, 0), (2, 1)].iter().enumerate() {
+            jac[(*r, idx::N_A + k)] = sc[*r] * v[*c];
+        }
     }
 
     /// Corrected gyroscope and its Jacobian w.r.t. X (columns 0..30), given the corrected

@@ -102,6 +102,10 @@ struct Problem<'a> {
     prior: ParamVector,
     prior_sigma: ParamVector,
     free: [bool; N_PARAMS],
+    /// Whether the long-window factors (levelling, ZUPT, CUPT) take part. They are strongly
+    /// nonlinear in the gyro errors (a 0.3 °/s bias tilts the frame by 10° in 30 s), so the
+    /// first stage calibrates from the rest and magnetic factors alone and adds them after.
+    use_windows: bool,
 }
 
 /// Result of one pass.
@@ -145,6 +149,7 @@ impl<'a> Problem<'a> {
             .ok_or_else(|| Error::new(ErrorCode::SolverFailure, "the model matrices became singular during the adjustment"))?;
         let d = self.data;
         let n = d.len();
+        let (sigma_a, sigma_w) = (self.sigma_a, self.sigma_w);
         let acc_loss = if self.robust { self.huber } else { Loss::Trivial };
         let mag_loss = self.mag_loss(tukey);
         let mut out = Pass {
@@ -196,8 +201,8 @@ impl<'a> Problem<'a> {
             let w = mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw);
             if let Some(r) = self.in_rest[k] {
                 means[r].add(a, &ja);
-                add(&mut out, FactorKind::Gravity, &GravityFactor::linearize(a, &ja, self.gravity, self.sigma_a), acc_loss, 1.0);
-                add(&mut out, FactorKind::ZeroRate, &ZeroRateFactor::linearize(w, &jw, self.sigma_w), acc_loss, 1.0);
+                add(&mut out, FactorKind::Gravity, &GravityFactor::linearize(&mm, a, &ja, self.gravity, sigma_a), acc_loss, 1.0);
+                add(&mut out, FactorKind::ZeroRate, &ZeroRateFactor::linearize(&mm, d.gyr[k], a, &ja, sigma_w), acc_loss, 1.0);
             }
             if let Some(mag) = &d.mag {
                 let m = mm.correct_mag_jac(mag[k], &mut jm);
@@ -228,7 +233,7 @@ impl<'a> Problem<'a> {
                         j_vel: Jac3::zeros(),
                         j_pos: Jac3::zeros(),
                     };
-                    let lin = RelMagFactor::linearize(old.m, &old.jm, cur.m, &cur.jm, &inc, self.sigma_m[si], self.sigma_w, d.dt(k));
+                    let lin = RelMagFactor::linearize(old.m, &old.jm, cur.m, &cur.jm, &inc, self.sigma_m[si], sigma_w, d.dt(k));
                     let ext = if disturbed[i] || disturbed[k] { 0.0 } else { 1.0 };
                     if ext > 0.0 {
                         mag_u[si].push(lin.u());
@@ -261,12 +266,13 @@ impl<'a> Problem<'a> {
         }
         let snap = |k: usize| &snaps[self.snaps.binary_search(&k).expect("snapshot index registered")];
         let dt = d.dt(0);
-        for win in &self.windows {
+        let windows: &[Window] = if self.use_windows { &self.windows } else { &[] };
+        for win in windows {
             let inc = relative(snap(win.from), snap(win.to));
             let lin = match win.kind {
-                FactorKind::Levelling => LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, self.sigma_a, self.sigma_w, dt),
-                FactorKind::Zupt => ZuptFactor::linearize(&means[win.rest_a], &inc, self.sigma_a, self.sigma_w, dt),
-                _ => CuptFactor::linearize(&means[win.rest_a], &inc, win.sigma_place, self.sigma_a, self.sigma_w, dt),
+                FactorKind::Levelling => LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, sigma_a, sigma_w, dt),
+                FactorKind::Zupt => ZuptFactor::linearize(&mm, &means[win.rest_a], &inc, sigma_a, sigma_w, dt),
+                _ => CuptFactor::linearize(&mm, &means[win.rest_a], &inc, win.sigma_place, sigma_a, sigma_w, dt),
             };
             add(&mut out, win.kind, &lin, acc_loss, 1.0);
         }
@@ -343,7 +349,12 @@ fn lm_iterations(
                 lambda *= 10.0;
                 continue;
             };
-            let step = -chol.solve(&g);
+            let mut step = -chol.solve(&g);
+            // Trust region in prior sigmas: no parameter moves by more than 3σ_prior per step.
+            let largest = (0..N_PARAMS).map(|i| (step[i] / prob.prior_sigma[i]).abs()).fold(0.0, f64::max);
+            if largest > 3.0 {
+                step *= 3.0 / largest;
+            }
             let mut trial = model;
             for i in 0..N_PARAMS {
                 trial.x[i] += step[i];
@@ -582,14 +593,19 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
         prior,
         prior_sigma,
         free,
+        use_windows: true,
     };
 
-    // Huber warm-up, variance-component scaling of the magnetometer noise, then Tukey.
+    // Stage 1: rest and magnetic factors (Huber). Stage 2: add the window factors (Huber
+    // warm-up), scale the magnetometer noise by its variance component, then Tukey.
     let mut disturbed = vec![false; n];
     let start = SensorModel::from_vector(&prior);
+    prob.use_windows = false;
+    let stage1 = lm_iterations(&mut prob, start, opts.max_iterations, false, &disturbed, opts, progress, "solve", (0.05, 0.2))?;
+    prob.use_windows = true;
     let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
-    let warm = lm_iterations(&mut prob, start, opts.huber_warmup_iterations.max(1), false, &disturbed, opts, progress, "solve", (0.05, 0.3))?;
-    let mut total_iter = warm.iterations;
+    let warm = lm_iterations(&mut prob, stage1.model, opts.huber_warmup_iterations.max(1), false, &disturbed, opts, progress, "solve", (0.2, 0.3))?;
+    let mut total_iter = stage1.iterations + warm.iterations;
     for (si, s) in warm.last.mag_scale.iter().enumerate() {
         prob.sigma_m[si] *= s.clamp(0.3, 30.0);
     }

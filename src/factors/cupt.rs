@@ -4,6 +4,7 @@
 //! Noise per axis: `σ_CUPT² + σ_a² Δt T³/3 + g² σ_ω² Δt T⁵/20 + σ_a² T⁴/(4 n_a)`.
 
 use super::{Linearized, RestMean};
+use crate::params::ModelMatrices;
 use crate::strapdown::Preintegration;
 
 pub struct CuptFactor;
@@ -12,6 +13,7 @@ impl CuptFactor {
     /// `a`: mean of rest a; `inc`: increment from the end of rest a to the return time;
     /// `sigma_place`: how well the two places agree (m).
     pub fn linearize(
+        mm: &ModelMatrices,
         a: &RestMean,
         inc: &Preintegration,
         sigma_place: f64,
@@ -27,7 +29,7 @@ impl CuptFactor {
             + sigma_a * sigma_a * dt * t.powi(3) / 3.0
             + g2 * sigma_w * sigma_w * dt * t.powi(5) / 20.0
             + sigma_a * sigma_a * t.powi(4) / (4.0 * a.n.max(1) as f64);
-        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+        super::to_raw_acc_units(mm, r, j, var.sqrt())
     }
 }
 
@@ -48,7 +50,7 @@ mod tests {
                 }
                 a.finish();
                 let inc = preint(m, &s, 20, 140);
-                CuptFactor::linearize(&a, &inc, 0.1, 0.02, 0.002, s.dt)
+                CuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, 0.1, 0.02, 0.002, s.dt)
             },
             &model(6),
         );

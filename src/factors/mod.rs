@@ -94,6 +94,16 @@ impl Default for RestMean {
     }
 }
 
+/// Express an accelerometer-driven residual (m/s, m) in raw sensor units: `r' = M_a r`,
+/// `∂r' = M_a ∂r + (∂M_a) r` (treating the residual, which lives in the sensor frame at the
+/// window start, as the forward model would scale it). In corrected units an accelerometer
+/// scale factor that shrinks every reading would shrink the residual and its apparent noise.
+pub(crate) fn to_raw_acc_units(mm: &crate::params::ModelMatrices, r: DVec3, j: Jac3, sigma: f64) -> Linearized {
+    let mut dm = Jac3::zeros();
+    mm.acc_gain_derivative(r, &mut dm);
+    Linearized { dim: 3, r: mm.m_a * r, j: na(mm.m_a) * j + dm, sigma }
+}
+
 /// `[v]×` as an nalgebra matrix.
 pub(crate) fn skew_na(v: DVec3) -> nalgebra::Matrix3<f64> {
     crate::params::to_na3(crate::params::skew(v))

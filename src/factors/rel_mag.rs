@@ -5,6 +5,11 @@
 //! With `ΔR(X+δ) ≈ ΔR Exp(J_θ δ)`: `∂r = ∂m_t − ΔR ∂m_{t+T} + ΔR [m_{t+T}]× J_θ`.
 //! Noise per axis: `2σ_m² + ‖m‖² σ_ω² T Δt` (two magnetometer samples plus the gyro's angle
 //! random walk over the span, acting on a vector of length ‖m‖).
+//!
+//! The residual is divided by the corrected field magnitude `s = ‖m_{t+T}‖`: the constraint is
+//! homogeneous in m, so the common scale of `D_m` is unobservable; divided, the residual does
+//! not depend on that scale, which is then held by its prior instead of being pulled toward a
+//! field that shrinks every residual. `σ_m` is accordingly relative to the field magnitude.
 
 use super::{na, skew_na, Linearized};
 use crate::params::Jac3;
@@ -14,9 +19,9 @@ use glam::DVec3;
 pub struct RelMagFactor;
 
 impl RelMagFactor {
-    /// `m_t`, `m_tt` and Jacobians: corrected (normalised) field at both ends; `inc`: the
-    /// rotation increment from t to t+T with its Jacobian; noise per sample (normalised σ_m,
-    /// σ_ω in rad/s) and the sampling interval `dt`.
+    /// `m_t`, `m_tt` and Jacobians: corrected field at both ends; `inc`: the rotation increment
+    /// from t to t+T with its Jacobian; `sigma_m`: noise of one field sample relative to the
+    /// field magnitude, `sigma_w`: gyro noise per sample (rad/s); `dt`: the sampling interval.
     pub fn linearize(
         m_t: DVec3,
         jm_t: &Jac3,
@@ -31,8 +36,13 @@ impl RelMagFactor {
         let r = m_t - rm;
         let rot = na(inc.rot);
         let j = jm_t - rot * jm_tt + rot * skew_na(m_tt) * inc.j_rot;
-        let var = 2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * inc.dt_sum * dt;
-        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+        // r/s with s = ‖m_tt‖: ∂(r/s) = ∂r/s − r (m̂ᵀ ∂m_tt)/s²
+        let s = m_tt.length().max(1e-9);
+        let mhat = crate::params::to_na(m_tt / s);
+        let ds = mhat.transpose() * jm_tt;
+        let j = j / s - crate::params::to_na(r) * ds / (s * s);
+        let var = 2.0 * sigma_m * sigma_m + sigma_w * sigma_w * inc.dt_sum * dt;
+        Linearized { dim: 3, r: r / s, j, sigma: var.sqrt() }
     }
 }
 

@@ -1,15 +1,30 @@
 //! Zero angular rate at rest (DESIGN §5 #2, Chow eq. 5): ω = 0 (Earth rate is below MEMS noise).
+//!
+//! Expressed in raw units, where the noise is: `r = S N R ω = y_ω − b_ω − G_ω a`. (In corrected
+//! units a gyro scale factor that shrinks ω would shrink the apparent noise.) The gyro scale,
+//! non-orthogonality and misalignment do not enter: at rest they are not observable.
 
-use super::Linearized;
-use crate::params::Jac3;
+use super::{na, Linearized};
+use crate::params::{idx, Jac3, ModelMatrices};
 use glam::DVec3;
 
 pub struct ZeroRateFactor;
 
 impl ZeroRateFactor {
-    /// `w`, `jw`: corrected gyro of a rest sample and its Jacobian; σ_ω per axis.
-    pub fn linearize(w: DVec3, jw: &Jac3, sigma_w: f64) -> Linearized {
-        Linearized { dim: 3, r: w, j: *jw, sigma: sigma_w }
+    /// `y_w`: raw gyro sample at rest; `a`, `ja`: the corrected accelerometer of the same sample
+    /// and its Jacobian; σ_ω per axis (raw).
+    pub fn linearize(mm: &ModelMatrices, y_w: DVec3, a: DVec3, ja: &Jac3, sigma_w: f64) -> Linearized {
+        let r = y_w - mm.b_g - mm.g_g * a;
+        let mut j = Jac3::zeros();
+        let jga = -(na(mm.g_g) * ja.columns(0, 9));
+        j.columns_mut(0, 9).copy_from(&jga);
+        for i in 0..3 {
+            j[(i, idx::B_G + i)] = -1.0;
+            for k in 0..3 {
+                j[(i, idx::G_G + 3 * i + k)] = -a[k];
+            }
+        }
+        Linearized { dim: 3, r, j, sigma: sigma_w }
     }
 }
 
@@ -23,8 +38,8 @@ mod tests {
         let s = seq(10);
         let err = fd_check(
             |m| {
-                let ([_, w, _], [_, jw, _]) = corrected(m, &s, 5);
-                ZeroRateFactor::linearize(w, &jw, 0.002)
+                let ([a, _, _], [ja, _, _]) = corrected(m, &s, 5);
+                ZeroRateFactor::linearize(&m.matrices().unwrap(), s.yw[5], a, &ja, 0.002)
             },
             &model(2),
         );

@@ -6,13 +6,14 @@
 //! `σ_a² Δt T + g² σ_ω² Δt T³/3`, plus the noise of the rest mean, `σ_a² T²/n_a`.
 
 use super::{Linearized, RestMean};
+use crate::params::ModelMatrices;
 use crate::strapdown::Preintegration;
 
 pub struct ZuptFactor;
 
 impl ZuptFactor {
     /// `a`: mean of rest a; `inc`: increment from the end of rest a to the start of rest b.
-    pub fn linearize(a: &RestMean, inc: &Preintegration, sigma_a: f64, sigma_w: f64, dt: f64) -> Linearized {
+    pub fn linearize(mm: &ModelMatrices, a: &RestMean, inc: &Preintegration, sigma_a: f64, sigma_w: f64, dt: f64) -> Linearized {
         let t = inc.dt_sum;
         let r = inc.vel - a.f * t;
         let j = inc.j_vel - a.j * t;
@@ -20,7 +21,7 @@ impl ZuptFactor {
         let var = sigma_a * sigma_a * dt * t
             + g2 * sigma_w * sigma_w * dt * t.powi(3) / 3.0
             + sigma_a * sigma_a * t * t / a.n.max(1) as f64;
-        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+        super::to_raw_acc_units(mm, r, j, var.sqrt())
     }
 }
 
@@ -41,7 +42,7 @@ mod tests {
                 }
                 a.finish();
                 let inc = preint(m, &s, 20, 140);
-                ZuptFactor::linearize(&a, &inc, 0.02, 0.002, s.dt)
+                ZuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, 0.02, 0.002, s.dt)
             },
             &model(5),
         );
