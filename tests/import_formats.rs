@@ -198,6 +198,13 @@ fn generic_csv_bom_crlf_semicolon_decimal_comma_quotes() {
     text.push_str("\r\n\r\n");
     let imp = import(&[file("eu.csv", text.as_bytes())], &opts()).unwrap();
     assert_matches(&imp.recording, &s, 1e-8);
+    // The same text saved as UTF-16 LE with a BOM (Excel's "Unicode text").
+    let mut utf16 = vec![0xFF, 0xFE];
+    for u in text.trim_start_matches('\u{feff}').encode_utf16() {
+        utf16.extend_from_slice(&u.to_le_bytes());
+    }
+    let imp16 = import(&[file("eu16.csv", &utf16)], &opts()).unwrap();
+    assert_eq!(imp16.recording, imp.recording);
     assert!(
         imp.report.iter().any(|r| r.contains("decimal commas")),
         "{:?}",
@@ -283,6 +290,24 @@ fn generic_csv_garbage_and_nan_cells_have_line_and_column() {
     let e = read_generic_csv(&lines.join("\n"), "g.csv", None).unwrap_err();
     assert_eq!(e.code, ErrorCode::Parse);
     assert_eq!(e.line, Some(6));
+}
+
+#[test]
+fn generic_csv_validation_errors_point_at_the_line() {
+    let s = sim(4.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    // Data row 9 (file line 11) repeats the time of row 8.
+    let prev_t = lines[9].split(',').next().unwrap().to_string();
+    let rest: Vec<&str> = lines[10].split(',').skip(1).collect();
+    lines[10] = format!("{prev_t},{}", rest.join(","));
+    let e = read_generic_csv(&lines.join("\n"), "dup.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonMonotonicTime);
+    assert_eq!(
+        (e.file.as_deref(), e.line, e.sample),
+        (Some("dup.csv"), Some(11), Some(9)),
+        "{e}"
+    );
 }
 
 #[test]

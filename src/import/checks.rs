@@ -233,10 +233,13 @@ fn windows(rec: &Recording) -> (Vec<(usize, usize)>, usize) {
         }
         k += w;
     }
-    // Bound the cost: at most 400 windows, evenly chosen.
-    if out.len() > 400 {
-        let step = out.len() as f64 / 400.0;
-        out = (0..400).map(|i| out[(i as f64 * step) as usize]).collect();
+    // Bound the cost: at most 240 windows, evenly chosen.
+    const MAX_WINDOWS: usize = 240;
+    if out.len() > MAX_WINDOWS {
+        let step = out.len() as f64 / MAX_WINDOWS as f64;
+        out = (0..MAX_WINDOWS)
+            .map(|i| out[(i as f64 * step) as usize])
+            .collect();
     }
     (out, a)
 }
@@ -289,11 +292,14 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
                 // between the centres of the two averaging blocks.
                 let c0 = i0 + a / 2;
                 let c1 = i1 - a + a / 2;
+                // First-order quaternion steps (no trigonometry): the angle error is
+                // |φ|³/12 per step, 1e-4 relative at 0.1 rad per sample; normalised once.
                 let mut q = DQuat::IDENTITY;
                 for k in c0..c1 {
-                    let phi = m * rec.gyr[k] * (rec.t[k + 1] - rec.t[k]);
-                    q *= crate::strapdown::quat_exp(phi);
+                    let h = m * rec.gyr[k] * (0.5 * (rec.t[k + 1] - rec.t[k]));
+                    q *= DQuat::from_xyzw(h.x, h.y, h.z, 1.0);
                 }
+                let q = q.normalize();
                 // u1 = ΔRᵀ u0 with ΔR the rotation from the end frame to the start frame.
                 let pred = q.inverse() * u0;
                 pred.angle_between(u1)

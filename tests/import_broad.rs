@@ -1,0 +1,104 @@
+//! The three BROAD recordings (real data, `../shared/data/broad` next to the crate) import
+//! through the generic CSV reader, fast, and survive the export round trip.
+
+use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
+use std::path::PathBuf;
+use std::time::Instant;
+
+const TRIALS: [&str; 3] = [
+    "05_undisturbed_slow_rotation_with_breaks_B",
+    "14_undisturbed_slow_translation_with_breaks_B",
+    "31_disturbed_stationary_magnet_D",
+];
+
+fn broad_dir() -> Option<PathBuf> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad");
+    if d.join(format!("{}.imu.csv", TRIALS[0])).exists() {
+        Some(d)
+    } else {
+        println!(
+            "note: BROAD data not found at {}; test skipped",
+            d.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn broad_files_import() {
+    let Some(dir) = broad_dir() else { return };
+    for trial in TRIALS {
+        let name = format!("{trial}.imu.csv");
+        let text = std::fs::read_to_string(dir.join(&name)).unwrap();
+        let lines = text.lines().count();
+        let t0 = Instant::now();
+        let imp = read_generic_csv(&text, &name, None).unwrap();
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let rec = &imp.recording;
+        println!(
+            "{name}: {} bytes, {} samples, {:.1} s at {:.2} Hz, parsed+checked in {ms:.1} ms",
+            text.len(),
+            rec.len(),
+            rec.duration(),
+            1.0 / rec.median_dt()
+        );
+        assert_eq!(rec.len(), lines - 1);
+        assert!((1.0 / rec.median_dt() - 285.714).abs() < 1.0);
+        assert!(rec.has_mag());
+        // Real data in SI already: nothing to fix, and the gyro agrees with the accelerometer.
+        let rep = imp.report.join("\n");
+        assert!(
+            !rep.contains("multiplied") && !rep.contains("converted"),
+            "{rep}"
+        );
+        assert!(!rep.contains("disagreement"), "{rep}");
+        // The first data line, exactly.
+        let first: Vec<f64> = text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|c| c.parse().unwrap())
+            .collect();
+        assert_eq!(rec.t[0], first[0]);
+        assert_eq!(rec.acc[0].to_array(), [first[1], first[2], first[3]]);
+        assert_eq!(rec.mag.as_ref().unwrap()[0].z, first[9]);
+        // Budget: well under 100 ms in release; the test profile (opt-level 2, debug
+        // assertions) gets a looser bound so it is not flaky on a loaded machine.
+        assert!(ms < 1000.0, "{name} took {ms} ms");
+        // Export round trip.
+        let out = to_generic_csv(rec);
+        let back = read_generic_csv(&out, "out.csv", None).unwrap().recording;
+        assert_eq!(back.acc, rec.acc);
+        assert_eq!(back.t, rec.t);
+    }
+}
+
+#[test]
+fn broad_imu_and_ref_together_pick_the_imu_file() {
+    let Some(dir) = broad_dir() else { return };
+    let trial = TRIALS[2];
+    let imu = std::fs::read(dir.join(format!("{trial}.imu.csv"))).unwrap();
+    let reff = std::fs::read(dir.join(format!("{trial}.ref.csv"))).unwrap();
+    let names = [format!("{trial}.ref.csv"), format!("{trial}.imu.csv")];
+    let files = [
+        InputFile {
+            name: &names[0],
+            bytes: &reff,
+        },
+        InputFile {
+            name: &names[1],
+            bytes: &imu,
+        },
+    ];
+    let a = import(&files, &ImportOptions::default()).unwrap();
+    let b = import(&[files[1], files[0]], &ImportOptions::default()).unwrap();
+    assert_eq!(a.recording, b.recording);
+    assert!(
+        a.report
+            .iter()
+            .any(|r| r.contains("ignored") && r.contains("ref.csv")),
+        "{:?}",
+        a.report
+    );
+}
