@@ -34,6 +34,9 @@ struct Outcome {
     time_ms: Option<f64>,
     /// Wall time of `evaluate` (ms), measured on the raw signals.
     eval_ms: Option<f64>,
+    /// The calibrated navigation's heading mode (`absolute` / `relative`): the fused heading
+    /// error is only meaningful when it matches the reference's heading frame.
+    heading: Option<String>,
     error: Option<String>,
 }
 
@@ -70,6 +73,7 @@ fn run_methods(
         Ok(res) => {
             let mut o = score(&res.corrected);
             o.time_ms = Some(elapsed_ms);
+            o.heading = Some(res.navigation.heading.clone());
             match fused_orientation_rmse(&res.navigation.q, reference) {
                 Ok(f) => o.fused = Some(f),
                 Err(e) => {
@@ -224,6 +228,15 @@ fn print_block(title: &str, cases: &[[Outcome; 3]], sim: bool) {
             imp
         );
     }
+    let mut modes: Vec<&str> = cases
+        .iter()
+        .filter_map(|c| c[2].heading.as_deref())
+        .collect();
+    modes.sort_unstable();
+    modes.dedup();
+    if !modes.is_empty() {
+        println!("  calibrated navigation heading: {}", modes.join(", "));
+    }
     if let Some(ms) = mean(cases.iter().map(|c| c[0].eval_ms)) {
         println!("  evaluate (all metrics of one method): {ms:.1} ms");
     }
@@ -256,6 +269,7 @@ fn metrics_json(o: &Outcome) -> Value {
         })),
         "calibration_time_ms": o.time_ms,
         "evaluate_time_ms": o.eval_ms,
+        "navigation_heading": o.heading,
         "error": o.error,
     })
 }
