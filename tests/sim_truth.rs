@@ -89,10 +89,15 @@ fn sixty_minutes_simulate_fast_and_stay_consistent() {
         let (ep, _, eq, _) = strapdown_errors(&s2);
         let path: f64 = s.truth.p.windows(2).map(|w| (w[1] - w[0]).length()).sum();
         eprintln!(
-            "60 min {:11}: {} samples simulated in {:.3} s (test profile, opt-level 2); path {:.0} m; strapdown of truth: max position error {:.3e} m, orientation {:.3e} deg",
+            "60 min {:11}: {} samples simulated in {:.3} s ({}); path {:.0} m; strapdown of truth: max position error {:.3e} m, orientation {:.3e} deg",
             sc.name(),
             s.recording.len(),
             dt,
+            if cfg!(debug_assertions) {
+                "test profile, opt-level 2"
+            } else {
+                "release"
+            },
             path,
             ep,
             eq.to_degrees()
