@@ -250,7 +250,7 @@ impl Default for CalibrationOptions {
             tukey_c: 4.685,
             huber_warmup_iterations: 4,
             max_iterations: 30,
-            cost_tolerance: 1e-6,
+            cost_tolerance: 1e-5,
             step_tolerance: 1e-4,
             glrt: GlrtOptions::default(),
             prior_sigma: PriorSigmas::default(),

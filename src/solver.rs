@@ -93,7 +93,7 @@ struct Problem<'a> {
     spans: Vec<usize>,
     sigma_a: f64,
     sigma_w: f64,
-    /// Normalised σ_m per span (after variance-component scaling).
+    /// σ_m of the normalised raw field per span (after variance-component scaling).
     sigma_m: Vec<f64>,
     gravity: f64,
     robust: bool,
@@ -173,11 +173,11 @@ impl<'a> Problem<'a> {
                 e.1 += 1;
             }
             if jac && w > 0.0 {
+                // rows beyond `dim` are zero by construction: use the fixed 3×42 (no allocation)
                 let s = w / (lin.sigma * lin.sigma);
-                let j = lin.j.rows(0, lin.dim);
-                out.h.gemm_tr(s, &j, &j, 1.0);
-                let r = nalgebra::DVector::from_column_slice(&[lin.r.x, lin.r.y, lin.r.z][..lin.dim]);
-                out.g.gemm_tr(s, &j, &r, 1.0);
+                out.h.gemm_tr(s, &lin.j, &lin.j, 1.0);
+                let r = nalgebra::Vector3::new(lin.r.x, lin.r.y, if lin.dim == 3 { lin.r.z } else { 0.0 });
+                out.g.gemm_tr(s, &lin.j, &r, 1.0);
             }
             w
         };
@@ -233,7 +233,7 @@ impl<'a> Problem<'a> {
                         j_vel: Jac3::zeros(),
                         j_pos: Jac3::zeros(),
                     };
-                    let lin = RelMagFactor::linearize(old.m, &old.jm, cur.m, &cur.jm, &inc, self.sigma_m[si], sigma_w, d.dt(k));
+                    let lin = RelMagFactor::linearize(&mm.d_m, old.m, &old.jm, cur.m, &cur.jm, &inc, self.sigma_m[si], sigma_w, d.dt(k));
                     let ext = if disturbed[i] || disturbed[k] { 0.0 } else { 1.0 };
                     if ext > 0.0 {
                         mag_u[si].push(lin.u());
@@ -404,6 +404,7 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let thr = chi2_3_quantile(opts.glrt.p_value);
     let sig_m = prob.sigma_m[0];
     let step = (w / 4).max(1);
+    let mut stats = Vec::new();
     let mut a = 0;
     while a + w < n {
         let b = a + w;
@@ -411,10 +412,23 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
         let r = pass.mag[a] - rot * pass.mag[b];
         let t = d.t[b] - d.t[a];
         let var = 2.0 * sig_m * sig_m + pass.mag[b].length_squared() * prob.sigma_w * prob.sigma_w * t * dt;
-        if r.length_squared() / var > thr {
+        stats.push((a, b, r.length_squared() / var));
+        a += step;
+    }
+    if stats.is_empty() {
+        return out;
+    }
+    // Self-normalisation: over 1 s the white-noise model understates the error of the gyro
+    // (bias instability, residual calibration error). Scale so that the median window follows
+    // χ²(3) (median 2.366) when it does not already; a disturbance must then stand out.
+    let mut v: Vec<f64> = stats.iter().map(|s| s.2).collect();
+    let mid = v.len() / 2;
+    v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    let scale = (v[mid] / 2.366).max(1.0);
+    for (a, b, st) in stats {
+        if st / scale > thr {
             out[a..=b].iter_mut().for_each(|x| *x = true);
         }
-        a += step;
     }
     out
 }
@@ -601,7 +615,7 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
     let mut disturbed = vec![false; n];
     let start = SensorModel::from_vector(&prior);
     prob.use_windows = false;
-    let stage1 = lm_iterations(&mut prob, start, opts.max_iterations, false, &disturbed, opts, progress, "solve", (0.05, 0.2))?;
+    let stage1 = lm_iterations(&mut prob, start, opts.max_iterations.min(10), false, &disturbed, opts, progress, "solve", (0.05, 0.2))?;
     prob.use_windows = true;
     let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
     let warm = lm_iterations(&mut prob, stage1.model, opts.huber_warmup_iterations.max(1), false, &disturbed, opts, progress, "solve", (0.2, 0.3))?;

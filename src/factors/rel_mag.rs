@@ -6,23 +6,26 @@
 //! Noise per axis: `2σ_m² + ‖m‖² σ_ω² T Δt` (two magnetometer samples plus the gyro's angle
 //! random walk over the span, acting on a vector of length ‖m‖).
 //!
-//! The residual is divided by the corrected field magnitude `s = ‖m_{t+T}‖`: the constraint is
-//! homogeneous in m, so the common scale of `D_m` is unobservable; divided, the residual does
-//! not depend on that scale, which is then held by its prior instead of being pulled toward a
-//! field that shrinks every residual. `σ_m` is accordingly relative to the field magnitude.
+//! The residual is expressed in raw magnetometer units, where the noise is: `r' = D_m r`
+//! (`∂r' = D_m ∂r + (∂D_m) r`). In corrected units a soft iron that shrinks the field, or a
+//! hard iron that makes it nearly constant, would shrink every residual and its apparent
+//! noise — degenerate minima of the implicit adjustment. In raw units the common scale of
+//! `D_m` (not observable from directions alone) leaves the residual unchanged and is held by
+//! its prior.
 
 use super::{na, skew_na, Linearized};
-use crate::params::Jac3;
+use crate::params::{idx, Jac3};
 use crate::strapdown::Preintegration;
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 pub struct RelMagFactor;
 
 impl RelMagFactor {
     /// `m_t`, `m_tt` and Jacobians: corrected field at both ends; `inc`: the rotation increment
-    /// from t to t+T with its Jacobian; `sigma_m`: noise of one field sample relative to the
-    /// field magnitude, `sigma_w`: gyro noise per sample (rad/s); `dt`: the sampling interval.
+    /// from t to t+T with its Jacobian; `sigma_m`: noise of one raw field sample (same unit),
+    /// `sigma_w`: gyro noise per sample (rad/s); `dt`: the sampling interval.
     pub fn linearize(
+        d_m: &DMat3,
         m_t: DVec3,
         jm_t: &Jac3,
         m_tt: DVec3,
@@ -36,13 +39,15 @@ impl RelMagFactor {
         let r = m_t - rm;
         let rot = na(inc.rot);
         let j = jm_t - rot * jm_tt + rot * skew_na(m_tt) * inc.j_rot;
-        // r/s with s = ‖m_tt‖: ∂(r/s) = ∂r/s − r (m̂ᵀ ∂m_tt)/s²
-        let s = m_tt.length().max(1e-9);
-        let mhat = crate::params::to_na(m_tt / s);
-        let ds = mhat.transpose() * jm_tt;
-        let j = j / s - crate::params::to_na(r) * ds / (s * s);
-        let var = 2.0 * sigma_m * sigma_m + sigma_w * sigma_w * inc.dt_sum * dt;
-        Linearized { dim: 3, r: r / s, j, sigma: var.sqrt() }
+        // raw units: D r, ∂(D r)/∂d_ij = e_i r_j
+        let mut j = na(*d_m) * j;
+        for i in 0..3 {
+            for k in 0..3 {
+                j[(i, idx::D_M + 3 * i + k)] += r[k];
+            }
+        }
+        let var = 2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * inc.dt_sum * dt;
+        Linearized { dim: 3, r: *d_m * r, j, sigma: var.sqrt() }
     }
 }
 
@@ -59,7 +64,7 @@ mod tests {
                 let ([_, _, m0], [_, _, j0]) = corrected(m, &s, 5);
                 let ([_, _, m1], [_, _, j1]) = corrected(m, &s, 15);
                 let inc = preint(m, &s, 5, 15);
-                RelMagFactor::linearize(m0, &j0, m1, &j1, &inc, 0.01, 0.002, s.dt)
+                RelMagFactor::linearize(&m.matrices().unwrap().d_m, m0, &j0, m1, &j1, &inc, 0.01, 0.002, s.dt)
             },
             &model(3),
         );
