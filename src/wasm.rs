@@ -770,11 +770,14 @@ pub fn parse_calibration(calibration_json: &str) -> JsResult<JsValue> {
 /// Names of the simulated scenarios.
 #[wasm_bindgen]
 pub fn scenarios() -> JsResult<JsValue> {
-    guard(|| to_js(&crate::sim::Scenario::names()))
+    guard(|| {
+        let names: Vec<&str> = crate::sim::Scenario::ALL.iter().map(|s| s.name()).collect();
+        to_js(&names)
+    })
 }
 
-/// Run the simulator. `options`: `{seed?, duration? (s), rate? (Hz), withMag?, gravity?
-/// (m/s²), strongDipole?}`. Returns `{recording, refCsv, truth: {parameters: [{name, block,
+/// Run the simulator. `options`: `{seed?, duration? (s, the motion part between the two 5 s
+/// rests), rate? (Hz), withMag?, gravity? (m/s²), strongDipole?, errors?, noise?}`. Returns `{recording, refCsv, truth: {parameters: [{name, block,
 /// unit, value}], model}}`.
 #[wasm_bindgen]
 pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
@@ -787,41 +790,33 @@ pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
             )));
         }
         let mut cfg = crate::sim::SimConfig::new(sc, seed as u64);
+        // Ranges are checked by the simulator itself (SimConfig::validate), naming the field.
         if let Some(d) = opt_f64(&options, "duration")? {
-            if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
-                return Err(opt_err(format!(
-                    "`duration` must be in (0, 3600] s, got {d}"
-                )));
-            }
-            cfg.duration_s = d;
+            cfg.duration_s = Some(d);
         }
         if let Some(r) = opt_f64(&options, "rate")? {
-            if !(r.is_finite() && (10.0..=2000.0).contains(&r)) {
-                return Err(opt_err(format!("`rate` must be 10–2000 Hz, got {r}")));
-            }
             cfg.rate_hz = r;
         }
         if let Some(g) = opt_f64(&options, "gravity")? {
-            if !(9.7..=9.9).contains(&g) {
-                return Err(opt_err(format!("`gravity` must be 9.7–9.9 m/s^2, got {g}")));
-            }
             cfg.gravity = g;
         }
-        let wm = get(&options, "withMag");
-        if present(&wm) {
-            cfg.with_mag = wm
-                .as_bool()
-                .ok_or_else(|| opt_err("`withMag` must be a boolean"))?;
+        for (key, field) in [
+            ("withMag", &mut cfg.with_mag),
+            ("strongDipole", &mut cfg.strong_dipole),
+            ("errors", &mut cfg.errors),
+            ("noise", &mut cfg.noise),
+        ] {
+            let v = get(&options, key);
+            if present(&v) {
+                *field = v
+                    .as_bool()
+                    .ok_or_else(|| opt_err(format!("`{key}` must be a boolean")))?;
+            }
         }
-        let sd = get(&options, "strongDipole");
-        if present(&sd) {
-            cfg.strong_dipole = sd
-                .as_bool()
-                .ok_or_else(|| opt_err("`strongDipole` must be a boolean"))?;
-        }
+        cfg.validate().map_err(|e| js_error(&e))?;
         let sim = crate::sim::simulate(&cfg).map_err(|e| js_error(&e))?;
         let o = Object::new();
-        set(&o, "scenario", scenario);
+        set(&o, "scenario", sc.name());
         set(&o, "recording", recording_to_js(&sim.recording)?);
         set(&o, "refCsv", sim.truth.to_ref_csv());
         let truth = Object::new();
@@ -831,6 +826,9 @@ pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
             to_js(&truth_parameters(&sim.truth.model))?,
         );
         set(&truth, "model", to_js(&sim.truth.model)?);
+        set(&truth, "specificForce", flat3(&sim.truth.specific_force));
+        set(&truth, "angularRate", flat3(&sim.truth.angular_rate));
+        set(&truth, "velocity", flat3(&sim.truth.v));
         set(&o, "truth", truth);
         Ok(o.into())
     })
@@ -897,7 +895,7 @@ pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
             return Err(opt_err("files must be an array of {name, bytes}"));
         }
         let arr: &Array = files.unchecked_ref();
-        let mut inputs = Vec::with_capacity(arr.length() as usize);
+        let mut owned: Vec<(String, Vec<u8>)> = Vec::with_capacity(arr.length() as usize);
         for (i, f) in arr.iter().enumerate() {
             let name = opt_str(&f, "name")?.unwrap_or_else(|| format!("file{i}"));
             let b = get(&f, "bytes");
@@ -912,21 +910,35 @@ pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
                     "files[{i}].bytes must be a Uint8Array, an ArrayBuffer or a string"
                 )));
             };
-            inputs.push(crate::import::InputFile { name, bytes });
+            owned.push((name, bytes));
         }
-        let opts: crate::import::ImportOptions = if present(&options) {
-            let text = js_sys::JSON::stringify(&options)
+        let inputs: Vec<crate::import::InputFile> = owned
+            .iter()
+            .map(|(name, bytes)| crate::import::InputFile { name, bytes })
+            .collect();
+        let mut opts: crate::import::ImportOptions = Default::default();
+        if present(&options) {
+            if !options.is_object() {
+                return Err(opt_err("import options must be an object"));
+            }
+            // The format by name first, for a message that lists the known names.
+            let format = opt_str(&options, "format")?;
+            let copy = Object::assign(&Object::new(), options.unchecked_ref());
+            let _ = Reflect::delete_property(&copy, &"format".into());
+            let text = js_sys::JSON::stringify(&copy)
                 .map_err(|_| opt_err("import options cannot be converted to JSON"))?
                 .as_string()
                 .unwrap_or_default();
-            serde_json::from_str(&text).map_err(|e| opt_err(format!("import options: {e}")))?
-        } else {
-            Default::default()
-        };
+            opts =
+                serde_json::from_str(&text).map_err(|e| opt_err(format!("import options: {e}")))?;
+            if let Some(f) = format {
+                opts.format = Some(crate::import::Format::from_name(&f).map_err(|e| js_error(&e))?);
+            }
+        }
         let imp = crate::import::import(&inputs, &opts).map_err(|e| js_error(&e))?;
         let o = Object::new();
         set(&o, "recording", recording_to_js(&imp.recording)?);
-        set(&o, "format", to_js(&imp.format)?);
+        set(&o, "format", imp.format.name());
         set(&o, "report", to_js(&imp.report)?);
         set(&o, "platform", to_js(&imp.platform)?);
         Ok(o.into())
@@ -949,8 +961,8 @@ pub fn to_trajectory_csv(trajectory: JsValue) -> JsResult<String> {
     })
 }
 
-/// The trajectory as GeoJSON; `origin`: `{lat, lon, heading?}` (degrees; heading of the
-/// navigation x axis clockwise from north) or null for local coordinates.
+/// The trajectory as GeoJSON; `origin`: `{lat_deg, lon_deg, heading_deg}` (see
+/// [`crate::import::GeoOrigin`]) or null for local coordinates.
 #[wasm_bindgen(js_name = toGeoJson)]
 pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
     guard(|| {
@@ -964,25 +976,45 @@ pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
         } else {
             None
         };
-        Ok(crate::import::trajectory_geojson(&nav, origin.as_ref()))
+        crate::import::trajectory_geojson(&nav, origin.as_ref()).map_err(|e| js_error(&e))
     })
 }
 
 /// Score signals against a reference CSV (BROAD `*.ref.csv` or a simulation's `refCsv`).
+/// `options`: `{name?, gravity? (m/s²), truth?}`; `truth` is the `truth` object of
+/// [`simulate`]: its true specific force, angular rate and velocity are then used too (the
+/// simulation's scoring: accelerometer/gyroscope RMSE, every sample scored).
 /// Returns the metrics of DESIGN §8 (null where not available).
 #[wasm_bindgen]
-pub fn evaluate(
-    rec: JsValue,
-    reference_csv: &str,
-    reference_name: Option<String>,
-    gravity: Option<f64>,
-) -> JsResult<JsValue> {
+pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
         let r = recording_from_js(&rec)?;
-        let name = reference_name.unwrap_or_else(|| "reference.csv".into());
-        let reference =
+        let name = opt_str(&options, "name")?.unwrap_or_else(|| "reference.csv".into());
+        let mut reference =
             crate::metrics::Reference::from_csv(reference_csv, &name).map_err(|e| js_error(&e))?;
-        let g = gravity.unwrap_or(crate::recording::STANDARD_GRAVITY);
+        let truth = get(&options, "truth");
+        if present(&truth) {
+            let sf = vectors(&get(&truth, "specificForce"), "truth.specificForce")?;
+            let ar = vectors(&get(&truth, "angularRate"), "truth.angularRate")?;
+            let v = vectors(&get(&truth, "velocity"), "truth.velocity")?;
+            let n = reference.t.len();
+            if sf.len() != n || ar.len() != n || v.len() != n {
+                return Err(err(
+                    ErrorCode::LengthMismatch,
+                    format!(
+                        "the truth signals have {}/{}/{} samples but the reference has {n}",
+                        sf.len(),
+                        ar.len(),
+                        v.len()
+                    ),
+                ));
+            }
+            reference.specific_force = Some(sf);
+            reference.angular_rate = Some(ar);
+            reference.v = Some(v);
+            reference.score_all_samples = true;
+        }
+        let g = opt_f64(&options, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
         let m = crate::metrics::evaluate(&r, &reference, g).map_err(|e| js_error(&e))?;
         to_js(&m)
     })

@@ -1,0 +1,351 @@
+#!/usr/bin/env node
+// imu-selfcal command line: calibrate / apply / simulate / evaluate / demo.
+// Everything runs locally; exit code 0 on success, 1 on bad input (one-line reason on
+// stderr), 2 on bad usage.
+
+import { parseArgs } from 'node:util';
+import * as fs from 'node:fs';
+import * as path from 'node:path';
+import * as lib from '../js/index.js';
+
+const USAGE = `usage:
+  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--format F] [--json]
+  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--json]
+  imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] --out FILE [--json]
+  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--json]
+  imu-selfcal demo [--json]
+
+formats: generic_csv, sensor_logger, phyphox, json (default: detected from the content)`;
+
+class UsageError extends Error {}
+
+function fail(e) {
+  if (e instanceof UsageError) {
+    process.stderr.write(`imu-selfcal: ${e.message}\n${USAGE}\n`);
+    process.exit(2);
+  }
+  const code = e && e.code ? `${e.code}: ` : '';
+  const msg = String((e && e.message) || e).replace(/\s*\n\s*/g, ' ');
+  process.stderr.write(`imu-selfcal: ${code}${msg}\n`);
+  process.exit(1);
+}
+
+function readInputs(p) {
+  let st;
+  try {
+    st = fs.statSync(p);
+  } catch {
+    throw Object.assign(new Error(`no such file or folder: ${p}`), { code: 'IO' });
+  }
+  if (st.isDirectory()) {
+    // A folder (e.g. an unzipped Sensor Logger export): every regular file in it.
+    const names = fs.readdirSync(p).filter((n) => !n.startsWith('.') && fs.statSync(path.join(p, n)).isFile()).sort();
+    if (names.length === 0) throw Object.assign(new Error(`folder ${p} holds no file`), { code: 'IO' });
+    return names.map((n) => ({ name: n, bytes: fs.readFileSync(path.join(p, n)), path: path.resolve(p, n) }));
+  }
+  return [{ name: path.basename(p), bytes: fs.readFileSync(p), path: path.resolve(p) }];
+}
+
+function realish(p) {
+  try {
+    return fs.realpathSync(p);
+  } catch {
+    return path.resolve(p);
+  }
+}
+
+// Refuse to write over any input file.
+function guardOutput(out, inputs) {
+  const o = realish(out);
+  for (const i of inputs) {
+    if (realish(i.path) === o) {
+      throw Object.assign(new Error(`refusing to overwrite the input file ${i.path}`), { code: 'IO' });
+    }
+  }
+}
+
+function stemOf(p) {
+  let b = path.basename(p);
+  for (const ext of ['.zip', '.csv', '.json', '.txt']) if (b.toLowerCase().endsWith(ext)) b = b.slice(0, -ext.length);
+  if (b.endsWith('.imu')) b = b.slice(0, -4);
+  return b || 'recording';
+}
+
+// A progress bar on stderr, only when it is a terminal (and not with --json).
+function progressBar(enabled) {
+  if (!enabled || !process.stderr.isTTY) return { update() {}, done() {} };
+  let last = 0;
+  return {
+    update(p) {
+      const now = Date.now();
+      if (now - last < 50 && p.stage !== 'done') return;
+      last = now;
+      const w = 30;
+      const f = Math.max(0, Math.min(1, p.fraction || 0));
+      const bar = '#'.repeat(Math.round(f * w)).padEnd(w, '.');
+      const cost = Number.isFinite(p.cost) ? p.cost.toPrecision(6) : '-';
+      process.stderr.write(`\r[${bar}] ${(f * 100).toFixed(0).padStart(3)}% ${p.stage.padEnd(8)} it ${String(p.iteration).padStart(3)} cost ${cost}   `);
+    },
+    done() {
+      process.stderr.write('\r' + ' '.repeat(78) + '\r');
+    },
+  };
+}
+
+function loadOptions(file) {
+  if (!file) return {};
+  let text;
+  try {
+    text = fs.readFileSync(file, 'utf8');
+  } catch {
+    throw Object.assign(new Error(`cannot read options file ${file}`), { code: 'IO' });
+  }
+  try {
+    return JSON.parse(text);
+  } catch (e) {
+    throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: 'INVALID_OPTIONS' });
+  }
+}
+
+function importFrom(p, format) {
+  const inputs = readInputs(p);
+  const imp = lib.importFiles(inputs.map(({ name, bytes }) => ({ name, bytes })), format ? { format } : null);
+  return { inputs, imp };
+}
+
+function fmt(v, digits = 4) {
+  if (v === null || v === undefined || (typeof v === 'number' && !Number.isFinite(v))) return '—';
+  if (typeof v !== 'number') return String(v);
+  return Math.abs(v) >= 1e4 || (Math.abs(v) < 1e-3 && v !== 0) ? v.toExponential(3) : v.toFixed(digits);
+}
+
+const METRIC_ROWS = [
+  ['acc_rmse_mps2', 'accelerometer RMSE (m/s^2)'],
+  ['gyr_rmse_dps', 'gyroscope RMSE (deg/s)'],
+  ['orientation_rmse_deg', 'orientation RMSE, gyro strapdown (deg)'],
+  ['velocity_10s_mps', 'velocity error after 10 s (m/s)'],
+  ['position_10s_m', 'position error after 10 s (m)'],
+  ['integrated_acc_10s_mps', 'integrated-acc velocity error 10 s (m/s)'],
+  ['windows', '10-s windows scored'],
+];
+
+function table(columns) {
+  // columns: [{title, metrics}]
+  const w0 = Math.max(...METRIC_ROWS.map((r) => r[1].length));
+  const ws = columns.map((c) => Math.max(14, c.title.length + 2));
+  const head = 'metric'.padEnd(w0) + columns.map((c, i) => c.title.padStart(ws[i])).join('');
+  const lines = [head, '-'.repeat(head.length)];
+  for (const [k, label] of METRIC_ROWS) {
+    lines.push(label.padEnd(w0) + columns.map((c, i) => fmt(c.metrics[k], k === 'windows' ? 0 : 4).padStart(ws[i])).join(''));
+  }
+  return lines.join('\n');
+}
+
+function improvement(before, after) {
+  const out = {};
+  for (const [k] of METRIC_ROWS) {
+    const b = before[k];
+    const a = after[k];
+    out[k] = k !== 'windows' && Number.isFinite(b) && Number.isFinite(a) && b !== 0 ? ((b - a) / b) * 100 : null;
+  }
+  return out;
+}
+
+async function cmdCalibrate(args, o) {
+  if (args.length !== 1) throw new UsageError('calibrate needs exactly one <file|folder>');
+  const src = args[0];
+  const { inputs, imp } = importFrom(src, o.format);
+  const options = loadOptions(o.options);
+  const outDir = o.out || `${stemOf(src)}.selfcal`;
+  const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
+  for (const f of files) guardOutput(f, inputs);
+  const bar = progressBar(!o.json);
+  const t0 = Date.now();
+  let result;
+  try {
+    result = lib.calibrate(imp.recording, options, (p) => bar.update(p));
+  } finally {
+    bar.done();
+  }
+  const ms = Date.now() - t0;
+  fs.mkdirSync(outDir, { recursive: true });
+  fs.writeFileSync(files[0], result.calibrationJson + '\n');
+  fs.writeFileSync(files[1], lib.toCalibratedCsv(result));
+  fs.writeFileSync(files[2], lib.toTrajectoryCsv(result));
+  fs.writeFileSync(files[3], lib.toGeoJson(result));
+  const s = result.summary;
+  if (o.json) {
+    process.stdout.write(
+      JSON.stringify(
+        {
+          input: src,
+          format: imp.format,
+          platform: imp.platform,
+          import_report: imp.report,
+          samples: imp.recording.length,
+          out: outDir,
+          files,
+          time_ms: ms,
+          summary: s,
+          parameters: result.parameters,
+          rest_periods: result.restPeriods.length,
+          disturbed_spans: result.disturbedSpans.length,
+        },
+        null,
+        1,
+      ) + '\n',
+    );
+    return;
+  }
+  const lines = [];
+  lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${imp.recording.length} samples, ${fmt(imp.recording.duration, 1)} s${imp.recording.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
+  for (const r of imp.report) lines.push(`  import: ${r}`);
+  lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
+  lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${result.trajectory.heading}`);
+  for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
+  lines.push('');
+  lines.push(`${'parameter'.padEnd(10)} ${'value'.padStart(12)} ${'1-sigma'.padStart(11)}  unit             obs`);
+  for (const p of result.parameters) {
+    lines.push(`${p.name.padEnd(10)} ${fmt(p.value, 5).padStart(12)} ${fmt(p.sigma, 5).padStart(11)}  ${p.unit.padEnd(16)} ${p.observable ? 'yes' : p.estimated ? 'no' : 'fixed'}`);
+  }
+  lines.push('');
+  lines.push(`wrote ${files.join(', ')}`);
+  process.stdout.write(lines.join('\n') + '\n');
+}
+
+async function cmdApply(args, o) {
+  if (args.length !== 2) throw new UsageError('apply needs <calibration.json> <file>');
+  const [calFile, src] = args;
+  let json;
+  try {
+    json = fs.readFileSync(calFile, 'utf8');
+  } catch {
+    throw Object.assign(new Error(`cannot read ${calFile}`), { code: 'IO' });
+  }
+  const { inputs, imp } = importFrom(src, o.format);
+  const out = o.out || `${stemOf(src)}.calibrated.csv`;
+  guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
+  const corrected = lib.apply(json, imp.recording);
+  fs.writeFileSync(out, corrected.toCsv());
+  if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length }) + '\n');
+  else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);
+}
+
+async function cmdSimulate(args, o) {
+  if (args.length !== 1) throw new UsageError('simulate needs exactly one <scenario>');
+  if (!o.out) throw new UsageError('simulate needs --out FILE');
+  const num = (v, name) => {
+    if (v === undefined) return undefined;
+    const x = Number(v);
+    if (!Number.isFinite(x)) throw Object.assign(new Error(`--${name} must be a number, got '${v}'`), { code: 'INVALID_OPTIONS' });
+    return x;
+  };
+  const sim = lib.simulate(args[0], { seed: num(o.seed, 'seed'), duration: num(o.duration, 'duration'), rate: num(o.rate, 'rate') });
+  const out = o.out;
+  const dir = path.dirname(out);
+  const stem = stemOf(out);
+  const ref = path.join(dir, `${stem}.ref.csv`);
+  const truth = path.join(dir, `${stem}.truth.json`);
+  if (realish(out) === realish(ref) || realish(out) === realish(truth)) {
+    throw Object.assign(new Error(`--out ${out} would collide with its own reference/truth file`), { code: 'IO' });
+  }
+  fs.mkdirSync(dir, { recursive: true });
+  fs.writeFileSync(out, sim.recording.toCsv());
+  fs.writeFileSync(ref, sim.refCsv);
+  fs.writeFileSync(
+    truth,
+    JSON.stringify({ scenario: sim.scenario, seed: num(o.seed, 'seed') ?? 1, parameters: sim.truth.parameters, model: sim.truth.model }, null, 1) + '\n',
+  );
+  const info = { scenario: sim.scenario, samples: sim.recording.length, duration_s: sim.recording.duration, files: [out, ref, truth] };
+  if (o.json) process.stdout.write(JSON.stringify(info) + '\n');
+  else process.stdout.write(`simulated ${sim.scenario}: ${info.samples} samples, ${fmt(info.duration_s, 1)} s\nwrote ${info.files.join(', ')}\n`);
+}
+
+async function cmdEvaluate(args, o) {
+  if (args.length !== 2) throw new UsageError('evaluate needs <calibrated.csv> <reference.csv>');
+  const [sig, refFile] = args;
+  const { imp } = importFrom(sig, o.format);
+  let refText;
+  try {
+    refText = fs.readFileSync(refFile, 'utf8');
+  } catch {
+    throw Object.assign(new Error(`cannot read ${refFile}`), { code: 'IO' });
+  }
+  const gravity = o.gravity !== undefined ? Number(o.gravity) : undefined;
+  const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity });
+  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, metrics: m }) + '\n');
+  else process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}\n`);
+}
+
+// The bundled sample: a simulated recording with a known truth.
+const DEMO = { scenario: 'torso_walk', seed: 1 };
+
+async function cmdDemo(args, o) {
+  const names = lib.scenarios();
+  const scenario = names.includes(DEMO.scenario) ? DEMO.scenario : names[0];
+  const sim = lib.simulate(scenario, { seed: DEMO.seed });
+  const bar = progressBar(!o.json);
+  const t0 = Date.now();
+  let result;
+  try {
+    result = lib.calibrate(sim.recording, {}, (p) => bar.update(p));
+  } finally {
+    bar.done();
+  }
+  const ms = Date.now() - t0;
+  const ev = { name: `${scenario}.ref.csv`, truth: sim.truth };
+  const raw = lib.evaluate(sim.recording, sim.refCsv, ev);
+  const trivial = lib.evaluate(lib.trivialBaseline(sim.recording), sim.refCsv, ev);
+  const cal = lib.evaluate(result.corrected, sim.refCsv, ev);
+  const imp = improvement(raw, cal);
+  if (o.json) {
+    process.stdout.write(JSON.stringify({ scenario, seed: DEMO.seed, samples: sim.recording.length, time_ms: ms, summary: result.summary, metrics: { raw, trivial, calibrated: cal, improvement_pct: imp } }, null, 1) + '\n');
+    return;
+  }
+  process.stdout.write(
+    `demo: simulated '${scenario}' (seed ${DEMO.seed}), ${sim.recording.length} samples, ${fmt(sim.recording.duration, 1)} s\n` +
+      `calibrated in ${ms} ms: ${result.summary.termination}, ${result.summary.iterations} iterations, ${result.restPeriods.length} rest periods\n\n` +
+      table([
+        { title: 'raw', metrics: raw },
+        { title: 'trivial', metrics: trivial },
+        { title: 'calibrated', metrics: cal },
+        { title: 'improv. %', metrics: imp },
+      ]) +
+      '\n',
+  );
+}
+
+async function main() {
+  const argv = process.argv.slice(2);
+  if (argv.length === 0 || argv[0] === '--help' || argv[0] === '-h' || argv[0] === 'help') {
+    process.stdout.write(USAGE + '\n');
+    process.exit(argv.length === 0 ? 2 : 0);
+  }
+  const [cmd, ...rest] = argv;
+  let parsed;
+  try {
+    parsed = parseArgs({
+      args: rest,
+      allowPositionals: true,
+      options: {
+        out: { type: 'string', short: 'o' },
+        options: { type: 'string' },
+        format: { type: 'string', short: 'f' },
+        json: { type: 'boolean' },
+        seed: { type: 'string' },
+        duration: { type: 'string' },
+        rate: { type: 'string' },
+        gravity: { type: 'string' },
+      },
+    });
+  } catch (e) {
+    throw new UsageError(e.message);
+  }
+  const commands = { calibrate: cmdCalibrate, apply: cmdApply, simulate: cmdSimulate, evaluate: cmdEvaluate, demo: cmdDemo };
+  const f = commands[cmd];
+  if (!f) throw new UsageError(`unknown command '${cmd}'`);
+  await lib.init();
+  await f(parsed.positionals, parsed.values);
+}
+
+main().catch(fail);

@@ -1,0 +1,692 @@
+// Type declarations of the imu-selfcal package. Field names mirror the Rust structs
+// (src/options.rs, src/calibration.rs) one to one; units are in each doc comment.
+// No DOM or Node types are needed: the declarations type-check with `lib: ["es2022"]` alone.
+
+/** Any array of numbers the constructors accept. */
+export type NumberArray = Float64Array | Float32Array | ArrayLike<number>;
+
+/** One sensor's vectors: interleaved `[x0, y0, z0, x1, …]`, or one array per axis. */
+export type Vec3Input =
+  | NumberArray
+  | { x: NumberArray; y: NumberArray; z: NumberArray }
+  | [NumberArray, NumberArray, NumberArray];
+
+export type TimeUnit = 's' | 'ms' | 'us' | 'ns';
+export type AccUnit = 'm/s^2' | 'g';
+export type GyrUnit = 'rad/s' | 'deg/s';
+export type MagUnit = 'uT' | 'nT' | 'mG' | 'G' | 'T';
+
+/** Units of the input (converted to SI on the way in). */
+export interface Units {
+  /** Default `s`. */
+  time?: TimeUnit;
+  /** Default `m/s^2`. */
+  acc?: AccUnit;
+  /** Default `rad/s`. */
+  gyr?: GyrUnit;
+  /** Default `uT`. */
+  mag?: MagUnit;
+}
+
+/** Arrays on one time base. */
+export interface ArraysInput {
+  /** Sample times, strictly increasing (unit: `units.time`, default s). */
+  t: NumberArray;
+  /** Specific force: reads +g upwards at rest (m/s² unless `units.acc`). */
+  acc: Vec3Input;
+  /** Angular rate (rad/s unless `units.gyr`). */
+  gyr: Vec3Input;
+  /** Magnetic field (µT unless `units.mag`); omit for a 6-DoF recording. */
+  mag?: Vec3Input | null;
+}
+
+/** One sensor's samples with their own timestamps (as the Generic Sensor API delivers them). */
+export interface StreamInput {
+  /** Timestamps (unit: `timeUnit` of the stream or of the input; default s). */
+  t: NumberArray;
+  /** The vectors; alternatively give `x`, `y`, `z` arrays on the stream itself. */
+  values?: Vec3Input;
+  x?: NumberArray;
+  y?: NumberArray;
+  z?: NumberArray;
+  /** Overrides the input's `timeUnit` for this stream. */
+  timeUnit?: TimeUnit;
+}
+
+/** One stream per sensor, resampled (linear interpolation) onto one uniform time base. */
+export interface StreamsInput {
+  acc: StreamInput;
+  gyr: StreamInput;
+  mag?: StreamInput | null;
+  /** Rate of the uniform time base (Hz); default the gyroscope's median rate. */
+  rateHz?: number;
+  /** Unit of every stream's `t` (default `s`; the Generic Sensor API's timestamps are `ms`). */
+  timeUnit?: TimeUnit;
+  /** Units of the values (time unit: `timeUnit`). */
+  units?: Omit<Units, 'time'>;
+}
+
+/** The subset of a `DeviceMotionEvent` that is read. */
+export interface DeviceMotionLike {
+  /** Event time (ms, DOMHighResTimeStamp). */
+  timeStamp?: number;
+  /** Interval between events (ms). Used when `timeStamp` is not strictly increasing. */
+  interval?: number | null;
+  /**
+   * Acceleration including gravity (m/s²). W3C convention: flat, screen up, z ≈ +9.81 — the
+   * library's convention (specific force). Older iOS Safari reports the opposite sign: pass
+   * `accelerationSign: -1`.
+   */
+  accelerationIncludingGravity?: { x: number | null; y: number | null; z: number | null } | null;
+  /** deg/s: `alpha` about the device z axis, `beta` about x, `gamma` about y. */
+  rotationRate?: { alpha: number | null; beta: number | null; gamma: number | null } | null;
+}
+
+export interface DeviceMotionOptions {
+  /** 1 (W3C convention, default) or -1 (sign-inverted browsers). */
+  accelerationSign?: 1 | -1;
+  /** Default `deg/s` (the specification); `rad/s` for old browsers that reported rad/s. */
+  rotationRateUnit?: 'deg/s' | 'rad/s';
+  /** Resample onto a uniform base at this rate (Hz); events are often irregular. */
+  rateHz?: number;
+  /** A Generic Sensor `Magnetometer` stream to add (t in ms on the events' clock, values in µT). */
+  mag?: StreamInput;
+}
+
+/** DeviceMotion data packed in typed arrays. */
+export interface DeviceMotionArrays extends DeviceMotionOptions {
+  /** ms */
+  timeStamp?: NumberArray;
+  /** ms */
+  interval?: NumberArray;
+  /** Interleaved accelerationIncludingGravity (m/s²). */
+  acc: NumberArray;
+  /** Interleaved `[alpha, beta, gamma]` (deg/s). */
+  rotationRate: NumberArray;
+}
+
+/** A non-fatal finding (resampling, gaps, stuck sensor, …). */
+export interface Warning {
+  /** e.g. `GAP`, `RESAMPLED`, `MAG_CONSTANT`. */
+  code: string;
+  message: string;
+  /** 0-based sample index, when it concerns one sample. */
+  sample?: number;
+}
+
+/** Plain recording data (what crosses to a Web Worker). */
+export interface RecordingData {
+  /** s, strictly increasing. */
+  t: Float64Array;
+  /** m/s², interleaved x,y,z (3 per sample). */
+  acc: Float64Array;
+  /** rad/s, interleaved. */
+  gyr: Float64Array;
+  /** µT, interleaved; null when 6-DoF. */
+  mag: Float64Array | null;
+  warnings: Warning[];
+}
+
+/** What `recordSensors(...).stop()` returns. */
+export type SensorCapture =
+  | { source: 'generic-sensor'; streams: StreamsInput; warnings: string[] }
+  | { source: 'devicemotion'; deviceMotion: DeviceMotionArrays; warnings: string[] };
+
+/** A validated recording on one uniform time base, in SI units. */
+export declare class Recording implements RecordingData {
+  private constructor(data: RecordingData);
+  t: Float64Array;
+  acc: Float64Array;
+  gyr: Float64Array;
+  mag: Float64Array | null;
+  warnings: Warning[];
+  static fromArrays(input: ArraysInput, units?: Units): Recording;
+  static fromStreams(input: StreamsInput): Recording;
+  static fromDeviceMotion(events: readonly DeviceMotionLike[], options?: DeviceMotionOptions): Recording;
+  static fromDeviceMotionArrays(input: DeviceMotionArrays): Recording;
+  static fromCapture(capture: SensorCapture): Recording;
+  /** Re-validate plain data (e.g. from a worker or JSON). */
+  static fromData(data: RecordingData): Recording;
+  /** Number of samples. */
+  readonly length: number;
+  /** s */
+  readonly duration: number;
+  /** Median sampling rate (Hz). */
+  readonly rateHz: number;
+  readonly hasMag: boolean;
+  /** The generic CSV format. */
+  toCsv(): string;
+  toData(): RecordingData;
+}
+
+// ---------------------------------------------------------------- options (src/options.rs)
+
+/** White-noise standard deviations per sample; omitted = estimated from the rest periods. */
+export interface NoiseOptions {
+  /** Accelerometer noise per sample (m/s²). */
+  acc?: number | null;
+  /** Gyroscope noise per sample (rad/s). */
+  gyr?: number | null;
+  /** Magnetometer noise per sample (µT). */
+  mag?: number | null;
+}
+
+/** Rest (quasi-static) period detector, SHOE-style on variances. */
+export interface RestOptions {
+  /** Sliding window length (s). Default 0.25. */
+  window_s?: number;
+  /** Minimum duration of a rest period (s). Default 0.5. */
+  min_duration_s?: number;
+  /** Largest accelerometer std inside a window at rest, per axis (m/s²). Default 0.06. */
+  acc_std_max?: number;
+  /** Largest gyroscope std inside a window at rest, per axis (rad/s). Default 0.012. */
+  gyr_std_max?: number;
+  /** Loose gate |‖f‖ − g| at rest (m/s²). Default 1.0. */
+  acc_magnitude_gate?: number;
+  /** Loose gate on the gyro magnitude at rest (rad/s). Default 0.15. */
+  gyr_magnitude_gate?: number;
+}
+
+/** Prior standard deviations per parameter block (the L2 regularisation). */
+export interface PriorSigmas {
+  /** Accelerometer bias (m/s²). Default 0.5. */
+  b_a?: number;
+  /** Accelerometer scale factor (1). Default 0.05. */
+  s_a?: number;
+  /** Accelerometer non-orthogonality (rad). Default 0.02. */
+  n_a?: number;
+  /** Gyroscope bias (rad/s). Default 0.05. */
+  b_g?: number;
+  /** Gyroscope scale factor (1). Default 0.05. */
+  s_g?: number;
+  /** Gyroscope non-orthogonality (rad). Default 0.02. */
+  n_g?: number;
+  /** Gyroscope g-sensitivity (rad/s per m/s²). Default 0.002. */
+  G_g?: number;
+  /** Gyroscope-to-accelerometer misalignment (rad). Default 0.02. */
+  r_g?: number;
+  /** Magnetometer soft iron (1). Default 0.2. */
+  D_m?: number;
+  /** Magnetometer hard iron (µT). Default 100. */
+  o_m?: number;
+}
+
+/** Which blocks are estimated; a block not estimated stays at its prior. All default true. */
+export interface EstimateBlocks {
+  b_a?: boolean;
+  s_a?: boolean;
+  n_a?: boolean;
+  b_g?: boolean;
+  s_g?: boolean;
+  n_g?: boolean;
+  G_g?: boolean;
+  r_g?: boolean;
+  D_m?: boolean;
+  o_m?: boolean;
+}
+
+/** A user-declared coordinate update: same place at `t_a` (in a rest period) and `t_b`. */
+export interface LoopClosure {
+  /** Time of the first visit (s). */
+  t_a: number;
+  /** Time of the return (s). */
+  t_b: number;
+  /** Agreement of the two places (m, 1σ per axis); default `cupt_sigma_m`. */
+  sigma_m?: number | null;
+}
+
+/** GLRT for gradual magnetic disturbances. */
+export interface GlrtOptions {
+  /** Sliding window (s). Default 1.0. */
+  window_s?: number;
+  /** False-alarm probability of the χ² test per window, in (0, 0.5). Default 0.001. */
+  p_value?: number;
+  /** Maximum number of re-adjustment rounds. Default 3. */
+  max_rounds?: number;
+}
+
+/** All calibration options; every field is optional (missing = default). */
+export interface CalibrationOptions {
+  /** Local gravity (m/s², 9.7–9.9). Default 9.80665. */
+  gravity?: number;
+  /** Noise levels; missing ones are estimated from the rest periods. */
+  noise?: NoiseOptions;
+  /** Rest detector. */
+  rest?: RestOptions;
+  /** Spans of the relative magnetic updates (s). Default [0.01, 0.1]. */
+  mag_spans_s?: number[];
+  /** Use the magnetometer at all (false = 6-DoF calibration). Default true. */
+  use_magnetometer?: boolean;
+  /** Robust weights (Huber/Tukey) and GLRT; false = plain least squares. Default true. */
+  robust?: boolean;
+  /** Huber threshold (standardised residual). Default 1.345. */
+  huber_k?: number;
+  /** Tukey threshold (standardised residual). Default 4.685. */
+  tukey_c?: number;
+  /** Gauss–Newton iterations with Huber on the magnetometer before Tukey. Default 4. */
+  huber_warmup_iterations?: number;
+  /** Maximum Gauss–Newton/LM iterations per GLRT round (1–1000). Default 30. */
+  max_iterations?: number;
+  /** Stop when the relative cost change falls below this. Default 1e-6. */
+  cost_tolerance?: number;
+  /** Stop when the largest step, in prior sigmas, falls below this. Default 1e-4. */
+  step_tolerance?: number;
+  glrt?: GlrtOptions;
+  prior_sigma?: PriorSigmas;
+  /** Prior mean: a previous calibration (the parsed calibration JSON), else zero. */
+  prior?: Calibration | null;
+  estimate?: EstimateBlocks;
+  loop_closures?: LoopClosure[];
+  /** The recording ends where it started (loop closure first rest → last rest). Default false. */
+  returns_to_start?: boolean;
+  /** Default σ of a loop closure (m, per axis). Default 0.10. */
+  cupt_sigma_m?: number;
+  /** Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never. Default 100. */
+  solver_rate_hz?: number;
+}
+
+/** Every option filled in (what `defaultOptions()` and `validateOptions()` return). */
+export type FullCalibrationOptions = Required<
+  Omit<CalibrationOptions, 'noise' | 'rest' | 'glrt' | 'prior_sigma' | 'estimate' | 'prior'>
+> & {
+  noise: NoiseOptions;
+  rest: Required<RestOptions>;
+  glrt: Required<GlrtOptions>;
+  prior_sigma: Required<PriorSigmas>;
+  estimate: Required<EstimateBlocks>;
+  prior: Calibration | null;
+};
+
+// ---------------------------------------------------------------- results (src/calibration.rs)
+
+/** One of the 42 parameters as reported to the user. */
+export interface ParameterReport {
+  /** e.g. `b_g.z`. */
+  name: string;
+  /** Block name, e.g. `b_g`. */
+  block: string;
+  /** Unit of `value` and `sigma`. */
+  unit: string;
+  value: number;
+  /** Posterior standard deviation (1σ). */
+  sigma: number;
+  /** Prior standard deviation. */
+  prior_sigma: number;
+  /** The motion excited this parameter (posterior σ / prior σ ≤ 0.9). */
+  observable: boolean;
+  /** Part of the adjustment (false: held at its prior). */
+  estimated: boolean;
+}
+
+/** Noise levels (per sample) that the adjustment used. */
+export interface NoiseLevels {
+  /** m/s² */
+  acc: number;
+  /** rad/s */
+  gyr: number;
+  /** µT */
+  mag: number;
+  /** Estimated from the rest periods (else given by the user). */
+  estimated: boolean;
+}
+
+/** The 42-parameter sensor model (serialised form of `SensorModel`). */
+export type SensorModel = { x: number[] } | Record<string, unknown>;
+
+/** A saved calibration (the calibration JSON, parsed). */
+export interface Calibration {
+  /** Format version (1). */
+  version: number;
+  /** The 42 parameters in X order; the hard iron in µT. */
+  model: SensorModel;
+  /** Covariance diagonal (1σ²) in the units of `model`. */
+  sigma: number[];
+  parameters: ParameterReport[];
+  /** Local gravity assumed (m/s²). */
+  gravity: number;
+  /** Field magnitude used to normalise the magnetometer (µT); 0 when 6-DoF. */
+  mag_reference_ut: number;
+  noise: NoiseLevels;
+}
+
+/** What the solver did. */
+export interface Summary {
+  iterations: number;
+  initial_cost: number;
+  final_cost: number;
+  /** `converged (cost)`, `converged (step)`, `max iterations`, … */
+  termination: string;
+  /** Wall time of the adjustment (ms). */
+  time_ms: number;
+  /** Samples of the input. */
+  samples: number;
+  /** Samples the adjustment used (after block averaging). */
+  solver_samples: number;
+  /** Number of constraints of each type. */
+  factor_counts: Record<string, number>;
+  /** Share of each constraint type with a robust weight below 0.5 at the end. */
+  downweighted_fraction: Record<string, number>;
+  rest_periods: number;
+  disturbed_spans: number;
+  glrt_rounds: number;
+  warnings: Warning[];
+}
+
+/** A detected span (sample indices at the input rate, end exclusive; times in s). */
+export interface Span {
+  start: number;
+  end: number;
+  t_start: number;
+  t_end: number;
+}
+
+/** The navigation solution, one entry per input sample. */
+export interface Trajectory {
+  /** s */
+  t: Float64Array;
+  /** Orientation `q_ns` of the sensor frame w.r.t. ENU, Hamilton, 4 per sample `[w, x, y, z]`. */
+  q: Float64Array;
+  /** Position (m, ENU), interleaved. */
+  p: Float64Array;
+  /** Velocity (m/s, ENU), interleaved. */
+  v: Float64Array;
+  /** 1 where the sample is in a rest period. */
+  rest: Uint8Array;
+  /** Magnetometer weight in [0, 1] (1 = homogeneous field, 0 = disturbed or absent). */
+  magWeight: Float64Array;
+  /** `absolute` (magnetic north) or `relative` (heading at start = 0). */
+  heading: string;
+}
+
+/** Everything `calibrate` returns (plain data; structured-cloneable). */
+export interface CalibrationResult {
+  calibration: Calibration;
+  /** The calibration as JSON text (for `apply` or `options.prior`). */
+  calibrationJson: string;
+  /** Same as `calibration.parameters`. */
+  parameters: ParameterReport[];
+  summary: Summary;
+  /** The corrected signals (same samples as the input). */
+  corrected: Recording;
+  trajectory: Trajectory;
+  restPeriods: Span[];
+  disturbedSpans: Span[];
+}
+
+/** Progress report: `stage` is `detect`, `solve`, `glrt`, `navigate` or `done`. */
+export interface Progress {
+  stage: string;
+  iteration: number;
+  cost: number;
+  /** Rough overall completion in [0, 1]. */
+  fraction: number;
+}
+
+/** Return `false` to cancel (the call then throws code `CANCELLED`). */
+export type ProgressCallback = (progress: Progress) => boolean | void;
+
+// ---------------------------------------------------------------- simulator, import, metrics
+
+export interface SimulateOptions {
+  /** Random seed (non-negative integer). Default 1. */
+  seed?: number;
+  /** Length of the motion part between the two 5-s rests (s). Default: the scenario's (walks 60, phone 20). */
+  duration?: number;
+  /** Sampling rate (Hz). Default 100. */
+  rate?: number;
+  /** Draw the true 42 parameters (default true); false: a perfect sensor. */
+  errors?: boolean;
+  /** Add white noise (default true). */
+  noise?: boolean;
+  /** Simulate a magnetometer (default true). */
+  withMag?: boolean;
+  /** Local gravity (m/s²). */
+  gravity?: number;
+  /** Add a strong magnetic dipole near the path. */
+  strongDipole?: boolean;
+}
+
+export interface NamedParameter {
+  name: string;
+  block: string;
+  unit: string;
+  value: number;
+}
+
+/** The simulation's truth (for `<stem>.truth.json` and `evaluate(..., {truth})`). */
+export interface SimulationTruth {
+  /** The true 42 parameters with names and units. */
+  parameters: NamedParameter[];
+  model: SensorModel;
+  /** True specific force in the sensor frame (m/s², interleaved). */
+  specificForce: Float64Array;
+  /** True angular rate in the sensor frame (rad/s, interleaved). */
+  angularRate: Float64Array;
+  /** True velocity (m/s, ENU, interleaved). */
+  velocity: Float64Array;
+}
+
+export interface Simulation {
+  scenario: string;
+  recording: Recording;
+  /** The truth in the reference CSV format (`t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement`). */
+  refCsv: string;
+  truth: SimulationTruth;
+}
+
+export type Format = 'generic_csv' | 'sensor_logger' | 'phyphox' | 'json';
+
+/** A column by header name (case-insensitive) or 0-based index. */
+export type ColumnRef = string | number;
+
+/** Explicit columns and units for the generic CSV reader (overrides header detection). */
+export interface ColumnMapping {
+  t?: ColumnRef;
+  acc_x?: ColumnRef;
+  acc_y?: ColumnRef;
+  acc_z?: ColumnRef;
+  gyr_x?: ColumnRef;
+  gyr_y?: ColumnRef;
+  gyr_z?: ColumnRef;
+  mag_x?: ColumnRef;
+  mag_y?: ColumnRef;
+  mag_z?: ColumnRef;
+  /** `s` | `ms` | `us` | `ns` */
+  time_unit?: string;
+  /** `mps2` | `g` */
+  acc_unit?: string;
+  /** `radps` | `dps` */
+  gyr_unit?: string;
+  /** `uT` | `mT` | `nT` | `G` | `mG` */
+  mag_unit?: string;
+}
+
+export interface ImportOptions {
+  /** Omitted: detected from the content. */
+  format?: Format | 'csv';
+  mapping?: ColumnMapping;
+  /** Resample onto a uniform time base at this rate (Hz). */
+  resample_hz?: number;
+  /** Fix what the physics checks find (units, gyro scale/axes). Default true. */
+  auto_fix?: boolean;
+}
+
+export interface InputFile {
+  /** Used for detection and in messages (e.g. `Gyroscope.csv`, `export.zip`). */
+  name: string;
+  bytes: Uint8Array | ArrayBuffer | string;
+}
+
+export interface Imported {
+  recording: Recording;
+  format: Format;
+  /** What was detected and fixed, as sentences. */
+  report: string[];
+  /** `android` or `ios` when the file says so. */
+  platform: string | null;
+}
+
+/** The figures of DESIGN §8 (null where not available). */
+export interface Metrics {
+  /** m/s², simulation only. */
+  acc_rmse_mps2: number | null;
+  /** deg/s, simulation only. */
+  gyr_rmse_dps: number | null;
+  /** Gyro-only strapdown vs the reference orientation (deg). */
+  orientation_rmse_deg: number | null;
+  /** Velocity error after 10 s of free strapdown, RMSE over windows (m/s). */
+  velocity_10s_mps: number | null;
+  /** Position error after 10 s of free strapdown (m). */
+  position_10s_m: number | null;
+  /** Velocity error after 10 s integrating the accelerometer with the reference orientation (m/s). */
+  integrated_acc_10s_mps: number | null;
+  /** Number of 10-s windows scored. */
+  windows: number;
+}
+
+/** Where the trajectory starts on the map (WGS84). */
+export interface GeoOrigin {
+  /** Latitude of the trajectory's origin `p = 0` (deg). */
+  lat_deg: number;
+  /** Longitude of the origin (deg). */
+  lon_deg: number;
+  /**
+   * Rotation of the local frame about the vertical, counter-clockwise seen from above, from
+   * true east to the local x axis (deg). 0 when the local frame is true ENU; the magnetic
+   * declination (east positive) when the heading is `absolute`.
+   */
+  heading_deg: number;
+}
+
+export interface ParameterInfo {
+  name: string;
+  block: string;
+  unit: string;
+  meaning: string;
+}
+
+/** Error codes of the Rust library, plus the JS-only `NOT_INITIALIZED`, `NO_SENSORS`, `PERMISSION_DENIED`. */
+export type ErrorCode =
+  | 'TOO_FEW_SAMPLES'
+  | 'LENGTH_MISMATCH'
+  | 'NON_FINITE'
+  | 'NON_MONOTONIC_TIME'
+  | 'BAD_SAMPLING'
+  | 'IMPLAUSIBLE_UNITS'
+  | 'PARSE'
+  | 'MISSING_COLUMN'
+  | 'UNKNOWN_FORMAT'
+  | 'INVALID_OPTIONS'
+  | 'INVALID_CALIBRATION'
+  | 'SOLVER_FAILURE'
+  | 'IO'
+  | 'CANCELLED'
+  | 'INTERNAL'
+  | 'NOT_INITIALIZED'
+  | 'NO_SENSORS'
+  | 'PERMISSION_DENIED';
+
+/** The errors this library throws. */
+export interface ImuSelfcalError extends Error {
+  name: 'ImuSelfcalError';
+  code: ErrorCode;
+  file?: string;
+  /** 1-based */
+  line?: number;
+  /** 1-based */
+  column?: number;
+  /** 0-based sample index */
+  sample?: number;
+}
+
+// ---------------------------------------------------------------- functions
+
+/** Instantiate the WebAssembly module (reads/fetches the package's .wasm unless given one). */
+export function init(source?: ArrayBuffer | ArrayBufferView | WasmModule | { readonly href: string } | string | PromiseLike<unknown>): Promise<void>;
+export function initSync(source: ArrayBuffer | ArrayBufferView | WasmModule): void;
+export function isInitialised(): boolean;
+export function isImuSelfcalError(e: unknown): e is ImuSelfcalError;
+export function version(): string;
+export function errorCodes(): ErrorCode[];
+export function defaultOptions(): FullCalibrationOptions;
+export function validateOptions(options?: CalibrationOptions | null): FullCalibrationOptions;
+export function parameterInfo(): ParameterInfo[];
+export function scenarios(): string[];
+/** Synchronous; in a page prefer `calibrateInWorker`. */
+export function calibrate(rec: Recording | RecordingData, options?: CalibrationOptions | null, onProgress?: ProgressCallback): CalibrationResult;
+export function apply(calibration: string | Calibration, rec: Recording | RecordingData): Recording;
+export function parseCalibration(json: string): Calibration;
+export function simulate(scenario: string, options?: SimulateOptions): Simulation;
+export function importFiles(files: InputFile[], options?: ImportOptions | null): Imported;
+/** `truth`: a simulation's truth, to score the accelerometer/gyroscope too (simulation conventions). */
+export function evaluate(
+  rec: Recording | RecordingData,
+  referenceCsv: string,
+  options?: { name?: string; gravity?: number; truth?: SimulationTruth },
+): Metrics;
+export function trivialBaseline(rec: Recording | RecordingData, options?: { gravity?: number }): Recording;
+export function toCalibratedCsv(resultOrRecording: CalibrationResult | Recording | RecordingData): string;
+export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | Trajectory): string;
+export function toGeoJson(resultOrTrajectory: CalibrationResult | Trajectory, origin?: GeoOrigin | null): string;
+export function toCalibrationJson(result: CalibrationResult): string;
+export declare const exports: {
+  readonly toCalibratedCsv: typeof toCalibratedCsv;
+  readonly toTrajectoryCsv: typeof toTrajectoryCsv;
+  readonly toGeoJson: typeof toGeoJson;
+  readonly toCalibrationJson: typeof toCalibrationJson;
+};
+
+/** Minimal AbortSignal shape (DOM or Node). */
+export interface AbortSignalLike {
+  readonly aborted: boolean;
+  addEventListener(type: 'abort', listener: () => void, options?: { once?: boolean }): void;
+  removeEventListener(type: 'abort', listener: () => void): void;
+}
+
+export interface WorkerOptions {
+  onProgress?: ProgressCallback;
+  /** Aborting rejects the promise with code `CANCELLED`. */
+  signal?: AbortSignalLike;
+  /** The .wasm bytes or module to reuse in the worker. */
+  wasm?: ArrayBuffer | ArrayBufferView | WasmModule;
+}
+
+/** Calibrate in a Web Worker (browsers) or worker thread (Node). `corrected` is plain data there. */
+export function calibrateInWorker(
+  rec: Recording | RecordingData,
+  options?: CalibrationOptions | null,
+  opts?: WorkerOptions,
+): Promise<Omit<CalibrationResult, 'corrected'> & { corrected: RecordingData }>;
+
+export interface RecordSensorsOptions {
+  /** Hz, default 100. */
+  frequency?: number;
+  /** Default true (Generic Sensor `Magnetometer`, where the browser has it). */
+  useMagnetometer?: boolean;
+  /** Skip the Generic Sensor API. */
+  preferDeviceMotion?: boolean;
+  /** Called on every reading with the sample counts. */
+  onUpdate?: (counts: { acc: number; gyr: number; mag: number }) => void;
+  /** How long to wait for a first reading (ms), default 2000. */
+  timeoutMs?: number;
+  /** The global object to use (tests). */
+  env?: unknown;
+}
+
+export interface SensorRecorder {
+  readonly source: 'generic-sensor' | 'devicemotion';
+  readonly counts: { acc: number; gyr: number; mag: number };
+  readonly elapsedMs: number;
+  readonly warnings: string[];
+  /** Stop and return the capture (for `Recording.fromCapture`). */
+  stop(): SensorCapture;
+}
+
+/** Record from the Generic Sensor API, else DeviceMotion (asks iOS permission). Call from a user gesture. */
+export function recordSensors(options?: RecordSensorsOptions): Promise<SensorRecorder>;
+
+/** @internal */
+export function _debugPanic(): never;
+
+/** A compiled `WebAssembly.Module` (typed loosely so that no DOM lib is needed). */
+export type WasmModule = object;

@@ -1,0 +1,340 @@
+// imu-selfcal — the JS façade over the WebAssembly build.
+//
+// Everything runs on the device: no function here fetches anything except the package's own
+// .wasm file (in browsers, from beside this module; in Node, read from disk).
+//
+// Data model: a Recording is plain data (Float64Arrays, SI units: s, m/s², rad/s, µT), so it
+// can be posted to a Web Worker; results are plain objects with typed arrays. See index.d.ts.
+
+import * as glue from '../pkg/imu_selfcal.js';
+
+const isNode =
+  typeof process !== 'undefined' && !!(process.versions && process.versions.node);
+
+let ready = null;
+let initialised = false;
+
+/**
+ * Load and instantiate the WebAssembly module. Call (and await) once before anything else.
+ * `source` (optional): the .wasm bytes, a WebAssembly.Module, a URL or a Response; by default
+ * the file beside this package (`pkg/imu_selfcal_bg.wasm`) is read (Node) or fetched (browser).
+ */
+export function init(source) {
+  if (initialised) return Promise.resolve();
+  if (ready) return ready;
+  ready = (async () => {
+    if (source !== undefined && source !== null) {
+      if (source instanceof ArrayBuffer || ArrayBuffer.isView(source) || source instanceof WebAssembly.Module) {
+        glue.initSync({ module: source });
+      } else {
+        await glue.default({ module_or_path: source });
+      }
+    } else if (isNode) {
+      // A variable specifier keeps bundlers from trying to resolve a Node built-in.
+      const fsName = 'node:fs/promises';
+      const fs = await import(/* webpackIgnore: true */ /* @vite-ignore */ fsName);
+      const bytes = await fs.readFile(new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url));
+      glue.initSync({ module: bytes });
+    } else {
+      await glue.default({ module_or_path: new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url) });
+    }
+    initialised = true;
+  })();
+  ready.catch(() => {
+    ready = null;
+  });
+  return ready;
+}
+
+/** Synchronous initialisation from the .wasm bytes or a compiled WebAssembly.Module. */
+export function initSync(source) {
+  if (initialised) return;
+  glue.initSync({ module: source });
+  initialised = true;
+}
+
+/** Whether init() has completed. */
+export function isInitialised() {
+  return initialised;
+}
+
+function codedError(code, message, extra) {
+  const e = new Error(message);
+  e.name = 'ImuSelfcalError';
+  e.code = code;
+  if (extra) Object.assign(e, extra);
+  return e;
+}
+
+/** Whether `e` is an error raised by this library (it has a string `code`). */
+export function isImuSelfcalError(e) {
+  return e instanceof Error && typeof e.code === 'string';
+}
+
+// Every call into wasm goes through here: it checks initialisation and turns a trap (a Rust
+// panic aborts on wasm32) into an Error with code INTERNAL carrying the panic message.
+function call(fn) {
+  if (!initialised) {
+    throw codedError('NOT_INITIALIZED', 'imu-selfcal is not initialised: call `await init()` first');
+  }
+  try {
+    return fn();
+  } catch (e) {
+    if (e instanceof WebAssembly.RuntimeError) {
+      let msg = null;
+      try {
+        msg = glue.takePanicMessage();
+      } catch {
+        // the instance may be unusable after the trap; the message is then unknown
+      }
+      throw codedError(
+        'INTERNAL',
+        `internal error (a bug in imu-selfcal, please report it): ${msg || e.message}`,
+        { cause: e },
+      );
+    }
+    throw e;
+  }
+}
+
+/** The crate version. */
+export function version() {
+  return call(() => glue.version());
+}
+
+/** Every error code the Rust library can return. */
+export function errorCodes() {
+  return call(() => glue.errorCodes());
+}
+
+/** The default calibration options (every field). */
+export function defaultOptions() {
+  return call(() => glue.defaultOptions());
+}
+
+/** Check (partial) options; returns the full options that would be used. */
+export function validateOptions(options) {
+  return call(() => glue.validateOptions(options ?? null));
+}
+
+/** Names, blocks, units and meanings of the 42 parameters, in order. */
+export function parameterInfo() {
+  return call(() => glue.parameterInfo());
+}
+
+/** Names of the simulated scenarios. */
+export function scenarios() {
+  return call(() => glue.scenarios());
+}
+
+/**
+ * A validated IMU recording on one uniform time base (SI units): `t` (s), `acc` (m/s²,
+ * interleaved x,y,z), `gyr` (rad/s), `mag` (µT) or null, `warnings`.
+ */
+export class Recording {
+  /** @internal Use the static constructors. */
+  constructor(data) {
+    this.t = data.t;
+    this.acc = data.acc;
+    this.gyr = data.gyr;
+    this.mag = data.mag ?? null;
+    this.warnings = data.warnings ?? [];
+  }
+
+  /** Arrays on one time base; each sensor interleaved or per axis. */
+  static fromArrays(input, units) {
+    return new Recording(call(() => glue.recordingFromArrays(input, units ?? null)));
+  }
+
+  /** One stream per sensor with its own timestamps, resampled onto one time base. */
+  static fromStreams(input) {
+    return new Recording(call(() => glue.recordingFromStreams(input)));
+  }
+
+  /**
+   * From DeviceMotionEvent objects (or plain objects shaped like them):
+   * `{timeStamp (ms), interval (ms), accelerationIncludingGravity: {x,y,z} (m/s²),
+   *   rotationRate: {alpha, beta, gamma} (deg/s)}`. Missing values become NaN and are
+   * reported with their event index.
+   */
+  static fromDeviceMotion(events, options = {}) {
+    if (!Array.isArray(events)) {
+      throw codedError('INVALID_OPTIONS', 'fromDeviceMotion expects an array of DeviceMotionEvent-like objects');
+    }
+    const n = events.length;
+    const timeStamp = new Float64Array(n);
+    const interval = new Float64Array(n);
+    const acc = new Float64Array(3 * n);
+    const rot = new Float64Array(3 * n);
+    const num = (v) => (typeof v === 'number' ? v : NaN);
+    for (let i = 0; i < n; i++) {
+      const e = events[i] || {};
+      timeStamp[i] = num(e.timeStamp);
+      interval[i] = num(e.interval);
+      const a = e.accelerationIncludingGravity || {};
+      acc[3 * i] = num(a.x);
+      acc[3 * i + 1] = num(a.y);
+      acc[3 * i + 2] = num(a.z);
+      const r = e.rotationRate || {};
+      rot[3 * i] = num(r.alpha);
+      rot[3 * i + 1] = num(r.beta);
+      rot[3 * i + 2] = num(r.gamma);
+    }
+    return Recording.fromDeviceMotionArrays({
+      timeStamp,
+      interval,
+      acc,
+      rotationRate: rot,
+      ...options,
+    });
+  }
+
+  /** DeviceMotion data already packed in typed arrays (see index.d.ts). */
+  static fromDeviceMotionArrays(input) {
+    return new Recording(call(() => glue.recordingFromDeviceMotion(input)));
+  }
+
+  /** From a capture returned by `recordSensors(...).stop()`. */
+  static fromCapture(capture) {
+    if (!capture || typeof capture !== 'object') {
+      throw codedError('INVALID_OPTIONS', 'fromCapture expects the object returned by recorder.stop()');
+    }
+    if (capture.source === 'devicemotion') return Recording.fromDeviceMotionArrays(capture.deviceMotion);
+    return Recording.fromStreams(capture.streams);
+  }
+
+  /** Re-validate plain recording data (e.g. received from a worker or JSON). */
+  static fromData(data) {
+    call(() => glue.describeRecording(data));
+    return new Recording(data);
+  }
+
+  /** Number of samples. */
+  get length() {
+    return this.t.length;
+  }
+  /** Duration (s). */
+  get duration() {
+    return this.t.length > 1 ? this.t[this.t.length - 1] - this.t[0] : 0;
+  }
+  /** Median sampling rate (Hz). */
+  get rateHz() {
+    return call(() => glue.describeRecording(this)).rateHz;
+  }
+  /** Whether a magnetometer is present. */
+  get hasMag() {
+    return this.mag !== null && this.mag !== undefined;
+  }
+  /** The recording in the generic CSV format. */
+  toCsv() {
+    return call(() => glue.toGenericCsv(this));
+  }
+  /** Plain data (what a worker receives). */
+  toData() {
+    return { t: this.t, acc: this.acc, gyr: this.gyr, mag: this.mag, warnings: this.warnings };
+  }
+}
+
+function asRecording(rec) {
+  if (rec instanceof Recording) return rec;
+  if (rec && typeof rec === 'object' && 't' in rec) return new Recording(rec);
+  throw codedError('INVALID_OPTIONS', 'expected a Recording (from Recording.fromArrays, importFiles, simulate, …)');
+}
+
+function wrapResult(r) {
+  r.corrected = new Recording(r.corrected);
+  return r;
+}
+
+/**
+ * Calibrate a recording (synchronous; use calibrateInWorker in a page to keep it responsive).
+ * `onProgress({stage, iteration, cost, fraction})` may return false to cancel (CANCELLED).
+ */
+export function calibrate(rec, options, onProgress) {
+  const r = asRecording(rec);
+  const cb = typeof onProgress === 'function' ? onProgress : undefined;
+  return wrapResult(call(() => glue.calibrate(r, options ?? null, cb)));
+}
+
+/** Correct a recording with a saved calibration (its JSON text or the parsed object). */
+export function apply(calibration, rec) {
+  const json = typeof calibration === 'string' ? calibration : JSON.stringify(calibration);
+  return new Recording(call(() => glue.apply(json, asRecording(rec))));
+}
+
+/** Parse and check a calibration JSON. */
+export function parseCalibration(json) {
+  return call(() => glue.parseCalibration(json));
+}
+
+/** Run the simulator: `{seed, duration (s), rate (Hz), withMag, gravity, strongDipole}`. */
+export function simulate(scenario, options = {}) {
+  const s = call(() => glue.simulate(String(scenario), options ?? {}));
+  s.recording = new Recording(s.recording);
+  return s;
+}
+
+/**
+ * Import a recording from files: `[{name, bytes}]` (bytes: Uint8Array, ArrayBuffer or string).
+ * The format is detected from the content unless `options.format` is given.
+ */
+export function importFiles(files, options) {
+  if (!Array.isArray(files)) {
+    throw codedError('INVALID_OPTIONS', 'importFiles expects an array of {name, bytes}');
+  }
+  const r = call(() => glue.importFiles(files, options ?? null));
+  r.recording = new Recording(r.recording);
+  return r;
+}
+
+/** Score signals against a reference CSV (the paper's metrics; DESIGN §8). */
+export function evaluate(rec, referenceCsv, options = {}) {
+  return call(() =>
+    glue.evaluate(asRecording(rec), String(referenceCsv), options ?? {}),
+  );
+}
+
+/** The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g). */
+export function trivialBaseline(rec, options = {}) {
+  return new Recording(call(() => glue.trivialBaseline(asRecording(rec), options.gravity ?? undefined)));
+}
+
+function trajectoryOf(x) {
+  if (x && x.trajectory) return x.trajectory;
+  return x;
+}
+
+/** Calibrated signals (a result or a Recording) as generic CSV. */
+export function toCalibratedCsv(resultOrRecording) {
+  const rec = resultOrRecording && resultOrRecording.corrected ? resultOrRecording.corrected : resultOrRecording;
+  return call(() => glue.toGenericCsv(asRecording(rec)));
+}
+
+/** The trajectory (of a result, or a trajectory object) as CSV. */
+export function toTrajectoryCsv(resultOrTrajectory) {
+  return call(() => glue.toTrajectoryCsv(trajectoryOf(resultOrTrajectory)));
+}
+
+/** The trajectory as GeoJSON; `origin`: `{lat_deg, lon_deg, heading_deg}` or omitted (local metres). */
+export function toGeoJson(resultOrTrajectory, origin) {
+  return call(() => glue.toGeoJson(trajectoryOf(resultOrTrajectory), origin ?? null));
+}
+
+/** The calibration JSON of a result (re-loadable with apply() or as `options.prior`). */
+export function toCalibrationJson(result) {
+  if (!result || typeof result.calibrationJson !== 'string') {
+    throw codedError('INVALID_OPTIONS', 'expected a calibration result');
+  }
+  return result.calibrationJson;
+}
+
+/** The exporters, grouped. */
+export const exports = Object.freeze({ toCalibratedCsv, toTrajectoryCsv, toGeoJson, toCalibrationJson });
+
+export { calibrateInWorker } from './worker-client.js';
+export { recordSensors } from './sensors.js';
+
+/** @internal For tests: a Rust panic must reach JS as an Error with code INTERNAL. */
+export function _debugPanic() {
+  return call(() => glue.debugPanic('test'));
+}

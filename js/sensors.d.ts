@@ -1,0 +1,1 @@
+export { recordSensors, RecordSensorsOptions, SensorRecorder, SensorCapture } from './index.js';

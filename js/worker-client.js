@@ -1,0 +1,118 @@
+// calibrateInWorker: run the calibration in a Web Worker (browsers) or a worker thread
+// (Node), with progress and cancellation, so that the page (or event loop) stays responsive.
+
+const isNode =
+  typeof process !== 'undefined' && !!(process.versions && process.versions.node) &&
+  typeof window === 'undefined';
+
+function codedError(code, message, extra) {
+  const e = new Error(message);
+  e.name = 'ImuSelfcalError';
+  e.code = code;
+  if (extra) Object.assign(e, extra);
+  return e;
+}
+
+// Cancellation is cooperative when a SharedArrayBuffer can be shared with the worker (Node
+// always; browsers only when the page is cross-origin isolated): the worker's progress callback
+// reads the flag and the solver stops with CANCELLED. Otherwise the worker is terminated.
+function sharedFlag() {
+  try {
+    if (typeof SharedArrayBuffer === 'undefined') return null;
+    if (!isNode && typeof crossOriginIsolated !== 'undefined' && !crossOriginIsolated) return null;
+    return new Int32Array(new SharedArrayBuffer(4));
+  } catch {
+    return null;
+  }
+}
+
+async function spawn() {
+  if (isNode) {
+    const name = 'node:worker_threads';
+    const { Worker } = await import(/* webpackIgnore: true */ /* @vite-ignore */ name);
+    const w = new Worker(new URL('./worker.js', import.meta.url));
+    return {
+      post: (m) => w.postMessage(m),
+      on: (f) => {
+        w.on('message', f);
+        w.on('error', (e) => f({ type: 'crash', message: String(e && e.message) }));
+      },
+      terminate: () => w.terminate(),
+    };
+  }
+  // This literal form lets bundlers (Vite, webpack 5, esbuild) find and bundle the worker.
+  const w = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  return {
+    post: (m) => w.postMessage(m),
+    on: (f) => {
+      w.onmessage = (ev) => f(ev.data);
+      w.onerror = (ev) => {
+        ev.preventDefault?.();
+        f({ type: 'crash', message: String(ev.message || 'worker failed to start') });
+      };
+    },
+    terminate: () => w.terminate(),
+  };
+}
+
+/**
+ * Calibrate in a worker. `rec`: a Recording (or its plain data); `options`: calibration
+ * options; `opts.onProgress(progress)`; `opts.signal`: an AbortSignal that cancels (the promise
+ * then rejects with code CANCELLED); `opts.wasm`: the .wasm bytes or a WebAssembly.Module to
+ * reuse (default: the worker loads the package's own file).
+ */
+export async function calibrateInWorker(rec, options, opts = {}) {
+  const { onProgress, signal, wasm } = opts;
+  if (signal && signal.aborted) throw codedError('CANCELLED', 'calibration cancelled before it started');
+  const data = rec && typeof rec.toData === 'function' ? rec.toData() : rec;
+  const flag = sharedFlag();
+  const worker = await spawn();
+  return new Promise((resolve, reject) => {
+    let done = false;
+    let killTimer = null;
+    const finish = (fn, v) => {
+      if (done) return;
+      done = true;
+      if (killTimer) clearTimeout(killTimer);
+      if (signal) signal.removeEventListener?.('abort', onAbort);
+      worker.terminate();
+      fn(v);
+    };
+    const onAbort = () => {
+      if (flag) {
+        Atomics.store(flag, 0, 1);
+        // If no progress call comes soon (a long step), stop the worker the hard way.
+        killTimer = setTimeout(
+          () => finish(reject, codedError('CANCELLED', 'calibration cancelled (worker terminated)')),
+          2000,
+        );
+      } else {
+        finish(reject, codedError('CANCELLED', 'calibration cancelled (worker terminated)'));
+      }
+    };
+    if (signal) signal.addEventListener?.('abort', onAbort, { once: true });
+    worker.on((m) => {
+      if (!m || typeof m !== 'object') return;
+      if (m.type === 'progress') {
+        if (typeof onProgress === 'function') {
+          let r;
+          try {
+            r = onProgress(m.progress);
+          } catch (e) {
+            finish(reject, e);
+            return;
+          }
+          if (r === false) onAbort();
+        }
+      } else if (m.type === 'result') {
+        finish(resolve, m.result);
+      } else if (m.type === 'error') {
+        const { message, ...rest } = m.error || {};
+        finish(reject, codedError(rest.code || 'INTERNAL', message || 'calibration failed', rest));
+      } else if (m.type === 'crash') {
+        finish(reject, codedError('INTERNAL', `the calibration worker failed: ${m.message}`));
+      }
+    });
+    worker.post({ type: 'calibrate', recording: data, options: options ?? null, flag: flag ? flag.buffer : null, wasm: wasm ?? null });
+  });
+}
