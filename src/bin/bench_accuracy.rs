@@ -9,6 +9,14 @@
 //! Choices: the simulation passes its own local gravity and its `returns_to_start` flag to the
 //! calibration (a user would declare both); the BROAD recordings (TU Berlin) use the local
 //! gravity of Berlin, [`BROAD_GRAVITY`], for the baseline, the calibration and the scoring.
+//!
+//! The fused-orientation rows compare the calibrated navigation with the reference as BROAD
+//! does, without aligning headings. BROAD's reference is in a magnetic-north ENU frame (its own
+//! example code starts the filters from the magnetometer), so an `absolute` heading is
+//! comparable. The simulation's truth is in a geographic ENU frame and its earth field has a
+//! declination of up to ±20°: an `absolute` heading carries the declination into the heading
+//! error, a `relative` one (heading 0 at the start) the true initial heading. The heading mode
+//! is printed under each table and stored in the JSON.
 
 use imu_selfcal::metrics::{
     evaluate, fused_orientation_rmse, improvement_pct, trivial_baseline, Metrics,
