@@ -18,6 +18,25 @@ pub struct NoiseOptions {
     pub mag: Option<f64>,
 }
 
+/// Slowly varying sensor errors that white noise does not describe (in-run bias instability).
+/// They matter for the long-window factors (levelling, ZUPT, CUPT): over 30 s a gyro bias
+/// wander of 5e-5 rad/s tilts the frame by 0.09° and adds 0.2 m/s to a ZUPT residual, far more
+/// than white noise does, and a window factor that is too confident pulls every parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct InstabilityOptions {
+    /// Gyro bias instability (rad/s, 1σ over the window).
+    pub gyr_bias: f64,
+    /// Accelerometer bias instability (m/s², 1σ over the window).
+    pub acc_bias: f64,
+}
+
+impl Default for InstabilityOptions {
+    fn default() -> Self {
+        InstabilityOptions { gyr_bias: 5e-5, acc_bias: 2e-3 }
+    }
+}
+
 /// Rest (quasi-static) period detector, SHOE-style (Skog et al. 2010) on variances.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -199,6 +218,8 @@ pub struct CalibrationOptions {
     pub gravity: f64,
     /// Noise levels; missing ones are estimated from the rest periods.
     pub noise: NoiseOptions,
+    /// Bias instability, for the noise of the long-window factors.
+    pub instability: InstabilityOptions,
     /// Rest detector.
     pub rest: RestOptions,
     /// Spans of the relative magnetic updates (s). Default: 0.01 s and 0.1 s ("100 Hz and 10 Hz").
@@ -242,6 +263,7 @@ impl Default for CalibrationOptions {
         CalibrationOptions {
             gravity: STANDARD_GRAVITY,
             noise: NoiseOptions::default(),
+            instability: InstabilityOptions::default(),
             rest: RestOptions::default(),
             mag_spans_s: vec![0.01, 0.1],
             use_magnetometer: true,
@@ -294,6 +316,8 @@ impl CalibrationOptions {
             ("huber_k", self.huber_k),
             ("tukey_c", self.tukey_c),
             ("cupt_sigma_m", self.cupt_sigma_m),
+            ("instability.gyr_bias", self.instability.gyr_bias),
+            ("instability.acc_bias", self.instability.acc_bias),
             ("glrt.window_s", self.glrt.window_s),
             ("cost_tolerance", self.cost_tolerance),
             ("step_tolerance", self.step_tolerance),

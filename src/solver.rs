@@ -106,6 +106,8 @@ struct Problem<'a> {
     /// nonlinear in the gyro errors (a 0.3 °/s bias tilts the frame by 10° in 30 s), so the
     /// first stage calibrates from the rest and magnetic factors alone and adds them after.
     use_windows: bool,
+    /// Bias instability (acc m/s², gyro rad/s) for the window factors.
+    instability: (f64, f64),
 }
 
 /// Result of one pass.
@@ -267,12 +269,13 @@ impl<'a> Problem<'a> {
         let snap = |k: usize| &snaps[self.snaps.binary_search(&k).expect("snapshot index registered")];
         let dt = d.dt(0);
         let windows: &[Window] = if self.use_windows { &self.windows } else { &[] };
+        let wn = WindowNoise { acc: sigma_a, gyr: sigma_w, acc_bias: self.instability.0, gyr_bias: self.instability.1, dt };
         for win in windows {
             let inc = relative(snap(win.from), snap(win.to));
             let lin = match win.kind {
-                FactorKind::Levelling => LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, sigma_a, sigma_w, dt),
-                FactorKind::Zupt => ZuptFactor::linearize(&mm, &means[win.rest_a], &inc, sigma_a, sigma_w, dt),
-                _ => CuptFactor::linearize(&mm, &means[win.rest_a], &inc, win.sigma_place, sigma_a, sigma_w, dt),
+                FactorKind::Levelling => LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, &wn),
+                FactorKind::Zupt => ZuptFactor::linearize(&mm, &means[win.rest_a], &inc, &wn),
+                _ => CuptFactor::linearize(&mm, &means[win.rest_a], &inc, win.sigma_place, &wn),
             };
             add(&mut out, win.kind, &lin, acc_loss, 1.0);
         }
@@ -608,6 +611,7 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
         prior_sigma,
         free,
         use_windows: true,
+        instability: (opts.instability.acc_bias, opts.instability.gyr_bias),
     };
 
     // Stage 1: rest and magnetic factors (Huber). Stage 2: add the window factors (Huber

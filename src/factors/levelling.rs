@@ -3,9 +3,9 @@
 //! `r = ĝ_a × (ΔR_{a,b} ĝ_b)`, `ĝ = f̄/‖f̄‖`. Huber.
 //!
 //! Noise per axis: the accelerometer noise of both means (σ_a²/(n g²) each) plus the gyro's
-//! angle random walk over the window (σ_ω² Δt T).
+//! angle random walk over the window (σ_ω² Δt T), plus the bias instability (σ_bi T)².
 
-use super::{na, skew_na, Linearized, RestMean};
+use super::{na, skew_na, Linearized, RestMean, WindowNoise};
 use crate::params::Jac3;
 use crate::strapdown::Preintegration;
 use glam::DVec3;
@@ -21,7 +21,8 @@ fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
 
 impl LevellingFactor {
     /// `a`, `b`: rest means; `inc`: increment from the end of rest a to the start of rest b.
-    pub fn linearize(a: &RestMean, b: &RestMean, inc: &Preintegration, sigma_a: f64, sigma_w: f64, dt: f64) -> Linearized {
+    pub fn linearize(a: &RestMean, b: &RestMean, inc: &Preintegration, noise: &WindowNoise) -> Linearized {
+        let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
         let (ga, jga) = unit_with_jacobian(a);
         let (gb, jgb) = unit_with_jacobian(b);
         let rgb = inc.rot * gb;
@@ -32,7 +33,8 @@ impl LevellingFactor {
         let j = -skew_na(rgb) * jga + skew_na(ga) * d_rgb;
         let g2 = a.f.length_squared().max(1e-9);
         let var = sigma_a * sigma_a / g2 * (1.0 / a.n.max(1) as f64 + 1.0 / b.n.max(1) as f64)
-            + sigma_w * sigma_w * dt * inc.dt_sum;
+            + sigma_w * sigma_w * dt * inc.dt_sum
+            + (noise.gyr_bias * inc.dt_sum).powi(2);
         Linearized { dim: 3, r, j, sigma: var.sqrt() }
     }
 }
@@ -60,7 +62,7 @@ mod tests {
                 let a = mean(m, &s, 0, 20);
                 let b = mean(m, &s, 90, 110);
                 let inc = preint(m, &s, 20, 90);
-                LevellingFactor::linearize(&a, &b, &inc, 0.02, 0.002, s.dt)
+                LevellingFactor::linearize(&a, &b, &inc, &WindowNoise { acc: 0.02, gyr: 0.002, acc_bias: 1e-3, gyr_bias: 1e-4, dt: s.dt })
             },
             &model(4),
         );

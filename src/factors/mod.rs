@@ -21,6 +21,21 @@ pub use zupt::ZuptFactor;
 use crate::params::Jac3;
 use glam::{DMat3, DVec3};
 
+/// Window-factor noise inputs: white noise per sample and bias instability.
+#[derive(Debug, Clone, Copy)]
+pub struct WindowNoise {
+    /// Accelerometer white noise per sample (m/s²).
+    pub acc: f64,
+    /// Gyro white noise per sample (rad/s).
+    pub gyr: f64,
+    /// Accelerometer bias instability (m/s²).
+    pub acc_bias: f64,
+    /// Gyro bias instability (rad/s).
+    pub gyr_bias: f64,
+    /// Sampling interval (s).
+    pub dt: f64,
+}
+
 /// A linearised factor: residual r (first `dim` entries used), Jacobian ∂r/∂X, and an
 /// isotropic per-axis standard deviation σ (all noise models here are isotropic per axis).
 #[derive(Debug, Clone)]

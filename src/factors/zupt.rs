@@ -3,9 +3,10 @@
 //! frame a must cancel gravity: `r = Δv_{a,b} − f̄_a T`. Huber.
 //!
 //! Noise per axis (window starting at rest, closed form of DESIGN §5):
-//! `σ_a² Δt T + g² σ_ω² Δt T³/3`, plus the noise of the rest mean, `σ_a² T²/n_a`.
+//! `σ_a² Δt T + g² σ_ω² Δt T³/3`, plus the noise of the rest mean, `σ_a² T²/n_a`, plus bias
+//! instability `(σ_abi T)² + g² (σ_gbi T²/2)²`.
 
-use super::{Linearized, RestMean};
+use super::{Linearized, RestMean, WindowNoise};
 use crate::params::ModelMatrices;
 use crate::strapdown::Preintegration;
 
@@ -13,14 +14,17 @@ pub struct ZuptFactor;
 
 impl ZuptFactor {
     /// `a`: mean of rest a; `inc`: increment from the end of rest a to the start of rest b.
-    pub fn linearize(mm: &ModelMatrices, a: &RestMean, inc: &Preintegration, sigma_a: f64, sigma_w: f64, dt: f64) -> Linearized {
+    pub fn linearize(mm: &ModelMatrices, a: &RestMean, inc: &Preintegration, noise: &WindowNoise) -> Linearized {
+        let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
         let t = inc.dt_sum;
         let r = inc.vel - a.f * t;
         let j = inc.j_vel - a.j * t;
         let g2 = a.f.length_squared();
         let var = sigma_a * sigma_a * dt * t
             + g2 * sigma_w * sigma_w * dt * t.powi(3) / 3.0
-            + sigma_a * sigma_a * t * t / a.n.max(1) as f64;
+            + sigma_a * sigma_a * t * t / a.n.max(1) as f64
+            + (noise.acc_bias * t).powi(2)
+            + g2 * (noise.gyr_bias * t * t / 2.0).powi(2);
         super::to_raw_acc_units(mm, r, j, var.sqrt())
     }
 }
@@ -42,7 +46,7 @@ mod tests {
                 }
                 a.finish();
                 let inc = preint(m, &s, 20, 140);
-                ZuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, 0.02, 0.002, s.dt)
+                ZuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, &WindowNoise { acc: 0.02, gyr: 0.002, acc_bias: 1e-3, gyr_bias: 1e-4, dt: s.dt })
             },
             &model(5),
         );
