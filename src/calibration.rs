@@ -104,14 +104,20 @@ impl Calibration {
     /// Parse and check a calibration JSON.
     pub fn from_json(text: &str) -> Result<Calibration> {
         let c: Calibration = serde_json::from_str(text).map_err(|e| {
-            Error::new(ErrorCode::InvalidCalibration, format!("calibration JSON: {e}"))
-                .at_line(e.line())
-                .at_column(e.column())
+            Error::new(
+                ErrorCode::InvalidCalibration,
+                format!("calibration JSON: {e}"),
+            )
+            .at_line(e.line())
+            .at_column(e.column())
         })?;
         if c.version != CALIBRATION_VERSION {
             return Err(Error::new(
                 ErrorCode::InvalidCalibration,
-                format!("calibration version {} is not supported (expected {CALIBRATION_VERSION})", c.version),
+                format!(
+                    "calibration version {} is not supported (expected {CALIBRATION_VERSION})",
+                    c.version
+                ),
             ));
         }
         if let Some(i) = c.model.x.iter().position(|v| !v.is_finite()) {
@@ -208,7 +214,10 @@ pub struct Progress {
 /// Correct a recording with a calibration (out-of-sample use).
 pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
     let mm = cal.model.matrices().ok_or_else(|| {
-        Error::new(ErrorCode::InvalidCalibration, "the calibration's model matrices are singular")
+        Error::new(
+            ErrorCode::InvalidCalibration,
+            "the calibration's model matrices are singular",
+        )
     })?;
     if rec.has_mag() && cal.mag_reference_ut <= 0.0 {
         // A 6-DoF calibration leaves the magnetometer uncorrected: say so.

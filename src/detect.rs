@@ -105,7 +105,10 @@ fn pooled_std(v: &[DVec3], rests: &[Span]) -> Option<f64> {
     for r in rests {
         let seg = &v[r.start..r.end];
         let mean = seg.iter().copied().sum::<DVec3>() / seg.len() as f64;
-        ss += seg.iter().map(|x| (*x - mean).length_squared()).sum::<f64>();
+        ss += seg
+            .iter()
+            .map(|x| (*x - mean).length_squared())
+            .sum::<f64>();
         dof += 3 * (seg.len() - 1);
     }
     (dof > 0).then(|| (ss / dof as f64).sqrt())
@@ -144,17 +147,34 @@ mod tests {
         for &s in &t {
             let moving = (5.0..10.0).contains(&s);
             let m = if moving { 2.0 * (6.0 * s).sin() } else { 0.0 };
-            acc.push(DVec3::new(m + na.sample(&mut rng), na.sample(&mut rng), 9.81 + na.sample(&mut rng)));
-            gyr.push(DVec3::new(0.01 + if moving { (3.0 * s).cos() } else { 0.0 }, ng.sample(&mut rng), 0.0));
+            acc.push(DVec3::new(
+                m + na.sample(&mut rng),
+                na.sample(&mut rng),
+                9.81 + na.sample(&mut rng),
+            ));
+            gyr.push(DVec3::new(
+                0.01 + if moving { (3.0 * s).cos() } else { 0.0 },
+                ng.sample(&mut rng),
+                0.0,
+            ));
         }
         let rec = Recording::new(t, acc, gyr, None).unwrap();
         let rests = detect_rest(&rec, &RestOptions::default(), 9.81);
         assert_eq!(rests.len(), 2, "{rests:?}");
-        assert!(rests[0].start < 10 && (rests[0].t_end - 5.0).abs() < 0.3, "{rests:?}");
-        assert!((rests[1].t_start - 10.0).abs() < 0.3 && rests[1].end == n, "{rests:?}");
+        assert!(
+            rests[0].start < 10 && (rests[0].t_end - 5.0).abs() < 0.3,
+            "{rests:?}"
+        );
+        assert!(
+            (rests[1].t_start - 10.0).abs() < 0.3 && rests[1].end == n,
+            "{rests:?}"
+        );
         let noise = estimate_noise(&rec, &rests, &NoiseOptions::default());
         assert!((noise.acc - 0.02).abs() < 0.004, "{noise:?}");
         // noise on one axis only: the pooled per-axis σ is σ/√3
-        assert!((noise.gyr - 0.002 / 3.0f64.sqrt()).abs() < 0.0003, "{noise:?}");
+        assert!(
+            (noise.gyr - 0.002 / 3.0f64.sqrt()).abs() < 0.0003,
+            "{noise:?}"
+        );
     }
 }

@@ -32,7 +32,9 @@ pub mod strapdown;
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
 
-pub use calibration::{apply, calibrate, Calibration, CalibrationResult, ParameterReport, Progress};
+pub use calibration::{
+    apply, calibrate, Calibration, CalibrationResult, ParameterReport, Progress,
+};
 pub use error::{Error, ErrorCode, Result};
 pub use options::CalibrationOptions;
 pub use params::{SensorModel, N_PARAMS};

@@ -112,8 +112,12 @@ pub fn navigate(
     for r in rests {
         rest[r.start..r.end].iter_mut().for_each(|x| *x = true);
     }
-    let mean = |v: &[DVec3], s: usize, e: usize| v[s..e].iter().copied().sum::<DVec3>() / (e - s) as f64;
-    let (s0, e0) = rests.first().map(|r| (r.start, r.end)).unwrap_or((0, n.min(10)));
+    let mean =
+        |v: &[DVec3], s: usize, e: usize| v[s..e].iter().copied().sum::<DVec3>() / (e - s) as f64;
+    let (s0, e0) = rests
+        .first()
+        .map(|r| (r.start, r.end))
+        .unwrap_or((0, n.min(10)));
     let f0 = mean(&rec.acc, s0, e0);
     // Reference field: the mean field of the first rest whose magnetic weight is high.
     let mag = rec.mag.as_ref().filter(|_| use_mag);
@@ -123,7 +127,11 @@ pub fn navigate(
         for r in rests.iter() {
             let w = mag_weight[r.start..r.end].iter().sum::<f64>() / (r.end - r.start) as f64;
             if w > 0.7 {
-                m_ref_sensor = Some((mean(m, r.start, r.end), mean(&rec.acc, r.start, r.end), r.start));
+                m_ref_sensor = Some((
+                    mean(m, r.start, r.end),
+                    mean(&rec.acc, r.start, r.end),
+                    r.start,
+                ));
                 break;
             }
         }
@@ -140,7 +148,11 @@ pub fn navigate(
         (Some((mr, _, _)), Some(q)) => Some(q * mr),
         _ => None,
     };
-    let heading = if m_ref_n.is_some() { "absolute" } else { "relative" };
+    let heading = if m_ref_n.is_some() {
+        "absolute"
+    } else {
+        "relative"
+    };
     let q0 = match (m_ref_n, mag) {
         (Some(mrn), Some(m)) => {
             // yaw at the start from the start's field, compared with the reference field
@@ -170,7 +182,9 @@ pub fn navigate(
             return None;
         }
         // dip: the angle between field and gravity must match the reference's
-        let dip = (mk.dot(rec.acc[k]) / (nm * rec.acc[k].length()).max(1e-9)).clamp(-1.0, 1.0).acos();
+        let dip = (mk.dot(rec.acc[k]) / (nm * rec.acc[k].length()).max(1e-9))
+            .clamp(-1.0, 1.0)
+            .acos();
         let dip_ref = (-mrn.z / nr).clamp(-1.0, 1.0).acos();
         if (dip - dip_ref).abs() > 3f64.to_radians() {
             return None;
@@ -188,9 +202,16 @@ pub fn navigate(
         }
     };
     let every = ((0.01 / dt_med).round() as usize).max(1); // measurement updates at ≤ 100 Hz
-    // Forward filter.
+                                                           // Forward filter.
     let mut fw = Vec::with_capacity(n);
-    let mut f = AttFilter { q: q0, p: DMat3::from_diagonal(DVec3::new(1e-4, 1e-4, if heading == "absolute" { 0.05 } else { 1e-6 })) };
+    let mut f = AttFilter {
+        q: q0,
+        p: DMat3::from_diagonal(DVec3::new(
+            1e-4,
+            1e-4,
+            if heading == "absolute" { 0.05 } else { 1e-6 },
+        )),
+    };
     for k in 0..n {
         if k > 0 {
             f.predict(rec.gyr[k - 1], rec.t[k] - rec.t[k - 1], 1.0, &noise);
@@ -204,7 +225,10 @@ pub fn navigate(
         fw.push(f);
     }
     // Backward filter, started from the forward end state with a wide covariance.
-    let mut b = AttFilter { q: fw[n - 1].q, p: DMat3::from_diagonal(DVec3::splat(1.0)) };
+    let mut b = AttFilter {
+        q: fw[n - 1].q,
+        p: DMat3::from_diagonal(DVec3::splat(1.0)),
+    };
     let mut q_out = vec![DQuat::IDENTITY; n];
     for k in (0..n).rev() {
         if k + 1 < n {
@@ -215,7 +239,11 @@ pub fn navigate(
         let pb = b.p;
         let d = crate::strapdown::quat_log(b.q * fw[k].q.inverse()); // backward − forward, nav frame
         let s = pf + pb;
-        let delta = if s.determinant().abs() > 1e-30 { pf * s.inverse() * d } else { DVec3::ZERO };
+        let delta = if s.determinant().abs() > 1e-30 {
+            pf * s.inverse() * d
+        } else {
+            DVec3::ZERO
+        };
         q_out[k] = (quat_exp(delta) * fw[k].q).normalize();
         if k % every == 0 {
             b.update_gravity(rec.acc[k], acc_sigma(k));
@@ -232,7 +260,11 @@ pub fn navigate(
     for k in 0..n.saturating_sub(1) {
         let dt = rec.t[k + 1] - rec.t[k];
         let a = q_out[k] * rec.acc[k] + gn;
-        v[k + 1] = if rest[k + 1] { DVec3::ZERO } else { v[k] + a * dt };
+        v[k + 1] = if rest[k + 1] {
+            DVec3::ZERO
+        } else {
+            v[k] + a * dt
+        };
     }
     // Remove the velocity drift between rests: at the start of a rest the velocity is zero.
     let mut seg_start = 0usize;
@@ -243,8 +275,8 @@ pub fn navigate(
             let a = q_out[k - 1] * rec.acc[k - 1] + gn;
             let v_end = v[k - 1] + a * (rec.t[k] - rec.t[k - 1]);
             let (ta, tb) = (rec.t[seg_start], rec.t[k]);
-            for j in seg_start..k {
-                v[j] -= v_end * ((rec.t[j] - ta) / (tb - ta));
+            for (vj, tj) in v[seg_start..k].iter_mut().zip(&rec.t[seg_start..k]) {
+                *vj -= v_end * ((tj - ta) / (tb - ta));
             }
         }
         if rest[k - 1] && !rest[k] {
@@ -295,6 +327,10 @@ mod tests {
         let f = q_true.inverse() * DVec3::new(0.0, 0.0, 9.81);
         let m = q_true.inverse() * DVec3::new(0.0, 20.0, -40.0);
         let q = initial_attitude(f, Some(m));
-        assert!(q.angle_between(q_true) < 1e-9, "{}", q.angle_between(q_true));
+        assert!(
+            q.angle_between(q_true) < 1e-9,
+            "{}",
+            q.angle_between(q_true)
+        );
     }
 }

@@ -33,7 +33,10 @@ pub struct InstabilityOptions {
 
 impl Default for InstabilityOptions {
     fn default() -> Self {
-        InstabilityOptions { gyr_bias: 5e-5, acc_bias: 2e-3 }
+        InstabilityOptions {
+            gyr_bias: 5e-5,
+            acc_bias: 2e-3,
+        }
     }
 }
 
@@ -290,13 +293,26 @@ impl CalibrationOptions {
     /// Check ranges; the error names the offending field.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, why: String| {
-            Err(Error::new(ErrorCode::InvalidOptions, format!("option `{field}` {why}")))
+            Err(Error::new(
+                ErrorCode::InvalidOptions,
+                format!("option `{field}` {why}"),
+            ))
         };
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if !(pos(self.gravity) && (9.7..=9.9).contains(&self.gravity)) {
-            return bad("gravity", format!("must be the local gravity in m/s^2 (9.7–9.9), got {}", self.gravity));
+            return bad(
+                "gravity",
+                format!(
+                    "must be the local gravity in m/s^2 (9.7–9.9), got {}",
+                    self.gravity
+                ),
+            );
         }
-        for (name, v) in [("noise.acc", self.noise.acc), ("noise.gyr", self.noise.gyr), ("noise.mag", self.noise.mag)] {
+        for (name, v) in [
+            ("noise.acc", self.noise.acc),
+            ("noise.gyr", self.noise.gyr),
+            ("noise.mag", self.noise.mag),
+        ] {
             if let Some(v) = v {
                 if !pos(v) {
                     return bad(name, format!("must be a positive number, got {v}"));
@@ -304,7 +320,13 @@ impl CalibrationOptions {
             }
         }
         if self.mag_spans_s.iter().any(|s| !pos(*s) || *s > 10.0) {
-            return bad("mag_spans_s", format!("must hold spans in seconds between 0 and 10, got {:?}", self.mag_spans_s));
+            return bad(
+                "mag_spans_s",
+                format!(
+                    "must hold spans in seconds between 0 and 10, got {:?}",
+                    self.mag_spans_s
+                ),
+            );
         }
         for (name, v) in [
             ("rest.window_s", self.rest.window_s),
@@ -327,19 +349,34 @@ impl CalibrationOptions {
             }
         }
         if !(self.glrt.p_value > 0.0 && self.glrt.p_value < 0.5) {
-            return bad("glrt.p_value", format!("must lie in (0, 0.5), got {}", self.glrt.p_value));
+            return bad(
+                "glrt.p_value",
+                format!("must lie in (0, 0.5), got {}", self.glrt.p_value),
+            );
         }
         if self.max_iterations == 0 || self.max_iterations > 1000 {
-            return bad("max_iterations", format!("must be 1–1000, got {}", self.max_iterations));
+            return bad(
+                "max_iterations",
+                format!("must be 1–1000, got {}", self.max_iterations),
+            );
         }
         if !(self.solver_rate_hz.is_finite() && self.solver_rate_hz >= 0.0) {
-            return bad("solver_rate_hz", format!("must be ≥ 0, got {}", self.solver_rate_hz));
+            return bad(
+                "solver_rate_hz",
+                format!("must be ≥ 0, got {}", self.solver_rate_hz),
+            );
         }
         let p = &self.prior_sigma;
         for (name, v) in [
-            ("prior_sigma.b_a", p.b_a), ("prior_sigma.s_a", p.s_a), ("prior_sigma.n_a", p.n_a),
-            ("prior_sigma.b_g", p.b_g), ("prior_sigma.s_g", p.s_g), ("prior_sigma.n_g", p.n_g),
-            ("prior_sigma.G_g", p.g_g), ("prior_sigma.r_g", p.r_g), ("prior_sigma.D_m", p.d_m),
+            ("prior_sigma.b_a", p.b_a),
+            ("prior_sigma.s_a", p.s_a),
+            ("prior_sigma.n_a", p.n_a),
+            ("prior_sigma.b_g", p.b_g),
+            ("prior_sigma.s_g", p.s_g),
+            ("prior_sigma.n_g", p.n_g),
+            ("prior_sigma.G_g", p.g_g),
+            ("prior_sigma.r_g", p.r_g),
+            ("prior_sigma.D_m", p.d_m),
             ("prior_sigma.o_m", p.o_m),
         ] {
             if !pos(v) {
@@ -348,11 +385,17 @@ impl CalibrationOptions {
         }
         for (i, lc) in self.loop_closures.iter().enumerate() {
             if !(lc.t_a.is_finite() && lc.t_b.is_finite() && lc.t_b > lc.t_a) {
-                return bad(&format!("loop_closures[{i}]"), format!("needs finite t_a < t_b, got {} and {}", lc.t_a, lc.t_b));
+                return bad(
+                    &format!("loop_closures[{i}]"),
+                    format!("needs finite t_a < t_b, got {} and {}", lc.t_a, lc.t_b),
+                );
             }
             if let Some(s) = lc.sigma_m {
                 if !pos(s) {
-                    return bad(&format!("loop_closures[{i}].sigma_m"), format!("must be positive, got {s}"));
+                    return bad(
+                        &format!("loop_closures[{i}].sigma_m"),
+                        format!("must be positive, got {s}"),
+                    );
                 }
             }
         }
@@ -372,7 +415,8 @@ mod tests {
         let back: CalibrationOptions = serde_json::from_str(&s).unwrap();
         assert_eq!(o, back);
         // partial JSON takes defaults for the rest
-        let p: CalibrationOptions = serde_json::from_str(r#"{"gravity": 9.81, "rest": {"min_duration_s": 1.0}}"#).unwrap();
+        let p: CalibrationOptions =
+            serde_json::from_str(r#"{"gravity": 9.81, "rest": {"min_duration_s": 1.0}}"#).unwrap();
         assert_eq!(p.gravity, 9.81);
         assert_eq!(p.rest.min_duration_s, 1.0);
         assert_eq!(p.rest.window_s, RestOptions::default().window_s);
@@ -380,7 +424,10 @@ mod tests {
 
     #[test]
     fn invalid_options_name_the_field() {
-        let o = CalibrationOptions { gravity: 98.0, ..Default::default() };
+        let o = CalibrationOptions {
+            gravity: 98.0,
+            ..Default::default()
+        };
         let e = o.validate().unwrap_err();
         assert_eq!(e.code, ErrorCode::InvalidOptions);
         assert!(e.message.contains("gravity"));

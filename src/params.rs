@@ -63,16 +63,76 @@ pub struct BlockInfo {
 
 /// The ten parameter blocks in X order.
 pub const BLOCKS: [BlockInfo; 10] = [
-    BlockInfo { name: "b_a", offset: idx::B_A, len: 3, unit: "m/s^2", meaning: "accelerometer bias" },
-    BlockInfo { name: "s_a", offset: idx::S_A, len: 3, unit: "1", meaning: "accelerometer scale-factor error, S_a = diag(1 + s_a)" },
-    BlockInfo { name: "n_a", offset: idx::N_A, len: 3, unit: "rad", meaning: "accelerometer non-orthogonality, N_a = [[1,0,0],[n1,1,0],[n2,n3,1]]" },
-    BlockInfo { name: "b_g", offset: idx::B_G, len: 3, unit: "rad/s", meaning: "gyroscope bias" },
-    BlockInfo { name: "s_g", offset: idx::S_G, len: 3, unit: "1", meaning: "gyroscope scale-factor error, S_g = diag(1 + s_g)" },
-    BlockInfo { name: "n_g", offset: idx::N_G, len: 3, unit: "rad", meaning: "gyroscope non-orthogonality (lower triangular, as N_a)" },
-    BlockInfo { name: "G_g", offset: idx::G_G, len: 9, unit: "rad/s per m/s^2", meaning: "gyroscope g-sensitivity, full 3x3, row-major" },
-    BlockInfo { name: "r_g", offset: idx::R_G, len: 3, unit: "rad", meaning: "gyro-to-accelerometer misalignment, R_g = Exp([r_g]x)" },
-    BlockInfo { name: "D_m", offset: idx::D_M, len: 9, unit: "1", meaning: "magnetometer soft iron, D_m = I + d, row-major" },
-    BlockInfo { name: "o_m", offset: idx::O_M, len: 3, unit: "uT", meaning: "magnetometer hard iron" },
+    BlockInfo {
+        name: "b_a",
+        offset: idx::B_A,
+        len: 3,
+        unit: "m/s^2",
+        meaning: "accelerometer bias",
+    },
+    BlockInfo {
+        name: "s_a",
+        offset: idx::S_A,
+        len: 3,
+        unit: "1",
+        meaning: "accelerometer scale-factor error, S_a = diag(1 + s_a)",
+    },
+    BlockInfo {
+        name: "n_a",
+        offset: idx::N_A,
+        len: 3,
+        unit: "rad",
+        meaning: "accelerometer non-orthogonality, N_a = [[1,0,0],[n1,1,0],[n2,n3,1]]",
+    },
+    BlockInfo {
+        name: "b_g",
+        offset: idx::B_G,
+        len: 3,
+        unit: "rad/s",
+        meaning: "gyroscope bias",
+    },
+    BlockInfo {
+        name: "s_g",
+        offset: idx::S_G,
+        len: 3,
+        unit: "1",
+        meaning: "gyroscope scale-factor error, S_g = diag(1 + s_g)",
+    },
+    BlockInfo {
+        name: "n_g",
+        offset: idx::N_G,
+        len: 3,
+        unit: "rad",
+        meaning: "gyroscope non-orthogonality (lower triangular, as N_a)",
+    },
+    BlockInfo {
+        name: "G_g",
+        offset: idx::G_G,
+        len: 9,
+        unit: "rad/s per m/s^2",
+        meaning: "gyroscope g-sensitivity, full 3x3, row-major",
+    },
+    BlockInfo {
+        name: "r_g",
+        offset: idx::R_G,
+        len: 3,
+        unit: "rad",
+        meaning: "gyro-to-accelerometer misalignment, R_g = Exp([r_g]x)",
+    },
+    BlockInfo {
+        name: "D_m",
+        offset: idx::D_M,
+        len: 9,
+        unit: "1",
+        meaning: "magnetometer soft iron, D_m = I + d, row-major",
+    },
+    BlockInfo {
+        name: "o_m",
+        offset: idx::O_M,
+        len: 3,
+        unit: "uT",
+        meaning: "magnetometer hard iron",
+    },
 ];
 
 /// Names of the 42 parameters, e.g. `b_a.x`, `G_g.xy`, `D_m.zz`.
@@ -379,7 +439,8 @@ impl ModelMatrices {
         }
         // R = Exp([r]×), R(r+δ) ≈ R Exp(J_r δ) ⇒ ∂ω/∂r = [ω]× J_r(r)
         let jr = skew(w) * right_jacobian_so3(self.r_g_vec);
-        jac.fixed_view_mut::<3, 3>(0, idx::R_G).copy_from(&to_na3(jr));
+        jac.fixed_view_mut::<3, 3>(0, idx::R_G)
+            .copy_from(&to_na3(jr));
         w
     }
 
@@ -498,7 +559,12 @@ mod tests {
             d[k] = h;
             // log(R0ᵀ Exp(φ+δ)) ≈ J_r δ ; for small rotation, vee of skew part
             let m = r0.transpose() * exp_so3(phi + d);
-            let v = DVec3::new(m.y_axis.z - m.z_axis.y, m.z_axis.x - m.x_axis.z, m.x_axis.y - m.y_axis.x) * 0.5 / h;
+            let v = DVec3::new(
+                m.y_axis.z - m.z_axis.y,
+                m.z_axis.x - m.x_axis.z,
+                m.x_axis.y - m.y_axis.x,
+            ) * 0.5
+                / h;
             assert!((v - jr.col(k)).length() < 1e-6, "{v} vs {}", jr.col(k));
         }
     }

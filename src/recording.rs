@@ -81,9 +81,10 @@ fn check_finite(name: &str, v: &[DVec3], problems: &mut Vec<Error>) {
         problems.push(
             Error::new(
                 ErrorCode::NonFinite,
-                format!("{name}.{axis} is {} at sample {i}{tail}", x[
-                    (0..3).find(|&k| !x[k].is_finite()).unwrap_or(0)
-                ]),
+                format!(
+                    "{name}.{axis} is {} at sample {i}{tail}",
+                    x[(0..3).find(|&k| !x[k].is_finite()).unwrap_or(0)]
+                ),
             )
             .at_sample(i),
         );
@@ -123,8 +124,11 @@ impl Recording {
         }
         if let Some(i) = t.iter().position(|x| !x.is_finite()) {
             problems.push(
-                Error::new(ErrorCode::NonFinite, format!("time is {} at sample {i}", t[i]))
-                    .at_sample(i),
+                Error::new(
+                    ErrorCode::NonFinite,
+                    format!("time is {} at sample {i}", t[i]),
+                )
+                .at_sample(i),
             );
         }
         check_finite("acc", &acc, &mut problems);
@@ -133,7 +137,11 @@ impl Recording {
             check_finite("mag", m, &mut problems);
         }
         if let Some(i) = (1..n).find(|&i| t[i] <= t[i - 1]) {
-            let what = if t[i] == t[i - 1] { "repeats" } else { "goes backwards from" };
+            let what = if t[i] == t[i - 1] {
+                "repeats"
+            } else {
+                "goes backwards from"
+            };
             problems.push(
                 Error::new(
                     ErrorCode::NonMonotonicTime,
@@ -164,7 +172,10 @@ impl Recording {
             ));
         }
         if let Some(i) = dts.iter().position(|&d| d > 10.0 * dt_med && d > 0.05) {
-            let count = dts.iter().filter(|&&d| d > 10.0 * dt_med && d > 0.05).count();
+            let count = dts
+                .iter()
+                .filter(|&&d| d > 10.0 * dt_med && d > 0.05)
+                .count();
             warnings.push(Warning {
                 code: "GAP".into(),
                 message: format!(
@@ -190,7 +201,10 @@ impl Recording {
             ));
         }
         let gyr_med = median(gyr.iter().map(|w| w.length()).collect());
-        if let Some(i) = gyr.iter().position(|w| w.abs().max_element() > limits::GYR_MAX) {
+        if let Some(i) = gyr
+            .iter()
+            .position(|w| w.abs().max_element() > limits::GYR_MAX)
+        {
             problems.push(
                 Error::new(
                     ErrorCode::ImplausibleUnits,
@@ -271,7 +285,11 @@ impl Recording {
             if s.t.len() != s.v.len() {
                 return Err(Error::new(
                     ErrorCode::LengthMismatch,
-                    format!("{name} stream has {} timestamps but {} samples", s.t.len(), s.v.len()),
+                    format!(
+                        "{name} stream has {} timestamps but {} samples",
+                        s.t.len(),
+                        s.v.len()
+                    ),
                 ));
             }
             if s.t.len() < 2 {
@@ -465,8 +483,8 @@ mod tests {
         let e = Recording::new(t.clone(), a.clone(), g, Some(m.clone())).unwrap_err();
         assert_eq!(e.code, ErrorCode::LengthMismatch);
         let a_in_g: Vec<DVec3> = a.iter().map(|v| *v / 9.81).collect();
-        let e = Recording::new(t.clone(), a_in_g, vec![DVec3::ZERO; 100], Some(m.clone()))
-            .unwrap_err();
+        let e =
+            Recording::new(t.clone(), a_in_g, vec![DVec3::ZERO; 100], Some(m.clone())).unwrap_err();
         assert_eq!(e.code, ErrorCode::ImplausibleUnits);
         assert!(e.message.contains("in g"));
         let mag_gauss: Vec<DVec3> = m.iter().map(|v| *v / 100.0).collect();
@@ -479,7 +497,9 @@ mod tests {
     fn resamples_streams() {
         let acc = Stream {
             t: (0..200).map(|i| i as f64 * 0.0101).collect(),
-            v: (0..200).map(|i| DVec3::new(i as f64 * 0.01, 0.0, 9.81)).collect(),
+            v: (0..200)
+                .map(|i| DVec3::new(i as f64 * 0.01, 0.0, 9.81))
+                .collect(),
         };
         let gyr = Stream {
             t: (0..200).map(|i| 0.003 + i as f64 * 0.01).collect(),

@@ -32,7 +32,9 @@ type Mat42 = SMatrix<f64, N_PARAMS, N_PARAMS>;
 pub fn chi2_3_quantile(p: f64) -> f64 {
     // z for the upper tail p via a rational approximation of the inverse normal (Abramowitz–Stegun 26.2.23)
     let t = (-2.0 * p.ln()).sqrt();
-    let z = t - (2.515517 + 0.802853 * t + 0.010328 * t * t) / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
+    let z = t
+        - (2.515517 + 0.802853 * t + 0.010328 * t * t)
+            / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
     let k: f64 = 3.0;
     k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
 }
@@ -48,12 +50,20 @@ struct SolverData {
 impl SolverData {
     fn new(rec: &Recording, block: usize, mag_scale: f64, use_mag: bool) -> SolverData {
         let n = rec.len() / block;
-        let avg = |v: &[DVec3], k: usize| v[k * block..(k + 1) * block].iter().copied().sum::<DVec3>() / block as f64;
+        let avg = |v: &[DVec3], k: usize| {
+            v[k * block..(k + 1) * block].iter().copied().sum::<DVec3>() / block as f64
+        };
         SolverData {
-            t: (0..n).map(|k| rec.t[k * block..(k + 1) * block].iter().sum::<f64>() / block as f64).collect(),
+            t: (0..n)
+                .map(|k| rec.t[k * block..(k + 1) * block].iter().sum::<f64>() / block as f64)
+                .collect(),
             acc: (0..n).map(|k| avg(&rec.acc, k)).collect(),
             gyr: (0..n).map(|k| avg(&rec.gyr, k)).collect(),
-            mag: rec.mag.as_ref().filter(|_| use_mag).map(|m| (0..n).map(|k| avg(m, k) / mag_scale).collect()),
+            mag: rec
+                .mag
+                .as_ref()
+                .filter(|_| use_mag)
+                .map(|m| (0..n).map(|k| avg(m, k) / mag_scale).collect()),
         }
     }
     fn len(&self) -> usize {
@@ -145,14 +155,28 @@ impl<'a> Problem<'a> {
     }
 
     /// One streaming pass: cost, and (with `jac`) the normal equations.
-    fn pass(&self, model: &SensorModel, jac: bool, tukey: bool, disturbed: &[bool], keep: bool) -> Result<Pass> {
-        let mm = model
-            .matrices()
-            .ok_or_else(|| Error::new(ErrorCode::SolverFailure, "the model matrices became singular during the adjustment"))?;
+    fn pass(
+        &self,
+        model: &SensorModel,
+        jac: bool,
+        tukey: bool,
+        disturbed: &[bool],
+        keep: bool,
+    ) -> Result<Pass> {
+        let mm = model.matrices().ok_or_else(|| {
+            Error::new(
+                ErrorCode::SolverFailure,
+                "the model matrices became singular during the adjustment",
+            )
+        })?;
         let d = self.data;
         let n = d.len();
         let (sigma_a, sigma_w) = (self.sigma_a, self.sigma_w);
-        let acc_loss = if self.robust { self.huber } else { Loss::Trivial };
+        let acc_loss = if self.robust {
+            self.huber
+        } else {
+            Loss::Trivial
+        };
         let mag_loss = self.mag_loss(tukey);
         let mut out = Pass {
             cost: 0.0,
@@ -165,24 +189,29 @@ impl<'a> Problem<'a> {
             mag: Vec::new(),
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
-        let add = |out: &mut Pass, kind: FactorKind, lin: &Linearized, loss: Loss, ext: f64| -> f64 {
-            let u = lin.u();
-            let w = loss.weight(u) * ext;
-            out.cost += loss.rho(u) * ext;
-            let e = out.counts.entry(kind).or_insert((0, 0));
-            e.0 += 1;
-            if w < 0.5 {
-                e.1 += 1;
-            }
-            if jac && w > 0.0 {
-                // rows beyond `dim` are zero by construction: use the fixed 3×42 (no allocation)
-                let s = w / (lin.sigma * lin.sigma);
-                out.h.gemm_tr(s, &lin.j, &lin.j, 1.0);
-                let r = nalgebra::Vector3::new(lin.r.x, lin.r.y, if lin.dim == 3 { lin.r.z } else { 0.0 });
-                out.g.gemm_tr(s, &lin.j, &r, 1.0);
-            }
-            w
-        };
+        let add =
+            |out: &mut Pass, kind: FactorKind, lin: &Linearized, loss: Loss, ext: f64| -> f64 {
+                let u = lin.u();
+                let w = loss.weight(u) * ext;
+                out.cost += loss.rho(u) * ext;
+                let e = out.counts.entry(kind).or_insert((0, 0));
+                e.0 += 1;
+                if w < 0.5 {
+                    e.1 += 1;
+                }
+                if jac && w > 0.0 {
+                    // rows beyond `dim` are zero by construction: use the fixed 3×42 (no allocation)
+                    let s = w / (lin.sigma * lin.sigma);
+                    out.h.gemm_tr(s, &lin.j, &lin.j, 1.0);
+                    let r = nalgebra::Vector3::new(
+                        lin.r.x,
+                        lin.r.y,
+                        if lin.dim == 3 { lin.r.z } else { 0.0 },
+                    );
+                    out.g.gemm_tr(s, &lin.j, &r, 1.0);
+                }
+                w
+            };
         let mut pre = Preintegration::new();
         let mut snaps: Vec<Preintegration> = Vec::with_capacity(self.snaps.len());
         let mut snap_i = 0;
@@ -203,12 +232,30 @@ impl<'a> Problem<'a> {
             let w = mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw);
             if let Some(r) = self.in_rest[k] {
                 means[r].add(a, &ja);
-                add(&mut out, FactorKind::Gravity, &GravityFactor::linearize(&mm, a, &ja, self.gravity, sigma_a), acc_loss, 1.0);
-                add(&mut out, FactorKind::ZeroRate, &ZeroRateFactor::linearize(&mm, d.gyr[k], a, &ja, sigma_w), acc_loss, 1.0);
+                add(
+                    &mut out,
+                    FactorKind::Gravity,
+                    &GravityFactor::linearize(&mm, a, &ja, self.gravity, sigma_a),
+                    acc_loss,
+                    1.0,
+                );
+                add(
+                    &mut out,
+                    FactorKind::ZeroRate,
+                    &ZeroRateFactor::linearize(&mm, d.gyr[k], a, &ja, sigma_w),
+                    acc_loss,
+                    1.0,
+                );
             }
             if let Some(mag) = &d.mag {
                 let m = mm.correct_mag_jac(mag[k], &mut jm);
-                let entry = RingEntry { m, jm, rot: pre.rot, j_rot: pre.j_rot, t: pre.dt_sum };
+                let entry = RingEntry {
+                    m,
+                    jm,
+                    rot: pre.rot,
+                    j_rot: pre.j_rot,
+                    t: pre.dt_sum,
+                };
                 if keep {
                     out.rot.push(pre.rot);
                     out.mag.push(m);
@@ -235,8 +282,22 @@ impl<'a> Problem<'a> {
                         j_vel: Jac3::zeros(),
                         j_pos: Jac3::zeros(),
                     };
-                    let lin = RelMagFactor::linearize(&mm.d_m, old.m, &old.jm, cur.m, &cur.jm, &inc, self.sigma_m[si], sigma_w, d.dt(k));
-                    let ext = if disturbed[i] || disturbed[k] { 0.0 } else { 1.0 };
+                    let lin = RelMagFactor::linearize(
+                        &mm.d_m,
+                        old.m,
+                        &old.jm,
+                        cur.m,
+                        &cur.jm,
+                        &inc,
+                        self.sigma_m[si],
+                        sigma_w,
+                        d.dt(k),
+                    );
+                    let ext = if disturbed[i] || disturbed[k] {
+                        0.0
+                    } else {
+                        1.0
+                    };
                     if ext > 0.0 {
                         mag_u[si].push(lin.u());
                     }
@@ -266,14 +327,27 @@ impl<'a> Problem<'a> {
         for m in means.iter_mut() {
             m.finish();
         }
-        let snap = |k: usize| &snaps[self.snaps.binary_search(&k).expect("snapshot index registered")];
+        let snap = |k: usize| {
+            &snaps[self
+                .snaps
+                .binary_search(&k)
+                .expect("snapshot index registered")]
+        };
         let dt = d.dt(0);
         let windows: &[Window] = if self.use_windows { &self.windows } else { &[] };
-        let wn = WindowNoise { acc: sigma_a, gyr: sigma_w, acc_bias: self.instability.0, gyr_bias: self.instability.1, dt };
+        let wn = WindowNoise {
+            acc: sigma_a,
+            gyr: sigma_w,
+            acc_bias: self.instability.0,
+            gyr_bias: self.instability.1,
+            dt,
+        };
         for win in windows {
             let inc = relative(snap(win.from), snap(win.to));
             let lin = match win.kind {
-                FactorKind::Levelling => LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, &wn),
+                FactorKind::Levelling => {
+                    LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, &wn)
+                }
                 FactorKind::Zupt => ZuptFactor::linearize(&mm, &means[win.rest_a], &inc, &wn),
                 _ => CuptFactor::linearize(&mm, &means[win.rest_a], &inc, win.sigma_place, &wn),
             };
@@ -309,6 +383,7 @@ struct Solve {
     last: Pass,
 }
 
+#[allow(clippy::too_many_arguments)] // the stage's settings, kept explicit
 fn lm_iterations(
     prob: &mut Problem,
     start: SensorModel,
@@ -327,8 +402,16 @@ fn lm_iterations(
     let mut cur = prob.pass(&model, true, tukey, disturbed, false)?;
     while it < max_iter {
         it += 1;
-        if !progress(Progress { stage, iteration: it, cost: cur.cost, fraction: fraction.0 + (fraction.1 - fraction.0) * it as f64 / max_iter as f64 }) {
-            return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+        if !progress(Progress {
+            stage,
+            iteration: it,
+            cost: cur.cost,
+            fraction: fraction.0 + (fraction.1 - fraction.0) * it as f64 / max_iter as f64,
+        }) {
+            return Err(Error::new(
+                ErrorCode::Cancelled,
+                "calibration cancelled by the caller",
+            ));
         }
         let mut accepted = false;
         for _ in 0..8 {
@@ -354,7 +437,9 @@ fn lm_iterations(
             };
             let mut step = -chol.solve(&g);
             // Trust region in prior sigmas: no parameter moves by more than 3σ_prior per step.
-            let largest = (0..N_PARAMS).map(|i| (step[i] / prob.prior_sigma[i]).abs()).fold(0.0, f64::max);
+            let largest = (0..N_PARAMS)
+                .map(|i| (step[i] / prob.prior_sigma[i]).abs())
+                .fold(0.0, f64::max);
             if largest > 3.0 {
                 step *= 3.0 / largest;
             }
@@ -368,7 +453,9 @@ fn lm_iterations(
             };
             if trial_cost.is_finite() && trial_cost <= cur.cost {
                 let rel = (cur.cost - trial_cost) / cur.cost.max(1e-300);
-                let max_step = (0..N_PARAMS).map(|i| (step[i] / prob.prior_sigma[i]).abs()).fold(0.0, f64::max);
+                let max_step = (0..N_PARAMS)
+                    .map(|i| (step[i] / prob.prior_sigma[i]).abs())
+                    .fold(0.0, f64::max);
                 model = trial;
                 cur = prob.pass(&model, true, tukey, disturbed, false)?;
                 lambda = (lambda / 3.0).max(1e-9);
@@ -380,7 +467,12 @@ fn lm_iterations(
                 } else {
                     break;
                 }
-                return Ok(Solve { model, iterations: it, termination, last: cur });
+                return Ok(Solve {
+                    model,
+                    iterations: it,
+                    termination,
+                    last: cur,
+                });
             }
             lambda *= 10.0;
         }
@@ -389,7 +481,12 @@ fn lm_iterations(
             break;
         }
     }
-    Ok(Solve { model, iterations: it, termination, last: cur })
+    Ok(Solve {
+        model,
+        iterations: it,
+        termination,
+        last: cur,
+    })
 }
 
 /// GLRT (DESIGN §6): over sliding windows of length W, the shortest-span relative updates
@@ -403,7 +500,9 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
         return out;
     }
     let dt = d.dt(0);
-    let w = ((opts.glrt.window_s / dt).round() as usize).max(2).min(n - 1);
+    let w = ((opts.glrt.window_s / dt).round() as usize)
+        .max(2)
+        .min(n - 1);
     let thr = chi2_3_quantile(opts.glrt.p_value);
     let sig_m = prob.sigma_m[0];
     let step = (w / 4).max(1);
@@ -414,7 +513,8 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
         let rot = pass.rot[a].transpose() * pass.rot[b];
         let r = pass.mag[a] - rot * pass.mag[b];
         let t = d.t[b] - d.t[a];
-        let var = 2.0 * sig_m * sig_m + pass.mag[b].length_squared() * prob.sigma_w * prob.sigma_w * t * dt;
+        let var = 2.0 * sig_m * sig_m
+            + pass.mag[b].length_squared() * prob.sigma_w * prob.sigma_w * t * dt;
         stats.push((a, b, r.length_squared() / var));
         a += step;
     }
@@ -445,7 +545,12 @@ fn spans_of(flags: &[bool], t: &[f64], block: usize) -> Vec<Span> {
             while k < flags.len() && flags[k] {
                 k += 1;
             }
-            out.push(Span { start: s * block, end: k * block, t_start: t[s], t_end: t[k - 1] });
+            out.push(Span {
+                start: s * block,
+                end: k * block,
+                t_start: t[s],
+                t_end: t[k - 1],
+            });
         } else {
             k += 1;
         }
@@ -457,7 +562,10 @@ fn now_ms() -> f64 {
     #[cfg(not(target_arch = "wasm32"))]
     {
         use std::time::{SystemTime, UNIX_EPOCH};
-        SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs_f64() * 1e3).unwrap_or(0.0)
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_secs_f64() * 1e3)
+            .unwrap_or(0.0)
     }
     #[cfg(target_arch = "wasm32")]
     {
@@ -466,14 +574,29 @@ fn now_ms() -> f64 {
 }
 
 /// The whole calibration: detection, adjustment, GLRT rounds, covariance, navigation.
-pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(Progress) -> bool) -> Result<CalibrationResult> {
+pub fn run(
+    rec: &Recording,
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<CalibrationResult> {
     opts.validate()?;
     let t_start = now_ms();
     if rec.len() < 20 {
-        return Err(Error::new(ErrorCode::TooFewSamples, format!("calibration needs at least 20 samples, got {}", rec.len())));
+        return Err(Error::new(
+            ErrorCode::TooFewSamples,
+            format!("calibration needs at least 20 samples, got {}", rec.len()),
+        ));
     }
-    if !progress(Progress { stage: "detect", iteration: 0, cost: 0.0, fraction: 0.0 }) {
-        return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+    if !progress(Progress {
+        stage: "detect",
+        iteration: 0,
+        cost: 0.0,
+        fraction: 0.0,
+    }) {
+        return Err(Error::new(
+            ErrorCode::Cancelled,
+            "calibration cancelled by the caller",
+        ));
     }
     let mut warnings: Vec<Warning> = rec.warnings.clone();
     let g = opts.gravity;
@@ -488,8 +611,16 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
     }
     // Block averaging to about solver_rate_hz (DESIGN §6: the models are affine in y).
     let rate = 1.0 / rec.median_dt();
-    let block = if opts.solver_rate_hz > 0.0 { ((rate / opts.solver_rate_hz).round() as usize).max(1) } else { 1 };
-    let use_mag = opts.use_magnetometer && rec.mag.as_ref().is_some_and(|m| m.iter().any(|v| *v != m[0]));
+    let block = if opts.solver_rate_hz > 0.0 {
+        ((rate / opts.solver_rate_hz).round() as usize).max(1)
+    } else {
+        1
+    };
+    let use_mag = opts.use_magnetometer
+        && rec
+            .mag
+            .as_ref()
+            .is_some_and(|m| m.iter().any(|v| *v != m[0]));
     let mag_ref = rec
         .mag
         .as_ref()
@@ -500,10 +631,18 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
             v[mid]
         })
         .unwrap_or(0.0);
-    let data = SolverData::new(rec, block, if mag_ref > 0.0 { mag_ref } else { 1.0 }, use_mag);
+    let data = SolverData::new(
+        rec,
+        block,
+        if mag_ref > 0.0 { mag_ref } else { 1.0 },
+        use_mag,
+    );
     let n = data.len();
     if n < 10 {
-        return Err(Error::new(ErrorCode::TooFewSamples, format!("only {n} samples after block averaging")));
+        return Err(Error::new(
+            ErrorCode::TooFewSamples,
+            format!("only {n} samples after block averaging"),
+        ));
     }
     let sb = (block as f64).sqrt();
     let (sigma_a, sigma_w) = (noise_in.acc / sb, noise_in.gyr / sb);
@@ -515,18 +654,39 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
         .filter_map(|r| {
             let s = r.start.div_ceil(block);
             let e = (r.end / block).min(n);
-            (e > s + 1).then(|| Span { start: s, end: e, t_start: data.t[s], t_end: data.t[e - 1] })
+            (e > s + 1).then(|| Span {
+                start: s,
+                end: e,
+                t_start: data.t[s],
+                t_end: data.t[e - 1],
+            })
         })
         .collect();
     let mut in_rest = vec![None; n];
     for (i, r) in rests.iter().enumerate() {
-        in_rest[r.start..r.end].iter_mut().for_each(|x| *x = Some(i));
+        in_rest[r.start..r.end]
+            .iter_mut()
+            .for_each(|x| *x = Some(i));
     }
     let mut windows = Vec::new();
     for i in 0..rests.len().saturating_sub(1) {
         let (from, to) = (rests[i].end - 1, rests[i + 1].start);
-        windows.push(Window { kind: FactorKind::Levelling, rest_a: i, rest_b: i + 1, from, to, sigma_place: 0.0 });
-        windows.push(Window { kind: FactorKind::Zupt, rest_a: i, rest_b: i + 1, from, to, sigma_place: 0.0 });
+        windows.push(Window {
+            kind: FactorKind::Levelling,
+            rest_a: i,
+            rest_b: i + 1,
+            from,
+            to,
+            sigma_place: 0.0,
+        });
+        windows.push(Window {
+            kind: FactorKind::Zupt,
+            rest_a: i,
+            rest_b: i + 1,
+            from,
+            to,
+            sigma_place: 0.0,
+        });
     }
     let index_at = |t: f64| data.t.partition_point(|&x| x < t).min(n - 1);
     let mut closures: Vec<(f64, f64, f64)> = opts
@@ -536,9 +696,19 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
         .collect();
     if opts.returns_to_start {
         if rests.len() >= 2 {
-            closures.push((rests[0].t_end, rests[rests.len() - 1].t_start, opts.cupt_sigma_m));
+            closures.push((
+                rests[0].t_end,
+                rests[rests.len() - 1].t_start,
+                opts.cupt_sigma_m,
+            ));
         } else {
-            warnings.push(Warning { code: "LOOP_CLOSURE_SKIPPED".into(), message: "returns_to_start needs a rest period at the start and at the end; none found".into(), sample: None });
+            warnings.push(Warning {
+                code: "LOOP_CLOSURE_SKIPPED".into(),
+                message:
+                    "returns_to_start needs a rest period at the start and at the end; none found"
+                        .into(),
+                sample: None,
+            });
         }
     }
     for (ta, tb, sigma) in closures {
@@ -562,7 +732,12 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
     snaps.sort_unstable();
     snaps.dedup();
     let dt_s = data.dt(0);
-    let mut spans: Vec<usize> = opts.mag_spans_s.iter().map(|s| ((s / dt_s).round() as usize).max(1)).filter(|&s| s < n).collect();
+    let mut spans: Vec<usize> = opts
+        .mag_spans_s
+        .iter()
+        .map(|s| ((s / dt_s).round() as usize).max(1))
+        .filter(|&s| s < n)
+        .collect();
     spans.sort_unstable();
     spans.dedup();
     if !use_mag {
@@ -619,15 +794,45 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
     let mut disturbed = vec![false; n];
     let start = SensorModel::from_vector(&prior);
     prob.use_windows = false;
-    let stage1 = lm_iterations(&mut prob, start, opts.max_iterations.min(10), false, &disturbed, opts, progress, "solve", (0.05, 0.2))?;
+    let stage1 = lm_iterations(
+        &mut prob,
+        start,
+        opts.max_iterations.min(10),
+        false,
+        &disturbed,
+        opts,
+        progress,
+        "solve",
+        (0.05, 0.2),
+    )?;
     prob.use_windows = true;
     let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
-    let warm = lm_iterations(&mut prob, stage1.model, opts.huber_warmup_iterations.max(1), false, &disturbed, opts, progress, "solve", (0.2, 0.3))?;
+    let warm = lm_iterations(
+        &mut prob,
+        stage1.model,
+        opts.huber_warmup_iterations.max(1),
+        false,
+        &disturbed,
+        opts,
+        progress,
+        "solve",
+        (0.2, 0.3),
+    )?;
     let mut total_iter = stage1.iterations + warm.iterations;
     for (si, s) in warm.last.mag_scale.iter().enumerate() {
         prob.sigma_m[si] *= s.clamp(0.3, 30.0);
     }
-    let mut sol = lm_iterations(&mut prob, warm.model, opts.max_iterations, true, &disturbed, opts, progress, "solve", (0.3, 0.7))?;
+    let mut sol = lm_iterations(
+        &mut prob,
+        warm.model,
+        opts.max_iterations,
+        true,
+        &disturbed,
+        opts,
+        progress,
+        "solve",
+        (0.3, 0.7),
+    )?;
     total_iter += sol.iterations;
     let mut rounds = 0;
     if use_mag && opts.robust {
@@ -640,10 +845,28 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
             }
             rounds += 1;
             disturbed = merged;
-            if !progress(Progress { stage: "glrt", iteration: rounds, cost: sol.last.cost, fraction: 0.7 + 0.05 * rounds as f64 }) {
-                return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+            if !progress(Progress {
+                stage: "glrt",
+                iteration: rounds,
+                cost: sol.last.cost,
+                fraction: 0.7 + 0.05 * rounds as f64,
+            }) {
+                return Err(Error::new(
+                    ErrorCode::Cancelled,
+                    "calibration cancelled by the caller",
+                ));
             }
-            sol = lm_iterations(&mut prob, sol.model, opts.max_iterations, true, &disturbed, opts, progress, "solve", (0.75, 0.85))?;
+            sol = lm_iterations(
+                &mut prob,
+                sol.model,
+                opts.max_iterations,
+                true,
+                &disturbed,
+                opts,
+                progress,
+                "solve",
+                (0.75, 0.85),
+            )?;
             total_iter += sol.iterations;
         }
     }
@@ -658,14 +881,21 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
             h[(i, i)] = 1.0;
         }
     }
-    let cov = h
-        .try_inverse()
-        .ok_or_else(|| Error::new(ErrorCode::SolverFailure, "the normal equations are singular at the solution"))?;
+    let cov = h.try_inverse().ok_or_else(|| {
+        Error::new(
+            ErrorCode::SolverFailure,
+            "the normal equations are singular at the solution",
+        )
+    })?;
     let mut model = sol.model;
     let mut sigma = [0.0; N_PARAMS];
     let mut psig = [0.0; N_PARAMS];
     for i in 0..N_PARAMS {
-        sigma[i] = if free[i] { cov[(i, i)].max(0.0).sqrt() } else { prior_sigma[i] };
+        sigma[i] = if free[i] {
+            cov[(i, i)].max(0.0).sqrt()
+        } else {
+            prior_sigma[i]
+        };
         psig[i] = prior_sigma[i];
     }
     for i in idx::O_M..idx::O_M + 3 {
@@ -673,10 +903,35 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
         sigma[i] *= mag_ref;
         psig[i] *= mag_ref;
     }
-    let noise = NoiseLevels { acc: noise_in.acc, gyr: noise_in.gyr, mag: if use_mag { prob.sigma_m[0] * sb * mag_ref } else { noise_in.mag }, estimated: noise_in.estimated };
-    let calibration = Calibration::new(model, sigma, psig, free, g, if use_mag { mag_ref } else { 0.0 }, noise);
-    if !progress(Progress { stage: "navigate", iteration: total_iter, cost: final_pass.cost, fraction: 0.9 }) {
-        return Err(Error::new(ErrorCode::Cancelled, "calibration cancelled by the caller"));
+    let noise = NoiseLevels {
+        acc: noise_in.acc,
+        gyr: noise_in.gyr,
+        mag: if use_mag {
+            prob.sigma_m[0] * sb * mag_ref
+        } else {
+            noise_in.mag
+        },
+        estimated: noise_in.estimated,
+    };
+    let calibration = Calibration::new(
+        model,
+        sigma,
+        psig,
+        free,
+        g,
+        if use_mag { mag_ref } else { 0.0 },
+        noise,
+    );
+    if !progress(Progress {
+        stage: "navigate",
+        iteration: total_iter,
+        cost: final_pass.cost,
+        fraction: 0.9,
+    }) {
+        return Err(Error::new(
+            ErrorCode::Cancelled,
+            "calibration cancelled by the caller",
+        ));
     }
     let corrected = crate::calibration::apply(rec, &calibration)?;
     // Per input sample magnetic weight: the solver weight of its block, 0 where disturbed.
@@ -684,7 +939,11 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
     if use_mag {
         for (k, w) in mag_weight.iter_mut().enumerate() {
             let j = (k / block).min(n - 1);
-            *w = if disturbed[j] { 0.0 } else { final_pass.mag_weight[j] };
+            *w = if disturbed[j] {
+                0.0
+            } else {
+                final_pass.mag_weight[j]
+            };
         }
     }
     let disturbed_spans = spans_of(&disturbed, &data.t, block);
@@ -693,7 +952,10 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
     let mut downweighted = BTreeMap::new();
     for (k, (c, dw)) in &final_pass.counts {
         factor_counts.insert(k.name().to_string(), *c);
-        downweighted.insert(k.name().to_string(), if *c > 0 { *dw as f64 / *c as f64 } else { 0.0 });
+        downweighted.insert(
+            k.name().to_string(),
+            if *c > 0 { *dw as f64 / *c as f64 } else { 0.0 },
+        );
     }
     let summary = Summary {
         iterations: total_iter,
@@ -710,8 +972,20 @@ pub fn run(rec: &Recording, opts: &CalibrationOptions, progress: &mut dyn FnMut(
         glrt_rounds: rounds,
         warnings,
     };
-    progress(Progress { stage: "done", iteration: total_iter, cost: final_pass.cost, fraction: 1.0 });
-    Ok(CalibrationResult { calibration, summary, corrected, navigation, rest_periods: rests_in, disturbed_spans })
+    progress(Progress {
+        stage: "done",
+        iteration: total_iter,
+        cost: final_pass.cost,
+        fraction: 1.0,
+    });
+    Ok(CalibrationResult {
+        calibration,
+        summary,
+        corrected,
+        navigation,
+        rest_periods: rests_in,
+        disturbed_spans,
+    })
 }
 
 #[cfg(test)]
@@ -721,7 +995,15 @@ mod tests {
     #[test]
     fn chi2_quantile_is_close() {
         // χ²₃ 0.999 quantile = 16.266, 0.95 quantile = 7.815
-        assert!((chi2_3_quantile(0.001) - 16.266).abs() < 0.3, "{}", chi2_3_quantile(0.001));
-        assert!((chi2_3_quantile(0.05) - 7.815).abs() < 0.1, "{}", chi2_3_quantile(0.05));
+        assert!(
+            (chi2_3_quantile(0.001) - 16.266).abs() < 0.3,
+            "{}",
+            chi2_3_quantile(0.001)
+        );
+        assert!(
+            (chi2_3_quantile(0.05) - 7.815).abs() < 0.1,
+            "{}",
+            chi2_3_quantile(0.05)
+        );
     }
 }

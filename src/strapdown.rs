@@ -75,8 +75,8 @@ impl Preintegration {
         let d_rf = rot_na * (df - to_na3(skew(f)) * self.j_rot);
         self.j_pos += self.j_vel * dt + d_rf * (0.5 * dt * dt);
         self.j_vel += d_rf * dt;
-        self.j_rot = to_na3(exp_phi.transpose()) * self.j_rot
-            + to_na3(right_jacobian_so3(phi)) * (dw * dt);
+        self.j_rot =
+            to_na3(exp_phi.transpose()) * self.j_rot + to_na3(right_jacobian_so3(phi)) * (dw * dt);
         self.step(w, f, dt);
     }
 }
@@ -229,13 +229,21 @@ mod tests {
         let ya: Vec<DVec3> = (0..n)
             .map(|k| {
                 let s = k as f64 * dt;
-                DVec3::new((3.0 * s).sin() * 2.0, (2.0 * s).cos(), 9.8 + (5.0 * s).sin())
+                DVec3::new(
+                    (3.0 * s).sin() * 2.0,
+                    (2.0 * s).cos(),
+                    9.8 + (5.0 * s).sin(),
+                )
             })
             .collect();
         let yw: Vec<DVec3> = (0..n)
             .map(|k| {
                 let s = k as f64 * dt;
-                DVec3::new((2.0 * s).sin(), 0.5 * (1.5 * s).cos(), 0.8 * (s).sin() + 0.3)
+                DVec3::new(
+                    (2.0 * s).sin(),
+                    0.5 * (1.5 * s).cos(),
+                    0.8 * (s).sin() + 0.3,
+                )
             })
             .collect();
         let base = preint(&model, &ya, &yw, dt);
@@ -252,7 +260,8 @@ mod tests {
             let pa = preint(&a, &ya, &yw, dt);
             let pb = preint(&b, &ya, &yw, dt);
             // rotation: log(ΔR₀ᵀ ΔR(X±h)) / 2h
-            let dr = (log_mat(base.rot.transpose() * pa.rot) - log_mat(base.rot.transpose() * pb.rot))
+            let dr = (log_mat(base.rot.transpose() * pa.rot)
+                - log_mat(base.rot.transpose() * pb.rot))
                 / (2.0 * h);
             let dv = (pa.vel - pb.vel) / (2.0 * h);
             let dp = (pa.pos - pb.pos) / (2.0 * h);
@@ -317,8 +326,8 @@ mod tests {
             .collect();
         let q = integrate_orientation(DQuat::IDENTITY, &t, &w);
         let mut p = Preintegration::new();
-        for k in 0..t.len() - 1 {
-            p.step(w[k], DVec3::ZERO, 0.01);
+        for wk in &w[..t.len() - 1] {
+            p.step(*wk, DVec3::ZERO, 0.01);
         }
         let qm = quat_from_mat(p.rot);
         assert!(q.last().unwrap().angle_between(qm) < 1e-9);

@@ -13,7 +13,13 @@ pub struct CuptFactor;
 impl CuptFactor {
     /// `a`: mean of rest a; `inc`: increment from the end of rest a to the return time;
     /// `sigma_place`: how well the two places agree (m).
-    pub fn linearize(mm: &ModelMatrices, a: &RestMean, inc: &Preintegration, sigma_place: f64, noise: &WindowNoise) -> Linearized {
+    pub fn linearize(
+        mm: &ModelMatrices,
+        a: &RestMean,
+        inc: &Preintegration,
+        sigma_place: f64,
+        noise: &WindowNoise,
+    ) -> Linearized {
         let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
         let t = inc.dt_sum;
         let r = inc.pos - a.f * (0.5 * t * t);
@@ -46,7 +52,19 @@ mod tests {
                 }
                 a.finish();
                 let inc = preint(m, &s, 20, 140);
-                CuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, 0.1, &WindowNoise { acc: 0.02, gyr: 0.002, acc_bias: 1e-3, gyr_bias: 1e-4, dt: s.dt })
+                CuptFactor::linearize(
+                    &m.matrices().unwrap(),
+                    &a,
+                    &inc,
+                    0.1,
+                    &WindowNoise {
+                        acc: 0.02,
+                        gyr: 0.002,
+                        acc_bias: 1e-3,
+                        gyr_bias: 1e-4,
+                        dt: s.dt,
+                    },
+                )
             },
             &model(6),
         );

@@ -14,7 +14,13 @@ pub struct GravityFactor;
 
 impl GravityFactor {
     /// `a`, `ja`: corrected accelerometer of a rest sample and its Jacobian; σ_a per axis (raw).
-    pub fn linearize(mm: &ModelMatrices, a: DVec3, ja: &Jac3, gravity: f64, sigma_a: f64) -> Linearized {
+    pub fn linearize(
+        mm: &ModelMatrices,
+        a: DVec3,
+        ja: &Jac3,
+        gravity: f64,
+        sigma_a: f64,
+    ) -> Linearized {
         let norm = a.length().max(1e-9);
         let u = a / norm;
         let d_norm = to_na(u).transpose() * ja; // ∂‖a‖
@@ -31,7 +37,12 @@ impl GravityFactor {
         let row = d_norm * gain + d_gain * res;
         let mut j = Jac3::zeros();
         j.row_mut(0).copy_from(&row);
-        Linearized { dim: 1, r: DVec3::new(gain * res, 0.0, 0.0), j, sigma: sigma_a }
+        Linearized {
+            dim: 1,
+            r: DVec3::new(gain * res, 0.0, 0.0),
+            j,
+            sigma: sigma_a,
+        }
     }
 }
 

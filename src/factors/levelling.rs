@@ -15,13 +15,19 @@ pub struct LevellingFactor;
 fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
     let n = m.f.length().max(1e-9);
     let u = m.f / n;
-    let p = nalgebra::Matrix3::identity() - crate::params::to_na(u) * crate::params::to_na(u).transpose();
+    let p = nalgebra::Matrix3::identity()
+        - crate::params::to_na(u) * crate::params::to_na(u).transpose();
     (u, p * m.j / n)
 }
 
 impl LevellingFactor {
     /// `a`, `b`: rest means; `inc`: increment from the end of rest a to the start of rest b.
-    pub fn linearize(a: &RestMean, b: &RestMean, inc: &Preintegration, noise: &WindowNoise) -> Linearized {
+    pub fn linearize(
+        a: &RestMean,
+        b: &RestMean,
+        inc: &Preintegration,
+        noise: &WindowNoise,
+    ) -> Linearized {
         let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
         let (ga, jga) = unit_with_jacobian(a);
         let (gb, jgb) = unit_with_jacobian(b);
@@ -35,7 +41,12 @@ impl LevellingFactor {
         let var = sigma_a * sigma_a / g2 * (1.0 / a.n.max(1) as f64 + 1.0 / b.n.max(1) as f64)
             + sigma_w * sigma_w * dt * inc.dt_sum
             + (noise.gyr_bias * inc.dt_sum).powi(2);
-        Linearized { dim: 3, r, j, sigma: var.sqrt() }
+        Linearized {
+            dim: 3,
+            r,
+            j,
+            sigma: var.sqrt(),
+        }
     }
 }
 
@@ -62,7 +73,18 @@ mod tests {
                 let a = mean(m, &s, 0, 20);
                 let b = mean(m, &s, 90, 110);
                 let inc = preint(m, &s, 20, 90);
-                LevellingFactor::linearize(&a, &b, &inc, &WindowNoise { acc: 0.02, gyr: 0.002, acc_bias: 1e-3, gyr_bias: 1e-4, dt: s.dt })
+                LevellingFactor::linearize(
+                    &a,
+                    &b,
+                    &inc,
+                    &WindowNoise {
+                        acc: 0.02,
+                        gyr: 0.002,
+                        acc_bias: 1e-3,
+                        gyr_bias: 1e-4,
+                        dt: s.dt,
+                    },
+                )
             },
             &model(4),
         );

@@ -87,7 +87,11 @@ pub struct RestMean {
 
 impl RestMean {
     pub fn new() -> Self {
-        RestMean { f: DVec3::ZERO, j: Jac3::zeros(), n: 0 }
+        RestMean {
+            f: DVec3::ZERO,
+            j: Jac3::zeros(),
+            n: 0,
+        }
     }
     pub fn add(&mut self, f: DVec3, j: &Jac3) {
         self.f += f;
@@ -113,10 +117,20 @@ impl Default for RestMean {
 /// `∂r' = M_a ∂r + (∂M_a) r` (treating the residual, which lives in the sensor frame at the
 /// window start, as the forward model would scale it). In corrected units an accelerometer
 /// scale factor that shrinks every reading would shrink the residual and its apparent noise.
-pub(crate) fn to_raw_acc_units(mm: &crate::params::ModelMatrices, r: DVec3, j: Jac3, sigma: f64) -> Linearized {
+pub(crate) fn to_raw_acc_units(
+    mm: &crate::params::ModelMatrices,
+    r: DVec3,
+    j: Jac3,
+    sigma: f64,
+) -> Linearized {
     let mut dm = Jac3::zeros();
     mm.acc_gain_derivative(r, &mut dm);
-    Linearized { dim: 3, r: mm.m_a * r, j: na(mm.m_a) * j + dm, sigma }
+    Linearized {
+        dim: 3,
+        r: mm.m_a * r,
+        j: na(mm.m_a) * j + dm,
+        sigma,
+    }
 }
 
 /// `[v]×` as an nalgebra matrix.

@@ -24,6 +24,7 @@ impl RelMagFactor {
     /// `m_t`, `m_tt` and Jacobians: corrected field at both ends; `inc`: the rotation increment
     /// from t to t+T with its Jacobian; `sigma_m`: noise of one raw field sample (same unit),
     /// `sigma_w`: gyro noise per sample (rad/s); `dt`: the sampling interval.
+    #[allow(clippy::too_many_arguments)] // the inputs of the residual, one per symbol of the equation
     pub fn linearize(
         d_m: &DMat3,
         m_t: DVec3,
@@ -46,8 +47,14 @@ impl RelMagFactor {
                 j[(i, idx::D_M + 3 * i + k)] += r[k];
             }
         }
-        let var = 2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * inc.dt_sum * dt;
-        Linearized { dim: 3, r: *d_m * r, j, sigma: var.sqrt() }
+        let var =
+            2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * inc.dt_sum * dt;
+        Linearized {
+            dim: 3,
+            r: *d_m * r,
+            j,
+            sigma: var.sqrt(),
+        }
     }
 }
 
@@ -64,7 +71,17 @@ mod tests {
                 let ([_, _, m0], [_, _, j0]) = corrected(m, &s, 5);
                 let ([_, _, m1], [_, _, j1]) = corrected(m, &s, 15);
                 let inc = preint(m, &s, 5, 15);
-                RelMagFactor::linearize(&m.matrices().unwrap().d_m, m0, &j0, m1, &j1, &inc, 0.01, 0.002, s.dt)
+                RelMagFactor::linearize(
+                    &m.matrices().unwrap().d_m,
+                    m0,
+                    &j0,
+                    m1,
+                    &j1,
+                    &inc,
+                    0.01,
+                    0.002,
+                    s.dt,
+                )
             },
             &model(3),
         );

@@ -13,7 +13,13 @@ pub struct ZeroRateFactor;
 impl ZeroRateFactor {
     /// `y_w`: raw gyro sample at rest; `a`, `ja`: the corrected accelerometer of the same sample
     /// and its Jacobian; σ_ω per axis (raw).
-    pub fn linearize(mm: &ModelMatrices, y_w: DVec3, a: DVec3, ja: &Jac3, sigma_w: f64) -> Linearized {
+    pub fn linearize(
+        mm: &ModelMatrices,
+        y_w: DVec3,
+        a: DVec3,
+        ja: &Jac3,
+        sigma_w: f64,
+    ) -> Linearized {
         let r = y_w - mm.b_g - mm.g_g * a;
         let mut j = Jac3::zeros();
         let jga = -(na(mm.g_g) * ja.columns(0, 9));
@@ -24,7 +30,12 @@ impl ZeroRateFactor {
                 j[(i, idx::G_G + 3 * i + k)] = -a[k];
             }
         }
-        Linearized { dim: 3, r, j, sigma: sigma_w }
+        Linearized {
+            dim: 3,
+            r,
+            j,
+            sigma: sigma_w,
+        }
     }
 }
 

@@ -14,7 +14,12 @@ pub struct ZuptFactor;
 
 impl ZuptFactor {
     /// `a`: mean of rest a; `inc`: increment from the end of rest a to the start of rest b.
-    pub fn linearize(mm: &ModelMatrices, a: &RestMean, inc: &Preintegration, noise: &WindowNoise) -> Linearized {
+    pub fn linearize(
+        mm: &ModelMatrices,
+        a: &RestMean,
+        inc: &Preintegration,
+        noise: &WindowNoise,
+    ) -> Linearized {
         let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
         let t = inc.dt_sum;
         let r = inc.vel - a.f * t;
@@ -46,7 +51,18 @@ mod tests {
                 }
                 a.finish();
                 let inc = preint(m, &s, 20, 140);
-                ZuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, &WindowNoise { acc: 0.02, gyr: 0.002, acc_bias: 1e-3, gyr_bias: 1e-4, dt: s.dt })
+                ZuptFactor::linearize(
+                    &m.matrices().unwrap(),
+                    &a,
+                    &inc,
+                    &WindowNoise {
+                        acc: 0.02,
+                        gyr: 0.002,
+                        acc_bias: 1e-3,
+                        gyr_bias: 1e-4,
+                        dt: s.dt,
+                    },
+                )
             },
             &model(5),
         );
