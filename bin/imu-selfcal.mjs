@@ -321,7 +321,16 @@ async function main() {
     process.stdout.write(USAGE + '\n');
     process.exit(argv.length === 0 ? 2 : 0);
   }
-  const [cmd, ...rest] = argv;
+  const [cmd, ...raw] = argv;
+  // `--duration -1` would be refused by parseArgs as ambiguous: join negative numbers so that
+  // the value reaches the library, which names what is wrong with it.
+  const rest = [];
+  for (let i = 0; i < raw.length; i++) {
+    if (/^--[a-z]+$/.test(raw[i]) && i + 1 < raw.length && /^-\d/.test(raw[i + 1])) {
+      rest.push(`${raw[i]}=${raw[i + 1]}`);
+      i++;
+    } else rest.push(raw[i]);
+  }
   let parsed;
   try {
     parsed = parseArgs({

@@ -1,0 +1,193 @@
+// Every entry point of the JS API, on real data paths (simulation → calibration → exports).
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { lib, shortSim, maxDiff } from './helpers.mjs';
+
+test('init is idempotent, info functions answer', async () => {
+  await lib.init();
+  await lib.init();
+  assert.ok(lib.isInitialised());
+  assert.match(lib.version(), /^\d+\.\d+\.\d+/);
+  assert.equal(lib.errorCodes().length, 15);
+  assert.ok(lib.errorCodes().includes('NON_FINITE'));
+  const info = lib.parameterInfo();
+  assert.equal(info.length, 42);
+  assert.equal(info[0].name, 'b_a.x');
+  assert.deepEqual(lib.scenarios(), ['torso_walk', 'phone_check', 'wrist_walk']);
+  const d = lib.defaultOptions();
+  assert.equal(d.gravity, 9.80665);
+  assert.equal(lib.validateOptions({ gravity: 9.81 }).gravity, 9.81);
+  assert.equal(lib.validateOptions({ rest: { window_s: 0.5 } }).rest.min_duration_s, d.rest.min_duration_s);
+});
+
+test('Recording.fromArrays: interleaved, per axis, Float32Array, units', () => {
+  const n = 300;
+  const t = Float64Array.from({ length: n }, (_, i) => i * 10); // ms
+  const z = new Float32Array(n).fill(1); // g
+  const zero = new Float32Array(n);
+  const gz = new Float64Array(n).fill(180 / Math.PI); // deg/s = 1 rad/s
+  const r = lib.Recording.fromArrays({ t, acc: { x: zero, y: zero, z }, gyr: [zero, zero, gz] }, { time: 'ms', acc: 'g', gyr: 'deg/s' });
+  assert.ok(r instanceof lib.Recording);
+  assert.equal(r.length, n);
+  assert.ok(Math.abs(r.duration - 2.99) < 1e-9);
+  assert.ok(Math.abs(r.rateHz - 100) < 1e-6);
+  assert.equal(r.hasMag, false);
+  assert.ok(Math.abs(r.acc[2] - 9.80665) < 1e-6);
+  assert.ok(Math.abs(r.gyr[2] - 1) < 1e-9);
+  const inter = lib.Recording.fromArrays({ t: Array.from(r.t), acc: Array.from(r.acc), gyr: r.gyr, mag: new Float64Array(3 * n).fill(30) });
+  assert.equal(inter.hasMag, true);
+  assert.equal(maxDiff(inter.acc, r.acc), 0);
+  const csv = inter.toCsv().split('\n');
+  assert.equal(csv[0], 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps,mag_x_uT,mag_y_uT,mag_z_uT');
+  const again = lib.Recording.fromData(inter.toData());
+  assert.equal(again.length, n);
+});
+
+test('Recording.fromStreams: Generic Sensor style streams with their own ms timestamps', () => {
+  const mk = (n, dt, off, f) => {
+    const t = Float64Array.from({ length: n }, (_, i) => (off + i * dt) * 1000);
+    const values = new Float64Array(3 * n);
+    for (let i = 0; i < n; i++) values.set(f(off + i * dt), 3 * i);
+    return { t, values };
+  };
+  const r = lib.Recording.fromStreams({
+    acc: mk(600, 1 / 60, 0.0, (s) => [Math.sin(s), 0, 9.81]),
+    gyr: mk(1000, 0.01, 0.003, (s) => [0, 0.1 * s, 0]),
+    mag: { ...mk(200, 0.05, 0, () => [20, 0, -40]) },
+    timeUnit: 'ms',
+  });
+  assert.ok(Math.abs(r.rateHz - 100) < 1e-6, `resampled at the gyro rate, got ${r.rateHz}`);
+  assert.equal(r.warnings[0].code, 'RESAMPLED');
+  // Linear interpolation of the accelerometer stream at the new times.
+  const k = 200;
+  const s = r.t[k];
+  assert.ok(Math.abs(r.acc[3 * k] - Math.sin(s)) < 2e-4);
+  assert.ok(Math.abs(r.gyr[3 * k + 1] - 0.1 * s) < 1e-9);
+});
+
+test('Recording.fromDeviceMotion: deg/s, alpha=z beta=x gamma=y, ms timestamps, null members', () => {
+  const events = Array.from({ length: 300 }, (_, i) => ({
+    timeStamp: 5000 + i * 16.667,
+    interval: 16.667,
+    accelerationIncludingGravity: { x: 0.1, y: 0.2, z: 9.8 },
+    rotationRate: { alpha: 30, beta: 10, gamma: -20 },
+  }));
+  const r = lib.Recording.fromDeviceMotion(events);
+  const d = Math.PI / 180;
+  assert.ok(Math.abs(r.gyr[0] - 10 * d) < 1e-12 && Math.abs(r.gyr[1] + 20 * d) < 1e-12 && Math.abs(r.gyr[2] - 30 * d) < 1e-12);
+  assert.equal(r.t[0], 0);
+  assert.ok(Math.abs(r.t[1] - 0.016667) < 1e-9);
+  assert.equal(r.acc[2], 9.8);
+  const flipped = lib.Recording.fromDeviceMotion(events, { accelerationSign: -1 });
+  assert.equal(flipped.acc[2], -9.8);
+  const resampled = lib.Recording.fromDeviceMotion(events, { rateHz: 50 });
+  assert.ok(Math.abs(resampled.rateHz - 50) < 1e-6);
+  events[17].rotationRate = { alpha: null, beta: 1, gamma: 1 };
+  const e = assert.throws(() => lib.Recording.fromDeviceMotion(events), (err) => err.code === 'NON_FINITE' && err.sample === 17);
+});
+
+test('simulate → calibrate (progress) → exports → apply (waits on the solver)', () => {
+  const sim = shortSim();
+  assert.equal(sim.scenario, 'torso_walk');
+  assert.ok(sim.recording instanceof lib.Recording);
+  assert.equal(sim.truth.parameters.length, 42);
+  assert.ok(sim.refCsv.startsWith('t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement\n'));
+  const n = sim.recording.length;
+  const progress = [];
+  const res = lib.calibrate(sim.recording, {}, (p) => {
+    progress.push(p);
+  });
+  assert.ok(progress.length >= 3);
+  for (const p of progress) {
+    assert.equal(typeof p.stage, 'string');
+    assert.ok(p.fraction >= 0 && p.fraction <= 1);
+  }
+  assert.equal(progress.at(-1).stage, 'done');
+  assert.equal(res.parameters.length, 42);
+  for (const p of res.parameters) {
+    assert.ok(Number.isFinite(p.value) && p.sigma > 0 && typeof p.unit === 'string' && typeof p.observable === 'boolean');
+  }
+  assert.ok(res.summary.iterations >= 1);
+  assert.ok(res.summary.final_cost <= res.summary.initial_cost);
+  assert.ok(res.corrected instanceof lib.Recording);
+  assert.equal(res.corrected.length, n);
+  assert.equal(res.trajectory.q.length, 4 * n);
+  assert.equal(res.trajectory.p.length, 3 * n);
+  assert.equal(res.trajectory.rest.length, n);
+  assert.ok(res.trajectory.rest instanceof Uint8Array);
+  assert.ok(res.restPeriods.length >= 2, 'the two 5-s rests of the scenario');
+  // Unit quaternions.
+  for (let k = 0; k < n; k += 97) {
+    const q = res.trajectory.q.subarray(4 * k, 4 * k + 4);
+    assert.ok(Math.abs(Math.hypot(...q) - 1) < 1e-6);
+  }
+  // Calibration must beat the raw gyro against the truth.
+  const raw = lib.evaluate(sim.recording, sim.refCsv, { truth: sim.truth });
+  const cal = lib.evaluate(res.corrected, sim.refCsv, { truth: sim.truth });
+  assert.ok(cal.gyr_rmse_dps < raw.gyr_rmse_dps, `gyro RMSE ${cal.gyr_rmse_dps} vs raw ${raw.gyr_rmse_dps}`);
+  assert.ok(cal.orientation_rmse_deg < raw.orientation_rmse_deg);
+  const base = lib.trivialBaseline(sim.recording);
+  assert.equal(base.length, n);
+
+  // Exports.
+  const ccsv = lib.exports.toCalibratedCsv(res).trim().split('\n');
+  assert.equal(ccsv.length, n + 1);
+  assert.equal(ccsv[0], 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps,mag_x_uT,mag_y_uT,mag_z_uT');
+  const tcsv = lib.exports.toTrajectoryCsv(res).trim().split('\n');
+  assert.equal(tcsv[0], 't_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight');
+  assert.equal(tcsv.length, n + 1);
+  const gj = JSON.parse(lib.exports.toGeoJson(res, { lat_deg: 52.5, lon_deg: 13.4, heading_deg: 0 }));
+  assert.equal(gj.type, 'FeatureCollection');
+  const line = gj.features.find((f) => f.geometry && f.geometry.type === 'LineString');
+  assert.ok(line && Math.abs(line.geometry.coordinates[0][1] - 52.5) < 1e-3);
+  const local = JSON.parse(lib.toGeoJson(res.trajectory));
+  assert.equal(local.type, 'FeatureCollection');
+
+  // apply(): the saved calibration reproduces the corrected signals.
+  const json = lib.exports.toCalibrationJson(res);
+  const parsed = lib.parseCalibration(json);
+  assert.equal(parsed.parameters.length, 42);
+  const applied = lib.apply(json, sim.recording);
+  assert.ok(maxDiff(applied.gyr, res.corrected.gyr) < 1e-9);
+  assert.ok(maxDiff(lib.apply(parsed, sim.recording).acc, res.corrected.acc) < 1e-9);
+  // Out of sample: another seed of the same "sensor" is corrected too (different data).
+  const other = lib.simulate('torso_walk', { seed: 8, duration: 10 });
+  assert.equal(lib.apply(json, other.recording).length, other.recording.length);
+  // As a prior.
+  const again = lib.calibrate(sim.recording, { prior: parsed, max_iterations: 5 });
+  assert.equal(again.parameters.length, 42);
+});
+
+test('calibrate: returning false cancels with CANCELLED; a throwing callback rethrows', () => {
+  const sim = shortSim();
+  assert.throws(() => lib.calibrate(sim.recording, {}, () => false), (e) => e.code === 'CANCELLED');
+  let calls = 0;
+  assert.throws(
+    () =>
+      lib.calibrate(sim.recording, {}, () => {
+        if (++calls === 2) throw new RangeError('stop here');
+      }),
+    (e) => e instanceof RangeError && e.message === 'stop here',
+  );
+});
+
+test('a Rust panic reaches JS as Error code INTERNAL and the library stays usable', () => {
+  const orig = console.error;
+  console.error = () => {}; // the panic hook logs the panic; keep the test output clean
+  try {
+    assert.throws(() => lib._debugPanic(), (e) => e.code === 'INTERNAL' && /index out of bounds/.test(e.message));
+  } finally {
+    console.error = orig;
+  }
+  assert.equal(lib.simulate('phone_check', { seed: 2, duration: 2 }).recording.hasMag, true);
+});
+
+test('simulate options: rate, withMag, errors/noise off', () => {
+  const s = lib.simulate('wrist_walk', { seed: 1, duration: 2, rate: 50, withMag: false, errors: false, noise: false });
+  assert.ok(Math.abs(s.recording.rateHz - 50) < 1e-6);
+  assert.equal(s.recording.hasMag, false);
+  assert.ok(s.truth.parameters.every((p) => p.value === 0));
+  // A perfect sensor: the raw signals equal the truth.
+  const m = lib.evaluate(s.recording, s.refCsv, { truth: s.truth });
+  assert.ok(m.gyr_rmse_dps < 1e-6 && m.acc_rmse_mps2 < 1e-6, JSON.stringify(m));
+});

@@ -1,0 +1,164 @@
+// The CLI, spawned as a user would run it.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { lib, cli, BROAD, sensorLoggerFiles, phyphoxFiles } from './helpers.mjs';
+
+const CAL_HEADER = 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps,mag_x_uT,mag_y_uT,mag_z_uT';
+const TRAJ_HEADER = 't_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight';
+const dir = mkdtempSync(join(tmpdir(), 'imu-selfcal-cli-'));
+const lines = (f) => readFileSync(f, 'utf8').trim().split('\n');
+
+test('simulate writes the recording, <stem>.ref.csv and <stem>.truth.json', () => {
+  const out = join(dir, 'walk.imu.csv');
+  const r = cli(['simulate', 'torso_walk', '--seed', '4', '--duration', '10', '--rate', '100', '--out', out]);
+  assert.equal(r.status, 0, r.stderr);
+  const rec = lines(out);
+  assert.equal(rec[0], CAL_HEADER);
+  assert.equal(rec.length - 1, 2001, '(5 + 10 + 5) s at 100 Hz + 1');
+  const ref = lines(join(dir, 'walk.ref.csv'));
+  assert.equal(ref[0], 't_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement');
+  assert.equal(ref.length, rec.length);
+  const truth = JSON.parse(readFileSync(join(dir, 'walk.truth.json'), 'utf8'));
+  assert.equal(truth.parameters.length, 42);
+  assert.equal(truth.parameters[0].name, 'b_a.x');
+  assert.ok(truth.parameters.some((p) => p.value !== 0));
+});
+
+test('calibrate writes the four files with exact headers, one row per input sample; --json; evaluate', () => {
+  const src = join(dir, 'walk.imu.csv');
+  const out = join(dir, 'walk-out');
+  const r = cli(['calibrate', src, '--out', out, '--json']);
+  assert.equal(r.status, 0, r.stderr);
+  const j = JSON.parse(r.stdout);
+  assert.equal(j.format, 'generic_csv');
+  assert.equal(j.parameters.length, 42);
+  assert.equal(r.stderr, '', 'no progress bar when stderr is not a TTY');
+  const cal = lines(join(out, 'calibrated.csv'));
+  assert.equal(cal[0], CAL_HEADER);
+  assert.equal(cal.length, 2002);
+  const traj = lines(join(out, 'trajectory.csv'));
+  assert.equal(traj[0], TRAJ_HEADER);
+  assert.equal(traj.length, 2002);
+  assert.equal(JSON.parse(readFileSync(join(out, 'trajectory.geojson'), 'utf8')).type, 'FeatureCollection');
+  const calJson = readFileSync(join(out, 'calibration.json'), 'utf8');
+  assert.equal(lib.parseCalibration(calJson).parameters.length, 42);
+
+  const ev = cli(['evaluate', join(out, 'calibrated.csv'), join(dir, 'walk.ref.csv')]);
+  assert.equal(ev.status, 0, ev.stderr);
+  assert.match(ev.stdout, /orientation RMSE/);
+  assert.match(ev.stdout, /position error after 10 s/);
+  const evj = cli(['evaluate', join(out, 'calibrated.csv'), join(dir, 'walk.ref.csv'), '--json']);
+  const raw = cli(['evaluate', src, join(dir, 'walk.ref.csv'), '--json']);
+  const mc = JSON.parse(evj.stdout).metrics;
+  const mr = JSON.parse(raw.stdout).metrics;
+  assert.ok(mc.orientation_rmse_deg < mr.orientation_rmse_deg, `calibrated ${mc.orientation_rmse_deg} vs raw ${mr.orientation_rmse_deg}`);
+
+  // apply the calibration to the same file: equals calibrated.csv up to print precision.
+  const applied = join(dir, 'applied.csv');
+  const ap = cli(['apply', join(out, 'calibration.json'), src, '--out', applied]);
+  assert.equal(ap.status, 0, ap.stderr);
+  const a = lines(applied);
+  assert.equal(a.length, cal.length);
+  const x = a[1000].split(',').map(Number);
+  const y = cal[1000].split(',').map(Number);
+  for (let i = 0; i < x.length; i++) assert.ok(Math.abs(x[i] - y[i]) < 1e-9);
+});
+
+test('calibrate a Sensor Logger folder and a phyphox file set', () => {
+  const sim = lib.simulate('phone_check', { seed: 5, duration: 8 });
+  const sl = join(dir, 'sensorlogger');
+  mkdirSync(sl, { recursive: true });
+  for (const f of sensorLoggerFiles(sim.recording)) writeFileSync(join(sl, f.name), f.bytes);
+  const r = cli(['calibrate', sl, '--out', join(dir, 'sl-out'), '--json']);
+  assert.equal(r.status, 0, r.stderr);
+  assert.equal(JSON.parse(r.stdout).format, 'sensor_logger');
+  assert.equal(lines(join(dir, 'sl-out', 'calibrated.csv'))[0], CAL_HEADER);
+
+  const ph = join(dir, 'phyphox');
+  mkdirSync(ph, { recursive: true });
+  for (const f of phyphoxFiles(sim.recording)) writeFileSync(join(ph, f.name), f.bytes);
+  const p = cli(['calibrate', ph, '--out', join(dir, 'ph-out'), '--format', 'phyphox']);
+  assert.equal(p.status, 0, p.stderr);
+  assert.match(p.stdout, /phyphox/);
+  assert.match(p.stdout, /b_g\.x/);
+});
+
+test('calibrate with --options; bad options file fails with a one-line reason', () => {
+  const src = join(dir, 'walk.imu.csv');
+  const opt = join(dir, 'opts.json');
+  writeFileSync(opt, JSON.stringify({ max_iterations: 3, use_magnetometer: false }));
+  const r = cli(['calibrate', src, '--out', join(dir, 'opt-out'), '--options', opt, '--json']);
+  assert.equal(r.status, 0, r.stderr);
+  assert.ok(JSON.parse(r.stdout).summary.iterations <= 3 * 4, 'max_iterations is per GLRT round');
+  writeFileSync(opt, JSON.stringify({ gravity: 98 }));
+  const bad = cli(['calibrate', src, '--out', join(dir, 'opt-out2'), '--options', opt]);
+  assert.equal(bad.status, 1);
+  assert.match(bad.stderr, /^imu-selfcal: INVALID_OPTIONS: .*gravity/);
+  assert.equal(bad.stderr.trim().split('\n').length, 1);
+});
+
+test('bad input: non-zero exit and one line on stderr', () => {
+  const garbage = join(dir, 'garbage.bin');
+  writeFileSync(garbage, Buffer.from([0, 1, 2, 250, 251, 0, 9]));
+  for (const [args, code] of [
+    [['calibrate', garbage], 'UNKNOWN_FORMAT'],
+    [['calibrate', join(dir, 'does-not-exist.csv')], 'IO'],
+    [['simulate', 'moonwalk', '--out', join(dir, 'm.csv')], 'INVALID_OPTIONS'],
+    [['simulate', 'torso_walk', '--duration', '-1', '--out', join(dir, 'm.csv')], 'INVALID_OPTIONS'],
+    [['apply', garbage, join(dir, 'walk.imu.csv'), '--out', join(dir, 'x.csv')], 'INVALID_CALIBRATION'],
+  ]) {
+    const r = cli(args);
+    assert.equal(r.status, 1, `${args.join(' ')}: ${r.stderr}`);
+    assert.ok(r.stderr.startsWith(`imu-selfcal: ${code}:`), `${args.join(' ')} -> ${r.stderr}`);
+    assert.equal(r.stderr.trim().split('\n').length, 1, r.stderr);
+  }
+  const usage = cli(['frobnicate']);
+  assert.equal(usage.status, 2);
+  assert.match(usage.stderr, /unknown command/);
+  assert.equal(cli(['simulate', 'torso_walk']).status, 2, '--out is required');
+});
+
+test('never overwrites the input file', () => {
+  const src = join(dir, 'walk.imu.csv');
+  const before = readFileSync(src, 'utf8');
+  const cal = join(dir, 'walk-out', 'calibration.json');
+  const r = cli(['apply', cal, src, '--out', src]);
+  assert.equal(r.status, 1);
+  assert.match(r.stderr, /refusing to overwrite/);
+  // A folder whose file is named like an output.
+  const d2 = join(dir, 'clash');
+  mkdirSync(d2, { recursive: true });
+  copyFileSync(src, join(d2, 'calibrated.csv'));
+  const c = cli(['calibrate', join(d2, 'calibrated.csv'), '--out', d2]);
+  assert.equal(c.status, 1);
+  assert.match(c.stderr, /refusing to overwrite/);
+  assert.equal(readFileSync(src, 'utf8'), before);
+  assert.equal(readFileSync(join(d2, 'calibrated.csv'), 'utf8'), before);
+});
+
+test('demo prints the before/after table', () => {
+  const r = cli(['demo', '--json']);
+  assert.equal(r.status, 0, r.stderr);
+  const j = JSON.parse(r.stdout);
+  for (const k of ['raw', 'trivial', 'calibrated']) assert.ok(Number.isFinite(j.metrics[k].orientation_rmse_deg));
+  assert.ok(j.metrics.calibrated.gyr_rmse_dps < j.metrics.raw.gyr_rmse_dps);
+  const t = cli(['demo']);
+  assert.equal(t.status, 0, t.stderr);
+  assert.match(t.stdout, /raw +trivial +calibrated/);
+});
+
+test('the CLI on a BROAD recording', { skip: !existsSync(BROAD) && 'no shared data', timeout: 300000 }, () => {
+  const name = '31_disturbed_stationary_magnet_D';
+  const out = join(dir, name);
+  const r = cli(['calibrate', join(BROAD, `${name}.imu.csv`), '--out', out, '--json']);
+  assert.equal(r.status, 0, r.stderr);
+  const n = lines(join(BROAD, `${name}.imu.csv`)).length;
+  assert.equal(lines(join(out, 'calibrated.csv')).length, n);
+  assert.equal(lines(join(out, 'trajectory.csv')).length, n);
+  const ev = cli(['evaluate', join(out, 'calibrated.csv'), join(BROAD, `${name}.ref.csv`)]);
+  assert.equal(ev.status, 0, ev.stderr);
+  assert.match(ev.stdout, /10-s windows scored/);
+});

@@ -1,0 +1,141 @@
+// Bad inputs: each must give an Error with the expected stable code and a message that
+// names the problem (and the sample/line where there is one). Never a crash.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { lib, shortSim, expectCode } from './helpers.mjs';
+
+function still(n = 200) {
+  const t = Float64Array.from({ length: n }, (_, i) => i * 0.01);
+  const acc = new Float64Array(3 * n);
+  const gyr = new Float64Array(3 * n);
+  const mag = new Float64Array(3 * n);
+  for (let i = 0; i < n; i++) {
+    acc[3 * i + 2] = 9.81 + 0.01 * Math.sin(i);
+    gyr[3 * i] = 0.002 * Math.cos(i);
+    mag.set([20 + Math.sin(i), 1, -40], 3 * i);
+  }
+  return { t, acc, gyr, mag };
+}
+const csv = (rows) => rows.join('\n') + '\n';
+const HEAD = 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps';
+const row = (t) => `${t},0,0,9.81,0.001,0,0`;
+
+const cases = [
+  ['NaN in the accelerometer', 'NON_FINITE', () => {
+    const d = still();
+    d.acc[3 * 57 + 2] = NaN;
+    const e = lib.Recording.fromArrays(d);
+  }, (e) => e.sample === 57 && /acc\.z/.test(e.message)],
+  ['Infinity in the time base', 'NON_FINITE', () => {
+    const d = still();
+    d.t[5] = Infinity;
+    lib.Recording.fromArrays(d);
+  }, (e) => e.sample === 5],
+  ['mismatched lengths', 'LENGTH_MISMATCH', () => {
+    const d = still();
+    d.gyr = d.gyr.subarray(0, 3 * 150);
+    lib.Recording.fromArrays(d);
+  }, (e) => /gyr/.test(e.message)],
+  ['per-axis arrays of different lengths', 'LENGTH_MISMATCH', () => {
+    const d = still();
+    lib.Recording.fromArrays({ ...d, acc: { x: new Float64Array(200), y: new Float64Array(200), z: new Float64Array(199) } });
+  }],
+  ['empty arrays', 'TOO_FEW_SAMPLES', () => lib.Recording.fromArrays({ t: [], acc: [], gyr: [] })],
+  ['one sample', 'TOO_FEW_SAMPLES', () => lib.Recording.fromArrays({ t: [0], acc: [0, 0, 9.81], gyr: [0, 0, 0] })],
+  ['non-monotonic time', 'NON_MONOTONIC_TIME', () => {
+    const d = still();
+    d.t[100] = d.t[98];
+    lib.Recording.fromArrays(d);
+  }, (e) => e.sample === 100],
+  ['timestamps in ms declared as s (0.01 Hz)', 'BAD_SAMPLING', () => {
+    const d = still();
+    lib.Recording.fromArrays({ ...d, t: d.t.map((x) => x * 1000) });
+  }],
+  ['deg/s passed as rad/s', 'IMPLAUSIBLE_UNITS', () => {
+    const d = still();
+    for (let i = 0; i < 200; i++) d.gyr[3 * i + 2] = 200 * Math.sin(i / 10); // deg/s numbers
+    lib.Recording.fromArrays(d);
+  }, (e) => /deg\/s/.test(e.message)],
+  ['accelerometer in g passed as m/s^2', 'IMPLAUSIBLE_UNITS', () => {
+    const d = still();
+    lib.Recording.fromArrays({ ...d, acc: d.acc.map((x) => x / 9.81) });
+  }, (e) => /in g/.test(e.message)],
+  ['magnetometer in Gauss passed as µT', 'IMPLAUSIBLE_UNITS', () => {
+    const d = still();
+    lib.Recording.fromArrays({ ...d, mag: d.mag.map((x) => x / 100) });
+  }, (e) => /Gauss/.test(e.message)],
+  ['unknown format name', 'INVALID_OPTIONS', () => lib.importFiles([{ name: 'a.csv', bytes: csv([HEAD, row(0), row(0.01)]) }], { format: 'excel' })],
+  ['garbage bytes', 'UNKNOWN_FORMAT', () => lib.importFiles([{ name: 'blob.bin', bytes: new Uint8Array([0, 255, 3, 7, 0, 0, 129, 4, 200, 17]) }])],
+  ['missing gyroscope column', 'MISSING_COLUMN', () => lib.importFiles([{ name: 'nogyr.csv', bytes: csv(['t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2', '0,0,0,9.81', '0.01,0,0,9.81', '0.02,0,0,9.81']) }]), (e) => /gyr/i.test(e.message)],
+  ['a text cell in a numeric column', 'PARSE', () => {
+    const rows = [HEAD];
+    for (let i = 0; i < 50; i++) rows.push(row(i * 0.01));
+    rows[31] = '0.30,0,abc,9.81,0,0,0';
+    lib.importFiles([{ name: 'bad.csv', bytes: csv(rows) }]);
+  }, (e) => e.line === 32 && e.file === 'bad.csv'],
+  ['empty file', 'UNKNOWN_FORMAT|TOO_FEW_SAMPLES|PARSE', () => lib.importFiles([{ name: 'empty.csv', bytes: '' }])],
+  ['no files at all', 'TOO_FEW_SAMPLES|INVALID_OPTIONS|UNKNOWN_FORMAT|IO', () => lib.importFiles([])],
+  ['bad options: gravity out of range', 'INVALID_OPTIONS', () => lib.calibrate(lib.Recording.fromArrays(still()), { gravity: 98.1 }), (e) => /gravity/.test(e.message)],
+  ['bad options: wrong type', 'INVALID_OPTIONS', () => lib.validateOptions({ max_iterations: 'lots' }), (e) => /max_iterations|invalid type/.test(e.message)],
+  ['bad options: loop closure backwards', 'INVALID_OPTIONS', () => lib.validateOptions({ loop_closures: [{ t_a: 5, t_b: 1 }] }), (e) => /loop_closures\[0\]/.test(e.message)],
+  ['invalid calibration JSON', 'INVALID_CALIBRATION', () => lib.apply('{"version": 1, "model": ', shortSim().recording), (e) => e.line === 1],
+  ['calibration JSON of another version', 'INVALID_CALIBRATION', () => {
+    const res = JSON.parse(lib.calibrate(shortSim().recording, { max_iterations: 2 }).calibrationJson);
+    res.version = 99;
+    lib.apply(JSON.stringify(res), shortSim().recording);
+  }, (e) => /version/.test(e.message)],
+  ['unknown scenario', 'INVALID_OPTIONS', () => lib.simulate('moonwalk'), (e) => /torso_walk/.test(e.message)],
+  ['negative duration', 'INVALID_OPTIONS', () => lib.simulate('torso_walk', { duration: -3 }), (e) => /duration/.test(e.message)],
+  ['fractional seed', 'INVALID_OPTIONS', () => lib.simulate('torso_walk', { seed: 0.5 })],
+  ['unknown time unit', 'INVALID_OPTIONS', () => lib.Recording.fromArrays(still(), { time: 'fortnights' })],
+  ['not a number in a plain array', 'INVALID_OPTIONS', () => lib.Recording.fromArrays({ ...still(), t: [0, 0.01, 'x'] })],
+  ['streams that do not overlap', 'BAD_SAMPLING', () =>
+    lib.Recording.fromStreams({
+      acc: { t: [0, 0.01, 0.02], values: [0, 0, 9.8, 0, 0, 9.8, 0, 0, 9.8] },
+      gyr: { t: [5, 5.01, 5.02], values: new Float64Array(9) },
+    })],
+  ['DeviceMotion with a missing rotationRate', 'NON_FINITE', () =>
+    lib.Recording.fromDeviceMotion(Array.from({ length: 50 }, (_, i) => ({ timeStamp: i * 16, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: i === 20 ? null : { alpha: 0, beta: 0, gamma: 0 } }))),
+    (e) => e.sample === 20],
+  ['trajectory export with mismatched arrays', 'LENGTH_MISMATCH', () =>
+    lib.toTrajectoryCsv({ t: [0, 1], q: [1, 0, 0, 0], p: [0, 0, 0, 0, 0, 0], v: [0, 0, 0, 0, 0, 0], rest: [0, 0], magWeight: [1, 1] })],
+  ['calibrate a non-recording', 'INVALID_OPTIONS', () => lib.calibrate(42)],
+];
+
+test(`at least 15 distinct bad inputs (${cases.length})`, () => {
+  assert.ok(cases.length >= 15);
+  assert.equal(new Set(cases.map((c) => c[0])).size, cases.length);
+});
+
+const seen = new Set();
+for (const [what, codes, fn, check] of cases) {
+  test(`bad input: ${what} -> ${codes}`, () => {
+    let err = null;
+    try {
+      fn();
+    } catch (e) {
+      err = e;
+    }
+    assert.ok(err, `${what}: no error`);
+    assert.ok(err instanceof Error, `${what}: an Error`);
+    assert.ok(codes.split('|').includes(err.code), `${what}: expected ${codes}, got ${err.code}: ${err.message}`);
+    assert.ok(typeof err.message === 'string' && err.message.length > 10, `${what}: a message`);
+    if (check) assert.ok(check(err), `${what}: message/location: ${err.message} (sample ${err.sample}, line ${err.line})`);
+    seen.add(err.code);
+  });
+}
+
+test('the bad inputs exercise at least 10 different codes', () => {
+  assert.ok(seen.size >= 10, `got ${[...seen].join(', ')}`);
+});
+
+test('calling before init gives NOT_INITIALIZED (fresh module instance)', async () => {
+  const fresh = await import(new URL('../../js/index.js?fresh=' + Date.now(), import.meta.url).href).catch(() => null);
+  // A query string gives a new instance of index.js, but it shares the wasm glue, which is
+  // already initialised: then the façade still reports itself uninitialised until init().
+  if (fresh) {
+    expectCode(assert, () => fresh.version(), 'NOT_INITIALIZED');
+    await fresh.init();
+    assert.match(fresh.version(), /\d/);
+  }
+});
