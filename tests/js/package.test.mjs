@@ -1,0 +1,92 @@
+// Packaging: `npm pack`, install the tarball into a fresh empty project (offline: the package
+// has no dependencies), use it from a plain Node ESM script, and type-check a TypeScript file
+// with `tsc --strict` against the shipped declarations.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync, spawnSync } from 'node:child_process';
+import { mkdtempSync, writeFileSync, readdirSync, existsSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { ROOT } from './helpers.mjs';
+
+const npm = process.platform === 'win32' ? 'npm.cmd' : 'npm';
+const tsc = join(ROOT, 'node_modules', 'typescript', 'bin', 'tsc');
+
+test('npm pack → npm install into an empty project → ESM script and tsc --strict', { timeout: 240000 }, () => {
+  const work = mkdtempSync(join(tmpdir(), 'imu-selfcal-pack-'));
+  const packOut = execFileSync(npm, ['pack', '--json', '--pack-destination', work], { cwd: ROOT, encoding: 'utf8' });
+  const info = JSON.parse(packOut)[0];
+  const files = info.files.map((f) => f.path);
+  for (const f of ['js/index.js', 'js/index.d.ts', 'js/worker.js', 'js/sensors.js', 'bin/imu-selfcal.mjs', 'pkg/imu_selfcal.js', 'pkg/imu_selfcal_bg.wasm', 'package.json']) {
+    assert.ok(files.includes(f), `${f} is in the tarball (${files.join(', ')})`);
+  }
+  assert.ok(!files.some((f) => f.startsWith('src/') || f.startsWith('tests/') || f.startsWith('target/')), 'no sources or tests shipped');
+  const tgz = readdirSync(work).find((f) => /^imu-selfcal-.*\.tgz$/.test(f));
+  assert.ok(tgz);
+
+  const app = join(work, 'app');
+  execFileSync('mkdir', ['-p', app]);
+  writeFileSync(join(app, 'package.json'), JSON.stringify({ name: 'app', version: '1.0.0', private: true, type: 'module' }));
+  execFileSync(npm, ['install', '--offline', '--no-audit', '--no-fund', '--loglevel=error', join(work, tgz)], { cwd: app, encoding: 'utf8' });
+  assert.ok(existsSync(join(app, 'node_modules', 'imu-selfcal', 'pkg', 'imu_selfcal_bg.wasm')));
+
+  writeFileSync(
+    join(app, 'main.mjs'),
+    `import { init, simulate, calibrate, exports, Recording } from 'imu-selfcal';
+await init();
+const sim = simulate('phone_check', { seed: 3, duration: 4 });
+const res = calibrate(sim.recording, { max_iterations: 8 });
+const csv = exports.toCalibratedCsv(res);
+console.log(JSON.stringify({ n: sim.recording.length, params: res.parameters.length, rows: csv.trim().split('\\n').length - 1, term: res.summary.termination, isRec: res.corrected instanceof Recording }));
+`,
+  );
+  const run = spawnSync(process.execPath, ['main.mjs'], { cwd: app, encoding: 'utf8' });
+  assert.equal(run.status, 0, run.stderr);
+  const out = JSON.parse(run.stdout);
+  assert.equal(out.params, 42);
+  assert.equal(out.rows, out.n);
+  assert.ok(out.isRec);
+
+  // The installed bin works too.
+  const bin = spawnSync(process.execPath, [join(app, 'node_modules', '.bin', 'imu-selfcal'), 'simulate', 'wrist_walk', '--duration', '2', '--out', join(app, 'w.csv')], { encoding: 'utf8' });
+  assert.equal(bin.status, 0, bin.stderr);
+
+  writeFileSync(
+    join(app, 'main.ts'),
+    `import {
+  init, simulate, calibrate, apply, importFiles, evaluate, exports, Recording, isImuSelfcalError,
+  type CalibrationOptions, type CalibrationResult, type Progress, type Metrics, type ParameterReport,
+} from 'imu-selfcal';
+import { recordSensors } from 'imu-selfcal/sensors';
+
+await init();
+const options: CalibrationOptions = { gravity: 9.81, rest: { min_duration_s: 0.5 }, prior_sigma: { G_g: 0.001 }, estimate: { D_m: false }, loop_closures: [{ t_a: 1, t_b: 3 }] };
+const sim = simulate('torso_walk', { seed: 1, duration: 2, withMag: true });
+const onProgress = (p: Progress): boolean => p.fraction <= 1;
+const res: CalibrationResult = calibrate(sim.recording, options, onProgress);
+const first: ParameterReport | undefined = res.parameters[0];
+const sigma: number = first ? first.sigma : 0;
+const q: Float64Array = res.trajectory.q;
+const rest: Uint8Array = res.trajectory.rest;
+const rec: Recording = apply(res.calibrationJson, Recording.fromArrays({ t: [0, 0.01], acc: [0, 0, 9.8, 0, 0, 9.8], gyr: { x: [0, 0], y: [0, 0], z: [0, 0] } }, { time: 's', gyr: 'rad/s' }));
+const m: Metrics = evaluate(rec, sim.refCsv, { truth: sim.truth });
+const o: number | null = m.orientation_rmse_deg;
+const imported = importFiles([{ name: 'a.csv', bytes: new Uint8Array(0) }], { format: 'generic_csv', mapping: { t: 0, gyr_unit: 'dps' } });
+const geo: string = exports.toGeoJson(res, { lat_deg: 1, lon_deg: 2, heading_deg: 0 });
+try { Recording.fromDeviceMotion([{ timeStamp: 1, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: { alpha: 0, beta: 0, gamma: null } }]); }
+catch (e) { if (isImuSelfcalError(e)) { const code: string = e.code; void code; } }
+void recordSensors({ frequency: 60, preferDeviceMotion: true });
+void [sigma, q, rest, o, imported.format, geo];
+`,
+  );
+  // A deliberately wrong use must be rejected by the same declarations.
+  writeFileSync(join(app, 'wrong.ts'), `import { calibrate, simulate } from 'imu-selfcal';\nconst s = simulate('torso_walk', { seed: 'one' });\ncalibrate(s.recording, { gravity: '9.8' });\n`);
+  // lib es2022 only: the declarations need neither DOM nor Node types.
+  const base = ['--strict', '--noEmit', '--module', 'nodenext', '--moduleResolution', 'nodenext', '--target', 'es2022', '--lib', 'es2022', '--skipLibCheck', 'false'];
+  const ok = spawnSync(process.execPath, [tsc, ...base, 'main.ts'], { cwd: app, encoding: 'utf8' });
+  assert.equal(ok.status, 0, `tsc --strict main.ts:\n${ok.stdout}${ok.stderr}`);
+  const bad = spawnSync(process.execPath, [tsc, ...base, 'wrong.ts'], { cwd: app, encoding: 'utf8' });
+  assert.notEqual(bad.status, 0, 'tsc must reject wrong option types');
+  assert.match(bad.stdout, /wrong\.ts\(2,\d+\): error TS2322/, 'seed must be a number');
+  assert.match(bad.stdout, /wrong\.ts\(3,\d+\): error TS2322/, 'gravity must be a number');
+});

@@ -1,0 +1,153 @@
+// calibrateInWorker (a worker thread in Node: the same worker script as in browsers) and
+// recordSensors against fake Generic Sensor / DeviceMotion environments.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { lib, shortSim, maxDiff } from './helpers.mjs';
+
+test('calibrateInWorker: progress, same result as in the main thread', async () => {
+  const sim = shortSim();
+  const stages = [];
+  const res = await lib.calibrateInWorker(sim.recording, { max_iterations: 10 }, { onProgress: (p) => stages.push(p.stage) });
+  assert.ok(stages.includes('solve') && stages.at(-1) === 'done', stages.join(','));
+  const local = lib.calibrate(sim.recording, { max_iterations: 10 });
+  assert.equal(res.parameters.length, 42);
+  assert.ok(res.corrected.gyr instanceof Float64Array);
+  assert.ok(maxDiff(res.corrected.gyr, local.corrected.gyr) < 1e-12, 'deterministic');
+  assert.equal(res.trajectory.q.length, local.trajectory.q.length);
+});
+
+test('calibrateInWorker: cancel through an AbortSignal and through onProgress', async () => {
+  const sim = shortSim();
+  const ac = new AbortController();
+  await assert.rejects(
+    lib.calibrateInWorker(sim.recording, {}, { signal: ac.signal, onProgress: (p) => p.stage === 'solve' && ac.abort() }),
+    (e) => e.code === 'CANCELLED',
+  );
+  await assert.rejects(lib.calibrateInWorker(sim.recording, {}, { onProgress: () => false }), (e) => e.code === 'CANCELLED');
+  const pre = new AbortController();
+  pre.abort();
+  await assert.rejects(lib.calibrateInWorker(sim.recording, {}, { signal: pre.signal }), (e) => e.code === 'CANCELLED');
+});
+
+test('calibrateInWorker: errors keep their code', async () => {
+  await assert.rejects(lib.calibrateInWorker(shortSim().recording, { gravity: 1 }), (e) => e.code === 'INVALID_OPTIONS' && /gravity/.test(e.message));
+});
+
+// ---- fake sensor environments
+
+function fakeGenericSensors({ withMag = true, failGyro = false } = {}) {
+  const active = [];
+  class FakeSensor {
+    constructor(opts) {
+      this.frequency = opts.frequency;
+      this.listeners = {};
+      this.x = this.y = this.z = 0;
+      this.timestamp = 0;
+    }
+    addEventListener(type, f) {
+      (this.listeners[type] ||= []).push(f);
+    }
+    start() {
+      if (this.fail) {
+        queueMicrotask(() => (this.listeners.error || []).forEach((f) => f({ error: { name: 'NotReadableError', message: 'broken' } })));
+        return;
+      }
+      active.push(this);
+    }
+    stop() {
+      active.splice(active.indexOf(this), 1);
+    }
+    emit(ts) {
+      this.timestamp = ts;
+      [this.x, this.y, this.z] = this.sample(ts);
+      (this.listeners.reading || []).forEach((f) => f());
+    }
+  }
+  class Accelerometer extends FakeSensor {
+    sample(ts) {
+      return [0.1 * Math.sin(ts / 300), 0, 9.81];
+    }
+  }
+  class Gyroscope extends FakeSensor {
+    constructor(o) {
+      super(o);
+      this.fail = failGyro;
+    }
+    sample(ts) {
+      return [0, 0, 0.2 * Math.sin(ts / 500)];
+    }
+  }
+  class Magnetometer extends FakeSensor {
+    sample() {
+      return [20, 1, -40];
+    }
+  }
+  const env = { Accelerometer, Gyroscope, performance: { now: () => 0 } };
+  if (withMag) env.Magnetometer = Magnetometer;
+  let t = 1000;
+  const pump = (n) => {
+    for (let i = 0; i < n; i++, t += 10) for (const s of [...active]) s.emit(t + (s instanceof Gyroscope ? 3 : 0));
+  };
+  // Deliver a first reading soon after each start so that recordSensors can proceed.
+  const timer = setInterval(() => pump(1), 1);
+  return { env, pump, done: () => clearInterval(timer) };
+}
+
+test('recordSensors: Generic Sensor API with magnetometer → Recording.fromCapture', async () => {
+  const fake = fakeGenericSensors();
+  const counts = [];
+  const rec = await lib.recordSensors({ env: fake.env, frequency: 100, onUpdate: (c) => counts.push(c) });
+  fake.pump(400);
+  fake.done();
+  assert.equal(rec.source, 'generic-sensor');
+  assert.ok(rec.counts.acc >= 400 && rec.counts.mag >= 400);
+  const cap = rec.stop();
+  assert.equal(cap.source, 'generic-sensor');
+  assert.equal(cap.streams.timeUnit, 'ms');
+  const r = lib.Recording.fromCapture(cap);
+  assert.ok(r.hasMag);
+  assert.ok(Math.abs(r.rateHz - 100) < 1, `${r.rateHz}`);
+  assert.ok(r.length > 350);
+  assert.ok(counts.length > 0);
+});
+
+test('recordSensors: falls back to DeviceMotion, asks iOS permission, converts deg/s', async () => {
+  let asked = 0;
+  const listeners = new Set();
+  const env = {
+    DeviceMotionEvent: { requestPermission: async () => (asked++, 'granted') },
+    addEventListener: (type, f) => type === 'devicemotion' && listeners.add(f),
+    removeEventListener: (type, f) => listeners.delete(f),
+    performance: { now: () => 0 },
+  };
+  let ts = 0;
+  const fire = (n) => {
+    for (let i = 0; i < n; i++) {
+      ts += 16;
+      for (const f of listeners) f({ timeStamp: ts, interval: 16, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: { alpha: 57.29577951308232, beta: 0, gamma: 0 } });
+    }
+  };
+  const timer = setInterval(() => fire(1), 1);
+  const rec = await lib.recordSensors({ env });
+  clearInterval(timer);
+  fire(300);
+  assert.equal(asked, 1);
+  assert.equal(rec.source, 'devicemotion');
+  const cap = rec.stop();
+  assert.equal(listeners.size, 0, 'listener removed');
+  const r = lib.Recording.fromCapture(cap);
+  assert.ok(Math.abs(r.gyr[2] - 1) < 1e-9, 'alpha (deg/s) → z (rad/s)');
+  assert.equal(r.hasMag, false);
+});
+
+test('recordSensors: permission denied and no sensors are reported with codes', async () => {
+  const denied = { DeviceMotionEvent: { requestPermission: async () => 'denied' }, addEventListener() {}, removeEventListener() {} };
+  await assert.rejects(lib.recordSensors({ env: denied }), (e) => e.code === 'PERMISSION_DENIED');
+  await assert.rejects(lib.recordSensors({ env: {} }), (e) => e.code === 'NO_SENSORS');
+  const silent = { DeviceMotionEvent: function () {}, addEventListener() {}, removeEventListener() {} };
+  await assert.rejects(lib.recordSensors({ env: silent, timeoutMs: 50 }), (e) => e.code === 'NO_SENSORS');
+  // A broken Generic Sensor gyroscope falls back to DeviceMotion (here absent → NO_SENSORS).
+  const fake = fakeGenericSensors({ failGyro: true });
+  await assert.rejects(lib.recordSensors({ env: fake.env, timeoutMs: 100 }), (e) => e.code === 'NO_SENSORS');
+  fake.done();
+});
