@@ -44,6 +44,25 @@ pub enum ErrorCode {
 }
 
 impl ErrorCode {
+    /// Every code, in declaration order.
+    pub const ALL: [ErrorCode; 15] = [
+        ErrorCode::TooFewSamples,
+        ErrorCode::LengthMismatch,
+        ErrorCode::NonFinite,
+        ErrorCode::NonMonotonicTime,
+        ErrorCode::BadSampling,
+        ErrorCode::ImplausibleUnits,
+        ErrorCode::Parse,
+        ErrorCode::MissingColumn,
+        ErrorCode::UnknownFormat,
+        ErrorCode::InvalidOptions,
+        ErrorCode::InvalidCalibration,
+        ErrorCode::SolverFailure,
+        ErrorCode::Io,
+        ErrorCode::Cancelled,
+        ErrorCode::Internal,
+    ];
+
     /// The code as it appears in JSON and in JS (`Error.code`).
     pub fn as_str(self) -> &'static str {
         match self {
@@ -140,3 +159,21 @@ impl fmt::Display for Error {
 impl std::error::Error for Error {}
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_are_distinct_and_match_serde() {
+        let names: std::collections::HashSet<_> =
+            ErrorCode::ALL.iter().map(|c| c.as_str()).collect();
+        assert_eq!(names.len(), ErrorCode::ALL.len());
+        for c in ErrorCode::ALL {
+            assert_eq!(
+                serde_json::to_string(&c).unwrap(),
+                format!("\"{}\"", c.as_str())
+            );
+        }
+    }
+}

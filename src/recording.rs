@@ -59,7 +59,8 @@ pub struct Stream {
     pub v: Vec<DVec3>,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// Median (NaN for an empty input); O(n) by selection.
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }

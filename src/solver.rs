@@ -19,7 +19,7 @@ use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
 use crate::params::{idx, Jac3, ParamVector, SensorModel, BLOCKS, N_PARAMS};
-use crate::recording::{Recording, Warning};
+use crate::recording::{median, Recording, Warning};
 use crate::robust::Loss;
 use crate::strapdown::{relative, Preintegration};
 use glam::{DMat3, DVec3};
@@ -37,6 +37,18 @@ pub fn chi2_3_quantile(p: f64) -> f64 {
             / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
     let k: f64 = 3.0;
     k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
+}
+
+/// Pass a progress report to the caller; `false` from the callback cancels.
+fn report(progress: &mut dyn FnMut(Progress) -> bool, p: Progress) -> Result<()> {
+    if progress(p) {
+        Ok(())
+    } else {
+        Err(Error::new(
+            ErrorCode::Cancelled,
+            "calibration cancelled by the caller",
+        ))
+    }
 }
 
 /// Samples as the adjustment sees them (block-averaged, magnetometer normalised).
@@ -402,17 +414,15 @@ fn lm_iterations(
     let mut cur = prob.pass(&model, true, tukey, disturbed, false)?;
     while it < max_iter {
         it += 1;
-        if !progress(Progress {
-            stage,
-            iteration: it,
-            cost: cur.cost,
-            fraction: fraction.0 + (fraction.1 - fraction.0) * it as f64 / max_iter as f64,
-        }) {
-            return Err(Error::new(
-                ErrorCode::Cancelled,
-                "calibration cancelled by the caller",
-            ));
-        }
+        report(
+            progress,
+            Progress {
+                stage,
+                iteration: it,
+                cost: cur.cost,
+                fraction: fraction.0 + (fraction.1 - fraction.0) * it as f64 / max_iter as f64,
+            },
+        )?;
         let mut accepted = false;
         for _ in 0..8 {
             let mut h = cur.h;
@@ -587,17 +597,15 @@ pub fn run(
             format!("calibration needs at least 20 samples, got {}", rec.len()),
         ));
     }
-    if !progress(Progress {
-        stage: "detect",
-        iteration: 0,
-        cost: 0.0,
-        fraction: 0.0,
-    }) {
-        return Err(Error::new(
-            ErrorCode::Cancelled,
-            "calibration cancelled by the caller",
-        ));
-    }
+    report(
+        progress,
+        Progress {
+            stage: "detect",
+            iteration: 0,
+            cost: 0.0,
+            fraction: 0.0,
+        },
+    )?;
     let mut warnings: Vec<Warning> = rec.warnings.clone();
     let g = opts.gravity;
     let rests_in = detect_rest(rec, &opts.rest, g);
@@ -624,12 +632,7 @@ pub fn run(
     let mag_ref = rec
         .mag
         .as_ref()
-        .map(|m| {
-            let mut v: Vec<f64> = m.iter().map(|x| x.length()).collect();
-            let mid = v.len() / 2;
-            v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-            v[mid]
-        })
+        .map(|m| median(m.iter().map(|x| x.length()).collect()))
         .unwrap_or(0.0);
     let data = SolverData::new(
         rec,
@@ -845,17 +848,15 @@ pub fn run(
             }
             rounds += 1;
             disturbed = merged;
-            if !progress(Progress {
-                stage: "glrt",
-                iteration: rounds,
-                cost: sol.last.cost,
-                fraction: 0.7 + 0.05 * rounds as f64,
-            }) {
-                return Err(Error::new(
-                    ErrorCode::Cancelled,
-                    "calibration cancelled by the caller",
-                ));
-            }
+            report(
+                progress,
+                Progress {
+                    stage: "glrt",
+                    iteration: rounds,
+                    cost: sol.last.cost,
+                    fraction: 0.7 + 0.05 * rounds as f64,
+                },
+            )?;
             sol = lm_iterations(
                 &mut prob,
                 sol.model,
@@ -922,17 +923,15 @@ pub fn run(
         if use_mag { mag_ref } else { 0.0 },
         noise,
     );
-    if !progress(Progress {
-        stage: "navigate",
-        iteration: total_iter,
-        cost: final_pass.cost,
-        fraction: 0.9,
-    }) {
-        return Err(Error::new(
-            ErrorCode::Cancelled,
-            "calibration cancelled by the caller",
-        ));
-    }
+    report(
+        progress,
+        Progress {
+            stage: "navigate",
+            iteration: total_iter,
+            cost: final_pass.cost,
+            fraction: 0.9,
+        },
+    )?;
     let corrected = crate::calibration::apply(rec, &calibration)?;
     // Per input sample magnetic weight: the solver weight of its block, 0 where disturbed.
     let mut mag_weight = vec![0.0; rec.len()];

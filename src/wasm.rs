@@ -1039,27 +1039,10 @@ pub fn version() -> String {
 /// Every error code the library can return, in declaration order.
 #[wasm_bindgen(js_name = errorCodes)]
 pub fn error_codes() -> Array {
-    use ErrorCode::*;
-    [
-        TooFewSamples,
-        LengthMismatch,
-        NonFinite,
-        NonMonotonicTime,
-        BadSampling,
-        ImplausibleUnits,
-        Parse,
-        MissingColumn,
-        UnknownFormat,
-        InvalidOptions,
-        InvalidCalibration,
-        SolverFailure,
-        Io,
-        Cancelled,
-        Internal,
-    ]
-    .iter()
-    .map(|c| JsValue::from_str(c.as_str()))
-    .collect()
+    ErrorCode::ALL
+        .iter()
+        .map(|c| JsValue::from_str(c.as_str()))
+        .collect()
 }
 
 /// Panics on purpose inside Rust: lets tests check that a panic reaches JS as an `Error`

@@ -55,36 +55,15 @@ mod tests {
     use super::super::testutil::*;
     use super::*;
 
-    fn mean(m: &crate::params::SensorModel, s: &Seq, a: usize, b: usize) -> RestMean {
-        let mut r = RestMean::new();
-        for k in a..b {
-            let ([acc, _, _], [ja, _, _]) = corrected(m, s, k);
-            r.add(acc, &ja);
-        }
-        r.finish();
-        r
-    }
-
     #[test]
     fn jacobian_matches_finite_differences() {
         let s = seq(120);
         let err = fd_check(
             |m| {
-                let a = mean(m, &s, 0, 20);
-                let b = mean(m, &s, 90, 110);
+                let a = rest_mean(m, &s, 0, 20);
+                let b = rest_mean(m, &s, 90, 110);
                 let inc = preint(m, &s, 20, 90);
-                LevellingFactor::linearize(
-                    &a,
-                    &b,
-                    &inc,
-                    &WindowNoise {
-                        acc: 0.02,
-                        gyr: 0.002,
-                        acc_bias: 1e-3,
-                        gyr_bias: 1e-4,
-                        dt: s.dt,
-                    },
-                )
+                LevellingFactor::linearize(&a, &b, &inc, &window_noise(s.dt))
             },
             &model(4),
         );

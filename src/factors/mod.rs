@@ -213,6 +213,28 @@ pub(crate) mod testutil {
         p
     }
 
+    /// Mean of the corrected accelerometer over samples [a, b).
+    pub fn rest_mean(m: &SensorModel, s: &Seq, a: usize, b: usize) -> super::RestMean {
+        let mut r = super::RestMean::new();
+        for k in a..b {
+            let ([acc, _, _], [ja, _, _]) = corrected(m, s, k);
+            r.add(acc, &ja);
+        }
+        r.finish();
+        r
+    }
+
+    /// Window noise used by the factor tests.
+    pub fn window_noise(dt: f64) -> super::WindowNoise {
+        super::WindowNoise {
+            acc: 0.02,
+            gyr: 0.002,
+            acc_bias: 1e-3,
+            gyr_bias: 1e-4,
+            dt,
+        }
+    }
+
     /// Largest error of an analytic Jacobian vs central differences, relative to its largest entry.
     pub fn fd_check(f: impl Fn(&SensorModel) -> super::Linearized, m: &SensorModel) -> f64 {
         let base = f(m);

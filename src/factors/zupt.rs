@@ -44,25 +44,9 @@ mod tests {
         let s = seq(150);
         let err = fd_check(
             |m| {
-                let mut a = RestMean::new();
-                for k in 0..20 {
-                    let ([acc, _, _], [ja, _, _]) = corrected(m, &s, k);
-                    a.add(acc, &ja);
-                }
-                a.finish();
+                let a = rest_mean(m, &s, 0, 20);
                 let inc = preint(m, &s, 20, 140);
-                ZuptFactor::linearize(
-                    &m.matrices().unwrap(),
-                    &a,
-                    &inc,
-                    &WindowNoise {
-                        acc: 0.02,
-                        gyr: 0.002,
-                        acc_bias: 1e-3,
-                        gyr_bias: 1e-4,
-                        dt: s.dt,
-                    },
-                )
+                ZuptFactor::linearize(&m.matrices().unwrap(), &a, &inc, &window_noise(s.dt))
             },
             &model(5),
         );

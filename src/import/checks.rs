@@ -22,18 +22,9 @@
 //!   (5 000–150 000) and tesla (< 0.001).
 
 use crate::error::{Error, ErrorCode, Result};
-use crate::recording::{Recording, STANDARD_GRAVITY};
+use crate::recording::{median, Recording, STANDARD_GRAVITY};
 use glam::{DMat3, DQuat, DVec3};
 use std::f64::consts::PI;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mid = v.len() / 2;
-    v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    v[mid]
-}
 
 /// Median magnitude of the quietest windows: the magnitude an accelerometer reads at rest.
 pub(crate) fn rest_magnitude(v: &[DVec3]) -> f64 {
