@@ -1,0 +1,91 @@
+// Shared set-up of the browser tests: build the page's assets when missing, serve www/ on a free
+// localhost port, and launch Debian's Chromium through playwright-core with a fresh profile.
+// Every request the browser makes (pages, workers, service worker) is recorded, so that the
+// tests can assert that none leaves the local origin.
+
+import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { execFileSync } from 'node:child_process';
+import { fileURLToPath } from 'node:url';
+import { startServer } from '../../scripts/serve.mjs';
+
+export const ROOT = fileURLToPath(new URL('../../', import.meta.url));
+export const ARTIFACTS = join(ROOT, 'test-artifacts');
+export const CHROMIUM = '/usr/bin/chromium';
+export const BROAD = join(ROOT, '../shared/data/broad/14_undisturbed_slow_translation_with_breaks_B.imu.csv');
+export const BROAD_REF = BROAD.replace(/\.imu\.csv$/, '.ref.csv');
+
+/** Why the browser tests cannot run here, or null. */
+export function skipReason() {
+  if (!existsSync(CHROMIUM)) return `${CHROMIUM} is missing (apt-get install chromium)`;
+  if (!existsSync(join(ROOT, 'node_modules/playwright-core'))) return 'playwright-core is not installed (npm ci)';
+  if (!existsSync(join(ROOT, 'pkg/imu_selfcal_bg.wasm'))) return 'pkg/ is not built (bash scripts/build.sh)';
+  return null;
+}
+
+/** Start the server and the browser. Returns a session with `page`, `requests`, `consoleErrors`, `close()`. */
+export async function openSession() {
+  // Always rebuild www/gen from pkg/ and js/: cheap (copies), and never tests stale assets.
+  execFileSync(process.execPath, [join(ROOT, 'scripts/build-www.mjs')], { stdio: ['ignore', 'ignore', 'inherit'] });
+  mkdirSync(ARTIFACTS, { recursive: true });
+  const { chromium } = await import('playwright-core');
+  const server = await startServer({ root: join(ROOT, 'www'), port: 0 });
+  const profile = mkdtempSync(join(tmpdir(), 'imu-selfcal-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    args: [
+      '--headless',
+      '--no-sandbox',
+      '--disable-gpu',
+      '--disable-background-networking',
+      '--disable-component-update',
+      '--disable-sync',
+      '--no-first-run',
+    ],
+    viewport: { width: 1280, height: 900 },
+    acceptDownloads: true,
+  });
+  const origin = new URL(server.url).origin;
+  const requests = [];
+  const foreign = [];
+  const consoleErrors = [];
+  // Context-level: also sees the workers' and the service worker's requests.
+  context.on('request', (r) => {
+    requests.push(r.url());
+    const u = new URL(r.url());
+    // data: and blob: URLs are local by construction; anything else must be this origin.
+    if (u.protocol !== 'data:' && u.protocol !== 'blob:' && u.origin !== origin) foreign.push(r.url());
+  });
+  const watch = (page) => {
+    page.on('console', (m) => {
+      if (m.type() === 'error') consoleErrors.push(m.text());
+    });
+    page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+  };
+  context.on('page', watch);
+  const page = context.pages()[0] ?? (await context.newPage());
+  watch(page);
+  return {
+    server,
+    context,
+    page,
+    origin,
+    url: server.url,
+    requests,
+    foreign,
+    consoleErrors,
+    async close() {
+      await context.close().catch(() => {});
+      await server.close();
+      rmSync(profile, { recursive: true, force: true });
+    },
+  };
+}
+
+/** Wait until `body[data-state]` is one of `states`; returns it. */
+export async function waitState(page, states, timeout) {
+  const h = await page.waitForFunction((s) => s.includes(document.body.dataset.state) && document.body.dataset.state, states, { timeout, polling: 100 });
+  return h.jsonValue();
+}

@@ -1,0 +1,629 @@
+// imu-selfcal web page: choose a recording (sample, files, this device's sensors), calibrate it
+// in a Web Worker, show the trajectory, the signals, the 42 parameters and the solver summary.
+// Everything runs here; the only requests go to this page's own origin (its own files).
+
+import * as lib from './gen/js/index.js';
+import { View3D } from './view3d.js';
+import { TopView } from './topview.js';
+import { Plots } from './plots.js';
+
+const $ = (id) => document.getElementById(id);
+const el = (tag, props = {}, ...kids) => {
+  const e = Object.assign(document.createElement(tag), props);
+  for (const k of kids) e.append(k);
+  return e;
+};
+
+const SAMPLE = { scenario: 'torso_walk', seed: 1 };
+const MAX_PATH_POINTS = 20000;
+const MAX_REF_POINTS = 5000;
+
+const state = {
+  wasm: null,
+  info: new Map(),
+  run: 0,
+  controller: null,
+  current: null, // {src, result, path}
+  colorMode: 'time',
+  sensor: 'acc',
+  recorder: null,
+  recTimer: null,
+};
+
+// For the browser tests (and curious users): timings and checks of what is drawn.
+const debug = {
+  sampleResultsMs: null,
+  runs: [],
+  pathPixels: () => view3d?.pathPixels() ?? 0,
+  topPixels: () => topView?.litPixels() ?? 0,
+  scenePoints: () => view3d?.points ?? 0,
+};
+globalThis.__imuSelfcal = debug;
+
+let view3d = null;
+let topView = null;
+let plots = null;
+
+function setState(s) {
+  document.body.dataset.state = s;
+}
+
+// ------------------------------------------------------------------ formatting
+
+function fmt(v, digits = 3) {
+  if (v === null || v === undefined || Number.isNaN(v)) return '—';
+  if (!Number.isFinite(v)) return String(v);
+  if (v === 0) return '0';
+  const a = Math.abs(v);
+  if (a >= 1e5 || a < 1e-3) return v.toExponential(digits - 1);
+  return Number(v.toPrecision(digits)).toString();
+}
+
+function fmtDuration(s) {
+  if (s < 60) return `${s.toFixed(1)} s`;
+  const m = Math.floor(s / 60);
+  return `${m} min ${Math.round(s - 60 * m)} s`;
+}
+
+function stemOf(name) {
+  let b = name.replace(/^.*[\\/]/, '');
+  for (const ext of ['.zip', '.csv', '.json', '.txt']) if (b.toLowerCase().endsWith(ext)) b = b.slice(0, -ext.length);
+  if (b.endsWith('.imu')) b = b.slice(0, -4);
+  return b.replace(/[^\w.-]+/g, '_') || 'recording';
+}
+
+// ------------------------------------------------------------------ errors and progress
+
+function showError(e, context) {
+  const err = $('error');
+  const code = (e && e.code) || 'INTERNAL';
+  $('error-code').textContent = code;
+  $('error-message').textContent = String((e && e.message) || e);
+  const where = [];
+  if (e && e.file) where.push(`file ${e.file}`);
+  else if (context) where.push(context);
+  if (e && e.line !== undefined) where.push(`line ${e.line}`);
+  if (e && e.column !== undefined) where.push(`column ${e.column}`);
+  if (e && e.sample !== undefined) where.push(`sample ${e.sample}`);
+  $('error-where').textContent = where.join(', ');
+  err.hidden = false;
+  $('status').hidden = true;
+  setState('error');
+  err.scrollIntoView({ block: 'nearest', behavior: 'smooth' });
+}
+
+function hideError() {
+  $('error').hidden = true;
+}
+
+const STAGES = { detect: 'detecting rest periods', solve: 'adjusting the 42 parameters', glrt: 'testing for magnetic disturbances', navigate: 'reconstructing the trajectory', done: 'done' };
+
+let pendingProgress = null;
+function onProgress(p, t0) {
+  // Many reports per second can arrive: draw at most once per frame.
+  const first = pendingProgress === null;
+  pendingProgress = { p, t0 };
+  if (!first) return;
+  requestAnimationFrame(() => {
+    const { p: q, t0: t } = pendingProgress;
+    pendingProgress = null;
+    const pct = Math.round(100 * Math.min(1, Math.max(0, q.fraction || 0)));
+    $('progress-fill').style.width = `${pct}%`;
+    $('progress').setAttribute('aria-valuenow', String(pct));
+    const secs = ((performance.now() - t) / 1000).toFixed(1);
+    $('status-line').textContent = `${STAGES[q.stage] ?? q.stage} · iteration ${q.iteration} · cost ${fmt(q.cost, 5)} · ${pct} % · ${secs} s`;
+  });
+}
+
+function markSource(which) {
+  for (const id of ['src-sample', 'src-files', 'src-record']) $(id).classList.toggle('active', id === `src-${which}`);
+}
+
+function options() {
+  return {
+    returns_to_start: $('opt-returns').checked,
+    use_magnetometer: $('opt-mag').checked,
+    robust: $('opt-robust').checked,
+  };
+}
+
+// ------------------------------------------------------------------ calibration
+
+/**
+ * `src`: {kind, name, stem, recording, report[], reference?: {csv, truth?, label}}.
+ */
+async function calibrateSource(src) {
+  state.controller?.abort();
+  const my = ++state.run;
+  const ctl = new AbortController();
+  state.controller = ctl;
+  hideError();
+  markSource(src.kind);
+  $('status').hidden = false;
+  $('status-title').textContent = `Calibrating: ${src.name}`;
+  $('status-line').textContent = `${src.recording.length} samples · starting the worker…`;
+  $('progress-fill').style.width = '0%';
+  $('btn-cancel').disabled = false;
+  setState('running');
+  const t0 = performance.now();
+  const opts = options();
+  let result;
+  try {
+    result = await lib.calibrateInWorker(src.recording, opts, {
+      wasm: state.wasm,
+      signal: ctl.signal,
+      onProgress: (p) => {
+        if (my === state.run) onProgress(p, t0);
+      },
+    });
+  } catch (e) {
+    if (my !== state.run) return; // superseded by a newer run
+    state.controller = null;
+    if (e && e.code === 'CANCELLED') {
+      $('status-title').textContent = 'Cancelled';
+      $('status-line').textContent = 'The calibration was cancelled. Choose a recording to start again.';
+      $('btn-cancel').disabled = true;
+      setState(state.current ? 'results' : 'idle');
+      return;
+    }
+    showError(e, src.name);
+    return;
+  }
+  if (my !== state.run) return;
+  state.controller = null;
+  const ms = performance.now() - t0;
+  try {
+    render(src, result, ms, opts);
+  } catch (e) {
+    showError(e, src.name);
+    return;
+  }
+  $('status').hidden = true;
+  setState('results');
+  debug.runs.push({ kind: src.kind, name: src.name, ms, samples: src.recording.length });
+  if (src.kind === 'sample' && debug.sampleResultsMs === null) {
+    debug.sampleResultsMs = performance.now();
+    performance.mark('sample-results');
+  }
+}
+
+function runSample() {
+  let sim;
+  try {
+    sim = lib.simulate(SAMPLE.scenario, { seed: SAMPLE.seed });
+  } catch (e) {
+    showError(e, 'the sample');
+    return;
+  }
+  return calibrateSource({
+    kind: 'sample',
+    name: `sample — simulated ${SAMPLE.scenario} (seed ${SAMPLE.seed})`,
+    stem: `sample_${SAMPLE.scenario}`,
+    recording: sim.recording,
+    report: ['Simulated in this browser with the true 42 parameters and noise of a phone-grade IMU.'],
+    reference: { csv: sim.refCsv, truth: sim.truth, label: 'against the simulation truth' },
+  });
+}
+
+// A reference file (`t_s,qw,qx,qy,qz,pos_x_m,…`, e.g. BROAD's *.ref.csv) is not a recording.
+function isReference(name, head) {
+  return /\.ref\.csv$/i.test(name) || /^\uFEFF?t_s,qw,qx,qy,qz/.test(head);
+}
+
+async function handleFiles(fileList) {
+  const files = [...fileList];
+  if (files.length === 0) return;
+  hideError();
+  markSource('files');
+  $('status').hidden = false;
+  $('status-title').textContent = `Reading ${files.map((f) => f.name).join(', ')}`;
+  $('status-line').textContent = 'Importing…';
+  $('progress-fill').style.width = '0%';
+  let inputs;
+  try {
+    inputs = await Promise.all(files.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
+  } catch (e) {
+    showError({ code: 'IO', message: `could not read the file: ${e.message}` });
+    return;
+  }
+  const head = (b) => new TextDecoder().decode(b.subarray(0, 64));
+  const refs = inputs.filter((f) => isReference(f.name, head(f.bytes)));
+  const data = inputs.filter((f) => !refs.includes(f));
+  if (data.length === 0) {
+    showError({ code: 'MISSING_COLUMN', message: 'only a reference file was given: add the recording itself (e.g. *.imu.csv)' }, refs[0]?.name);
+    return;
+  }
+  // Let the browser paint "Importing…" before the (synchronous) import of a large file.
+  await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+  let imp;
+  try {
+    imp = lib.importFiles(data);
+  } catch (e) {
+    showError(e, data.map((f) => f.name).join(', '));
+    return;
+  }
+  const names = data.map((f) => f.name);
+  const report = [`Format: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}.`, ...imp.report];
+  for (const w of imp.recording.warnings) report.push(`${w.code}: ${w.message}`);
+  const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `against ${refs[0].name}` } : null;
+  return calibrateSource({
+    kind: 'files',
+    name: names.length === 1 ? names[0] : `${names.length} files (${names.join(', ')})`,
+    stem: stemOf(names[0]),
+    recording: imp.recording,
+    report,
+    reference: ref,
+  });
+}
+
+// ------------------------------------------------------------------ live recording
+
+function recMsg(text, bad = false) {
+  $('rec-msg').textContent = text;
+  $('rec-msg').classList.toggle('bad', bad);
+}
+
+async function toggleRecording() {
+  const btn = $('btn-record');
+  if (!state.recorder) {
+    btn.disabled = true;
+    recMsg('Waiting for the sensors…');
+    markSource('record');
+    try {
+      let last = 0;
+      state.recorder = await lib.recordSensors({
+        frequency: 100,
+        onUpdate: (c) => {
+          const now = performance.now();
+          if (now - last < 150) return;
+          last = now;
+          $('rec-counts').textContent = `accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}`;
+        },
+      });
+    } catch (e) {
+      btn.disabled = false;
+      state.recorder = null;
+      if (e && e.code === 'NO_SENSORS') {
+        recMsg('No motion sensors are available to this page (desktop computers usually have none). Open the page on a phone, or use the sample or a file.', true);
+      } else if (e && e.code === 'PERMISSION_DENIED') {
+        recMsg('Permission to use the motion sensors was refused. Allow “Motion & orientation” for this site and try again.', true);
+      } else {
+        recMsg(`${(e && e.code) || 'ERROR'}: ${(e && e.message) || e}`, true);
+      }
+      return;
+    }
+    btn.disabled = false;
+    btn.textContent = 'Stop and calibrate';
+    btn.classList.add('recording');
+    const src = state.recorder.source === 'generic-sensor' ? 'Generic Sensor API' : 'DeviceMotion';
+    recMsg(`Recording with the ${src}${state.recorder.warnings.length ? ` (${state.recorder.warnings.join('; ')})` : ''}.`);
+    state.recTimer = setInterval(() => {
+      const s = state.recorder ? state.recorder.elapsedMs / 1000 : 0;
+      $('rec-timer').textContent = `${Math.floor(s / 60)}:${(s % 60).toFixed(1).padStart(4, '0')}`;
+    }, 100);
+    return;
+  }
+  const rec = state.recorder;
+  state.recorder = null;
+  clearInterval(state.recTimer);
+  btn.textContent = 'Start recording';
+  btn.classList.remove('recording');
+  const cap = rec.stop();
+  let recording;
+  try {
+    recording = lib.Recording.fromCapture(cap);
+  } catch (e) {
+    showError(e, 'the recording of this device');
+    return;
+  }
+  recMsg(`Recorded ${fmtDuration(recording.duration)}, ${recording.length} samples${recording.hasMag ? '' : ' (no magnetometer)'}.`);
+  const report = [...cap.warnings, ...recording.warnings.map((w) => `${w.code}: ${w.message}`)];
+  const stamp = new Date().toISOString().slice(0, 19).replace(/[:T]/g, '-');
+  return calibrateSource({ kind: 'record', name: `this device (${cap.source}, ${fmtDuration(recording.duration)})`, stem: `recording_${stamp}`, recording, report });
+}
+
+// ------------------------------------------------------------------ results
+
+function parseReferencePositions(csv) {
+  const lines = csv.split(/\r?\n/);
+  const header = (lines[0] || '').replace(/^\uFEFF/, '').split(',');
+  const ix = ['pos_x_m', 'pos_y_m', 'pos_z_m'].map((c) => header.indexOf(c));
+  if (ix.some((i) => i < 0)) return null;
+  const pts = [];
+  const step = Math.max(1, Math.ceil((lines.length - 1) / MAX_REF_POINTS));
+  for (let k = 1; k < lines.length; k += step) {
+    const f = lines[k].split(',');
+    const v = ix.map((i) => Number(f[i]));
+    if (v.every(Number.isFinite)) pts.push(...v);
+  }
+  return pts.length >= 6 ? Float64Array.from(pts) : null;
+}
+
+/** Decimated path, colour parameters, rest markers and loop closures for the two views. */
+function preparePath(result, opts, refPos) {
+  const tr = result.trajectory;
+  const N = tr.t.length;
+  const stride = Math.max(1, Math.ceil(N / MAX_PATH_POINTS));
+  const n = Math.ceil(N / stride);
+  const p = new Float64Array(3 * n);
+  const uTime = new Float32Array(n);
+  const uMag = new Float32Array(n);
+  const t0 = tr.t[0];
+  const T = tr.t[N - 1] - t0 || 1;
+  const box = { min: [Infinity, Infinity, Infinity], max: [-Infinity, -Infinity, -Infinity] };
+  for (let k = 0; k < n; k++) {
+    const i = Math.min(N - 1, k * stride);
+    for (let a = 0; a < 3; a++) {
+      const v = tr.p[3 * i + a];
+      p[3 * k + a] = v;
+      if (v < box.min[a]) box.min[a] = v;
+      if (v > box.max[a]) box.max[a] = v;
+    }
+    uTime[k] = (tr.t[i] - t0) / T;
+    uMag[k] = tr.magWeight[i];
+  }
+  const meanPos = (s) => {
+    const q = [0, 0, 0];
+    const a = Math.max(0, s.start);
+    const b = Math.min(N, s.end);
+    for (let i = a; i < b; i++) for (let j = 0; j < 3; j++) q[j] += tr.p[3 * i + j];
+    return q.map((v) => v / Math.max(1, b - a));
+  };
+  const rest = result.restPeriods.map(meanPos);
+  // The only loop closure this page declares is "returns to start": first rest ↔ last rest.
+  const loops = opts.returns_to_start && (result.summary.factor_counts.cupt ?? 0) > 0 && rest.length >= 2 ? [[rest[0], rest[rest.length - 1]]] : [];
+  // The reference, shifted so that it starts where the trajectory starts (its origin is arbitrary).
+  let ref = null;
+  if (refPos) {
+    ref = new Float64Array(refPos.length);
+    for (let i = 0; i < refPos.length; i++) ref[i] = refPos[i] - refPos[i % 3] + tr.p[i % 3];
+  }
+  return { n, p, uTime, uMag, box, rest, loops, ref, heading: tr.heading };
+}
+
+function renderLegend(mode, path) {
+  const L = $('legend');
+  L.replaceChildren();
+  const item = (...kids) => L.append(el('span', {}, ...kids));
+  if (mode === 'time') item('start', el('span', { className: 'ramp time' }), 'end');
+  else item('disturbed', el('span', { className: 'ramp mag' }), 'homogeneous field');
+  item(el('span', { className: 'sw start' }), 'start');
+  item(el('span', { className: 'sw end' }), 'end');
+  if (path.rest.length) item(el('span', { className: 'sw rest' }), `rest periods (${path.rest.length})`);
+  if (path.loops.length) item(el('span', { className: 'dash loop' }), 'loop closure');
+  if (path.ref) item(el('span', { className: 'dash ref' }), 'reference');
+}
+
+const METRIC_ROWS = [
+  ['acc_rmse_mps2', 'accelerometer RMSE', 'm/s²'],
+  ['gyr_rmse_dps', 'gyroscope RMSE', '°/s'],
+  ['orientation_rmse_deg', 'orientation RMSE', '°'],
+  ['velocity_10s_mps', 'velocity error after 10 s', 'm/s'],
+  ['position_10s_m', 'position error after 10 s', 'm'],
+  ['integrated_acc_10s_mps', 'integrated-acc velocity error 10 s', 'm/s'],
+];
+
+function renderMetrics(src, result) {
+  const card = $('metrics-card');
+  if (!src.reference) {
+    card.hidden = true;
+    return;
+  }
+  const ev = { name: 'reference', truth: src.reference.truth };
+  const raw = lib.evaluate(src.recording, src.reference.csv, ev);
+  const trivial = lib.evaluate(lib.trivialBaseline(src.recording), src.reference.csv, ev);
+  const cal = lib.evaluate(result.corrected, src.reference.csv, ev);
+  const t = $('metrics');
+  t.replaceChildren();
+  t.append(
+    el('thead', {}, el('tr', {}, el('th', { textContent: 'metric' }), el('th', { className: 'num', textContent: 'raw' }), el('th', { className: 'num', textContent: 'trivial' }), el('th', { className: 'num', textContent: 'calibrated' }), el('th', { className: 'num', textContent: 'vs raw' }))),
+  );
+  const body = el('tbody');
+  for (const [k, label, unit] of METRIC_ROWS) {
+    const r = raw[k];
+    const c = cal[k];
+    if (r === null && c === null) continue;
+    const imp = r && c !== null ? (100 * (r - c)) / r : null;
+    const best = Math.min(...[r, trivial[k], c].filter((v) => v !== null));
+    const cell = (v) => el('td', { className: `num${v !== null && v === best ? ' better' : ''}`, textContent: fmt(v) });
+    body.append(
+      el('tr', {}, el('td', {}, `${label} `, el('span', { className: 'muted', textContent: `(${unit})` })), cell(r), cell(trivial[k]), cell(c),
+        el('td', { className: `num ${imp === null ? '' : imp >= 0 ? 'better' : 'worse'}`, textContent: imp === null ? '—' : `${imp >= 0 ? '−' : '+'}${Math.abs(imp).toFixed(0)} %` })),
+    );
+  }
+  body.append(el('tr', { className: 'dim' }, el('td', { textContent: '10-s windows scored' }), el('td', { className: 'num', textContent: String(raw.windows) }), el('td', { className: 'num', textContent: String(trivial.windows) }), el('td', { className: 'num', textContent: String(cal.windows) }), el('td')));
+  t.append(body);
+  $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
+  card.hidden = false;
+}
+
+function renderParams(result) {
+  const t = $('params');
+  t.replaceChildren();
+  t.append(el('thead', {}, el('tr', {}, el('th', { textContent: 'parameter' }), el('th', { className: 'num', textContent: 'value' }), el('th', { className: 'num', textContent: '1σ' }), el('th', { className: 'num', textContent: 'prior σ' }), el('th', { textContent: 'unit' }), el('th', { textContent: 'obs.' }))));
+  const body = el('tbody');
+  let block = null;
+  for (const p of result.parameters) {
+    if (p.block !== block) {
+      block = p.block;
+      const meaning = state.info.get(p.name)?.meaning ?? '';
+      body.append(el('tr', { className: 'block' }, el('td', { colSpan: 6 }, el('code', { textContent: block }), ' ', el('span', { className: 'muted', textContent: meaning }))));
+    }
+    const row = el(
+      'tr',
+      { className: `param${p.estimated ? '' : ' dim'}` },
+      el('td', {}, el('code', { textContent: p.name })),
+      el('td', { className: 'num', textContent: fmt(p.value) }),
+      el('td', { className: 'num', textContent: fmt(p.sigma, 2) }),
+      el('td', { className: 'num', textContent: fmt(p.prior_sigma, 2) }),
+      el('td', { textContent: p.unit }),
+      el('td', {}, el('span', { className: `obs ${p.observable ? 'yes' : 'no'}`, textContent: p.observable ? '●' : '○', title: p.estimated ? (p.observable ? 'observable' : 'not observable: near its prior') : 'held at its prior' })),
+    );
+    body.append(row);
+  }
+  t.append(body);
+}
+
+function renderSummary(result, ms) {
+  const s = result.summary;
+  const c = result.calibration;
+  const dl = $('summary');
+  dl.replaceChildren();
+  const row = (k, v) => dl.append(el('dt', { textContent: k }), el('dd', { textContent: v }));
+  row('termination', s.termination);
+  row('iterations', String(s.iterations));
+  row('cost', `${fmt(s.initial_cost, 4)} → ${fmt(s.final_cost, 4)}`);
+  row('solver time', `${(s.time_ms / 1000).toFixed(2)} s (total in the worker ${(ms / 1000).toFixed(2)} s)`);
+  row('samples', s.solver_samples === s.samples ? String(s.samples) : `${s.samples} (${s.solver_samples} in the adjustment)`);
+  row('rest periods', String(s.rest_periods));
+  row('disturbed spans', `${s.disturbed_spans} (GLRT rounds ${s.glrt_rounds})`);
+  row('constraints', Object.entries(s.factor_counts).map(([k, v]) => `${k} ${v}`).join(', '));
+  row('down-weighted', Object.entries(s.downweighted_fraction).map(([k, v]) => `${k} ${(100 * v).toFixed(1)} %`).join(', '));
+  row('noise per sample', `acc ${fmt(c.noise.acc)} m/s², gyr ${fmt(c.noise.gyr)} rad/s, mag ${fmt(c.noise.mag)} µT${c.noise.estimated ? ' (estimated)' : ''}`);
+  row('gravity', `${fmt(c.gravity, 6)} m/s²`);
+  if (c.mag_reference_ut) row('field magnitude', `${fmt(c.mag_reference_ut, 4)} µT`);
+  row('heading', result.trajectory.heading === 'absolute' ? 'absolute (magnetic north)' : 'relative (start = 0)');
+  row('warnings', s.warnings.length ? s.warnings.map((w) => `${w.code}: ${w.message}`).join('; ') : 'none');
+}
+
+function render(src, result, ms, opts) {
+  const rec = src.recording;
+  $('res-title').textContent = src.name;
+  $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? '9-DoF' : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
+  const rep = $('res-report');
+  rep.replaceChildren(...src.report.map((r) => el('li', { textContent: r })));
+  $('results').hidden = false;
+  const refPos = src.reference ? parseReferencePositions(src.reference.csv) : null;
+  const path = preparePath(result, opts, refPos);
+  state.current = { src, result, path };
+  view3d.setPath(path, state.colorMode);
+  topView.setPath(path, state.colorMode);
+  renderLegend(state.colorMode, path);
+  plots.setData(rec, result.corrected, result.trajectory, result.restPeriods);
+  plots.show(state.sensor);
+  renderParams(result);
+  renderSummary(result, ms);
+  renderMetrics(src, result);
+}
+
+// ------------------------------------------------------------------ downloads
+
+function download(name, text, type) {
+  const url = URL.createObjectURL(new Blob([text], { type }));
+  const a = el('a', { href: url, download: name });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}
+
+function onDownload(kind) {
+  const cur = state.current;
+  if (!cur) return;
+  const { result, src } = cur;
+  try {
+    if (kind === 'params') download(`${src.stem}.calibration.json`, lib.toCalibrationJson(result), 'application/json');
+    else if (kind === 'calibrated') download(`${src.stem}.calibrated.csv`, lib.toCalibratedCsv(result), 'text/csv');
+    else if (kind === 'trajectory') download(`${src.stem}.trajectory.csv`, lib.toTrajectoryCsv(result), 'text/csv');
+    else if (kind === 'geojson') download(`${src.stem}.geojson`, lib.toGeoJson(result, null), 'application/geo+json');
+  } catch (e) {
+    showError(e, `the ${kind} download`);
+  }
+}
+
+// ------------------------------------------------------------------ wiring
+
+function wire() {
+  $('btn-sample').addEventListener('click', () => runSample());
+  $('btn-cancel').addEventListener('click', () => {
+    $('status-line').textContent = 'Cancelling…';
+    $('btn-cancel').disabled = true;
+    state.controller?.abort();
+  });
+  const input = $('file-input');
+  input.addEventListener('change', () => {
+    const files = [...input.files];
+    input.value = ''; // the same file may be chosen again
+    handleFiles(files);
+  });
+  const drop = $('drop');
+  const over = (on) => drop.classList.toggle('over', on);
+  // Dropping anywhere on the page loads the files (instead of the browser opening them).
+  document.addEventListener('dragover', (e) => {
+    e.preventDefault();
+    over(true);
+  });
+  document.addEventListener('dragleave', (e) => {
+    if (e.relatedTarget === null) over(false);
+  });
+  document.addEventListener('drop', (e) => {
+    e.preventDefault();
+    over(false);
+    if (e.dataTransfer?.files?.length) handleFiles(e.dataTransfer.files);
+  });
+  $('btn-record').addEventListener('click', () => toggleRecording());
+  for (const b of document.querySelectorAll('[data-color]')) {
+    b.addEventListener('click', () => {
+      state.colorMode = b.dataset.color;
+      for (const o of document.querySelectorAll('[data-color]')) o.classList.toggle('on', o === b);
+      if (!state.current) return;
+      view3d.setMode(state.colorMode);
+      topView.setMode(state.colorMode);
+      renderLegend(state.colorMode, state.current.path);
+    });
+  }
+  for (const b of document.querySelectorAll('[data-sensor]')) {
+    b.addEventListener('click', () => {
+      state.sensor = b.dataset.sensor;
+      for (const o of document.querySelectorAll('[data-sensor]')) o.classList.toggle('on', o === b);
+      plots.show(state.sensor);
+    });
+  }
+  for (const b of document.querySelectorAll('[data-dl]')) b.addEventListener('click', () => onDownload(b.dataset.dl));
+}
+
+// Offline: a service worker keeps a copy of the page's files (network first, cache when offline).
+async function registerOffline() {
+  if (!('serviceWorker' in navigator) || !window.isSecureContext) return;
+  try {
+    await navigator.serviceWorker.register('./sw.js', { scope: './' });
+    await navigator.serviceWorker.ready;
+    const o = $('offline');
+    o.textContent = '● works offline';
+    o.title = 'The page and its files are stored in this browser: it keeps working without a network.';
+    o.hidden = false;
+  } catch {
+    // Offline use is a convenience; the page works without it.
+  }
+}
+
+async function compileWasm() {
+  const url = new URL('./gen/pkg/imu_selfcal_bg.wasm', import.meta.url);
+  const resp = await fetch(url);
+  if (!resp.ok) throw Object.assign(new Error(`could not load ${url.pathname} (HTTP ${resp.status}): run the build first`), { code: 'IO' });
+  if (WebAssembly.compileStreaming && (resp.headers.get('content-type') || '').startsWith('application/wasm')) {
+    return WebAssembly.compileStreaming(resp);
+  }
+  return WebAssembly.compile(await resp.arrayBuffer());
+}
+
+async function boot() {
+  view3d = new View3D($('view3d'), $('view3d-msg'));
+  topView = new TopView($('topview'), $('top-scale'));
+  plots = new Plots($('plot-signals'), $('plot-weight'));
+  wire();
+  try {
+    state.wasm = await compileWasm();
+    await lib.init(state.wasm);
+  } catch (e) {
+    showError(e, 'loading the calibration engine');
+    return;
+  }
+  $('version').textContent = `Version ${lib.version()}.`;
+  state.info = new Map(lib.parameterInfo().map((p) => [p.name, p]));
+  setState('idle');
+  await runSample();
+  registerOffline();
+}
+
+boot();

@@ -1,0 +1,186 @@
+// Time series (uPlot): raw vs calibrated signals of one sensor, and the magnetometer weight.
+// Long recordings are decimated to at most MAX_POINTS by keeping each bucket's extreme sample
+// (so peaks survive), the same sample index for every series.
+
+import uPlot from './gen/vendor/uplot/uPlot.esm.js';
+
+const MAX_POINTS = 3000;
+const RAD2DEG = 180 / Math.PI;
+const AXES = ['x', 'y', 'z'];
+const RAW = ['#f4a3a8', '#a8d5a2', '#a9c6ef'];
+const CAL = ['#c0392b', '#2e8b3d', '#1f5fbf'];
+
+/** Indices to plot: every sample when short; else per bucket the sample furthest from the bucket mean of `ref`. */
+function pickIndices(n, ref) {
+  if (n <= MAX_POINTS) return Uint32Array.from({ length: n }, (_, i) => i);
+  const buckets = Math.floor(MAX_POINTS / 2);
+  const out = [];
+  for (let b = 0; b < buckets; b++) {
+    const i0 = Math.floor((b * n) / buckets);
+    const i1 = Math.max(i0 + 1, Math.floor(((b + 1) * n) / buckets));
+    let lo = i0;
+    let hi = i0;
+    for (let i = i0; i < i1; i++) {
+      if (ref[i] < ref[lo]) lo = i;
+      if (ref[i] > ref[hi]) hi = i;
+    }
+    if (lo === hi) out.push(lo);
+    else out.push(Math.min(lo, hi), Math.max(lo, hi));
+  }
+  return Uint32Array.from(out);
+}
+
+function norms(v, n) {
+  const out = new Float64Array(n);
+  for (let i = 0; i < n; i++) out[i] = Math.hypot(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+  return out;
+}
+
+// Shade the rest periods (times in s) behind the series.
+function restShading(spans) {
+  return (u) => {
+    const ctx = u.ctx;
+    const { top, height } = u.bbox;
+    ctx.save();
+    ctx.fillStyle = 'rgba(46, 196, 182, 0.13)';
+    for (const s of spans) {
+      const a = u.valToPos(s.t_start, 'x', true);
+      const b = u.valToPos(s.t_end, 'x', true);
+      ctx.fillRect(a, top, Math.max(1, b - a), height);
+    }
+    ctx.restore();
+  };
+}
+
+export class Plots {
+  constructor(signalsEl, weightEl) {
+    this.signalsEl = signalsEl;
+    this.weightEl = weightEl;
+    this.sig = null;
+    this.wt = null;
+    new ResizeObserver(() => this.resize()).observe(signalsEl);
+  }
+
+  width() {
+    return Math.max(260, this.signalsEl.clientWidth || 600);
+  }
+
+  resize() {
+    const w = this.width();
+    if (this.sig && Math.abs(this.sig.width - w) > 2) this.sig.setSize({ width: w, height: this.sig.height });
+    if (this.wt && Math.abs(this.wt.width - w) > 2) this.wt.setSize({ width: w, height: this.wt.height });
+  }
+
+  /** `raw`, `cal`: recording data; `traj`: the trajectory (t, magWeight); `rest`: spans. */
+  setData(raw, cal, traj, rest) {
+    this.raw = raw;
+    this.cal = cal;
+    this.traj = traj;
+    this.rest = rest;
+    this.drawWeight();
+  }
+
+  destroy() {
+    this.sig?.destroy();
+    this.wt?.destroy();
+    this.sig = this.wt = null;
+  }
+
+  /** `sensor`: 'acc', 'gyr', 'mag' or 'norm'. */
+  show(sensor) {
+    const { raw, cal } = this;
+    if (!raw) return;
+    this.sig?.destroy();
+    const n = raw.t.length;
+    const series = [{ label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) }];
+    const cols = [];
+    let ylabel = '';
+    if (sensor === 'norm') {
+      const ra = norms(raw.acc, n);
+      const ca = norms(cal.acc, n);
+      cols.push(ra, ca);
+      series.push(
+        { label: '|f| raw (m/s²)', stroke: RAW[0], width: 1, scale: 'acc' },
+        { label: '|f| calibrated (m/s²)', stroke: CAL[0], width: 1.4, scale: 'acc' },
+      );
+      if (raw.mag && cal.mag) {
+        cols.push(norms(raw.mag, n), norms(cal.mag, n));
+        series.push(
+          { label: '|m| raw (µT)', stroke: RAW[2], width: 1, scale: 'mag' },
+          { label: '|m| calibrated (µT)', stroke: CAL[2], width: 1.4, scale: 'mag' },
+        );
+      }
+      ylabel = 'm/s²';
+    } else {
+      const src = { acc: [raw.acc, cal.acc], gyr: [raw.gyr, cal.gyr], mag: [raw.mag, cal.mag] }[sensor];
+      const unit = { acc: 'm/s²', gyr: '°/s', mag: 'µT' }[sensor];
+      ylabel = unit;
+      if (!src[0] || !src[1]) {
+        this.signalsEl.replaceChildren(Object.assign(document.createElement('p'), { className: 'muted', textContent: 'This recording has no magnetometer.' }));
+        this.sig = null;
+        return;
+      }
+      const k = sensor === 'gyr' ? RAD2DEG : 1;
+      for (let a = 0; a < 3; a++) {
+        const r = new Float64Array(n);
+        const c = new Float64Array(n);
+        for (let i = 0; i < n; i++) {
+          r[i] = src[0][3 * i + a] * k;
+          c[i] = src[1][3 * i + a] * k;
+        }
+        cols.push(r, c);
+        series.push(
+          { label: `${AXES[a]} raw`, stroke: RAW[a], width: 1 },
+          { label: `${AXES[a]} calibrated`, stroke: CAL[a], width: 1.3 },
+        );
+      }
+    }
+    const idx = pickIndices(n, cols[1]);
+    const pick = (a) => Array.from(idx, (i) => a[i]);
+    const data = [pick(raw.t), ...cols.map(pick)];
+    const axes = [{ label: 'time (s)', size: 36 }, { label: ylabel, size: 56 }];
+    const scales = { x: { time: false } };
+    if (sensor === 'norm' && raw.mag) {
+      axes.push({ side: 1, scale: 'mag', label: 'µT', size: 50, grid: { show: false } });
+      axes[1].scale = 'acc';
+    }
+    this.signalsEl.replaceChildren();
+    this.sig = new uPlot(
+      {
+        width: this.width(),
+        height: 260,
+        scales,
+        series,
+        axes,
+        cursor: { drag: { x: true, y: false } },
+        hooks: { drawClear: [restShading(this.rest)] },
+        legend: { live: true },
+      },
+      data,
+      this.signalsEl,
+    );
+  }
+
+  drawWeight() {
+    this.wt?.destroy();
+    this.weightEl.replaceChildren();
+    const { traj } = this;
+    const idx = pickIndices(traj.t.length, traj.magWeight);
+    const data = [Array.from(idx, (i) => traj.t[i]), Array.from(idx, (i) => traj.magWeight[i])];
+    this.wt = new uPlot(
+      {
+        width: this.width(),
+        height: 150,
+        scales: { x: { time: false }, y: { range: [0, 1.05] } },
+        series: [
+          { label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) },
+          { label: 'magnetometer weight', stroke: '#2a9d8f', fill: 'rgba(42, 157, 143, 0.15)', width: 1.3 },
+        ],
+        axes: [{ label: 'time (s)', size: 36 }, { size: 56, values: (u, v) => v.map((x) => x.toFixed(1)) }],
+        hooks: { drawClear: [restShading(this.rest)] },
+      },
+      data,
+      this.weightEl,
+    );
+  }
+}
