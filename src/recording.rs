@@ -24,6 +24,9 @@ pub mod limits {
     pub const GYR_MEDIAN_MAX: f64 = 8.0;
     /// The median magnetometer magnitude must lie in this range (µT): catches Gauss, mG, nT.
     pub const MAG_MEDIAN_RANGE: (f64, f64) = (5.0, 1000.0);
+    /// A median magnetometer magnitude above this (µT) is accepted with a `MAG_MAGNITUDE`
+    /// warning: milligauss passed as µT lands here (the importers' unit check uses 150 too).
+    pub const MAG_MEDIAN_SUSPECT_UT: f64 = 150.0;
 }
 
 /// A problem that does not stop processing but that the user should know about.
@@ -240,6 +243,18 @@ impl Recording {
                     ),
                 ));
             }
+            // Earth's field is 25–65 µT; indoors the median stays well below 150 µT. Above
+            // that the data are accepted (strong local fields exist) but most likely in
+            // milligauss (10× µT), which the range check above cannot tell apart.
+            if mag_med > limits::MAG_MEDIAN_SUSPECT_UT && mag_med <= limits::MAG_MEDIAN_RANGE.1 {
+                warnings.push(Warning {
+                    code: "MAG_MAGNITUDE".into(),
+                    message: format!(
+                        "median magnetometer magnitude is {mag_med:.1} uT, far above Earth's 25–65 uT — milligauss? (1 mG = 0.1 uT)"
+                    ),
+                    sample: None,
+                });
+            }
             if m.iter().all(|v| *v == m[0]) {
                 warnings.push(Warning {
                     code: "MAG_CONSTANT".into(),
@@ -260,6 +275,7 @@ impl Recording {
                 });
             }
         }
+        saturation_warnings(&acc, &gyr, &mut warnings);
         Ok(Recording {
             t,
             acc,
@@ -392,6 +408,45 @@ impl Recording {
             self.t[k + 1] - self.t[k]
         } else {
             self.t[n - 1] - self.t[n - 2]
+        }
+    }
+}
+
+/// Warn (`SATURATION`) about an axis that sits at its largest magnitude for two or more
+/// consecutive samples, at least 3 samples in all: a signal clipped at the sensor's range.
+/// An unclipped peak changes by far more than one LSB between samples, so exact plateaus at
+/// the extreme do not happen in real motion. The smallest consumer ranges (±2 g, ±125 °/s)
+/// bound the magnitudes considered (m/s², rad/s), so quantised rest noise never triggers it.
+fn saturation_warnings(acc: &[DVec3], gyr: &[DVec3], warnings: &mut Vec<Warning>) {
+    for (name, unit, floor, v) in [
+        ("accelerometer", "m/s^2", 15.0, acc),
+        ("gyroscope", "rad/s", 2.0, gyr),
+    ] {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let m = v.iter().map(|x| x[k].abs()).fold(0.0, f64::max);
+            if m < floor {
+                continue;
+            }
+            let at = |i: usize| v[i][k].abs() == m;
+            let mut count = 0usize;
+            let mut first = None;
+            for i in 0..v.len() {
+                let in_run = at(i) && ((i > 0 && at(i - 1)) || (i + 1 < v.len() && at(i + 1)));
+                if in_run {
+                    count += 1;
+                    first.get_or_insert(i);
+                }
+            }
+            if count >= 3 {
+                warnings.push(Warning {
+                    code: "SATURATION".into(),
+                    message: format!(
+                        "the {name} {axis} axis stays at ±{m:.4} {unit} for {count} samples (first at sample {}): clipped at the sensor's range? Those samples under-read the motion",
+                        first.unwrap_or(0)
+                    ),
+                    sample: first,
+                });
+            }
         }
     }
 }

@@ -145,6 +145,31 @@ struct Pass {
     /// Global rotation and corrected field per sample (only when asked for, for the GLRT).
     rot: Vec<DMat3>,
     mag: Vec<DVec3>,
+    /// Per rest period: sum of the raw zero-rate residuals `y_ω − b_ω − G_ω a` and their count.
+    rest_gyro: Vec<(DVec3, usize)>,
+}
+
+impl Pass {
+    /// Gyro bias instability seen in the data (rad/s per axis): the RMS change of the mean
+    /// zero-rate residual between consecutive rest periods, less what white noise explains.
+    fn gyro_bias_change(&self, sigma_w: f64) -> Option<f64> {
+        let means: Vec<(DVec3, usize)> = self
+            .rest_gyro
+            .iter()
+            .filter(|(_, n)| *n > 0)
+            .map(|(s, n)| (*s / *n as f64, *n))
+            .collect();
+        if means.len() < 2 {
+            return None;
+        }
+        let mut excess = 0.0;
+        for w in means.windows(2) {
+            let d2 = (w[1].0 - w[0].0).length_squared() / 3.0;
+            let noise = sigma_w * sigma_w * (1.0 / w[0].1 as f64 + 1.0 / w[1].1 as f64);
+            excess += (d2 - noise).max(0.0);
+        }
+        Some((excess / (means.len() - 1) as f64).sqrt())
+    }
 }
 
 struct RingEntry {
@@ -199,6 +224,7 @@ impl<'a> Problem<'a> {
             mag_scale: vec![1.0; self.spans.len()],
             rot: Vec::new(),
             mag: Vec::new(),
+            rest_gyro: vec![(DVec3::ZERO, 0); self.rests.len()],
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
         let add =
@@ -244,6 +270,8 @@ impl<'a> Problem<'a> {
             let w = mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw);
             if let Some(r) = self.in_rest[k] {
                 means[r].add(a, &ja);
+                out.rest_gyro[r].0 += d.gyr[k] - mm.b_g - mm.g_g * a;
+                out.rest_gyro[r].1 += 1;
                 add(
                     &mut out,
                     FactorKind::Gravity,
@@ -808,6 +836,21 @@ pub fn run(
         "solve",
         (0.05, 0.2),
     )?;
+    // The gyro bias of real sensors wanders between rests (BROAD: ~0.02 °/s over a minute),
+    // which a constant-bias model cannot follow: measure it and widen the window factors.
+    if let Some(change) = stage1.last.gyro_bias_change(sigma_w) {
+        if change > prob.instability.1 {
+            prob.instability.1 = change;
+            warnings.push(Warning {
+                code: "GYRO_BIAS_WANDER".into(),
+                message: format!(
+                    "the gyro bias changes by {:.2e} rad/s between rest periods; the levelling, ZUPT and loop-closure constraints were widened accordingly",
+                    change
+                ),
+                sample: None,
+            });
+        }
+    }
     prob.use_windows = true;
     let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
     let warm = lm_iterations(

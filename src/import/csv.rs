@@ -501,6 +501,31 @@ impl<'a> Csv<'a> {
                     ),
                 ));
             }
+            // More non-empty fields than the header names: the columns would be misread
+            // silently (typically decimal commas with ',' as the separator: "0,01" is two cells).
+            if !self.headerless
+                && fields.len() > self.header.len()
+                && fields[self.header.len()..]
+                    .iter()
+                    .any(|f| !f.trim().is_empty())
+            {
+                let hint = if self.sep == b',' {
+                    " — decimal commas with ',' as the separator? Use ';' between fields or '.' for decimals"
+                } else {
+                    ""
+                };
+                return Err(parse_err(
+                    file,
+                    line_no,
+                    self.header.len() + 1,
+                    format!(
+                        "line {line_no} has {} fields but the header (line {}) names {}{hint}",
+                        fields.len(),
+                        self.header_line,
+                        self.header.len()
+                    ),
+                ));
+            }
             // Parse this row's cells first, so a truncated last row leaves no partial row.
             let mut row = [0f64; 16];
             let mut row_vec: Vec<f64> = Vec::new();
