@@ -1,0 +1,58 @@
+//! `calibrate` on tiny arbitrary recordings (at most 300 samples): values are built around a
+//! phone at rest so that many inputs pass validation and reach the solver.
+#![no_main]
+
+use arbitrary::Arbitrary;
+use glam::DVec3;
+use imu_selfcal::{calibrate, CalibrationOptions, Recording};
+use libfuzzer_sys::fuzz_target;
+
+#[derive(Arbitrary, Debug)]
+struct Sample {
+    dt: u8,
+    acc: [i8; 3],
+    gyr: [i8; 3],
+    mag: [i8; 3],
+}
+
+#[derive(Arbitrary, Debug)]
+struct Input {
+    samples: Vec<Sample>,
+    with_mag: bool,
+    robust: bool,
+    use_magnetometer: bool,
+    /// Repeat each sample this many times (creates rest periods).
+    hold: u8,
+}
+
+fuzz_target!(|inp: Input| {
+    let hold = 1 + (inp.hold % 16) as usize;
+    if inp.samples.len() * hold > 300 {
+        return;
+    }
+    let mut t = Vec::new();
+    let (mut acc, mut gyr, mut mag) = (Vec::new(), Vec::new(), Vec::new());
+    let mut now = 0.0;
+    for s in &inp.samples {
+        for _ in 0..hold {
+            now += 0.01 * (1.0 + s.dt as f64 / 64.0);
+            t.push(now);
+            let f = |a: [i8; 3], k: f64| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64) * k;
+            acc.push(DVec3::new(0.0, 0.0, 9.81) + f(s.acc, 0.1));
+            gyr.push(f(s.gyr, 0.02));
+            mag.push(DVec3::new(20.0, 0.0, -40.0) + f(s.mag, 0.3));
+        }
+    }
+    let Ok(rec) = Recording::new(t, acc, gyr, inp.with_mag.then_some(mag)) else {
+        return;
+    };
+    let opts = CalibrationOptions {
+        robust: inp.robust,
+        use_magnetometer: inp.use_magnetometer,
+        ..Default::default()
+    };
+    if let Ok(r) = calibrate(&rec, &opts, &mut |_| true) {
+        assert_eq!(r.navigation.q.len(), rec.len());
+        assert_eq!(r.corrected.len(), rec.len());
+    }
+});

@@ -1,0 +1,1058 @@
+//! Bad-input corpus (issue 6, item 3): every case either fails with a precise error (its
+//! `ErrorCode`, and a message/location naming where) or succeeds with a warning and a result
+//! that is still sensible (calibration finite, one navigation entry per sample). Each case runs
+//! in its own thread under a time budget, so a panic or a hang is reported as such instead of
+//! taking the table down. `cargo test --test hardening -- --nocapture` prints the outcome table.
+//!
+//! The 500 MB file is an `#[ignore]`d test (`large_file_500mb`), run by hand.
+
+use glam::{DQuat, DVec3};
+use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
+use imu_selfcal::sim::{simulate, Scenario, SimConfig};
+use imu_selfcal::{calibrate, CalibrationOptions, CalibrationResult, Error, ErrorCode, Recording};
+use std::f64::consts::PI;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const G: f64 = 9.80665;
+
+/// What a case produced: an error code, or "ok" plus the warnings/report keywords seen.
+struct Outcome {
+    code: String,
+    detail: String,
+}
+
+type CaseResult = std::result::Result<Outcome, String>;
+
+fn ok(code: &str, detail: impl Into<String>) -> CaseResult {
+    Ok(Outcome {
+        code: code.to_string(),
+        detail: detail.into(),
+    })
+}
+
+/// Check an error: its code, and that its rendered form (message + location) contains
+/// every `needle` (e.g. "line 5", "sample 42", "column 3", the file name).
+fn expect_err<T>(r: imu_selfcal::Result<T>, code: ErrorCode, needles: &[&str]) -> CaseResult {
+    match r {
+        Ok(_) => Err(format!("expected {} but it succeeded", code.as_str())),
+        Err(e) => check_err(&e, code, needles),
+    }
+}
+
+fn check_err(e: &Error, code: ErrorCode, needles: &[&str]) -> CaseResult {
+    let text = e.to_string();
+    if e.code != code {
+        return Err(format!("expected {} got {text}", code.as_str()));
+    }
+    for n in needles {
+        if !text.contains(n) {
+            return Err(format!("error does not mention '{n}': {text}"));
+        }
+    }
+    ok(code.as_str(), truncate(&text, 110))
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        format!("{}…", s.chars().take(n).collect::<String>())
+    }
+}
+
+/// A short simulated recording (5 s rest, `motion_s` of motion, 5 s rest).
+fn sim_with(scenario: Scenario, seed: u64, motion_s: f64, rate: f64, mag: bool) -> Recording {
+    let mut cfg = SimConfig::new(scenario, seed);
+    cfg.duration_s = Some(motion_s);
+    cfg.rate_hz = rate;
+    cfg.with_mag = mag;
+    simulate(&cfg)
+        .expect("valid simulator configuration")
+        .recording
+}
+
+fn phone(seed: u64) -> Recording {
+    sim_with(Scenario::PhoneCheck, seed, 10.0, 100.0, true)
+}
+
+type Parts = (Vec<f64>, Vec<DVec3>, Vec<DVec3>, Option<Vec<DVec3>>);
+
+fn parts(r: &Recording) -> Parts {
+    (r.t.clone(), r.acc.clone(), r.gyr.clone(), r.mag.clone())
+}
+
+/// Calibrate and check that the result is sensible: one navigation entry per sample, every
+/// parameter, σ and navigation value finite. Returns the result for further checks.
+fn calibrate_sensibly(rec: &Recording) -> std::result::Result<CalibrationResult, String> {
+    let r = calibrate(rec, &CalibrationOptions::default(), &mut |_| true)
+        .map_err(|e| format!("calibrate failed: {e}"))?;
+    let n = rec.len();
+    let nav = &r.navigation;
+    if nav.t.len() != n || nav.q.len() != n || nav.p.len() != n || nav.v.len() != n {
+        return Err(format!(
+            "navigation has {} / {} entries for {n} samples",
+            nav.q.len(),
+            nav.p.len()
+        ));
+    }
+    if r.corrected.len() != n {
+        return Err(format!(
+            "corrected has {} samples for {n}",
+            r.corrected.len()
+        ));
+    }
+    if let Some(i) = r.calibration.model.x.iter().position(|v| !v.is_finite()) {
+        return Err(format!("parameter {i} is not finite"));
+    }
+    if let Some(i) = r.calibration.sigma.iter().position(|v| !v.is_finite()) {
+        return Err(format!("sigma {i} is not finite"));
+    }
+    let finite_nav = nav
+        .q
+        .iter()
+        .all(|q| q.is_finite() && (q.length() - 1.0).abs() < 1e-6)
+        && nav.p.iter().all(|p| p.is_finite())
+        && nav.v.iter().all(|v| v.is_finite());
+    if !finite_nav {
+        return Err("navigation has non-finite or non-unit values".into());
+    }
+    Ok(r)
+}
+
+/// "ok" outcome of a calibration, with the warnings the input and solver reported.
+fn calibrated(rec: &Recording, need_warning: Option<&str>) -> CaseResult {
+    let r = calibrate_sensibly(rec)?;
+    let mut codes: Vec<String> = rec.warnings.iter().map(|w| w.code.clone()).collect();
+    codes.extend(r.summary.warnings.iter().map(|w| w.code.clone()));
+    codes.dedup();
+    if let Some(w) = need_warning {
+        if !codes.iter().any(|c| c == w) {
+            return Err(format!("expected warning {w}, got {codes:?}"));
+        }
+    }
+    let code = if codes.is_empty() {
+        "ok".to_string()
+    } else {
+        format!("ok+{}", codes.join(","))
+    };
+    ok(
+        &code,
+        format!(
+            "{} samples, {} iters, {}, rests {}, max|p| {:.2} m",
+            rec.len(),
+            r.summary.iterations,
+            r.summary.termination,
+            r.summary.rest_periods,
+            r.navigation
+                .p
+                .iter()
+                .map(|p| p.length())
+                .fold(0.0, f64::max)
+        ),
+    )
+}
+
+fn file<'a>(name: &'a str, bytes: &'a [u8]) -> InputFile<'a> {
+    InputFile { name, bytes }
+}
+
+/// The recording as generic CSV text (lines: header = line 1, sample k = line k + 2).
+fn csv_of(rec: &Recording) -> String {
+    to_generic_csv(rec)
+}
+
+/// Replace data row `k` (0-based sample) field `col` (0-based) of a CSV with `value`.
+fn set_cell(text: &str, k: usize, col: usize, value: &str) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut f: Vec<String> = lines[k + 1].split(',').map(str::to_string).collect();
+    f[col] = value.to_string();
+    lines[k + 1] = f.join(",");
+    lines.join("\n") + "\n"
+}
+
+/// Keep only the CSV columns `cols` (by index), in that order.
+fn select_columns(text: &str, cols: &[usize]) -> String {
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        let row: Vec<&str> = cols.iter().map(|&c| f[c]).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Compare an imported recording with the one it was written from.
+fn same_samples(a: &Recording, b: &Recording, tol: f64) -> std::result::Result<(), String> {
+    if a.len() != b.len() {
+        return Err(format!("{} samples instead of {}", a.len(), b.len()));
+    }
+    for k in 0..a.len() {
+        let d = (a.acc[k] - b.acc[k]).abs().max_element()
+            + (a.gyr[k] - b.gyr[k]).abs().max_element()
+            + (a.t[k] - b.t[k]).abs();
+        if d > tol {
+            return Err(format!("sample {k} differs by {d}"));
+        }
+    }
+    Ok(())
+}
+
+/// A pure rotation about a fixed point at the sensor origin: rest 3 s, 20 s of smooth
+/// rotation about all axes, rest 3 s; exact specific force R^T(0,0,g), no noise.
+fn pure_rotation(rate: f64) -> Recording {
+    pure_rotation_amp(rate, 1.5)
+}
+
+/// [`pure_rotation`] with a peak rate per axis of `amp` (rad/s).
+fn pure_rotation_amp(rate: f64, amp: f64) -> Recording {
+    let n = (26.0 * rate) as usize;
+    let dt = 1.0 / rate;
+    let earth = DVec3::new(0.0, 20.0, -40.0);
+    let mut q = DQuat::from_rotation_x(0.2);
+    let (mut t, mut acc, mut gyr, mut mag) = (vec![], vec![], vec![], vec![]);
+    for k in 0..n {
+        let tk = k as f64 * dt;
+        let env = if (3.0..23.0).contains(&tk) {
+            (PI * (tk - 3.0) / 20.0).sin().powi(2)
+        } else {
+            0.0
+        };
+        let w = amp
+            * env
+            * DVec3::new(
+                (1.3 * tk + 0.2).sin(),
+                (0.7 * tk + 1.0).sin(),
+                (0.9 * tk).cos(),
+            );
+        let inv = q.inverse();
+        t.push(tk);
+        acc.push(inv * DVec3::new(0.0, 0.0, G));
+        gyr.push(w);
+        mag.push(inv * earth);
+        q = (q * DQuat::from_scaled_axis(w * dt)).normalize();
+    }
+    Recording::new(t, acc, gyr, Some(mag)).expect("valid pure rotation")
+}
+
+/// The corpus: (name, case). Each returns its outcome or why it is wrong.
+fn corpus() -> Vec<(&'static str, fn() -> CaseResult)> {
+    vec![
+        // ------------------------------------------------ values
+        ("nan_acc_sample", || {
+            let (t, mut a, g, m) = parts(&phone(1));
+            a[42].y = f64::NAN;
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::NonFinite,
+                &["sample 42", "acc.y"],
+            )
+        }),
+        ("inf_gyr_sample", || {
+            let (t, a, mut g, m) = parts(&phone(1));
+            g[7].z = f64::NEG_INFINITY;
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::NonFinite,
+                &["sample 7", "gyr.z"],
+            )
+        }),
+        ("nan_time_sample", || {
+            let (mut t, a, g, m) = parts(&phone(1));
+            t[3] = f64::NAN;
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::NonFinite,
+                &["sample 3"],
+            )
+        }),
+        ("nan_cell_csv", || {
+            let text = set_cell(&csv_of(&phone(1)), 10, 5, "NaN");
+            expect_err(
+                read_generic_csv(&text, "nan.csv", None),
+                ErrorCode::NonFinite,
+                &["nan.csv", "line 12", "column 6"],
+            )
+        }),
+        ("inf_cell_csv", || {
+            let text = set_cell(&csv_of(&phone(1)), 20, 2, "inf");
+            expect_err(
+                read_generic_csv(&text, "inf.csv", None),
+                ErrorCode::NonFinite,
+                &["inf.csv", "line 22", "column 3"],
+            )
+        }),
+        ("overflow_number_csv", || {
+            // 1e400 parses to +inf in Rust: must be NON_FINITE, not an infinite sample.
+            let text = set_cell(&csv_of(&phone(1)), 5, 1, "1e400");
+            expect_err(
+                read_generic_csv(&text, "big.csv", None),
+                ErrorCode::NonFinite,
+                &["big.csv", "line 7"],
+            )
+        }),
+        ("null_in_json", || {
+            let j = r#"{"t":[0,0.01,0.02],"acc":[[0,0,9.8],[0,null,9.8],[0,0,9.8]],"gyr":[[0,0,0],[0,0,0],[0,0,0]]}"#;
+            expect_err(
+                import(&[file("n.json", j.as_bytes())], &ImportOptions::default()),
+                ErrorCode::NonFinite,
+                &["n.json", "acc[1][1]"],
+            )
+        }),
+        // ------------------------------------------------ time base
+        ("time_backwards", || {
+            let (mut t, a, g, m) = parts(&phone(1));
+            t[100] = t[98];
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::NonMonotonicTime,
+                &["sample 100", "backwards"],
+            )
+        }),
+        ("time_duplicated", || {
+            let (mut t, a, g, m) = parts(&phone(1));
+            t[50] = t[49];
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::NonMonotonicTime,
+                &["sample 50", "repeats"],
+            )
+        }),
+        ("time_duplicated_csv", || {
+            let text = csv_of(&phone(1));
+            let t9 = text.lines().nth(10).unwrap().split(',').next().unwrap();
+            let text = set_cell(&text, 10, 0, t9);
+            expect_err(
+                read_generic_csv(&text, "dup.csv", None),
+                ErrorCode::NonMonotonicTime,
+                &["dup.csv", "line 12", "sample 10"],
+            )
+        }),
+        ("time_spike_forward", || {
+            // One timestamp jumps 1000 s ahead and the next comes back: not monotonic.
+            let (mut t, a, g, m) = parts(&phone(1));
+            t[300] += 1000.0;
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::NonMonotonicTime,
+                &["sample 301"],
+            )
+        }),
+        ("time_jump_2s_gap", || {
+            // The clock jumps 2 s forward once and continues: a gap, warned about.
+            let (mut t, a, g, m) = parts(&phone(1));
+            t.iter_mut().skip(800).for_each(|x| *x += 2.0);
+            let rec = Recording::new(t, a, g, m).map_err(|e| e.to_string())?;
+            calibrated(&rec, Some("GAP"))
+        }),
+        ("gaps_dropped_samples", || {
+            // 30 % of the samples dropped at random (BLE-style loss): irregular but usable.
+            let r = phone(2);
+            let mut seed = 7u64;
+            let keep: Vec<usize> = (0..r.len())
+                .filter(|_| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    (seed >> 33) % 10 >= 3
+                })
+                .collect();
+            let pick = |v: &Vec<DVec3>| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
+            let rec = Recording::new(
+                keep.iter().map(|&k| r.t[k]).collect(),
+                pick(&r.acc),
+                pick(&r.gyr),
+                r.mag.as_ref().map(pick),
+            )
+            .map_err(|e| e.to_string())?;
+            calibrated(&rec, None)
+        }),
+        ("timestamps_ms_as_s", || {
+            // Time in ms passed as s: 0.1 Hz after the x1000 — rejected with a hint.
+            let (t, a, g, m) = parts(&phone(1));
+            let t: Vec<f64> = t.iter().map(|x| x * 1000.0).collect();
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::BadSampling,
+                &["Hz", "seconds"],
+            )
+        }),
+        // ------------------------------------------------ lengths and sizes
+        ("length_mismatch_gyr", || {
+            let (t, a, mut g, m) = parts(&phone(1));
+            g.truncate(g.len() - 3);
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::LengthMismatch,
+                &["gyr"],
+            )
+        }),
+        ("length_mismatch_json", || {
+            let j = r#"{"t":[0,0.01,0.02],"acc":[[0,0,9.8],[0,0,9.8]],"gyr":[[0,0,0],[0,0,0],[0,0,0]]}"#;
+            expect_err(
+                import(&[file("l.json", j.as_bytes())], &ImportOptions::default()),
+                ErrorCode::LengthMismatch,
+                &["acc"],
+            )
+        }),
+        ("short_row_csv", || {
+            // A row in the middle with a missing field: PARSE at its line.
+            let text = csv_of(&phone(1));
+            let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+            let cut = lines[31].rfind(',').unwrap();
+            lines[31].truncate(cut);
+            expect_err(
+                read_generic_csv(&(lines.join("\n") + "\n"), "short.csv", None),
+                ErrorCode::Parse,
+                &["short.csv", "line 32"],
+            )
+        }),
+        ("empty_recording", || {
+            expect_err(
+                Recording::new(vec![], vec![], vec![], None),
+                ErrorCode::TooFewSamples,
+                &["got 0"],
+            )
+        }),
+        ("one_sample", || {
+            expect_err(
+                Recording::new(
+                    vec![0.0],
+                    vec![DVec3::new(0.0, 0.0, G)],
+                    vec![DVec3::ZERO],
+                    None,
+                ),
+                ErrorCode::TooFewSamples,
+                &["got 1"],
+            )
+        }),
+        ("one_sample_csv", || {
+            let text = csv_of(&phone(1));
+            let two: String = text.lines().take(2).map(|l| format!("{l}\n")).collect();
+            expect_err(
+                read_generic_csv(&two, "one.csv", None),
+                ErrorCode::TooFewSamples,
+                &["one.csv"],
+            )
+        }),
+        ("empty_file", || {
+            expect_err(
+                import(&[file("empty.csv", b"")], &ImportOptions::default()),
+                ErrorCode::Parse,
+                &["empty.csv", "empty"],
+            )
+        }),
+        ("header_only_csv", || {
+            let text = csv_of(&phone(1));
+            let header = format!("{}\n", text.lines().next().unwrap());
+            expect_err(
+                read_generic_csv(&header, "h.csv", None),
+                ErrorCode::TooFewSamples,
+                &["h.csv"],
+            )
+        }),
+        ("two_samples_calibrate", || {
+            // Valid as a recording; far too short to calibrate: a clean error, not a panic.
+            let r = phone(1);
+            let rec = Recording::new(
+                r.t[..2].to_vec(),
+                r.acc[..2].to_vec(),
+                r.gyr[..2].to_vec(),
+                r.mag.as_ref().map(|m| m[..2].to_vec()),
+            )
+            .map_err(|e| e.to_string())?;
+            match calibrate(&rec, &CalibrationOptions::default(), &mut |_| true) {
+                Err(e) => ok(e.code.as_str(), truncate(&e.to_string(), 110)),
+                Ok(_) => calibrated(&rec, None),
+            }
+        }),
+        // ------------------------------------------------ rates
+        ("rate_1hz", || {
+            // 1 Hz for 5+60+5 s: too coarse for the walk; an error or a sensible result.
+            let rec = sim_with(Scenario::TorsoWalk, 3, 60.0, 1.0, true);
+            match calibrate(&rec, &CalibrationOptions::default(), &mut |_| true) {
+                Err(e) => ok(e.code.as_str(), truncate(&e.to_string(), 110)),
+                Ok(_) => calibrated(&rec, None),
+            }
+        }),
+        ("rate_10hz", || {
+            calibrated(&sim_with(Scenario::PhoneCheck, 3, 10.0, 10.0, true), None)
+        }),
+        ("rate_2000hz", || {
+            calibrated(&sim_with(Scenario::PhoneCheck, 3, 10.0, 2000.0, true), None)
+        }),
+        ("rate_0_5hz", || {
+            let (t, a, g, m) = parts(&sim_with(Scenario::PhoneCheck, 3, 10.0, 1.0, true));
+            let t: Vec<f64> = t.iter().map(|x| x * 2.0).collect();
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::BadSampling,
+                &["0.500 Hz"],
+            )
+        }),
+        ("rate_8khz", || {
+            let (t, a, g, m) = parts(&phone(3));
+            let t: Vec<f64> = t.iter().map(|x| x / 80.0).collect();
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::BadSampling,
+                &["8000"],
+            )
+        }),
+        // ------------------------------------------------ units
+        ("dps_as_radps_validate", || {
+            let (t, a, g, m) = parts(&sim_with(Scenario::WristWalk, 4, 10.0, 100.0, true));
+            let g: Vec<DVec3> = g.iter().map(|w| *w * 180.0 / PI).collect();
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::ImplausibleUnits,
+                &["deg/s"],
+            )
+        }),
+        ("dps_as_radps_import_fixed", || {
+            let r = sim_with(Scenario::WristWalk, 4, 10.0, 100.0, true);
+            let mut bad = r.clone();
+            bad.gyr.iter_mut().for_each(|w| *w *= 180.0 / PI);
+            let imp = read_generic_csv(&to_generic_csv(&bad), "dps.csv", None)
+                .map_err(|e| e.to_string())?;
+            if !imp.report.iter().any(|s| s.contains("deg/s")) {
+                return Err(format!("no deg/s report: {:?}", imp.report));
+            }
+            same_samples(&imp.recording, &r, 1e-9)?;
+            ok(
+                "ok+fixed",
+                "gyro scaled by pi/180, samples match the original",
+            )
+        }),
+        ("milligauss_as_ut", || {
+            // 10x the field is still inside the accepted 5–1000 uT: a warning, and the
+            // importer rescales it.
+            let r = phone(5);
+            let mut bad = r.clone();
+            bad.mag.iter_mut().flatten().for_each(|m| *m *= 10.0);
+            let rec = Recording::new(
+                bad.t.clone(),
+                bad.acc.clone(),
+                bad.gyr.clone(),
+                bad.mag.clone(),
+            )
+            .map_err(|e| e.to_string())?;
+            if !rec
+                .warnings
+                .iter()
+                .any(|w| w.code == "MAG_MAGNITUDE" && w.message.contains("milligauss"))
+            {
+                return Err(format!("no MAG_MAGNITUDE warning: {:?}", rec.warnings));
+            }
+            let imp = read_generic_csv(&to_generic_csv(&bad), "mg.csv", None)
+                .map_err(|e| e.to_string())?;
+            let m = imp.recording.mag.as_ref().ok_or("mag lost")?;
+            let m0 = r.mag.as_ref().ok_or("no mag")?;
+            let d = (m[100] - m0[100]).length();
+            if d > 1e-6 {
+                return Err(format!("mag not rescaled: {} vs {}", m[100], m0[100]));
+            }
+            ok(
+                "ok+MAG_MAGNITUDE / import fixed",
+                "Recording::new warns, import rescales mG -> uT",
+            )
+        }),
+        ("gauss_as_ut", || {
+            let r = phone(5);
+            let mut bad = r.clone();
+            bad.mag.iter_mut().flatten().for_each(|m| *m /= 100.0);
+            expect_err(
+                Recording::new(
+                    bad.t.clone(),
+                    bad.acc.clone(),
+                    bad.gyr.clone(),
+                    bad.mag.clone(),
+                ),
+                ErrorCode::ImplausibleUnits,
+                &["Gauss"],
+            )?;
+            let imp = read_generic_csv(&to_generic_csv(&bad), "g.csv", None)
+                .map_err(|e| e.to_string())?;
+            let d = (imp.recording.mag.as_ref().ok_or("mag lost")?[100]
+                - r.mag.as_ref().unwrap()[100])
+                .length();
+            if d > 1e-6 {
+                return Err(format!("mag not rescaled by {d}"));
+            }
+            ok(
+                "IMPLAUSIBLE_UNITS/ok+fixed",
+                "Recording::new rejects, import rescales G -> uT",
+            )
+        }),
+        ("acc_in_g_validate", || {
+            let (t, a, g, m) = parts(&phone(5));
+            let a: Vec<DVec3> = a.iter().map(|v| *v / G).collect();
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::ImplausibleUnits,
+                &["in g"],
+            )
+        }),
+        // ------------------------------------------------ sensor faults
+        ("gyro_stuck_constant", || {
+            let (t, a, g, m) = parts(&phone(6));
+            let g = vec![g[0]; g.len()];
+            let rec = Recording::new(t, a, g, m).map_err(|e| e.to_string())?;
+            calibrated(&rec, Some("SENSOR_CONSTANT"))
+        }),
+        ("acc_stuck_constant", || {
+            let (t, a, g, m) = parts(&phone(6));
+            let a = vec![a[0]; a.len()];
+            let rec = Recording::new(t, a, g, m).map_err(|e| e.to_string())?;
+            calibrated(&rec, Some("SENSOR_CONSTANT"))
+        }),
+        ("mag_stuck_constant", || {
+            let (t, a, g, m) = parts(&phone(6));
+            let m = m.map(|m| vec![m[0]; m.len()]);
+            let rec = Recording::new(t, a, g, m).map_err(|e| e.to_string())?;
+            calibrated(&rec, Some("MAG_CONSTANT"))
+        }),
+        ("all_zero_mag", || {
+            // A magnetometer that reads exactly 0: not a field at all.
+            let (t, a, g, m) = parts(&phone(6));
+            let m = m.map(|m| vec![DVec3::ZERO; m.len()]);
+            expect_err(
+                Recording::new(t, a, g, m),
+                ErrorCode::ImplausibleUnits,
+                &["magnetometer"],
+            )
+        }),
+        ("saturated_gyro_250dps", || {
+            // Fast rotation (up to ~6 rad/s) read by a ±250 °/s gyro: clipped plateaus.
+            let r = pure_rotation_amp(100.0, 5.0);
+            let gmax = 250.0 * PI / 180.0;
+            let clipped = r
+                .gyr
+                .iter()
+                .filter(|v| v.abs().max_element() > gmax)
+                .count();
+            if clipped == 0 {
+                return Err("the motion does not reach the gyro range".into());
+            }
+            let g: Vec<DVec3> = r
+                .gyr
+                .iter()
+                .map(|v| v.clamp(DVec3::splat(-gmax), DVec3::splat(gmax)))
+                .collect();
+            let rec = Recording::new(r.t.clone(), r.acc.clone(), g, r.mag.clone())
+                .map_err(|e| e.to_string())?;
+            let mut o = calibrated(&rec, Some("SATURATION"))?;
+            o.detail = format!("{clipped} samples clipped; {}", o.detail);
+            Ok(o)
+        }),
+        ("saturated_acc_2g", || {
+            // A phone walk with impacts (3 g spikes, as when it is put down hard) read by a
+            // ±2 g accelerometer.
+            let (t, mut a, g, m) = parts(&sim_with(Scenario::WristWalk, 8, 30.0, 100.0, true));
+            for k in (700..3200).step_by(97) {
+                for j in 0..3 {
+                    a[k + j] += DVec3::new(1.5 * G, -2.0 * G, 3.0 * G);
+                }
+            }
+            let amax = 2.0 * G;
+            let clipped = a.iter().filter(|v| v.abs().max_element() > amax).count();
+            let a: Vec<DVec3> = a
+                .iter()
+                .map(|v| v.clamp(DVec3::splat(-amax), DVec3::splat(amax)))
+                .collect();
+            let rec = Recording::new(t, a, g, m).map_err(|e| e.to_string())?;
+            let mut o = calibrated(&rec, Some("SATURATION"))?;
+            o.detail = format!("{clipped} samples clipped; {}", o.detail);
+            Ok(o)
+        }),
+        ("no_rest_period", || {
+            // The walk without its two rests: nothing anchors the biases.
+            let r = sim_with(Scenario::TorsoWalk, 9, 40.0, 100.0, true);
+            let (a, b) = (600, r.len() - 600);
+            let rec = Recording::new(
+                r.t[a..b].to_vec(),
+                r.acc[a..b].to_vec(),
+                r.gyr[a..b].to_vec(),
+                r.mag.as_ref().map(|m| m[a..b].to_vec()),
+            )
+            .map_err(|e| e.to_string())?;
+            match calibrate(&rec, &CalibrationOptions::default(), &mut |_| true) {
+                Err(e) => ok(e.code.as_str(), truncate(&e.to_string(), 110)),
+                Ok(_) => calibrated(&rec, None),
+            }
+        }),
+        ("pure_rotation", || {
+            let rec = pure_rotation(100.0);
+            let o = calibrated(&rec, None)?;
+            Ok(o)
+        }),
+        ("six_dof_only", || {
+            let rec = sim_with(Scenario::PhoneCheck, 10, 10.0, 100.0, false);
+            let r = calibrate_sensibly(&rec)?;
+            if r.navigation.heading != "relative" {
+                return Err(format!("6-DoF heading is {}", r.navigation.heading));
+            }
+            calibrated(&rec, None)
+        }),
+        ("six_dof_csv", || {
+            let rec = sim_with(Scenario::PhoneCheck, 10, 10.0, 100.0, false);
+            let text = csv_of(&rec);
+            let imp = read_generic_csv(&text, "6dof.csv", None).map_err(|e| e.to_string())?;
+            if imp.recording.has_mag() {
+                return Err("6-DoF CSV grew a magnetometer".into());
+            }
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "7-column CSV imported as 6-DoF, bit-identical")
+        }),
+        // ------------------------------------------------ files
+        ("truncated_csv_mid_line", || {
+            let rec = phone(11);
+            let text = csv_of(&rec);
+            let cut = &text[..text.len() - 25];
+            let imp = read_generic_csv(cut, "cut.csv", None).map_err(|e| e.to_string())?;
+            if imp.recording.len() != rec.len() - 1
+                || !imp.report.iter().any(|s| s.contains("dropped"))
+            {
+                return Err(format!(
+                    "{} samples, report {:?}",
+                    imp.recording.len(),
+                    imp.report
+                ));
+            }
+            ok(
+                "ok+dropped_last_line",
+                "last partial line dropped and reported",
+            )
+        }),
+        ("truncated_json", || {
+            let j = r#"{"t":[0,0.01,0.02],"acc":[[0,0,9.8],[0,0,9.8],[0,0,9."#;
+            expect_err(
+                import(&[file("cut.json", j.as_bytes())], &ImportOptions::default()),
+                ErrorCode::Parse,
+                &["cut.json", "line 1"],
+            )
+        }),
+        ("truncated_zip", || {
+            let rec = phone(11);
+            let text = csv_of(&rec);
+            let mut buf = std::io::Cursor::new(Vec::new());
+            {
+                use std::io::Write;
+                let mut z = zip::ZipWriter::new(&mut buf);
+                z.start_file("rec.csv", zip::write::SimpleFileOptions::default())
+                    .unwrap();
+                z.write_all(text.as_bytes()).unwrap();
+                z.finish().unwrap();
+            }
+            let bytes = buf.into_inner();
+            let cut = &bytes[..bytes.len() / 2];
+            expect_err(
+                import(&[file("rec.zip", cut)], &ImportOptions::default()),
+                ErrorCode::Parse,
+                &["rec.zip", "zip"],
+            )
+        }),
+        ("binary_random", || {
+            let blob: Vec<u8> = (0..8192u32)
+                .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+                .collect();
+            expect_err(
+                import(&[file("blob.bin", &blob)], &ImportOptions::default()),
+                ErrorCode::UnknownFormat,
+                &["blob.bin", "binary"],
+            )
+        }),
+        ("binary_png_header", || {
+            let mut png = b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR".to_vec();
+            png.extend([0u8; 100]);
+            expect_err(
+                import(&[file("x.png", &png)], &ImportOptions::default()),
+                ErrorCode::UnknownFormat,
+                &["x.png", "byte 0"],
+            )
+        }),
+        ("nul_bytes_in_text", || {
+            let mut t = csv_of(&phone(1)).into_bytes();
+            t[500] = 0;
+            expect_err(
+                import(&[file("nul.csv", &t)], &ImportOptions::default()),
+                ErrorCode::UnknownFormat,
+                &["nul.csv", "byte 500"],
+            )
+        }),
+        ("large_file_50mb", || {
+            let (text, n) = large_csv(50 << 20);
+            let t0 = Instant::now();
+            let imp = read_generic_csv(&text, "large.csv", None).map_err(|e| e.to_string())?;
+            let secs = t0.elapsed().as_secs_f64();
+            if imp.recording.len() != n {
+                return Err(format!("{} samples instead of {n}", imp.recording.len()));
+            }
+            ok(
+                "ok",
+                format!(
+                    "{:.0} MB, {n} samples imported in {secs:.2} s ({:.0} MB/s)",
+                    text.len() as f64 / 1e6,
+                    text.len() as f64 / 1e6 / secs
+                ),
+            )
+        }),
+        // ------------------------------------------------ CSV layouts and dialects
+        ("csv_extra_columns", || {
+            let rec = phone(12);
+            let text = csv_of(&rec);
+            let mut out = String::new();
+            for (i, l) in text.lines().enumerate() {
+                if i == 0 {
+                    out.push_str(&format!("index,{l},temperature_C,label\n"));
+                } else {
+                    out.push_str(&format!("{i},{l},21.5,walk\n"));
+                }
+            }
+            let imp = read_generic_csv(&out, "extra.csv", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "extra columns ignored, samples identical")
+        }),
+        ("csv_missing_gyr_z", || {
+            let text = select_columns(&csv_of(&phone(12)), &[0, 1, 2, 3, 4, 5, 7, 8, 9]);
+            expect_err(
+                read_generic_csv(&text, "nogz.csv", None),
+                ErrorCode::MissingColumn,
+                &["nogz.csv", "gyr"],
+            )
+        }),
+        ("csv_missing_time", || {
+            let text = select_columns(&csv_of(&phone(12)), &[1, 2, 3, 4, 5, 6]);
+            expect_err(
+                read_generic_csv(&text, "not.csv", None),
+                ErrorCode::MissingColumn,
+                &["not.csv", "column(s) t "],
+            )
+        }),
+        ("csv_reordered_columns", || {
+            let rec = phone(12);
+            let text = select_columns(&csv_of(&rec), &[9, 4, 1, 0, 6, 3, 7, 5, 2, 8]);
+            let imp = read_generic_csv(&text, "order.csv", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "columns matched by name, samples identical")
+        }),
+        ("csv_bom", || {
+            let rec = phone(12);
+            let text = format!("\u{feff}{}", csv_of(&rec));
+            let imp = read_generic_csv(&text, "bom.csv", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            let imp2 = import(
+                &[file("bom.csv", text.as_bytes())],
+                &ImportOptions::default(),
+            )
+            .map_err(|e| e.to_string())?;
+            same_samples(&imp2.recording, &rec, 0.0)?;
+            ok("ok", "BOM skipped (text and bytes)")
+        }),
+        ("csv_utf16_bom", || {
+            let rec = phone(12);
+            let mut bytes = vec![0xFF, 0xFE];
+            for u in csv_of(&rec).encode_utf16() {
+                bytes.extend_from_slice(&u.to_le_bytes());
+            }
+            let imp = import(&[file("u16.csv", &bytes)], &ImportOptions::default())
+                .map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "UTF-16LE decoded")
+        }),
+        ("csv_crlf", || {
+            let rec = phone(12);
+            let text = csv_of(&rec).replace('\n', "\r\n");
+            let imp = read_generic_csv(&text, "crlf.csv", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "CRLF read")
+        }),
+        ("csv_semicolon_decimal_comma", || {
+            let rec = phone(12);
+            let text = csv_of(&rec).replace(',', ";").replace('.', ",");
+            let imp = read_generic_csv(&text, "de.csv", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "';' separator with decimal commas read")
+        }),
+        ("csv_comma_decimal_comma", || {
+            // Decimal commas with a comma separator are ambiguous: every row has too many
+            // fields. Must be an error at the first data line, not silently wrong numbers.
+            let rec = phone(12);
+            let text = csv_of(&rec);
+            let mut out = String::new();
+            for (i, l) in text.lines().enumerate() {
+                if i == 0 {
+                    out.push_str(l);
+                } else {
+                    out.push_str(&l.replace('.', ","));
+                }
+                out.push('\n');
+            }
+            expect_err(
+                read_generic_csv(&out, "amb.csv", None),
+                ErrorCode::Parse,
+                &["amb.csv", "line 2"],
+            )
+        }),
+        ("csv_garbage_cell", || {
+            let text = set_cell(&csv_of(&phone(1)), 40, 4, "0.0x1");
+            expect_err(
+                read_generic_csv(&text, "g.csv", None),
+                ErrorCode::Parse,
+                &["g.csv", "line 42", "column 5"],
+            )
+        }),
+        ("csv_no_header_numbers_only", || {
+            let rec = phone(12);
+            let text = csv_of(&rec);
+            let body: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+            let imp = read_generic_csv(&body, "nohdr.csv", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "headerless 10-column rows read as t,acc,gyr,mag")
+        }),
+        ("unknown_text_format", || {
+            expect_err(
+                import(
+                    &[file("notes.txt", b"hello world\nthis is not a recording\n")],
+                    &ImportOptions::default(),
+                ),
+                ErrorCode::UnknownFormat,
+                &["notes.txt"],
+            )
+        }),
+    ]
+}
+
+/// A generic CSV of about `bytes` bytes: a simulated phone recording repeated with a
+/// continuing clock. Returns the text and its number of samples.
+fn large_csv(bytes: usize) -> (String, usize) {
+    let r = phone(13);
+    let block = csv_of(&r);
+    let mut lines = block.lines();
+    let header = lines.next().unwrap_or_default();
+    let rows: Vec<&str> = lines.collect();
+    let dt = 0.01;
+    let mut out = String::with_capacity(bytes + block.len());
+    out.push_str(header);
+    out.push('\n');
+    let mut n = 0usize;
+    while out.len() < bytes {
+        for (k, row) in rows.iter().enumerate() {
+            let rest = row.split_once(',').map(|x| x.1).unwrap_or("");
+            let t = (n as f64) * dt;
+            out.push_str(&format!("{t:.4},{rest}\n"));
+            n += 1;
+            if k % 64 == 0 && out.len() >= bytes {
+                break;
+            }
+        }
+    }
+    (out, n)
+}
+
+/// Run `f` in its own thread; a panic or running past `budget` is an error.
+fn run_guarded(f: fn() -> CaseResult, budget: Duration) -> (CaseResult, Duration) {
+    let (tx, rx) = mpsc::channel();
+    let t0 = Instant::now();
+    let h = std::thread::spawn(move || {
+        let r = f();
+        let _ = tx.send(r);
+    });
+    match rx.recv_timeout(budget) {
+        Ok(r) => {
+            let _ = h.join();
+            (r, t0.elapsed())
+        }
+        Err(mpsc::RecvTimeoutError::Disconnected) => {
+            let msg = match h.join() {
+                Err(p) => p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default(),
+                Ok(()) => String::new(),
+            };
+            (Err(format!("PANIC: {msg}")), t0.elapsed())
+        }
+        Err(mpsc::RecvTimeoutError::Timeout) => (
+            Err(format!("HANG: no result within {budget:?}")),
+            t0.elapsed(),
+        ),
+    }
+}
+
+#[test]
+fn bad_input_corpus() {
+    let budget = Duration::from_secs(120);
+    let cases = corpus();
+    let mut failures = Vec::new();
+    println!("\n| # | case | outcome | time | detail |\n|---|---|---|---|---|");
+    for (i, (name, f)) in cases.iter().enumerate() {
+        let (r, took) = run_guarded(*f, budget);
+        match r {
+            Ok(o) => println!(
+                "| {} | {name} | {} | {:.2} s | {} |",
+                i + 1,
+                o.code,
+                took.as_secs_f64(),
+                o.detail.replace('|', "/")
+            ),
+            Err(e) => {
+                println!(
+                    "| {} | {name} | **FAIL** | {:.2} s | {} |",
+                    i + 1,
+                    took.as_secs_f64(),
+                    e.replace('|', "/")
+                );
+                failures.push(format!("{name}: {e}"));
+            }
+        }
+    }
+    println!("{} cases, {} failed", cases.len(), failures.len());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Peak resident memory of this process (kB), from /proc (Linux only).
+fn peak_rss_kb() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// The 500 MB file, by hand: `cargo test --release --test hardening large_file_500mb --
+/// --ignored --nocapture`. Prints generation and import times and the peak memory.
+#[test]
+#[ignore = "generates and imports a 500 MB CSV (minutes, several GB of memory): run by hand"]
+fn large_file_500mb() {
+    let t0 = Instant::now();
+    let (text, n) = large_csv(500 << 20);
+    let gen_s = t0.elapsed().as_secs_f64();
+    let before = peak_rss_kb().unwrap_or(0);
+    let t1 = Instant::now();
+    let imp = import(
+        &[file("large.csv", text.as_bytes())],
+        &ImportOptions::default(),
+    )
+    .unwrap();
+    let import_s = t1.elapsed().as_secs_f64();
+    assert_eq!(imp.recording.len(), n);
+    println!(
+        "500 MB: {} bytes, {n} samples; generated in {gen_s:.1} s, imported in {import_s:.1} s \
+         ({:.0} MB/s); peak RSS {} MB (text alone {} MB; before import {} MB)",
+        text.len(),
+        text.len() as f64 / 1e6 / import_s,
+        peak_rss_kb().unwrap_or(0) / 1024,
+        text.len() >> 20,
+        before / 1024
+    );
+}
+
+/// Seed for the `calibration_json` fuzz target (a real calibration), written by hand with
+/// `cargo test --test hardening write_fuzz_seeds -- --ignored`.
+#[test]
+#[ignore = "writes fuzz/corpus seed files; run by hand before fuzzing"]
+fn write_fuzz_seeds() {
+    let r = calibrate_sensibly(&phone(1)).unwrap();
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/calibration_json");
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(format!("{dir}/seed.json"), r.calibration.to_json()).unwrap();
+}
