@@ -263,52 +263,66 @@ function recMsg(text, bad = false) {
   $('rec-msg').classList.toggle('bad', bad);
 }
 
+function noSensors(e) {
+  if (e && e.code === 'NO_SENSORS') {
+    recMsg('No motion sensors are available to this page (desktop computers usually have none). Open the page on a phone, or use the sample or a file.', true);
+  } else if (e && e.code === 'PERMISSION_DENIED') {
+    recMsg('Permission to use the motion sensors was refused. Allow “Motion & orientation” for this site and try again.', true);
+  } else {
+    recMsg(`${(e && e.code) || 'ERROR'}: ${(e && e.message) || e}`, true);
+  }
+}
+
+function stopRecorder() {
+  const rec = state.recorder;
+  state.recorder = null;
+  clearInterval(state.recTimer);
+  const btn = $('btn-record');
+  btn.textContent = 'Start recording';
+  btn.classList.remove('recording');
+  return rec.stop();
+}
+
 async function toggleRecording() {
   const btn = $('btn-record');
   if (!state.recorder) {
     btn.disabled = true;
     recMsg('Waiting for the sensors…');
+    $('rec-timer').textContent = '0:00.0';
+    $('rec-counts').textContent = '';
     markSource('record');
     try {
-      let last = 0;
-      state.recorder = await lib.recordSensors({
-        frequency: 100,
-        onUpdate: (c) => {
-          const now = performance.now();
-          if (now - last < 150) return;
-          last = now;
-          $('rec-counts').textContent = `accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}`;
-        },
-      });
+      state.recorder = await lib.recordSensors({ frequency: 100 });
     } catch (e) {
       btn.disabled = false;
       state.recorder = null;
-      if (e && e.code === 'NO_SENSORS') {
-        recMsg('No motion sensors are available to this page (desktop computers usually have none). Open the page on a phone, or use the sample or a file.', true);
-      } else if (e && e.code === 'PERMISSION_DENIED') {
-        recMsg('Permission to use the motion sensors was refused. Allow “Motion & orientation” for this site and try again.', true);
-      } else {
-        recMsg(`${(e && e.code) || 'ERROR'}: ${(e && e.message) || e}`, true);
-      }
+      noSensors(e);
       return;
     }
     btn.disabled = false;
     btn.textContent = 'Stop and calibrate';
     btn.classList.add('recording');
     const src = state.recorder.source === 'generic-sensor' ? 'Generic Sensor API' : 'DeviceMotion';
-    recMsg(`Recording with the ${src}${state.recorder.warnings.length ? ` (${state.recorder.warnings.join('; ')})` : ''}.`);
+    recMsg(`Recording with the ${src}…`);
+    const recorder = state.recorder;
+    const t0 = performance.now();
     state.recTimer = setInterval(() => {
-      const s = state.recorder ? state.recorder.elapsedMs / 1000 : 0;
+      if (state.recorder !== recorder) return;
+      const s = recorder.elapsedMs / 1000;
       $('rec-timer').textContent = `${Math.floor(s / 60)}:${(s % 60).toFixed(1).padStart(4, '0')}`;
+      // The recorder's own counts (polled: its update callback is per reading).
+      const c = recorder.counts;
+      $('rec-counts').textContent = `samples: accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}`;
+      // A desktop browser without sensors may still fire one empty devicemotion event, which
+      // starts the recorder: real sensors deliver tens of readings per second.
+      if (performance.now() - t0 > 2500 && c.acc < 10) {
+        stopRecorder();
+        noSensors({ code: 'NO_SENSORS' });
+      }
     }, 100);
     return;
   }
-  const rec = state.recorder;
-  state.recorder = null;
-  clearInterval(state.recTimer);
-  btn.textContent = 'Start recording';
-  btn.classList.remove('recording');
-  const cap = rec.stop();
+  const cap = stopRecorder();
   let recording;
   try {
     recording = lib.Recording.fromCapture(cap);

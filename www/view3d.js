@@ -146,7 +146,7 @@ export class View3D {
     }
 
     // Camera: from the south-east, above, the whole path in view.
-    const d = ext * 1.7;
+    const d = ext * 1.15;
     this.camera.near = ext / 1000;
     this.camera.far = ext * 100;
     this.camera.position.set(d * 0.6, -d * 0.9, d * 0.7);

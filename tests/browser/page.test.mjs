@@ -1,0 +1,202 @@
+// The web page in a real browser (Debian's Chromium via playwright-core), one session through
+// every state: the sample at start-up, colouring, downloads, cancel, a malformed file, live
+// recording without sensors, a BROAD upload, phone width, offline reload. Across the whole
+// session: no request to another origin, no console error. Screenshots go to test-artifacts/.
+
+import { describe, it, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { existsSync, readFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { ARTIFACTS, BROAD, BROAD_REF, openSession, skipReason, waitState } from './helpers.mjs';
+
+const skip = skipReason();
+if (skip) console.log(`browser tests skipped: ${skip}`);
+
+describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
+  let s;
+  let page;
+  const shot = (name, opts = {}) => page.screenshot({ path: join(ARTIFACTS, name), fullPage: true, ...opts });
+  const text = (sel) => page.locator(sel).innerText();
+
+  before(async () => {
+    s = await openSession();
+    page = s.page;
+  });
+  after(async () => {
+    await s?.close();
+  });
+
+  it('runs the sample at once on opening and draws a non-empty trajectory', async () => {
+    const t0 = Date.now();
+    await page.goto(s.url);
+    const st = await waitState(page, ['results', 'error'], 90_000);
+    const wall = Date.now() - t0;
+    assert.equal(st, 'results', `the sample failed: ${await text('#error').catch(() => '')}`);
+    const inPage = await page.evaluate(() => globalThis.__imuSelfcal.sampleResultsMs);
+    console.log(`time from opening the page to the sample's results: ${(wall / 1000).toFixed(2)} s (wall clock, goto → results); ${(inPage / 1000).toFixed(2)} s after navigation start (in-page performance.now)`);
+    assert.ok(inPage > 0 && inPage < 60_000);
+    const d = await page.evaluate(() => ({
+      pathPixels: globalThis.__imuSelfcal.pathPixels(),
+      topPixels: globalThis.__imuSelfcal.topPixels(),
+      points: globalThis.__imuSelfcal.scenePoints(),
+      params: document.querySelectorAll('#params tr.param').length,
+      metrics: document.querySelectorAll('#metrics tbody tr').length,
+      metricsHidden: document.getElementById('metrics-card').hidden,
+      title: document.getElementById('res-title').textContent,
+      uplots: document.querySelectorAll('.uplot').length,
+      isolated: globalThis.crossOriginIsolated,
+    }));
+    console.log(`sample: ${d.points} path points in the scene, ${d.pathPixels} path pixels in 3-D, ${d.topPixels} in the top view`);
+    assert.match(d.title, /torso_walk/);
+    assert.ok(d.points >= 1000, `scene points ${d.points}`);
+    assert.ok(d.pathPixels > 300, `only ${d.pathPixels} pixels of the path are drawn in 3-D`);
+    assert.ok(d.topPixels > 300, `only ${d.topPixels} pixels drawn in the top view`);
+    assert.equal(d.params, 42);
+    assert.equal(d.metricsHidden, false, 'the before/after table is shown for the sample');
+    assert.ok(d.metrics >= 5, `${d.metrics} metric rows`);
+    assert.equal(d.uplots, 2, 'signals and magnetometer-weight plots');
+    assert.equal(d.isolated, true, 'the page is cross-origin isolated (cooperative cancel)');
+    // Every parameter has a unit, a value, a 1σ and an observability mark.
+    const row = await page.locator('#params tr.param').first().locator('td').allInnerTexts();
+    assert.equal(row.length, 6);
+    assert.match(row[0], /^b_a\.x$/);
+    assert.ok(Number.isFinite(Number(row[1])) && Number.isFinite(Number(row[2])), row.join(' | '));
+    assert.match(row[5], /[●○]/);
+    await shot('sample-results.png');
+  });
+
+  it('colours the path by magnetic weight and switches the plotted sensor', async () => {
+    await page.click('[data-color="mag"]');
+    assert.match(await text('#legend'), /disturbed/);
+    assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 300);
+    await page.click('[data-color="time"]');
+    await page.click('[data-sensor="gyr"]');
+    assert.match(await text('#plot-signals'), /x calibrated/i);
+    await page.click('[data-sensor="norm"]');
+    assert.match(await text('#plot-signals'), /\|f\| calibrated/i);
+    await page.click('[data-sensor="acc"]');
+  });
+
+  it('downloads the parameters JSON, calibrated CSV, trajectory CSV and GeoJSON', async () => {
+    const get = async (kind) => {
+      const [dl] = await Promise.all([page.waitForEvent('download'), page.click(`[data-dl="${kind}"]`)]);
+      return { name: dl.suggestedFilename(), body: readFileSync(await dl.path(), 'utf8') };
+    };
+    const params = await get('params');
+    assert.match(params.name, /\.calibration\.json$/);
+    assert.equal(JSON.parse(params.body).parameters.length, 42);
+    const cal = await get('calibrated');
+    assert.match(cal.body.split('\n')[0], /^t/);
+    assert.equal(cal.body.trim().split('\n').length, 7001 + 1);
+    const traj = await get('trajectory');
+    assert.equal(traj.body.trim().split('\n').length, 7001 + 1);
+    const geo = JSON.parse((await get('geojson')).body);
+    assert.equal(geo.type, 'FeatureCollection');
+  });
+
+  it('cancels a running calibration and keeps the previous results', async () => {
+    await page.click('#btn-sample');
+    await waitState(page, ['running'], 10_000);
+    await page.click('#btn-cancel');
+    await waitState(page, ['results'], 15_000);
+    assert.equal(await text('#status-title'), 'Cancelled');
+    assert.equal(await page.locator('#error').isVisible(), false);
+  });
+
+  it('shows a readable error for a malformed file, and then the sample still runs', async () => {
+    const bad = 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps\n0.00,0.1,0.0,9.8,0,0,0\n0.01,0.1,zero,9.8,0,0,0\n';
+    await page.setInputFiles('#file-input', { name: 'broken.csv', mimeType: 'text/csv', buffer: Buffer.from(bad) });
+    await waitState(page, ['error'], 15_000);
+    const code = await text('#error-code');
+    const msg = await text('#error-message');
+    const where = await text('#error-where');
+    console.log(`malformed file: ${code}: ${msg} [${where}]`);
+    assert.match(code, /^[A-Z_]+$/);
+    assert.notEqual(code, 'INTERNAL');
+    assert.ok(msg.length > 10, msg);
+    assert.match(`${msg} ${where}`, /line 3/);
+    assert.match(`${msg} ${where}`, /broken\.csv/);
+    await shot('error-state.png', { fullPage: false });
+    await page.click('#btn-sample');
+    await waitState(page, ['results'], 60_000);
+    assert.equal(await page.locator('#error').isVisible(), false);
+    assert.equal(await page.locator('#params tr.param').count(), 42);
+  });
+
+  it('says clearly that there are no motion sensors to record from', async () => {
+    await page.click('#btn-record');
+    await page.waitForFunction(() => document.getElementById('rec-msg').classList.contains('bad'), null, { timeout: 15_000 });
+    assert.match(await text('#rec-msg'), /No motion sensors/);
+    assert.equal(await page.locator('#btn-record').isEnabled(), true);
+  });
+
+  it('calibrates an uploaded BROAD recording (with its reference) and shows 42 parameters', { timeout: 150_000 }, async (t) => {
+    if (!existsSync(BROAD)) {
+      t.skip(`${BROAD} is absent`);
+      return;
+    }
+    const files = existsSync(BROAD_REF) ? [BROAD, BROAD_REF] : [BROAD];
+    const t0 = Date.now();
+    await page.setInputFiles('#file-input', files);
+    await waitState(page, ['running', 'error'], 30_000);
+    // While the worker computes, the page must stay responsive: timers fire on time.
+    const gap = await page.evaluate(
+      () =>
+        new Promise((resolve) => {
+          let last = performance.now();
+          let worst = 0;
+          const end = last + 3000;
+          const tick = () => {
+            const now = performance.now();
+            worst = Math.max(worst, now - last);
+            last = now;
+            if (now < end && document.body.dataset.state === 'running') setTimeout(tick, 10);
+            else resolve(worst);
+          };
+          setTimeout(tick, 10);
+        }),
+    );
+    console.log(`BROAD: longest main-thread stall during the calibration ${gap.toFixed(0)} ms`);
+    assert.ok(gap < 250, `the page stalled for ${gap} ms during the calibration`);
+    const st = await waitState(page, ['results', 'error'], 140_000);
+    assert.equal(st, 'results', `BROAD failed: ${await text('#error').catch(() => '')}`);
+    console.log(`BROAD upload → results: ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+    assert.match(await text('#res-title'), /14_undisturbed_slow_translation_with_breaks_B/);
+    assert.equal(await page.locator('#params tr.param').count(), 42);
+    assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 100);
+    if (files.length === 2) assert.equal(await page.locator('#metrics-card').isVisible(), true);
+    await shot('broad-results.png');
+  });
+
+  it('fits a phone screen (390×844) without horizontal scrolling', async () => {
+    await page.setViewportSize({ width: 390, height: 844 });
+    await page.waitForTimeout(300); // resize observers redraw the views
+    const w = await page.evaluate(() => document.documentElement.scrollWidth);
+    assert.ok(w <= 391, `the page is ${w} px wide at 390 px`);
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await shot('phone-390x844.png', { fullPage: false });
+    await page.locator('#results').scrollIntoViewIfNeeded();
+    await shot('phone-390x844-full.png');
+    await page.setViewportSize({ width: 1280, height: 900 });
+  });
+
+  it('works offline once loaded (service worker), sample included', async () => {
+    await page.waitForFunction(() => !document.getElementById('offline').hidden, null, { timeout: 20_000 });
+    await s.context.setOffline(true);
+    try {
+      await page.reload();
+      const st = await waitState(page, ['results', 'error'], 60_000);
+      assert.equal(st, 'results', `offline: ${await text('#error').catch(() => '')}`);
+      assert.equal(await page.locator('#params tr.param').count(), 42);
+    } finally {
+      await s.context.setOffline(false);
+    }
+  });
+
+  it('made no request to another origin and logged no console error during the whole session', () => {
+    console.log(`requests: ${s.requests.length} in total, ${s.foreign.length} to other origins`);
+    assert.deepEqual(s.foreign, []);
+    assert.ok(s.requests.length > 10);
+    assert.deepEqual(s.consoleErrors, []);
+  });
+});
