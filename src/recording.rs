@@ -29,6 +29,10 @@ pub mod limits {
     pub const MAG_MEDIAN_SUSPECT_UT: f64 = 150.0;
 }
 
+/// Largest ratio of resampled samples to the samples of the longest input stream in
+/// [`Recording::from_streams`].
+const MAX_RESAMPLE_FACTOR: usize = 100;
+
 /// A problem that does not stop processing but that the user should know about.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Warning {
@@ -355,13 +359,42 @@ impl Recording {
             }
             None => 1.0 / median(gyr.t.windows(2).map(|w| w[1] - w[0]).collect()),
         };
-        let n = ((t1 - t0) * rate).floor() as usize + 1;
-        if n > 200_000_000 {
+        // The rate and the length are checked before anything is allocated: a few samples
+        // with far-apart (or wrongly scaled) timestamps must not ask for gigabytes.
+        if !(limits::MIN_RATE_HZ..=limits::MAX_RATE_HZ).contains(&rate) {
             return Err(Error::new(
                 ErrorCode::BadSampling,
-                format!("resampling would create {n} samples; check the timestamps' unit"),
+                format!(
+                    "resampling rate is {rate:.3} Hz; supported range is {}–{} Hz (are the timestamps in seconds?)",
+                    limits::MIN_RATE_HZ,
+                    limits::MAX_RATE_HZ
+                ),
             ));
         }
+        let n_f = ((t1 - t0) * rate).floor() + 1.0;
+        let n_in = streams.iter().map(|(_, s)| s.t.len()).max().unwrap_or(0);
+        // Upsampling by up to 100× (e.g. a 40 Hz stream onto 4 kHz) is allowed; more means
+        // the streams are mostly gaps.
+        let n_max = (n_in.saturating_mul(MAX_RESAMPLE_FACTOR)).clamp(10_000, 200_000_000);
+        if !n_f.is_finite() || n_f > n_max as f64 {
+            let (gap, name, at) = streams
+                .iter()
+                .flat_map(|(name, s)| {
+                    s.t.windows(2)
+                        .enumerate()
+                        .map(move |(i, w)| (w[1] - w[0], *name, i))
+                })
+                .fold((0.0, "acc", 0), |a, b| if b.0 > a.0 { b } else { a });
+            return Err(Error::new(
+                ErrorCode::BadSampling,
+                format!(
+                    "resampling {:.3} s at {rate:.3} Hz would create {n_f:.0} samples from at most {n_in} per stream; the longest gap is {gap:.3} s in the {name} stream after its sample {at} (check the timestamps)",
+                    t1 - t0
+                ),
+            )
+            .at_sample(at));
+        }
+        let n = n_f as usize;
         let t: Vec<f64> = (0..n).map(|i| t0 + i as f64 / rate).collect();
         let acc_v = interpolate(acc, &t);
         let gyr_v = interpolate(gyr, &t);

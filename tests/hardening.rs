@@ -9,7 +9,9 @@
 use glam::{DQuat, DVec3};
 use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
 use imu_selfcal::sim::{simulate, Scenario, SimConfig};
-use imu_selfcal::{calibrate, CalibrationOptions, CalibrationResult, Error, ErrorCode, Recording};
+use imu_selfcal::{
+    calibrate, CalibrationOptions, CalibrationResult, Error, ErrorCode, Recording, Stream,
+};
 use std::f64::consts::PI;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -236,8 +238,11 @@ fn pure_rotation_amp(rate: f64, amp: f64) -> Recording {
     Recording::new(t, acc, gyr, Some(mag)).expect("valid pure rotation")
 }
 
-/// The corpus: (name, case). Each returns its outcome or why it is wrong.
-fn corpus() -> Vec<(&'static str, fn() -> CaseResult)> {
+/// One corpus entry: its name and the case, which returns its outcome or why it is wrong.
+type Case = (&'static str, fn() -> CaseResult);
+
+/// The corpus.
+fn corpus() -> Vec<Case> {
     vec![
         // ------------------------------------------------ values
         ("nan_acc_sample", || {
@@ -374,6 +379,38 @@ fn corpus() -> Vec<(&'static str, fn() -> CaseResult)> {
                 Recording::new(t, a, g, m),
                 ErrorCode::BadSampling,
                 &["Hz", "seconds"],
+            )
+        }),
+        ("streams_far_apart_timestamps", || {
+            // Three samples per stream, 1 ms apart then one a day later: resampling at the
+            // median rate (1 kHz) would need 86 million samples (~8 GB). Refused up front.
+            let st = |v: f64| Stream {
+                t: vec![0.0, 0.001, 0.002, 86_400.0],
+                v: vec![DVec3::new(0.0, 0.0, v); 4],
+            };
+            let t0 = Instant::now();
+            let r = expect_err(
+                Recording::from_streams(&st(G), &st(0.0), None, None),
+                ErrorCode::BadSampling,
+                &["gap", "86399.998 s", "acc stream"],
+            );
+            if t0.elapsed() > Duration::from_millis(200) {
+                return Err(format!(
+                    "took {:?}: allocated before checking",
+                    t0.elapsed()
+                ));
+            }
+            r
+        }),
+        ("resample_rate_out_of_range", || {
+            let st = |v: f64| Stream {
+                t: (0..100).map(|i| i as f64 * 0.01).collect(),
+                v: vec![DVec3::new(0.0, 0.0, v); 100],
+            };
+            expect_err(
+                Recording::from_streams(&st(G), &st(0.0), None, Some(1e7)),
+                ErrorCode::BadSampling,
+                &["10000000.000 Hz"],
             )
         }),
         // ------------------------------------------------ lengths and sizes
@@ -1055,4 +1092,38 @@ fn write_fuzz_seeds() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/calibration_json");
     std::fs::create_dir_all(dir).unwrap();
     std::fs::write(format!("{dir}/seed.json"), r.calibration.to_json()).unwrap();
+}
+
+/// The new warnings (`SATURATION`, `MAG_MAGNITUDE`) do not fire on real, unclipped data in µT
+/// (the BROAD recordings next to the crate; skipped when absent) nor on clean simulations.
+#[test]
+fn no_false_saturation_or_magnitude_warnings() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+        let name = entry.file_name().to_string_lossy().to_string();
+        if !name.ends_with(".imu.csv") {
+            continue;
+        }
+        let text = std::fs::read_to_string(entry.path()).unwrap();
+        let rec = read_generic_csv(&text, &name, None).unwrap().recording;
+        let codes: Vec<&str> = rec.warnings.iter().map(|w| w.code.as_str()).collect();
+        println!("{name}: warnings {codes:?}");
+        assert!(
+            !codes.contains(&"SATURATION") && !codes.contains(&"MAG_MAGNITUDE"),
+            "{name}: {:?}",
+            rec.warnings
+        );
+        checked += 1;
+    }
+    for scenario in Scenario::ALL {
+        let rec = sim_with(scenario, 40, 30.0, 100.0, true);
+        assert!(
+            rec.warnings.is_empty(),
+            "{}: {:?}",
+            scenario.name(),
+            rec.warnings
+        );
+    }
+    println!("{checked} BROAD files and 3 simulations without false warnings");
 }

@@ -72,7 +72,7 @@ fn calibrating_an_error_free_recording_leaves_x_near_zero() {
     }
     let bad: Vec<String> = worst
         .iter()
-        .filter(|(_, (z, _))| !(*z < Z_MAX))
+        .filter(|(_, (z, _))| z.is_nan() || *z >= Z_MAX)
         .map(|(b, (z, w))| format!("{b}: {z:.2}σ ({w})"))
         .collect();
     assert!(
@@ -170,10 +170,11 @@ fn apply_undoes_the_forward_model_on_a_recording() {
             .collect();
         let mag: Vec<DVec3> = tr.field_sensor.iter().map(|&m| mm.forward_mag(m)).collect();
         let rec = Recording::new(tr.t.clone(), acc, gyr, Some(mag)).expect("valid recording");
-        let mut cal = calibrate_stub_free_calibration(&s.recording);
+        let mut cal = a_calibration_of(&s.recording);
         cal.model = model;
         let out = apply(&rec, &cal).expect("applies");
         let outm = out.mag.as_ref().expect("mag kept");
+        #[allow(clippy::needless_range_loop)] // k indexes five parallel arrays
         for k in 0..rec.len() {
             assert!(
                 (out.acc[k] - tr.specific_force[k]).length() < 1e-9,
@@ -191,7 +192,7 @@ fn apply_undoes_the_forward_model_on_a_recording() {
 
 /// A real `Calibration` value (from a calibration of `rec`) whose model the caller replaces:
 /// `apply` only reads the model, so the rest only has to be well formed.
-fn calibrate_stub_free_calibration(rec: &Recording) -> imu_selfcal::Calibration {
+fn a_calibration_of(rec: &Recording) -> imu_selfcal::Calibration {
     let opts = CalibrationOptions {
         max_iterations: 2,
         ..Default::default()
