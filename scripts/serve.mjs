@@ -112,12 +112,16 @@ if (process.argv[1] && resolve(process.argv[1]) === fileURLToPath(import.meta.ur
     const i = args.indexOf(`--${name}`);
     return i >= 0 && i + 1 < args.length ? args[i + 1] : dflt;
   };
+  const explicit = args.includes('--port') || process.env.PORT !== undefined;
   const port = Number(opt('port', process.env.PORT ?? 8080));
   if (!Number.isInteger(port) || port < 0 || port > 65535) {
     console.error(`serve: bad --port ${opt('port')}`);
     process.exit(2);
   }
-  startServer({ root: opt('root'), port, host: opt('host', '127.0.0.1'), quiet: !args.includes('--verbose') })
+  const serve = (p) => startServer({ root: opt('root'), port: p, host: opt('host', '127.0.0.1'), quiet: !args.includes('--verbose') });
+  // The default port may be taken: then any free one (a port asked for is not replaced).
+  serve(port)
+    .catch((e) => (e.code === 'EADDRINUSE' && !explicit ? serve(0) : Promise.reject(e)))
     .then(({ url }) => console.log(`imu-selfcal web page: ${url}  (Ctrl-C to stop; everything runs in your browser)`))
     .catch((e) => {
       console.error(`serve: ${e.code === 'EADDRINUSE' ? `port ${port} is in use (try --port 0)` : e.message}`);

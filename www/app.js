@@ -85,7 +85,9 @@ function showError(e, context) {
   if (e && e.line !== undefined) where.push(`line ${e.line}`);
   if (e && e.column !== undefined) where.push(`column ${e.column}`);
   if (e && e.sample !== undefined) where.push(`sample ${e.sample}`);
-  $('error-where').textContent = where.join(', ');
+  // The library's messages usually name the place already; repeat it only when they do not.
+  const msg = $('error-message').textContent;
+  $('error-where').textContent = where.filter((w) => !msg.includes(w.replace(/^file /, ''))).join(', ');
   err.hidden = false;
   $('status').hidden = true;
   setState('error');

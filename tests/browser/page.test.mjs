@@ -175,7 +175,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(w <= 391, `the page is ${w} px wide at 390 px`);
     await page.evaluate(() => window.scrollTo(0, 0));
     await shot('phone-390x844.png', { fullPage: false });
-    await page.locator('#results').scrollIntoViewIfNeeded();
+    await page.evaluate(() => document.getElementById('results').scrollIntoView());
+    await shot('phone-390x844-results.png', { fullPage: false });
+    await page.evaluate(() => document.getElementById('metrics-card').scrollIntoView());
+    await shot('phone-390x844-tables.png', { fullPage: false });
     await shot('phone-390x844-full.png');
     await page.setViewportSize({ width: 1280, height: 900 });
   });
