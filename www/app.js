@@ -245,7 +245,9 @@ async function handleFiles(fileList) {
     return;
   }
   const names = data.map((f) => f.name);
-  const report = [`Format: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}.`, ...imp.report];
+  const report = [...imp.report];
+  if (!report.some((r) => r.includes(imp.format))) report.unshift(`Format: ${imp.format}.`);
+  if (imp.platform) report.push(`Platform: ${imp.platform}.`);
   for (const w of imp.recording.warnings) report.push(`${w.code}: ${w.message}`);
   const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `against ${refs[0].name}` } : null;
   return calibrateSource({

@@ -69,7 +69,7 @@ export class View3D {
     if (!this.ok) return;
     for (const o of [...this.group.children]) {
       this.group.remove(o);
-      o.geometry?.dispose();
+      o.geometry?.dispose(); // shared by the line and its dots: disposing twice is harmless
       o.material?.dispose();
     }
     this.points = 0;
@@ -111,6 +111,9 @@ export class View3D {
     g.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * n), 3));
     this.line = new THREE.Line(g, new THREE.LineBasicMaterial({ vertexColors: true }));
     this.group.add(this.line);
+    // WebGL lines are one pixel wide: dots on the same vertices make the path readable.
+    this.dots = new THREE.Points(g, new THREE.PointsMaterial({ vertexColors: true, size: 3, sizeAttenuation: false }));
+    this.group.add(this.dots);
     this.points = n;
 
     // The reference (simulation truth / reference file), grey and dashed.
@@ -171,7 +174,7 @@ export class View3D {
   /** For tests: render the path alone and count the pixels that differ from the background. */
   pathPixels() {
     if (!this.ok || !this.line) return 0;
-    const others = this.group.children.filter((o) => o !== this.line && o.visible);
+    const others = this.group.children.filter((o) => o !== this.line && o !== this.dots && o.visible);
     for (const o of others) o.visible = false;
     this.render();
     const gl = this.renderer.getContext();

@@ -15,6 +15,7 @@ if (skip) console.log(`browser tests skipped: ${skip}`);
 describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   let s;
   let page;
+  let calibratedCsv = '';
   const shot = (name, opts = {}) => page.screenshot({ path: join(ARTIFACTS, name), fullPage: true, ...opts });
   const text = (sel) => page.locator(sel).innerText();
 
@@ -92,6 +93,23 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(traj.body.trim().split('\n').length, 7001 + 1);
     const geo = JSON.parse((await get('geojson')).body);
     assert.equal(geo.type, 'FeatureCollection');
+    calibratedCsv = cal.body;
+  });
+
+  it('accepts a file dropped on the page (the calibrated CSV it just wrote)', async () => {
+    await page.evaluate((csv) => {
+      const dt = new DataTransfer();
+      dt.items.add(new File([csv], 'sample.calibrated.csv', { type: 'text/csv' }));
+      const drop = document.getElementById('drop');
+      drop.dispatchEvent(new DragEvent('dragover', { bubbles: true, cancelable: true, dataTransfer: dt }));
+      drop.dispatchEvent(new DragEvent('drop', { bubbles: true, cancelable: true, dataTransfer: dt }));
+    }, calibratedCsv);
+    await waitState(page, ['running', 'error'], 15_000);
+    const st = await waitState(page, ['results', 'error'], 60_000);
+    assert.equal(st, 'results', `the dropped file failed: ${await text('#error').catch(() => '')}`);
+    assert.equal(await text('#res-title'), 'sample.calibrated.csv');
+    assert.match(await text('#res-sub'), /^7001 samples/);
+    assert.equal(await page.locator('#params tr.param').count(), 42);
   });
 
   it('cancels a running calibration and keeps the previous results', async () => {
