@@ -145,7 +145,7 @@ struct Pass {
     /// Global rotation and corrected field per sample (only when asked for, for the GLRT).
     rot: Vec<DMat3>,
     mag: Vec<DVec3>,
-    /// Per rest period: sum of the raw zero-rate residuals `y_ω − b_ω − G_ω a` and their count.
+    /// Per rest period: the mean raw zero-rate residual `ȳ_ω − b_ω − G_ω f̄` and its sample count.
     rest_gyro: Vec<(DVec3, usize)>,
 }
 
@@ -157,7 +157,7 @@ impl Pass {
             .rest_gyro
             .iter()
             .filter(|(_, n)| *n > 0)
-            .map(|(s, n)| (*s / *n as f64, *n))
+            .copied()
             .collect();
         if means.len() < 2 {
             return None;
@@ -254,6 +254,7 @@ impl<'a> Problem<'a> {
         let mut snaps: Vec<Preintegration> = Vec::with_capacity(self.snaps.len());
         let mut snap_i = 0;
         let mut means: Vec<RestMean> = vec![RestMean::new(); self.rests.len()];
+        let mut gyr_sum = vec![DVec3::ZERO; self.rests.len()];
         let ring_len = self.spans.iter().max().copied().unwrap_or(0) + 1;
         let mut ring: Vec<RingEntry> = Vec::with_capacity(ring_len);
         let (mut ja, mut jw, mut jm) = (Jac3::zeros(), Jac3::zeros(), Jac3::zeros());
@@ -270,22 +271,7 @@ impl<'a> Problem<'a> {
             let w = mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw);
             if let Some(r) = self.in_rest[k] {
                 means[r].add(a, &ja);
-                out.rest_gyro[r].0 += d.gyr[k] - mm.b_g - mm.g_g * a;
-                out.rest_gyro[r].1 += 1;
-                add(
-                    &mut out,
-                    FactorKind::Gravity,
-                    &GravityFactor::linearize(&mm, a, &ja, self.gravity, sigma_a),
-                    acc_loss,
-                    1.0,
-                );
-                add(
-                    &mut out,
-                    FactorKind::ZeroRate,
-                    &ZeroRateFactor::linearize(&mm, d.gyr[k], a, &ja, sigma_w),
-                    acc_loss,
-                    1.0,
-                );
+                gyr_sum[r] += d.gyr[k];
             }
             if let Some(mag) = &d.mag {
                 let m = mm.correct_mag_jac(mag[k], &mut jm);
@@ -366,6 +352,31 @@ impl<'a> Problem<'a> {
         }
         for m in means.iter_mut() {
             m.finish();
+        }
+        // Rest factors, one per rest period on its means (DESIGN §5 #1, #2). Per-sample factors
+        // would treat thousands of samples of one rest as independent evidence; real sensors
+        // are not that stable (temperature, bias wander), so a rest mean is worth σ²/n plus a
+        // floor — the bias instability — and no more. Otherwise the adjustment fits
+        // millimetre-per-second² differences between rests with metre-per-second² biases.
+        let (floor_a, floor_w) = self.instability;
+        for (r, mean) in means.iter().enumerate() {
+            if mean.n == 0 {
+                continue;
+            }
+            let n = mean.n as f64;
+            let y_w = gyr_sum[r] / n;
+            let s_a = (sigma_a * sigma_a / n + floor_a * floor_a).sqrt();
+            let s_w = (sigma_w * sigma_w / n + floor_w * floor_w).sqrt();
+            add(
+                &mut out,
+                FactorKind::Gravity,
+                &GravityFactor::linearize(&mm, mean.f, &mean.j, self.gravity, s_a),
+                acc_loss,
+                1.0,
+            );
+            let zr = ZeroRateFactor::linearize(&mm, y_w, mean.f, &mean.j, s_w);
+            out.rest_gyro[r] = (zr.r, mean.n);
+            add(&mut out, FactorKind::ZeroRate, &zr, acc_loss, 1.0);
         }
         let snap = |k: usize| {
             &snaps[self

@@ -455,29 +455,42 @@ function renderMetrics(src, result) {
   card.hidden = false;
 }
 
-function renderParams(result) {
+const prettyUnit = (u) => u.replace(/\^2/g, '²').replace(/^uT$/, 'µT').replace(/^1$/, '—');
+
+/** The 42 parameters; with a known truth (the sample) also the true value and the error in σ. */
+function renderParams(result, truth) {
   const t = $('params');
   t.replaceChildren();
-  t.append(el('thead', {}, el('tr', {}, el('th', { textContent: 'parameter' }), el('th', { className: 'num', textContent: 'value' }), el('th', { className: 'num', textContent: '1σ' }), el('th', { className: 'num', textContent: 'prior σ' }), el('th', { textContent: 'unit' }), el('th', { textContent: 'obs.' }))));
+  const tv = truth ? new Map(truth.parameters.map((p) => [p.name, p.value])) : null;
+  const heads = ['parameter', 'value', '1σ', 'prior σ', ...(tv ? ['true', '|err|/σ'] : []), 'unit', 'obs.'];
+  t.append(el('thead', {}, el('tr', {}, ...heads.map((h, i) => el('th', { className: i > 0 && i < heads.length - 2 ? 'num' : '', textContent: h })))));
   const body = el('tbody');
   let block = null;
   for (const p of result.parameters) {
     if (p.block !== block) {
       block = p.block;
       const meaning = state.info.get(p.name)?.meaning ?? '';
-      body.append(el('tr', { className: 'block' }, el('td', { colSpan: 6 }, el('code', { textContent: block }), ' ', el('span', { className: 'muted', textContent: meaning }))));
+      body.append(el('tr', { className: 'block' }, el('td', { colSpan: heads.length }, el('code', { textContent: block }), ' ', el('span', { className: 'muted', textContent: meaning }))));
     }
-    const row = el(
-      'tr',
-      { className: `param${p.estimated ? '' : ' dim'}` },
+    const cells = [
       el('td', {}, el('code', { textContent: p.name })),
       el('td', { className: 'num', textContent: fmt(p.value) }),
       el('td', { className: 'num', textContent: fmt(p.sigma, 2) }),
       el('td', { className: 'num', textContent: fmt(p.prior_sigma, 2) }),
-      el('td', { textContent: p.unit }),
+    ];
+    if (tv) {
+      const v = tv.get(p.name);
+      const z = v === undefined || !(p.sigma > 0) ? null : Math.abs(p.value - v) / p.sigma;
+      cells.push(
+        el('td', { className: 'num', textContent: fmt(v) }),
+        el('td', { className: `num ${z === null ? '' : z <= 2 ? 'better' : z > 3 ? 'worse' : ''}`, textContent: z === null ? '—' : z.toFixed(1) }),
+      );
+    }
+    cells.push(
+      el('td', { textContent: prettyUnit(p.unit) }),
       el('td', {}, el('span', { className: `obs ${p.observable ? 'yes' : 'no'}`, textContent: p.observable ? '●' : '○', title: p.estimated ? (p.observable ? 'observable' : 'not observable: near its prior') : 'held at its prior' })),
     );
-    body.append(row);
+    body.append(el('tr', { className: `param${p.estimated ? '' : ' dim'}` }, ...cells));
   }
   t.append(body);
 }
@@ -519,7 +532,8 @@ function render(src, result, ms, opts) {
   renderLegend(state.colorMode, path);
   plots.setData(rec, result.corrected, result.trajectory, result.restPeriods);
   plots.show(state.sensor);
-  renderParams(result);
+  renderParams(result, src.reference?.truth);
+  $('params-truth').hidden = !src.reference?.truth;
   renderSummary(result, ms);
   renderMetrics(src, result);
 }
