@@ -59,10 +59,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(d.isolated, true, 'the page is cross-origin isolated (cooperative cancel)');
     // Every parameter has a unit, a value, a 1σ and an observability mark.
     const row = await page.locator('#params tr.param').first().locator('td').allInnerTexts();
-    assert.equal(row.length, 6);
+    // parameter, value, 1σ, prior σ, true, |err|/σ, unit, observability (the sample has a truth)
+    assert.equal(row.length, 8, row.join(' | '));
     assert.match(row[0], /^b_a\.x$/);
-    assert.ok(Number.isFinite(Number(row[1])) && Number.isFinite(Number(row[2])), row.join(' | '));
-    assert.match(row[5], /[●○]/);
+    for (const i of [1, 2, 3, 4, 5]) assert.ok(Number.isFinite(Number(row[i])), `cell ${i}: ${row.join(' | ')}`);
+    assert.equal(row[6], 'm/s²');
+    assert.match(row[7], /^[●○]$/);
+    const z = (await page.locator('#params tr.param td:nth-child(6)').allInnerTexts()).map(Number);
+    console.log(`sample: ${z.filter((v) => v <= 3).length} of 42 estimates within 3σ of the truth`);
     await shot('sample-results.png');
   });
 
