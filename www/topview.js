@@ -166,7 +166,14 @@ export class TopView {
       ctx.strokeStyle = '#ffffff';
       ctx.stroke();
     };
-    for (const q of path.rest) dot(q[0], q[1], 5, COLORS.rest);
+    // Rest periods as rings: they often sit under the start and end dots.
+    ctx.lineWidth = 3;
+    ctx.strokeStyle = COLORS.rest;
+    for (const q of path.rest) {
+      ctx.beginPath();
+      ctx.arc(X(q[0]), Y(q[1]), 11, 0, 2 * Math.PI);
+      ctx.stroke();
+    }
     dot(p[0], p[1], 6.5, COLORS.start);
     dot(p[3 * n - 3], p[3 * n - 2], 6.5, COLORS.end);
   }

@@ -138,7 +138,12 @@ export class View3D {
       m.position.copy(v);
       this.group.add(m);
     };
-    for (const q of path.rest) ball(at(q[0], q[1], q[2]), COLORS.rest, 1.3);
+    // Rest periods: horizontal rings (they often sit where the path starts and ends).
+    for (const q of path.rest) {
+      const m = new THREE.Mesh(new THREE.RingGeometry(r * 3.2, r * 4.2, 40), new THREE.MeshBasicMaterial({ color: COLORS.rest, side: THREE.DoubleSide }));
+      m.position.copy(at(q[0], q[1], q[2]));
+      this.group.add(m);
+    }
     ball(at(p[0], p[1], p[2]), COLORS.start, 1.9);
     ball(at(p[3 * n - 3], p[3 * n - 2], p[3 * n - 1]), COLORS.end, 1.9);
     for (const [a, b] of path.loops) {

@@ -178,6 +178,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
           setTimeout(tick, 10);
         }),
     );
+    await page.waitForFunction(() => /iteration/.test(document.getElementById('status-line').textContent), null, { timeout: 30_000 });
+    await shot('broad-running.png', { fullPage: false });
     console.log(`BROAD: longest main-thread stall during the calibration ${gap.toFixed(0)} ms`);
     assert.ok(gap < 250, `the page stalled for ${gap} ms during the calibration`);
     const st = await waitState(page, ['results', 'error'], 140_000);
