@@ -125,6 +125,22 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#error').isVisible(), false);
   });
 
+  it('marks the loop closure when the recording is declared to end where it started', async () => {
+    await page.click('#options summary');
+    await page.check('#opt-returns');
+    try {
+      await page.click('#btn-sample');
+      await waitState(page, ['running'], 10_000);
+      assert.equal(await waitState(page, ['results', 'error'], 60_000), 'results');
+      assert.match(await text('#summary'), /cupt 1/);
+      assert.match(await text('#legend'), /loop closure/);
+      await page.locator('.grid-traj').screenshot({ path: join(ARTIFACTS, 'sample-loop-closure.png') });
+    } finally {
+      await page.uncheck('#opt-returns');
+      await page.click('#options summary');
+    }
+  });
+
   it('shows a readable error for a malformed file, and then the sample still runs', async () => {
     const bad = 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps\n0.00,0.1,0.0,9.8,0,0,0\n0.01,0.1,zero,9.8,0,0,0\n';
     await page.setInputFiles('#file-input', { name: 'broken.csv', mimeType: 'text/csv', buffer: Buffer.from(bad) });
