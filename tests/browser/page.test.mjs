@@ -7,6 +7,7 @@ import { describe, it, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
+import { lib, sensorLoggerFiles } from '../js/helpers.mjs';
 import { ARTIFACTS, BROAD, BROAD_REF, openSession, skipReason, waitState } from './helpers.mjs';
 
 const skip = skipReason();
@@ -113,6 +114,19 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(st, 'results', `the dropped file failed: ${await text('#error').catch(() => '')}`);
     assert.equal(await text('#res-title'), 'sample.calibrated.csv');
     assert.match(await text('#res-sub'), /^7001 samples/);
+    assert.equal(await page.locator('#params tr.param').count(), 42);
+  });
+
+  it('imports several files at once (a Sensor Logger export: one CSV per sensor + metadata)', async () => {
+    const sim = lib.simulate('torso_walk', { seed: 3, duration: 20 });
+    const files = sensorLoggerFiles(sim.recording).map((f) => ({ name: f.name, mimeType: 'text/csv', buffer: Buffer.from(f.bytes) }));
+    await page.setInputFiles('#file-input', files);
+    await waitState(page, ['running', 'error'], 15_000);
+    const st = await waitState(page, ['results', 'error'], 60_000);
+    assert.equal(st, 'results', `Sensor Logger failed: ${await text('#error').catch(() => '')}`);
+    assert.match(await text('#res-title'), /^4 files/);
+    assert.match(await text('#res-report'), /sensor_logger/);
+    assert.match(await text('#res-report'), /android/);
     assert.equal(await page.locator('#params tr.param').count(), 42);
   });
 
