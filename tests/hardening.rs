@@ -1092,6 +1092,40 @@ fn write_fuzz_seeds() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/calibration_json");
     std::fs::create_dir_all(dir).unwrap();
     std::fs::write(format!("{dir}/seed.json"), r.calibration.to_json()).unwrap();
+    // import_one: first byte = name/format selector (0: rec.csv, detected), then the file.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/import_one");
+    std::fs::create_dir_all(dir).unwrap();
+    let small = sim_with(Scenario::PhoneCheck, 2, 2.0, 10.0, true);
+    let csv = to_generic_csv(&small);
+    let json = serde_json::to_string(&small).unwrap();
+    let sl: String = std::iter::once("time,seconds_elapsed,z,y,x\n".to_string())
+        .chain(small.t.iter().zip(&small.gyr).map(|(t, g)| {
+            format!(
+                "{},{t},{},{},{}\n",
+                1_700_000_000_000_000_000i64 + (t * 1e9) as i64,
+                g.z,
+                g.y,
+                g.x
+            )
+        }))
+        .collect();
+    for (name, sel, body) in [
+        ("csv", 0u8, csv.as_bytes()),
+        ("json", 1u8, json.as_bytes()),
+        ("sensor_logger_gyro", 3u8, sl.as_bytes()),
+        (
+            "csv_crlf_semicolon",
+            0u8,
+            &csv.replace(',', ";")
+                .replace('.', ",")
+                .replace('\n', "\r\n")
+                .into_bytes()[..],
+        ),
+    ] {
+        let mut bytes = vec![sel];
+        bytes.extend_from_slice(body);
+        std::fs::write(format!("{dir}/{name}"), bytes).unwrap();
+    }
 }
 
 /// The new warnings (`SATURATION`, `MAG_MAGNITUDE`) do not fire on real, unclipped data in µT
