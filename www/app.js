@@ -455,7 +455,7 @@ function renderMetrics(src, result) {
   card.hidden = false;
 }
 
-const prettyUnit = (u) => u.replace(/\^2/g, '²').replace(/^uT$/, 'µT').replace(/^1$/, '—');
+const prettyUnit = (u) => u.replace(/\^2/g, '²').replace(/^uT$/, 'µT');
 
 /** The 42 parameters; with a known truth (the sample) also the true value and the error in σ. */
 function renderParams(result, truth) {
