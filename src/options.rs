@@ -201,6 +201,11 @@ pub struct GlrtOptions {
     pub p_value: f64,
     /// Maximum number of re-adjustment rounds.
     pub max_rounds: usize,
+    /// Largest change (deg) of the dip — the angle between field and gravity — across a window
+    /// while the sensor is quasi-static. In a locally homogeneous field the dip is constant
+    /// whatever the motion; a field that turns as the sensor moves through it (a magnet, a
+    /// steel cabinet) changes it, even when the gyro could be bent to explain the rotation.
+    pub dip_tolerance_deg: f64,
 }
 
 impl Default for GlrtOptions {
@@ -209,6 +214,7 @@ impl Default for GlrtOptions {
             window_s: 1.0,
             p_value: 0.001,
             max_rounds: 3,
+            dip_tolerance_deg: 2.0,
         }
     }
 }
@@ -341,6 +347,7 @@ impl CalibrationOptions {
             ("instability.gyr_bias", self.instability.gyr_bias),
             ("instability.acc_bias", self.instability.acc_bias),
             ("glrt.window_s", self.glrt.window_s),
+            ("glrt.dip_tolerance_deg", self.glrt.dip_tolerance_deg),
             ("cost_tolerance", self.cost_tolerance),
             ("step_tolerance", self.step_tolerance),
         ] {

@@ -28,14 +28,18 @@ use std::collections::BTreeMap;
 
 type Mat42 = SMatrix<f64, N_PARAMS, N_PARAMS>;
 
-/// χ² quantile with 3 degrees of freedom at 1 − p (Wilson–Hilferty approximation).
+/// χ² quantile with 3 degrees of freedom at 1 − p.
 pub fn chi2_3_quantile(p: f64) -> f64 {
+    chi2_quantile(3.0, p)
+}
+
+/// χ² quantile with k degrees of freedom at 1 − p (Wilson–Hilferty approximation).
+pub fn chi2_quantile(k: f64, p: f64) -> f64 {
     // z for the upper tail p via a rational approximation of the inverse normal (Abramowitz–Stegun 26.2.23)
     let t = (-2.0 * p.ln()).sqrt();
     let z = t
         - (2.515517 + 0.802853 * t + 0.010328 * t * t)
             / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
-    let k: f64 = 3.0;
     k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
 }
 
@@ -130,6 +134,8 @@ struct Problem<'a> {
     use_windows: bool,
     /// Bias instability (acc m/s², gyro rad/s) for the window factors.
     instability: (f64, f64),
+    /// Whether the relative magnetic factors take part (off in the first stage).
+    use_mag_factors: bool,
 }
 
 /// Result of one pass.
@@ -145,6 +151,9 @@ struct Pass {
     /// Global rotation and corrected field per sample (only when asked for, for the GLRT).
     rot: Vec<DMat3>,
     mag: Vec<DVec3>,
+    /// Corrected accelerometer and gyro rate magnitude per sample (same condition).
+    acc: Vec<DVec3>,
+    rate: Vec<f64>,
     /// Per rest period: the mean raw zero-rate residual `ȳ_ω − b_ω − G_ω f̄` and its sample count.
     rest_gyro: Vec<(DVec3, usize)>,
 }
@@ -224,6 +233,8 @@ impl<'a> Problem<'a> {
             mag_scale: vec![1.0; self.spans.len()],
             rot: Vec::new(),
             mag: Vec::new(),
+            acc: Vec::new(),
+            rate: Vec::new(),
             rest_gyro: vec![(DVec3::ZERO, 0); self.rests.len()],
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
@@ -273,7 +284,7 @@ impl<'a> Problem<'a> {
                 means[r].add(a, &ja);
                 gyr_sum[r] += d.gyr[k];
             }
-            if let Some(mag) = &d.mag {
+            if let Some(mag) = d.mag.as_ref().filter(|_| self.use_mag_factors) {
                 let m = mm.correct_mag_jac(mag[k], &mut jm);
                 let entry = RingEntry {
                     m,
@@ -285,6 +296,8 @@ impl<'a> Problem<'a> {
                 if keep {
                     out.rot.push(pre.rot);
                     out.mag.push(m);
+                    out.acc.push(a);
+                    out.rate.push(w.length());
                 }
                 if ring.len() < ring_len {
                     ring.push(entry);
@@ -358,6 +371,9 @@ impl<'a> Problem<'a> {
         // are not that stable (temperature, bias wander), so a rest mean is worth σ²/n plus a
         // floor — the bias instability — and no more. Otherwise the adjustment fits
         // millimetre-per-second² differences between rests with metre-per-second² biases.
+        // They are plain least squares: a rest mean is the most reliable evidence there is, and
+        // under Huber a rest that other (possibly disturbed) factors pull away is down-weighted
+        // for being pulled — a vicious circle that let a magnet set the gyro bias (BROAD 31).
         let (floor_a, floor_w) = self.instability;
         for (r, mean) in means.iter().enumerate() {
             if mean.n == 0 {
@@ -371,12 +387,12 @@ impl<'a> Problem<'a> {
                 &mut out,
                 FactorKind::Gravity,
                 &GravityFactor::linearize(&mm, mean.f, &mean.j, self.gravity, s_a),
-                acc_loss,
+                Loss::Trivial,
                 1.0,
             );
             let zr = ZeroRateFactor::linearize(&mm, y_w, mean.f, &mean.j, s_w);
             out.rest_gyro[r] = (zr.r, mean.n);
-            add(&mut out, FactorKind::ZeroRate, &zr, acc_loss, 1.0);
+            add(&mut out, FactorKind::ZeroRate, &zr, Loss::Trivial, 1.0);
         }
         let snap = |k: usize| {
             &snaps[self
@@ -538,6 +554,32 @@ fn lm_iterations(
     })
 }
 
+/// Covariance `H⁻¹` of the free parameters at `model` (undamped normal equations; fixed
+/// parameters get a unit diagonal and are not meaningful), with the pass that built it.
+fn covariance(
+    prob: &Problem,
+    model: &SensorModel,
+    free: &[bool; N_PARAMS],
+    disturbed: &[bool],
+) -> Result<(Mat42, Pass)> {
+    let pass = prob.pass(model, true, true, disturbed, false)?;
+    let mut h = pass.h;
+    for i in 0..N_PARAMS {
+        if !free[i] {
+            h.row_mut(i).fill(0.0);
+            h.column_mut(i).fill(0.0);
+            h[(i, i)] = 1.0;
+        }
+    }
+    let cov = h.try_inverse().ok_or_else(|| {
+        Error::new(
+            ErrorCode::SolverFailure,
+            "the normal equations are singular at the solution",
+        )
+    })?;
+    Ok((cov, pass))
+}
+
 /// GLRT (DESIGN §6): over sliding windows of length W, the shortest-span relative updates
 /// telescope to the update across the whole window, `m_a − ΔR_{a,b} m_b`, whose mean shift is
 /// tested against χ²(3) at level p. Windows that fail mark their samples as disturbed.
@@ -581,6 +623,18 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
         if st / scale > thr {
             out[a..=b].iter_mut().for_each(|x| *x = true);
         }
+    }
+    // Dip consistency where the accelerometer shows gravity (slow, quasi-static motion).
+    let quiet = |k: usize| (pass.acc[k].length() - prob.gravity).abs() < 0.3 && pass.rate[k] < 1.0;
+    let dip = |k: usize| pass.mag[k].angle_between(pass.acc[k]);
+    let tol = opts.glrt.dip_tolerance_deg.to_radians();
+    let mut a = 0;
+    while a + w < n {
+        let b = a + w;
+        if quiet(a) && quiet(b) && (dip(a) - dip(b)).abs() > tol {
+            out[a..=b].iter_mut().for_each(|x| *x = true);
+        }
+        a += step;
     }
     out
 }
@@ -829,13 +883,20 @@ pub fn run(
         free,
         use_windows: true,
         instability: (opts.instability.acc_bias, opts.instability.gyr_bias),
+        use_mag_factors: true,
     };
 
-    // Stage 1: rest and magnetic factors (Huber). Stage 2: add the window factors (Huber
-    // warm-up), scale the magnetometer noise by its variance component, then Tukey.
+    // Stages (a redescending loss needs a good start, DESIGN §6):
+    //  1. rest factors only: biases and what the rest poses reveal;
+    //  2. the magnetometer blocks alone, with the gyro held at stage 1 (Huber), so that a
+    //     disturbed field cannot bend the gyro calibration to fit itself;
+    //  3. everything, with the window factors (Huber) and the magnetometer under Tukey, after a
+    //     variance-component estimate of its noise.
     let mut disturbed = vec![false; n];
     let start = SensorModel::from_vector(&prior);
+    let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
     prob.use_windows = false;
+    prob.use_mag_factors = false;
     let stage1 = lm_iterations(
         &mut prob,
         start,
@@ -845,7 +906,7 @@ pub fn run(
         opts,
         progress,
         "solve",
-        (0.05, 0.2),
+        (0.05, 0.15),
     )?;
     // The gyro bias of real sensors wanders between rests (BROAD: ~0.02 °/s over a minute),
     // which a constant-bias model cannot follow: measure it and widen the window factors.
@@ -862,26 +923,70 @@ pub fn run(
             });
         }
     }
-    prob.use_windows = true;
-    let initial_cost = prob.pass(&start, false, false, &disturbed, false)?.cost;
-    let warm = lm_iterations(
-        &mut prob,
-        stage1.model,
-        opts.huber_warmup_iterations.max(1),
-        false,
-        &disturbed,
-        opts,
-        progress,
-        "solve",
-        (0.2, 0.3),
-    )?;
-    let mut total_iter = stage1.iterations + warm.iterations;
-    for (si, s) in warm.last.mag_scale.iter().enumerate() {
-        prob.sigma_m[si] *= s.clamp(0.3, 30.0);
+    let mut total_iter = stage1.iterations;
+    let mut model = stage1.model;
+    if use_mag {
+        prob.use_mag_factors = true;
+        let all_free = prob.free;
+        for (i, f) in prob.free.iter_mut().enumerate() {
+            *f = *f && i >= idx::D_M;
+        }
+        let stage2 = lm_iterations(
+            &mut prob,
+            model,
+            opts.max_iterations.min(15),
+            false,
+            &disturbed,
+            opts,
+            progress,
+            "solve",
+            (0.15, 0.3),
+        )?;
+        prob.free = all_free;
+        for (si, s) in stage2.last.mag_scale.iter().enumerate() {
+            prob.sigma_m[si] *= s.clamp(0.3, 30.0);
+        }
+        total_iter += stage2.iterations;
+        model = stage2.model;
+        // A first GLRT round with the gyro as the rests alone calibrate it: a field that turns
+        // as the sensor moves through it (a magnet nearby) looks like rotation, and once the
+        // gyro is free it would be explained as gyro error instead of being detected.
+        if opts.robust {
+            let full = prob.pass(&model, false, true, &disturbed, true)?;
+            disturbed = glrt(&prob, &full, opts);
+        }
     }
+    prob.use_windows = true;
+    // The inertial-only solution (rests and windows, magnetometer blocks held): the reference
+    // against which the magnetometer's say on the gyro is checked after the full adjustment.
+    let inertial = if use_mag && opts.robust {
+        prob.use_mag_factors = false;
+        let all_free = prob.free;
+        for (i, f) in prob.free.iter_mut().enumerate() {
+            *f = *f && i < idx::D_M;
+        }
+        let sol_i = lm_iterations(
+            &mut prob,
+            model,
+            opts.max_iterations,
+            true,
+            &disturbed,
+            opts,
+            progress,
+            "solve",
+            (0.3, 0.4),
+        )?;
+        total_iter += sol_i.iterations;
+        let (cov_i, _) = covariance(&prob, &sol_i.model, &prob.free, &disturbed)?;
+        prob.free = all_free;
+        prob.use_mag_factors = true;
+        Some((sol_i, cov_i))
+    } else {
+        None
+    };
     let mut sol = lm_iterations(
         &mut prob,
-        warm.model,
+        model,
         opts.max_iterations,
         true,
         &disturbed,
@@ -927,21 +1032,79 @@ pub fn run(
     }
 
     // Covariance from the undamped normal equations at the solution.
-    let final_pass = prob.pass(&sol.model, true, true, &disturbed, false)?;
-    let mut h = final_pass.h;
-    for i in 0..N_PARAMS {
-        if !free[i] {
-            h.row_mut(i).fill(0.0);
-            h.column_mut(i).fill(0.0);
-            h[(i, i)] = 1.0;
+    let (mut cov, mut final_pass) = covariance(&prob, &sol.model, &free, &disturbed)?;
+    // Consistency of the magnetometer with the inertial sensors (a χ² test of the two estimates
+    // of the gyro bias and g-sensitivity — the blocks a field that turns with the motion bends
+    // most, since at rests in one pose the two trade). The covariances are added as if the
+    // estimates were independent, which makes the test conservative.
+    if let Some((sol_i, cov_i)) = &inertial {
+        let blocks: Vec<usize> = (idx::B_G..idx::B_G + 3)
+            .chain(idx::G_G..idx::G_G + 9)
+            .filter(|&i| free[i])
+            .collect();
+        let k = blocks.len();
+        if k > 0 {
+            let mut s_mat = nalgebra::DMatrix::<f64>::zeros(k, k);
+            let mut d = nalgebra::DVector::<f64>::zeros(k);
+            for (a, &i) in blocks.iter().enumerate() {
+                d[a] = sol.model.x[i] - sol_i.model.x[i];
+                for (b, &j) in blocks.iter().enumerate() {
+                    s_mat[(a, b)] = cov[(i, j)] + cov_i[(i, j)];
+                }
+            }
+            let chi2 = s_mat
+                .clone()
+                .cholesky()
+                .map(|c| d.dot(&c.solve(&d)))
+                .unwrap_or(f64::INFINITY);
+            let thr = chi2_quantile(k as f64, opts.glrt.p_value);
+            if chi2 > thr {
+                warnings.push(Warning {
+                    code: "MAG_INCONSISTENT".into(),
+                    message: format!(
+                        "the magnetometer disagrees with the gyro and accelerometer (χ² = {chi2:.0} > {thr:.0} on the gyro bias and g-sensitivity): the field is disturbed in a way the robust weights did not catch; the inertial parameters come from the inertial sensors alone and the magnetometer only calibrates itself"
+                    ),
+                    sample: None,
+                });
+                // Keep the inertial solution; fit the magnetometer blocks to it.
+                let mut m = sol_i.model;
+                m.x[idx::D_M..].copy_from_slice(&sol.model.x[idx::D_M..]);
+                let all_free = prob.free;
+                for (i, f) in prob.free.iter_mut().enumerate() {
+                    *f = *f && i >= idx::D_M;
+                }
+                let sol_m = lm_iterations(
+                    &mut prob,
+                    m,
+                    opts.max_iterations,
+                    true,
+                    &disturbed,
+                    opts,
+                    progress,
+                    "solve",
+                    (0.85, 0.9),
+                )?;
+                total_iter += sol_m.iterations;
+                let mag_free = prob.free;
+                prob.free = all_free;
+                let (cov_m, pass_m) = covariance(&prob, &sol_m.model, &mag_free, &disturbed)?;
+                // inertial block covariance from the inertial-only fit, magnetic from the rest
+                cov = cov_m;
+                for i in 0..idx::D_M {
+                    for j in 0..idx::D_M {
+                        cov[(i, j)] = cov_i[(i, j)];
+                    }
+                }
+                final_pass = pass_m;
+                sol = Solve {
+                    model: sol_m.model,
+                    iterations: sol.iterations,
+                    termination: sol_m.termination,
+                    last: sol_m.last,
+                };
+            }
         }
     }
-    let cov = h.try_inverse().ok_or_else(|| {
-        Error::new(
-            ErrorCode::SolverFailure,
-            "the normal equations are singular at the solution",
-        )
-    })?;
     let mut model = sol.model;
     let mut sigma = [0.0; N_PARAMS];
     let mut psig = [0.0; N_PARAMS];
