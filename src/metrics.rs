@@ -78,11 +78,18 @@ impl Reference {
                 movement[a..b].iter_mut().for_each(|m| *m = false);
             }
         }
+        // Express the truth in *magnetic* ENU (y = magnetic north), the frame in which the
+        // navigation reports an absolute heading; a constant rotation about the vertical changes
+        // none of the window metrics, only the fused heading comparison, which would otherwise
+        // carry the simulated declination.
+        let e = truth.earth_field;
+        let decl = e.x.atan2(e.y); // east of north
+        let rz = glam::DQuat::from_rotation_z(decl);
         Reference {
             t: truth.t.clone(),
-            q: truth.q.clone(),
-            p: truth.p.clone(),
-            v: Some(truth.v.clone()),
+            q: truth.q.iter().map(|q| (rz * *q).normalize()).collect(),
+            p: truth.p.iter().map(|p| rz * *p).collect(),
+            v: Some(truth.v.iter().map(|v| rz * *v).collect()),
             movement,
             specific_force: Some(truth.specific_force.clone()),
             angular_rate: Some(truth.angular_rate.clone()),
