@@ -100,7 +100,7 @@ impl Default for PriorSigmas {
             b_g: 0.05,
             s_g: 0.05,
             n_g: 0.02,
-            g_g: 0.002,
+            g_g: 0.0005,
             r_g: 0.02,
             d_m: 0.2,
             o_m: 100.0,

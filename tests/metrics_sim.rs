@@ -30,9 +30,27 @@ fn perfect_signals_score_about_zero_on_every_scenario() {
             "{name}: {} windows, expected {expected_windows}",
             m.windows
         );
-        // the true orientation scores zero on BROAD's fused metric
+        // the reference is in magnetic ENU: the true orientation rotated by the declination
+        // scores zero on BROAD's fused metric, the geographic one scores the declination
+        let e = s.truth.earth_field;
+        let decl = e.x.atan2(e.y);
+        let q_mag: Vec<_> = s
+            .truth
+            .q
+            .iter()
+            .map(|q| glam::DQuat::from_rotation_z(decl) * *q)
+            .collect();
+        let f = fused_orientation_rmse(&q_mag, &r).unwrap();
+        assert!(
+            f.total_deg < 1e-6 && f.heading_deg < 1e-6 && f.inclination_deg < 1e-6,
+            "{f:?}"
+        );
         let f = fused_orientation_rmse(&s.truth.q, &r).unwrap();
-        assert!(f.total_deg < 1e-6 && f.heading_deg < 1e-6 && f.inclination_deg < 1e-6);
+        assert!(
+            (f.heading_deg - decl.to_degrees().abs()).abs() < 1e-6 && f.inclination_deg < 1e-6,
+            "{f:?} decl {}",
+            decl.to_degrees()
+        );
     }
 }
 
