@@ -71,7 +71,9 @@ impl Default for RestOptions {
     }
 }
 
-/// Prior standard deviations per parameter block (the L2 regularisation, DESIGN §5 #7).
+/// Prior standard deviations per parameter block (the L2 regularisation, DESIGN §5 #7). The
+/// defaults are the error ranges of consumer MEMS (DESIGN §9) — what is known about the device
+/// class before the recording says more; a previous calibration can replace them.
 /// Units as the blocks: m/s², 1, rad, rad/s, 1, rad, rad/s per m/s², rad, 1, µT.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -94,16 +96,16 @@ pub struct PriorSigmas {
 impl Default for PriorSigmas {
     fn default() -> Self {
         PriorSigmas {
-            b_a: 0.5,
-            s_a: 0.05,
-            n_a: 0.02,
-            b_g: 0.05,
-            s_g: 0.05,
-            n_g: 0.02,
+            b_a: 0.2,
+            s_a: 0.02,
+            n_a: 0.01,
+            b_g: 0.02,
+            s_g: 0.02,
+            n_g: 0.01,
             g_g: 0.0005,
-            r_g: 0.02,
-            d_m: 0.2,
-            o_m: 100.0,
+            r_g: 0.01,
+            d_m: 0.1,
+            o_m: 50.0,
         }
     }
 }
