@@ -238,6 +238,9 @@ impl<'a> Problem<'a> {
             rest_gyro: vec![(DVec3::ZERO, 0); self.rests.len()],
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
+        let free_idx: Vec<usize> = (0..N_PARAMS).filter(|&i| self.free[i]).collect();
+        // The strapdown Jacobians are needed only by the window and magnetic factors.
+        let need_j = jac && (self.use_windows || (self.use_mag_factors && d.mag.is_some()));
         let add =
             |out: &mut Pass, kind: FactorKind, lin: &Linearized, loss: Loss, ext: f64| -> f64 {
                 let u = lin.u();
@@ -249,15 +252,36 @@ impl<'a> Problem<'a> {
                     e.1 += 1;
                 }
                 if jac && w > 0.0 {
-                    // rows beyond `dim` are zero by construction: use the fixed 3×42 (no allocation)
+                    // The hot loop: H += s JᵀJ, g += s Jᵀr over the free columns only, upper
+                    // triangle (mirrored once at the end of the pass). J is column-major 3×42.
                     let s = w / (lin.sigma * lin.sigma);
-                    out.h.gemm_tr(s, &lin.j, &lin.j, 1.0);
-                    let r = nalgebra::Vector3::new(
-                        lin.r.x,
-                        lin.r.y,
-                        if lin.dim == 3 { lin.r.z } else { 0.0 },
-                    );
-                    out.g.gemm_tr(s, &lin.j, &r, 1.0);
+                    let jd = lin.j.as_slice();
+                    let hd = out.h.as_mut_slice();
+                    let r = [lin.r.x, lin.r.y, lin.r.z];
+                    for (ci, &c) in free_idx.iter().enumerate() {
+                        let jc = &jd[3 * c..3 * c + 3];
+                        let col = &mut hd[N_PARAMS * c..N_PARAMS * c + N_PARAMS];
+                        if lin.dim == 1 {
+                            let a = s * jc[0];
+                            if a == 0.0 {
+                                continue;
+                            }
+                            for &rr in &free_idx[..=ci] {
+                                col[rr] += a * jd[3 * rr];
+                            }
+                            out.g[c] += a * r[0];
+                        } else {
+                            let (a0, a1, a2) = (s * jc[0], s * jc[1], s * jc[2]);
+                            if a0 == 0.0 && a1 == 0.0 && a2 == 0.0 {
+                                continue;
+                            }
+                            for &rr in &free_idx[..=ci] {
+                                let jr = &jd[3 * rr..3 * rr + 3];
+                                col[rr] += a0 * jr[0] + a1 * jr[1] + a2 * jr[2];
+                            }
+                            out.g[c] += a0 * r[0] + a1 * r[1] + a2 * r[2];
+                        }
+                    }
                 }
                 w
             };
@@ -279,7 +303,11 @@ impl<'a> Problem<'a> {
                 snap_i += 1;
             }
             let a = mm.correct_acc_jac(d.acc[k], &mut ja);
-            let w = mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw);
+            let w = if need_j {
+                mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw)
+            } else {
+                mm.correct_gyr(d.gyr[k], a)
+            };
             if let Some(r) = self.in_rest[k] {
                 means[r].add(a, &ja);
                 gyr_sum[r] += d.gyr[k];
@@ -352,7 +380,7 @@ impl<'a> Problem<'a> {
                 out.rot.push(pre.rot);
             }
             if k + 1 < n {
-                if jac {
+                if need_j {
                     pre.step_with_jacobians(w, &jw, a, &ja, d.dt(k));
                 } else {
                     pre.step(w, a, d.dt(k));
@@ -428,6 +456,14 @@ impl<'a> Problem<'a> {
                 let s = 1.0 / (self.prior_sigma[i] * self.prior_sigma[i]);
                 out.h[(i, i)] += s;
                 out.g[i] += s * (model.x[i] - self.prior[i]);
+            }
+        }
+        if jac {
+            // mirror the upper triangle accumulated above
+            for c in 0..N_PARAMS {
+                for r in c + 1..N_PARAMS {
+                    out.h[(r, c)] = out.h[(c, r)];
+                }
             }
         }
         const CHI3_MEDIAN: f64 = 1.5382; // median of a χ(3) variable
