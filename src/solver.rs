@@ -334,6 +334,9 @@ impl<'a> Problem<'a> {
                 }
                 let cur = &ring[k % ring_len];
                 for (si, &span) in self.spans.iter().enumerate() {
+                    // Every pair (t, t+T) (DESIGN §5 #3). Tried: the longer span only on a grid of
+                    // step T (non-overlapping, statistically cleaner) lost too much: BROAD 05
+                    // orientation 1.1° → 4.9°.
                     if k < span {
                         continue;
                     }
@@ -370,10 +373,7 @@ impl<'a> Problem<'a> {
                     }
                     let wgt = add(&mut out, FactorKind::RelMag, &lin, mag_loss, ext);
                     if si == 0 {
-                        out.mag_weight[k] = wgt;
-                        if k == span {
-                            out.mag_weight[i] = wgt;
-                        }
+                        out.mag_weight[i..=k].iter_mut().for_each(|x| *x = wgt);
                     }
                 }
             } else if keep {
