@@ -46,6 +46,12 @@ pub mod idx {
     pub const O_M: usize = 39;
 }
 
+/// The corrected accelerometer and gyro depend on the first `INERTIAL` parameters only (the
+/// magnetometer blocks come after them), and the corrected field on the rest: Jacobians of
+/// rotations and velocities have zero magnetometer columns, those of the field zero inertial
+/// ones. The hot loops use this to skip the zeros.
+pub const INERTIAL: usize = idx::D_M;
+
 /// Description of one parameter block.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct BlockInfo {

@@ -302,7 +302,11 @@ impl<'a> Problem<'a> {
                 snaps.push(pre.clone());
                 snap_i += 1;
             }
-            let a = mm.correct_acc_jac(d.acc[k], &mut ja);
+            let a = if jac {
+                mm.correct_acc_jac(d.acc[k], &mut ja)
+            } else {
+                mm.correct_acc(d.acc[k])
+            };
             let w = if need_j {
                 mm.correct_gyr_jac(d.gyr[k], a, &ja, &mut jw)
             } else {
@@ -313,7 +317,11 @@ impl<'a> Problem<'a> {
                 gyr_sum[r] += d.gyr[k];
             }
             if let Some(mag) = d.mag.as_ref().filter(|_| self.use_mag_factors) {
-                let m = mm.correct_mag_jac(mag[k], &mut jm);
+                let m = if jac {
+                    mm.correct_mag_jac(mag[k], &mut jm)
+                } else {
+                    mm.correct_mag(mag[k])
+                };
                 let entry = RingEntry {
                     m,
                     jm,
@@ -343,26 +351,46 @@ impl<'a> Problem<'a> {
                     let i = k - span;
                     let old = &ring[i % ring_len];
                     let rot = old.rot.transpose() * cur.rot;
-                    let inc = Preintegration {
-                        rot,
-                        vel: DVec3::ZERO,
-                        pos: DVec3::ZERO,
-                        dt_sum: cur.t - old.t,
-                        j_rot: cur.j_rot - crate::params::to_na3(rot.transpose()) * old.j_rot,
-                        j_vel: Jac3::zeros(),
-                        j_pos: Jac3::zeros(),
+                    let lin = if jac {
+                        let inc = Preintegration {
+                            rot,
+                            vel: DVec3::ZERO,
+                            pos: DVec3::ZERO,
+                            dt_sum: cur.t - old.t,
+                            j_rot: cur.j_rot - crate::params::to_na3(rot.transpose()) * old.j_rot,
+                            j_vel: Jac3::zeros(),
+                            j_pos: Jac3::zeros(),
+                        };
+                        RelMagFactor::linearize(
+                            &mm.d_m,
+                            old.m,
+                            &old.jm,
+                            cur.m,
+                            &cur.jm,
+                            &inc,
+                            self.sigma_m[si],
+                            sigma_w,
+                            d.dt(k),
+                        )
+                    } else {
+                        // cost only: no Jacobian
+                        let (r, sigma) = RelMagFactor::residual(
+                            &mm.d_m,
+                            old.m,
+                            cur.m,
+                            &rot,
+                            cur.t - old.t,
+                            self.sigma_m[si],
+                            sigma_w,
+                            d.dt(k),
+                        );
+                        Linearized {
+                            dim: 3,
+                            r,
+                            j: Jac3::zeros(),
+                            sigma,
+                        }
                     };
-                    let lin = RelMagFactor::linearize(
-                        &mm.d_m,
-                        old.m,
-                        &old.jm,
-                        cur.m,
-                        &cur.jm,
-                        &inc,
-                        self.sigma_m[si],
-                        sigma_w,
-                        d.dt(k),
-                    );
                     let ext = if disturbed[i] || disturbed[k] {
                         0.0
                     } else {

@@ -14,7 +14,7 @@
 //! its prior.
 
 use super::{na, skew_na, Linearized};
-use crate::params::{idx, Jac3};
+use crate::params::{idx, Jac3, INERTIAL, N_PARAMS};
 use crate::strapdown::Preintegration;
 use glam::{DMat3, DVec3};
 
@@ -36,25 +36,49 @@ impl RelMagFactor {
         sigma_w: f64,
         dt: f64,
     ) -> Linearized {
-        let rm = inc.rot * m_tt;
-        let r = m_t - rm;
+        let r = m_t - inc.rot * m_tt;
+        let (r_raw, sigma) =
+            Self::residual(d_m, m_t, m_tt, &inc.rot, inc.dt_sum, sigma_m, sigma_w, dt);
+        // In raw units (D r), column blocks computed apart: the field depends only on the
+        // magnetometer blocks, the rotation only on the inertial ones (params::INERTIAL).
+        const C: usize = INERTIAL;
+        const M: usize = N_PARAMS - INERTIAL;
         let rot = na(inc.rot);
-        let j = jm_t - rot * jm_tt + rot * skew_na(m_tt) * inc.j_rot;
-        // raw units: D r, ∂(D r)/∂d_ij = e_i r_j
-        let mut j = na(*d_m) * j;
+        let d = na(*d_m);
+        let mut j = Jac3::zeros();
+        j.fixed_columns_mut::<C>(0)
+            .copy_from(&((d * rot * skew_na(m_tt)) * inc.j_rot.fixed_columns::<C>(0)));
+        j.fixed_columns_mut::<M>(C)
+            .copy_from(&(d * (jm_t.fixed_columns::<M>(C) - rot * jm_tt.fixed_columns::<M>(C))));
+        // ∂(D r)/∂d_ij = e_i r_j
         for i in 0..3 {
             for k in 0..3 {
                 j[(i, idx::D_M + 3 * i + k)] += r[k];
             }
         }
-        let var =
-            2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * inc.dt_sum * dt;
         Linearized {
             dim: 3,
-            r: *d_m * r,
+            r: r_raw,
             j,
-            sigma: var.sqrt(),
+            sigma,
         }
+    }
+
+    /// Residual (raw units) and σ only, for cost evaluations: `span` is the elapsed time T.
+    #[allow(clippy::too_many_arguments)]
+    pub fn residual(
+        d_m: &DMat3,
+        m_t: DVec3,
+        m_tt: DVec3,
+        rot: &DMat3,
+        span: f64,
+        sigma_m: f64,
+        sigma_w: f64,
+        dt: f64,
+    ) -> (DVec3, f64) {
+        let r = m_t - *rot * m_tt;
+        let var = 2.0 * sigma_m * sigma_m + m_tt.length_squared() * sigma_w * sigma_w * span * dt;
+        (*d_m * r, var.sqrt())
     }
 }
 
