@@ -64,3 +64,74 @@ fn cancelling_from_the_progress_callback_stops_with_cancelled() {
     .unwrap_err();
     assert_eq!(e.code, ErrorCode::Cancelled);
 }
+
+/// DESIGN §9 scenarios, 5 seeds each: the parameters flagged observable lie within 3σ of the
+/// truth in at least 95 % of cases (the covariance is honest).
+#[test]
+fn observable_parameters_are_within_three_sigma() {
+    let (mut inside, mut total) = (0usize, 0usize);
+    for scenario in Scenario::ALL {
+        for seed in 1..=5 {
+            let s = simulate(&SimConfig::new(scenario, seed)).unwrap();
+            let opts = CalibrationOptions {
+                gravity: s.truth.gravity,
+                returns_to_start: s.truth.returns_to_start,
+                ..Default::default()
+            };
+            let r = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+            for (i, p) in r.calibration.parameters.iter().enumerate() {
+                if p.observable {
+                    total += 1;
+                    if ((p.value - s.truth.model.x[i]) / p.sigma).abs() <= 3.0 {
+                        inside += 1;
+                    }
+                }
+            }
+        }
+    }
+    let share = inside as f64 / total as f64;
+    eprintln!(
+        "within 3σ: {inside} of {total} observable parameters ({:.1} %)",
+        100.0 * share
+    );
+    assert!(total > 300, "only {total} observable parameters");
+    assert!(share >= 0.95, "{share}");
+}
+
+/// A strong dipole on the path: the robust adjustment (Huber/Tukey + GLRT) is at least as good
+/// as the magnetometer switched off, and far better than plain least squares (walks; see the
+/// README for phone_check, where it is not yet).
+#[test]
+fn robust_weights_survive_a_strong_dipole() {
+    for scenario in [Scenario::TorsoWalk, Scenario::WristWalk] {
+        let mut mean = [0.0; 3];
+        for seed in 1..=5 {
+            let mut cfg = SimConfig::new(scenario, seed);
+            cfg.strong_dipole = true;
+            let s = simulate(&cfg).unwrap();
+            let reference = Reference::from_truth(&s.truth);
+            for (mode, m) in mean.iter_mut().enumerate() {
+                let opts = CalibrationOptions {
+                    gravity: s.truth.gravity,
+                    use_magnetometer: mode != 1,
+                    robust: mode != 2,
+                    ..Default::default()
+                };
+                let r = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+                *m += evaluate(&r.corrected, &reference, s.truth.gravity)
+                    .unwrap()
+                    .orientation_rmse_deg
+                    / 5.0;
+            }
+        }
+        eprintln!(
+            "{}: orientation RMSE robust {:.2}°, magnetometer off {:.2}°, not robust {:.2}°",
+            scenario.name(),
+            mean[0],
+            mean[1],
+            mean[2]
+        );
+        assert!(mean[0] <= mean[1], "{}: {mean:?}", scenario.name());
+        assert!(mean[0] * 5.0 < mean[2], "{}: {mean:?}", scenario.name());
+    }
+}
