@@ -14,8 +14,12 @@ use std::collections::BTreeMap;
 // ------------------------------------------------------------------ X = 0 stays 0
 
 /// Largest |value / σ| per block over several error-free simulations (estimated parameters).
-fn zero_truth_z_scores(cases: &[(Scenario, u64, bool)]) -> BTreeMap<&'static str, (f64, String)> {
+/// Also returns the RMS of the z-scores of observable parameters (≈ 1 when σ is right).
+fn zero_truth_z_scores(
+    cases: &[(Scenario, u64, bool)],
+) -> (BTreeMap<&'static str, (f64, String)>, f64) {
     let mut worst: BTreeMap<&'static str, (f64, String)> = BTreeMap::new();
+    let (mut sum_z2, mut count) = (0.0, 0usize);
     for &(scenario, seed, with_mag) in cases {
         let mut cfg = SimConfig::new(scenario, seed);
         cfg.errors = false;
@@ -32,6 +36,12 @@ fn zero_truth_z_scores(cases: &[(Scenario, u64, bool)]) -> BTreeMap<&'static str
                 continue;
             }
             let z = (p.value / p.sigma).abs();
+            // The RMS only over observable parameters: an unobserved one sits at its prior
+            // mean 0 with its prior σ, which says nothing about the σ of the data.
+            if p.observable {
+                sum_z2 += z * z;
+                count += 1;
+            }
             let e = worst
                 .entry(block_of(i).name)
                 .or_insert((0.0, String::new()));
@@ -50,7 +60,7 @@ fn zero_truth_z_scores(cases: &[(Scenario, u64, bool)]) -> BTreeMap<&'static str
             }
         }
     }
-    worst
+    (worst, (sum_z2 / count.max(1) as f64).sqrt())
 }
 
 /// The blocks the motion of the scenarios observes, with what a "few σ" bound is: 4σ for the
@@ -65,7 +75,8 @@ fn calibrating_an_error_free_recording_leaves_x_near_zero() {
         (Scenario::WristWalk, 23, true),
         (Scenario::PhoneCheck, 24, false),
     ];
-    let worst = zero_truth_z_scores(&cases);
+    let (worst, rms) = zero_truth_z_scores(&cases);
+    println!("RMS of value/sigma over the observable parameters: {rms:.2} (1 = sigma right)");
     println!("\n| block | max abs(value/sigma) | worst parameter |\n|---|---|---|");
     for (b, (z, what)) in &worst {
         println!("| {b} | {z:.2} | {what} |");
