@@ -278,8 +278,10 @@ function summarise(side, minutes, samples, res, memBytes) {
     termination: runs.map((r) => r.termination),
     final_cost: runs.map((r) => r.final_cost),
     samples_per_s_per_iteration: samples / (wall / 1e3 / iters),
+    samples_per_s_per_iteration_cpu: samples / (cpu / 1e3 / iters),
     floor_ms: res.floor.median_ms,
     wall_over_floor: wall / res.floor.median_ms,
+    cpu_over_floor: cpu / res.floor.median_ms,
     peak_bytes: memBytes,
     bytes_per_sample: memBytes / samples,
   };
@@ -326,6 +328,7 @@ async function main(argv) {
     const n = summarise('native', p.minutes, gen.samples, nat, natPeak);
     n.vm_hwm_bytes = nat.vm_hwm_bytes;
     n.input_bytes = nat.input_bytes;
+    n.result_heap_bytes = Math.max(...nat.runs.map((r) => r.result_heap_bytes));
     const w = summarise('wasm', p.minutes, gen.samples, was, was.wasm_memory_growth_first_run_bytes);
     w.cold_wall_ms = was.runs[0].wall_ms;
     w.js_array_buffers_growth_bytes = was.js_array_buffers_growth_first_run_bytes;
@@ -341,13 +344,14 @@ async function main(argv) {
 
   // ---- Table
   const head = [
-    'length', 'side', 'reps', 'wall ms', 'cpu ms', 'iter', 'samples/s/iter', 'floor ms',
-    '× floor', 'peak mem', 'B/sample', 'wasm/native',
+    'length', 'side', 'reps', 'wall ms', 'cpu ms', 'iter', 'samples/s/iter', '(cpu)', 'floor ms',
+    'cpu/floor', 'peak mem', 'B/sample', 'wasm/native',
   ];
   const body = rows.map((r) => [
     `${r.minutes} min`, r.side, String(r.reps), fmtMs(r.wall_ms), fmtMs(r.cpu_ms),
-    String(r.iterations), fmtRate(r.samples_per_s_per_iteration), fmtMs(r.floor_ms),
-    r.wall_over_floor.toFixed(0), fmtMB(r.peak_bytes), r.bytes_per_sample.toFixed(0),
+    String(r.iterations), fmtRate(r.samples_per_s_per_iteration),
+    fmtRate(r.samples_per_s_per_iteration_cpu), fmtMs(r.floor_ms),
+    r.cpu_over_floor.toFixed(0), fmtMB(r.peak_bytes), r.bytes_per_sample.toFixed(0),
     r.side === 'wasm' ? `${r.wasm_over_native.toFixed(2)} (cpu ${r.wasm_over_native_cpu.toFixed(2)})` : '',
   ]);
   const widths = head.map((h, i) => Math.max(h.length, ...body.map((b) => b[i].length)));
@@ -361,6 +365,13 @@ async function main(argv) {
       'above the input (counting allocator), wasm = linear-memory growth over the first run (incl. ' +
       'its copy of the input). floor: one serial read of every acc/gyr/mag component (native Rust / wasm).',
   );
+  for (const r of rows.filter((x) => x.side === 'native')) {
+    console.log(
+      `  ${r.minutes} min native: of the peak heap, the returned result holds ` +
+        `${fmtMB(r.result_heap_bytes)} (${(r.result_heap_bytes / r.samples).toFixed(0)} B/sample); ` +
+        `input ${(r.input_bytes / r.samples).toFixed(0)} B/sample (not counted); VmHWM ${fmtMB(r.vm_hwm_bytes)}`,
+    );
+  }
   for (const r of rows.filter((x) => x.side === 'wasm')) {
     console.log(
       `  ${r.minutes} min wasm: cold first run ${fmtMs(r.cold_wall_ms)} ms; in-crate solver time ` +

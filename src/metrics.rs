@@ -97,6 +97,68 @@ impl Reference {
         }
     }
 
+    /// The reference at the times `t` (which must lie within its span, give or take half a
+    /// sample): positions, velocities and signals interpolated linearly, orientations by slerp,
+    /// `movement` from the nearer sample. A missing (NaN) neighbour makes the value missing.
+    pub fn resampled_to(&self, t: &[f64]) -> Result<Reference> {
+        let n = self.t.len();
+        if n < 2 {
+            return Err(Error::new(
+                ErrorCode::TooFewSamples,
+                "the reference has fewer than 2 samples",
+            ));
+        }
+        let half = 0.5 * (self.t[n - 1] - self.t[0]) / (n - 1) as f64;
+        if let Some(i) = t
+            .iter()
+            .position(|&x| !(x >= self.t[0] - half && x <= self.t[n - 1] + half))
+        {
+            return Err(Error::new(
+                ErrorCode::LengthMismatch,
+                format!(
+                    "the recording's time {:.6} s at sample {i} lies outside the reference ({:.6} s to {:.6} s)",
+                    t[i], self.t[0], self.t[n - 1]
+                ),
+            )
+            .at_sample(i));
+        }
+        let mut j = 0usize;
+        let mut at = Vec::with_capacity(t.len());
+        for &x in t {
+            while j + 2 < n && self.t[j + 1] < x {
+                j += 1;
+            }
+            let u = ((x - self.t[j]) / (self.t[j + 1] - self.t[j])).clamp(0.0, 1.0);
+            at.push((j, u));
+        }
+        let lerp = |v: &[DVec3]| -> Vec<DVec3> {
+            at.iter().map(|&(j, u)| v[j].lerp(v[j + 1], u)).collect()
+        };
+        Ok(Reference {
+            t: t.to_vec(),
+            q: at
+                .iter()
+                .map(|&(j, u)| {
+                    let (a, b) = (self.q[j], self.q[j + 1]);
+                    if a.is_finite() && b.is_finite() {
+                        a.slerp(b, u)
+                    } else {
+                        DQuat::from_xyzw(f64::NAN, f64::NAN, f64::NAN, f64::NAN)
+                    }
+                })
+                .collect(),
+            p: lerp(&self.p),
+            v: self.v.as_deref().map(lerp),
+            movement: at
+                .iter()
+                .map(|&(j, u)| self.movement[if u < 0.5 { j } else { j + 1 }])
+                .collect(),
+            specific_force: self.specific_force.as_deref().map(lerp),
+            angular_rate: self.angular_rate.as_deref().map(lerp),
+            score_all_samples: self.score_all_samples,
+        })
+    }
+
     /// Parse a BROAD reference file (`t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement`).
     ///
     /// The columns are found by name (any order; unknown extra columns are ignored). `nan` (any
@@ -357,6 +419,26 @@ fn check_lengths(what: &str, len: usize, n: usize) -> Result<()> {
 /// Errors: `LENGTH_MISMATCH` when the sample counts or times differ (by more than half a
 /// sample interval), `TOO_FEW_SAMPLES` when the reference orientation is never valid.
 pub fn evaluate(signals: &Recording, reference: &Reference, gravity: f64) -> Result<Metrics> {
+    // Different time bases (a phone export resampled onto its own grid): score against the
+    // reference interpolated at the recording's times.
+    let n = reference.t.len();
+    if n >= 2 && reference.q.len() == n && reference.p.len() == n && reference.movement.len() == n {
+        let half = 0.5 * (reference.t[n - 1] - reference.t[0]) / (n - 1) as f64;
+        let same = signals.t.len() == n
+            && signals
+                .t
+                .iter()
+                .zip(&reference.t)
+                .all(|(a, b)| (a - b).abs() <= half);
+        if !same {
+            let r = reference.resampled_to(&signals.t)?;
+            return evaluate_same_base(signals, &r, gravity);
+        }
+    }
+    evaluate_same_base(signals, reference, gravity)
+}
+
+fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) -> Result<Metrics> {
     let n = reference.t.len();
     check_lengths("the recording", signals.t.len(), n)?;
     check_lengths("the reference orientation", reference.q.len(), n)?;

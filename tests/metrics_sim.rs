@@ -113,3 +113,34 @@ fn evaluate_is_fast() {
     // generous: the test profile is opt-level 2 and the machine is shared
     assert!(ms < 500.0, "{ms} ms");
 }
+
+#[test]
+fn a_recording_on_a_shorter_time_base_is_scored_against_the_interpolated_reference() {
+    let mut cfg = SimConfig::new(Scenario::TorsoWalk, 3);
+    cfg.errors = false;
+    cfg.noise = false;
+    let s = simulate(&cfg).unwrap();
+    let r = Reference::from_truth(&s.truth);
+    let rec = &s.recording;
+    let (a, b) = (3, rec.len() - 2);
+    let sub = imu_selfcal::Recording::new(
+        rec.t[a..b].to_vec(),
+        rec.acc[a..b].to_vec(),
+        rec.gyr[a..b].to_vec(),
+        rec.mag.as_ref().map(|m| m[a..b].to_vec()),
+    )
+    .unwrap();
+    let m = evaluate(&sub, &r, s.truth.gravity).unwrap();
+    assert!(
+        m.orientation_rmse_deg < 0.01 && m.position_10s_m < 0.01,
+        "{m:?}"
+    );
+    // a recording that runs past the reference is refused, naming the sample
+    let mut t = rec.t.clone();
+    t.iter_mut().for_each(|x| *x += 1.0);
+    let late =
+        imu_selfcal::Recording::new(t, rec.acc.clone(), rec.gyr.clone(), rec.mag.clone()).unwrap();
+    let e = evaluate(&late, &r, s.truth.gravity).unwrap_err();
+    assert_eq!(e.code, imu_selfcal::ErrorCode::LengthMismatch);
+    assert!(e.sample.is_some());
+}

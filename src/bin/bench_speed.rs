@@ -16,7 +16,8 @@
 //! Memory: a counting global allocator ([`Counting`]) keeps the bytes currently allocated and
 //! their peak; before each run the peak is reset to the current level, so `peak_heap_bytes`
 //! is the most heap the calibration held *above what was live before it* (the input recording
-//! is live before and is not counted; the returned result, which is freed after the run, is).
+//! is live before and is not counted; the returned result, which is freed after the run, is);
+//! `result_heap_bytes` is the part of it still held by the returned result.
 //! `VmHWM` (peak resident set of the whole process, from `/proc/self/status`) is reported once,
 //! at the end, for comparison; it includes the input, the allocator's slack and the binary.
 //!
@@ -274,11 +275,14 @@ fn cmd_run(args: &[String]) -> Result<Value, Error> {
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         let cpu_ms = thread_cpu_ms().zip(c0).map(|(b, a)| b - a);
         let peak = PEAK.load(Ordering::Relaxed).saturating_sub(live_before);
+        // What the returned result holds (corrected recording, navigation, …); the rest of
+        // the peak is working memory freed before `calibrate` returned.
+        let result_bytes = CURRENT.load(Ordering::Relaxed).saturating_sub(live_before);
         let s = &result.summary;
         runs.push(json!({
             "wall_ms": wall_ms, "cpu_ms": cpu_ms, "iterations": s.iterations, "solver_time_ms": s.time_ms,
             "solver_samples": s.solver_samples, "termination": s.termination,
-            "final_cost": s.final_cost, "peak_heap_bytes": peak,
+            "final_cost": s.final_cost, "peak_heap_bytes": peak, "result_heap_bytes": result_bytes,
         }));
         drop(black_box(result));
     }

@@ -150,8 +150,11 @@ test('demo prints the before/after table', () => {
   assert.match(t.stdout, /raw +trivial +calibrated/);
 });
 
-test('the CLI on a BROAD recording', { skip: !existsSync(BROAD) && 'no shared data', timeout: 300000 }, () => {
-  const name = '31_disturbed_stationary_magnet_D';
+for (const name of [
+  '05_undisturbed_slow_rotation_with_breaks_B',
+  '14_undisturbed_slow_translation_with_breaks_B',
+  '31_disturbed_stationary_magnet_D',
+]) test(`the CLI on BROAD ${name}`, { skip: !existsSync(BROAD) && 'no shared data', timeout: 300000 }, () => {
   const out = join(dir, name);
   const r = cli(['calibrate', join(BROAD, `${name}.imu.csv`), '--out', out, '--json']);
   assert.equal(r.status, 0, r.stderr);
