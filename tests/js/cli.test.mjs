@@ -67,8 +67,10 @@ test('calibrate writes the four files with exact headers, one row per input samp
   for (let i = 0; i < x.length; i++) assert.ok(Math.abs(x[i] - y[i]) < 1e-9);
 });
 
-test('calibrate a Sensor Logger folder and a phyphox file set', () => {
+test('calibrate a Sensor Logger folder and a phyphox file set, evaluate both against the truth', () => {
   const sim = lib.simulate('phone_check', { seed: 5, duration: 8 });
+  const ref = join(dir, 'phone.ref.csv');
+  writeFileSync(ref, sim.refCsv);
   const sl = join(dir, 'sensorlogger');
   mkdirSync(sl, { recursive: true });
   for (const f of sensorLoggerFiles(sim.recording)) writeFileSync(join(sl, f.name), f.bytes);
@@ -76,6 +78,10 @@ test('calibrate a Sensor Logger folder and a phyphox file set', () => {
   assert.equal(r.status, 0, r.stderr);
   assert.equal(JSON.parse(r.stdout).format, 'sensor_logger');
   assert.equal(lines(join(dir, 'sl-out', 'calibrated.csv'))[0], CAL_HEADER);
+  const evs = cli(['evaluate', join(dir, 'sl-out', 'calibrated.csv'), ref, '--json']);
+  assert.equal(evs.status, 0, evs.stderr);
+  const ms = JSON.parse(evs.stdout).metrics;
+  assert.ok(ms.orientation_rmse_deg < 10 && ms.windows > 0, evs.stdout);
 
   const ph = join(dir, 'phyphox');
   mkdirSync(ph, { recursive: true });
@@ -84,6 +90,9 @@ test('calibrate a Sensor Logger folder and a phyphox file set', () => {
   assert.equal(p.status, 0, p.stderr);
   assert.match(p.stdout, /phyphox/);
   assert.match(p.stdout, /b_g\.x/);
+  const evp = cli(['evaluate', join(dir, 'ph-out', 'calibrated.csv'), ref]);
+  assert.equal(evp.status, 0, evp.stderr);
+  assert.match(evp.stdout, /orientation RMSE/);
 });
 
 test('calibrate with --options; bad options file fails with a one-line reason', () => {
