@@ -776,6 +776,16 @@ pub fn run(
     }
     // Block averaging to about solver_rate_hz (DESIGN §6: the models are affine in y).
     let rate = 1.0 / rec.median_dt();
+    if rate < 25.0 {
+        // Strapdown over 1/rate-long intervals cannot follow hand or walking motion (1–5 Hz).
+        warnings.push(Warning {
+            code: "LOW_RATE".into(),
+            message: format!(
+                "the recording is sampled at {rate:.1} Hz; below about 25 Hz the integration of walking or hand motion is inaccurate and the calibration weakly determined — record at 50–200 Hz"
+            ),
+            sample: None,
+        });
+    }
     let block = if opts.solver_rate_hz > 0.0 {
         ((rate / opts.solver_rate_hz).round() as usize).max(1)
     } else {

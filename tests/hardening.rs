@@ -508,7 +508,14 @@ fn corpus() -> Vec<Case> {
             let rec = sim_with(Scenario::TorsoWalk, 3, 60.0, 1.0, true);
             match calibrate(&rec, &CalibrationOptions::default(), &mut |_| true) {
                 Err(e) => ok(e.code.as_str(), truncate(&e.to_string(), 110)),
-                Ok(_) => calibrated(&rec, None),
+                Ok(r) => {
+                    assert!(
+                        r.summary.warnings.iter().any(|w| w.code == "LOW_RATE"),
+                        "{:?}",
+                        r.summary.warnings
+                    );
+                    calibrated(&rec, None)
+                }
             }
         }),
         ("rate_10hz", || {
