@@ -33,11 +33,12 @@
 //           `arrayBuffers` (the JS-side result arrays).
 //
 // Options: --no-build (use the existing builds), --quick (1 and 10 min only, fewer reps),
-// --profile (also run callgrind on the native 10-minute case; slow, ~50× the run time).
+// --profile (also profile the 10-minute case: callgrind on native, ~50× its run time, and
+// node --cpu-prof on wasm).
 // Everything runs locally; nothing is sent anywhere.
 
 import { spawnSync } from 'node:child_process';
-import { readFileSync, writeFileSync, mkdirSync, existsSync } from 'node:fs';
+import { readFileSync, writeFileSync, mkdirSync, existsSync, rmSync, readdirSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
 import os from 'node:os';
@@ -143,7 +144,10 @@ async function worker(file, reps) {
   const memory = exportsObj.memory;
 
   const r = readRecording(file);
-  const rec = api.Recording.fromArrays({ t: r.t, acc: r.acc, gyr: r.gyr, mag: r.mag });
+  // Plain recording data (as a worker receives it), not Recording.fromArrays: that would run
+  // the validation in wasm first and leave freed memory behind that the calibration reuses,
+  // hiding part of its peak. calibrate() validates the arrays itself.
+  const rec = { t: r.t, acc: r.acc, gyr: r.gyr, mag: r.mag, warnings: [] };
   globalThis.gc?.();
   const mem0 = memory.buffer.byteLength;
   const ab0 = process.memoryUsage().arrayBuffers;
@@ -439,7 +443,7 @@ async function main(argv) {
 
   // ---- Profile (optional)
   let prof = null;
-  if (profile) prof = runProfile(exe, path.join(outDir, 'walk-10min.bin'));
+  if (profile) prof = runProfile(path.join(outDir, 'walk-10min.bin'));
 
   const load = os.loadavg();
   const total_s = (performance.now() - started) / 1e3;
@@ -463,23 +467,106 @@ async function main(argv) {
   console.log('wrote bench/speed.json');
 }
 
-/** callgrind on the native 10-minute case; the top functions by inclusive cost. */
-function runProfile(exe, file) {
+/**
+ * callgrind on the native 10-minute case, with a build that carries line tables (same release
+ * profile otherwise, in its own target dir so the timed binary stays as it is): the top
+ * functions by inclusive cost, and the source lines (inlined code included) by self cost.
+ */
+function runProfile(file) {
+  const targetDir = path.join(
+    process.env.CARGO_TARGET_DIR ? path.resolve(root, process.env.CARGO_TARGET_DIR) : path.join(root, 'target'),
+    'bench-prof',
+  );
+  console.error('bench: building bench_speed with line tables for the profile …');
+  const built = run('cargo', ['build', '--release', '--bin', 'bench_speed', '--message-format=json'], {
+    stdio: ['ignore', 'pipe', 'inherit'],
+    env: { ...process.env, CARGO_TARGET_DIR: targetDir, CARGO_PROFILE_RELEASE_DEBUG: 'line-tables-only' },
+  });
+  const exe = built
+    .split('\n')
+    .filter((l) => l.startsWith('{'))
+    .map((l) => JSON.parse(l))
+    .find((m) => m.reason === 'compiler-artifact' && m.target?.name === 'bench_speed' && m.executable)?.executable;
+  if (!exe) throw new Error('cargo did not report the profiling bench_speed executable');
   const out = path.join(outDir, 'callgrind.out');
   console.error('bench: profiling the native 10-minute case with callgrind (slow) …');
   run('valgrind', ['--tool=callgrind', `--callgrind-out-file=${out}`, exe, 'run', '--input', file, '--reps', '1', '--floor-reps', '1'], {
     stdio: ['ignore', 'ignore', 'pipe'],
   });
-  const text = run('callgrind_annotate', ['--inclusive=yes', '--threshold=100', out]);
+  const text = run('callgrind_annotate', ['--inclusive=yes', out]);
   writeFileSync(path.join(outDir, 'callgrind.txt'), text);
-  const top = text
+  const boiler = /PROGRAM TOTALS|below main|ld-linux|libc_start|__rust_begin_short_backtrace|\?\?\?:main |bench_speed::main/;
+  const fnSection = text.split(/^-- Auto-annotated source/m)[0];
+  const top = fnSection
     .split('\n')
-    .filter((l) => /^\s*[\d,]+ \(/.test(l))
-    .slice(0, 30);
-  console.log('\ncallgrind, native 10 min, top functions by inclusive instruction count:');
-  for (const l of top) console.log(l.length > 200 ? l.slice(0, 200) + '…' : l);
-  console.log(`(full output: bench/out/callgrind.txt)`);
-  return { file: out, top };
+    .filter((l) => /^\s*[\d,]+ \(/.test(l) && !boiler.test(l))
+    .slice(0, 25)
+    .map((l) => l.replace(/ \[[^\]]*\]$/, '').replace(/\/root\/\.cargo\/registry\/src\/[^/]+\//, ''));
+  console.log('\ncallgrind, native 10 min, top entries by inclusive instruction count (file:function;');
+  console.log('with line tables, code inlined into a function is listed under its own source file):');
+  for (const l of top) console.log(l.length > 160 ? l.slice(0, 160) + '…' : l);
+
+  // Source lines by self cost (callgrind_annotate --auto=yes annotates every file it finds).
+  const annotated = run('callgrind_annotate', ['--auto=yes', '--context=0', out]);
+  writeFileSync(path.join(outDir, 'callgrind-lines.txt'), annotated);
+  const lines = [];
+  let file_ = null;
+  let line = null;
+  for (const l of annotated.split('\n')) {
+    const f = l.match(/^-- Auto-annotated source: (.*)$/);
+    if (f) {
+      file_ = f[1].trim().replace(/^\/root\/\.cargo\/registry\/src\/[^/]+\//, '');
+      continue;
+    }
+    const m = l.match(/^-- line (\d+)/);
+    if (m) {
+      line = Number(m[1]);
+      continue;
+    }
+    const c = l.match(/^\s*([\d,]+) \(\s*([\d.]+)%\)  (.*)$/);
+    // Skip call lines (=> callee), per-file remainders and the overall total.
+    if (c && file_ && line !== null && !/^\s*(=>|<counts for|events annotated)/.test(c[3])) {
+      lines.push({ share: Number(c[2]) / 100, at: `${file_}:${line}`, src: c[3].trim() });
+      line += 1;
+    }
+  }
+  lines.sort((a, b) => b.share - a.share);
+  const topLines = lines.slice(0, 15);
+  console.log('\ncallgrind, native 10 min, source lines by self instruction count:');
+  for (const t of topLines) {
+    console.log(`${(100 * t.share).toFixed(2).padStart(6)} %  ${t.at}  ${t.src.slice(0, 90)}`);
+  }
+  console.log('(full output: bench/out/callgrind.txt, bench/out/callgrind-lines.txt)');
+  return { file: out, top, lines: topLines, wasm: profileWasm(file) };
+}
+
+/** V8's sampling profiler on one wasm calibration of `file`: functions by self time. */
+function profileWasm(file) {
+  const dir = path.join(outDir, 'cpuprof');
+  rmSync(dir, { recursive: true, force: true });
+  console.error('bench: profiling the wasm 10-minute case with node --cpu-prof …');
+  run(process.execPath, ['--cpu-prof', `--cpu-prof-dir=${dir}`, fileURLToPath(import.meta.url), '--worker', file, '1']);
+  const name = readdirSync(dir).find((f) => f.endsWith('.cpuprofile'));
+  if (!name) throw new Error(`no .cpuprofile written in ${dir}`);
+  const prof = JSON.parse(readFileSync(path.join(dir, name), 'utf8'));
+  const byId = new Map(prof.nodes.map((n) => [n.id, n]));
+  const self = new Map();
+  let total = 0;
+  prof.samples.forEach((id, i) => {
+    const dt = prof.timeDeltas[i] ?? 0;
+    const f = byId.get(id)?.callFrame;
+    // Strip the Rust symbol hash (::h0123…) for readability.
+    const fn = (f?.functionName || f?.url || '?').replace(/::h[0-9a-f]{16}$/, '');
+    self.set(fn, (self.get(fn) ?? 0) + dt);
+    total += dt;
+  });
+  const top = [...self.entries()]
+    .sort((a, b) => b[1] - a[1])
+    .slice(0, 15)
+    .map(([fn, us]) => ({ fn, self_ms: us / 1e3, share: us / total }));
+  console.log('\nnode --cpu-prof, wasm 10 min (one run, incl. start-up), top functions by self time:');
+  for (const t of top) console.log(`${t.self_ms.toFixed(0).padStart(8)} ms ${(100 * t.share).toFixed(1).padStart(5)} %  ${t.fn}`);
+  return { dir, top };
 }
 
 const argv = process.argv.slice(2);
