@@ -51,6 +51,12 @@ pub mod idx {
 /// rotations and velocities have zero magnetometer columns, those of the field zero inertial
 /// ones. The hot loops use this to skip the zeros.
 pub const INERTIAL: usize = idx::D_M;
+/// Number of magnetometer parameters (`D_m`, `o_m`), the columns after [`INERTIAL`].
+pub const MAG_PARAMS: usize = N_PARAMS - INERTIAL;
+/// The inertial columns of a 3-row Jacobian (rotation, velocity, ω, f).
+pub type JacInertial = SMatrix<f64, 3, INERTIAL>;
+/// The magnetometer columns of a 3-row Jacobian (the corrected field).
+pub type JacMag = SMatrix<f64, 3, MAG_PARAMS>;
 
 /// Description of one parameter block.
 #[derive(Debug, Clone, Copy, Serialize)]

@@ -18,7 +18,10 @@ use crate::detect::{detect_rest, estimate_noise};
 use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
-use crate::params::{idx, Jac3, ParamVector, SensorModel, BLOCKS, N_PARAMS};
+use crate::params::{
+    idx, to_na3, Jac3, JacInertial, JacMag, ParamVector, SensorModel, BLOCKS, INERTIAL, MAG_PARAMS,
+    N_PARAMS,
+};
 use crate::recording::{median, Recording, Warning};
 use crate::robust::Loss;
 use crate::strapdown::{relative, Preintegration};
@@ -181,11 +184,12 @@ impl Pass {
     }
 }
 
+/// What a relative magnetic factor needs of an earlier sample (only the non-zero columns).
 struct RingEntry {
     m: DVec3,
-    jm: Jac3,
+    jm: JacMag,
     rot: DMat3,
-    j_rot: Jac3,
+    j_rot: JacInertial,
     t: f64,
 }
 
@@ -324,9 +328,9 @@ impl<'a> Problem<'a> {
                 };
                 let entry = RingEntry {
                     m,
-                    jm,
+                    jm: jm.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
                     rot: pre.rot,
-                    j_rot: pre.j_rot,
+                    j_rot: pre.j_rot.fixed_columns::<INERTIAL>(0).into_owned(),
                     t: pre.dt_sum,
                 };
                 if keep {
@@ -352,22 +356,17 @@ impl<'a> Problem<'a> {
                     let old = &ring[i % ring_len];
                     let rot = old.rot.transpose() * cur.rot;
                     let lin = if jac {
-                        let inc = Preintegration {
-                            rot,
-                            vel: DVec3::ZERO,
-                            pos: DVec3::ZERO,
-                            dt_sum: cur.t - old.t,
-                            j_rot: cur.j_rot - crate::params::to_na3(rot.transpose()) * old.j_rot,
-                            j_vel: Jac3::zeros(),
-                            j_pos: Jac3::zeros(),
-                        };
+                        // J_θ of the relative rotation: J_k − ΔRᵀ J_i (strapdown::relative)
+                        let j_rel = cur.j_rot - to_na3(rot.transpose()) * old.j_rot;
                         RelMagFactor::linearize(
                             &mm.d_m,
                             old.m,
                             &old.jm,
                             cur.m,
                             &cur.jm,
-                            &inc,
+                            &rot,
+                            &j_rel,
+                            cur.t - old.t,
                             self.sigma_m[si],
                             sigma_w,
                             d.dt(k),

@@ -14,42 +14,42 @@
 //! its prior.
 
 use super::{na, skew_na, Linearized};
-use crate::params::{idx, Jac3, INERTIAL, N_PARAMS};
-use crate::strapdown::Preintegration;
+use crate::params::{idx, Jac3, JacInertial, JacMag, INERTIAL, MAG_PARAMS};
 use glam::{DMat3, DVec3};
 
 pub struct RelMagFactor;
 
 impl RelMagFactor {
-    /// `m_t`, `m_tt` and Jacobians: corrected field at both ends; `inc`: the rotation increment
-    /// from t to t+T with its Jacobian; `sigma_m`: noise of one raw field sample (same unit),
-    /// `sigma_w`: gyro noise per sample (rad/s); `dt`: the sampling interval.
+    /// `m_t`, `m_tt`: corrected field at both ends with their (magnetometer-column) Jacobians;
+    /// `rot`, `j_rot`: the rotation from t+T to t and its (inertial-column) Jacobian, `span` the
+    /// elapsed time T; `sigma_m`: noise of one raw field sample (same unit), `sigma_w`: gyro
+    /// noise per sample (rad/s); `dt`: the sampling interval. Only the non-zero column blocks are
+    /// passed: the field depends on the magnetometer blocks only, the rotation on the inertial
+    /// ones only (`params::INERTIAL`).
     #[allow(clippy::too_many_arguments)] // the inputs of the residual, one per symbol of the equation
     pub fn linearize(
         d_m: &DMat3,
         m_t: DVec3,
-        jm_t: &Jac3,
+        jm_t: &JacMag,
         m_tt: DVec3,
-        jm_tt: &Jac3,
-        inc: &Preintegration,
+        jm_tt: &JacMag,
+        rot: &DMat3,
+        j_rot: &JacInertial,
+        span: f64,
         sigma_m: f64,
         sigma_w: f64,
         dt: f64,
     ) -> Linearized {
-        let r = m_t - inc.rot * m_tt;
-        let (r_raw, sigma) =
-            Self::residual(d_m, m_t, m_tt, &inc.rot, inc.dt_sum, sigma_m, sigma_w, dt);
-        // In raw units (D r), column blocks computed apart: the field depends only on the
-        // magnetometer blocks, the rotation only on the inertial ones (params::INERTIAL).
-        const C: usize = INERTIAL;
-        const M: usize = N_PARAMS - INERTIAL;
-        let rot = na(inc.rot);
+        let r = m_t - *rot * m_tt;
+        let (r_raw, sigma) = Self::residual(d_m, m_t, m_tt, rot, span, sigma_m, sigma_w, dt);
+        // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart.
+        let rot_na = na(*rot);
         let d = na(*d_m);
         let mut j = Jac3::zeros();
-        j.fixed_columns_mut::<C>(0)
-            .copy_from(&((d * rot * skew_na(m_tt)) * inc.j_rot.fixed_columns::<C>(0)));
-        j.fixed_columns_mut::<M>(C)
-            .copy_from(&(d * (jm_t.fixed_columns::<M>(C) - rot * jm_tt.fixed_columns::<M>(C))));
+        j.fixed_columns_mut::<INERTIAL>(0)
+            .copy_from(&((d * rot_na * skew_na(m_tt)) * j_rot));
+        j.fixed_columns_mut::<MAG_PARAMS>(INERTIAL)
+            .copy_from(&(d * (jm_t - rot_na * jm_tt)));
         // ∂(D r)/∂d_ij = e_i r_j
         for i in 0..3 {
             for k in 0..3 {
@@ -98,10 +98,12 @@ mod tests {
                 RelMagFactor::linearize(
                     &m.matrices().unwrap().d_m,
                     m0,
-                    &j0,
+                    &j0.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
                     m1,
-                    &j1,
-                    &inc,
+                    &j1.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
+                    &inc.rot,
+                    &inc.j_rot.fixed_columns::<INERTIAL>(0).into_owned(),
+                    inc.dt_sum,
                     0.01,
                     0.002,
                     s.dt,
