@@ -58,6 +58,20 @@ pub type JacInertial = SMatrix<f64, 3, INERTIAL>;
 /// The magnetometer columns of a 3-row Jacobian (the corrected field).
 pub type JacMag = SMatrix<f64, 3, MAG_PARAMS>;
 
+/// Column `c` of a column-major 3-row matrix stored as a slice.
+#[inline(always)]
+pub fn col3(s: &[f64], c: usize) -> DVec3 {
+    DVec3::new(s[3 * c], s[3 * c + 1], s[3 * c + 2])
+}
+
+/// Set column `c` of a column-major 3-row matrix stored as a slice.
+#[inline(always)]
+pub fn put3(s: &mut [f64], c: usize, v: DVec3) {
+    s[3 * c] = v.x;
+    s[3 * c + 1] = v.y;
+    s[3 * c + 2] = v.z;
+}
+
 /// Description of one parameter block.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct BlockInfo {

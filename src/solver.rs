@@ -19,8 +19,8 @@ use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
 use crate::params::{
-    idx, to_na3, Jac3, JacInertial, JacMag, ParamVector, SensorModel, BLOCKS, INERTIAL, MAG_PARAMS,
-    N_PARAMS,
+    col3, idx, put3, Jac3, JacInertial, JacMag, ParamVector, SensorModel, BLOCKS, INERTIAL,
+    MAG_PARAMS, N_PARAMS,
 };
 use crate::recording::{median, Recording, Warning};
 use crate::robust::Loss;
@@ -357,7 +357,12 @@ impl<'a> Problem<'a> {
                     let rot = old.rot.transpose() * cur.rot;
                     let lin = if jac {
                         // J_θ of the relative rotation: J_k − ΔRᵀ J_i (strapdown::relative)
-                        let j_rel = cur.j_rot - to_na3(rot.transpose()) * old.j_rot;
+                        let mut j_rel = JacInertial::zeros();
+                        let rt = rot.transpose();
+                        let (jc, jo) = (cur.j_rot.as_slice(), old.j_rot.as_slice());
+                        for c in 0..INERTIAL {
+                            put3(j_rel.as_mut_slice(), c, col3(jc, c) - rt * col3(jo, c));
+                        }
                         RelMagFactor::linearize(
                             &mm.d_m,
                             old.m,

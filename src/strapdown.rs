@@ -17,7 +17,7 @@
 //! ∂Δp(k+1) = ∂Δp(k) + ∂Δv(k) Δt + ½ ΔR_{a,k} (∂f_k/∂X − [f_k]× J_θ(k)) Δt²
 //! ```
 
-use crate::params::{exp_so3, right_jacobian_so3, skew, to_na3, Jac3, INERTIAL};
+use crate::params::{col3, exp_so3, put3, right_jacobian_so3, skew, to_na3, Jac3, INERTIAL};
 use glam::{DMat3, DQuat, DVec3};
 
 /// Rotation, velocity and position increments since the start of a window, with (optionally)
@@ -68,23 +68,28 @@ impl Preintegration {
 
     /// Advance by one interval, propagating the Jacobians; `dw`, `df` are ∂ω_k/∂X, ∂f_k/∂X.
     pub fn step_with_jacobians(&mut self, w: DVec3, dw: &Jac3, f: DVec3, df: &Jac3, dt: f64) {
-        const C: usize = INERTIAL; // ω and f do not depend on the magnetometer blocks
         let phi = w * dt;
         let exp_phi = exp_so3(phi);
-        let rot_na = to_na3(self.rot);
-        // ∂(ΔR f)/∂X = ΔR (∂f − [f]× J_θ)
-        let d_rf = rot_na
-            * (df.fixed_columns::<C>(0) - to_na3(skew(f)) * self.j_rot.fixed_columns::<C>(0));
-        let j_vel = self.j_vel.fixed_columns::<C>(0).into_owned();
-        self.j_pos
-            .fixed_columns_mut::<C>(0)
-            .zip_zip_apply(&j_vel, &d_rf, |p, v, d| *p += v * dt + d * (0.5 * dt * dt));
-        self.j_vel
-            .fixed_columns_mut::<C>(0)
-            .zip_apply(&d_rf, |v, d| *v += d * dt);
-        let j_rot = to_na3(exp_phi.transpose()) * self.j_rot.fixed_columns::<C>(0)
-            + to_na3(right_jacobian_so3(phi)) * (dw.fixed_columns::<C>(0) * dt);
-        self.j_rot.fixed_columns_mut::<C>(0).copy_from(&j_rot);
+        let e_t = exp_phi.transpose();
+        let jr_dt = right_jacobian_so3(phi) * dt;
+        let sf = skew(f);
+        let (h, h2) = (dt, 0.5 * dt * dt);
+        let (jrot, jvel, jpos) = (
+            self.j_rot.as_mut_slice(),
+            self.j_vel.as_mut_slice(),
+            self.j_pos.as_mut_slice(),
+        );
+        let (dws, dfs) = (dw.as_slice(), df.as_slice());
+        // One fused loop over the inertial columns (ω and f do not depend on the magnetometer
+        // blocks): ∂(ΔR f) = ΔR (∂f − [f]× J_θ), then J_p, J_v and J_θ.
+        for c in 0..INERTIAL {
+            let jt = col3(jrot, c);
+            let d_rf = self.rot * (col3(dfs, c) - sf * jt);
+            let jv = col3(jvel, c);
+            put3(jpos, c, col3(jpos, c) + jv * h + d_rf * h2);
+            put3(jvel, c, jv + d_rf * h);
+            put3(jrot, c, e_t * jt + jr_dt * col3(dws, c));
+        }
         // the state itself (as `step`, reusing Exp(φ))
         let rf = self.rot * f;
         self.pos += self.vel * dt + rf * (0.5 * dt * dt);

@@ -13,8 +13,8 @@
 //! `D_m` (not observable from directions alone) leaves the residual unchanged and is held by
 //! its prior.
 
-use super::{na, skew_na, Linearized};
-use crate::params::{idx, Jac3, JacInertial, JacMag, INERTIAL, MAG_PARAMS};
+use super::Linearized;
+use crate::params::{col3, idx, put3, skew, Jac3, JacInertial, JacMag, INERTIAL, MAG_PARAMS};
 use glam::{DMat3, DVec3};
 
 pub struct RelMagFactor;
@@ -42,14 +42,19 @@ impl RelMagFactor {
     ) -> Linearized {
         let r = m_t - *rot * m_tt;
         let (r_raw, sigma) = Self::residual(d_m, m_t, m_tt, rot, span, sigma_m, sigma_w, dt);
-        // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart.
-        let rot_na = na(*rot);
-        let d = na(*d_m);
+        // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart, column by column.
+        let d_rot = *d_m * *rot;
+        let a = d_rot * skew(m_tt);
         let mut j = Jac3::zeros();
-        j.fixed_columns_mut::<INERTIAL>(0)
-            .copy_from(&((d * rot_na * skew_na(m_tt)) * j_rot));
-        j.fixed_columns_mut::<MAG_PARAMS>(INERTIAL)
-            .copy_from(&(d * (jm_t - rot_na * jm_tt)));
+        let js = j.as_mut_slice();
+        let jr = j_rot.as_slice();
+        for c in 0..INERTIAL {
+            put3(js, c, a * col3(jr, c));
+        }
+        let (mt, mtt) = (jm_t.as_slice(), jm_tt.as_slice());
+        for c in 0..MAG_PARAMS {
+            put3(js, INERTIAL + c, *d_m * col3(mt, c) - d_rot * col3(mtt, c));
+        }
         // ∂(D r)/∂d_ij = e_i r_j
         for i in 0..3 {
             for k in 0..3 {
