@@ -262,6 +262,21 @@ impl<'a> Problem<'a> {
                     let jd = lin.j.as_slice();
                     let hd = out.h.as_mut_slice();
                     let r = [lin.r.x, lin.r.y, lin.r.z];
+                    if lin.dim == 3 && free_idx.len() == N_PARAMS {
+                        // all parameters free (the common case): contiguous, no index lookups
+                        for (c, (jc, col)) in jd
+                            .chunks_exact(3)
+                            .zip(hd.chunks_exact_mut(N_PARAMS))
+                            .enumerate()
+                        {
+                            let (a0, a1, a2) = (s * jc[0], s * jc[1], s * jc[2]);
+                            for (h, jr) in col[..=c].iter_mut().zip(jd.chunks_exact(3)) {
+                                *h += a0 * jr[0] + a1 * jr[1] + a2 * jr[2];
+                            }
+                            out.g[c] += a0 * r[0] + a1 * r[1] + a2 * r[2];
+                        }
+                        return w;
+                    }
                     for (ci, &c) in free_idx.iter().enumerate() {
                         let jc = &jd[3 * c..3 * c + 3];
                         let col = &mut hd[N_PARAMS * c..N_PARAMS * c + N_PARAMS];
