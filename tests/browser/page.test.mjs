@@ -200,9 +200,12 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
           const end = last + 3000;
           const tick = () => {
             const now = performance.now();
-            worst = Math.max(worst, now - last);
+            const running = document.body.dataset.state === 'running';
+            // a gap that ends after the calibration finished contains the drawing of the
+            // results, not the computation: it is not a stall *during* the calibration
+            if (running) worst = Math.max(worst, now - last);
             last = now;
-            if (now < end && document.body.dataset.state === 'running') setTimeout(tick, 10);
+            if (now < end && running) setTimeout(tick, 10);
             else resolve(worst);
           };
           setTimeout(tick, 10);
