@@ -25,8 +25,9 @@ use crate::params::{
 use crate::recording::{median, Recording, Warning};
 use crate::robust::Loss;
 use crate::strapdown::{relative, Preintegration};
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use nalgebra::SMatrix;
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 type Mat42 = SMatrix<f64, N_PARAMS, N_PARAMS>;
@@ -59,30 +60,50 @@ fn report(progress: &mut dyn FnMut(Progress) -> bool, p: Progress) -> Result<()>
 }
 
 /// Samples as the adjustment sees them (block-averaged, magnetometer normalised).
-struct SolverData {
-    t: Vec<f64>,
-    acc: Vec<DVec3>,
-    gyr: Vec<DVec3>,
-    mag: Option<Vec<DVec3>>,
+struct SolverData<'r> {
+    t: Cow<'r, [f64]>,
+    acc: Cow<'r, [DVec3]>,
+    gyr: Cow<'r, [DVec3]>,
+    /// Raw field (µT); the solver divides by `mag_scale` as it reads it.
+    mag: Option<Cow<'r, [DVec3]>>,
+    mag_scale: f64,
 }
 
-impl SolverData {
-    fn new(rec: &Recording, block: usize, mag_scale: f64, use_mag: bool) -> SolverData {
+impl<'r> SolverData<'r> {
+    /// Block averages of `block` samples; at block 1 the recording is borrowed, not copied
+    /// (memory per sample is a product target).
+    fn new(rec: &'r Recording, block: usize, mag_scale: f64, use_mag: bool) -> SolverData<'r> {
         let n = rec.len() / block;
-        let avg = |v: &[DVec3], k: usize| {
-            v[k * block..(k + 1) * block].iter().copied().sum::<DVec3>() / block as f64
+        let avg = |v: &'r [DVec3]| -> Cow<'r, [DVec3]> {
+            if block == 1 {
+                Cow::Borrowed(v)
+            } else {
+                Cow::Owned(
+                    (0..n)
+                        .map(|k| {
+                            v[k * block..(k + 1) * block].iter().copied().sum::<DVec3>()
+                                / block as f64
+                        })
+                        .collect(),
+                )
+            }
         };
         SolverData {
-            t: (0..n)
-                .map(|k| rec.t[k * block..(k + 1) * block].iter().sum::<f64>() / block as f64)
-                .collect(),
-            acc: (0..n).map(|k| avg(&rec.acc, k)).collect(),
-            gyr: (0..n).map(|k| avg(&rec.gyr, k)).collect(),
-            mag: rec
-                .mag
-                .as_ref()
-                .filter(|_| use_mag)
-                .map(|m| (0..n).map(|k| avg(m, k) / mag_scale).collect()),
+            t: if block == 1 {
+                Cow::Borrowed(&rec.t)
+            } else {
+                Cow::Owned(
+                    (0..n)
+                        .map(|k| {
+                            rec.t[k * block..(k + 1) * block].iter().sum::<f64>() / block as f64
+                        })
+                        .collect(),
+                )
+            },
+            acc: avg(&rec.acc),
+            gyr: avg(&rec.gyr),
+            mag: rec.mag.as_deref().filter(|_| use_mag).map(avg),
+            mag_scale,
         }
     }
     fn len(&self) -> usize {
@@ -113,7 +134,7 @@ struct Window {
 
 /// Everything fixed during the adjustment.
 struct Problem<'a> {
-    data: &'a SolverData,
+    data: &'a SolverData<'a>,
     rests: Vec<Span>,
     in_rest: Vec<Option<usize>>,
     windows: Vec<Window>,
@@ -152,11 +173,10 @@ struct Pass {
     /// Robust scale estimate per span: median standardised residual norm / median of χ(3).
     mag_scale: Vec<f64>,
     /// Global rotation and corrected field per sample (only when asked for, for the GLRT).
-    rot: Vec<DMat3>,
+    rot: Vec<DQuat>,
     mag: Vec<DVec3>,
-    /// Corrected accelerometer and gyro rate magnitude per sample (same condition).
-    acc: Vec<DVec3>,
-    rate: Vec<f64>,
+    /// Dip angle (rad) per sample, NaN unless the sample is quasi-static (same condition).
+    dip: Vec<f64>,
     /// Per rest period: the mean raw zero-rate residual `ȳ_ω − b_ω − G_ω f̄` and its sample count.
     rest_gyro: Vec<(DVec3, usize)>,
 }
@@ -237,8 +257,7 @@ impl<'a> Problem<'a> {
             mag_scale: vec![1.0; self.spans.len()],
             rot: Vec::new(),
             mag: Vec::new(),
-            acc: Vec::new(),
-            rate: Vec::new(),
+            dip: Vec::new(),
             rest_gyro: vec![(DVec3::ZERO, 0); self.rests.len()],
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
@@ -335,11 +354,12 @@ impl<'a> Problem<'a> {
                 means[r].add(a, &ja);
                 gyr_sum[r] += d.gyr[k];
             }
-            if let Some(mag) = d.mag.as_ref().filter(|_| self.use_mag_factors) {
+            if let Some(mag) = d.mag.as_deref().filter(|_| self.use_mag_factors) {
+                let y_m = mag[k] / d.mag_scale;
                 let m = if jac {
-                    mm.correct_mag_jac(mag[k], &mut jm)
+                    mm.correct_mag_jac(y_m, &mut jm)
                 } else {
-                    mm.correct_mag(mag[k])
+                    mm.correct_mag(y_m)
                 };
                 let entry = RingEntry {
                     m,
@@ -349,10 +369,13 @@ impl<'a> Problem<'a> {
                     t: pre.dt_sum,
                 };
                 if keep {
-                    out.rot.push(pre.rot);
+                    out.rot.push(DQuat::from_mat3(&pre.rot));
                     out.mag.push(m);
-                    out.acc.push(a);
-                    out.rate.push(w.length());
+                    // the dip (angle between field and gravity) where the accelerometer shows
+                    // gravity: slow, quasi-static motion
+                    let quiet = (a.length() - self.gravity).abs() < 0.3 && w.length() < 1.0;
+                    out.dip
+                        .push(if quiet { m.angle_between(a) } else { f64::NAN });
                 }
                 if ring.len() < ring_len {
                     ring.push(entry);
@@ -424,7 +447,7 @@ impl<'a> Problem<'a> {
                     }
                 }
             } else if keep {
-                out.rot.push(pre.rot);
+                out.rot.push(DQuat::from_mat3(&pre.rot));
             }
             if k + 1 < n {
                 if need_j {
@@ -684,8 +707,7 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let mut a = 0;
     while a + w < n {
         let b = a + w;
-        let rot = pass.rot[a].transpose() * pass.rot[b];
-        let r = pass.mag[a] - rot * pass.mag[b];
+        let r = pass.mag[a] - (pass.rot[a].inverse() * pass.rot[b]) * pass.mag[b];
         let t = d.t[b] - d.t[a];
         let var = 2.0 * sig_m * sig_m
             + pass.mag[b].length_squared() * prob.sigma_w * prob.sigma_w * t * dt;
@@ -708,13 +730,13 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
         }
     }
     // Dip consistency where the accelerometer shows gravity (slow, quasi-static motion).
-    let quiet = |k: usize| (pass.acc[k].length() - prob.gravity).abs() < 0.3 && pass.rate[k] < 1.0;
-    let dip = |k: usize| pass.mag[k].angle_between(pass.acc[k]);
+    let dip = &pass.dip;
     let tol = opts.glrt.dip_tolerance_deg.to_radians();
     let mut a = 0;
     while a + w < n {
         let b = a + w;
-        if quiet(a) && quiet(b) && (dip(a) - dip(b)).abs() > tol {
+        // NaN (not quasi-static at either end) compares false: no test there
+        if (dip[a] - dip[b]).abs() > tol {
             out[a..=b].iter_mut().for_each(|x| *x = true);
         }
         a += step;
