@@ -393,27 +393,63 @@ impl ModelMatrices {
     /// Corrected accelerometer and its Jacobian w.r.t. X (non-zero in columns 0..9).
     pub fn correct_acc_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
         let a = self.correct_acc(y);
-        jac.fill(0.0);
-        let minv = to_na3(self.m_a_inv);
+        *jac = Jac3::zeros();
+        let js = jac.as_mut_slice();
         // ∂a/∂b_a = −M⁻¹
-        jac.fixed_view_mut::<3, 3>(0, idx::B_A).copy_from(&(-minv));
+        for c in 0..3 {
+            put3(js, idx::B_A + c, -self.m_a_inv.col(c));
+        }
         // ∂a/∂θ = −M⁻¹ (∂M/∂θ) a, M = diag(1+s) N
         let na = self.n_a * a; // N a
         let sc = DVec3::ONE + self.s_a;
         for i in 0..3 {
             // ∂M/∂s_i a = e_i (N a)_i
-            let mut d = DVec3::ZERO;
-            d[i] = na[i];
-            set_col(jac, idx::S_A + i, -(self.m_a_inv * d));
+            put3(js, idx::S_A + i, self.m_a_inv.col(i) * -na[i]);
         }
         // n1 at (1,0), n2 at (2,0), n3 at (2,1): ∂M/∂n a = diag(1+s) E_rc a
-        let entries = [(1usize, 0usize), (2, 0), (2, 1)];
-        for (k, (r, c)) in entries.iter().enumerate() {
-            let mut d = DVec3::ZERO;
-            d[*r] = sc[*r] * a[*c];
-            set_col(jac, idx::N_A + k, -(self.m_a_inv * d));
+        for (k, (r, c)) in [(1usize, 0usize), (2, 0), (2, 1)].into_iter().enumerate() {
+            put3(js, idx::N_A + k, self.m_a_inv.col(r) * -(sc[r] * a[c]));
         }
         a
+    }
+
+    /// Corrected gyroscope and its Jacobian w.r.t. X (columns 0..30), given the corrected
+    /// accelerometer of the same sample and its Jacobian.
+    pub fn correct_gyr_jac(&self, y: DVec3, a: DVec3, jac_a: &Jac3, jac: &mut Jac3) -> DVec3 {
+        let w = self.correct_gyr(y, a);
+        *jac = Jac3::zeros();
+        let js = jac.as_mut_slice();
+        // through a: −M⁻¹ G ∂a/∂X (columns 0..9)
+        let mg = -(self.m_g_inv * self.g_g);
+        let ja = jac_a.as_slice();
+        for c in 0..idx::B_G {
+            put3(js, c, mg * col3(ja, c));
+        }
+        for c in 0..3 {
+            put3(js, idx::B_G + c, -self.m_g_inv.col(c));
+        }
+        // M = diag(1+s) N R ; ∂M/∂s_i ω = e_i (N R ω)_i
+        let rw = self.r_g * w;
+        let nrw = self.n_g * rw;
+        let sc = DVec3::ONE + self.s_g;
+        for i in 0..3 {
+            put3(js, idx::S_G + i, self.m_g_inv.col(i) * -nrw[i]);
+        }
+        for (k, (r, c)) in [(1usize, 0usize), (2, 0), (2, 1)].into_iter().enumerate() {
+            put3(js, idx::N_G + k, self.m_g_inv.col(r) * -(sc[r] * rw[c]));
+        }
+        // G (row-major): ∂(G a)/∂G_ij = e_i a_j
+        for i in 0..3 {
+            for j in 0..3 {
+                put3(js, idx::G_G + 3 * i + j, self.m_g_inv.col(i) * -a[j]);
+            }
+        }
+        // R = Exp([r]×), R(r+δ) ≈ R Exp(J_r δ) ⇒ ∂ω/∂r = [ω]× J_r(r)
+        let jr = skew(w) * right_jacobian_so3(self.r_g_vec);
+        for c in 0..3 {
+            put3(js, idx::R_G + c, jr.col(c));
+        }
+        w
     }
 
     /// `∂(S_a N_a v)/∂X` for a fixed vector v (columns of s_a and n_a; the rest zero). Used to
@@ -430,65 +466,21 @@ impl ModelMatrices {
         }
     }
 
-    /// Corrected gyroscope and its Jacobian w.r.t. X (columns 0..30), given the corrected
-    /// accelerometer of the same sample and its Jacobian.
-    pub fn correct_gyr_jac(&self, y: DVec3, a: DVec3, jac_a: &Jac3, jac: &mut Jac3) -> DVec3 {
-        let w = self.correct_gyr(y, a);
-        let minv = to_na3(self.m_g_inv);
-        // through a: −M⁻¹ G ∂a/∂X (columns 0..9)
-        let mg = -(minv * to_na3(self.g_g));
-        jac.fill(0.0);
-        let ja = jac_a.fixed_view::<3, 9>(0, 0);
-        jac.fixed_view_mut::<3, 9>(0, 0).copy_from(&(mg * ja));
-        jac.fixed_view_mut::<3, 3>(0, idx::B_G).copy_from(&(-minv));
-        // M = diag(1+s) N R ; ∂M/∂s_i ω = e_i (N R ω)_i
-        let nrw = self.n_g * (self.r_g * w);
-        let rw = self.r_g * w;
-        let sc = DVec3::ONE + self.s_g;
-        for i in 0..3 {
-            let mut d = DVec3::ZERO;
-            d[i] = nrw[i];
-            set_col(jac, idx::S_G + i, -(self.m_g_inv * d));
-        }
-        let entries = [(1usize, 0usize), (2, 0), (2, 1)];
-        for (k, (r, c)) in entries.iter().enumerate() {
-            let mut d = DVec3::ZERO;
-            d[*r] = sc[*r] * rw[*c];
-            set_col(jac, idx::N_G + k, -(self.m_g_inv * d));
-        }
-        // G (row-major): ∂(G a)/∂G_ij = e_i a_j
-        for i in 0..3 {
-            for j in 0..3 {
-                let col = (self.m_g_inv.col(i)) * (-a[j]);
-                set_col(jac, idx::G_G + 3 * i + j, col);
-            }
-        }
-        // R = Exp([r]×), R(r+δ) ≈ R Exp(J_r δ) ⇒ ∂ω/∂r = [ω]× J_r(r)
-        let jr = skew(w) * right_jacobian_so3(self.r_g_vec);
-        jac.fixed_view_mut::<3, 3>(0, idx::R_G)
-            .copy_from(&to_na3(jr));
-        w
-    }
-
     /// Corrected magnetometer and its Jacobian w.r.t. X (columns 30..42).
     pub fn correct_mag_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
         let m = self.correct_mag(y);
-        jac.fill(0.0);
+        *jac = Jac3::zeros();
+        let js = jac.as_mut_slice();
         for i in 0..3 {
             for j in 0..3 {
-                set_col(jac, idx::D_M + 3 * i + j, self.d_m_inv.col(i) * (-m[j]));
+                put3(js, idx::D_M + 3 * i + j, self.d_m_inv.col(i) * -m[j]);
             }
         }
-        jac.fixed_view_mut::<3, 3>(0, idx::O_M)
-            .copy_from(&(-to_na3(self.d_m_inv)));
+        for c in 0..3 {
+            put3(js, idx::O_M + c, -self.d_m_inv.col(c));
+        }
         m
     }
-}
-
-fn set_col(jac: &mut Jac3, c: usize, v: DVec3) {
-    jac[(0, c)] = v.x;
-    jac[(1, c)] = v.y;
-    jac[(2, c)] = v.z;
 }
 
 #[cfg(test)]
