@@ -20,7 +20,7 @@ use crate::factors::*;
 use crate::options::CalibrationOptions;
 use crate::params::{
     col3, idx, put3, Jac3, JacInertial, JacMag, ParamVector, SensorModel, BLOCKS, INERTIAL,
-    MAG_PARAMS, N_PARAMS,
+    N_PARAMS,
 };
 use crate::recording::{median, Recording, Warning};
 use crate::robust::Loss;
@@ -363,9 +363,9 @@ impl<'a> Problem<'a> {
                 };
                 let entry = RingEntry {
                     m,
-                    jm: jm.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
+                    jm: JacMag::from_column_slice(&jm.as_slice()[3 * INERTIAL..]),
                     rot: pre.rot,
-                    j_rot: pre.j_rot.fixed_columns::<INERTIAL>(0).into_owned(),
+                    j_rot: JacInertial::from_column_slice(&pre.j_rot.as_slice()[..3 * INERTIAL]),
                     t: pre.dt_sum,
                 };
                 if keep {

@@ -95,7 +95,9 @@ impl RestMean {
     }
     pub fn add(&mut self, f: DVec3, j: &Jac3) {
         self.f += f;
-        self.j += j;
+        for (a, b) in self.j.as_mut_slice().iter_mut().zip(j.as_slice()) {
+            *a += b;
+        }
         self.n += 1;
     }
     /// Turn the running sums into means.
