@@ -263,7 +263,10 @@ impl<'a> Problem<'a> {
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
         let free_idx: Vec<usize> = (0..N_PARAMS).filter(|&i| self.free[i]).collect();
         // The strapdown Jacobians are needed only by the window and magnetic factors.
-        let need_j = jac && (self.use_windows || (self.use_mag_factors && d.mag.is_some()));
+        // (and only when an inertial parameter is free: stage 2 fits the magnetometer alone)
+        let inertial_free = self.free[..INERTIAL].iter().any(|f| *f);
+        let need_j =
+            jac && inertial_free && (self.use_windows || (self.use_mag_factors && d.mag.is_some()));
         let add =
             |out: &mut Pass, kind: FactorKind, lin: &Linearized, loss: Loss, ext: f64| -> f64 {
                 let u = lin.u();
@@ -282,15 +285,24 @@ impl<'a> Problem<'a> {
                     let hd = out.h.as_mut_slice();
                     let r = [lin.r.x, lin.r.y, lin.r.z];
                     if lin.dim == 3 && free_idx.len() == N_PARAMS {
-                        // all parameters free (the common case): contiguous, no index lookups
-                        for (c, (jc, col)) in jd
-                            .chunks_exact(3)
-                            .zip(hd.chunks_exact_mut(N_PARAMS))
-                            .enumerate()
-                        {
-                            let (a0, a1, a2) = (s * jc[0], s * jc[1], s * jc[2]);
-                            for (h, jr) in col[..=c].iter_mut().zip(jd.chunks_exact(3)) {
-                                *h += a0 * jr[0] + a1 * jr[1] + a2 * jr[2];
+                        // All parameters free (the common case): rows made contiguous so that
+                        // the inner loop vectorises; upper triangle, column by column.
+                        let mut rows = [[0.0f64; N_PARAMS]; 3];
+                        for (c, jc) in jd.chunks_exact(3).enumerate() {
+                            rows[0][c] = jc[0];
+                            rows[1][c] = jc[1];
+                            rows[2][c] = jc[2];
+                        }
+                        let [r0, r1, r2] = &rows;
+                        for (c, col) in hd.chunks_exact_mut(N_PARAMS).enumerate() {
+                            let (a0, a1, a2) = (s * r0[c], s * r1[c], s * r2[c]);
+                            for (((h, x0), x1), x2) in col[..=c]
+                                .iter_mut()
+                                .zip(&r0[..=c])
+                                .zip(&r1[..=c])
+                                .zip(&r2[..=c])
+                            {
+                                *h += a0 * x0 + a1 * x1 + a2 * x2;
                             }
                             out.g[c] += a0 * r[0] + a1 * r[1] + a2 * r[2];
                         }
@@ -396,10 +408,12 @@ impl<'a> Problem<'a> {
                     let lin = if jac {
                         // J_θ of the relative rotation: J_k − ΔRᵀ J_i (strapdown::relative)
                         let mut j_rel = JacInertial::zeros();
-                        let rt = rot.transpose();
-                        let (jc, jo) = (cur.j_rot.as_slice(), old.j_rot.as_slice());
-                        for c in 0..INERTIAL {
-                            put3(j_rel.as_mut_slice(), c, col3(jc, c) - rt * col3(jo, c));
+                        if need_j {
+                            let rt = rot.transpose();
+                            let (jc, jo) = (cur.j_rot.as_slice(), old.j_rot.as_slice());
+                            for c in 0..INERTIAL {
+                                put3(j_rel.as_mut_slice(), c, col3(jc, c) - rt * col3(jo, c));
+                            }
                         }
                         RelMagFactor::linearize(
                             &mm.d_m,
