@@ -674,16 +674,10 @@ fn lm_iterations(
     })
 }
 
-/// Covariance `H⁻¹` of the free parameters at `model` (undamped normal equations; fixed
-/// parameters get a unit diagonal and are not meaningful), with the pass that built it.
-fn covariance(
-    prob: &Problem,
-    model: &SensorModel,
-    free: &[bool; N_PARAMS],
-    disturbed: &[bool],
-) -> Result<(Mat42, Pass)> {
-    let pass = prob.pass(model, true, true, disturbed, false)?;
-    let mut h = pass.h;
+/// Covariance `H⁻¹` of the free parameters from the undamped normal equations of the last
+/// pass of a solve (fixed parameters get a unit diagonal and are not meaningful).
+fn covariance(h: &Mat42, free: &[bool; N_PARAMS]) -> Result<Mat42> {
+    let mut h = *h;
     for i in 0..N_PARAMS {
         if !free[i] {
             h.row_mut(i).fill(0.0);
@@ -691,13 +685,12 @@ fn covariance(
             h[(i, i)] = 1.0;
         }
     }
-    let cov = h.try_inverse().ok_or_else(|| {
+    h.try_inverse().ok_or_else(|| {
         Error::new(
             ErrorCode::SolverFailure,
             "the normal equations are singular at the solution",
         )
-    })?;
-    Ok((cov, pass))
+    })
 }
 
 /// GLRT (DESIGN §6): over sliding windows of length W, the shortest-span relative updates
@@ -1106,7 +1099,7 @@ pub fn run(
             (0.3, 0.4),
         )?;
         total_iter += sol_i.iterations;
-        let (cov_i, _) = covariance(&prob, &sol_i.model, &prob.free, &disturbed)?;
+        let cov_i = covariance(&sol_i.last.h, &prob.free)?;
         prob.free = all_free;
         prob.use_mag_factors = true;
         Some((sol_i, cov_i))
@@ -1161,7 +1154,7 @@ pub fn run(
     }
 
     // Covariance from the undamped normal equations at the solution.
-    let (mut cov, mut final_pass) = covariance(&prob, &sol.model, &free, &disturbed)?;
+    let mut cov = covariance(&sol.last.h, &free)?;
     // Consistency of the magnetometer with the inertial sensors (a χ² test of the two estimates
     // of the gyro bias and g-sensitivity — the blocks a field that turns with the motion bends
     // most, since at rests in one pose the two trade). The covariances are added as if the
@@ -1216,7 +1209,7 @@ pub fn run(
                 total_iter += sol_m.iterations;
                 let mag_free = prob.free;
                 prob.free = all_free;
-                let (cov_m, pass_m) = covariance(&prob, &sol_m.model, &mag_free, &disturbed)?;
+                let cov_m = covariance(&sol_m.last.h, &mag_free)?;
                 // inertial block covariance from the inertial-only fit, magnetic from the rest
                 cov = cov_m;
                 for i in 0..idx::D_M {
@@ -1224,7 +1217,6 @@ pub fn run(
                         cov[(i, j)] = cov_i[(i, j)];
                     }
                 }
-                final_pass = pass_m;
                 sol = Solve {
                     model: sol_m.model,
                     iterations: sol.iterations,
@@ -1234,6 +1226,7 @@ pub fn run(
             }
         }
     }
+    let final_pass = &sol.last;
     let mut model = sol.model;
     let mut sigma = [0.0; N_PARAMS];
     let mut psig = [0.0; N_PARAMS];
