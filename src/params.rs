@@ -222,6 +222,35 @@ pub fn right_jacobian_so3(phi: DVec3) -> DMat3 {
     DMat3::IDENTITY - k * a + (k * k) * b
 }
 
+/// `Exp(φ)` and `J_r(φ)` together, sharing one sine and cosine (the strapdown needs both at
+/// every sample).
+pub fn exp_and_right_jacobian_so3(phi: DVec3) -> (DMat3, DMat3) {
+    let th2 = phi.length_squared();
+    let k = skew(phi);
+    let k2 = k * k;
+    let (a, b, c, d) = if th2 < 1e-10 {
+        (
+            1.0 - th2 / 6.0,
+            0.5 - th2 / 24.0,
+            0.5 - th2 / 24.0,
+            1.0 / 6.0 - th2 / 120.0,
+        )
+    } else {
+        let th = th2.sqrt();
+        let (s, co) = th.sin_cos();
+        (
+            s / th,
+            (1.0 - co) / th2,
+            (1.0 - co) / th2,
+            (th - s) / (th2 * th),
+        )
+    };
+    (
+        DMat3::IDENTITY + k * a + k2 * b,
+        DMat3::IDENTITY - k * c + k2 * d,
+    )
+}
+
 /// Convert a glam matrix into nalgebra's.
 pub fn to_na3(m: DMat3) -> nalgebra::Matrix3<f64> {
     nalgebra::Matrix3::from_column_slice(&m.to_cols_array())
@@ -584,6 +613,19 @@ mod tests {
             ) * 0.5
                 / h;
             assert!((v - jr.col(k)).length() < 1e-6, "{v} vs {}", jr.col(k));
+        }
+    }
+
+    #[test]
+    fn shared_exp_and_right_jacobian_match_the_separate_ones() {
+        for phi in [
+            DVec3::new(0.3, -0.2, 0.9),
+            DVec3::new(1e-7, 2e-7, -1e-7),
+            DVec3::ZERO,
+        ] {
+            let (e, j) = exp_and_right_jacobian_so3(phi);
+            assert!(e.abs_diff_eq(exp_so3(phi), 1e-14));
+            assert!(j.abs_diff_eq(right_jacobian_so3(phi), 1e-14));
         }
     }
 

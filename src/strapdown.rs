@@ -17,7 +17,9 @@
 //! ∂Δp(k+1) = ∂Δp(k) + ∂Δv(k) Δt + ½ ΔR_{a,k} (∂f_k/∂X − [f_k]× J_θ(k)) Δt²
 //! ```
 
-use crate::params::{col3, exp_so3, put3, right_jacobian_so3, skew, to_na3, Jac3, INERTIAL};
+use crate::params::{
+    col3, exp_and_right_jacobian_so3, exp_so3, put3, skew, to_na3, Jac3, INERTIAL,
+};
 use glam::{DMat3, DQuat, DVec3};
 
 /// Rotation, velocity and position increments since the start of a window, with (optionally)
@@ -69,9 +71,9 @@ impl Preintegration {
     /// Advance by one interval, propagating the Jacobians; `dw`, `df` are ∂ω_k/∂X, ∂f_k/∂X.
     pub fn step_with_jacobians(&mut self, w: DVec3, dw: &Jac3, f: DVec3, df: &Jac3, dt: f64) {
         let phi = w * dt;
-        let exp_phi = exp_so3(phi);
+        let (exp_phi, jr) = exp_and_right_jacobian_so3(phi);
         let e_t = exp_phi.transpose();
-        let jr_dt = right_jacobian_so3(phi) * dt;
+        let jr_dt = jr * dt;
         let sf = skew(f);
         let (h, h2) = (dt, 0.5 * dt * dt);
         let (jrot, jvel, jpos) = (
