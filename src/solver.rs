@@ -352,7 +352,7 @@ impl<'a> Problem<'a> {
                 snaps.push(pre.clone());
                 snap_i += 1;
             }
-            let a = if jac {
+            let a = if jac && inertial_free {
                 mm.correct_acc_jac(d.acc[k], &mut ja)
             } else {
                 mm.correct_acc(d.acc[k])
@@ -422,7 +422,7 @@ impl<'a> Problem<'a> {
                             cur.m,
                             &cur.jm,
                             &rot,
-                            &j_rel,
+                            need_j.then_some(&j_rel),
                             cur.t - old.t,
                             self.sigma_m[si],
                             sigma_w,

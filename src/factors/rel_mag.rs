@@ -21,7 +21,8 @@ pub struct RelMagFactor;
 
 impl RelMagFactor {
     /// `m_t`, `m_tt`: corrected field at both ends with their (magnetometer-column) Jacobians;
-    /// `rot`, `j_rot`: the rotation from t+T to t and its (inertial-column) Jacobian, `span` the
+    /// `rot`, `j_rot`: the rotation from t+T to t and its (inertial-column) Jacobian (`None`
+    /// when no inertial parameter is estimated), `span` the
     /// elapsed time T; `sigma_m`: noise of one raw field sample (same unit), `sigma_w`: gyro
     /// noise per sample (rad/s); `dt`: the sampling interval. Only the non-zero column blocks are
     /// passed: the field depends on the magnetometer blocks only, the rotation on the inertial
@@ -34,7 +35,7 @@ impl RelMagFactor {
         m_tt: DVec3,
         jm_tt: &JacMag,
         rot: &DMat3,
-        j_rot: &JacInertial,
+        j_rot: Option<&JacInertial>,
         span: f64,
         sigma_m: f64,
         sigma_w: f64,
@@ -47,9 +48,12 @@ impl RelMagFactor {
         let a = d_rot * skew(m_tt);
         let mut j = Jac3::zeros();
         let js = j.as_mut_slice();
-        let jr = j_rot.as_slice();
-        for c in 0..INERTIAL {
-            put3(js, c, a * col3(jr, c));
+        // None: no inertial parameter is free, the inertial columns stay zero
+        if let Some(j_rot) = j_rot {
+            let jr = j_rot.as_slice();
+            for c in 0..INERTIAL {
+                put3(js, c, a * col3(jr, c));
+            }
         }
         let (mt, mtt) = (jm_t.as_slice(), jm_tt.as_slice());
         for c in 0..MAG_PARAMS {
@@ -107,7 +111,7 @@ mod tests {
                     m1,
                     &j1.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
                     &inc.rot,
-                    &inc.j_rot.fixed_columns::<INERTIAL>(0).into_owned(),
+                    Some(&inc.j_rot.fixed_columns::<INERTIAL>(0).into_owned()),
                     inc.dt_sum,
                     0.01,
                     0.002,
