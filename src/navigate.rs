@@ -102,7 +102,7 @@ pub fn initial_attitude(f: DVec3, m: Option<DVec3>) -> DQuat {
 pub fn navigate(
     rec: &Recording,
     rests: &[Span],
-    mag_weight: &[f64],
+    mag_weight: Vec<f64>,
     opts: &CalibrationOptions,
     use_mag: bool,
 ) -> Result<Navigation> {
@@ -202,8 +202,22 @@ pub fn navigate(
         }
     };
     let every = ((0.01 / dt_med).round() as usize).max(1); // measurement updates at ≤ 100 Hz
-                                                           // Forward filter.
-    let mut fw = Vec::with_capacity(n);
+
+    // Forward filter. Its orientations are kept in the output vector (the backward pass fuses
+    // them in place) and its covariances compactly (symmetric, f32: they only weigh the fusion).
+    let mut q_out: Vec<DQuat> = Vec::with_capacity(n);
+    let mut p_fw: Vec<[f32; 6]> = Vec::with_capacity(n);
+    let pack = |p: &DMat3| {
+        [p.x_axis.x, p.y_axis.x, p.z_axis.x, p.y_axis.y, p.z_axis.y, p.z_axis.z].map(|v| v as f32)
+    };
+    let unpack = |p: &[f32; 6]| {
+        let v = p.map(f64::from);
+        DMat3::from_cols(
+            DVec3::new(v[0], v[1], v[2]),
+            DVec3::new(v[1], v[3], v[4]),
+            DVec3::new(v[2], v[4], v[5]),
+        )
+    };
     let mut f = AttFilter {
         q: q0,
         p: DMat3::from_diagonal(DVec3::new(
@@ -222,29 +236,30 @@ pub fn navigate(
                 f.update_heading(m, mrn, noise.mag);
             }
         }
-        fw.push(f);
+        q_out.push(f.q);
+        p_fw.push(pack(&f.p));
     }
     // Backward filter, started from the forward end state with a wide covariance.
     let mut b = AttFilter {
-        q: fw[n - 1].q,
+        q: q_out[n - 1],
         p: DMat3::from_diagonal(DVec3::splat(1.0)),
     };
-    let mut q_out = vec![DQuat::IDENTITY; n];
     for k in (0..n).rev() {
         if k + 1 < n {
             b.predict(rec.gyr[k], rec.t[k + 1] - rec.t[k], -1.0, &noise);
         }
         // fuse before updating with sample k (the forward filter already used it)
-        let pf = fw[k].p;
+        let pf = unpack(&p_fw[k]);
         let pb = b.p;
-        let d = crate::strapdown::quat_log(b.q * fw[k].q.inverse()); // backward − forward, nav frame
+        let qf = q_out[k];
+        let d = crate::strapdown::quat_log(b.q * qf.inverse()); // backward − forward, nav frame
         let s = pf + pb;
         let delta = if s.determinant().abs() > 1e-30 {
             pf * s.inverse() * d
         } else {
             DVec3::ZERO
         };
-        q_out[k] = (quat_exp(delta) * fw[k].q).normalize();
+        q_out[k] = (quat_exp(delta) * qf).normalize();
         if k % every == 0 {
             b.update_gravity(rec.acc[k], acc_sigma(k));
             if let Some((m, mrn)) = mag_ok(k) {
@@ -311,7 +326,7 @@ pub fn navigate(
         v,
         p,
         rest,
-        mag_weight: mag_weight.to_vec(),
+        mag_weight,
         heading: heading.to_string(),
     })
 }

@@ -1285,7 +1285,7 @@ pub fn run(
         }
     }
     let disturbed_spans = spans_of(&disturbed, &data.t, block);
-    let navigation = crate::navigate::navigate(&corrected, &rests_in, &mag_weight, opts, use_mag)?;
+    let navigation = crate::navigate::navigate(&corrected, &rests_in, mag_weight, opts, use_mag)?;
     let mut factor_counts = BTreeMap::new();
     let mut downweighted = BTreeMap::new();
     for (k, (c, dw)) in &final_pass.counts {
