@@ -208,7 +208,10 @@ pub fn navigate(
     let mut q_out: Vec<DQuat> = Vec::with_capacity(n);
     let mut p_fw: Vec<[f32; 6]> = Vec::with_capacity(n);
     let pack = |p: &DMat3| {
-        [p.x_axis.x, p.y_axis.x, p.z_axis.x, p.y_axis.y, p.z_axis.y, p.z_axis.z].map(|v| v as f32)
+        [
+            p.x_axis.x, p.y_axis.x, p.z_axis.x, p.y_axis.y, p.z_axis.y, p.z_axis.z,
+        ]
+        .map(|v| v as f32)
     };
     let unpack = |p: &[f32; 6]| {
         let v = p.map(f64::from);

@@ -119,6 +119,12 @@ impl<'r> SolverData<'r> {
     }
 }
 
+const NOT_AT_REST: u32 = u32::MAX;
+
+fn rest_of(v: u32) -> Option<usize> {
+    (v != NOT_AT_REST).then_some(v as usize)
+}
+
 /// A window factor between two snapshot indices.
 #[derive(Debug, Clone, Copy)]
 struct Window {
@@ -136,7 +142,8 @@ struct Window {
 struct Problem<'a> {
     data: &'a SolverData<'a>,
     rests: Vec<Span>,
-    in_rest: Vec<Option<usize>>,
+    /// Rest period of each sample (`NOT_AT_REST` outside them); u32 keeps it 4 bytes a sample.
+    in_rest: Vec<u32>,
     windows: Vec<Window>,
     /// Sorted unique snapshot indices.
     snaps: Vec<usize>,
@@ -362,7 +369,7 @@ impl<'a> Problem<'a> {
             } else {
                 mm.correct_gyr(d.gyr[k], a)
             };
-            if let Some(r) = self.in_rest[k] {
+            if let Some(r) = rest_of(self.in_rest[k]) {
                 means[r].add(a, &ja);
                 gyr_sum[r] += d.gyr[k];
             }
@@ -880,11 +887,11 @@ pub fn run(
             })
         })
         .collect();
-    let mut in_rest = vec![None; n];
+    let mut in_rest = vec![NOT_AT_REST; n];
     for (i, r) in rests.iter().enumerate() {
         in_rest[r.start..r.end]
             .iter_mut()
-            .for_each(|x| *x = Some(i));
+            .for_each(|x| *x = i as u32);
     }
     let mut windows = Vec::new();
     for i in 0..rests.len().saturating_sub(1) {
@@ -931,7 +938,7 @@ pub fn run(
     }
     for (ta, tb, sigma) in closures {
         let ka = index_at(ta);
-        match in_rest[ka].or_else(|| rests.iter().position(|r| (r.t_end - ta).abs() < 0.5)) {
+        match rest_of(in_rest[ka]).or_else(|| rests.iter().position(|r| (r.t_end - ta).abs() < 0.5)) {
             Some(ra) => {
                 let from = rests[ra].end - 1;
                 let to = index_at(tb);
