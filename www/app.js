@@ -45,6 +45,9 @@ let topView = null;
 let plots = null;
 
 function setState(s) {
+  // Every calibration that starts bumps data-runs, so that a test (or anything observing the
+  // page) can tell a new run from the previous one even when it finishes within a frame.
+  if (s === 'running') document.body.dataset.runs = String(Number(document.body.dataset.runs || 0) + 1);
   document.body.dataset.state = s;
 }
 

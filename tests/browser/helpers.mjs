@@ -84,6 +84,25 @@ export async function openSession() {
   };
 }
 
+/** The number of calibrations the page has started (`body[data-runs]`). */
+export async function runs(page) {
+  return Number(await page.evaluate(() => document.body.dataset.runs || 0));
+}
+
+/**
+ * After an action that starts a calibration: wait until a run later than `before` has started
+ * and the page has settled in one of `states` (fast runs can go running → results between two
+ * polls, so 'running' itself may never be seen); returns the state.
+ */
+export async function waitNewRun(page, before, states, timeout) {
+  const h = await page.waitForFunction(
+    ([b, s]) => Number(document.body.dataset.runs || 0) > b && s.includes(document.body.dataset.state) && document.body.dataset.state,
+    [before, states],
+    { timeout, polling: 50 },
+  );
+  return h.jsonValue();
+}
+
 /** Wait until `body[data-state]` is one of `states`; returns it. */
 export async function waitState(page, states, timeout) {
   const h = await page.waitForFunction((s) => s.includes(document.body.dataset.state) && document.body.dataset.state, states, { timeout, polling: 100 });

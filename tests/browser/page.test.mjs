@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { lib, sensorLoggerFiles } from '../js/helpers.mjs';
-import { ARTIFACTS, BROAD, BROAD_REF, openSession, skipReason, waitState } from './helpers.mjs';
+import { ARTIFACTS, BROAD, BROAD_REF, openSession, runs, skipReason, waitNewRun, waitState } from './helpers.mjs';
 
 const skip = skipReason();
 if (skip) console.log(`browser tests skipped: ${skip}`);
@@ -102,6 +102,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   });
 
   it('accepts a file dropped on the page (the calibrated CSV it just wrote)', async () => {
+    const before = await runs(page);
     await page.evaluate((csv) => {
       const dt = new DataTransfer();
       dt.items.add(new File([csv], 'sample.calibrated.csv', { type: 'text/csv' }));
@@ -109,8 +110,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       drop.dispatchEvent(new DragEvent('dragover', { bubbles: true, cancelable: true, dataTransfer: dt }));
       drop.dispatchEvent(new DragEvent('drop', { bubbles: true, cancelable: true, dataTransfer: dt }));
     }, calibratedCsv);
-    await waitState(page, ['running', 'error'], 15_000);
-    const st = await waitState(page, ['results', 'error'], 60_000);
+    const st = await waitNewRun(page, before, ['results', 'error'], 60_000);
     assert.equal(st, 'results', `the dropped file failed: ${await text('#error').catch(() => '')}`);
     assert.equal(await text('#res-title'), 'sample.calibrated.csv');
     assert.match(await text('#res-sub'), /^7001 samples/);
@@ -120,9 +120,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   it('imports several files at once (a Sensor Logger export: one CSV per sensor + metadata)', async () => {
     const sim = lib.simulate('torso_walk', { seed: 3, duration: 20 });
     const files = sensorLoggerFiles(sim.recording).map((f) => ({ name: f.name, mimeType: 'text/csv', buffer: Buffer.from(f.bytes) }));
+    const before = await runs(page);
     await page.setInputFiles('#file-input', files);
-    await waitState(page, ['running', 'error'], 15_000);
-    const st = await waitState(page, ['results', 'error'], 60_000);
+    const st = await waitNewRun(page, before, ['results', 'error'], 60_000);
     assert.equal(st, 'results', `Sensor Logger failed: ${await text('#error').catch(() => '')}`);
     assert.match(await text('#res-title'), /^4 files/);
     assert.match(await text('#res-report'), /sensor_logger/);
@@ -131,8 +131,33 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   });
 
   it('cancels a running calibration and keeps the previous results', async () => {
-    await page.click('#btn-sample');
-    await waitState(page, ['running'], 10_000);
+    // A 20-minute recording, so that the calibration is still running when cancel is clicked
+    // (the 70-s sample now finishes in a fraction of a second).
+    const long = lib.simulate('torso_walk', { seed: 6, duration: 1190 });
+    const before = await runs(page);
+    await page.setInputFiles('#file-input', { name: 'long.imu.csv', mimeType: 'text/csv', buffer: Buffer.from(lib.toCalibratedCsv(long.recording)) });
+    await page.waitForFunction((b) => Number(document.body.dataset.runs || 0) > b && document.body.dataset.state === 'running', before, { timeout: 30_000, polling: 20 });
+    // While the worker computes, the page must stay responsive: timers fire on time.
+    const gap = await page.evaluate(
+      () =>
+        new Promise((resolve) => {
+          let last = performance.now();
+          let worst = 0;
+          const end = last + 400;
+          const tick = () => {
+            const now = performance.now();
+            const running = document.body.dataset.state === 'running';
+            if (running) worst = Math.max(worst, now - last);
+            last = now;
+            if (now < end && running) setTimeout(tick, 10);
+            else resolve(worst);
+          };
+          setTimeout(tick, 10);
+        }),
+    );
+    await shot('calibration-running.png', { fullPage: false });
+    console.log(`longest main-thread stall while calibrating a 20-min recording: ${gap.toFixed(0)} ms`);
+    assert.ok(gap < 250, `the page stalled for ${gap} ms during the calibration`);
     await page.click('#btn-cancel');
     await waitState(page, ['results'], 15_000);
     assert.equal(await text('#status-title'), 'Cancelled');
@@ -143,9 +168,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.click('#options summary');
     await page.check('#opt-returns');
     try {
+      const before = await runs(page);
       await page.click('#btn-sample');
-      await waitState(page, ['running'], 10_000);
-      assert.equal(await waitState(page, ['results', 'error'], 60_000), 'results');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
       assert.match(await text('#summary'), /cupt 1/);
       assert.match(await text('#legend'), /loop closure/);
       await page.locator('.grid-traj').screenshot({ path: join(ARTIFACTS, 'sample-loop-closure.png') });
@@ -189,32 +214,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     }
     const files = existsSync(BROAD_REF) ? [BROAD, BROAD_REF] : [BROAD];
     const t0 = Date.now();
+    const before = await runs(page);
     await page.setInputFiles('#file-input', files);
-    await waitState(page, ['running', 'error'], 30_000);
-    // While the worker computes, the page must stay responsive: timers fire on time.
-    const gap = await page.evaluate(
-      () =>
-        new Promise((resolve) => {
-          let last = performance.now();
-          let worst = 0;
-          const end = last + 3000;
-          const tick = () => {
-            const now = performance.now();
-            const running = document.body.dataset.state === 'running';
-            // a gap that ends after the calibration finished contains the drawing of the
-            // results, not the computation: it is not a stall *during* the calibration
-            if (running) worst = Math.max(worst, now - last);
-            last = now;
-            if (now < end && running) setTimeout(tick, 10);
-            else resolve(worst);
-          };
-          setTimeout(tick, 10);
-        }),
-    );
-    await page.waitForFunction(() => /iteration/.test(document.getElementById('status-line').textContent), null, { timeout: 30_000 });
-    await shot('broad-running.png', { fullPage: false });
-    console.log(`BROAD: longest main-thread stall during the calibration ${gap.toFixed(0)} ms`);
-    assert.ok(gap < 250, `the page stalled for ${gap} ms during the calibration`);
+    await waitNewRun(page, before, ['running', 'results', 'error'], 30_000);
     const st = await waitState(page, ['results', 'error'], 140_000);
     assert.equal(st, 'results', `BROAD failed: ${await text('#error').catch(() => '')}`);
     console.log(`BROAD upload → results: ${((Date.now() - t0) / 1000).toFixed(1)} s`);
