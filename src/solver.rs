@@ -528,15 +528,31 @@ impl<'a> Problem<'a> {
             gyr_bias: self.instability.1,
             dt,
         };
+        // The tilt mismatch the levelling factor leaves at the end of a window, θ, is error the
+        // gyro model did not explain; it also corrupts that window's ZUPT by about g θ T/2, which
+        // the accelerometer must not be made to absorb: the ZUPT noise is widened by it
+        // (evaluated at the current X, like every IRLS weight).
+        let mut tilt_left = 0.0;
         for win in windows {
             let inc = relative(snap(win.from), snap(win.to));
-            let lin = match win.kind {
+            let mut lin = match win.kind {
                 FactorKind::Levelling => {
-                    LevellingFactor::linearize(&means[win.rest_a], &means[win.rest_b], &inc, &wn)
+                    let l = LevellingFactor::linearize(
+                        &means[win.rest_a],
+                        &means[win.rest_b],
+                        &inc,
+                        &wn,
+                    );
+                    tilt_left = l.r.length();
+                    l
                 }
                 FactorKind::Zupt => ZuptFactor::linearize(&mm, &means[win.rest_a], &inc, &wn),
                 _ => CuptFactor::linearize(&mm, &means[win.rest_a], &inc, win.sigma_place, &wn),
             };
+            if win.kind == FactorKind::Zupt {
+                let e = self.gravity * tilt_left * inc.dt_sum / 2.0;
+                lin.sigma = (lin.sigma * lin.sigma + e * e).sqrt();
+            }
             add(&mut out, win.kind, &lin, acc_loss, 1.0);
         }
         // L2 prior (DESIGN §5 #7)
