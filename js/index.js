@@ -6,6 +6,7 @@
 // Data model: a Recording is plain data (Float64Arrays, SI units: s, m/s², rad/s, µT), so it
 // can be posted to a Web Worker; results are plain objects with typed arrays. See index.d.ts.
 
+import { codedError } from './errors.js';
 import * as glue from '../pkg/imu_selfcal.js';
 
 const isNode =
@@ -58,13 +59,6 @@ export function isInitialised() {
   return initialised;
 }
 
-function codedError(code, message, extra) {
-  const e = new Error(message);
-  e.name = 'ImuSelfcalError';
-  e.code = code;
-  if (extra) Object.assign(e, extra);
-  return e;
-}
 
 /** Whether `e` is an error raised by this library (it has a string `code`). */
 export function isImuSelfcalError(e) {

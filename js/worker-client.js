@@ -1,17 +1,11 @@
 // calibrateInWorker: run the calibration in a Web Worker (browsers) or a worker thread
 // (Node), with progress and cancellation, so that the page (or event loop) stays responsive.
+import { codedError } from './errors.js';
 
 const isNode =
   typeof process !== 'undefined' && !!(process.versions && process.versions.node) &&
   typeof window === 'undefined';
 
-function codedError(code, message, extra) {
-  const e = new Error(message);
-  e.name = 'ImuSelfcalError';
-  e.code = code;
-  if (extra) Object.assign(e, extra);
-  return e;
-}
 
 // Cancellation is cooperative when a SharedArrayBuffer can be shared with the worker (Node
 // always; browsers only when the page is cross-origin isolated): the worker's progress callback

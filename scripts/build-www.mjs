@@ -41,7 +41,7 @@ rmSync(gen, { recursive: true, force: true });
 // The package, laid out as in the repository (js/index.js imports ../pkg/imu_selfcal.js and the
 // worker loads ./worker.js beside it).
 for (const f of ['imu_selfcal.js', 'imu_selfcal_bg.wasm']) copy(`pkg/${f}`, `pkg/${f}`);
-for (const f of ['index.js', 'worker.js', 'worker-client.js', 'sensors.js']) copy(`js/${f}`, `js/${f}`);
+for (const f of ['index.js', 'errors.js', 'worker.js', 'worker-client.js', 'sensors.js']) copy(`js/${f}`, `js/${f}`);
 
 // three.js (core + OrbitControls); OrbitControls imports the bare 'three'.
 copy('node_modules/three/build/three.module.js', 'vendor/three/three.module.js');
