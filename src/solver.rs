@@ -593,6 +593,33 @@ struct Solve {
     last: Pass,
 }
 
+/// LM iterations over a subset of the parameters (`keep`: indices inside the estimated ones,
+/// e.g. only the magnetometer blocks); the rest held. Returns the solve and the subset's mask
+/// (for its covariance); the problem's own mask is left as it was.
+#[allow(clippy::too_many_arguments)]
+fn lm_on_subset(
+    prob: &mut Problem,
+    keep: std::ops::Range<usize>,
+    start: SensorModel,
+    max_iter: usize,
+    tukey: bool,
+    disturbed: &[bool],
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    fraction: (f64, f64),
+) -> Result<(Solve, [bool; N_PARAMS])> {
+    let all_free = prob.free;
+    for (i, f) in prob.free.iter_mut().enumerate() {
+        *f = *f && keep.contains(&i);
+    }
+    let subset = prob.free;
+    let sol = lm_iterations(
+        prob, start, max_iter, tukey, disturbed, opts, progress, "solve", fraction,
+    );
+    prob.free = all_free;
+    Ok((sol?, subset))
+}
+
 #[allow(clippy::too_many_arguments)] // the stage's settings, kept explicit
 fn lm_iterations(
     prob: &mut Problem,
@@ -1072,22 +1099,17 @@ pub fn run(
     let mut model = stage1.model;
     if use_mag {
         prob.use_mag_factors = true;
-        let all_free = prob.free;
-        for (i, f) in prob.free.iter_mut().enumerate() {
-            *f = *f && i >= idx::D_M;
-        }
-        let stage2 = lm_iterations(
+        let (stage2, _) = lm_on_subset(
             &mut prob,
+            idx::D_M..N_PARAMS,
             model,
             opts.max_iterations.min(15),
             false,
             &disturbed,
             opts,
             progress,
-            "solve",
             (0.15, 0.3),
         )?;
-        prob.free = all_free;
         for (si, s) in stage2.last.mag_scale.iter().enumerate() {
             prob.sigma_m[si] *= s.clamp(0.3, 30.0);
         }
@@ -1106,24 +1128,19 @@ pub fn run(
     // against which the magnetometer's say on the gyro is checked after the full adjustment.
     let inertial = if use_mag && opts.robust {
         prob.use_mag_factors = false;
-        let all_free = prob.free;
-        for (i, f) in prob.free.iter_mut().enumerate() {
-            *f = *f && i < idx::D_M;
-        }
-        let sol_i = lm_iterations(
+        let (sol_i, subset) = lm_on_subset(
             &mut prob,
+            0..idx::D_M,
             model,
             opts.max_iterations,
             true,
             &disturbed,
             opts,
             progress,
-            "solve",
             (0.3, 0.4),
         )?;
         total_iter += sol_i.iterations;
-        let cov_i = covariance(&sol_i.last.h, &prob.free)?;
-        prob.free = all_free;
+        let cov_i = covariance(&sol_i.last.h, &subset)?;
         prob.use_mag_factors = true;
         Some((sol_i, cov_i))
     } else {
@@ -1214,24 +1231,18 @@ pub fn run(
                 // Keep the inertial solution; fit the magnetometer blocks to it.
                 let mut m = sol_i.model;
                 m.x[idx::D_M..].copy_from_slice(&sol.model.x[idx::D_M..]);
-                let all_free = prob.free;
-                for (i, f) in prob.free.iter_mut().enumerate() {
-                    *f = *f && i >= idx::D_M;
-                }
-                let sol_m = lm_iterations(
+                let (sol_m, mag_free) = lm_on_subset(
                     &mut prob,
+                    idx::D_M..N_PARAMS,
                     m,
                     opts.max_iterations,
                     true,
                     &disturbed,
                     opts,
                     progress,
-                    "solve",
                     (0.85, 0.9),
                 )?;
                 total_iter += sol_m.iterations;
-                let mag_free = prob.free;
-                prob.free = all_free;
                 let cov_m = covariance(&sol_m.last.h, &mag_free)?;
                 // inertial block covariance from the inertial-only fit, magnetic from the rest
                 cov = cov_m;
