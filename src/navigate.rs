@@ -185,7 +185,8 @@ pub fn navigate(
         let dip = (mk.dot(rec.acc[k]) / (nm * rec.acc[k].length()).max(1e-9))
             .clamp(-1.0, 1.0)
             .acos();
-        let dip_ref = (-mrn.z / nr).clamp(-1.0, 1.0).acos();
+        // both angles against the specific force, which points up (+z) at rest
+        let dip_ref = (mrn.z / nr).clamp(-1.0, 1.0).acos();
         if (dip - dip_ref).abs() > 3f64.to_radians() {
             return None;
         }
@@ -349,6 +350,69 @@ mod tests {
             q.angle_between(q_true) < 1e-9,
             "{}",
             q.angle_between(q_true)
+        );
+    }
+
+    #[test]
+    fn magnetic_heading_corrects_a_gyro_that_under_reports_a_turn_by_2_percent() {
+        // rest 2 s, a 90° turn about the vertical in 2 s, rest 2 s; the gyro reports 98 %
+        // of the turn, the (homogeneous) field is exact: the heading must follow the field.
+        let rate = 100.0;
+        let n = 601;
+        let turn = |t: f64| -> f64 {
+            let s = ((t - 2.0) / 2.0).clamp(0.0, 1.0);
+            std::f64::consts::FRAC_PI_2 * (s * s * (3.0 - 2.0 * s))
+        };
+        let field_n = DVec3::new(0.0, 20.0, -40.0);
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
+        let q: Vec<DQuat> = t
+            .iter()
+            .map(|&tk| DQuat::from_rotation_z(turn(tk)))
+            .collect();
+        let acc: Vec<DVec3> = q
+            .iter()
+            .map(|qk| qk.inverse() * DVec3::new(0.0, 0.0, 9.81))
+            .collect();
+        let mag: Vec<DVec3> = q.iter().map(|qk| qk.inverse() * field_n).collect();
+        let gyr: Vec<DVec3> = (0..n)
+            .map(|k| {
+                let k1 = (k + 1).min(n - 1);
+                DVec3::new(0.0, 0.0, 0.98 * (turn(t[k1]) - turn(t[k])) * rate)
+            })
+            .collect();
+        let rec = Recording::new(t, acc, gyr, Some(mag)).unwrap();
+        let rests = [
+            Span {
+                start: 0,
+                end: 200,
+                t_start: 0.0,
+                t_end: 1.99,
+            },
+            Span {
+                start: 401,
+                end: n,
+                t_start: 4.01,
+                t_end: 6.0,
+            },
+        ];
+        let opts = CalibrationOptions {
+            gravity: 9.81,
+            ..Default::default()
+        };
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, true).unwrap();
+        // in the middle of the last rest (both passes of the smoother have seen the field)
+        let k = 500;
+        let err = nav.q[k].angle_between(q[k]).to_degrees();
+        assert_eq!(nav.heading, "absolute");
+        // without the magnetometer the gyro's 1.8° stays
+        let nav6 = navigate(&rec, &rests, vec![1.0; n], &opts, false).unwrap();
+        let err6 = nav6.q[k].angle_between(q[k]).to_degrees();
+        assert!(err6 > 1.6, "{err6}");
+        // the smoother trusts the calibrated gyro (white noise only), so 2 s of field pull the
+        // heading more than half-way back, not all the way
+        assert!(
+            err < 0.5 * err6,
+            "heading error in the last rest {err:.2}° with the field, {err6:.2}° without"
         );
     }
 }
