@@ -380,6 +380,11 @@ pub struct Metrics {
     /// Velocity error after 10 s of integrating the accelerometer rotated with the reference
     /// orientation, RMSE over windows (m/s); isolates the accelerometer errors.
     pub integrated_acc_10s_mps: f64,
+    /// Position error after 10 s of integrating the accelerometer rotated with the reference
+    /// orientation (from the reference position and velocity, the strapdown's discretisation),
+    /// RMSE over the same windows (m); NaN without windows. It isolates the accelerometer's
+    /// share of [`Metrics::position_10s_m`]: what the position would be with a perfect gyro.
+    pub integrated_acc_position_10s_m: f64,
     /// Number of 10-s windows scored.
     pub windows: usize,
 }
@@ -528,7 +533,7 @@ fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) 
         q_missing.push(last + usize::from(!q_valid(q)));
     }
     let gn = gravity_enu(gravity);
-    let (mut sv, mut sp, mut sa) = (0.0, 0.0, 0.0);
+    let (mut sv, mut sp, mut sa, mut sap) = (0.0, 0.0, 0.0, 0.0);
     let mut windows = 0usize;
     let t = &reference.t;
     // Window j starts at the first sample at or after t[k0] + 5 j s (within half a sample) and
@@ -562,20 +567,29 @@ fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) 
             sp += (*pe - reference.p[end]).length_squared();
         }
         // Accelerometer rotated with the reference orientation (zero-order hold, as the
-        // strapdown does).
-        let mut va = v_ref[start];
+        // strapdown does: the position takes the same `v dt + a dt²/2` step as
+        // `integrate_navigation`, so with a perfect gyro both figures coincide).
+        let (mut va, mut pa) = (v_ref[start], reference.p[start]);
         for k in start..end {
-            va += (reference.q[k] * signals.acc[k] + gn) * (t[k + 1] - t[k]);
+            let dt = t[k + 1] - t[k];
+            let a = reference.q[k] * signals.acc[k] + gn;
+            pa += va * dt + a * (0.5 * dt * dt);
+            va += a * dt;
         }
         sa += (va - v_ref[end]).length_squared();
+        sap += (pa - reference.p[end]).length_squared();
         windows += 1;
     }
     let w = windows as f64;
-    let (velocity_10s_mps, position_10s_m, integrated_acc_10s_mps) = if windows > 0 {
-        ((sv / w).sqrt(), (sp / w).sqrt(), (sa / w).sqrt())
-    } else {
-        (f64::NAN, f64::NAN, f64::NAN)
+    let rms = |s: f64| {
+        if windows > 0 {
+            (s / w).sqrt()
+        } else {
+            f64::NAN
+        }
     };
+    let (velocity_10s_mps, position_10s_m) = (rms(sv), rms(sp));
+    let (integrated_acc_10s_mps, integrated_acc_position_10s_m) = (rms(sa), rms(sap));
     Ok(Metrics {
         acc_rmse_mps2,
         gyr_rmse_dps,
@@ -583,6 +597,7 @@ fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) 
         velocity_10s_mps,
         position_10s_m,
         integrated_acc_10s_mps,
+        integrated_acc_position_10s_m,
         windows,
     })
 }
@@ -749,6 +764,7 @@ mod tests {
         assert!(m.velocity_10s_mps < 1e-9, "{}", m.velocity_10s_mps);
         assert!(m.position_10s_m < 1e-9);
         assert!(m.integrated_acc_10s_mps < 1e-9);
+        assert!(m.integrated_acc_position_10s_m < 1e-9);
         // starts at 0, 5, …, 50 s: 11 windows end within the 60 s
         assert_eq!(m.windows, 11);
     }
@@ -799,6 +815,38 @@ mod tests {
             m.integrated_acc_10s_mps < 1e-9,
             "reference attitude: no leak"
         );
+    }
+
+    #[test]
+    fn accelerometer_bias_gives_half_b_t_squared_of_position() {
+        // Static, tilted so that the sensor's x axis stays horizontal (a rotation about x):
+        // a bias b along x integrates to ½ b T² = 0.5 m after T = 10 s, with the reference
+        // orientation; the velocity to b T = 0.1 m/s.
+        let b = 0.01;
+        let q0 = DQuat::from_rotation_x(0.4);
+        let (mut rec, r) = rotating(DVec3::ZERO, q0, 100.0, 30.0);
+        rec.acc.iter_mut().for_each(|f| f.x += b);
+        let m = evaluate(&rec, &r, G).unwrap();
+        assert_eq!(m.windows, 5);
+        let expect = 0.5 * b * WINDOW_S * WINDOW_S;
+        assert!(
+            (m.integrated_acc_position_10s_m - expect).abs() < 0.02 * expect,
+            "{} vs {expect}",
+            m.integrated_acc_position_10s_m
+        );
+        assert!((m.integrated_acc_10s_mps - b * WINDOW_S).abs() < 0.02 * b * WINDOW_S);
+        // the gyro is perfect: the free strapdown's position error is the same figure
+        assert!((m.position_10s_m - m.integrated_acc_position_10s_m).abs() < 1e-9);
+        // a gyro bias does not enter it (the reference orientation is used)
+        rec.gyr.iter_mut().for_each(|g| g.y += 0.002);
+        let m2 = evaluate(&rec, &r, G).unwrap();
+        assert!(m2.position_10s_m > 2.0 * m.position_10s_m);
+        assert!((m2.integrated_acc_position_10s_m - m.integrated_acc_position_10s_m).abs() < 1e-12);
+        // shorter than a window: no figure
+        let (rec, r) = rotating(DVec3::ZERO, q0, 100.0, 8.0);
+        let m = evaluate(&rec, &r, G).unwrap();
+        assert_eq!(m.windows, 0);
+        assert!(m.integrated_acc_position_10s_m.is_nan() && m.position_10s_m.is_nan());
     }
 
     #[test]

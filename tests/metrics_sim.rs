@@ -24,6 +24,7 @@ fn perfect_signals_score_about_zero_on_every_scenario() {
         assert!(m.velocity_10s_mps < 0.005, "{name} {m:?}");
         assert!(m.position_10s_m < 0.01, "{name} {m:?}");
         assert!(m.integrated_acc_10s_mps < 0.005, "{name} {m:?}");
+        assert!(m.integrated_acc_position_10s_m < 0.01, "{name} {m:?}");
         let expected_windows = ((s.truth.t.last().unwrap() - 10.0) / 5.0).floor() as usize + 1;
         assert!(
             m.windows + 1 >= expected_windows && m.windows <= expected_windows,
