@@ -2,6 +2,12 @@
 //! against the simulation truth (three scenarios × seeds 1–5) and the optical reference of the
 //! three BROAD recordings. Prints one table per recording and writes `bench/accuracy.json`.
 //!
+//! For the simulations a fourth method, `true_calibration` (column "true cal."), applies the
+//! simulation's true 42 parameters to its recording: the floor any calibration could reach,
+//! what is left being sensor noise (and, for position, its integration). The row
+//! "integrated-acc position @ 10 s" is the other floor: the position error of the accelerometer
+//! alone, integrated with the reference orientation (a perfect gyro).
+//!
 //! Run: `cargo run --release --bin bench_accuracy`. The BROAD files are looked for in
 //! `$IMU_SELFCAL_BROAD_DIR`, else `<crate>/../shared/data/broad`; without them that part is
 //! skipped with a note. Everything runs locally; nothing is sent anywhere.
@@ -18,11 +24,12 @@
 //! error, a `relative` one (heading 0 at the start) the true initial heading. The heading mode
 //! is printed under each table and stored in the JSON.
 
+use imu_selfcal::calibration::{apply, Calibration};
 use imu_selfcal::metrics::{
     evaluate, fused_orientation_rmse, improvement_pct, trivial_baseline, Metrics,
     OrientationErrors, Reference, VELOCITY_HALF_WINDOW_S, WINDOW_S, WINDOW_STEP_S,
 };
-use imu_selfcal::{calibrate, import, sim, CalibrationOptions, Recording};
+use imu_selfcal::{calibrate, import, sim, CalibrationOptions, Recording, N_PARAMS};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -32,7 +39,10 @@ use std::time::Instant;
 /// position after 10 s.
 const BROAD_GRAVITY: f64 = 9.8128;
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
-const METHODS: [&str; 3] = ["raw", "trivial", "calibrated"];
+/// Methods, in column order; `true_calibration` only for simulations (empty for BROAD).
+const METHODS: [&str; 4] = ["raw", "trivial", "calibrated", "true_calibration"];
+/// Index of `true_calibration` in [`METHODS`].
+const TRUE_CAL: usize = 3;
 
 /// The outcome of one method on one recording.
 #[derive(Default, Clone)]
@@ -48,13 +58,15 @@ struct Outcome {
     error: Option<String>,
 }
 
-/// Score raw, baseline and calibrated signals of one recording.
+/// Score raw, baseline and calibrated signals of one recording, and, given the simulation's
+/// truth, the recording corrected with the true parameters (else that outcome stays empty).
 fn run_methods(
     rec: &Recording,
     reference: &Reference,
     gravity: f64,
     opts: &CalibrationOptions,
-) -> [Outcome; 3] {
+    truth: Option<&sim::Truth>,
+) -> [Outcome; 4] {
     let score = |signals: &Recording| match evaluate(signals, reference, gravity) {
         Ok(m) => Outcome {
             metrics: Some(m),
@@ -99,7 +111,36 @@ fn run_methods(
             ..Outcome::default()
         },
     };
-    [raw, trivial, calibrated]
+    let true_cal = truth.map_or_else(Outcome::default, |truth| {
+        let cal = true_calibration(truth, rec.has_mag(), gravity);
+        match apply(rec, &cal) {
+            Ok(corrected) => score(&corrected),
+            Err(e) => Outcome {
+                error: Some(e.to_string()),
+                ..Outcome::default()
+            },
+        }
+    });
+    [raw, trivial, calibrated, true_cal]
+}
+
+/// The simulation's true parameters as a [`Calibration`] (the hard iron in µT, as in the
+/// truth); sigmas and priors are zero, nothing is flagged estimated: only `apply` reads it.
+fn true_calibration(truth: &sim::Truth, has_mag: bool, gravity: f64) -> Calibration {
+    let mag_reference_ut = if has_mag {
+        truth.earth_field.length()
+    } else {
+        0.0
+    };
+    Calibration::new(
+        truth.model,
+        [0.0; N_PARAMS],
+        [0.0; N_PARAMS],
+        [false; N_PARAMS],
+        gravity,
+        mag_reference_ut,
+        truth.noise,
+    )
 }
 
 /// One row of a table: a label and how to read the figure from an outcome.
@@ -154,6 +195,15 @@ fn rows() -> Vec<Row> {
             improves: true,
         },
         Row {
+            label: "integrated-acc position @ 10 s (m)",
+            get: |o| {
+                o.metrics
+                    .and_then(|m| finite(m.integrated_acc_position_10s_m))
+            },
+            sim_only: false,
+            improves: true,
+        },
+        Row {
             label: "10-s windows scored",
             get: |o| o.metrics.map(|m| m.windows as f64),
             sim_only: false,
@@ -204,21 +254,22 @@ fn mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
 }
 
 /// Print one block: `cases[i][method]` are averaged over `i` (one case for a BROAD file).
-fn print_block(title: &str, cases: &[[Outcome; 3]], sim: bool) {
+/// The improvement % is calibrated vs raw; "true cal." is "—" where there is no truth.
+fn print_block(title: &str, cases: &[[Outcome; 4]], sim: bool) {
     const W0: usize = 38;
     const W: usize = 11;
     println!("\n{title}");
     println!(
-        "{:<W0$} {:>W$} {:>W$} {:>W$} {:>W$}",
-        "metric", "raw", "trivial", "calibrated", "improv. %"
+        "{:<W0$} {:>W$} {:>W$} {:>W$} {:>W$} {:>W$}",
+        "metric", "raw", "trivial", "calibrated", "true cal.", "improv. %"
     );
-    println!("{}", "-".repeat(W0 + 4 * (W + 1)));
+    println!("{}", "-".repeat(W0 + 5 * (W + 1)));
     for row in rows() {
         if row.sim_only && !sim {
             continue;
         }
         let col = |m: usize| mean(cases.iter().map(|c| (row.get)(&c[m])));
-        let (raw, triv, cal) = (col(0), col(1), col(2));
+        let (raw, triv, cal, truth) = (col(0), col(1), col(2), col(TRUE_CAL));
         let imp = match (row.improves, raw, cal) {
             (true, Some(b), Some(a)) => finite(improvement_pct(b, a)),
             _ => None,
@@ -228,11 +279,12 @@ fn print_block(title: &str, cases: &[[Outcome; 3]], sim: bool) {
             None => "—".into(),
         };
         println!(
-            "{:<W0$} {:>W$} {:>W$} {:>W$} {:>W$}",
+            "{:<W0$} {:>W$} {:>W$} {:>W$} {:>W$} {:>W$}",
             row.label,
             fmt(raw),
             fmt(triv),
             fmt(cal),
+            fmt(truth),
             imp
         );
     }
@@ -269,6 +321,7 @@ fn metrics_json(o: &Outcome) -> Value {
         "velocity_10s_mps": m.map(|m| m.velocity_10s_mps),
         "position_10s_m": m.map(|m| m.position_10s_m),
         "integrated_acc_10s_mps": m.map(|m| m.integrated_acc_10s_mps),
+        "integrated_acc_position_10s_m": m.map(|m| m.integrated_acc_position_10s_m),
         "windows": m.map(|m| m.windows),
         "fused_orientation": o.fused.map(|f| json!({
             "total_deg": f.total_deg,
@@ -317,7 +370,7 @@ fn main() {
     );
 
     for scenario in sim::Scenario::ALL {
-        let mut cases: Vec<[Outcome; 3]> = Vec::new();
+        let mut cases: Vec<[Outcome; 4]> = Vec::new();
         for seed in SEEDS {
             let cfg = sim::SimConfig::new(scenario, seed);
             let s = match sim::simulate(&cfg) {
@@ -334,7 +387,7 @@ fn main() {
                 returns_to_start: s.truth.returns_to_start,
                 ..CalibrationOptions::default()
             };
-            let outcomes = run_methods(&s.recording, &reference, gravity, &opts);
+            let outcomes = run_methods(&s.recording, &reference, gravity, &opts, Some(&s.truth));
             for (m, o) in outcomes.iter().enumerate() {
                 results.push(merge(
                     json!({
@@ -377,6 +430,7 @@ fn main() {
                 "velocity_10s_mps": avg(|m| Some(m.velocity_10s_mps)),
                 "position_10s_m": avg(|m| Some(m.position_10s_m)),
                 "integrated_acc_10s_mps": avg(|m| Some(m.integrated_acc_10s_mps)),
+                "integrated_acc_position_10s_m": avg(|m| Some(m.integrated_acc_position_10s_m)),
                 "fused_orientation": {
                     "total_deg": fused(|f| f.total_deg),
                     "heading_deg": fused(|f| f.heading_deg),
@@ -433,8 +487,9 @@ fn main() {
             gravity: BROAD_GRAVITY,
             ..CalibrationOptions::default()
         };
-        let outcomes = run_methods(&rec, &reference, BROAD_GRAVITY, &opts);
-        for (m, o) in outcomes.iter().enumerate() {
+        let outcomes = run_methods(&rec, &reference, BROAD_GRAVITY, &opts, None);
+        // No truth for BROAD: the `true_calibration` method is left out of the JSON.
+        for (m, o) in outcomes.iter().enumerate().take(TRUE_CAL) {
             results.push(merge(
                 json!({
                     "recording": stem,
@@ -466,6 +521,8 @@ fn main() {
             "scored_samples": "simulation: all samples; BROAD: movement samples with a valid reference",
             "vector_rmse": "sqrt(mean of the squared norm of the 3-D error)",
             "fused_orientation": "from the calibrated navigation output; BROAD's metric on movement samples",
+            "true_calibration": "simulation only: the recording corrected with the simulation's true parameters (calibration::apply)",
+            "integrated_acc_position_10s_m": "position error after 10 s integrating the accelerometer rotated with the reference orientation (a perfect gyro)",
             "broad_gravity_mps2": BROAD_GRAVITY,
         },
         "results": results,
