@@ -235,6 +235,12 @@ pub struct CalibrationOptions {
     pub rest: RestOptions,
     /// Spans of the relative magnetic updates (s). Default: 0.01 s and 0.1 s ("100 Hz and 10 Hz").
     pub mag_spans_s: Vec<f64>,
+    /// How much the field may differ between the places of two consecutive rest periods,
+    /// relative to its magnitude (1 = 100 %): the noise floor of the rest-to-rest magnetic
+    /// factor, which compares the field of the two rests through the gyro's rotation between
+    /// them (the heading counterpart of levelling). Where the device did not come back to the
+    /// same field the factor's robust weight drops it.
+    pub rest_mag_tolerance: f64,
     /// Use the magnetometer at all (false = 6-DoF calibration).
     pub use_magnetometer: bool,
     /// Robust weights (Huber/Tukey) and GLRT; false = plain least squares (for comparisons).
@@ -277,6 +283,7 @@ impl Default for CalibrationOptions {
             instability: InstabilityOptions::default(),
             rest: RestOptions::default(),
             mag_spans_s: vec![0.01, 0.1],
+            rest_mag_tolerance: 0.01,
             use_magnetometer: true,
             robust: true,
             huber_k: 1.345,
@@ -346,6 +353,7 @@ impl CalibrationOptions {
             ("huber_k", self.huber_k),
             ("tukey_c", self.tukey_c),
             ("cupt_sigma_m", self.cupt_sigma_m),
+            ("rest_mag_tolerance", self.rest_mag_tolerance),
             ("instability.gyr_bias", self.instability.gyr_bias),
             ("instability.acc_bias", self.instability.acc_bias),
             ("glrt.window_s", self.glrt.window_s),

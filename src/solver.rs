@@ -167,6 +167,9 @@ struct Problem<'a> {
     instability: (f64, f64),
     /// Whether the relative magnetic factors take part (off in the first stage).
     use_mag_factors: bool,
+    /// How much the normalised field may differ between the places of two rest periods
+    /// (relative to its magnitude): the noise floor of the rest-to-rest magnetic factor.
+    rest_mag_tolerance: f64,
 }
 
 /// Result of one pass.
@@ -346,6 +349,8 @@ impl<'a> Problem<'a> {
         let mut snaps: Vec<Preintegration> = Vec::with_capacity(self.snaps.len());
         let mut snap_i = 0;
         let mut means: Vec<RestMean> = vec![RestMean::new(); self.rests.len()];
+        // mean corrected field per rest (normalised units), for the rest-to-rest factor
+        let mut mag_means: Vec<RestMean> = vec![RestMean::new(); self.rests.len()];
         let mut gyr_sum = vec![DVec3::ZERO; self.rests.len()];
         let ring_len = self.spans.iter().max().copied().unwrap_or(0) + 1;
         let mut ring: Vec<RingEntry> = Vec::with_capacity(ring_len);
@@ -380,6 +385,11 @@ impl<'a> Problem<'a> {
                 } else {
                     mm.correct_mag(y_m)
                 };
+                if let Some(r) = rest_of(self.in_rest[k]) {
+                    if !disturbed[k] {
+                        mag_means[r].add(m, &jm);
+                    }
+                }
                 let entry = RingEntry {
                     m,
                     jm: JacMag::from_column_slice(&jm.as_slice()[3 * INERTIAL..]),
@@ -482,7 +492,7 @@ impl<'a> Problem<'a> {
             snaps.push(pre.clone());
             snap_i += 1;
         }
-        for m in means.iter_mut() {
+        for m in means.iter_mut().chain(mag_means.iter_mut()) {
             m.finish();
         }
         // Rest factors, one per rest period on its means (DESIGN §5 #1, #2). Per-sample factors
@@ -535,6 +545,51 @@ impl<'a> Problem<'a> {
         let mut tilt_left = 0.0;
         for win in windows {
             let inc = relative(snap(win.from), snap(win.to));
+            if win.kind == FactorKind::RestMag {
+                // The field at two rest periods, the gyro's rotation between them (DESIGN §5
+                // #3 with the span of a whole window; see `Problem::rest_mag`).
+                let (a, b) = (&mag_means[win.rest_a], &mag_means[win.rest_b]);
+                if !self.use_mag_factors || a.n == 0 || b.n == 0 {
+                    continue;
+                }
+                // Same field at both places? Its magnitude and dip (angle to gravity) do not
+                // depend on the orientation, so they can be compared before trusting the gyro;
+                // a device put down elsewhere (another field) is left out, not down-weighted.
+                let tol = self.rest_mag_tolerance;
+                let (na, nb) = (a.f.length(), b.f.length());
+                let dip_a = a.f.angle_between(means[win.rest_a].f);
+                let dip_b = b.f.angle_between(means[win.rest_b].f);
+                if (na - nb).abs() > tol * na || (dip_a - dip_b).abs() > tol {
+                    continue;
+                }
+                let j_rot = JacInertial::from_column_slice(&inc.j_rot.as_slice()[..3 * INERTIAL]);
+                let (jma, jmb) = (
+                    JacMag::from_column_slice(&a.j.as_slice()[3 * INERTIAL..]),
+                    JacMag::from_column_slice(&b.j.as_slice()[3 * INERTIAL..]),
+                );
+                // noise of the two means, the place tolerance and the gyro bias instability
+                // over the window, per field vector (the factor adds the angle random walk)
+                let sm = self.sigma_m.first().copied().unwrap_or(0.0);
+                let drift = a.f.length() * self.instability.1 * inc.dt_sum;
+                let sigma_eff = (sm * sm / a.n.min(b.n) as f64
+                    + 0.5 * (self.rest_mag_tolerance.powi(2) + drift * drift))
+                    .sqrt();
+                let lin = RelMagFactor::linearize(
+                    &mm.d_m,
+                    a.f,
+                    &jma,
+                    b.f,
+                    &jmb,
+                    &inc.rot,
+                    need_j.then_some(&j_rot),
+                    inc.dt_sum,
+                    sigma_eff,
+                    sigma_w,
+                    dt,
+                );
+                add(&mut out, win.kind, &lin, acc_loss, 1.0);
+                continue;
+            }
             let mut lin = match win.kind {
                 FactorKind::Levelling => {
                     let l = LevellingFactor::linearize(
@@ -955,6 +1010,16 @@ pub fn run(
             to,
             sigma_place: 0.0,
         });
+        if use_mag {
+            windows.push(Window {
+                kind: FactorKind::RestMag,
+                rest_a: i,
+                rest_b: i + 1,
+                from,
+                to,
+                sigma_place: 0.0,
+            });
+        }
     }
     let index_at = |t: f64| data.t.partition_point(|&x| x < t).min(n - 1);
     let mut closures: Vec<(f64, f64, f64)> = opts
@@ -1056,6 +1121,7 @@ pub fn run(
         use_windows: true,
         instability: (opts.instability.acc_bias, opts.instability.gyr_bias),
         use_mag_factors: true,
+        rest_mag_tolerance: opts.rest_mag_tolerance,
     };
 
     // Stages (a redescending loss needs a good start, DESIGN §6):

@@ -135,3 +135,41 @@ fn robust_weights_survive_a_strong_dipole() {
         assert!(mean[0] * 5.0 < mean[2], "{}: {mean:?}", scenario.name());
     }
 }
+
+/// The rest-to-rest magnetic factor: a walk that ends where it started sees the same field at
+/// both rests, which fixes the heading the gyro accumulated in between; a phone put down a few
+/// centimetres away on a desk with a strong field gradient does not, and the factor is left out.
+#[test]
+fn the_field_of_two_rests_levels_the_heading_where_it_is_the_same_field() {
+    let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 3)).unwrap();
+    let reference = Reference::from_truth(&s.truth);
+    let run = |tolerance: f64| {
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            rest_mag_tolerance: tolerance,
+            ..Default::default()
+        };
+        let r = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+        let m = evaluate(&r.corrected, &reference, s.truth.gravity).unwrap();
+        (
+            m.orientation_rmse_deg,
+            r.summary.factor_counts.get("rest_mag").copied(),
+        )
+    };
+    // a tolerance no real pair of rests meets: the gate leaves the factor out
+    let (without, n_without) = run(1e-9);
+    let (with, n_with) = run(0.01);
+    eprintln!("torso_walk seed 3: orientation RMSE {without:.2}° without, {with:.2}° with the rest-to-rest field");
+    assert_eq!(n_without, None);
+    assert_eq!(n_with, Some(1));
+    assert!(with < 0.5 * without, "{with:.2}° vs {without:.2}°");
+
+    // the phone is put back within 4.5 cm, where the desk's field differs by several percent
+    let p = simulate(&SimConfig::new(Scenario::PhoneCheck, 1)).unwrap();
+    let opts = CalibrationOptions {
+        gravity: p.truth.gravity,
+        ..Default::default()
+    };
+    let r = calibrate(&p.recording, &opts, &mut |_| true).unwrap();
+    assert_eq!(r.summary.factor_counts.get("rest_mag"), None);
+}

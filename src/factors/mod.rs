@@ -62,6 +62,7 @@ pub enum FactorKind {
     Levelling,
     Zupt,
     Cupt,
+    RestMag,
 }
 
 impl FactorKind {
@@ -73,6 +74,7 @@ impl FactorKind {
             FactorKind::Levelling => "levelling",
             FactorKind::Zupt => "zupt",
             FactorKind::Cupt => "cupt",
+            FactorKind::RestMag => "rest_mag",
         }
     }
 }
