@@ -126,6 +126,7 @@ const METRIC_ROWS = [
   ['velocity_10s_mps', 'velocity error after 10 s (m/s)'],
   ['position_10s_m', 'position error after 10 s (m)'],
   ['integrated_acc_10s_mps', 'integrated-acc velocity error 10 s (m/s)'],
+  ['integrated_acc_position_10s_m', 'integrated-acc position error 10 s (m)'],
   ['windows', '10-s windows scored'],
 ];
 

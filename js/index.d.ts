@@ -281,6 +281,12 @@ export interface CalibrationOptions {
   returns_to_start?: boolean;
   /** Default σ of a loop closure (m, per axis). Default 0.10. */
   cupt_sigma_m?: number;
+  /**
+   * How much the field may differ between the places of two consecutive rest periods, relative
+   * to its magnitude: the noise floor of the rest-to-rest magnetic factor (and the gate on the
+   * rests' field magnitude and dip, in rad for the dip). Default 0.01.
+   */
+  rest_mag_tolerance?: number;
   /** Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never. Default 100. */
   solver_rate_hz?: number;
 }
@@ -540,6 +546,8 @@ export interface Metrics {
   position_10s_m: number | null;
   /** Velocity error after 10 s integrating the accelerometer with the reference orientation (m/s). */
   integrated_acc_10s_mps: number | null;
+  /** Position error after 10 s integrating the accelerometer with the reference orientation (m): the accelerometer's share of `position_10s_m`. */
+  integrated_acc_position_10s_m: number | null;
   /** Number of 10-s windows scored. */
   windows: number;
 }
