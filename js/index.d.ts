@@ -283,8 +283,9 @@ export interface CalibrationOptions {
   cupt_sigma_m?: number;
   /**
    * How much the field may differ between the places of two consecutive rest periods, relative
-   * to its magnitude: the noise floor of the rest-to-rest magnetic factor (and the gate on the
-   * rests' field magnitude and dip, in rad for the dip). Default 0.01.
+   * to its magnitude: the noise floor of the rest-to-rest magnetic factor, which widens itself
+   * by the field magnitude and dip differences it sees (rests more than 10 % apart are not
+   * compared). Default 0.01.
    */
   rest_mag_tolerance?: number;
   /** Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never. Default 100. */

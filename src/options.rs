@@ -238,8 +238,9 @@ pub struct CalibrationOptions {
     /// How much the field may differ between the places of two consecutive rest periods,
     /// relative to its magnitude (1 = 100 %): the noise floor of the rest-to-rest magnetic
     /// factor, which compares the field of the two rests through the gyro's rotation between
-    /// them (the heading counterpart of levelling). Where the device did not come back to the
-    /// same field the factor's robust weight drops it.
+    /// them (the heading counterpart of levelling). The factor widens itself by the difference
+    /// it sees in the field's magnitude and dip, and leaves out rests whose fields differ by
+    /// more than 10 % (put down somewhere else).
     pub rest_mag_tolerance: f64,
     /// Use the magnetometer at all (false = 6-DoF calibration).
     pub use_magnetometer: bool,

@@ -553,15 +553,20 @@ impl<'a> Problem<'a> {
                     continue;
                 }
                 // Same field at both places? Its magnitude and dip (angle to gravity) do not
-                // depend on the orientation, so they can be compared before trusting the gyro;
-                // a device put down elsewhere (another field) is left out, not down-weighted.
-                let tol = self.rest_mag_tolerance;
+                // depend on the orientation, so they can be compared before trusting the gyro.
+                // Their differences bound how far apart the two fields are; the direction about
+                // gravity cannot be checked and is assumed to differ as much. A device put down
+                // in another field altogether (> 10 %) is left out.
                 let (na, nb) = (a.f.length(), b.f.length());
-                let dip_a = a.f.angle_between(means[win.rest_a].f);
-                let dip_b = b.f.angle_between(means[win.rest_b].f);
-                if (na - nb).abs() > tol * na || (dip_a - dip_b).abs() > tol {
+                let d_mag = (na - nb).abs() / na.max(1e-12);
+                let d_dip = (a.f.angle_between(means[win.rest_a].f)
+                    - b.f.angle_between(means[win.rest_b].f))
+                .abs();
+                if d_mag > 0.1 || d_dip > 0.1 {
                     continue;
                 }
+                let tol = (self.rest_mag_tolerance.powi(2) + 2.0 * (d_mag * d_mag + d_dip * d_dip))
+                    .sqrt();
                 let j_rot = JacInertial::from_column_slice(&inc.j_rot.as_slice()[..3 * INERTIAL]);
                 let (jma, jmb) = (
                     JacMag::from_column_slice(&a.j.as_slice()[3 * INERTIAL..]),
@@ -571,9 +576,8 @@ impl<'a> Problem<'a> {
                 // over the window, per field vector (the factor adds the angle random walk)
                 let sm = self.sigma_m.first().copied().unwrap_or(0.0);
                 let drift = a.f.length() * self.instability.1 * inc.dt_sum;
-                let sigma_eff = (sm * sm / a.n.min(b.n) as f64
-                    + 0.5 * (self.rest_mag_tolerance.powi(2) + drift * drift))
-                    .sqrt();
+                let sigma_eff =
+                    (sm * sm / a.n.min(b.n) as f64 + 0.5 * (tol * tol + drift * drift)).sqrt();
                 let lin = RelMagFactor::linearize(
                     &mm.d_m,
                     a.f,

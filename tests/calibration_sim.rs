@@ -137,39 +137,36 @@ fn robust_weights_survive_a_strong_dipole() {
 }
 
 /// The rest-to-rest magnetic factor: a walk that ends where it started sees the same field at
-/// both rests, which fixes the heading the gyro accumulated in between; a phone put down a few
-/// centimetres away on a desk with a strong field gradient does not, and the factor is left out.
+/// both rests, which fixes the heading the gyro accumulated in between; put down in another
+/// field (here 15 % stronger, as next to a magnet) the two rests are not compared at all.
 #[test]
 fn the_field_of_two_rests_levels_the_heading_where_it_is_the_same_field() {
     let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 3)).unwrap();
     let reference = Reference::from_truth(&s.truth);
-    let run = |tolerance: f64| {
+    let run = |rec: &imu_selfcal::Recording, tolerance: f64| {
         let opts = CalibrationOptions {
             gravity: s.truth.gravity,
             rest_mag_tolerance: tolerance,
             ..Default::default()
         };
-        let r = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+        let r = calibrate(rec, &opts, &mut |_| true).unwrap();
         let m = evaluate(&r.corrected, &reference, s.truth.gravity).unwrap();
-        (
-            m.orientation_rmse_deg,
-            r.summary.factor_counts.get("rest_mag").copied(),
-        )
+        let n = r.summary.factor_counts.get("rest_mag").copied();
+        (m.orientation_rmse_deg, n, r.rest_periods)
     };
-    // a tolerance no real pair of rests meets: the gate leaves the factor out
-    let (without, n_without) = run(1e-9);
-    let (with, n_with) = run(0.01);
-    eprintln!("torso_walk seed 3: orientation RMSE {without:.2}° without, {with:.2}° with the rest-to-rest field");
-    assert_eq!(n_without, None);
+    let (with, n_with, rests) = run(&s.recording, 0.01);
     assert_eq!(n_with, Some(1));
+    assert_eq!(rests.len(), 2);
+    // the same walk, the last rest in a 15 % stronger field: no rest-to-rest factor
+    let mut moved = s.recording.clone();
+    let last = rests[1].start;
+    if let Some(m) = moved.mag.as_mut() {
+        m[last..].iter_mut().for_each(|v| *v *= 1.15);
+    }
+    let (without, n_without, _) = run(&moved, 0.01);
+    eprintln!(
+        "torso_walk seed 3: orientation RMSE {with:.2}° with the rest-to-rest field, {without:.2}° with the last rest in another field"
+    );
+    assert_eq!(n_without, None);
     assert!(with < 0.5 * without, "{with:.2}° vs {without:.2}°");
-
-    // the phone is put back within 4.5 cm, where the desk's field differs by several percent
-    let p = simulate(&SimConfig::new(Scenario::PhoneCheck, 1)).unwrap();
-    let opts = CalibrationOptions {
-        gravity: p.truth.gravity,
-        ..Default::default()
-    };
-    let r = calibrate(&p.recording, &opts, &mut |_| true).unwrap();
-    assert_eq!(r.summary.factor_counts.get("rest_mag"), None);
 }
