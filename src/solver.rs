@@ -1294,38 +1294,34 @@ pub fn run(
                 warnings.push(Warning {
                     code: "MAG_INCONSISTENT".into(),
                     message: format!(
-                        "the magnetometer disagrees with the gyro and accelerometer (χ² = {chi2:.0} > {thr:.0} on the gyro bias and g-sensitivity): the field is disturbed in a way the robust weights did not catch; the inertial parameters come from the inertial sensors alone and the magnetometer only calibrates itself"
+                        "the magnetometer disagrees with the gyro and accelerometer (χ² = {chi2:.0} > {thr:.0} on the gyro bias and g-sensitivity): the field is disturbed in a way the robust weights did not catch; the inertial parameters come from the inertial sensors alone and the magnetometer keeps its prior calibration"
                     ),
                     sample: None,
                 });
-                // Keep the inertial solution; fit the magnetometer blocks to it.
+                // Keep the inertial solution. The magnetometer keeps its prior too: its own
+                // calibration comes from the relative updates through this gyro, in the field
+                // that just failed the test; fitted anyway it absorbs the gyro's misalignment
+                // and the disturbance as a rotation of the field (BROAD 31: 3°, which the
+                // absolute heading then carries).
                 let mut m = sol_i.model;
-                m.x[idx::D_M..].copy_from_slice(&sol.model.x[idx::D_M..]);
-                let (sol_m, mag_free) = lm_on_subset(
-                    &mut prob,
-                    idx::D_M..N_PARAMS,
-                    m,
-                    opts.max_iterations,
-                    true,
-                    &disturbed,
-                    opts,
-                    progress,
-                    (0.85, 0.9),
-                )?;
-                total_iter += sol_m.iterations;
-                let cov_m = covariance(&sol_m.last.h, &mag_free)?;
-                // inertial block covariance from the inertial-only fit, magnetic from the rest
-                cov = cov_m;
-                for i in 0..idx::D_M {
-                    for j in 0..idx::D_M {
-                        cov[(i, j)] = cov_i[(i, j)];
+                m.x[idx::D_M..].copy_from_slice(&prob.prior.as_slice()[idx::D_M..]);
+                for f in free[idx::D_M..].iter_mut() {
+                    *f = false;
+                }
+                prob.free = free;
+                let last = prob.pass(&m, true, true, &disturbed, false)?;
+                cov = *cov_i;
+                for i in idx::D_M..N_PARAMS {
+                    for j in 0..N_PARAMS {
+                        cov[(i, j)] = 0.0;
+                        cov[(j, i)] = 0.0;
                     }
                 }
                 sol = Solve {
-                    model: sol_m.model,
+                    model: m,
                     iterations: sol.iterations,
-                    termination: sol_m.termination,
-                    last: sol_m.last,
+                    termination: sol_i.termination.clone(),
+                    last,
                 };
             }
         }

@@ -173,4 +173,18 @@ for (const name of [
   const ev = cli(['evaluate', join(out, 'calibrated.csv'), join(BROAD, `${name}.ref.csv`)]);
   assert.equal(ev.status, 0, ev.stderr);
   assert.match(ev.stdout, /10-s windows scored/);
+  // Next to the magnet the field contradicts the inertial sensors: the adjustment says so, and
+  // neither the gyro nor the magnetometer calibration is taken from it.
+  const summary = JSON.parse(r.stdout).summary;
+  const inconsistent = summary.warnings.some((w) => w.code === 'MAG_INCONSISTENT');
+  const mag = JSON.parse(readFileSync(join(out, 'calibration.json'), 'utf8'))
+    .parameters.filter((p) => p.block === 'D_m' || p.block === 'o_m');
+  assert.equal(mag.length, 12);
+  if (name.startsWith('31_')) {
+    assert.ok(inconsistent, JSON.stringify(summary.warnings));
+    assert.ok(mag.every((p) => !p.estimated && p.value === 0), JSON.stringify(mag));
+  } else {
+    assert.ok(!inconsistent, JSON.stringify(summary.warnings));
+    assert.ok(mag.every((p) => p.estimated));
+  }
 });
