@@ -74,12 +74,20 @@ impl AttFilter {
         self.update(h, DVec3::Z - v, sigma);
     }
 
+    /// Scalar update of the heading (the z component of the error): H = [0 0 1], z = δψ.
     fn update_heading(&mut self, m: DVec3, m_ref: DVec3, sigma: f64) {
         let v = self.q * m;
         let dpsi = axis_angle_between_h(v, m_ref);
-        let h = DMat3::from_cols(DVec3::ZERO, DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0)).transpose();
-        // only the z row is meaningful: rows x and y of h are zero, z = [0,0,δψ]
-        self.update(h, DVec3::new(0.0, 0.0, dpsi), sigma);
+        let pz = self.p.z_axis; // P H ᵀ (P is symmetric)
+        let s = pz.z + sigma * sigma;
+        if s <= 0.0 {
+            return;
+        }
+        let k = pz / s;
+        self.q = (quat_exp(k * dpsi) * self.q).normalize();
+        // P ← (I − K H) P = P − K (H P) = P − K pzᵀ
+        self.p -= DMat3::from_cols(k * pz.x, k * pz.y, k * pz.z);
+        self.p = (self.p + self.p.transpose()) * 0.5;
     }
 }
 

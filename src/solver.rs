@@ -19,8 +19,8 @@ use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
 use crate::params::{
-    col3, idx, put3, Jac3, JacInertial, JacMag, ParamVector, SensorModel, BLOCKS, INERTIAL,
-    N_PARAMS,
+    col3, idx, put3, Jac3, JacInertial, JacMag, ModelMatrices, ParamVector, SensorModel, BLOCKS,
+    INERTIAL, N_PARAMS,
 };
 use crate::recording::{median, Recording, Warning};
 use crate::robust::Loss;
@@ -234,6 +234,38 @@ impl<'a> Problem<'a> {
         }
     }
 
+    /// Mean corrected field (normalised units, with its Jacobian) over the undisturbed samples
+    /// of each rest period, for the rest-to-rest magnetic factor. A loop of its own: the few
+    /// rest samples are read again rather than the hot per-sample loop carrying it.
+    #[inline(never)]
+    fn rest_field_means(
+        &self,
+        mm: &ModelMatrices,
+        jac: bool,
+        disturbed: &[bool],
+        out: &mut [RestMean],
+    ) {
+        let d = self.data;
+        let Some(mag) = d.mag.as_deref() else {
+            return;
+        };
+        let mut jm = Jac3::zeros();
+        for (span, mean) in self.rests.iter().zip(out.iter_mut()) {
+            for k in span.start..span.end {
+                if disturbed[k] {
+                    continue;
+                }
+                let y_m = mag[k] / d.mag_scale;
+                let m = if jac {
+                    mm.correct_mag_jac(y_m, &mut jm)
+                } else {
+                    mm.correct_mag(y_m)
+                };
+                mean.add(m, &jm);
+            }
+        }
+    }
+
     /// One streaming pass: cost, and (with `jac`) the normal equations.
     fn pass(
         &self,
@@ -385,11 +417,6 @@ impl<'a> Problem<'a> {
                 } else {
                     mm.correct_mag(y_m)
                 };
-                if let Some(r) = rest_of(self.in_rest[k]) {
-                    if !disturbed[k] {
-                        mag_means[r].add(m, &jm);
-                    }
-                }
                 let entry = RingEntry {
                     m,
                     jm: JacMag::from_column_slice(&jm.as_slice()[3 * INERTIAL..]),
@@ -492,6 +519,9 @@ impl<'a> Problem<'a> {
             snaps.push(pre.clone());
             snap_i += 1;
         }
+        if d.mag.is_some() && self.use_mag_factors && self.use_windows {
+            self.rest_field_means(&mm, jac, disturbed, &mut mag_means);
+        }
         for m in means.iter_mut().chain(mag_means.iter_mut()) {
             m.finish();
         }
@@ -546,52 +576,23 @@ impl<'a> Problem<'a> {
         for win in windows {
             let inc = relative(snap(win.from), snap(win.to));
             if win.kind == FactorKind::RestMag {
-                // The field at two rest periods, the gyro's rotation between them (DESIGN §5
-                // #3 with the span of a whole window; see `Problem::rest_mag`).
-                let (a, b) = (&mag_means[win.rest_a], &mag_means[win.rest_b]);
-                if !self.use_mag_factors || a.n == 0 || b.n == 0 {
-                    continue;
+                if self.use_mag_factors {
+                    let lin = RestMagFactor::linearize(
+                        &mm.d_m,
+                        &mag_means[win.rest_a],
+                        &mag_means[win.rest_b],
+                        &means[win.rest_a],
+                        &means[win.rest_b],
+                        &inc,
+                        self.sigma_m.first().copied().unwrap_or(0.0),
+                        self.rest_mag_tolerance,
+                        need_j,
+                        &wn,
+                    );
+                    if let Some(lin) = lin {
+                        add(&mut out, win.kind, &lin, acc_loss, 1.0);
+                    }
                 }
-                // Same field at both places? Its magnitude and dip (angle to gravity) do not
-                // depend on the orientation, so they can be compared before trusting the gyro.
-                // Their differences bound how far apart the two fields are; the direction about
-                // gravity cannot be checked and is assumed to differ as much. A device put down
-                // in another field altogether (> 10 %) is left out.
-                let (na, nb) = (a.f.length(), b.f.length());
-                let d_mag = (na - nb).abs() / na.max(1e-12);
-                let d_dip = (a.f.angle_between(means[win.rest_a].f)
-                    - b.f.angle_between(means[win.rest_b].f))
-                .abs();
-                if d_mag > 0.1 || d_dip > 0.1 {
-                    continue;
-                }
-                let tol = (self.rest_mag_tolerance.powi(2) + 2.0 * (d_mag * d_mag + d_dip * d_dip))
-                    .sqrt();
-                let j_rot = JacInertial::from_column_slice(&inc.j_rot.as_slice()[..3 * INERTIAL]);
-                let (jma, jmb) = (
-                    JacMag::from_column_slice(&a.j.as_slice()[3 * INERTIAL..]),
-                    JacMag::from_column_slice(&b.j.as_slice()[3 * INERTIAL..]),
-                );
-                // noise of the two means, the place tolerance and the gyro bias instability
-                // over the window, per field vector (the factor adds the angle random walk)
-                let sm = self.sigma_m.first().copied().unwrap_or(0.0);
-                let drift = a.f.length() * self.instability.1 * inc.dt_sum;
-                let sigma_eff =
-                    (sm * sm / a.n.min(b.n) as f64 + 0.5 * (tol * tol + drift * drift)).sqrt();
-                let lin = RelMagFactor::linearize(
-                    &mm.d_m,
-                    a.f,
-                    &jma,
-                    b.f,
-                    &jmb,
-                    &inc.rot,
-                    need_j.then_some(&j_rot),
-                    inc.dt_sum,
-                    sigma_eff,
-                    sigma_w,
-                    dt,
-                );
-                add(&mut out, win.kind, &lin, acc_loss, 1.0);
                 continue;
             }
             let mut lin = match win.kind {

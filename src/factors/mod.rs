@@ -8,6 +8,7 @@ pub mod cupt;
 pub mod gravity;
 pub mod levelling;
 pub mod rel_mag;
+pub mod rest_mag;
 pub mod zero_rate;
 pub mod zupt;
 
@@ -15,6 +16,7 @@ pub use cupt::CuptFactor;
 pub use gravity::GravityFactor;
 pub use levelling::LevellingFactor;
 pub use rel_mag::RelMagFactor;
+pub use rest_mag::RestMagFactor;
 pub use zero_rate::ZeroRateFactor;
 pub use zupt::ZuptFactor;
 
