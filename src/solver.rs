@@ -391,7 +391,22 @@ impl<'a> Problem<'a> {
             out.rot.reserve(n);
             out.mag.reserve(n);
         }
-        for k in 0..n {
+        // Rest factors alone (the first stage) need the rest samples only.
+        let rests_only = !(self.use_windows || keep || self.use_mag_factors && d.mag.is_some());
+        if rests_only {
+            for (r, span) in self.rests.iter().enumerate() {
+                for k in span.start..span.end {
+                    let a = if jac && inertial_free {
+                        mm.correct_acc_jac(d.acc[k], &mut ja)
+                    } else {
+                        mm.correct_acc(d.acc[k])
+                    };
+                    means[r].add(a, &ja);
+                    gyr_sum[r] += d.gyr[k];
+                }
+            }
+        }
+        for k in 0..if rests_only { 0 } else { n } {
             while snap_i < self.snaps.len() && self.snaps[snap_i] == k {
                 snaps.push(pre.clone());
                 snap_i += 1;
