@@ -243,6 +243,10 @@ export interface GlrtOptions {
   p_value?: number;
   /** Maximum number of re-adjustment rounds. Default 3. */
   max_rounds?: number;
+  /** Largest change (deg) of the angle between field and gravity across a window while quasi-static. Default 2. */
+  dip_tolerance_deg?: number;
+  /** Largest relative change of the field magnitude across a window (a turning field betrays itself by it). Default 0.04. */
+  magnitude_tolerance?: number;
 }
 
 /** All calibration options; every field is optional (missing = default). */

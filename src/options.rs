@@ -208,6 +208,10 @@ pub struct GlrtOptions {
     /// whatever the motion; a field that turns as the sensor moves through it (a magnet, a
     /// steel cabinet) changes it, even when the gyro could be bent to explain the rotation.
     pub dip_tolerance_deg: f64,
+    /// Largest relative change of the field magnitude across a window (means of its first and
+    /// last quarter). In a homogeneous field the magnitude is constant whatever the motion; a
+    /// field that turns with the motion — which a bent gyro could follow — changes it too.
+    pub magnitude_tolerance: f64,
 }
 
 impl Default for GlrtOptions {
@@ -217,6 +221,7 @@ impl Default for GlrtOptions {
             p_value: 0.001,
             max_rounds: 3,
             dip_tolerance_deg: 2.0,
+            magnitude_tolerance: 0.04,
         }
     }
 }
@@ -359,6 +364,7 @@ impl CalibrationOptions {
             ("instability.acc_bias", self.instability.acc_bias),
             ("glrt.window_s", self.glrt.window_s),
             ("glrt.dip_tolerance_deg", self.glrt.dip_tolerance_deg),
+            ("glrt.magnitude_tolerance", self.glrt.magnitude_tolerance),
             ("cost_tolerance", self.cost_tolerance),
             ("step_tolerance", self.step_tolerance),
         ] {

@@ -861,6 +861,28 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
             out[a..=b].iter_mut().for_each(|x| *x = true);
         }
     }
+    // Magnitude consistency: in a homogeneous field ‖m‖ does not change whatever the motion,
+    // and unlike the test above this needs no gyro — a field that turns with the motion (the
+    // gyro can be bent to follow it) still betrays itself by its magnitude. Means over the
+    // first and last quarter of the window, so that one sample's noise does not trip it.
+    let tol_m = opts.glrt.magnitude_tolerance;
+    let q = (w / 4).max(1);
+    let mut norm_sum = Vec::with_capacity(n + 1);
+    norm_sum.push(0.0);
+    for m in &pass.mag {
+        let last = norm_sum.last().copied().unwrap_or(0.0);
+        norm_sum.push(last + m.length());
+    }
+    let mean_norm = |s: usize, e: usize| (norm_sum[e] - norm_sum[s]) / (e - s) as f64;
+    let mut a = 0;
+    while a + w < n {
+        let b = a + w;
+        let (na, nb) = (mean_norm(a, a + q), mean_norm(b + 1 - q, b + 1));
+        if (na - nb).abs() > tol_m * na.max(nb) {
+            out[a..=b].iter_mut().for_each(|x| *x = true);
+        }
+        a += step;
+    }
     // Dip consistency where the accelerometer shows gravity (slow, quasi-static motion).
     let dip = &pass.dip;
     let tol = opts.glrt.dip_tolerance_deg.to_radians();

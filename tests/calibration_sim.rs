@@ -170,3 +170,32 @@ fn the_field_of_two_rests_levels_the_heading_where_it_is_the_same_field() {
     assert_eq!(n_without, None);
     assert!(with < 0.5 * without, "{with:.2}° vs {without:.2}°");
 }
+
+/// Held in front of a screen next to a strong dipole, the phone wanders through a field that
+/// turns by several degrees a second; the gyro can be bent to follow its direction, but its
+/// magnitude changes too, which the GLRT's magnitude test sees without any gyro.
+#[test]
+fn the_magnitude_test_catches_a_field_that_turns_with_the_motion() {
+    let mut cfg = SimConfig::new(Scenario::PhoneCheck, 2);
+    cfg.strong_dipole = true;
+    let s = simulate(&cfg).unwrap();
+    let reference = Reference::from_truth(&s.truth);
+    let run = |magnitude_tolerance: f64| {
+        let mut opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            ..Default::default()
+        };
+        opts.glrt.magnitude_tolerance = magnitude_tolerance;
+        let r = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+        let m = evaluate(&r.corrected, &reference, s.truth.gravity).unwrap();
+        let flagged: f64 = r.disturbed_spans.iter().map(|d| d.t_end - d.t_start).sum();
+        (m.orientation_rmse_deg, flagged)
+    };
+    let (off, flagged_off) = run(10.0); // a 1000 % tolerance: the test never fires
+    let (on, flagged_on) = run(CalibrationOptions::default().glrt.magnitude_tolerance);
+    eprintln!(
+        "phone_check seed 2, strong dipole: orientation RMSE {on:.2}° with the magnitude test ({flagged_on:.1} s flagged), {off:.2}° without ({flagged_off:.1} s)"
+    );
+    assert!(flagged_on > flagged_off + 5.0);
+    assert!(on < 0.3 * off, "{on:.2}° vs {off:.2}°");
+}
