@@ -286,10 +286,10 @@ export interface CalibrationOptions {
   /** Default σ of a loop closure (m, per axis). Default 0.10. */
   cupt_sigma_m?: number;
   /**
-   * How much the field may differ between the places of two consecutive rest periods, relative
-   * to its magnitude: the noise floor of the rest-to-rest magnetic factor, which widens itself
-   * by the field magnitude and dip differences it sees (rests more than 10 % apart are not
-   * compared). Default 0.01.
+   * How much the field's direction may differ between the places of two consecutive rest
+   * periods (rad): the noise floor of the rest-to-rest magnetic factor, which widens itself by
+   * the dip difference it sees (rests more than 10 % or 0.1 rad apart are not compared).
+   * Default 0.01.
    */
   rest_mag_tolerance?: number;
   /** Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never. Default 100. */

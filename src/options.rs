@@ -240,12 +240,12 @@ pub struct CalibrationOptions {
     pub rest: RestOptions,
     /// Spans of the relative magnetic updates (s). Default: 0.01 s and 0.1 s ("100 Hz and 10 Hz").
     pub mag_spans_s: Vec<f64>,
-    /// How much the field may differ between the places of two consecutive rest periods,
-    /// relative to its magnitude (1 = 100 %): the noise floor of the rest-to-rest magnetic
-    /// factor, which compares the field of the two rests through the gyro's rotation between
-    /// them (the heading counterpart of levelling). The factor widens itself by the difference
-    /// it sees in the field's magnitude and dip, and leaves out rests whose fields differ by
-    /// more than 10 % (put down somewhere else).
+    /// How much the field's direction may differ between the places of two consecutive rest
+    /// periods (rad): the noise floor of the rest-to-rest magnetic factor, which compares the
+    /// field's direction at the two rests through the gyro's rotation between them (the
+    /// heading counterpart of levelling). The factor widens itself by the difference it sees in
+    /// the field's dip, and leaves out rests whose fields differ by more than 10 % in magnitude
+    /// or 0.1 rad in dip (put down somewhere else).
     pub rest_mag_tolerance: f64,
     /// Use the magnetometer at all (false = 6-DoF calibration).
     pub use_magnetometer: bool,

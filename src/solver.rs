@@ -593,7 +593,6 @@ impl<'a> Problem<'a> {
             if win.kind == FactorKind::RestMag {
                 if self.use_mag_factors {
                     let lin = RestMagFactor::linearize(
-                        &mm.d_m,
                         &mag_means[win.rest_a],
                         &mag_means[win.rest_b],
                         &means[win.rest_a],

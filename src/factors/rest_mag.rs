@@ -1,22 +1,27 @@
-//! Rest-to-rest magnetic factor: the field seen at two rest periods must agree after rotating by
-//! the gyro between them, `r = m̄_a − ΔR_{a,b} m̄_b` — the relative magnetic update of DESIGN §5
-//! #3 with the span of a whole window, and the heading counterpart of levelling (gravity fixes
-//! the tilt a gyro accumulated between two rests, the field its heading). Huber.
+//! Rest-to-rest magnetic factor: the field's direction seen at two rest periods must agree
+//! after rotating by the gyro between them, `r = û_a − ΔR_{a,b} û_b` with `û = m̄/‖m̄‖` — the
+//! relative magnetic update of DESIGN §5 #3 with the span of a whole window, and the heading
+//! counterpart of levelling (gravity fixes the tilt a gyro accumulated between two rests, the
+//! field its heading). Huber.
 //!
 //! It only holds where the device came back to the same field. The field's magnitude and dip
 //! (its angle to gravity) do not depend on the orientation, so they are compared first: rests
-//! whose fields differ by more than 10 % in either are not compared at all, and otherwise the
-//! differences seen widen the factor (the direction about gravity, which cannot be checked, is
-//! assumed to differ as much).
+//! whose fields differ by more than 10 % in magnitude or 0.1 rad in dip are not compared at
+//! all. Only directions enter the residual (a magnitude difference says nothing about the
+//! rotation); the dip difference widens it, and the azimuth difference, which cannot be
+//! checked, is assumed to be as large.
 //!
-//! Noise per axis: the two means (`σ_m²/n`), the place tolerance and the gyro bias instability
-//! over the window acting on the field vector, plus the angle random walk that
-//! [`RelMagFactor`] adds. Residual in raw magnetometer units, as [`RelMagFactor`]'s.
+//! With `ΔR(X+δ) ≈ ΔR Exp(J_θ δ)` and `∂û = (I − û ûᵀ) ∂m / ‖m‖`:
+//! `∂r = P_a ∂m_a/‖m_a‖ − ΔR P_b ∂m_b/‖m_b‖ + ΔR [û_b]× J_θ`.
+//! Noise per axis (rad): the two means (`σ_m²/(‖m‖² n)` each), the gyro's angle random walk
+//! and bias instability over the window, the place tolerance and the dip difference (twice).
+//! Unit vectors are unchanged by the common scale of `D_m`, so the degenerate minimum that
+//! makes [`super::RelMagFactor`] work in raw units cannot arise here.
 
-use super::{Linearized, RelMagFactor, RestMean, WindowNoise};
-use crate::params::{JacInertial, JacMag, INERTIAL};
+use super::{na, skew_na, Linearized, RestMean, WindowNoise};
+use crate::params::Jac3;
 use crate::strapdown::Preintegration;
-use glam::DMat3;
+use glam::DVec3;
 
 /// Rests whose fields differ by more than this (relative magnitude, or dip in rad) are taken to
 /// be in different places: no factor.
@@ -24,17 +29,24 @@ pub const SAME_FIELD_GATE: f64 = 0.1;
 
 pub struct RestMagFactor;
 
+fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
+    let n = m.f.length().max(1e-12);
+    let u = m.f / n;
+    let p = nalgebra::Matrix3::identity()
+        - crate::params::to_na(u) * crate::params::to_na(u).transpose();
+    (u, p * m.j / n)
+}
+
 impl RestMagFactor {
-    /// `m_a`, `m_b`: mean corrected field (normalised units) over the undisturbed samples of
-    /// rests a and b, with their Jacobians; `f_a`, `f_b`: the rests' accelerometer means (for
-    /// the dip); `inc`: increment from the end of rest a to the start of rest b; `sigma_m`:
-    /// noise of one field sample; `tolerance`: how much the field may differ between the two
-    /// places (relative); `with_inertial`: whether the rotation's Jacobian is needed. `None`
+    /// `m_a`, `m_b`: mean corrected field over the undisturbed samples of rests a and b, with
+    /// their Jacobians; `f_a`, `f_b`: the rests' accelerometer means (for the dip); `inc`:
+    /// increment from the end of rest a to the start of rest b; `sigma_m`: noise of one field
+    /// sample (units of `m`); `tolerance`: how much the field's direction may differ between
+    /// the two places (rad); `with_inertial`: whether the rotation's Jacobian is needed. `None`
     /// when either rest has no undisturbed sample or the fields are not the same.
     #[allow(clippy::too_many_arguments)] // the inputs of the residual and of its gate
     #[inline(never)] // kept out of the solver's hot pass
     pub fn linearize(
-        d_m: &DMat3,
         m_a: &RestMean,
         m_b: &RestMean,
         f_a: &RestMean,
@@ -48,33 +60,37 @@ impl RestMagFactor {
         if m_a.n == 0 || m_b.n == 0 {
             return None;
         }
-        let (na, nb) = (m_a.f.length(), m_b.f.length());
-        let d_mag = (na - nb).abs() / na.max(1e-12);
+        let (na_, nb_) = (m_a.f.length(), m_b.f.length());
+        if na_ <= 0.0 || nb_ <= 0.0 {
+            return None;
+        }
+        let d_mag = (na_ - nb_).abs() / na_;
         let d_dip = (m_a.f.angle_between(f_a.f) - m_b.f.angle_between(f_b.f)).abs();
         if d_mag > SAME_FIELD_GATE || d_dip > SAME_FIELD_GATE {
             return None;
         }
-        let place2 = tolerance * tolerance + 2.0 * (d_mag * d_mag + d_dip * d_dip);
-        let drift = na * noise.gyr_bias * inc.dt_sum;
-        // RelMagFactor counts its σ twice (two samples): halve what is per pair, not per sample
-        let sigma_eff =
-            (sigma_m * sigma_m / m_a.n.min(m_b.n) as f64 + 0.5 * (place2 + drift * drift)).sqrt();
-        let j_rot = JacInertial::from_column_slice(&inc.j_rot.as_slice()[..3 * INERTIAL]);
-        let jma = JacMag::from_column_slice(&m_a.j.as_slice()[3 * INERTIAL..]);
-        let jmb = JacMag::from_column_slice(&m_b.j.as_slice()[3 * INERTIAL..]);
-        Some(RelMagFactor::linearize(
-            d_m,
-            m_a.f,
-            &jma,
-            m_b.f,
-            &jmb,
-            &inc.rot,
-            with_inertial.then_some(&j_rot),
-            inc.dt_sum,
-            sigma_eff,
-            noise.gyr,
-            noise.dt,
-        ))
+        let (ua, jua) = unit_with_jacobian(m_a);
+        let (ub, jub) = unit_with_jacobian(m_b);
+        let r = ua - inc.rot * ub;
+        let rot = na(inc.rot);
+        let mut j = jua - rot * jub;
+        if with_inertial {
+            j += rot * skew_na(ub) * inc.j_rot;
+        }
+        let t = inc.dt_sum;
+        let var = sigma_m
+            * sigma_m
+            * (1.0 / (na_ * na_ * m_a.n as f64) + 1.0 / (nb_ * nb_ * m_b.n as f64))
+            + noise.gyr * noise.gyr * noise.dt * t
+            + (noise.gyr_bias * t).powi(2)
+            + tolerance * tolerance
+            + 2.0 * d_dip * d_dip;
+        Some(Linearized {
+            dim: 3,
+            r,
+            j,
+            sigma: var.sqrt(),
+        })
     }
 }
 
@@ -100,9 +116,7 @@ mod tests {
         let s = seq(150);
         let err = fd_check(
             |m| {
-                let mm = m.matrices().unwrap();
                 RestMagFactor::linearize(
-                    &mm.d_m,
                     // the same samples at both ends: the gate must pass
                     &mag_mean(m, &s, 0, 20),
                     &mag_mean(m, &s, 0, 20),
@@ -125,29 +139,23 @@ mod tests {
     fn a_rest_in_another_field_is_not_compared() {
         let s = seq(150);
         let m = model(5);
-        let mm = m.matrices().unwrap();
         let a = mag_mean(&m, &s, 0, 20);
         let mut b = mag_mean(&m, &s, 0, 20);
         let (fa, fb) = (rest_mean(&m, &s, 0, 20), rest_mean(&m, &s, 0, 20));
         let inc = preint(&m, &s, 20, 140);
         let lin = |b: &RestMean| {
-            RestMagFactor::linearize(
-                &mm.d_m,
-                &a,
-                b,
-                &fa,
-                &fb,
-                &inc,
-                0.01,
-                0.01,
-                true,
-                &window_noise(s.dt),
-            )
+            RestMagFactor::linearize(&a, b, &fa, &fb, &inc, 0.01, 0.01, true, &window_noise(s.dt))
         };
-        let near = lin(&b).expect("same field").sigma;
-        b.f *= 1.05; // 5 % stronger: compared, but less trusted
-        assert!(lin(&b).expect("within the gate").sigma > 3.0 * near);
-        b.f *= 1.1; // 15 % stronger: another place
+        let near = lin(&b).expect("same field");
+        // 5 % stronger: compared, and the magnitude is not a rotation (same residual)
+        b.f *= 1.05;
+        let stronger = lin(&b).expect("within the gate");
+        assert!((stronger.r - near.r).length() < 1e-12);
+        // tilted towards gravity by 0.05 rad: compared, but less trusted
+        let axis = b.f.cross(fb.f).normalize();
+        b.f = glam::DQuat::from_axis_angle(axis, 0.05) * b.f;
+        assert!(lin(&b).expect("within the gate").sigma > 3.0 * near.sigma);
+        b.f *= 1.1; // 15 % stronger than a: another place
         assert!(lin(&b).is_none());
     }
 }
