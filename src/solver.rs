@@ -1271,7 +1271,11 @@ pub fn run(
             let full = prob.pass(&sol.model, false, true, &disturbed, true)?;
             let new = glrt(&prob, &full, opts);
             let merged: Vec<bool> = new.iter().zip(&disturbed).map(|(a, b)| *a || *b).collect();
-            if merged == disturbed {
+            let newly = merged.iter().zip(&disturbed).filter(|(a, b)| a != b).count();
+            // Another re-adjustment for a handful of samples changes nothing that matters; the
+            // threshold is relative so that the number of rounds does not grow with the length.
+            if (newly as f64) < 1e-3 * n as f64 {
+                disturbed = merged;
                 break;
             }
             rounds += 1;
