@@ -167,8 +167,8 @@ struct Problem<'a> {
     instability: (f64, f64),
     /// Whether the relative magnetic factors take part (off in the first stage).
     use_mag_factors: bool,
-    /// How much the normalised field may differ between the places of two rest periods
-    /// (relative to its magnitude): the noise floor of the rest-to-rest magnetic factor.
+    /// How much the field's direction may differ between the places of two rest periods (rad):
+    /// the noise floor of the rest-to-rest magnetic factor.
     rest_mag_tolerance: f64,
 }
 
@@ -1271,7 +1271,11 @@ pub fn run(
             let full = prob.pass(&sol.model, false, true, &disturbed, true)?;
             let new = glrt(&prob, &full, opts);
             let merged: Vec<bool> = new.iter().zip(&disturbed).map(|(a, b)| *a || *b).collect();
-            let newly = merged.iter().zip(&disturbed).filter(|(a, b)| a != b).count();
+            let newly = merged
+                .iter()
+                .zip(&disturbed)
+                .filter(|(a, b)| a != b)
+                .count();
             // Another re-adjustment for a handful of samples changes nothing that matters; the
             // threshold is relative so that the number of rounds does not grow with the length.
             if (newly as f64) < 1e-3 * n as f64 {

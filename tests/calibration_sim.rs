@@ -103,7 +103,11 @@ fn observable_parameters_are_within_three_sigma() {
 /// README for phone_check, where it is not yet).
 #[test]
 fn robust_weights_survive_a_strong_dipole() {
-    for scenario in [Scenario::TorsoWalk, Scenario::PhoneCheck, Scenario::WristWalk] {
+    for scenario in [
+        Scenario::TorsoWalk,
+        Scenario::PhoneCheck,
+        Scenario::WristWalk,
+    ] {
         let mut mean = [0.0; 3];
         for seed in 1..=5 {
             let mut cfg = SimConfig::new(scenario, seed);
