@@ -882,15 +882,34 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
         }
         a += step;
     }
-    // Dip consistency where the accelerometer shows gravity (slow, quasi-static motion).
+    // Dip consistency where the accelerometer shows gravity (slow, quasi-static motion): the
+    // mean dip of the quasi-static samples of the window's first and last quarter (one sample's
+    // dip is noisy — ~1° on BROAD's magnetometer — and compared alone it fired in 7 % of the
+    // windows of an undisturbed rest).
     let dip = &pass.dip;
     let tol = opts.glrt.dip_tolerance_deg.to_radians();
+    let mut dip_sum = Vec::with_capacity(n + 1);
+    let mut dip_cnt = Vec::with_capacity(n + 1);
+    dip_sum.push(0.0);
+    dip_cnt.push(0usize);
+    for x in dip {
+        let (s0, c0) = (dip_sum[dip_sum.len() - 1], dip_cnt[dip_cnt.len() - 1]);
+        let ok = x.is_finite();
+        dip_sum.push(s0 + if ok { *x } else { 0.0 });
+        dip_cnt.push(c0 + usize::from(ok));
+    }
+    // the mean over [s, e), or None when fewer than half of its samples are quasi-static
+    let mean_dip = |s: usize, e: usize| {
+        let c = dip_cnt[e] - dip_cnt[s];
+        (2 * c >= e - s).then(|| (dip_sum[e] - dip_sum[s]) / c as f64)
+    };
     let mut a = 0;
     while a + w < n {
         let b = a + w;
-        // NaN (not quasi-static at either end) compares false: no test there
-        if (dip[a] - dip[b]).abs() > tol {
-            out[a..=b].iter_mut().for_each(|x| *x = true);
+        if let (Some(da), Some(db)) = (mean_dip(a, a + q), mean_dip(b + 1 - q, b + 1)) {
+            if (da - db).abs() > tol {
+                out[a..=b].iter_mut().for_each(|x| *x = true);
+            }
         }
         a += step;
     }

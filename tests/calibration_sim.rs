@@ -203,3 +203,51 @@ fn the_magnitude_test_catches_a_field_that_turns_with_the_motion() {
     assert!(flagged_on > flagged_off + 5.0);
     assert!(on < 0.3 * off, "{on:.2}° vs {off:.2}°");
 }
+
+/// A device lying still in a homogeneous field: the GLRT's tests must not call its field
+/// disturbed. The magnetometer noise (0.8 µT on 44 µT, as BROAD's) makes one sample's dip
+/// uncertain by ~1°; compared sample to sample, the dip test used to fire in 7 % of the windows.
+#[test]
+fn a_still_device_in_a_homogeneous_field_is_not_flagged_disturbed() {
+    use glam::DVec3;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let (rate, secs) = (100.0, 40.0);
+    let n = (rate * secs) as usize;
+    let g = 9.81;
+    let f = DVec3::new(0.1, -0.2, g).normalize() * g;
+    let m = DVec3::new(3.0, 15.0, -41.0);
+    let (na, nw, nm) = (
+        Normal::new(0.0, 0.02).unwrap(),
+        Normal::new(0.0, 0.002).unwrap(),
+        Normal::new(0.0, 0.8).unwrap(),
+    );
+    let mut v3 =
+        |d: &Normal<f64>| DVec3::new(d.sample(&mut rng), d.sample(&mut rng), d.sample(&mut rng));
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
+    let acc: Vec<DVec3> = (0..n).map(|_| f + v3(&na)).collect();
+    let gyr: Vec<DVec3> = (0..n)
+        .map(|_| DVec3::new(0.004, -0.002, 0.003) + v3(&nw))
+        .collect();
+    let mag: Vec<DVec3> = (0..n).map(|_| m + v3(&nm)).collect();
+    let rec = imu_selfcal::Recording::new(t, acc, gyr, Some(mag)).unwrap();
+    let opts = CalibrationOptions {
+        gravity: g,
+        ..Default::default()
+    };
+    let r = calibrate(&rec, &opts, &mut |_| true).unwrap();
+    let flagged: f64 = r.disturbed_spans.iter().map(|d| d.t_end - d.t_start).sum();
+    // the dip test alone (the χ² test's false alarms, p = 0.001 per window, taken out)
+    let mut dip_only = opts.clone();
+    dip_only.glrt.p_value = 1e-12;
+    dip_only.glrt.magnitude_tolerance = 10.0;
+    let r = calibrate(&rec, &dip_only, &mut |_| true).unwrap();
+    let by_dip: f64 = r.disturbed_spans.iter().map(|d| d.t_end - d.t_start).sum();
+    eprintln!(
+        "still device: {flagged:.1} s of {secs} s flagged disturbed, {by_dip:.1} s by the dip test"
+    );
+    assert_eq!(by_dip, 0.0);
+    // at most the χ² test's own false alarms: a couple of 1-s windows
+    assert!(flagged <= 2.0, "{flagged:.1} s flagged");
+}
