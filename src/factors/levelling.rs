@@ -5,20 +5,10 @@
 //! Noise per axis: the accelerometer noise of both means (σ_a²/(n g²) each) plus the gyro's
 //! angle random walk over the window (σ_ω² Δt T), plus the bias instability (σ_bi T)².
 
-use super::{na, skew_na, Linearized, RestMean, WindowNoise};
-use crate::params::Jac3;
+use super::{na, skew_na, unit_with_jacobian, Linearized, RestMean, WindowNoise};
 use crate::strapdown::Preintegration;
-use glam::DVec3;
 
 pub struct LevellingFactor;
-
-fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
-    let n = m.f.length().max(1e-9);
-    let u = m.f / n;
-    let p = nalgebra::Matrix3::identity()
-        - crate::params::to_na(u) * crate::params::to_na(u).transpose();
-    (u, p * m.j / n)
-}
 
 impl LevellingFactor {
     /// `a`, `b`: rest means; `inc`: increment from the end of rest a to the start of rest b.

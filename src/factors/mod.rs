@@ -148,6 +148,16 @@ pub(crate) fn na(m: DMat3) -> nalgebra::Matrix3<f64> {
     crate::params::to_na3(m)
 }
 
+/// The unit vector of a mean (accelerometer or field) and its Jacobian:
+/// `∂û = (I − û ûᵀ) ∂m / ‖m‖`.
+pub(crate) fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
+    let n = m.f.length().max(1e-12);
+    let u = m.f / n;
+    let p = nalgebra::Matrix3::identity()
+        - crate::params::to_na(u) * crate::params::to_na(u).transpose();
+    (u, p * m.j / n)
+}
+
 #[cfg(test)]
 pub(crate) mod testutil {
     //! A small synthetic recording and a finite-difference checker shared by the factor tests.

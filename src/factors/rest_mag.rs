@@ -18,24 +18,14 @@
 //! Unit vectors are unchanged by the common scale of `D_m`, so the degenerate minimum that
 //! makes [`super::RelMagFactor`] work in raw units cannot arise here.
 
-use super::{na, skew_na, Linearized, RestMean, WindowNoise};
-use crate::params::Jac3;
+use super::{na, skew_na, unit_with_jacobian, Linearized, RestMean, WindowNoise};
 use crate::strapdown::Preintegration;
-use glam::DVec3;
 
 /// Rests whose fields differ by more than this (relative magnitude, or dip in rad) are taken to
 /// be in different places: no factor.
 pub const SAME_FIELD_GATE: f64 = 0.1;
 
 pub struct RestMagFactor;
-
-fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
-    let n = m.f.length().max(1e-12);
-    let u = m.f / n;
-    let p = nalgebra::Matrix3::identity()
-        - crate::params::to_na(u) * crate::params::to_na(u).transpose();
-    (u, p * m.j / n)
-}
 
 impl RestMagFactor {
     /// `m_a`, `m_b`: mean corrected field over the undisturbed samples of rests a and b, with
@@ -60,11 +50,11 @@ impl RestMagFactor {
         if m_a.n == 0 || m_b.n == 0 {
             return None;
         }
-        let (na_, nb_) = (m_a.f.length(), m_b.f.length());
-        if na_ <= 0.0 || nb_ <= 0.0 {
+        let (len_a, len_b) = (m_a.f.length(), m_b.f.length());
+        if len_a <= 0.0 || len_b <= 0.0 {
             return None;
         }
-        let d_mag = (na_ - nb_).abs() / na_;
+        let d_mag = (len_a - len_b).abs() / len_a;
         let d_dip = (m_a.f.angle_between(f_a.f) - m_b.f.angle_between(f_b.f)).abs();
         if d_mag > SAME_FIELD_GATE || d_dip > SAME_FIELD_GATE {
             return None;
@@ -80,7 +70,7 @@ impl RestMagFactor {
         let t = inc.dt_sum;
         let var = sigma_m
             * sigma_m
-            * (1.0 / (na_ * na_ * m_a.n as f64) + 1.0 / (nb_ * nb_ * m_b.n as f64))
+            * (1.0 / (len_a * len_a * m_a.n as f64) + 1.0 / (len_b * len_b * m_b.n as f64))
             + noise.gyr * noise.gyr * noise.dt * t
             + (noise.gyr_bias * t).powi(2)
             + tolerance * tolerance
