@@ -860,60 +860,62 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
             out[a..=b].iter_mut().for_each(|x| *x = true);
         }
     }
-    // Magnitude consistency: in a homogeneous field ‖m‖ does not change whatever the motion,
-    // and unlike the test above this needs no gyro — a field that turns with the motion (the
-    // gyro can be bent to follow it) still betrays itself by its magnitude. Means over the
-    // first and last quarter of the window, so that one sample's noise does not trip it.
-    let tol_m = opts.glrt.magnitude_tolerance;
+    // Two tests that need no gyro, each on the means of the window's first and last quarter
+    // (one sample is too noisy: compared sample to sample, the dip — ~1° of noise on BROAD's
+    // magnetometer — fired in 7 % of the windows of an undisturbed rest):
+    //  - magnitude: in a homogeneous field ‖m‖ does not change whatever the motion, so a field
+    //    that turns with the motion (the gyro can be bent to follow it) still betrays itself;
+    //  - dip, where the accelerometer shows gravity (slow, quasi-static motion; NaN elsewhere).
     let q = (w / 4).max(1);
-    let mut norm_sum = Vec::with_capacity(n + 1);
-    norm_sum.push(0.0);
-    for m in &pass.mag {
-        let last = norm_sum.last().copied().unwrap_or(0.0);
-        norm_sum.push(last + m.length());
-    }
-    let mean_norm = |s: usize, e: usize| (norm_sum[e] - norm_sum[s]) / (e - s) as f64;
+    let norm = PrefixMean::new(pass.mag.iter().map(|m| m.length()));
+    let dip = PrefixMean::new(pass.dip.iter().copied());
+    let (tol_m, tol_dip) = (
+        opts.glrt.magnitude_tolerance,
+        opts.glrt.dip_tolerance_deg.to_radians(),
+    );
     let mut a = 0;
     while a + w < n {
         let b = a + w;
-        let (na, nb) = (mean_norm(a, a + q), mean_norm(b + 1 - q, b + 1));
-        if (na - nb).abs() > tol_m * na.max(nb) {
+        let (first, last) = ((a, a + q), (b + 1 - q, b + 1));
+        let magnitude_changed = match (norm.mean(first), norm.mean(last)) {
+            (Some(na), Some(nb)) => (na - nb).abs() > tol_m * na.max(nb),
+            _ => false,
+        };
+        let dip_changed = match (dip.mean(first), dip.mean(last)) {
+            (Some(da), Some(db)) => (da - db).abs() > tol_dip,
+            _ => false,
+        };
+        if magnitude_changed || dip_changed {
             out[a..=b].iter_mut().for_each(|x| *x = true);
         }
         a += step;
     }
-    // Dip consistency where the accelerometer shows gravity (slow, quasi-static motion): the
-    // mean dip of the quasi-static samples of the window's first and last quarter (one sample's
-    // dip is noisy — ~1° on BROAD's magnetometer — and compared alone it fired in 7 % of the
-    // windows of an undisturbed rest).
-    let dip = &pass.dip;
-    let tol = opts.glrt.dip_tolerance_deg.to_radians();
-    let mut dip_sum = Vec::with_capacity(n + 1);
-    let mut dip_cnt = Vec::with_capacity(n + 1);
-    dip_sum.push(0.0);
-    dip_cnt.push(0usize);
-    for x in dip {
-        let (s0, c0) = (dip_sum[dip_sum.len() - 1], dip_cnt[dip_cnt.len() - 1]);
-        let ok = x.is_finite();
-        dip_sum.push(s0 + if ok { *x } else { 0.0 });
-        dip_cnt.push(c0 + usize::from(ok));
-    }
-    // the mean over [s, e), or None when fewer than half of its samples are quasi-static
-    let mean_dip = |s: usize, e: usize| {
-        let c = dip_cnt[e] - dip_cnt[s];
-        (2 * c >= e - s).then(|| (dip_sum[e] - dip_sum[s]) / c as f64)
-    };
-    let mut a = 0;
-    while a + w < n {
-        let b = a + w;
-        if let (Some(da), Some(db)) = (mean_dip(a, a + q), mean_dip(b + 1 - q, b + 1)) {
-            if (da - db).abs() > tol {
-                out[a..=b].iter_mut().for_each(|x| *x = true);
-            }
-        }
-        a += step;
-    }
     out
+}
+
+/// Means over index ranges by prefix sums; non-finite values (NaN: not measured there) are
+/// skipped, and a range with fewer than half of its values measured has no mean.
+struct PrefixMean {
+    sum: Vec<f64>,
+    count: Vec<usize>,
+}
+
+impl PrefixMean {
+    fn new(values: impl Iterator<Item = f64>) -> PrefixMean {
+        let (mut sum, mut count) = (vec![0.0], vec![0usize]);
+        for x in values {
+            let ok = x.is_finite();
+            sum.push(sum[sum.len() - 1] + if ok { x } else { 0.0 });
+            count.push(count[count.len() - 1] + usize::from(ok));
+        }
+        PrefixMean { sum, count }
+    }
+
+    /// Mean over `[s, e)`.
+    fn mean(&self, (s, e): (usize, usize)) -> Option<f64> {
+        let c = self.count[e] - self.count[s];
+        (c > 0 && 2 * c >= e - s).then(|| (self.sum[e] - self.sum[s]) / c as f64)
+    }
 }
 
 fn spans_of(flags: &[bool], t: &[f64], block: usize) -> Vec<Span> {
