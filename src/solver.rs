@@ -1371,11 +1371,12 @@ pub fn run(
                 // absolute heading then carries).
                 let mut m = sol_i.model;
                 m.x[idx::D_M..].copy_from_slice(&prob.prior.as_slice()[idx::D_M..]);
+                // reported as not estimated
                 for f in free[idx::D_M..].iter_mut() {
                     *f = false;
                 }
-                prob.free = free;
-                let last = prob.pass(&m, true, true, &disturbed, false)?;
+                // the final weights and counts at that model (its covariance is the fits')
+                let last = prob.pass(&m, false, true, &disturbed, false)?;
                 cov = *cov_i;
                 for i in idx::D_M..N_PARAMS {
                     for j in 0..N_PARAMS {
