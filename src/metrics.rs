@@ -20,7 +20,9 @@
 
 use crate::error::{Error, ErrorCode, Result};
 use crate::recording::{Recording, Warning};
-use crate::strapdown::{gravity_enu, integrate_navigation, integrate_orientation};
+use crate::strapdown::{
+    gravity_enu, integrate_navigation, integrate_orientation, midpoint_force, quat_log,
+};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -566,13 +568,20 @@ fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) 
             sv += (*ve - v_ref[end]).length_squared();
             sp += (*pe - reference.p[end]).length_squared();
         }
-        // Accelerometer rotated with the reference orientation (zero-order hold, as the
-        // strapdown does: the position takes the same `v dt + a dt²/2` step as
-        // `integrate_navigation`, so with a perfect gyro both figures coincide).
+        // Accelerometer rotated with the reference orientation (as the strapdown does: the
+        // force at the interval's midpoint, turned by the reference's own rotation over the
+        // interval, and the same `v dt + a dt²/2` step as `integrate_navigation`, so with a
+        // perfect gyro both figures coincide).
         let (mut va, mut pa) = (v_ref[start], reference.p[start]);
         for k in start..end {
             let dt = t[k + 1] - t[k];
-            let a = reference.q[k] * signals.acc[k] + gn;
+            let (qa, qb) = (reference.q[k], reference.q[k + 1]);
+            let w_ref = if q_valid(&qb) {
+                quat_log(qa.conjugate() * qb) / dt
+            } else {
+                DVec3::ZERO
+            };
+            let a = qa * midpoint_force(w_ref, signals.acc[k], dt) + gn;
             pa += va * dt + a * (0.5 * dt * dt);
             va += a * dt;
         }
@@ -724,7 +733,7 @@ pub fn trivial_baseline(rec: &Recording, gravity: f64) -> Recording {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::strapdown::quat_exp;
+    use crate::strapdown::{force_for_midpoint, quat_exp};
 
     const G: f64 = 9.80665;
 
@@ -734,9 +743,11 @@ mod tests {
         let n = (secs * rate).round() as usize + 1;
         let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
         let q: Vec<DQuat> = t.iter().map(|&s| q0 * quat_exp(w * s)).collect();
+        // at rest in space: the force of each interval's middle is gravity's reaction
+        let dt = 1.0 / rate;
         let acc: Vec<DVec3> = q
             .iter()
-            .map(|q| q.conjugate() * DVec3::new(0.0, 0.0, G))
+            .map(|q| force_for_midpoint(w, q.conjugate() * DVec3::new(0.0, 0.0, G), dt))
             .collect();
         let gyr = vec![w; n];
         let rec = Recording::new(t.clone(), acc, gyr, None).unwrap();

@@ -16,7 +16,7 @@ use crate::calibration::{Navigation, Span};
 use crate::error::Result;
 use crate::options::CalibrationOptions;
 use crate::recording::Recording;
-use crate::strapdown::{gravity_enu, quat_exp};
+use crate::strapdown::{gravity_enu, midpoint_force, quat_exp};
 use glam::{DMat3, DQuat, DVec3};
 
 /// Attitude error-state Kalman filter (3 states: rotation error in the navigation frame).
@@ -286,7 +286,7 @@ pub fn navigate(
     let mut p = vec![DVec3::ZERO; n];
     for k in 0..n.saturating_sub(1) {
         let dt = rec.t[k + 1] - rec.t[k];
-        let a = q_out[k] * rec.acc[k] + gn;
+        let a = q_out[k] * midpoint_force(rec.gyr[k], rec.acc[k], dt) + gn;
         v[k + 1] = if rest[k + 1] {
             DVec3::ZERO
         } else {
@@ -299,8 +299,9 @@ pub fn navigate(
         let is_seg_end = rest[k] && !rest[k - 1];
         if is_seg_end && k > seg_start + 1 {
             // velocity just before the rest (integrated) should be 0
-            let a = q_out[k - 1] * rec.acc[k - 1] + gn;
-            let v_end = v[k - 1] + a * (rec.t[k] - rec.t[k - 1]);
+            let dt = rec.t[k] - rec.t[k - 1];
+            let a = q_out[k - 1] * midpoint_force(rec.gyr[k - 1], rec.acc[k - 1], dt) + gn;
+            let v_end = v[k - 1] + a * dt;
             let (ta, tb) = (rec.t[seg_start], rec.t[k]);
             for (vj, tj) in v[seg_start..k].iter_mut().zip(&rec.t[seg_start..k]) {
                 *vj -= v_end * ((tj - ta) / (tb - ta));

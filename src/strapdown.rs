@@ -1,20 +1,31 @@
 //! Strapdown integration (DESIGN §5): rotation, velocity and position increments over a
 //! window, with their forward-propagated Jacobians with respect to the 42 parameters.
 //!
-//! Discretisation (zero-order hold over each interval `[t_k, t_k+1)`, as in the paper):
+//! Discretisation (each sample holds over its interval `[t_k, t_k+1)`, as in the paper), with
+//! the specific force rotated at the interval's *midpoint*:
 //!
 //! ```text
 //! ΔR_{a,k+1} = ΔR_{a,k} Exp(ω_k Δt_k)
-//! Δv_{a,k+1} = Δv_{a,k} + ΔR_{a,k} f_k Δt_k
-//! Δp_{a,k+1} = Δp_{a,k} + Δv_{a,k} Δt_k + ½ ΔR_{a,k} f_k Δt_k²
+//! f̃_k        = f_k + ½ Δt_k (ω_k × f_k)          (≈ Exp(½ ω_k Δt_k) f_k)
+//! Δv_{a,k+1} = Δv_{a,k} + ΔR_{a,k} f̃_k Δt_k
+//! Δp_{a,k+1} = Δp_{a,k} + Δv_{a,k} Δt_k + ½ ΔR_{a,k} f̃_k Δt_k²
 //! ```
+//!
+//! Why the midpoint: an accelerometer averages the specific force over its interval while the
+//! sensor turns, so its sample is the force in the frame of the interval's middle. Rotating it
+//! with the orientation at the interval's start (the paper's first-order form, DESIGN §5) turns
+//! it by half a sample's rotation too little; under a rotation about a horizontal axis that
+//! leaks `½ Δt g` per radian turned into the velocity, the same way every time: 1.4 m/s after
+//! 80 rad (BROAD 31: 20 s at 230°/s, 285 Hz) — more than the whole zero-velocity misclosure an
+//! accelerometer bias could explain, so the adjustment had fitted a 0.3 m/s² bias to it.
 //!
 //! Jacobians (right perturbation `ΔR(X + δ) ≈ ΔR(X) Exp(J_θ δ)`):
 //!
 //! ```text
 //! J_θ(k+1) = Exp(φ_k)ᵀ J_θ(k) + J_r(φ_k) Δt ∂ω_k/∂X
-//! ∂Δv(k+1) = ∂Δv(k) + ΔR_{a,k} (∂f_k/∂X − [f_k]× J_θ(k)) Δt
-//! ∂Δp(k+1) = ∂Δp(k) + ∂Δv(k) Δt + ½ ΔR_{a,k} (∂f_k/∂X − [f_k]× J_θ(k)) Δt²
+//! ∂f̃_k     = ∂f_k + ½ Δt (ω_k × ∂f_k − f_k × ∂ω_k)
+//! ∂Δv(k+1) = ∂Δv(k) + ΔR_{a,k} (∂f̃_k − [f̃_k]× J_θ(k)) Δt
+//! ∂Δp(k+1) = ∂Δp(k) + ∂Δv(k) Δt + ½ ΔR_{a,k} (∂f̃_k − [f̃_k]× J_θ(k)) Δt²
 //! ```
 
 use crate::params::{
@@ -61,7 +72,7 @@ impl Preintegration {
     /// Advance by one interval without Jacobians.
     #[inline]
     pub fn step(&mut self, w: DVec3, f: DVec3, dt: f64) {
-        let rf = self.rot * f;
+        let rf = self.rot * midpoint_force(w, f, dt);
         self.pos += self.vel * dt + rf * (0.5 * dt * dt);
         self.vel += rf * dt;
         self.rot *= exp_so3(w * dt);
@@ -74,7 +85,10 @@ impl Preintegration {
         let (exp_phi, jr) = exp_and_right_jacobian_so3(phi);
         let e_t = exp_phi.transpose();
         let jr_dt = jr * dt;
-        let sf = skew(f);
+        let fm = midpoint_force(w, f, dt);
+        let sf = skew(fm);
+        // ∂f̃ = ∂f + ½Δt (ω × ∂f − f × ∂ω)
+        let (sw_h, sf_h) = (skew(w) * (0.5 * dt), skew(f) * (0.5 * dt));
         let (h, h2) = (dt, 0.5 * dt * dt);
         let (jrot, jvel, jpos) = (
             self.j_rot.as_mut_slice(),
@@ -86,14 +100,16 @@ impl Preintegration {
         // blocks): ∂(ΔR f) = ΔR (∂f − [f]× J_θ), then J_p, J_v and J_θ.
         for c in 0..INERTIAL {
             let jt = col3(jrot, c);
-            let d_rf = self.rot * (col3(dfs, c) - sf * jt);
+            let (dfc, dwc) = (col3(dfs, c), col3(dws, c));
+            let dfm = dfc + sw_h * dfc - sf_h * dwc;
+            let d_rf = self.rot * (dfm - sf * jt);
             let jv = col3(jvel, c);
             put3(jpos, c, col3(jpos, c) + jv * h + d_rf * h2);
             put3(jvel, c, jv + d_rf * h);
-            put3(jrot, c, e_t * jt + jr_dt * col3(dws, c));
+            put3(jrot, c, e_t * jt + jr_dt * dwc);
         }
         // the state itself (as `step`, reusing Exp(φ))
-        let rf = self.rot * f;
+        let rf = self.rot * fm;
         self.pos += self.vel * dt + rf * (0.5 * dt * dt);
         self.vel += rf * dt;
         self.rot *= exp_phi;
@@ -125,6 +141,22 @@ pub fn relative(a: &Preintegration, b: &Preintegration) -> Preintegration {
         j_vel: to_na3(skew(vel)) * a.j_rot + rat * (b.j_vel - a.j_vel),
         j_pos: to_na3(skew(pos)) * a.j_rot + rat * (b.j_pos - a.j_pos - a.j_vel * t),
     }
+}
+
+/// The specific force of a sample in the frame of its interval's middle,
+/// `f + ½ Δt (ω × f) ≈ Exp(½ ω Δt) f` (see the module docs): what the frame at the interval's
+/// start must rotate. Every integration of the specific force uses it.
+#[inline]
+pub fn midpoint_force(w: DVec3, f: DVec3, dt: f64) -> DVec3 {
+    f + w.cross(f) * (0.5 * dt)
+}
+
+/// The inverse of [`midpoint_force`]: the sample `f` whose midpoint force is `u`,
+/// `f = (I + [a]×)⁻¹ u` with `a = ½ Δt ω` and `(I + [a]×)⁻¹ = (I − [a]× + a aᵀ) / (1 + |a|²)`.
+/// The simulator makes its accelerometer samples with it.
+pub fn force_for_midpoint(w: DVec3, u: DVec3, dt: f64) -> DVec3 {
+    let a = w * (0.5 * dt);
+    (u - a.cross(u) + a * a.dot(u)) / (1.0 + a.length_squared())
 }
 
 /// Hamilton quaternion of a rotation matrix, normalised.
@@ -204,7 +236,7 @@ pub fn integrate_navigation(
         out.p.push(p);
         if k + 1 < n {
             let dt = t[k + 1] - t[k];
-            let a = q * acc[k] + gn;
+            let a = q * midpoint_force(gyr[k], acc[k], dt) + gn;
             p += v * dt + a * (0.5 * dt * dt);
             v += a * dt;
             q = (q * quat_exp(gyr[k] * dt)).normalize();

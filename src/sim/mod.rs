@@ -11,8 +11,11 @@
 //! true signals are the *interval averages* an integrating IMU reports over `[t_k, t_{k+1})`:
 //!
 //! ```text
-//! ω_k = Log(R_kᵀ R_{k+1}) / Δt        f_k = R_kᵀ ((v_{k+1} − v_k)/Δt − g_n)
+//! ω_k = Log(R_kᵀ R_{k+1}) / Δt        f_k + ½ Δt (ω_k × f_k) = R_kᵀ ((v_{k+1} − v_k)/Δt − g_n)
 //! ```
+//!
+//! (the force is the one in the frame of the interval's middle, as an accelerometer that
+//! averages over its interval while turning reports it; see [`crate::strapdown`]).
 //!
 //! (the last sample repeats the previous one). The zero-order-hold strapdown of
 //! [`crate::strapdown::integrate_navigation`] therefore reproduces `R_k` and `v_k` exactly
@@ -40,7 +43,7 @@ use crate::calibration::NoiseLevels;
 use crate::error::{Error, ErrorCode, Result};
 use crate::params::SensorModel;
 use crate::recording::{limits, Recording, STANDARD_GRAVITY};
-use crate::strapdown::{gravity_enu, quat_log};
+use crate::strapdown::{force_for_midpoint, gravity_enu, quat_log};
 use glam::{DQuat, DVec3};
 use motion::{Motion, Phone, Walk};
 use rand::rngs::StdRng;
@@ -544,7 +547,10 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
             quat_log(q[k].conjugate() * q[k + 1]) / dt
         };
         angular_rate.push(w);
-        specific_force.push(q[k].conjugate() * ((v[k + 1] - v[k]) / dt - gn));
+        // The force in the frame of the interval's middle: the f whose midpoint force
+        // (`strapdown::midpoint_force`) is R_kᵀ (Δv/Δt − g_n).
+        let u = q[k].conjugate() * ((v[k + 1] - v[k]) / dt - gn);
+        specific_force.push(force_for_midpoint(w, u, dt));
         stat.push(same_q && v[k] == DVec3::ZERO && v[k + 1] == DVec3::ZERO);
     }
     // The last sample has no following interval: repeat the previous one.
