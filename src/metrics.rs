@@ -573,9 +573,10 @@ fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) 
         // interval, and the same `v dt + a dt²/2` step as `integrate_navigation`, so with a
         // perfect gyro both figures coincide).
         let (mut va, mut pa) = (v_ref[start], reference.p[start]);
-        for k in start..end {
-            let dt = t[k + 1] - t[k];
-            let (qa, qb) = (reference.q[k], reference.q[k + 1]);
+        for k in start + 1..=end {
+            // sample k over (t_{k−1}, t_k]
+            let dt = t[k] - t[k - 1];
+            let (qa, qb) = (reference.q[k - 1], reference.q[k]);
             let w_ref = if q_valid(&qb) {
                 quat_log(qa.conjugate() * qb) / dt
             } else {
@@ -743,11 +744,14 @@ mod tests {
         let n = (secs * rate).round() as usize + 1;
         let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
         let q: Vec<DQuat> = t.iter().map(|&s| q0 * quat_exp(w * s)).collect();
-        // at rest in space: the force of each interval's middle is gravity's reaction
+        // at rest in space: the force of each interval's middle is gravity's reaction (sample k
+        // covers the interval that ends at t_k, and starts at orientation q_{k−1})
         let dt = 1.0 / rate;
-        let acc: Vec<DVec3> = q
-            .iter()
-            .map(|q| force_for_midpoint(w, q.conjugate() * DVec3::new(0.0, 0.0, G), dt))
+        let acc: Vec<DVec3> = (0..n)
+            .map(|k| {
+                let qa = q0 * quat_exp(w * (k as f64 - 1.0) / rate);
+                force_for_midpoint(w, qa.conjugate() * DVec3::new(0.0, 0.0, G), dt)
+            })
             .collect();
         let gyr = vec![w; n];
         let rec = Recording::new(t.clone(), acc, gyr, None).unwrap();

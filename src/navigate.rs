@@ -238,29 +238,43 @@ pub fn navigate(
             if heading == "absolute" { 0.05 } else { 1e-6 },
         )),
     };
-    for k in 0..n {
-        if k > 0 {
-            f.predict(rec.gyr[k - 1], rec.t[k] - rec.t[k - 1], 1.0, &noise);
+    // Sample k covers (t_{k−1}, t_k] (`strapdown`'s time stamps): its measurements act on the
+    // state at the interval's start (the magnetometer's field is the one there, the
+    // accelerometer's force turned to the interval's middle), then its rate carries the state to
+    // t_k. Sample 0's interval is taken as long as the next one.
+    let interval = |k: usize| -> f64 {
+        match k {
+            0 if n > 1 => rec.t[1] - rec.t[0],
+            0 => 0.0,
+            _ => rec.t[k] - rec.t[k - 1],
         }
+    };
+    let measure = |f: &mut AttFilter, k: usize| {
         if k % every == 0 {
-            f.update_gravity(rec.acc[k], acc_sigma(k));
+            let fm = midpoint_force(rec.gyr[k], rec.acc[k], interval(k));
+            f.update_gravity(fm, acc_sigma(k));
             if let Some((m, mrn)) = mag_ok(k) {
                 f.update_heading(m, mrn, noise.mag);
             }
         }
+    };
+    for k in 0..n {
+        measure(&mut f, k);
+        f.predict(rec.gyr[k], interval(k), 1.0, &noise);
         q_out.push(f.q);
         p_fw.push(pack(&f.p));
     }
-    // Backward filter, started from the forward end state with a wide covariance.
+    // Backward filter, started from the forward end state with a wide covariance. At t_k it
+    // holds the measurements of samples k+1 … n−1, the forward filter those of 0 … k.
     let mut b = AttFilter {
         q: q_out[n - 1],
         p: DMat3::from_diagonal(DVec3::splat(1.0)),
     };
     for k in (0..n).rev() {
         if k + 1 < n {
-            b.predict(rec.gyr[k], rec.t[k + 1] - rec.t[k], -1.0, &noise);
+            measure(&mut b, k + 1);
+            b.predict(rec.gyr[k + 1], interval(k + 1), -1.0, &noise);
         }
-        // fuse before updating with sample k (the forward filter already used it)
         let pf = unpack(&p_fw[k]);
         let pb = b.p;
         let qf = q_out[k];
@@ -272,21 +286,20 @@ pub fn navigate(
             DVec3::ZERO
         };
         q_out[k] = (quat_exp(delta) * qf).normalize();
-        if k % every == 0 {
-            b.update_gravity(rec.acc[k], acc_sigma(k));
-            if let Some((m, mrn)) = mag_ok(k) {
-                b.update_heading(m, mrn, noise.mag);
-            }
-        }
     }
 
     // Velocity and position.
     let gn = gravity_enu(g);
     let mut v = vec![DVec3::ZERO; n];
     let mut p = vec![DVec3::ZERO; n];
+    // the specific force of sample k (over (t_{k−1}, t_k]) in the navigation frame, with gravity
+    let accel = |k: usize| -> DVec3 {
+        let dt = rec.t[k] - rec.t[k - 1];
+        q_out[k - 1] * midpoint_force(rec.gyr[k], rec.acc[k], dt) + gn
+    };
     for k in 0..n.saturating_sub(1) {
         let dt = rec.t[k + 1] - rec.t[k];
-        let a = q_out[k] * midpoint_force(rec.gyr[k], rec.acc[k], dt) + gn;
+        let a = accel(k + 1);
         v[k + 1] = if rest[k + 1] {
             DVec3::ZERO
         } else {
@@ -299,9 +312,7 @@ pub fn navigate(
         let is_seg_end = rest[k] && !rest[k - 1];
         if is_seg_end && k > seg_start + 1 {
             // velocity just before the rest (integrated) should be 0
-            let dt = rec.t[k] - rec.t[k - 1];
-            let a = q_out[k - 1] * midpoint_force(rec.gyr[k - 1], rec.acc[k - 1], dt) + gn;
-            let v_end = v[k - 1] + a * dt;
+            let v_end = v[k - 1] + accel(k) * (rec.t[k] - rec.t[k - 1]);
             let (ta, tb) = (rec.t[seg_start], rec.t[k]);
             for (vj, tj) in v[seg_start..k].iter_mut().zip(&rec.t[seg_start..k]) {
                 *vj -= v_end * ((tj - ta) / (tb - ta));
@@ -383,10 +394,11 @@ mod tests {
             .map(|qk| qk.inverse() * DVec3::new(0.0, 0.0, 9.81))
             .collect();
         let mag: Vec<DVec3> = q.iter().map(|qk| qk.inverse() * field_n).collect();
+        // sample k covers the interval that ends at t_k
         let gyr: Vec<DVec3> = (0..n)
-            .map(|k| {
-                let k1 = (k + 1).min(n - 1);
-                DVec3::new(0.0, 0.0, 0.98 * (turn(t[k1]) - turn(t[k])) * rate)
+            .map(|k: usize| {
+                let k0 = k.saturating_sub(1);
+                DVec3::new(0.0, 0.0, 0.98 * (turn(t[k]) - turn(t[k0])) * rate)
             })
             .collect();
         let rec = Recording::new(t, acc, gyr, Some(mag)).unwrap();
@@ -422,6 +434,59 @@ mod tests {
         assert!(
             err < 0.5 * err6,
             "heading error in the last rest {err:.2}° with the field, {err6:.2}° without"
+        );
+    }
+
+    #[test]
+    fn states_are_at_the_time_stamps_of_samples_that_cover_the_interval_before() {
+        // rest 1 s, a 180° turn about the vertical in 2 s (peak 1.57 rad/s), rest 1 s; exact
+        // signals, each sample the mean over the interval that ends at its stamp. The state at
+        // a stamp must be the true one there: pairing a sample with the interval after its
+        // stamp instead would be one sample (0.9° at the peak rate) early.
+        let rate = 100.0;
+        let n: usize = 401;
+        let turn = |t: f64| -> f64 {
+            let s = ((t - 1.0) / 2.0).clamp(0.0, 1.0);
+            std::f64::consts::PI * (s * s * (3.0 - 2.0 * s))
+        };
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
+        let q: Vec<DQuat> = t.iter().map(|&s| DQuat::from_rotation_z(turn(s))).collect();
+        let acc: Vec<DVec3> = vec![DVec3::new(0.0, 0.0, 9.81); n];
+        let gyr: Vec<DVec3> = (0..n)
+            .map(|k| DVec3::new(0.0, 0.0, (turn(t[k]) - turn(t[k.saturating_sub(1)])) * rate))
+            .collect();
+        let rec = Recording::new(t, acc, gyr, None).unwrap();
+        let rests = [
+            Span {
+                start: 0,
+                end: 100,
+                t_start: 0.0,
+                t_end: 0.99,
+            },
+            Span {
+                start: 301,
+                end: n,
+                t_start: 3.01,
+                t_end: 4.0,
+            },
+        ];
+        let opts = CalibrationOptions {
+            gravity: 9.81,
+            ..Default::default()
+        };
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false).unwrap();
+        let worst = (0..n)
+            .map(|k| nav.q[k].angle_between(q[k]).to_degrees())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-4, "worst orientation error {worst:.3e}°");
+        // and the strapdown of the metrics agrees
+        let qs = crate::strapdown::integrate_orientation(q[0], &rec.t, &rec.gyr);
+        let worst = (0..n)
+            .map(|k| qs[k].angle_between(q[k]).to_degrees())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-4,
+            "strapdown: worst orientation error {worst:.3e}°"
         );
     }
 }

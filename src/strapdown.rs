@@ -1,8 +1,22 @@
 //! Strapdown integration (DESIGN §5): rotation, velocity and position increments over a
 //! window, with their forward-propagated Jacobians with respect to the 42 parameters.
 //!
-//! Discretisation (each sample holds over its interval `[t_k, t_k+1)`, as in the paper), with
-//! the specific force rotated at the interval's *midpoint*:
+//! # Time stamps
+//!
+//! A sample is what the sensor reports for the interval that *ends* at its time stamp,
+//! `(t_{k−1}, t_k]`: an IMU (or a phone) integrates and filters, then stamps. Every output state
+//! is the state at a sample's stamp, after that sample ([`integrate_orientation`],
+//! [`integrate_navigation`], the navigation). On BROAD, pairing a sample with the interval after
+//! its stamp instead had put every state one sample (3.5 ms) early: fast rotations (BROAD 31)
+//! then showed 17 m of position error @ 10 s instead of 6.
+//!
+//! The increments below run over the samples of a window, whatever their stamps: sample k
+//! takes the state from the start of its interval (index k here) to its end (k + 1).
+//!
+//! # Discretisation
+//!
+//! Each sample holds over its interval (as in the paper), with the specific force rotated at the
+//! interval's *midpoint*:
 //!
 //! ```text
 //! ΔR_{a,k+1} = ΔR_{a,k} Exp(ω_k Δt_k)
@@ -169,16 +183,19 @@ pub fn gravity_enu(g: f64) -> DVec3 {
     DVec3::new(0.0, 0.0, -g)
 }
 
-/// Orientation by strapdown of a gyro signal from `q0` (q_ns at `t[0]`). One output per sample.
+/// Orientation by strapdown of a gyro signal from `q0` (q_ns at `t[0]`). One output per sample:
+/// the orientation at its time stamp. Sample k covers the interval that ends at its stamp,
+/// `(t_{k−1}, t_k]` (module docs), so `q_k = q_{k−1} Exp(ω_k (t_k − t_{k−1}))`; sample 0's interval
+/// lies before `t[0]` and is not used.
 pub fn integrate_orientation(q0: DQuat, t: &[f64], gyr: &[DVec3]) -> Vec<DQuat> {
     let mut out = Vec::with_capacity(t.len());
     let mut q = q0.normalize();
     for k in 0..t.len() {
-        out.push(q);
-        if k + 1 < t.len() {
-            let phi = gyr[k] * (t[k + 1] - t[k]);
+        if k > 0 {
+            let phi = gyr[k] * (t[k] - t[k - 1]);
             q = (q * quat_exp(phi)).normalize();
         }
+        out.push(q);
     }
     out
 }
@@ -212,7 +229,9 @@ pub struct NavStates {
     pub p: Vec<DVec3>,
 }
 
-/// Full strapdown in ENU with gravity `g_n = [0,0,-g]`, from `(q0, v0, p0)` at `t[0]`.
+/// Full strapdown in ENU with gravity `g_n = [0,0,-g]`, from `(q0, v0, p0)` at `t[0]`; one
+/// state per sample, at its time stamp (sample k covers `(t_{k−1}, t_k]`, as in
+/// [`integrate_orientation`]).
 pub fn integrate_navigation(
     q0: DQuat,
     v0: DVec3,
@@ -231,16 +250,17 @@ pub fn integrate_navigation(
     let gn = gravity_enu(g);
     let (mut q, mut v, mut p) = (q0.normalize(), v0, p0);
     for k in 0..n {
-        out.q.push(q);
-        out.v.push(v);
-        out.p.push(p);
-        if k + 1 < n {
-            let dt = t[k + 1] - t[k];
+        if k > 0 {
+            // sample k over (t_{k−1}, t_k], from the state at t_{k−1}
+            let dt = t[k] - t[k - 1];
             let a = q * midpoint_force(gyr[k], acc[k], dt) + gn;
             p += v * dt + a * (0.5 * dt * dt);
             v += a * dt;
             q = (q * quat_exp(gyr[k] * dt)).normalize();
         }
+        out.q.push(q);
+        out.v.push(v);
+        out.p.push(p);
     }
     out
 }
@@ -377,8 +397,9 @@ mod tests {
             .map(|s| DVec3::new(s.sin(), 0.3, (2.0 * s).cos()))
             .collect();
         let q = integrate_orientation(DQuat::IDENTITY, &t, &w);
+        // the stamped strapdown skips sample 0 (its interval lies before t[0])
         let mut p = Preintegration::new();
-        for wk in &w[..t.len() - 1] {
+        for wk in &w[1..] {
             p.step(*wk, DVec3::ZERO, 0.01);
         }
         let qm = quat_from_mat(p.rot);

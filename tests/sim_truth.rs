@@ -330,9 +330,10 @@ fn field_changes_by_tens_of_percent_near_dipoles() {
                 sc.name()
             );
             assert!(sdev > 1.0, "{}: strong dipole too weak ({sdev})", sc.name());
-            // The magnetometer sees the field in the sensor frame.
-            for k in (0..tr.t.len()).step_by(97) {
-                assert!((tr.q[k] * tr.field_sensor[k] - tr.field_nav[k]).length() < 1e-9);
+            // The magnetometer sees the field in the sensor frame, at the start of its
+            // sample's interval (the pose of the previous stamp).
+            for k in (1..tr.t.len()).step_by(97) {
+                assert!((tr.q[k - 1] * tr.field_sensor[k] - tr.field_nav[k]).length() < 1e-9);
             }
         }
     }

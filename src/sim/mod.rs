@@ -6,18 +6,19 @@
 //! # Physical consistency
 //!
 //! The motion is analytic: position C² (quintic speed ramps, smoothstep turns, sinusoidal
-//! gait), orientation with a continuous angular velocity. It is sampled at `t_k = k / rate`
-//! (pose `R_k`, `p_k`; velocity `v_k` by a central difference with a 0.1 ms step), and the
-//! true signals are the *interval averages* an integrating IMU reports over `[t_k, t_{k+1})`:
+//! gait), orientation with a continuous angular velocity. Samples are stamped `t_k = k / rate`
+//! and, as a real IMU's, each covers the interval that *ends* at its stamp, `[t_{k−1}, t_k)`
+//! (`t_{−1} = −Δt`). The truth is the pose at the stamp (`R_k`, `p_k`; velocity `v_k` by a central
+//! difference with a 0.1 ms step), and the true signals are the *interval averages* an
+//! integrating IMU reports:
 //!
 //! ```text
-//! ω_k = Log(R_kᵀ R_{k+1}) / Δt        f_k + ½ Δt (ω_k × f_k) = R_kᵀ ((v_{k+1} − v_k)/Δt − g_n)
+//! ω_k = Log(R_{k−1}ᵀ R_k) / Δt        f_k + ½ Δt (ω_k × f_k) = R_{k−1}ᵀ ((v_k − v_{k−1})/Δt − g_n)
 //! ```
 //!
 //! (the force is the one in the frame of the interval's middle, as an accelerometer that
-//! averages over its interval while turning reports it; see [`crate::strapdown`]).
-//!
-//! (the last sample repeats the previous one). The zero-order-hold strapdown of
+//! averages over its interval while turning reports it; see [`crate::strapdown`]). The
+//! magnetometer sample is the field at the interval's start (one sample late). The strapdown of
 //! [`crate::strapdown::integrate_navigation`] therefore reproduces `R_k` and `v_k` exactly
 //! and `p_k` up to the trapezoidal error of integrating `v` (sub-millimetre): see
 //! `tests/sim_truth.rs`.
@@ -236,13 +237,14 @@ pub struct Truth {
     pub p: Vec<DVec3>,
     /// Velocity (m/s, ENU).
     pub v: Vec<DVec3>,
-    /// True specific force (m/s², sensor frame): interval average over [t_k, t_k+1).
+    /// True specific force (m/s², sensor frame): interval average over [t_{k−1}, t_k), in the
+    /// frame of the interval's middle.
     pub specific_force: Vec<DVec3>,
-    /// True angular rate (rad/s, sensor frame): interval average over [t_k, t_k+1).
+    /// True angular rate (rad/s, sensor frame): interval average over [t_{k−1}, t_k).
     pub angular_rate: Vec<DVec3>,
-    /// True magnetic field (µT, sensor frame).
+    /// True magnetic field (µT, sensor frame) of each sample: at its interval's start t_{k−1}.
     pub field_sensor: Vec<DVec3>,
-    /// True magnetic field (µT, ENU).
+    /// True magnetic field (µT, ENU) of each sample (at t_{k−1}).
     pub field_nav: Vec<DVec3>,
     /// The true 42 parameters (hard iron in µT).
     pub model: SensorModel,
@@ -495,14 +497,21 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
         }
     };
     let n = cfg.sample_count() as usize;
+    // Time stamps t_k = k / rate. Sample k covers the interval that ends at its stamp,
+    // [t_k − Δt, t_k) (as a real IMU reports, see `strapdown`): n + 1 poses at
+    // τ_j = (j − 1) / rate, j = 0 … n, so that τ_{k+1} = t_k; the truth is the pose at the stamp.
     let t: Vec<f64> = (0..n).map(|k| k as f64 / cfg.rate_hz).collect();
-    let q: Vec<DQuat> = t
+    let tau: Vec<f64> = (0..=n).map(|j| (j as f64 - 1.0) / cfg.rate_hz).collect();
+    let q_all: Vec<DQuat> = tau
         .iter()
         .map(|&s| motion.orientation(s).normalize())
         .collect();
-    let p: Vec<DVec3> = t.iter().map(|&s| motion.position(s)).collect();
-    let field_nav: Vec<DVec3> = p.iter().map(|x| field.at(*x)).collect();
-    let field_sensor: Vec<DVec3> = q
+    let p_all: Vec<DVec3> = tau.iter().map(|&s| motion.position(s)).collect();
+    // The field of sample k is the one at its interval's start τ_k: the magnetometer is one
+    // sample late (BROAD's is, too), and the calibration pairs a field sample with the
+    // orientation at the start of its interval.
+    let field_nav: Vec<DVec3> = p_all[..n].iter().map(|x| field.at(*x)).collect();
+    let field_sensor: Vec<DVec3> = q_all[..n]
         .iter()
         .zip(&field_nav)
         .map(|(qk, b)| qk.conjugate() * *b)
@@ -527,7 +536,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
         .matrices()
         .ok_or_else(|| Error::new(ErrorCode::Internal, "the drawn sensor model is singular"))?;
 
-    let v: Vec<DVec3> = t
+    let v_all: Vec<DVec3> = tau
         .iter()
         .map(|&s| {
             (motion.position(s + VEL_STEP_S) - motion.position(s - VEL_STEP_S)) / (2.0 * VEL_STEP_S)
@@ -537,26 +546,28 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
     let mut angular_rate = Vec::with_capacity(n);
     let mut specific_force = Vec::with_capacity(n);
     let mut stat = Vec::with_capacity(n);
-    for k in 0..n - 1 {
-        let dt = t[k + 1] - t[k];
-        let same_q = q[k] == q[k + 1];
+    for k in 0..n {
+        // sample k: the interval [τ_k, τ_{k+1})
+        let dt = tau[k + 1] - tau[k];
+        let (qa, qb) = (q_all[k], q_all[k + 1]);
+        let same_q = qa == qb;
         // Bit-identical poses at rest: exactly zero rate (Log of q⁻¹q can be ~1e-17).
         let w = if same_q {
             DVec3::ZERO
         } else {
-            quat_log(q[k].conjugate() * q[k + 1]) / dt
+            quat_log(qa.conjugate() * qb) / dt
         };
         angular_rate.push(w);
         // The force in the frame of the interval's middle: the f whose midpoint force
         // (`strapdown::midpoint_force`) is R_kᵀ (Δv/Δt − g_n).
-        let u = q[k].conjugate() * ((v[k + 1] - v[k]) / dt - gn);
+        let u = qa.conjugate() * ((v_all[k + 1] - v_all[k]) / dt - gn);
         specific_force.push(force_for_midpoint(w, u, dt));
-        stat.push(same_q && v[k] == DVec3::ZERO && v[k + 1] == DVec3::ZERO);
+        stat.push(same_q && v_all[k] == DVec3::ZERO && v_all[k + 1] == DVec3::ZERO);
     }
-    // The last sample has no following interval: repeat the previous one.
-    angular_rate.push(angular_rate[n - 2]);
-    specific_force.push(specific_force[n - 2]);
-    stat.push(stat[n - 2]);
+    // the truth at the stamps
+    let q = q_all[1..].to_vec();
+    let p = p_all[1..].to_vec();
+    let v = v_all[1..].to_vec();
 
     let mut rng_acc = stream(cfg.seed, 5);
     let mut rng_gyr = stream(cfg.seed, 6);
