@@ -51,6 +51,9 @@ pub mod idx {
 /// rotations and velocities have zero magnetometer columns, those of the field zero inertial
 /// ones. The hot loops use this to skip the zeros.
 pub const INERTIAL: usize = idx::D_M;
+/// The accelerometer's parameters (b_a, s_a, n_a) come first; the corrected specific force
+/// depends on them alone.
+pub const ACC_PARAMS: usize = idx::B_G;
 /// Number of magnetometer parameters (`D_m`, `o_m`), the columns after [`INERTIAL`].
 pub const MAG_PARAMS: usize = N_PARAMS - INERTIAL;
 /// The inertial columns of a 3-row Jacobian (rotation, velocity, ω, f).

@@ -756,17 +756,21 @@ fn lm_iterations(
             for i in 0..N_PARAMS {
                 trial.x[i] += step[i];
             }
-            let trial_cost = match prob.pass(&trial, false, tukey, disturbed, false) {
-                Ok(p) => p.cost,
-                Err(_) => f64::INFINITY,
-            };
-            if trial_cost.is_finite() && trial_cost <= cur.cost {
+            // The trial is linearised right away: a Gauss–Newton step from a good start is
+            // nearly always accepted, and its normal equations are the next iteration's, so
+            // one pass per iteration instead of a cost pass and then a linearising one. (A
+            // rejected trial costs a linearising pass instead of a cost-only one.)
+            let trial_pass = prob.pass(&trial, true, tukey, disturbed, false).ok();
+            let trial_cost = trial_pass.as_ref().map_or(f64::INFINITY, |p| p.cost);
+            if let (Some(next), true) =
+                (trial_pass, trial_cost.is_finite() && trial_cost <= cur.cost)
+            {
                 let rel = (cur.cost - trial_cost) / cur.cost.max(1e-300);
                 let max_step = (0..N_PARAMS)
                     .map(|i| (step[i] / prob.prior_sigma[i]).abs())
                     .fold(0.0, f64::max);
                 model = trial;
-                cur = prob.pass(&model, true, tukey, disturbed, false)?;
+                cur = next;
                 lambda = (lambda / 3.0).max(1e-9);
                 accepted = true;
                 if rel < opts.cost_tolerance {

@@ -43,7 +43,7 @@
 //! ```
 
 use crate::params::{
-    col3, exp_and_right_jacobian_so3, exp_so3, put3, skew, to_na3, Jac3, INERTIAL,
+    col3, exp_and_right_jacobian_so3, exp_so3, put3, skew, to_na3, Jac3, ACC_PARAMS, INERTIAL,
 };
 use glam::{DMat3, DQuat, DVec3};
 
@@ -100,9 +100,11 @@ impl Preintegration {
         let e_t = exp_phi.transpose();
         let jr_dt = jr * dt;
         let fm = midpoint_force(w, f, dt);
-        let sf = skew(fm);
-        // ∂f̃ = ∂f + ½Δt (ω × ∂f − f × ∂ω)
-        let (sw_h, sf_h) = (skew(w) * (0.5 * dt), skew(f) * (0.5 * dt));
+        // ∂(ΔR f̃) = ΔR (∂f̃ − [f̃]× J_θ) with ∂f̃ = ∂f + ½Δt (ω × ∂f − f × ∂ω):
+        //         = A ∂f − B ∂ω − C J_θ,  A = ΔR (I + ½Δt [ω]×), B = ½Δt ΔR [f]×, C = ΔR [f̃]×
+        let a = self.rot * (DMat3::IDENTITY + skew(w) * (0.5 * dt));
+        let b = self.rot * skew(f) * (0.5 * dt);
+        let c_mat = self.rot * skew(fm);
         let (h, h2) = (dt, 0.5 * dt * dt);
         let (jrot, jvel, jpos) = (
             self.j_rot.as_mut_slice(),
@@ -111,12 +113,14 @@ impl Preintegration {
         );
         let (dws, dfs) = (dw.as_slice(), df.as_slice());
         // One fused loop over the inertial columns (ω and f do not depend on the magnetometer
-        // blocks): ∂(ΔR f) = ΔR (∂f − [f]× J_θ), then J_p, J_v and J_θ.
+        // blocks; f depends on the accelerometer's blocks only): J_p, J_v and J_θ.
         for c in 0..INERTIAL {
             let jt = col3(jrot, c);
-            let (dfc, dwc) = (col3(dfs, c), col3(dws, c));
-            let dfm = dfc + sw_h * dfc - sf_h * dwc;
-            let d_rf = self.rot * (dfm - sf * jt);
+            let dwc = col3(dws, c);
+            let mut d_rf = -(b * dwc) - c_mat * jt;
+            if c < ACC_PARAMS {
+                d_rf += a * col3(dfs, c);
+            }
             let jv = col3(jvel, c);
             put3(jpos, c, col3(jpos, c) + jv * h + d_rf * h2);
             put3(jvel, c, jv + d_rf * h);
