@@ -387,6 +387,14 @@ impl<'a> Problem<'a> {
         let ring_len = self.spans.iter().max().copied().unwrap_or(0) + 1;
         let mut ring: Vec<RingEntry> = Vec::with_capacity(ring_len);
         let (mut ja, mut jw, mut jm) = (Jac3::zeros(), Jac3::zeros(), Jac3::zeros());
+        // reused per magnetic factor: its Jacobian is 1 KB
+        let blank = || Linearized {
+            dim: 3,
+            r: DVec3::ZERO,
+            j: Jac3::zeros(),
+            sigma: 1.0,
+        };
+        let (mut lin_buf, mut cost_buf) = (blank(), blank());
         if keep {
             out.rot.reserve(n);
             out.mag.reserve(n);
@@ -464,7 +472,7 @@ impl<'a> Problem<'a> {
                     let i = k - span;
                     let old = &ring[i % ring_len];
                     let rot = old.rot.transpose() * cur.rot;
-                    let lin = if jac {
+                    let lin: &Linearized = if jac {
                         // J_θ of the relative rotation: J_k − ΔRᵀ J_i (strapdown::relative)
                         let mut j_rel = JacInertial::zeros();
                         if need_j {
@@ -474,7 +482,8 @@ impl<'a> Problem<'a> {
                                 put3(j_rel.as_mut_slice(), c, col3(jc, c) - rt * col3(jo, c));
                             }
                         }
-                        RelMagFactor::linearize(
+                        RelMagFactor::linearize_into(
+                            &mut lin_buf,
                             &mm.d_m,
                             old.m,
                             &old.jm,
@@ -486,9 +495,10 @@ impl<'a> Problem<'a> {
                             self.sigma_m[si],
                             sigma_w,
                             d.dt(k),
-                        )
+                        );
+                        &lin_buf
                     } else {
-                        // cost only: no Jacobian
+                        // cost only: no Jacobian (`cost_buf`'s stays zero)
                         let (r, sigma) = RelMagFactor::residual(
                             &mm.d_m,
                             old.m,
@@ -499,12 +509,9 @@ impl<'a> Problem<'a> {
                             sigma_w,
                             d.dt(k),
                         );
-                        Linearized {
-                            dim: 3,
-                            r,
-                            j: Jac3::zeros(),
-                            sigma,
-                        }
+                        cost_buf.r = r;
+                        cost_buf.sigma = sigma;
+                        &cost_buf
                     };
                     let ext = if disturbed[i] || disturbed[k] {
                         0.0
@@ -514,7 +521,7 @@ impl<'a> Problem<'a> {
                     if ext > 0.0 {
                         mag_u[si].push(lin.u());
                     }
-                    let wgt = add(&mut out, FactorKind::RelMag, &lin, mag_loss, ext);
+                    let wgt = add(&mut out, FactorKind::RelMag, lin, mag_loss, ext);
                     if si == 0 {
                         out.mag_weight[i..=k].iter_mut().for_each(|x| *x = wgt);
                     }

@@ -41,19 +41,50 @@ impl RelMagFactor {
         sigma_w: f64,
         dt: f64,
     ) -> Linearized {
+        let mut out = Linearized {
+            dim: 3,
+            r: DVec3::ZERO,
+            j: Jac3::zeros(),
+            sigma: 1.0,
+        };
+        Self::linearize_into(
+            &mut out, d_m, m_t, jm_t, m_tt, jm_tt, rot, j_rot, span, sigma_m, sigma_w, dt,
+        );
+        out
+    }
+
+    /// [`Self::linearize`] into a reused `out` (the solver's hot loop: no 1-KB Jacobian zeroed
+    /// and copied per factor). Every column of `out.j` is written.
+    #[allow(clippy::too_many_arguments)] // the inputs of the residual, one per symbol of the equation
+    pub fn linearize_into(
+        out: &mut Linearized,
+        d_m: &DMat3,
+        m_t: DVec3,
+        jm_t: &JacMag,
+        m_tt: DVec3,
+        jm_tt: &JacMag,
+        rot: &DMat3,
+        j_rot: Option<&JacInertial>,
+        span: f64,
+        sigma_m: f64,
+        sigma_w: f64,
+        dt: f64,
+    ) {
         let r = m_t - *rot * m_tt;
         let (r_raw, sigma) = Self::residual(d_m, m_t, m_tt, rot, span, sigma_m, sigma_w, dt);
         // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart, column by column.
         let d_rot = *d_m * *rot;
         let a = d_rot * skew(m_tt);
-        let mut j = Jac3::zeros();
+        let j = &mut out.j;
         let js = j.as_mut_slice();
-        // None: no inertial parameter is free, the inertial columns stay zero
         if let Some(j_rot) = j_rot {
             let jr = j_rot.as_slice();
             for c in 0..INERTIAL {
                 put3(js, c, a * col3(jr, c));
             }
+        } else {
+            // no inertial parameter is free: the inertial columns are zero
+            js[..3 * INERTIAL].fill(0.0);
         }
         let (mt, mtt) = (jm_t.as_slice(), jm_tt.as_slice());
         for c in 0..MAG_PARAMS {
@@ -65,12 +96,9 @@ impl RelMagFactor {
                 j[(i, idx::D_M + 3 * i + k)] += r[k];
             }
         }
-        Linearized {
-            dim: 3,
-            r: r_raw,
-            j,
-            sigma,
-        }
+        out.dim = 3;
+        out.r = r_raw;
+        out.sigma = sigma;
     }
 
     /// Residual (raw units) and σ only, for cost evaluations: `span` is the elapsed time T.
