@@ -242,6 +242,24 @@ pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
     })
 }
 
+/// [`apply`] in place: the raw signals of `rec` are replaced by the corrected ones (no copy).
+pub fn apply_in_place(rec: &mut Recording, cal: &Calibration) -> Result<()> {
+    let mm = cal.model.matrices().ok_or_else(|| {
+        Error::new(
+            ErrorCode::InvalidCalibration,
+            "the calibration's model matrices are singular",
+        )
+    })?;
+    for (a, w) in rec.acc.iter_mut().zip(rec.gyr.iter_mut()) {
+        *a = mm.correct_acc(*a);
+        *w = mm.correct_gyr(*w, *a);
+    }
+    if let Some(m) = rec.mag.as_mut() {
+        m.iter_mut().for_each(|y| *y = mm.correct_mag(*y));
+    }
+    Ok(())
+}
+
 /// Calibrate a recording: detection, robust adjustment of the 42 parameters, navigation.
 /// `progress` is called now and then; returning `false` cancels (error code `CANCELLED`).
 pub fn calibrate(
@@ -250,4 +268,15 @@ pub fn calibrate(
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<CalibrationResult> {
     crate::solver::run(rec, opts, progress)
+}
+
+/// [`calibrate`] consuming the recording: its raw signals are overwritten by the corrected
+/// ones (`CalibrationResult::corrected`), which saves a copy of the signals (80 bytes per
+/// 9-DoF sample) at the peak. Same results.
+pub fn calibrate_owned(
+    rec: Recording,
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<CalibrationResult> {
+    crate::solver::run_owned(rec, opts, progress)
 }

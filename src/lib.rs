@@ -33,7 +33,8 @@ pub mod strapdown;
 pub mod wasm;
 
 pub use calibration::{
-    apply, calibrate, Calibration, CalibrationResult, ParameterReport, Progress,
+    apply, apply_in_place, calibrate, calibrate_owned, Calibration, CalibrationResult,
+    ParameterReport, Progress,
 };
 pub use error::{Error, ErrorCode, Result};
 pub use options::CalibrationOptions;

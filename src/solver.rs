@@ -972,8 +972,81 @@ pub fn run(
     opts: &CalibrationOptions,
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<CalibrationResult> {
-    opts.validate()?;
     let t_start = now_ms();
+    let adjusted = adjust(rec, opts, progress)?;
+    let corrected = crate::calibration::apply(rec, &adjusted.calibration)?;
+    finish(adjusted, corrected, opts, progress, t_start)
+}
+
+/// [`run`] on a recording it may consume: the corrected signals overwrite the raw ones, so
+/// the input, the corrected copy and the navigation are never all in memory at once (the
+/// wasm API, whose input is already a copy).
+pub fn run_owned(
+    mut rec: Recording,
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<CalibrationResult> {
+    let t_start = now_ms();
+    let adjusted = adjust(&rec, opts, progress)?;
+    crate::calibration::apply_in_place(&mut rec, &adjusted.calibration)?;
+    finish(adjusted, rec, opts, progress, t_start)
+}
+
+/// What the adjustment hands to the navigation.
+struct Adjusted {
+    calibration: Calibration,
+    /// Per input sample: the solver weight of its block, 0 where disturbed.
+    mag_weight: Vec<f64>,
+    rests: Vec<Span>,
+    disturbed_spans: Vec<Span>,
+    use_mag: bool,
+    /// Complete but for `time_ms`.
+    summary: Summary,
+    final_cost: f64,
+}
+
+/// Navigation with the corrected signals, and the result.
+fn finish(
+    adjusted: Adjusted,
+    corrected: Recording,
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    t_start: f64,
+) -> Result<CalibrationResult> {
+    let Adjusted {
+        calibration,
+        mag_weight,
+        rests,
+        disturbed_spans,
+        use_mag,
+        mut summary,
+        final_cost,
+    } = adjusted;
+    let navigation = crate::navigate::navigate(&corrected, &rests, mag_weight, opts, use_mag)?;
+    summary.time_ms = now_ms() - t_start;
+    progress(Progress {
+        stage: "done",
+        iteration: summary.iterations,
+        cost: final_cost,
+        fraction: 1.0,
+    });
+    Ok(CalibrationResult {
+        calibration,
+        summary,
+        corrected,
+        navigation,
+        rest_periods: rests,
+        disturbed_spans,
+    })
+}
+
+/// Detection, adjustment, GLRT rounds and covariance: everything but the navigation.
+fn adjust(
+    rec: &Recording,
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<Adjusted> {
+    opts.validate()?;
     if rec.len() < 20 {
         return Err(Error::new(
             ErrorCode::TooFewSamples,
@@ -1449,7 +1522,6 @@ pub fn run(
             fraction: 0.9,
         },
     )?;
-    let corrected = crate::calibration::apply(rec, &calibration)?;
     // Per input sample magnetic weight: the solver weight of its block, 0 where disturbed.
     let mut mag_weight = vec![0.0; rec.len()];
     if use_mag {
@@ -1463,7 +1535,6 @@ pub fn run(
         }
     }
     let disturbed_spans = spans_of(&disturbed, &data.t, block);
-    let navigation = crate::navigate::navigate(&corrected, &rests_in, mag_weight, opts, use_mag)?;
     let mut factor_counts = BTreeMap::new();
     let mut downweighted = BTreeMap::new();
     for (k, (c, dw)) in &final_pass.counts {
@@ -1478,7 +1549,7 @@ pub fn run(
         initial_cost,
         final_cost: final_pass.cost,
         termination: sol.termination,
-        time_ms: now_ms() - t_start,
+        time_ms: f64::NAN, // set when the navigation is done
         samples: rec.len(),
         solver_samples: n,
         factor_counts,
@@ -1488,19 +1559,14 @@ pub fn run(
         glrt_rounds: rounds,
         warnings,
     };
-    progress(Progress {
-        stage: "done",
-        iteration: total_iter,
-        cost: final_pass.cost,
-        fraction: 1.0,
-    });
-    Ok(CalibrationResult {
+    Ok(Adjusted {
         calibration,
-        summary,
-        corrected,
-        navigation,
-        rest_periods: rests_in,
+        mag_weight,
+        rests: rests_in,
         disturbed_spans,
+        use_mag,
+        summary,
+        final_cost: final_pass.cost,
     })
 }
 

@@ -739,7 +739,8 @@ pub fn calibrate(
                 }
             }
         };
-        let result = crate::calibrate(&r, &opts, &mut cb);
+        // `r` is wasm's own copy of the input: consumed, it becomes the corrected signals
+        let result = crate::calibrate_owned(r, &opts, &mut cb);
         if let Some(e) = thrown {
             return Err(e);
         }

@@ -379,3 +379,24 @@ fn multi_file_imports_do_not_depend_on_the_file_order() {
         );
     }
 }
+
+#[test]
+fn calibrating_in_place_gives_the_same_result() {
+    // `calibrate_owned` overwrites its input with the corrected signals; nothing else changes.
+    let s = simulate(&SimConfig::new(Scenario::PhoneCheck, 2)).unwrap();
+    let opts = CalibrationOptions::default();
+    let a = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+    let b = imu_selfcal::calibrate_owned(s.recording.clone(), &opts, &mut |_| true).unwrap();
+    assert_eq!(a.calibration.model.x, b.calibration.model.x);
+    assert_eq!(a.corrected.acc, b.corrected.acc);
+    assert_eq!(a.corrected.gyr, b.corrected.gyr);
+    assert_eq!(a.corrected.mag, b.corrected.mag);
+    assert_eq!(a.navigation.q, b.navigation.q);
+    assert_eq!(a.navigation.p, b.navigation.p);
+    assert_eq!(a.summary.iterations, b.summary.iterations);
+    assert!(b.summary.time_ms.is_finite() && b.summary.time_ms > 0.0);
+    // and `apply_in_place` is `apply`
+    let mut c = s.recording.clone();
+    imu_selfcal::apply_in_place(&mut c, &a.calibration).unwrap();
+    assert_eq!(c.acc, apply(&s.recording, &a.calibration).unwrap().acc);
+}
