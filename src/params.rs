@@ -203,51 +203,48 @@ pub fn skew(v: DVec3) -> DMat3 {
 pub fn exp_so3(phi: DVec3) -> DMat3 {
     let th2 = phi.length_squared();
     let k = skew(phi);
-    let (a, b) = if th2 < 1e-12 {
-        (1.0 - th2 / 6.0, 0.5 - th2 / 24.0)
+    let (a, b, _, _) = so3_coefficients(th2);
+    DMat3::IDENTITY + k * a + (k * k) * b
+}
+
+/// Below this squared angle (rad², θ < 0.05 rad) the SO(3) coefficients come from their Taylor
+/// series, exact to the last bit there (the next term is < 2e-16), with no sine, cosine or
+/// cancellation: at 100 Hz every step of a walk is far below it, and a libm sine is a large
+/// share of a strapdown step (more so in wasm, where it is software).
+const SO3_SERIES_TH2: f64 = 2.5e-3;
+
+/// `(sin θ/θ, (1 − cos θ)/θ², (1 − cos θ)/θ², (θ − sin θ)/θ³)` for `θ² = th2`: the coefficients
+/// of `Exp` (`I + a K + b K²`) and of `J_r` (`I − c K + d K²`).
+#[inline]
+fn so3_coefficients(th2: f64) -> (f64, f64, f64, f64) {
+    if th2 < SO3_SERIES_TH2 {
+        let a = 1.0 - th2 / 6.0 * (1.0 - th2 / 20.0 * (1.0 - th2 / 42.0));
+        let b = 0.5 - th2 / 24.0 * (1.0 - th2 / 30.0 * (1.0 - th2 / 56.0));
+        let d = 1.0 / 6.0 - th2 / 120.0 * (1.0 - th2 / 42.0 * (1.0 - th2 / 72.0));
+        (a, b, b, d)
     } else {
         let th = th2.sqrt();
-        (th.sin() / th, (1.0 - th.cos()) / th2)
-    };
-    DMat3::IDENTITY + k * a + (k * k) * b
+        let (s, co) = th.sin_cos();
+        let b = (1.0 - co) / th2;
+        (s / th, b, b, (th - s) / (th2 * th))
+    }
 }
 
 /// Right Jacobian of SO(3): `Exp(φ + δ) ≈ Exp(φ) Exp(J_r(φ) δ)`.
 pub fn right_jacobian_so3(phi: DVec3) -> DMat3 {
     let th2 = phi.length_squared();
     let k = skew(phi);
-    let (a, b) = if th2 < 1e-10 {
-        (0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0)
-    } else {
-        let th = th2.sqrt();
-        ((1.0 - th.cos()) / th2, (th - th.sin()) / (th2 * th))
-    };
-    DMat3::IDENTITY - k * a + (k * k) * b
+    let (_, _, c, d) = so3_coefficients(th2);
+    DMat3::IDENTITY - k * c + (k * k) * d
 }
 
-/// `Exp(φ)` and `J_r(φ)` together, sharing one sine and cosine (the strapdown needs both at
-/// every sample).
+/// `Exp(φ)` and `J_r(φ)` together, sharing one set of coefficients (the strapdown needs both
+/// at every sample).
 pub fn exp_and_right_jacobian_so3(phi: DVec3) -> (DMat3, DMat3) {
     let th2 = phi.length_squared();
     let k = skew(phi);
     let k2 = k * k;
-    let (a, b, c, d) = if th2 < 1e-10 {
-        (
-            1.0 - th2 / 6.0,
-            0.5 - th2 / 24.0,
-            0.5 - th2 / 24.0,
-            1.0 / 6.0 - th2 / 120.0,
-        )
-    } else {
-        let th = th2.sqrt();
-        let (s, co) = th.sin_cos();
-        (
-            s / th,
-            (1.0 - co) / th2,
-            (1.0 - co) / th2,
-            (th - s) / (th2 * th),
-        )
-    };
+    let (a, b, c, d) = so3_coefficients(th2);
     (
         DMat3::IDENTITY + k * a + k2 * b,
         DMat3::IDENTITY - k * c + k2 * d,
@@ -517,6 +514,29 @@ impl ModelMatrices {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn so3_series_agrees_with_the_closed_forms() {
+        for th in [1e-3, 1e-2, 0.03, 0.0499, 0.05] {
+            let th2 = th * th;
+            let (a, b, c, d) = so3_coefficients(th2);
+            let (s, co) = f64::sin_cos(th);
+            assert!((a - s / th).abs() < 1e-15, "a at {th}");
+            assert_eq!(b, c);
+            // the closed forms of b and d cancel badly at small angles (1 − cos θ, θ − sin θ):
+            // compare where they do not
+            if th > 0.02 {
+                assert!((b - (1.0 - co) / th2).abs() < 1e-12, "b at {th}");
+                assert!((d - (th - s) / (th2 * th)).abs() < 1e-10, "d at {th}");
+            }
+        }
+        // continuous across the switch
+        let below = so3_coefficients(SO3_SERIES_TH2 * (1.0 - 1e-12));
+        let above = so3_coefficients(SO3_SERIES_TH2 * (1.0 + 1e-12));
+        assert!((below.0 - above.0).abs() < 1e-14 && (below.1 - above.1).abs() < 1e-13);
+        assert!((below.3 - above.3).abs() < 1e-10);
+    }
+
     use super::*;
     use rand::{Rng, SeedableRng};
 

@@ -204,12 +204,17 @@ pub fn integrate_orientation(q0: DQuat, t: &[f64], gyr: &[DVec3]) -> Vec<DQuat> 
     out
 }
 
-/// Unit quaternion of a rotation vector.
+/// Unit quaternion of a rotation vector. Small angles (θ < 0.05 rad, every step at 100 Hz)
+/// by the Taylor series of cos(θ/2) and sin(θ/2)/θ, exact to the last bit there, without libm.
 pub fn quat_exp(phi: DVec3) -> DQuat {
-    let th = phi.length();
-    if th < 1e-12 {
-        DQuat::from_xyzw(phi.x * 0.5, phi.y * 0.5, phi.z * 0.5, 1.0).normalize()
+    let th2 = phi.length_squared();
+    if th2 < 2.5e-3 {
+        let x = th2 / 4.0; // (θ/2)²
+        let w = 1.0 - x / 2.0 * (1.0 - x / 12.0 * (1.0 - x / 30.0));
+        let s = 0.5 * (1.0 - x / 6.0 * (1.0 - x / 20.0 * (1.0 - x / 42.0)));
+        DQuat::from_xyzw(phi.x * s, phi.y * s, phi.z * s, w)
     } else {
+        let th = th2.sqrt();
         DQuat::from_axis_angle(phi / th, th)
     }
 }
