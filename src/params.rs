@@ -420,9 +420,13 @@ impl ModelMatrices {
     }
 
     /// Corrected accelerometer and its Jacobian w.r.t. X (non-zero in columns 0..9).
+    ///
+    /// Only those columns are written: the others must be zero on entry (a buffer used for
+    /// this Jacobian alone; the solver's hot loop reuses one per pass instead of zeroing 1 KB
+    /// per sample). The same holds for [`Self::correct_gyr_jac`] and [`Self::correct_mag_jac`].
     pub fn correct_acc_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
         let a = self.correct_acc(y);
-        *jac = Jac3::zeros();
+        debug_assert!(jac.as_slice()[3 * idx::B_G..].iter().all(|&v| v == 0.0));
         let js = jac.as_mut_slice();
         // ∂a/∂b_a = −M⁻¹
         for c in 0..3 {
@@ -446,7 +450,7 @@ impl ModelMatrices {
     /// accelerometer of the same sample and its Jacobian.
     pub fn correct_gyr_jac(&self, y: DVec3, a: DVec3, jac_a: &Jac3, jac: &mut Jac3) -> DVec3 {
         let w = self.correct_gyr(y, a);
-        *jac = Jac3::zeros();
+        debug_assert!(jac.as_slice()[3 * idx::D_M..].iter().all(|&v| v == 0.0));
         let js = jac.as_mut_slice();
         // through a: −M⁻¹ G ∂a/∂X (columns 0..9)
         let mg = -(self.m_g_inv * self.g_g);
@@ -495,10 +499,11 @@ impl ModelMatrices {
         }
     }
 
-    /// Corrected magnetometer and its Jacobian w.r.t. X (columns 30..42).
+    /// Corrected magnetometer and its Jacobian w.r.t. X (columns 30..42; the others must be
+    /// zero on entry, see [`Self::correct_acc_jac`]).
     pub fn correct_mag_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
         let m = self.correct_mag(y);
-        *jac = Jac3::zeros();
+        debug_assert!(jac.as_slice()[..3 * idx::D_M].iter().all(|&v| v == 0.0));
         let js = jac.as_mut_slice();
         for i in 0..3 {
             for j in 0..3 {

@@ -219,7 +219,6 @@ struct RingEntry {
     m: DVec3,
     jm: JacMag,
     rot: DMat3,
-    j_rot: JacInertial,
     t: f64,
 }
 
@@ -386,6 +385,9 @@ impl<'a> Problem<'a> {
         let mut gyr_sum = vec![DVec3::ZERO; self.rests.len()];
         let ring_len = self.spans.iter().max().copied().unwrap_or(0) + 1;
         let mut ring: Vec<RingEntry> = Vec::with_capacity(ring_len);
+        // the rotation Jacobians of the same samples, kept only when they are needed (720 B each)
+        let mut ring_j: Vec<JacInertial> = Vec::with_capacity(if need_j { ring_len } else { 0 });
+        let mut j_rel = JacInertial::zeros();
         let (mut ja, mut jw, mut jm) = (Jac3::zeros(), Jac3::zeros(), Jac3::zeros());
         // reused per magnetic factor: its Jacobian is 1 KB
         let blank = || Linearized {
@@ -444,9 +446,16 @@ impl<'a> Problem<'a> {
                     m,
                     jm: JacMag::from_column_slice(&jm.as_slice()[3 * INERTIAL..]),
                     rot: pre.rot,
-                    j_rot: JacInertial::from_column_slice(&pre.j_rot.as_slice()[..3 * INERTIAL]),
                     t: pre.dt_sum,
                 };
+                if need_j {
+                    let j = JacInertial::from_column_slice(&pre.j_rot.as_slice()[..3 * INERTIAL]);
+                    if ring_j.len() < ring_len {
+                        ring_j.push(j);
+                    } else {
+                        ring_j[k % ring_len] = j;
+                    }
+                }
                 if keep {
                     out.rot.push(DQuat::from_mat3(&pre.rot));
                     out.mag.push(m);
@@ -474,10 +483,12 @@ impl<'a> Problem<'a> {
                     let rot = old.rot.transpose() * cur.rot;
                     let lin: &Linearized = if jac {
                         // J_θ of the relative rotation: J_k − ΔRᵀ J_i (strapdown::relative)
-                        let mut j_rel = JacInertial::zeros();
                         if need_j {
                             let rt = rot.transpose();
-                            let (jc, jo) = (cur.j_rot.as_slice(), old.j_rot.as_slice());
+                            let (jc, jo) = (
+                                ring_j[k % ring_len].as_slice(),
+                                ring_j[i % ring_len].as_slice(),
+                            );
                             for c in 0..INERTIAL {
                                 put3(j_rel.as_mut_slice(), c, col3(jc, c) - rt * col3(jo, c));
                             }
