@@ -391,7 +391,11 @@ export interface Span {
   t_end: number;
 }
 
-/** The navigation solution, one entry per input sample. */
+/**
+ * The navigation solution, one entry per input sample: the state at the sample's time stamp,
+ * after that sample (a sample is the sensor's output for the interval that ends at its stamp,
+ * as IMUs, phones and DeviceMotion report).
+ */
 export interface Trajectory {
   /** s */
   t: Float64Array;
