@@ -265,15 +265,16 @@ pub fn navigate(
         p_fw.push(pack(&f.p));
     }
     // Backward filter, started from the forward end state with a wide covariance. At t_k it
-    // holds the measurements of samples k+1 … n−1, the forward filter those of 0 … k.
+    // holds the measurements of samples k+1 … n−1, the forward filter those of 0 … k: sample
+    // k+1's rate carries it back to t_k, where (as forward) sample k+1's measurements act.
     let mut b = AttFilter {
         q: q_out[n - 1],
         p: DMat3::from_diagonal(DVec3::splat(1.0)),
     };
     for k in (0..n).rev() {
         if k + 1 < n {
-            measure(&mut b, k + 1);
             b.predict(rec.gyr[k + 1], interval(k + 1), -1.0, &noise);
+            measure(&mut b, k + 1);
         }
         let pf = unpack(&p_fw[k]);
         let pb = b.p;
@@ -455,7 +456,12 @@ mod tests {
         let gyr: Vec<DVec3> = (0..n)
             .map(|k| DVec3::new(0.0, 0.0, (turn(t[k]) - turn(t[k.saturating_sub(1)])) * rate))
             .collect();
-        let rec = Recording::new(t, acc, gyr, None).unwrap();
+        // the field of sample k is the one at its interval's start (as the simulator's)
+        let field_n = DVec3::new(0.0, 20.0, -40.0);
+        let mag: Vec<DVec3> = (0..n)
+            .map(|k| q[k.saturating_sub(1)].inverse() * field_n)
+            .collect();
+        let rec = Recording::new(t, acc, gyr, Some(mag)).unwrap();
         let rests = [
             Span {
                 start: 0,
@@ -479,6 +485,17 @@ mod tests {
             .map(|k| nav.q[k].angle_between(q[k]).to_degrees())
             .fold(0.0, f64::max);
         assert!(worst < 1e-4, "worst orientation error {worst:.3e}°");
+        // with the magnetic heading too: both passes of the smoother pair each field sample
+        // with the state it belongs to
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, true).unwrap();
+        assert_eq!(nav.heading, "absolute");
+        let worst = (0..n)
+            .map(|k| nav.q[k].angle_between(q[k]).to_degrees())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-4,
+            "with the field: worst orientation error {worst:.3e}°"
+        );
         // and the strapdown of the metrics agrees
         let qs = crate::strapdown::integrate_orientation(q[0], &rec.t, &rec.gyr);
         let worst = (0..n)
