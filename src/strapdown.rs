@@ -7,8 +7,8 @@
 //! `(t_{k−1}, t_k]`: an IMU (or a phone) integrates and filters, then stamps. Every output state
 //! is the state at a sample's stamp, after that sample ([`integrate_orientation`],
 //! [`integrate_navigation`], the navigation). On BROAD, pairing a sample with the interval after
-//! its stamp instead had put every state one sample (3.5 ms) early: fast rotations (BROAD 31)
-//! then showed 17 m of position error @ 10 s instead of 6.
+//! its stamp instead had put every state one sample (3.5 ms) early: on the fast rotations of
+//! BROAD 31 that alone made 12.5 m of position error @ 10 s out of 5.9.
 //!
 //! The increments below run over the samples of a window, whatever their stamps: sample k
 //! takes the state from the start of its interval (index k here) to its end (k + 1).
