@@ -213,33 +213,9 @@ pub struct Progress {
 
 /// Correct a recording with a calibration (out-of-sample use).
 pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
-    let mm = cal.model.matrices().ok_or_else(|| {
-        Error::new(
-            ErrorCode::InvalidCalibration,
-            "the calibration's model matrices are singular",
-        )
-    })?;
-    if rec.has_mag() && cal.mag_reference_ut <= 0.0 {
-        // A 6-DoF calibration leaves the magnetometer uncorrected: say so.
-    }
-    let acc: Vec<DVec3> = rec.acc.iter().map(|&y| mm.correct_acc(y)).collect();
-    let gyr: Vec<DVec3> = rec
-        .gyr
-        .iter()
-        .zip(acc.iter())
-        .map(|(&y, &a)| mm.correct_gyr(y, a))
-        .collect();
-    let mag = rec
-        .mag
-        .as_ref()
-        .map(|m| m.iter().map(|&y| mm.correct_mag(y)).collect());
-    Ok(Recording {
-        t: rec.t.clone(),
-        acc,
-        gyr,
-        mag,
-        warnings: rec.warnings.clone(),
-    })
+    let mut out = rec.clone();
+    apply_in_place(&mut out, cal)?;
+    Ok(out)
 }
 
 /// [`apply`] in place: the raw signals of `rec` are replaced by the corrected ones (no copy).

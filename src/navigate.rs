@@ -295,8 +295,7 @@ pub fn navigate(
     let mut p = vec![DVec3::ZERO; n];
     // the specific force of sample k (over (t_{k−1}, t_k]) in the navigation frame, with gravity
     let accel = |k: usize| -> DVec3 {
-        let dt = rec.t[k] - rec.t[k - 1];
-        q_out[k - 1] * midpoint_force(rec.gyr[k], rec.acc[k], dt) + gn
+        q_out[k - 1] * midpoint_force(rec.gyr[k], rec.acc[k], interval(k)) + gn
     };
     for k in 0..n.saturating_sub(1) {
         let dt = rec.t[k + 1] - rec.t[k];
@@ -313,7 +312,7 @@ pub fn navigate(
         let is_seg_end = rest[k] && !rest[k - 1];
         if is_seg_end && k > seg_start + 1 {
             // velocity just before the rest (integrated) should be 0
-            let v_end = v[k - 1] + accel(k) * (rec.t[k] - rec.t[k - 1]);
+            let v_end = v[k - 1] + accel(k) * interval(k);
             let (ta, tb) = (rec.t[seg_start], rec.t[k]);
             for (vj, tj) in v[seg_start..k].iter_mut().zip(&rec.t[seg_start..k]) {
                 *vj -= v_end * ((tj - ta) / (tb - ta));

@@ -390,13 +390,7 @@ impl<'a> Problem<'a> {
         let mut j_rel = JacInertial::zeros();
         let (mut ja, mut jw, mut jm) = (Jac3::zeros(), Jac3::zeros(), Jac3::zeros());
         // reused per magnetic factor: its Jacobian is 1 KB
-        let blank = || Linearized {
-            dim: 3,
-            r: DVec3::ZERO,
-            j: Jac3::zeros(),
-            sigma: 1.0,
-        };
-        let (mut lin_buf, mut cost_buf) = (blank(), blank());
+        let (mut lin_buf, mut cost_buf) = (Linearized::zeroed3(), Linearized::zeroed3());
         if keep {
             out.rot.reserve(n);
             out.mag.reserve(n);
@@ -493,7 +487,7 @@ impl<'a> Problem<'a> {
                                 put3(j_rel.as_mut_slice(), c, col3(jc, c) - rt * col3(jo, c));
                             }
                         }
-                        RelMagFactor::linearize_into(
+                        RelMagFactor::linearize(
                             &mut lin_buf,
                             &mm.d_m,
                             old.m,

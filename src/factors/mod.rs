@@ -49,6 +49,16 @@ pub struct Linearized {
 }
 
 impl Linearized {
+    /// A three-row factor with a zero residual and Jacobian (σ = 1): a buffer to linearise into.
+    pub fn zeroed3() -> Self {
+        Linearized {
+            dim: 3,
+            r: DVec3::ZERO,
+            j: Jac3::zeros(),
+            sigma: 1.0,
+        }
+    }
+
     /// Standardised residual norm u = ‖r‖/σ (the Mahalanobis norm for isotropic noise).
     pub fn u(&self) -> f64 {
         self.r.length() / self.sigma

@@ -14,7 +14,7 @@
 //! its prior.
 
 use super::Linearized;
-use crate::params::{col3, idx, put3, skew, Jac3, JacInertial, JacMag, INERTIAL, MAG_PARAMS};
+use crate::params::{col3, idx, put3, skew, JacInertial, JacMag, INERTIAL, MAG_PARAMS};
 use glam::{DMat3, DVec3};
 
 pub struct RelMagFactor;
@@ -27,36 +27,11 @@ impl RelMagFactor {
     /// noise per sample (rad/s); `dt`: the sampling interval. Only the non-zero column blocks are
     /// passed: the field depends on the magnetometer blocks only, the rotation on the inertial
     /// ones only (`params::INERTIAL`).
+    ///
+    /// Writes into `out`, which the solver's hot loop reuses (no 1-KB Jacobian zeroed and copied
+    /// per factor); every column of `out.j` is written.
     #[allow(clippy::too_many_arguments)] // the inputs of the residual, one per symbol of the equation
     pub fn linearize(
-        d_m: &DMat3,
-        m_t: DVec3,
-        jm_t: &JacMag,
-        m_tt: DVec3,
-        jm_tt: &JacMag,
-        rot: &DMat3,
-        j_rot: Option<&JacInertial>,
-        span: f64,
-        sigma_m: f64,
-        sigma_w: f64,
-        dt: f64,
-    ) -> Linearized {
-        let mut out = Linearized {
-            dim: 3,
-            r: DVec3::ZERO,
-            j: Jac3::zeros(),
-            sigma: 1.0,
-        };
-        Self::linearize_into(
-            &mut out, d_m, m_t, jm_t, m_tt, jm_tt, rot, j_rot, span, sigma_m, sigma_w, dt,
-        );
-        out
-    }
-
-    /// [`Self::linearize`] into a reused `out` (the solver's hot loop: no 1-KB Jacobian zeroed
-    /// and copied per factor). Every column of `out.j` is written.
-    #[allow(clippy::too_many_arguments)] // the inputs of the residual, one per symbol of the equation
-    pub fn linearize_into(
         out: &mut Linearized,
         d_m: &DMat3,
         m_t: DVec3,
@@ -132,7 +107,9 @@ mod tests {
                 let ([_, _, m0], [_, _, j0]) = corrected(m, &s, 5);
                 let ([_, _, m1], [_, _, j1]) = corrected(m, &s, 15);
                 let inc = preint(m, &s, 5, 15);
+                let mut out = Linearized::zeroed3();
                 RelMagFactor::linearize(
+                    &mut out,
                     &m.matrices().unwrap().d_m,
                     m0,
                     &j0.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
@@ -144,7 +121,8 @@ mod tests {
                     0.01,
                     0.002,
                     s.dt,
-                )
+                );
+                out
             },
             &model(3),
         );
