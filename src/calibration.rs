@@ -191,8 +191,34 @@ pub struct Navigation {
     pub rest: Vec<bool>,
     /// Magnetometer weight in [0, 1] (1 = homogeneous field, 0 = disturbed or absent).
     pub mag_weight: Vec<f64>,
-    /// `absolute` (magnetic north) or `relative` (heading at start = 0).
+    /// What the heading is referred to:
+    /// - `absolute`: magnetic north, taken as the direction of the field at `heading_reference`
+    ///   (checked against the declared earth field when `options.earth_field` is given);
+    /// - `local`: that field is not the earth's (it differs from the declared earth field, or
+    ///   its magnitude is outside any earth field's): the heading is consistent over the
+    ///   recording but its zero is the local field's direction, not magnetic north;
+    /// - `relative`: no magnetometer; the heading at the start is 0.
     pub heading: String,
+    /// The field the magnetic heading is measured against (`None` without a magnetometer).
+    pub heading_reference: Option<HeadingReference>,
+}
+
+/// The field the magnetic heading is measured against: the calibrated field of the first
+/// undisturbed rest period (the first second of data when there is none), or with a declared
+/// earth field the first such rest whose field matches it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HeadingReference {
+    /// Where it was measured (s).
+    pub t_start: f64,
+    pub t_end: f64,
+    /// Its magnitude (µT, calibrated).
+    pub magnitude_ut: f64,
+    /// Its inclination (deg, positive below the horizon).
+    pub inclination_deg: f64,
+    /// `Some(true)`: it matches the declared earth field; `Some(false)`: it does not, or its
+    /// magnitude is outside any earth field's (20–70 µT); `None`: not checked (no earth field
+    /// declared).
+    pub is_earth_field: Option<bool>,
 }
 
 /// Everything [`calibrate`] returns.

@@ -12,9 +12,9 @@
 //! velocity drift between two rests removed linearly, and loop closures applied as a linear
 //! position correction over their span.
 
-use crate::calibration::{Navigation, Span};
+use crate::calibration::{HeadingReference, Navigation, Span};
 use crate::error::Result;
-use crate::options::CalibrationOptions;
+use crate::options::{CalibrationOptions, EarthField};
 use crate::recording::Recording;
 use crate::strapdown::{gravity_enu, midpoint_force, quat_exp};
 use glam::{DMat3, DQuat, DVec3};
@@ -127,39 +127,46 @@ pub fn navigate(
         .map(|r| (r.start, r.end))
         .unwrap_or((0, n.min(10)));
     let f0 = mean(&rec.acc, s0, e0);
-    // Reference field: the mean field of the first rest whose magnetic weight is high.
+    // Reference field: the mean field of the first rest whose magnetic weight is high (with a
+    // declared earth field, the first such rest whose field is the earth's).
     let mag = rec.mag.as_ref().filter(|_| use_mag);
-    let mut m_ref_sensor = None;
-    let mut q_ref_rest = None;
+    let mut reference = None;
     if let Some(m) = mag {
-        for r in rests.iter() {
-            let w = mag_weight[r.start..r.end].iter().sum::<f64>() / (r.end - r.start) as f64;
-            if w > 0.7 {
-                m_ref_sensor = Some((
-                    mean(m, r.start, r.end),
-                    mean(&rec.acc, r.start, r.end),
-                    r.start,
-                ));
-                break;
-            }
+        let field_at = |s: usize, e: usize| ReferenceField {
+            m: mean(m, s, e),
+            f: mean(&rec.acc, s, e),
+            span: (rec.t[s], rec.t[e - 1]),
+        };
+        // A rest is quiet when the adjustment kept (weight > 0) at least 80 % of its field
+        // samples; its field is the mean of those. (A mean weight would not do: Tukey's weight
+        // of pure noise averages about 0.75.)
+        let quiet: Vec<ReferenceField> = rests
+            .iter()
+            .filter_map(|r| {
+                let kept: Vec<usize> = (r.start..r.end).filter(|&k| mag_weight[k] > 0.0).collect();
+                let (&first, &last) = (kept.first()?, kept.last()?);
+                (kept.len() * 5 >= (r.end - r.start) * 4).then(|| ReferenceField {
+                    m: kept.iter().map(|&k| m[k]).sum::<DVec3>() / kept.len() as f64,
+                    f: kept.iter().map(|&k| rec.acc[k]).sum::<DVec3>() / kept.len() as f64,
+                    span: (rec.t[first], rec.t[last]),
+                })
+            })
+            .collect();
+        reference = match &opts.earth_field {
+            Some(earth) => quiet.iter().find(|c| c.matches(earth)).or(quiet.first()),
+            None => quiet.first(),
         }
-        if m_ref_sensor.is_none() {
-            // No undisturbed rest: use the first second of data.
-            let e = n.min((1.0 / rec.median_dt()) as usize + 1);
-            m_ref_sensor = Some((mean(m, 0, e), mean(&rec.acc, 0, e), 0));
-        }
-        let (mr, fr, _) = m_ref_sensor.unwrap();
-        q_ref_rest = Some(initial_attitude(fr, Some(mr)));
+        .copied()
+        // No undisturbed rest: the first second of data.
+        .or_else(|| Some(field_at(0, n.min((1.0 / rec.median_dt()) as usize + 1))));
     }
-    // Reference field in ENU (horizontal part points north), its magnitude and dip.
-    let m_ref_n = match (m_ref_sensor, q_ref_rest) {
-        (Some((mr, _, _)), Some(q)) => Some(q * mr),
-        _ => None,
-    };
-    let heading = if m_ref_n.is_some() {
-        "absolute"
-    } else {
-        "relative"
+    // Reference field in ENU (horizontal part points north).
+    let m_ref_n = reference.map(|r| initial_attitude(r.f, Some(r.m)) * r.m);
+    let heading_reference = reference.map(|r| r.describe(opts.earth_field.as_ref()));
+    let heading = match &heading_reference {
+        None => "relative",
+        Some(h) if h.is_earth_field == Some(false) => "local",
+        Some(_) => "absolute",
     };
     let q0 = match (m_ref_n, mag) {
         (Some(mrn), Some(m)) => {
@@ -235,7 +242,7 @@ pub fn navigate(
         p: DMat3::from_diagonal(DVec3::new(
             1e-4,
             1e-4,
-            if heading == "absolute" { 0.05 } else { 1e-6 },
+            if m_ref_n.is_some() { 0.05 } else { 1e-6 },
         )),
     };
     // Sample k covers (t_{k−1}, t_k] (`strapdown`'s time stamps): its measurements act on the
@@ -352,7 +359,51 @@ pub fn navigate(
         rest,
         mag_weight,
         heading: heading.to_string(),
+        heading_reference,
     })
+}
+
+/// The field the magnetic heading is measured against, in the sensor frame, with the specific
+/// force at the same place (which points up).
+#[derive(Clone, Copy)]
+struct ReferenceField {
+    m: DVec3,
+    f: DVec3,
+    span: (f64, f64),
+}
+
+/// Earth's fields lie between about 22 and 67 µT: a field outside these bounds (with margin for
+/// the magnetometer's scale factor, which rotations do not reveal) is not the earth's.
+const EARTH_FIELD_RANGE_UT: (f64, f64) = (20.0, 70.0);
+
+impl ReferenceField {
+    /// Inclination (deg, positive below the horizon): the field makes 90° + I with *up*.
+    fn inclination_deg(&self) -> f64 {
+        self.m.angle_between(self.f).to_degrees() - 90.0
+    }
+
+    fn matches(&self, earth: &EarthField) -> bool {
+        let magnitude = self.m.length();
+        (magnitude - earth.magnitude_ut).abs() <= earth.magnitude_tolerance * earth.magnitude_ut
+            && (self.inclination_deg() - earth.inclination_deg).abs()
+                <= earth.inclination_tolerance_deg
+    }
+
+    fn describe(&self, earth: Option<&EarthField>) -> HeadingReference {
+        let magnitude = self.m.length();
+        let plausible = (EARTH_FIELD_RANGE_UT.0..=EARTH_FIELD_RANGE_UT.1).contains(&magnitude);
+        HeadingReference {
+            t_start: self.span.0,
+            t_end: self.span.1,
+            magnitude_ut: magnitude,
+            inclination_deg: self.inclination_deg(),
+            is_earth_field: match earth {
+                Some(e) => Some(self.matches(e)),
+                None if !plausible => Some(false),
+                None => None,
+            },
+        }
+    }
 }
 
 #[cfg(test)]
@@ -441,6 +492,76 @@ mod tests {
         assert!(
             err < 0.5 * err6,
             "heading error in the last rest {err:.2}° with the field, {err6:.2}° without"
+        );
+    }
+
+    #[test]
+    fn a_declared_earth_field_picks_the_rest_that_sees_it_and_flags_one_that_none_does() {
+        // A still, level device facing north; the field at the first rest is deflected (a
+        // computer on the desk: 45° east of north, shallower), at the second it is the earth's.
+        let (rate, n) = (100.0, 600usize);
+        let earth = DVec3::new(0.0, 20.0, -40.0); // 44.7 µT, inclination 63.4°
+        let desk = DVec3::new(15.0, 15.0, -25.0); // 32.8 µT, inclination 49.7°
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / rate).collect();
+        let mag: Vec<DVec3> = (0..n)
+            .map(|k| desk.lerp(earth, ((k as f64 - 200.0) / 200.0).clamp(0.0, 1.0)))
+            .collect();
+        let rec = Recording::new(
+            t,
+            vec![DVec3::new(0.0, 0.0, 9.81); n],
+            vec![DVec3::ZERO; n],
+            Some(mag),
+        )
+        .unwrap();
+        let rests = two_rests(200, 400, n, rate);
+        let heading_err = |nav: &Navigation, k: usize| nav.q[k].angle_between(DQuat::IDENTITY);
+        let run = |earth_field: Option<EarthField>| {
+            let opts = CalibrationOptions {
+                gravity: 9.81,
+                earth_field,
+                ..Default::default()
+            };
+            navigate(&rec, &rests, vec![1.0; n], &opts, true).unwrap()
+        };
+        // Not declared: the first rest's field is taken for north, unchecked.
+        let nav = run(None);
+        let r = nav.heading_reference.unwrap();
+        assert_eq!(
+            (nav.heading.as_str(), r.t_start, r.is_earth_field),
+            ("absolute", 0.0, None)
+        );
+        assert!((r.inclination_deg - 49.69).abs() < 0.01, "{r:?}");
+        assert!((heading_err(&nav, 500).to_degrees() - 45.0).abs() < 1.0);
+        // Declared: the second rest is the reference, and the heading is north there (to the
+        // few tenths of a degree that the fading edge of the deflection, inside the heading
+        // update's gates, pulls it).
+        let declared = EarthField::new(45.5, 62.5);
+        let nav = run(Some(declared));
+        let r = nav.heading_reference.unwrap();
+        assert_eq!(
+            (nav.heading.as_str(), r.t_start, r.is_earth_field),
+            ("absolute", 4.0, Some(true))
+        );
+        assert!((r.magnitude_ut - 44.72).abs() < 0.01, "{r:?}");
+        let err = heading_err(&nav, 500).to_degrees();
+        assert!(err < 1.0, "{err}");
+        // Declared, but seen by no rest (a different place): a local heading, the first rest.
+        let elsewhere = EarthField::new(45.5, 70.0);
+        let nav = run(Some(elsewhere));
+        let r = nav.heading_reference.unwrap();
+        assert_eq!(
+            (nav.heading.as_str(), r.t_start, r.is_earth_field),
+            ("local", 0.0, Some(false))
+        );
+        // Without a magnetometer there is no reference.
+        let opts = CalibrationOptions {
+            gravity: 9.81,
+            ..Default::default()
+        };
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false).unwrap();
+        assert_eq!(
+            (nav.heading.as_str(), nav.heading_reference),
+            ("relative", None)
         );
     }
 

@@ -18,6 +18,57 @@ pub struct NoiseOptions {
     pub mag: Option<f64>,
 }
 
+/// The earth's magnetic field where the recording was made, as a geomagnetic model gives it
+/// (e.g. NOAA's World Magnetic Model calculator for the place and date): it lets the navigation
+/// tell magnetic north from a field that is locally constant but deflected (a desk next to a
+/// computer, a steel-framed room). The field the heading is measured against — that of a quiet,
+/// undisturbed rest — must match it in magnitude and inclination; if no rest does, the heading
+/// is reported as `local` (consistent, but its zero is not magnetic north) with a warning.
+/// The intensity and inclination must be given (a default would be a silent guess of the place);
+/// the tolerances have defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EarthField {
+    /// Total intensity F (µT; the earth's lies between about 22 and 67 µT).
+    pub magnitude_ut: f64,
+    /// Inclination I (deg, positive when the field points below the horizon: the northern
+    /// hemisphere).
+    pub inclination_deg: f64,
+    /// How far the calibrated field's magnitude may differ, relative. Generous by default: the
+    /// magnetometer's common scale factor is not observable from rotations and stays at its prior.
+    #[serde(default = "EarthField::default_magnitude_tolerance")]
+    pub magnitude_tolerance: f64,
+    /// How far its inclination may differ (deg).
+    #[serde(default = "EarthField::default_inclination_tolerance_deg")]
+    pub inclination_tolerance_deg: f64,
+}
+
+impl EarthField {
+    /// Intensity (µT) and inclination (deg), with the default tolerances.
+    pub fn new(magnitude_ut: f64, inclination_deg: f64) -> EarthField {
+        EarthField {
+            magnitude_ut,
+            inclination_deg,
+            magnitude_tolerance: Self::default_magnitude_tolerance(),
+            inclination_tolerance_deg: Self::default_inclination_tolerance_deg(),
+        }
+    }
+
+    /// From the field as a vector in ENU (µT; x east, y north, z up), with the default
+    /// tolerances.
+    pub fn from_enu(field: glam::DVec3) -> EarthField {
+        let horizontal = (field.x * field.x + field.y * field.y).sqrt();
+        EarthField::new(field.length(), (-field.z).atan2(horizontal).to_degrees())
+    }
+
+    fn default_magnitude_tolerance() -> f64 {
+        0.2
+    }
+
+    fn default_inclination_tolerance_deg() -> f64 {
+        2.0
+    }
+}
+
 /// Slowly varying sensor errors that white noise does not describe (in-run bias instability).
 /// They matter for the long-window factors (levelling, ZUPT, CUPT): over 30 s a gyro bias
 /// wander of 5e-5 rad/s tilts the frame by 0.09° and adds 0.2 m/s to a ZUPT residual, far more
@@ -284,6 +335,10 @@ pub struct CalibrationOptions {
     pub cupt_sigma_m: f64,
     /// Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never.
     pub solver_rate_hz: f64,
+    /// The earth's field at the place of the recording, to check that the magnetic heading
+    /// is referred to magnetic north (`None`: not checked; the heading is referred to the field
+    /// of the first undisturbed rest, which is magnetic north only if that field is the earth's).
+    pub earth_field: Option<EarthField>,
 }
 
 impl Default for CalibrationOptions {
@@ -312,6 +367,7 @@ impl Default for CalibrationOptions {
             returns_to_start: false,
             cupt_sigma_m: 0.10,
             solver_rate_hz: 100.0,
+            earth_field: None,
         }
     }
 }
@@ -383,6 +439,37 @@ impl CalibrationOptions {
                 "glrt.p_value",
                 format!("must lie in (0, 0.5), got {}", self.glrt.p_value),
             );
+        }
+        if let Some(e) = &self.earth_field {
+            if !(e.magnitude_ut.is_finite() && (15.0..=80.0).contains(&e.magnitude_ut)) {
+                return bad(
+                    "earth_field.magnitude_ut",
+                    format!(
+                        "must be the earth's field intensity in µT (15–80), got {}",
+                        e.magnitude_ut
+                    ),
+                );
+            }
+            if !(e.inclination_deg.is_finite() && e.inclination_deg.abs() <= 90.0) {
+                return bad(
+                    "earth_field.inclination_deg",
+                    format!(
+                        "must be an angle from -90 to 90 deg, got {}",
+                        e.inclination_deg
+                    ),
+                );
+            }
+            for (name, v) in [
+                ("earth_field.magnitude_tolerance", e.magnitude_tolerance),
+                (
+                    "earth_field.inclination_tolerance_deg",
+                    e.inclination_tolerance_deg,
+                ),
+            ] {
+                if !pos(v) {
+                    return bad(name, format!("must be a positive number, got {v}"));
+                }
+            }
         }
         if self.max_iterations == 0 || self.max_iterations > 1000 {
             return bad(
@@ -464,5 +551,57 @@ mod tests {
         let mut o = CalibrationOptions::default();
         o.noise.gyr = Some(-1.0);
         assert!(o.validate().unwrap_err().message.contains("noise.gyr"));
+    }
+
+    #[test]
+    fn a_declared_earth_field_is_checked_and_read_from_json() {
+        // nT instead of µT, a tesla fraction, an inclination beyond the pole
+        for (json, field) in [
+            (
+                r#"{"earth_field": {"magnitude_ut": 48500, "inclination_deg": 68}}"#,
+                "earth_field.magnitude_ut",
+            ),
+            (
+                r#"{"earth_field": {"magnitude_ut": 4.85e-5, "inclination_deg": 68}}"#,
+                "earth_field.magnitude_ut",
+            ),
+            (
+                r#"{"earth_field": {"magnitude_ut": 48.5, "inclination_deg": 120}}"#,
+                "earth_field.inclination_deg",
+            ),
+            (
+                r#"{"earth_field": {"magnitude_ut": 48.5, "inclination_deg": 68, "inclination_tolerance_deg": 0}}"#,
+                "earth_field.inclination_tolerance_deg",
+            ),
+        ] {
+            let o: CalibrationOptions = serde_json::from_str(json).unwrap();
+            let e = o.validate().unwrap_err();
+            assert!(e.message.contains(field), "{json}: {}", e.message);
+        }
+        // the intensity and the inclination have no default: a guess of the place would be silent
+        let e = serde_json::from_str::<CalibrationOptions>(
+            r#"{"earth_field": {"magnitude_ut": 48.5}}"#,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("inclination_deg"), "{e}");
+        let o: CalibrationOptions = serde_json::from_str(
+            r#"{"earth_field": {"magnitude_ut": 49.6, "inclination_deg": 68.2}}"#,
+        )
+        .unwrap();
+        o.validate().unwrap();
+        let e = o.earth_field.unwrap();
+        assert_eq!(
+            (
+                e.magnitude_ut,
+                e.inclination_deg,
+                e.inclination_tolerance_deg
+            ),
+            (49.6, 68.2, 2.0)
+        );
+        // from an ENU vector: 20 µT north, 40 µT down
+        let e = EarthField::from_enu(glam::DVec3::new(0.0, 20.0, -40.0));
+        assert!(
+            (e.magnitude_ut - 44.721).abs() < 1e-3 && (e.inclination_deg - 63.435).abs() < 1e-3
+        );
     }
 }

@@ -1078,6 +1078,26 @@ fn finish(
         final_cost,
     } = adjusted;
     let navigation = crate::navigate::navigate(&corrected, &rests, mag_weight, opts, use_mag)?;
+    if let (Some(r), "local") = (&navigation.heading_reference, navigation.heading.as_str()) {
+        let why = match &opts.earth_field {
+            Some(e) => format!(
+                "no undisturbed rest period sees the declared earth field ({:.1} µT, inclination {:.1}°, within {:.0} % and {:.1}°)",
+                e.magnitude_ut,
+                e.inclination_deg,
+                100.0 * e.magnitude_tolerance,
+                e.inclination_tolerance_deg
+            ),
+            None => "its magnitude is outside any earth field's (20–70 µT)".to_string(),
+        };
+        summary.warnings.push(Warning {
+            code: "FIELD_NOT_EARTH".into(),
+            message: format!(
+                "the heading is measured against the field at t = {:.1}–{:.1} s ({:.1} µT, inclination {:.1}°), which is not the earth's: {why}. The heading is consistent over the recording, but its zero is that field's direction, not magnetic north",
+                r.t_start, r.t_end, r.magnitude_ut, r.inclination_deg
+            ),
+            sample: corrected.t.iter().position(|&t| t >= r.t_start),
+        });
+    }
     summary.time_ms = now_ms() - t_start;
     progress(Progress {
         stage: "done",

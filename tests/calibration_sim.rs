@@ -360,3 +360,54 @@ fn any_subset_of_blocks_can_be_estimated_even_none() {
         assert_eq!(r.navigation.q.len(), s.recording.len());
     }
 }
+
+/// With the earth's field declared (as a geomagnetic model gives it), the heading of a phone
+/// that rests beside a computer is reported as `local`, with a warning, while a walk whose
+/// rests see the earth's field keeps an absolute heading. Without the declaration both are
+/// called absolute (the phone's is 41° off on this seed: its rest field's direction is
+/// deflected while its magnitude is the earth's to 1 %).
+#[test]
+fn a_declared_earth_field_tells_a_deflected_rest_field_from_magnetic_north() {
+    use imu_selfcal::options::EarthField;
+    let run = |scenario, seed, declare: bool| {
+        let s = simulate(&SimConfig::new(scenario, seed)).unwrap();
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            returns_to_start: s.truth.returns_to_start,
+            earth_field: declare.then(|| EarthField::from_enu(s.truth.earth_field)),
+            ..Default::default()
+        };
+        calibrate(&s.recording, &opts, &mut |_| true).unwrap()
+    };
+    let warned = |r: &imu_selfcal::CalibrationResult| {
+        r.summary
+            .warnings
+            .iter()
+            .any(|w| w.code == "FIELD_NOT_EARTH")
+    };
+    let phone = run(Scenario::PhoneCheck, 2, true);
+    let reference = phone.navigation.heading_reference.unwrap();
+    eprintln!("phone_check 2: {reference:?}");
+    assert_eq!(phone.navigation.heading, "local");
+    assert_eq!(reference.is_earth_field, Some(false));
+    assert!(warned(&phone));
+    let unchecked = run(Scenario::PhoneCheck, 2, false);
+    assert_eq!(unchecked.navigation.heading, "absolute");
+    assert_eq!(
+        unchecked
+            .navigation
+            .heading_reference
+            .unwrap()
+            .is_earth_field,
+        None
+    );
+    assert!(!warned(&unchecked));
+    let walk = run(Scenario::TorsoWalk, 1, true);
+    eprintln!("torso_walk 1: {:?}", walk.navigation.heading_reference);
+    assert_eq!(walk.navigation.heading, "absolute");
+    assert_eq!(
+        walk.navigation.heading_reference.unwrap().is_earth_field,
+        Some(true)
+    );
+    assert!(!warned(&walk));
+}

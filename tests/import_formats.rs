@@ -854,6 +854,7 @@ fn export_round_trip_and_trajectory() {
         rest: (0..n).map(|i| !(20..380).contains(&i)).collect(),
         mag_weight: vec![1.0; n],
         heading: "relative".into(),
+        heading_reference: None,
     };
     let csv = trajectory_csv(&nav);
     assert_eq!(

@@ -65,8 +65,9 @@ pub struct GeoOrigin {
     /// from true east to the local x-axis. 0 when the local frame is true ENU. When the heading
     /// is `absolute` (x = magnetic east, y = magnetic north), use **minus** the magnetic
     /// declination: a declination D east of north (positive) turns magnetic north clockwise
-    /// from true north, i.e. `heading_deg = −D`. When it is `relative`, use the start
-    /// direction's angle from east.
+    /// from true north, i.e. `heading_deg = −D`. When it is `relative` (y = the start
+    /// direction) or `local` (y = the horizontal direction of a deflected local field), use
+    /// the angle of that direction from true east, if known.
     pub heading_deg: f64,
 }
 
