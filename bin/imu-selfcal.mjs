@@ -9,7 +9,7 @@ import * as path from 'node:path';
 import * as lib from '../js/index.js';
 
 const USAGE = `usage:
-  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--format F] [--json]
+  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--format F] [--json]
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] --out FILE [--json]
   imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--json]
@@ -107,6 +107,24 @@ function loadOptions(file) {
   }
 }
 
+/** `--earth-field F,I`: the earth's field intensity (µT) and inclination (deg) at the place. */
+function parseEarthField(v) {
+  const parts = String(v).split(',').map((x) => x.trim());
+  const [f, i] = parts.map(Number);
+  if (parts.length !== 2 || parts.some((x) => x === '') || !Number.isFinite(f) || !Number.isFinite(i)) {
+    throw new UsageError(`--earth-field needs INTENSITY_uT,INCLINATION_deg (e.g. 49.6,68.2, from a geomagnetic model for the place), got '${v}'`);
+  }
+  return { magnitude_ut: f, inclination_deg: i };
+}
+
+/** What the heading is referred to, in a few words. */
+function headingLine(tr) {
+  const r = tr.headingReference;
+  if (!r) return tr.heading;
+  const check = r.is_earth_field === true ? 'matches the declared earth field' : r.is_earth_field === false ? 'not the earth\'s field' : 'not checked: pass --earth-field';
+  return `${tr.heading} (field at t = ${fmt(r.t_start, 1)}–${fmt(r.t_end, 1)} s: ${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°; ${check})`;
+}
+
 function importFrom(p, format) {
   const inputs = readInputs(p);
   const imp = lib.importFiles(inputs.map(({ name, bytes }) => ({ name, bytes })), format ? { format } : null);
@@ -158,6 +176,7 @@ async function cmdCalibrate(args, o) {
   const src = args[0];
   const { inputs, imp } = importFrom(src, o.format);
   const options = loadOptions(o.options);
+  if (o['earth-field'] !== undefined) options.earth_field = parseEarthField(o['earth-field']);
   const outDir = o.out || `${stemOf(src)}.selfcal`;
   const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
   for (const f of files) guardOutput(f, inputs);
@@ -203,7 +222,7 @@ async function cmdCalibrate(args, o) {
   lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${imp.recording.length} samples, ${fmt(imp.recording.duration, 1)} s${imp.recording.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
   for (const r of imp.report) lines.push(`  import: ${r}`);
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
-  lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${result.trajectory.heading}`);
+  lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
   lines.push('');
   lines.push(`${'parameter'.padEnd(10)} ${'value'.padStart(12)} ${'1-sigma'.padStart(11)}  unit             obs`);
@@ -256,7 +275,7 @@ async function cmdSimulate(args, o) {
   fs.writeFileSync(ref, sim.refCsv);
   fs.writeFileSync(
     truth,
-    JSON.stringify({ scenario: sim.scenario, seed: num(o.seed, 'seed') ?? 1, parameters: sim.truth.parameters, model: sim.truth.model }, null, 1) + '\n',
+    JSON.stringify({ scenario: sim.scenario, seed: num(o.seed, 'seed') ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField }, null, 1) + '\n',
   );
   const info = { scenario: sim.scenario, samples: sim.recording.length, duration_s: sim.recording.duration, files: [out, ref, truth] };
   if (o.json) process.stdout.write(JSON.stringify(info) + '\n');
@@ -341,6 +360,7 @@ async function main() {
       options: {
         out: { type: 'string', short: 'o' },
         options: { type: 'string' },
+        'earth-field': { type: 'string' },
         format: { type: 'string', short: 'f' },
         json: { type: 'boolean' },
         seed: { type: 'string' },

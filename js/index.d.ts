@@ -300,6 +300,28 @@ export interface CalibrationOptions {
   rest_mag_tolerance?: number;
   /** Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never. Default 100. */
   solver_rate_hz?: number;
+  /**
+   * The earth's field where the recording was made, as a geomagnetic model gives it (e.g. NOAA's
+   * World Magnetic Model calculator): the heading is then referred to the first undisturbed rest
+   * whose field matches it, and reported `local` (with a `FIELD_NOT_EARTH` warning) when none
+   * does. null (default): not checked.
+   */
+  earth_field?: EarthField | null;
+}
+
+/** The earth's magnetic field at the place of a recording. */
+export interface EarthField {
+  /** Total intensity F (µT, 15–80). */
+  magnitude_ut: number;
+  /** Inclination I (deg, positive below the horizon: the northern hemisphere). */
+  inclination_deg: number;
+  /**
+   * How far the calibrated field's magnitude may differ, relative. Default 0.2 (the magnetometer's
+   * common scale factor is not observable from rotations and stays at its prior).
+   */
+  magnitude_tolerance?: number;
+  /** How far its inclination may differ (deg). Default 2. */
+  inclination_tolerance_deg?: number;
 }
 
 /** Every option filled in (what `defaultOptions()` and `validateOptions()` return). */
@@ -419,8 +441,35 @@ export interface Trajectory {
   rest: Uint8Array;
   /** Magnetometer weight in [0, 1] (1 = homogeneous field, 0 = disturbed or absent). */
   magWeight: Float64Array;
-  /** `absolute` (magnetic north) or `relative` (heading at start = 0). */
-  heading: string;
+  /**
+   * What the heading is referred to: `absolute` = magnetic north, taken as the direction of the
+   * field at `headingReference` (checked against `options.earth_field` when given); `local` = that
+   * field is not the earth's (it differs from the declared earth field, or its magnitude is
+   * outside 20–70 µT): consistent over the recording, but its zero is not magnetic north;
+   * `relative` = no magnetometer, the heading at the start is 0.
+   */
+  heading: 'absolute' | 'local' | 'relative';
+  /** The field the magnetic heading is measured against; null without a magnetometer. */
+  headingReference: HeadingReference | null;
+}
+
+/**
+ * The calibrated field of the first undisturbed rest period (the first second of data when there
+ * is none), or with `options.earth_field` the first such rest whose field matches it.
+ */
+export interface HeadingReference {
+  /** Where it was measured (s). */
+  t_start: number;
+  t_end: number;
+  /** Magnitude (µT, calibrated). */
+  magnitude_ut: number;
+  /** Inclination (deg, positive below the horizon). */
+  inclination_deg: number;
+  /**
+   * true: it matches the declared earth field; false: it does not, or its magnitude is outside
+   * any earth field's (20–70 µT); null: not checked (no earth field declared).
+   */
+  is_earth_field: boolean | null;
 }
 
 /** Everything `calibrate` returns (plain data; structured-cloneable). */
@@ -489,6 +538,11 @@ export interface SimulationTruth {
   angularRate: Float64Array;
   /** True velocity (m/s, ENU, interleaved). */
   velocity: Float64Array;
+  /**
+   * The simulated place's undisturbed earth field, as a geomagnetic model would give it (for
+   * `options.earth_field`), with the default tolerances.
+   */
+  earthField: Required<EarthField>;
 }
 
 export interface Simulation {

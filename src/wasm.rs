@@ -652,6 +652,7 @@ fn navigation_to_js(nav: &Navigation) -> JsResult<JsValue> {
     set(&o, "rest", Uint8Array::from(&rest[..]));
     set(&o, "magWeight", f64_array(&nav.mag_weight));
     set(&o, "heading", nav.heading.clone());
+    set(&o, "headingReference", to_js(&nav.heading_reference)?);
     Ok(o.into())
 }
 
@@ -694,6 +695,8 @@ fn navigation_from_js(v: &JsValue) -> JsResult<Navigation> {
         rest: rest.iter().map(|&x| x != 0.0).collect(),
         mag_weight: mw,
         heading: opt_str(v, "heading")?.unwrap_or_else(|| "relative".into()),
+        // (only the exports read a trajectory back, and they do not use it)
+        heading_reference: None,
     })
 }
 
@@ -830,6 +833,12 @@ pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
         set(&truth, "specificForce", flat3(&sim.truth.specific_force));
         set(&truth, "angularRate", flat3(&sim.truth.angular_rate));
         set(&truth, "velocity", flat3(&sim.truth.v));
+        // what a geomagnetic model would give for the simulated place (for `earth_field`)
+        set(
+            &truth,
+            "earthField",
+            to_js(&crate::options::EarthField::from_enu(sim.truth.earth_field))?,
+        );
         set(&o, "truth", truth);
         Ok(o.into())
     })

@@ -191,3 +191,31 @@ test('simulate options: rate, withMag, errors/noise off', () => {
   const m = lib.evaluate(s.recording, s.refCsv, { truth: s.truth });
   assert.ok(m.gyr_rmse_dps < 1e-6 && m.acc_rmse_mps2 < 1e-6, JSON.stringify(m));
 });
+
+test('earth_field: a phone resting beside a computer gets a local heading, a walk an absolute one', () => {
+  const phone = lib.simulate('phone_check', { seed: 2 });
+  const f = phone.truth.earthField;
+  assert.ok(f.magnitude_ut > 40 && f.magnitude_ut < 60 && f.inclination_deg > 50 && f.inclination_deg < 70, JSON.stringify(f));
+  assert.equal(f.inclination_tolerance_deg, 2);
+  const unchecked = lib.calibrate(phone.recording, { gravity: 9.80665 });
+  assert.equal(unchecked.trajectory.heading, 'absolute');
+  assert.equal(unchecked.trajectory.headingReference.is_earth_field, null);
+  const checked = lib.calibrate(phone.recording, { earth_field: { magnitude_ut: f.magnitude_ut, inclination_deg: f.inclination_deg } });
+  const r = checked.trajectory.headingReference;
+  assert.equal(checked.trajectory.heading, 'local');
+  assert.equal(r.is_earth_field, false);
+  assert.ok(r.t_end > r.t_start && Math.abs(r.inclination_deg - f.inclination_deg) > 2, JSON.stringify(r));
+  const w = checked.summary.warnings.find((x) => x.code === 'FIELD_NOT_EARTH');
+  assert.ok(w && /not magnetic north/.test(w.message), JSON.stringify(checked.summary.warnings));
+  const walk = lib.simulate('torso_walk', { seed: 1 });
+  const res = lib.calibrate(walk.recording, { earth_field: walk.truth.earthField });
+  assert.equal(res.trajectory.heading, 'absolute');
+  assert.equal(res.trajectory.headingReference.is_earth_field, true);
+  // Without a magnetometer there is nothing to refer the heading to.
+  const six = lib.calibrate(walk.recording, { use_magnetometer: false });
+  assert.equal(six.trajectory.heading, 'relative');
+  assert.equal(six.trajectory.headingReference, null);
+  // Both numbers are required; out-of-range ones are named.
+  assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48.5 } }), (e) => e.code === 'INVALID_OPTIONS' && /inclination_deg/.test(e.message));
+  assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48500, inclination_deg: 68 } }), (e) => e.code === 'INVALID_OPTIONS' && /earth_field\.magnitude_ut/.test(e.message));
+});

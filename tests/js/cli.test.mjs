@@ -109,6 +109,28 @@ test('calibrate with --options; bad options file fails with a one-line reason', 
   assert.equal(bad.stderr.trim().split('\n').length, 1);
 });
 
+test('calibrate --earth-field: the heading line says what the heading is referred to', () => {
+  const src = join(dir, 'desk.csv');
+  const sim = cli(['simulate', 'phone_check', '--seed', '2', '--out', src]);
+  assert.equal(sim.status, 0, sim.stderr);
+  const f = JSON.parse(readFileSync(join(dir, 'desk.truth.json'), 'utf8')).earth_field;
+  assert.ok(f && f.magnitude_ut > 0, 'the truth file gives the simulated earth field');
+  const r = cli(['calibrate', src, '--out', join(dir, 'desk-out'), '--earth-field', `${f.magnitude_ut},${f.inclination_deg}`]);
+  assert.equal(r.status, 0, r.stderr);
+  assert.match(r.stdout, /heading local \(field at t = [\d.]+–[\d.]+ s: [\d.]+ µT, inclination [\d.]+°; not the earth's field\)/);
+  assert.match(r.stdout, /warning FIELD_NOT_EARTH: /);
+  const unchecked = cli(['calibrate', src, '--out', join(dir, 'desk-out2')]);
+  assert.match(unchecked.stdout, /heading absolute \(.*not checked: pass --earth-field\)/);
+  for (const v of ['49.6', '49.6,', 'north,68']) {
+    const bad = cli(['calibrate', src, '--out', join(dir, 'desk-out3'), '--earth-field', v]);
+    assert.equal(bad.status, 2, `${v}: ${bad.stderr}`);
+    assert.match(bad.stderr, /--earth-field needs INTENSITY_uT,INCLINATION_deg/);
+  }
+  const range = cli(['calibrate', src, '--out', join(dir, 'desk-out4'), '--earth-field', '48500,68']);
+  assert.equal(range.status, 1);
+  assert.match(range.stderr, /^imu-selfcal: INVALID_OPTIONS: .*earth_field\.magnitude_ut/);
+});
+
 test('bad input: non-zero exit and one line on stderr', () => {
   const garbage = join(dir, 'garbage.bin');
   writeFileSync(garbage, Buffer.from([0, 1, 2, 250, 251, 0, 9]));
