@@ -125,11 +125,29 @@ function markSource(which) {
 }
 
 function options() {
-  return {
+  const o = {
     returns_to_start: $('opt-returns').checked,
     use_magnetometer: $('opt-mag').checked,
     robust: $('opt-robust').checked,
   };
+  // The earth's field: both numbers or neither (the library names an out-of-range value). An
+  // input that is not a number reads as empty.
+  const [f, i] = [$('opt-earth-f').value.trim(), $('opt-earth-i').value.trim()];
+  if ((f === '') !== (i === '')) {
+    throw Object.assign(new Error(`Options: the earth's field needs both its intensity (µT) and its inclination (°), or neither; the ${f === '' ? 'intensity' : 'inclination'} is missing or not a number`), { code: 'INVALID_OPTIONS' });
+  }
+  if (f !== '') o.earth_field = { magnitude_ut: Number(f), inclination_deg: Number(i) };
+  return o;
+}
+
+/** The summary's heading line: what the heading is referred to, and whether that was checked. */
+function headingText(tr) {
+  const r = tr.headingReference;
+  const where = r ? `the field at t = ${r.t_start.toFixed(1)}–${r.t_end.toFixed(1)} s (${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°)` : '';
+  if (tr.heading === 'relative') return 'relative (no magnetometer: heading at the start = 0)';
+  if (tr.heading === 'local') return `local: ${where} is not the earth's, so the heading is consistent but not referred to magnetic north`;
+  if (r?.is_earth_field) return `absolute (magnetic north): ${where} matches the declared earth field`;
+  return `absolute (magnetic north), if ${where} is the earth's: declare the earth's field under Options to check`;
 }
 
 // ------------------------------------------------------------------ calibration
@@ -138,6 +156,13 @@ function options() {
  * `src`: {kind, name, stem, recording, report[], reference?: {csv, truth?, label}}.
  */
 async function calibrateSource(src) {
+  let opts;
+  try {
+    opts = options();
+  } catch (e) {
+    showError(e, 'Options');
+    return;
+  }
   state.controller?.abort();
   const my = ++state.run;
   const ctl = new AbortController();
@@ -151,7 +176,6 @@ async function calibrateSource(src) {
   $('btn-cancel').disabled = false;
   setState('running');
   const t0 = performance.now();
-  const opts = options();
   let result;
   try {
     result = await lib.calibrateInWorker(src.recording, opts, {
@@ -205,7 +229,10 @@ function runSample() {
     name: `sample — simulated ${SAMPLE.scenario} (seed ${SAMPLE.seed})`,
     stem: `sample_${SAMPLE.scenario}`,
     recording: sim.recording,
-    report: ['Simulated in this browser with the true 42 parameters and noise of a phone-grade IMU.'],
+    report: [
+      'Simulated in this browser with the true 42 parameters and noise of a phone-grade IMU.',
+      `The simulated place's earth field is ${sim.truth.earthField.magnitude_ut.toFixed(1)} µT at an inclination of ${sim.truth.earthField.inclination_deg.toFixed(1)}°: enter it under Options to have the heading checked against it.`,
+    ],
     reference: { csv: sim.refCsv, truth: sim.truth, label: 'against the simulation truth' },
   });
 }
@@ -517,8 +544,9 @@ function renderSummary(result, ms) {
   row('down-weighted', Object.entries(s.downweighted_fraction).map(([k, v]) => `${k} ${(100 * v).toFixed(1)} %`).join(', '));
   row('noise per sample', `acc ${fmt(c.noise.acc)} m/s², gyr ${fmt(c.noise.gyr)} rad/s, mag ${fmt(c.noise.mag)} µT${c.noise.estimated ? ' (estimated)' : ''}`);
   row('gravity', `${fmt(c.gravity, 6)} m/s²`);
-  if (c.mag_reference_ut) row('field magnitude', `${fmt(c.mag_reference_ut, 4)} µT`);
-  row('heading', result.trajectory.heading === 'absolute' ? 'absolute (magnetic north)' : 'relative (start = 0)');
+  // (the raw median includes the hard iron: not the field's magnitude, which the heading row gives)
+  if (c.mag_reference_ut) row('field unit', `${fmt(c.mag_reference_ut, 4)} µT (median raw magnetometer reading; the adjustment works in this unit)`);
+  row('heading', headingText(result.trajectory));
   row('warnings', s.warnings.length ? s.warnings.map((w) => `${w.code}: ${w.message}`).join('; ') : 'none');
 }
 

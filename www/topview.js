@@ -112,7 +112,7 @@ export class TopView {
     ctx.fill();
     ctx.font = 'bold 10px system-ui, sans-serif';
     ctx.textAlign = 'center';
-    ctx.fillText(path.heading === 'relative' ? 'y' : 'N', 0, 8);
+    ctx.fillText(path.heading === 'absolute' ? 'N' : 'y', 0, 8);
     ctx.restore();
 
     // Reference path.

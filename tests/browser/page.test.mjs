@@ -180,6 +180,40 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     }
   });
 
+  it('checks the heading against a declared earth field, and asks for both of its numbers', async () => {
+    // the sample's report line gives the simulated place's field
+    const report = await text('#res-report');
+    const m = report.match(/earth field is ([\d.]+) µT at an inclination of ([\d.]+)°/);
+    assert.ok(m, report);
+    await page.click('#options summary');
+    try {
+      await page.fill('#opt-earth-i', m[2]);
+      let before = await runs(page);
+      await page.click('#btn-sample');
+      await waitState(page, ['error'], 15_000);
+      assert.equal(await text('#error-code'), 'INVALID_OPTIONS');
+      assert.match(await text('#error-message'), /intensity/);
+      await page.fill('#opt-earth-f', m[1]);
+      before = await runs(page);
+      await page.click('#btn-sample');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      const summary = await text('#summary');
+      assert.match(summary, /absolute \(magnetic north\): the field at t = [\d.]+–[\d.]+ s .* matches the declared earth field/, summary);
+      // 10° steeper than the place's: no rest sees it, the heading is local and the page says so
+      await page.fill('#opt-earth-i', String(Number(m[2]) + 10));
+      before = await runs(page);
+      await page.click('#btn-sample');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      const local = await text('#summary');
+      assert.match(local, /local: the field at t = .* is not the earth's/, local);
+      assert.match(local, /FIELD_NOT_EARTH/);
+    } finally {
+      await page.fill('#opt-earth-f', '');
+      await page.fill('#opt-earth-i', '');
+      await page.click('#options summary');
+    }
+  });
+
   it('shows a readable error for a malformed file, and then the sample still runs', async () => {
     const bad = 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps\n0.00,0.1,0.0,9.8,0,0,0\n0.01,0.1,zero,9.8,0,0,0\n';
     await page.setInputFiles('#file-input', { name: 'broken.csv', mimeType: 'text/csv', buffer: Buffer.from(bad) });
