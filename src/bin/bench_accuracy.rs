@@ -15,17 +15,19 @@
 //! `$IMU_SELFCAL_BROAD_DIR`, else `<crate>/../shared/data/broad`; without them that part is
 //! skipped with a note. Everything runs locally; nothing is sent anywhere.
 //!
-//! Choices: the simulation passes its own local gravity and its `returns_to_start` flag to the
-//! calibration (a user would declare both); the BROAD recordings (TU Berlin) use the local
-//! gravity of Berlin, [`BROAD_GRAVITY`], for the baseline, the calibration and the scoring.
+//! Choices: the simulation passes its own local gravity, its `returns_to_start` flag and its
+//! place's earth field (`earth_field`) to the calibration (a user would declare all three, the
+//! last from a geomagnetic model); the BROAD recordings (TU Berlin) use the local gravity of
+//! Berlin, [`BROAD_GRAVITY`], for the baseline, the calibration and the scoring, and declare no
+//! earth field.
 //!
 //! The fused-orientation rows compare the calibrated navigation with the reference as BROAD
 //! does, without aligning headings. BROAD's reference is in a magnetic-north ENU frame (its own
-//! example code starts the filters from the magnetometer), so an `absolute` heading is
-//! comparable. The simulation's truth is in a geographic ENU frame and its earth field has a
-//! declination of up to ±20°: an `absolute` heading carries the declination into the heading
-//! error, a `relative` one (heading 0 at the start) the true initial heading. The heading mode
-//! is printed under each table and stored in the JSON.
+//! example code starts the filters from the magnetometer), and `Reference::from_truth` turns
+//! the simulation's truth into one, so an `absolute` heading is comparable. A `local` heading
+//! (phone_check: the desk's field is deflected) is referred to the local field's direction:
+//! its fused heading error is that deflection. The heading modes are printed under each table
+//! and stored in the JSON.
 
 use imu_selfcal::calibration::{apply, Calibration};
 use imu_selfcal::metrics::{
@@ -55,7 +57,7 @@ struct Outcome {
     time_ms: Option<f64>,
     /// Wall time of `evaluate` (ms), measured on the raw signals.
     eval_ms: Option<f64>,
-    /// The calibrated navigation's heading mode (`absolute` / `relative`): the fused heading
+    /// The calibrated navigation's heading mode (`absolute` / `local` / `relative`): the fused heading
     /// error is only meaningful when it matches the reference's heading frame.
     heading: Option<String>,
     error: Option<String>,
@@ -300,14 +302,15 @@ fn print_block(title: &str, cases: &[[Outcome; 4]], sim: bool) {
             imp
         );
     }
-    let mut modes: Vec<&str> = cases
-        .iter()
-        .filter_map(|c| c[2].heading.as_deref())
-        .collect();
-    modes.sort_unstable();
-    modes.dedup();
+    let mut modes: std::collections::BTreeMap<&str, usize> = Default::default();
+    for c in cases {
+        if let Some(h) = c[2].heading.as_deref() {
+            *modes.entry(h).or_default() += 1;
+        }
+    }
     if !modes.is_empty() {
-        println!("  calibrated navigation heading: {}", modes.join(", "));
+        let list: Vec<String> = modes.iter().map(|(h, k)| format!("{h} × {k}")).collect();
+        println!("  calibrated navigation heading: {}", list.join(", "));
     }
     if let Some(ms) = mean(cases.iter().map(|c| c[0].eval_ms)) {
         println!("  evaluate (all metrics of one method): {ms:.1} ms");
@@ -399,6 +402,9 @@ fn main() {
             let opts = CalibrationOptions {
                 gravity,
                 returns_to_start: s.truth.returns_to_start,
+                earth_field: Some(imu_selfcal::options::EarthField::from_enu(
+                    s.truth.earth_field,
+                )),
                 ..CalibrationOptions::default()
             };
             let outcomes = run_methods(&s.recording, &reference, gravity, &opts, Some(&s.truth));
