@@ -211,6 +211,8 @@ async function cmdCalibrate(args, o) {
           parameters: result.parameters,
           rest_periods: result.restPeriods.length,
           disturbed_spans: result.disturbedSpans.length,
+          heading: result.trajectory.heading,
+          heading_reference: result.trajectory.headingReference,
         },
         null,
         1,

@@ -695,8 +695,17 @@ fn navigation_from_js(v: &JsValue) -> JsResult<Navigation> {
         rest: rest.iter().map(|&x| x != 0.0).collect(),
         mag_weight: mw,
         heading: opt_str(v, "heading")?.unwrap_or_else(|| "relative".into()),
-        // (only the exports read a trajectory back, and they do not use it)
-        heading_reference: None,
+        heading_reference: {
+            let h = get(v, "headingReference");
+            if present(&h) {
+                Some(
+                    serde_wasm_bindgen::from_value(h)
+                        .map_err(|e| opt_err(format!("trajectory.headingReference: {e}")))?,
+                )
+            } else {
+                None
+            }
+        },
     })
 }
 

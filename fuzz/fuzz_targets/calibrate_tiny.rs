@@ -4,7 +4,7 @@
 
 use arbitrary::Arbitrary;
 use glam::DVec3;
-use imu_selfcal::options::EstimateBlocks;
+use imu_selfcal::options::{EarthField, EstimateBlocks};
 use imu_selfcal::{calibrate, CalibrationOptions, Recording};
 use libfuzzer_sys::fuzz_target;
 
@@ -27,6 +27,8 @@ struct Input {
     /// Which of the ten blocks are estimated (bit i = block i of `EstimateBlocks`, in order).
     estimate: u16,
     reuse_normal_matrix: bool,
+    /// A declared earth field: intensity 15 + (a % 66) µT, inclination (b % 91)°.
+    earth: Option<(u8, i8)>,
 }
 
 fuzz_target!(|inp: Input| {
@@ -67,10 +69,21 @@ fuzz_target!(|inp: Input| {
             o_m: bit(9),
         },
         reuse_normal_matrix: inp.reuse_normal_matrix,
+        earth_field: inp
+            .earth
+            .map(|(a, b)| EarthField::new(15.0 + (a % 66) as f64, (b % 91) as f64)),
         ..Default::default()
     };
     if let Ok(r) = calibrate(&rec, &opts, &mut |_| true) {
         assert_eq!(r.navigation.q.len(), rec.len());
         assert_eq!(r.corrected.len(), rec.len());
+        // what the heading is referred to is consistent with the reference reported
+        let nav = &r.navigation;
+        match (nav.heading.as_str(), nav.heading_reference) {
+            ("relative", None) => {}
+            ("absolute", Some(h)) => assert_ne!(h.is_earth_field, Some(false)),
+            ("local", Some(h)) => assert_eq!(h.is_earth_field, Some(false)),
+            other => panic!("inconsistent heading {other:?}"),
+        }
     }
 });

@@ -134,6 +134,7 @@ pub fn trajectory_geojson(nav: &Navigation, origin: Option<&GeoOrigin>) -> Resul
             "t_end_s": nav.t[n - 1],
             "samples": n,
             "heading": nav.heading,
+            "heading_reference": nav.heading_reference,
             "origin_arbitrary": origin.is_none(),
             "origin": { "lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "heading_deg": o.heading_deg },
         }

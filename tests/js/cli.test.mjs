@@ -119,6 +119,13 @@ test('calibrate --earth-field: the heading line says what the heading is referre
   assert.equal(r.status, 0, r.stderr);
   assert.match(r.stdout, /heading local \(field at t = [\d.]+–[\d.]+ s: [\d.]+ µT, inclination [\d.]+°; not the earth's field\)/);
   assert.match(r.stdout, /warning FIELD_NOT_EARTH: /);
+  const gj = JSON.parse(readFileSync(join(dir, 'desk-out', 'trajectory.geojson'), 'utf8'));
+  assert.equal(gj.features[0].properties.heading, 'local');
+  assert.equal(gj.features[0].properties.heading_reference.is_earth_field, false);
+  const js = cli(['calibrate', src, '--out', join(dir, 'desk-out5'), '--earth-field', `${f.magnitude_ut},${f.inclination_deg}`, '--json']);
+  const out = JSON.parse(js.stdout);
+  assert.equal(out.heading, 'local');
+  assert.ok(out.heading_reference.inclination_deg > 0, js.stdout);
   const unchecked = cli(['calibrate', src, '--out', join(dir, 'desk-out2')]);
   assert.match(unchecked.stdout, /heading absolute \(.*not checked: pass --earth-field\)/);
   for (const v of ['49.6', '49.6,', 'north,68']) {
