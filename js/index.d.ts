@@ -309,6 +309,31 @@ export interface CalibrationOptions {
   earth_field?: EarthField | null;
 }
 
+/** Where and when a recording was made. */
+export interface Place {
+  /** WGS 84 latitude (deg, north positive). */
+  lat_deg: number;
+  /** WGS 84 longitude (deg, east positive). */
+  lon_deg: number;
+  /** Height above the WGS 84 ellipsoid (m). Default 0. */
+  height_m?: number;
+  /** `YYYY-MM-DD`. */
+  date: string;
+}
+
+/** The World Magnetic Model's field at a place, with the model's 1σ uncertainties. */
+export interface ModelField {
+  /** Total intensity F (µT). */
+  magnitude_ut: number;
+  /** Inclination I (deg, positive below the horizon). */
+  inclination_deg: number;
+  /** Declination D (deg, east of true north positive). */
+  declination_deg: number;
+  magnitude_sigma_ut: number;
+  inclination_sigma_deg: number;
+  declination_sigma_deg: number;
+}
+
 /** The earth's magnetic field at the place of a recording. */
 export interface EarthField {
   /** Total intensity F (µT, 15–80). */
@@ -700,6 +725,13 @@ export function version(): string;
 export function errorCodes(): ErrorCode[];
 export function defaultOptions(): FullCalibrationOptions;
 export function validateOptions(options?: CalibrationOptions | null): FullCalibrationOptions;
+/**
+ * The earth's field at a place and date from the World Magnetic Model (WMM2020/WMM2025, valid
+ * 2020-01-01 to 2029-12-31), computed here: nothing is looked up. Pass `magnitude_ut` and
+ * `inclination_deg` of the result as `options.earth_field`; `-declination_deg` is the GeoJSON
+ * origin's `heading_deg` for an absolute heading. Throws `INVALID_OPTIONS` naming the field.
+ */
+export function earthFieldAt(place: Place): ModelField;
 export function parameterInfo(): ParameterInfo[];
 export function scenarios(): string[];
 /** Synchronous; in a page prefer `calibrateInWorker`. */

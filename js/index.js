@@ -111,6 +111,15 @@ export function validateOptions(options) {
   return call(() => glue.validateOptions(options ?? null));
 }
 
+/**
+ * The earth's field at a place and date from the World Magnetic Model (computed here, nothing is
+ * looked up): `{lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}`. Pass
+ * `{magnitude_ut, inclination_deg}` of the result as `options.earth_field`.
+ */
+export function earthFieldAt(place) {
+  return call(() => glue.earthFieldAt(place));
+}
+
 /** Names, blocks, units and meanings of the 42 parameters, in order. */
 export function parameterInfo() {
   return call(() => glue.parameterInfo());

@@ -18,6 +18,7 @@ pub mod calibration;
 pub mod detect;
 pub mod error;
 pub mod factors;
+pub mod geomag;
 pub mod import;
 pub mod metrics;
 pub mod navigate;

@@ -631,6 +631,28 @@ pub fn default_options() -> JsResult<JsValue> {
     guard(|| to_js(&CalibrationOptions::default()))
 }
 
+/// The earth's field at a place and date from the World Magnetic Model, computed here:
+/// `place = {lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}` → `{magnitude_ut,
+/// inclination_deg, declination_deg, …_sigma…}` (see `geomag::ModelField`).
+#[wasm_bindgen(js_name = earthFieldAt)]
+pub fn earth_field_at(place: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        if !place.is_object() {
+            return Err(opt_err(
+                "expected a place {lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}",
+            ));
+        }
+        // through JSON text, as the options: serde then names the field plainly
+        let text = js_sys::JSON::stringify(&place)
+            .map_err(|_| opt_err("the place cannot be converted to JSON"))?
+            .as_string()
+            .unwrap_or_default();
+        let p: crate::geomag::Place =
+            serde_json::from_str(&text).map_err(|e| opt_err(format!("place: {e}")))?;
+        to_js(&crate::geomag::field_at(&p).map_err(|e| js_error(&e))?)
+    })
+}
+
 /// Check options (a partial object; missing fields take their defaults) and return the full
 /// set that would be used.
 #[wasm_bindgen(js_name = validateOptions)]

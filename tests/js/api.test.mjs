@@ -215,6 +215,15 @@ test('earth_field: a phone resting beside a computer gets a local heading, a wal
   const six = lib.calibrate(walk.recording, { use_magnetometer: false });
   assert.equal(six.trajectory.heading, 'relative');
   assert.equal(six.trajectory.headingReference, null);
+  // The World Magnetic Model, computed here: TU Berlin (BROAD's lab) in mid-2021, where BROAD's
+  // rest field (43.7 µT, 69.1°) is within the default tolerances (20 %, 2°) of it.
+  const berlin = lib.earthFieldAt({ lat_deg: 52.512, lon_deg: 13.327, height_m: 50, date: '2021-06-01' });
+  assert.ok(Math.abs(berlin.magnitude_ut - 49.84) < 0.05 && Math.abs(berlin.inclination_deg - 67.98) < 0.02 && Math.abs(berlin.declination_deg - 4.44) < 0.02, JSON.stringify(berlin));
+  assert.ok(berlin.declination_sigma_deg > 0.1);
+  assert.throws(() => lib.earthFieldAt({ lat_deg: 52.5, lon_deg: 13.3, date: '2031-01-01' }), (e) => e.code === 'INVALID_OPTIONS' && /place\.date.*2029-12-31/.test(e.message));
+  assert.throws(() => lib.earthFieldAt({ lat_deg: 95, lon_deg: 13.3, date: '2026-01-01' }), (e) => e.code === 'INVALID_OPTIONS' && /place\.lat_deg/.test(e.message));
+  assert.throws(() => lib.earthFieldAt({ lat_deg: 52.5, lon_deg: 13.3 }), (e) => e.code === 'INVALID_OPTIONS' && /date/.test(e.message));
+  assert.throws(() => lib.earthFieldAt('Berlin'), (e) => e.code === 'INVALID_OPTIONS');
   // Both numbers are required; out-of-range ones are named.
   assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48.5 } }), (e) => e.code === 'INVALID_OPTIONS' && /inclination_deg/.test(e.message));
   assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48500, inclination_deg: 68 } }), (e) => e.code === 'INVALID_OPTIONS' && /earth_field\.magnitude_ut/.test(e.message));

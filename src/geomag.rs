@@ -1,0 +1,192 @@
+//! The earth's main magnetic field at a place and date, from the World Magnetic Model (WMM2020
+//! and WMM2025, NOAA NCEI and BGS; public domain), computed on this device by the
+//! `world_magnetic_model` crate — no lookup service is asked.
+//!
+//! What it is for: `options.earth_field` (intensity and inclination: is the field the heading
+//! is measured against the earth's?) and the declination (magnetic to true north, e.g. for
+//! [`crate::import::GeoOrigin::heading_deg`] `= −D`). The model describes the core field; a
+//! building's steel and local anomalies add to it, which the tolerances of
+//! [`EarthField`] allow for.
+
+use crate::error::{Error, ErrorCode, Result};
+use crate::options::EarthField;
+use serde::{Deserialize, Serialize};
+use world_magnetic_model::time::{Date, Month};
+use world_magnetic_model::uom::si::f32::{Angle, Length};
+use world_magnetic_model::uom::si::{
+    angle::degree, length::meter, magnetic_flux_density::nanotesla,
+};
+use world_magnetic_model::GeomagneticField;
+
+/// Where and when a recording was made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Place {
+    /// WGS 84 latitude (deg, north positive).
+    pub lat_deg: f64,
+    /// WGS 84 longitude (deg, east positive).
+    pub lon_deg: f64,
+    /// Height above the WGS 84 ellipsoid (m); 0 when not given.
+    #[serde(default)]
+    pub height_m: f64,
+    /// Date, `YYYY-MM-DD` (the field drifts by about 0.1° a year).
+    pub date: String,
+}
+
+/// The model's field at a place: what [`EarthField`] needs, the declination, and the model's
+/// own 1σ uncertainties (its global error model).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModelField {
+    /// Total intensity F (µT).
+    pub magnitude_ut: f64,
+    /// Inclination I (deg, positive below the horizon).
+    pub inclination_deg: f64,
+    /// Declination D (deg, east of true north positive): magnetic north lies D clockwise of
+    /// true north.
+    pub declination_deg: f64,
+    pub magnitude_sigma_ut: f64,
+    pub inclination_sigma_deg: f64,
+    pub declination_sigma_deg: f64,
+}
+
+impl ModelField {
+    /// The declared earth field for `options.earth_field`, with the default tolerances.
+    pub fn earth_field(&self) -> EarthField {
+        EarthField::new(self.magnitude_ut, self.inclination_deg)
+    }
+}
+
+fn bad(field: &str, why: String) -> Error {
+    Error::new(ErrorCode::InvalidOptions, format!("place.{field} {why}"))
+}
+
+/// Parse `YYYY-MM-DD`.
+fn parse_date(s: &str) -> Result<Date> {
+    let parts: Vec<&str> = s.trim().split('-').collect();
+    let num = |p: &str| p.parse::<i32>().ok();
+    let (y, m, d) = match parts.as_slice() {
+        [y, m, d] if y.len() == 4 && m.len() == 2 && d.len() == 2 => (num(y), num(m), num(d)),
+        _ => (None, None, None),
+    };
+    let date = match (y, m, d) {
+        (Some(y), Some(m), Some(d)) => Month::try_from(m as u8)
+            .ok()
+            .filter(|_| (1..=12).contains(&m) && (1..=31).contains(&d))
+            .and_then(|m| Date::from_calendar_date(y, m, d as u8).ok()),
+        _ => None,
+    };
+    date.ok_or_else(|| bad("date", format!("must be a date YYYY-MM-DD, got '{s}'")))
+}
+
+/// The model's field at `place`. Errors (`INVALID_OPTIONS`, naming the field): a latitude,
+/// longitude or height out of range, a malformed date, or a date the bundled models do not
+/// cover (2020-01-01 to 2029-12-31).
+pub fn field_at(place: &Place) -> Result<ModelField> {
+    if !(place.lat_deg.is_finite() && place.lat_deg.abs() <= 90.0) {
+        return Err(bad(
+            "lat_deg",
+            format!(
+                "must be a latitude from -90 to 90 deg, got {}",
+                place.lat_deg
+            ),
+        ));
+    }
+    if !(place.lon_deg.is_finite() && place.lon_deg.abs() <= 180.0) {
+        return Err(bad(
+            "lon_deg",
+            format!(
+                "must be a longitude from -180 to 180 deg, got {}",
+                place.lon_deg
+            ),
+        ));
+    }
+    if !(place.height_m.is_finite() && (-1000.0..=850_000.0).contains(&place.height_m)) {
+        return Err(bad(
+            "height_m",
+            format!(
+                "must be a height from -1 km to 850 km, in metres, got {}",
+                place.height_m
+            ),
+        ));
+    }
+    let date = parse_date(&place.date)?;
+    let f = GeomagneticField::new(
+        Length::new::<meter>(place.height_m as f32),
+        Angle::new::<degree>(place.lat_deg as f32),
+        Angle::new::<degree>(place.lon_deg as f32),
+        date,
+    )
+    .map_err(|e| bad("date", format!("'{}': {e}", place.date)))?;
+    let ut = |b: world_magnetic_model::uom::si::f32::MagneticFluxDensity| {
+        f64::from(b.get::<nanotesla>()) / 1000.0
+    };
+    let deg = |a: Angle| f64::from(a.get::<degree>());
+    // the model computes in f32: report the digits it has (0.1 nT, 1e-4°), not f32's tail
+    let r = |x: f64| (x * 1e4).round() / 1e4;
+    let (ut, deg) = (|b| r(ut(b)), |a| r(deg(a)));
+    Ok(ModelField {
+        magnitude_ut: ut(f.f()),
+        inclination_deg: deg(f.inclination()),
+        declination_deg: deg(f.declination()),
+        magnitude_sigma_ut: ut(f.f_uncertainty()),
+        inclination_sigma_deg: deg(f.inclination_uncertainty()),
+        declination_sigma_deg: deg(f.declination_uncertainty()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn place(lat: f64, lon: f64, date: &str) -> Place {
+        Place {
+            lat_deg: lat,
+            lon_deg: lon,
+            height_m: 50.0,
+            date: date.into(),
+        }
+    }
+
+    #[test]
+    fn berlin_and_the_southern_hemisphere() {
+        // TU Berlin (BROAD's lab), mid-2021: WMM2020 gives F ≈ 49.8 µT, I ≈ 68.0°, D ≈ 4.4° E
+        let f = field_at(&place(52.512, 13.327, "2021-06-01")).unwrap();
+        assert!((f.magnitude_ut - 49.84).abs() < 0.05, "{f:?}");
+        assert!((f.inclination_deg - 67.98).abs() < 0.02, "{f:?}");
+        assert!((f.declination_deg - 4.44).abs() < 0.02, "{f:?}");
+        assert!(f.inclination_sigma_deg > 0.1 && f.inclination_sigma_deg < 0.5);
+        // five years on (WMM2025): the declination has grown by about 0.15° a year
+        let g = field_at(&place(52.512, 13.327, "2026-12-12")).unwrap();
+        assert!(g.declination_deg > f.declination_deg + 0.5, "{g:?}");
+        // Sydney: the field points up out of the ground (negative inclination), east declination
+        let s = field_at(&place(-33.87, 151.21, "2026-01-01")).unwrap();
+        assert!(
+            s.inclination_deg < -60.0 && s.declination_deg > 10.0,
+            "{s:?}"
+        );
+        let e = s.earth_field();
+        assert_eq!(
+            (e.magnitude_ut, e.inclination_deg),
+            (s.magnitude_ut, s.inclination_deg)
+        );
+    }
+
+    #[test]
+    fn bad_places_and_dates_are_named() {
+        for (p, field) in [
+            (place(91.0, 0.0, "2026-01-01"), "place.lat_deg"),
+            (place(0.0, 200.0, "2026-01-01"), "place.lon_deg"),
+            (place(f64::NAN, 0.0, "2026-01-01"), "place.lat_deg"),
+            (place(0.0, 0.0, "2026-13-01"), "place.date"),
+            (place(0.0, 0.0, "12/12/2026"), "place.date"),
+            (place(0.0, 0.0, "2026-02-30"), "place.date"),
+            (place(0.0, 0.0, "2019-12-31"), "place.date"),
+            (place(0.0, 0.0, "2030-01-01"), "place.date"),
+        ] {
+            let e = field_at(&p).unwrap_err();
+            assert_eq!(e.code, ErrorCode::InvalidOptions);
+            assert!(e.message.contains(field), "{p:?}: {}", e.message);
+        }
+        let e = field_at(&place(0.0, 0.0, "2019-12-31")).unwrap_err();
+        assert!(e.message.contains("2029-12-31"), "{}", e.message);
+    }
+}
