@@ -9,7 +9,8 @@ import * as path from 'node:path';
 import * as lib from '../js/index.js';
 
 const USAGE = `usage:
-  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--format F] [--json]
+  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
+                        [--format F] [--json]
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] --out FILE [--json]
   imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--json]
@@ -117,6 +118,16 @@ function parseEarthField(v) {
   return { magnitude_ut: f, inclination_deg: i };
 }
 
+/** `--place LAT,LON[,YYYY-MM-DD]` (date: today, UTC). */
+function parsePlace(v) {
+  const parts = String(v).split(',').map((x) => x.trim());
+  const [lat, lon] = parts.slice(0, 2).map(Number);
+  if (parts.length < 2 || parts.length > 3 || parts.slice(0, 2).some((x) => x === '') || !Number.isFinite(lat) || !Number.isFinite(lon)) {
+    throw new UsageError(`--place needs LAT,LON[,YYYY-MM-DD] in degrees (e.g. 52.512,13.327,2021-06-01), got '${v}'`);
+  }
+  return { lat_deg: lat, lon_deg: lon, date: parts[2] ?? new Date().toISOString().slice(0, 10) };
+}
+
 /** What the heading is referred to, in a few words. */
 function headingLine(tr) {
   const r = tr.headingReference;
@@ -176,6 +187,11 @@ async function cmdCalibrate(args, o) {
   const src = args[0];
   const { inputs, imp } = importFrom(src, o.format);
   const options = loadOptions(o.options);
+  // --place: the earth's field there from the World Magnetic Model (computed here), for the
+  // heading check (unless --earth-field gives it) and to put the GeoJSON on the map
+  const place = o.place !== undefined ? parsePlace(o.place) : null;
+  const model = place ? lib.earthFieldAt(place) : null;
+  if (model && !options.earth_field) options.earth_field = { magnitude_ut: model.magnitude_ut, inclination_deg: model.inclination_deg };
   if (o['earth-field'] !== undefined) options.earth_field = parseEarthField(o['earth-field']);
   const outDir = o.out || `${stemOf(src)}.selfcal`;
   const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
@@ -193,7 +209,10 @@ async function cmdCalibrate(args, o) {
   fs.writeFileSync(files[0], result.calibrationJson + '\n');
   fs.writeFileSync(files[1], lib.toCalibratedCsv(result));
   fs.writeFileSync(files[2], lib.toTrajectoryCsv(result));
-  fs.writeFileSync(files[3], lib.toGeoJson(result));
+  // At the place, the local frame's y axis is magnetic north when the heading is absolute
+  // (GeoOrigin.heading_deg = −D); otherwise its direction is not known and is left at north.
+  const origin = place ? { lat_deg: place.lat_deg, lon_deg: place.lon_deg, heading_deg: result.trajectory.heading === 'absolute' ? -model.declination_deg : 0 } : null;
+  fs.writeFileSync(files[3], lib.toGeoJson(result, origin));
   const s = result.summary;
   if (o.json) {
     process.stdout.write(
@@ -213,6 +232,7 @@ async function cmdCalibrate(args, o) {
           disturbed_spans: result.disturbedSpans.length,
           heading: result.trajectory.heading,
           heading_reference: result.trajectory.headingReference,
+          place: place ? { ...place, model_field: model } : null,
         },
         null,
         1,
@@ -226,6 +246,9 @@ async function cmdCalibrate(args, o) {
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
   lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
+  if (model) {
+    lines.push(`place ${place.lat_deg}, ${place.lon_deg} on ${place.date}: World Magnetic Model field ${model.magnitude_ut.toFixed(2)} µT, inclination ${model.inclination_deg.toFixed(2)}°, declination ${model.declination_deg.toFixed(2)}°${result.trajectory.heading === 'absolute' ? ' (trajectory.geojson is turned to true north by it)' : ' (the heading is not magnetic north: trajectory.geojson is placed there but not turned)'}`);
+  }
   lines.push('');
   lines.push(`${'parameter'.padEnd(10)} ${'value'.padStart(12)} ${'1-sigma'.padStart(11)}  unit             obs`);
   for (const p of result.parameters) {
@@ -363,6 +386,7 @@ async function main() {
         out: { type: 'string', short: 'o' },
         options: { type: 'string' },
         'earth-field': { type: 'string' },
+        place: { type: 'string' },
         format: { type: 'string', short: 'f' },
         json: { type: 'boolean' },
         seed: { type: 'string' },

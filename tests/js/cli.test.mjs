@@ -133,6 +133,23 @@ test('calibrate --earth-field: the heading line says what the heading is referre
     assert.equal(bad.status, 2, `${v}: ${bad.stderr}`);
     assert.match(bad.stderr, /--earth-field needs INTENSITY_uT,INCLINATION_deg/);
   }
+  // --place: the World Magnetic Model's field there (Sydney: the field points up, so the desk's
+  // downward field is not it) and the GeoJSON placed there, not turned (the heading is local)
+  const syd = cli(['calibrate', src, '--out', join(dir, 'desk-out6'), '--place', '-33.87,151.21,2026-01-01']);
+  assert.equal(syd.status, 0, syd.stderr);
+  assert.match(syd.stdout, /place -33\.87, 151\.21 on 2026-01-01: World Magnetic Model field [\d.]+ µT, inclination -6\d\.\d\d°/);
+  assert.match(syd.stdout, /heading local/);
+  const sydGeo = JSON.parse(readFileSync(join(dir, 'desk-out6', 'trajectory.geojson'), 'utf8')).features[0];
+  assert.deepEqual(sydGeo.properties.origin, { lat_deg: -33.87, lon_deg: 151.21, heading_deg: 0 });
+  assert.deepEqual(sydGeo.geometry.coordinates[0].slice(0, 2), [151.21, -33.87]);
+  for (const v of ['-33.87', 'x,151', '1,2,3,4']) {
+    const bad = cli(['calibrate', src, '--out', join(dir, 'desk-out7'), '--place', v]);
+    assert.equal(bad.status, 2, `${v}: ${bad.stderr}`);
+    assert.match(bad.stderr, /--place needs LAT,LON/);
+  }
+  const late = cli(['calibrate', src, '--out', join(dir, 'desk-out8'), '--place', '52.5,13.3,2035-01-01']);
+  assert.equal(late.status, 1);
+  assert.match(late.stderr, /^imu-selfcal: INVALID_OPTIONS: place\.date/);
   const range = cli(['calibrate', src, '--out', join(dir, 'desk-out4'), '--earth-field', '48500,68']);
   assert.equal(range.status, 1);
   assert.match(range.stderr, /^imu-selfcal: INVALID_OPTIONS: .*earth_field\.magnitude_ut/);
