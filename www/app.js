@@ -28,6 +28,7 @@ const state = {
   sensor: 'acc',
   recorder: null,
   recTimer: null,
+  place: null, // {lat_deg, lon_deg, date, model}: the World Magnetic Model look-up in Options
 };
 
 // For the browser tests (and curious users): timings and checks of what is drawn.
@@ -138,6 +139,32 @@ function options() {
   }
   if (f !== '') o.earth_field = { magnitude_ut: Number(f), inclination_deg: Number(i) };
   return o;
+}
+
+/**
+ * Options → World Magnetic Model: the earth's field at the place and date typed in, computed by
+ * the library (nothing is looked up anywhere); fills the intensity and inclination, and keeps the
+ * place for the GeoJSON export (placed there, turned to true north by the declination when the
+ * heading is absolute).
+ */
+function lookUpEarthField() {
+  state.place = null;
+  const out = $('wmm-out');
+  const num = (id) => ($(id).value.trim() === '' ? NaN : Number($(id).value));
+  const place = { lat_deg: num('opt-lat'), lon_deg: num('opt-lon'), date: $('opt-date').value };
+  try {
+    if (!Number.isFinite(place.lat_deg) || !Number.isFinite(place.lon_deg)) throw new Error('enter the latitude and the longitude in degrees');
+    if (!place.date) throw new Error('enter the date of the recording');
+    const m = lib.earthFieldAt(place);
+    $('opt-earth-f').value = m.magnitude_ut.toFixed(1);
+    $('opt-earth-i').value = m.inclination_deg.toFixed(1);
+    state.place = { ...place, model: m };
+    out.textContent = `World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}: ${m.magnitude_ut.toFixed(2)} ± ${m.magnitude_sigma_ut.toFixed(2)} µT, inclination ${m.inclination_deg.toFixed(2)} ± ${m.inclination_sigma_deg.toFixed(2)}°, declination ${Math.abs(m.declination_deg).toFixed(2)}° ${m.declination_deg >= 0 ? 'E' : 'W'} — filled in above; the GeoJSON download is placed there.`;
+    out.classList.remove('bad');
+  } catch (e) {
+    out.textContent = `Could not compute the field: ${e.message}`;
+    out.classList.add('bad');
+  }
 }
 
 /** The summary's heading line: what the heading is referred to, and whether that was checked. */
@@ -590,7 +617,12 @@ function onDownload(kind) {
     if (kind === 'params') download(`${src.stem}.calibration.json`, lib.toCalibrationJson(result), 'application/json');
     else if (kind === 'calibrated') download(`${src.stem}.calibrated.csv`, lib.toCalibratedCsv(result), 'text/csv');
     else if (kind === 'trajectory') download(`${src.stem}.trajectory.csv`, lib.toTrajectoryCsv(result), 'text/csv');
-    else if (kind === 'geojson') download(`${src.stem}.geojson`, lib.toGeoJson(result, null), 'application/geo+json');
+    else if (kind === 'geojson') {
+      // at the looked-up place; an absolute (magnetic) heading is turned to true north by −D
+      const p = state.place;
+      const origin = p ? { lat_deg: p.lat_deg, lon_deg: p.lon_deg, heading_deg: result.trajectory.heading === 'absolute' ? -p.model.declination_deg : 0 } : null;
+      download(`${src.stem}.geojson`, lib.toGeoJson(result, origin), 'application/geo+json');
+    }
   } catch (e) {
     showError(e, `the ${kind} download`);
   }
@@ -600,6 +632,10 @@ function onDownload(kind) {
 
 function wire() {
   $('btn-sample').addEventListener('click', () => runSample());
+  $('btn-wmm').addEventListener('click', () => lookUpEarthField());
+  // a place edited after the look-up no longer matches the field filled in for it
+  for (const id of ['opt-lat', 'opt-lon', 'opt-date']) $(id).addEventListener('input', () => (state.place = null));
+  $('opt-date').value = new Date().toISOString().slice(0, 10);
   $('btn-cancel').addEventListener('click', () => {
     $('status-line').textContent = 'Cancelling…';
     $('btn-cancel').disabled = true;

@@ -207,9 +207,30 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       const local = await text('#summary');
       assert.match(local, /local: the field at t = .* is not the earth's/, local);
       assert.match(local, /FIELD_NOT_EARTH/);
+      // the World Magnetic Model, computed in the page: a date it does not cover is named …
+      await page.fill('#opt-lat', '52.512');
+      await page.fill('#opt-lon', '13.327');
+      await page.fill('#opt-date', '2031-01-01');
+      await page.click('#btn-wmm');
+      assert.match(await text('#wmm-out'), /Could not compute the field: .*2029-12-31/);
+      // … one it covers fills the field in (TU Berlin, mid-2021: 49.8 µT, 68.0°, 4.4° E)
+      await page.fill('#opt-date', '2021-06-01');
+      await page.click('#btn-wmm');
+      assert.match(await text('#wmm-out'), /49\.84 ± 0\.1\d µT, inclination 67\.98 ± 0\.21°, declination 4\.44° E/);
+      assert.equal(await page.inputValue('#opt-earth-f'), '49.8');
+      assert.equal(await page.inputValue('#opt-earth-i'), '68.0');
+      await shot('options-earth-field.png', { fullPage: false, clip: await page.locator('#options').boundingBox() });
+      // the GeoJSON is placed there; the sample's heading is local for this field, so not turned
+      before = await runs(page);
+      await page.click('#btn-sample');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      const [dl] = await Promise.all([page.waitForEvent('download'), page.click('[data-dl="geojson"]')]);
+      const props = JSON.parse(readFileSync(await dl.path(), 'utf8')).features[0].properties;
+      assert.deepEqual(props.origin, { lat_deg: 52.512, lon_deg: 13.327, heading_deg: 0 });
+      assert.equal(props.heading, 'local');
+      assert.equal(props.origin_arbitrary, false);
     } finally {
-      await page.fill('#opt-earth-f', '');
-      await page.fill('#opt-earth-i', '');
+      for (const id of ['#opt-earth-f', '#opt-earth-i', '#opt-lat', '#opt-lon']) await page.fill(id, '');
       await page.click('#options summary');
     }
   });
