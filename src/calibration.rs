@@ -203,9 +203,10 @@ pub struct Navigation {
     pub heading_reference: Option<HeadingReference>,
 }
 
-/// The field the magnetic heading is measured against: the calibrated field of the first
-/// undisturbed rest period (the first second of data when there is none), or with a declared
-/// earth field the first such rest whose field matches it.
+/// The field the magnetic heading is measured against: the calibrated field of the first quiet
+/// rest period (one whose field samples the adjustment kept, ≥ 80 %; the first second of data
+/// when there is none), or with a declared earth field the first quiet rest whose field matches
+/// it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HeadingReference {
     /// Where it was measured (s).

@@ -5,8 +5,10 @@
 //! covariances). Measurements: the accelerometer's gravity direction (tight at rest, loose in
 //! motion, scaled by how far ‖f‖ is from g and how fast the sensor turns), and the magnetic
 //! heading where the field was judged homogeneous by the adjustment *and* its magnitude and dip
-//! match the reference field (the field of the first undisturbed rest), so a locally constant
-//! but deflected field does not pull the heading.
+//! match the reference field, so a locally constant but deflected field does not pull the
+//! heading. The reference is the field of the first quiet rest, or with a declared earth field
+//! (`options.earth_field`) the first quiet rest whose field is the earth's; the output says
+//! which (`Navigation::heading_reference`) and whether the heading is magnetic north.
 //!
 //! Position: strapdown with the local gravity, zero velocity at every rest period, the
 //! velocity drift between two rests removed linearly, and loop closures applied as a linear
@@ -127,8 +129,8 @@ pub fn navigate(
         .map(|r| (r.start, r.end))
         .unwrap_or((0, n.min(10)));
     let f0 = mean(&rec.acc, s0, e0);
-    // Reference field: the mean field of the first rest whose magnetic weight is high (with a
-    // declared earth field, the first such rest whose field is the earth's).
+    // Reference field: the mean field of the first quiet rest (with a declared earth field, the
+    // first quiet rest whose field is the earth's; without a quiet rest, the first second).
     let mag = rec.mag.as_ref().filter(|_| use_mag);
     let mut reference = None;
     if let Some(m) = mag {
@@ -374,7 +376,7 @@ struct ReferenceField {
 
 /// Earth's fields lie between about 22 and 67 µT: a field outside these bounds (with margin for
 /// the magnetometer's scale factor, which rotations do not reveal) is not the earth's.
-const EARTH_FIELD_RANGE_UT: (f64, f64) = (20.0, 70.0);
+pub(crate) const EARTH_FIELD_RANGE_UT: (f64, f64) = (20.0, 70.0);
 
 impl ReferenceField {
     /// Inclination (deg, positive below the horizon): the field makes 90° + I with *up*.

@@ -19,7 +19,7 @@ pub struct NoiseOptions {
 }
 
 /// The earth's magnetic field where the recording was made, as a geomagnetic model gives it
-/// (e.g. NOAA's World Magnetic Model calculator for the place and date): it lets the navigation
+/// ([`crate::geomag::field_at`] for the place and date): it lets the navigation
 /// tell magnetic north from a field that is locally constant but deflected (a desk next to a
 /// computer, a steel-framed room). The field the heading is measured against — that of a quiet,
 /// undisturbed rest — must match it in magnitude and inclination; if no rest does, the heading

@@ -1087,7 +1087,10 @@ fn finish(
                 100.0 * e.magnitude_tolerance,
                 e.inclination_tolerance_deg
             ),
-            None => "its magnitude is outside any earth field's (20–70 µT)".to_string(),
+            None => {
+                let (lo, hi) = crate::navigate::EARTH_FIELD_RANGE_UT;
+                format!("its magnitude is outside any earth field's ({lo:.0}–{hi:.0} µT)")
+            }
         };
         summary.warnings.push(Warning {
             code: "FIELD_NOT_EARTH".into(),
