@@ -192,6 +192,8 @@ async function cmdCalibrate(args, o) {
   const place = o.place !== undefined ? parsePlace(o.place) : null;
   const model = place ? lib.earthFieldAt(place) : null;
   if (model && !options.earth_field) options.earth_field = { magnitude_ut: model.magnitude_ut, inclination_deg: model.inclination_deg };
+  // and the local (normal) gravity, unless the options file sets it
+  if (model && options.gravity === undefined) options.gravity = model.normal_gravity_mps2;
   if (o['earth-field'] !== undefined) options.earth_field = parseEarthField(o['earth-field']);
   const outDir = o.out || `${stemOf(src)}.selfcal`;
   const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
@@ -247,7 +249,7 @@ async function cmdCalibrate(args, o) {
   lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
   if (model) {
-    lines.push(`place ${place.lat_deg}, ${place.lon_deg} on ${place.date}: World Magnetic Model field ${model.magnitude_ut.toFixed(2)} µT, inclination ${model.inclination_deg.toFixed(2)}°, declination ${model.declination_deg.toFixed(2)}°${result.trajectory.heading === 'absolute' ? ' (trajectory.geojson is turned to true north by it)' : ' (the heading is not magnetic north: trajectory.geojson is placed there but not turned)'}`);
+    lines.push(`place ${place.lat_deg}, ${place.lon_deg} on ${place.date}: World Magnetic Model field ${model.magnitude_ut.toFixed(2)} µT, inclination ${model.inclination_deg.toFixed(2)}°, declination ${model.declination_deg.toFixed(2)}°, normal gravity ${model.normal_gravity_mps2.toFixed(4)} m/s²${result.calibration.gravity === model.normal_gravity_mps2 ? ' (used)' : ''}${result.trajectory.heading === 'absolute' ? ' (trajectory.geojson is turned to true north by it)' : ' (the heading is not magnetic north: trajectory.geojson is placed there but not turned)'}`);
   }
   lines.push('');
   lines.push(`${'parameter'.padEnd(10)} ${'value'.padStart(12)} ${'1-sigma'.padStart(11)}  unit             obs`);

@@ -321,7 +321,7 @@ export interface Place {
   date: string;
 }
 
-/** The World Magnetic Model's field at a place, with the model's 1σ uncertainties. */
+/** The World Magnetic Model's field at a place, with the model's 1σ uncertainties, and the normal gravity there. */
 export interface ModelField {
   /** Total intensity F (µT). */
   magnitude_ut: number;
@@ -332,6 +332,8 @@ export interface ModelField {
   magnitude_sigma_ut: number;
   inclination_sigma_deg: number;
   declination_sigma_deg: number;
+  /** WGS 84 normal gravity there (m/s²): for `options.gravity` (local anomalies < 5e-4). */
+  normal_gravity_mps2: number;
 }
 
 /** The earth's magnetic field at the place of a recording. */

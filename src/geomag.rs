@@ -1,6 +1,7 @@
-//! The earth's main magnetic field at a place and date, from the World Magnetic Model (WMM2020
-//! and WMM2025, NOAA NCEI and BGS; public domain), computed on this device by the
-//! `world_magnetic_model` crate — no lookup service is asked.
+//! What a place tells about the recording, computed on this device (no lookup service is
+//! asked): the earth's main magnetic field at a place and date, from the World Magnetic Model
+//! (WMM2020 and WMM2025, NOAA NCEI and BGS; public domain) by the `world_magnetic_model` crate,
+//! and the local gravity ([`normal_gravity`]).
 //!
 //! What it is for: `options.earth_field` (intensity and inclination: is the field the heading
 //! is measured against the earth's?) and the declination (magnetic to true north, e.g. for
@@ -32,8 +33,9 @@ pub struct Place {
     pub date: String,
 }
 
-/// The model's field at a place: what [`EarthField`] needs, the declination, and the model's
-/// own 1σ uncertainties (its global error model).
+/// The models' values at a place: the magnetic field as [`EarthField`] needs it, the
+/// declination, the magnetic model's own 1σ uncertainties (its global error model), and the
+/// normal gravity.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ModelField {
     /// Total intensity F (µT).
@@ -46,6 +48,8 @@ pub struct ModelField {
     pub magnitude_sigma_ut: f64,
     pub inclination_sigma_deg: f64,
     pub declination_sigma_deg: f64,
+    /// WGS 84 normal gravity there (m/s², [`normal_gravity`]): for `options.gravity`.
+    pub normal_gravity_mps2: f64,
 }
 
 impl ModelField {
@@ -53,6 +57,19 @@ impl ModelField {
     pub fn earth_field(&self) -> EarthField {
         EarthField::new(self.magnitude_ut, self.inclination_deg)
     }
+}
+
+/// WGS 84 normal gravity (m/s²) at a latitude (deg) and height above the ellipsoid (m):
+/// Somigliana's formula, `γ = γ_e (1 + k sin²φ) / √(1 − e² sin²φ)`, less the free-air gradient
+/// 3.086e-6 s⁻² per metre. Real gravity differs by local anomalies, typically < 5e-4 m/s²; the
+/// difference from standard gravity (9.80665) is up to 0.03 m/s², which a calibration that
+/// assumed it would put into the accelerometer's vertical bias and scale.
+pub fn normal_gravity(lat_deg: f64, height_m: f64) -> f64 {
+    const GAMMA_E: f64 = 9.780_325_335_9; // at the equator
+    const K: f64 = 0.001_931_852_652_41;
+    const E2: f64 = 0.006_694_379_990_14; // first eccentricity squared
+    let s2 = lat_deg.to_radians().sin().powi(2);
+    GAMMA_E * (1.0 + K * s2) / (1.0 - E2 * s2).sqrt() - 3.086e-6 * height_m
 }
 
 fn bad(field: &str, why: String) -> Error {
@@ -130,6 +147,7 @@ pub fn field_at(place: &Place) -> Result<ModelField> {
         magnitude_sigma_ut: ut(f.f_uncertainty()),
         inclination_sigma_deg: deg(f.inclination_uncertainty()),
         declination_sigma_deg: deg(f.declination_uncertainty()),
+        normal_gravity_mps2: normal_gravity(place.lat_deg, place.height_m),
     })
 }
 
@@ -154,6 +172,7 @@ mod tests {
         assert!((f.inclination_deg - 67.98).abs() < 0.02, "{f:?}");
         assert!((f.declination_deg - 4.44).abs() < 0.02, "{f:?}");
         assert!(f.inclination_sigma_deg > 0.1 && f.inclination_sigma_deg < 0.5);
+        assert_eq!(f.normal_gravity_mps2, normal_gravity(52.512, 50.0));
         // five years on (WMM2025): the declination has grown by about 0.15° a year
         let g = field_at(&place(52.512, 13.327, "2026-12-12")).unwrap();
         assert!(g.declination_deg > f.declination_deg + 0.5, "{g:?}");
@@ -168,6 +187,17 @@ mod tests {
             (e.magnitude_ut, e.inclination_deg),
             (s.magnitude_ut, s.inclination_deg)
         );
+    }
+
+    #[test]
+    fn normal_gravity_at_the_equator_the_pole_and_in_berlin() {
+        assert!((normal_gravity(0.0, 0.0) - 9.780_325_3).abs() < 1e-6);
+        assert!((normal_gravity(90.0, 0.0) - 9.832_184_9).abs() < 1e-6);
+        // what the accuracy bench uses for BROAD (TU Berlin, about 35 m above the ellipsoid)
+        assert!((normal_gravity(52.512, 35.0) - 9.8128).abs() < 1e-4);
+        // 1 km up: 3 mm/s² less
+        let d = normal_gravity(45.0, 0.0) - normal_gravity(45.0, 1000.0);
+        assert!((d - 3.086e-3).abs() < 1e-9, "{d}");
     }
 
     #[test]

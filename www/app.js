@@ -125,7 +125,8 @@ function markSource(which) {
   for (const id of ['src-sample', 'src-files', 'src-record']) $(id).classList.toggle('active', id === `src-${which}`);
 }
 
-function options() {
+/** The options of a run; `src` decides whether the looked-up place's gravity applies. */
+function options(src) {
   const o = {
     returns_to_start: $('opt-returns').checked,
     use_magnetometer: $('opt-mag').checked,
@@ -138,6 +139,8 @@ function options() {
     throw Object.assign(new Error(`Options: the earth's field needs both its intensity (µT) and its inclination (°), or neither; the ${f === '' ? 'intensity' : 'inclination'} is missing or not a number`), { code: 'INVALID_OPTIONS' });
   }
   if (f !== '') o.earth_field = { magnitude_ut: Number(f), inclination_deg: Number(i) };
+  // the place's normal gravity for the user's own recordings (the sample has its own)
+  if (state.place && src.kind !== 'sample') o.gravity = state.place.model.normal_gravity_mps2;
   return o;
 }
 
@@ -159,7 +162,7 @@ function lookUpEarthField() {
     $('opt-earth-f').value = m.magnitude_ut.toFixed(1);
     $('opt-earth-i').value = m.inclination_deg.toFixed(1);
     state.place = { ...place, model: m };
-    out.textContent = `World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}: ${m.magnitude_ut.toFixed(2)} ± ${m.magnitude_sigma_ut.toFixed(2)} µT, inclination ${m.inclination_deg.toFixed(2)} ± ${m.inclination_sigma_deg.toFixed(2)}°, declination ${Math.abs(m.declination_deg).toFixed(2)}° ${m.declination_deg >= 0 ? 'E' : 'W'} — filled in above; the GeoJSON download is placed there.`;
+    out.textContent = `World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}: ${m.magnitude_ut.toFixed(2)} ± ${m.magnitude_sigma_ut.toFixed(2)} µT, inclination ${m.inclination_deg.toFixed(2)} ± ${m.inclination_sigma_deg.toFixed(2)}°, declination ${Math.abs(m.declination_deg).toFixed(2)}° ${m.declination_deg >= 0 ? 'E' : 'W'}, normal gravity ${m.normal_gravity_mps2.toFixed(4)} m/s² — the field is filled in above; your recordings use that gravity, and the GeoJSON download is placed there.`;
     out.classList.remove('bad');
   } catch (e) {
     out.textContent = `Could not compute the field: ${e.message}`;
@@ -185,7 +188,7 @@ function headingText(tr) {
 async function calibrateSource(src) {
   let opts;
   try {
-    opts = options();
+    opts = options(src);
   } catch (e) {
     showError(e, 'Options');
     return;

@@ -40,8 +40,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Local gravity in Berlin (m/s²): the WGS-84 normal gravity at 52.5° N, about 35 m above sea
-/// level. Using standard gravity instead would leave 0.006 m/s² of vertical error, 0.3 m of
-/// position after 10 s.
+/// level (`geomag::normal_gravity`, whose test checks this value). Using standard gravity
+/// instead would leave 0.006 m/s² of vertical error, 0.3 m of position after 10 s.
 const BROAD_GRAVITY: f64 = 9.8128;
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
 /// Methods, in column order; `true_calibration` only for simulations (empty for BROAD).

@@ -229,6 +229,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.deepEqual(props.origin, { lat_deg: 52.512, lon_deg: 13.327, heading_deg: 0 });
       assert.equal(props.heading, 'local');
       assert.equal(props.origin_arbitrary, false);
+      // the sample keeps its own (standard) gravity; the place's applies to the user's recordings
+      assert.match(await text('#summary'), /gravity\s+9\.80665 m\/s²/);
+      assert.match(await text('#wmm-out'), /normal gravity 9\.812\d m\/s²/);
     } finally {
       for (const id of ['#opt-earth-f', '#opt-earth-i', '#opt-lat', '#opt-lon']) await page.fill(id, '');
       await page.click('#options summary');

@@ -220,6 +220,7 @@ test('earth_field: a phone resting beside a computer gets a local heading, a wal
   const berlin = lib.earthFieldAt({ lat_deg: 52.512, lon_deg: 13.327, height_m: 50, date: '2021-06-01' });
   assert.ok(Math.abs(berlin.magnitude_ut - 49.84) < 0.05 && Math.abs(berlin.inclination_deg - 67.98) < 0.02 && Math.abs(berlin.declination_deg - 4.44) < 0.02, JSON.stringify(berlin));
   assert.ok(berlin.declination_sigma_deg > 0.1);
+  assert.ok(Math.abs(berlin.normal_gravity_mps2 - 9.8128) < 1e-4, `normal gravity ${berlin.normal_gravity_mps2}`);
   assert.throws(() => lib.earthFieldAt({ lat_deg: 52.5, lon_deg: 13.3, date: '2031-01-01' }), (e) => e.code === 'INVALID_OPTIONS' && /place\.date.*2029-12-31/.test(e.message));
   assert.throws(() => lib.earthFieldAt({ lat_deg: 95, lon_deg: 13.3, date: '2026-01-01' }), (e) => e.code === 'INVALID_OPTIONS' && /place\.lat_deg/.test(e.message));
   assert.throws(() => lib.earthFieldAt({ lat_deg: 52.5, lon_deg: 13.3 }), (e) => e.code === 'INVALID_OPTIONS' && /date/.test(e.message));

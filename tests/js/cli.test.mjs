@@ -139,6 +139,9 @@ test('calibrate --earth-field: the heading line says what the heading is referre
   assert.equal(syd.status, 0, syd.stderr);
   assert.match(syd.stdout, /place -33\.87, 151\.21 on 2026-01-01: World Magnetic Model field [\d.]+ µT, inclination -6\d\.\d\d°/);
   assert.match(syd.stdout, /heading local/);
+  // … and the normal gravity there (9.7964 m/s² at 33.87° S) is the one the calibration used
+  assert.match(syd.stdout, /normal gravity 9\.796\d m\/s² \(used\)/);
+  assert.ok(Math.abs(JSON.parse(readFileSync(join(dir, 'desk-out6', 'calibration.json'), 'utf8')).gravity - 9.7964) < 1e-4);
   const sydGeo = JSON.parse(readFileSync(join(dir, 'desk-out6', 'trajectory.geojson'), 'utf8')).features[0];
   assert.deepEqual(sydGeo.properties.origin, { lat_deg: -33.87, lon_deg: 151.21, heading_deg: 0 });
   assert.deepEqual(sydGeo.geometry.coordinates[0].slice(0, 2), [151.21, -33.87]);
