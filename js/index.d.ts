@@ -730,8 +730,9 @@ export function validateOptions(options?: CalibrationOptions | null): FullCalibr
 /**
  * The earth's field at a place and date from the World Magnetic Model (WMM2020/WMM2025, valid
  * 2020-01-01 to 2029-12-31), computed here: nothing is looked up. Pass `magnitude_ut` and
- * `inclination_deg` of the result as `options.earth_field`; `-declination_deg` is the GeoJSON
- * origin's `heading_deg` for an absolute heading. Throws `INVALID_OPTIONS` naming the field.
+ * `inclination_deg` of the result as `options.earth_field` and `normal_gravity_mps2` as
+ * `options.gravity`; `-declination_deg` is the GeoJSON origin's `heading_deg` for an absolute
+ * heading. Throws `INVALID_OPTIONS` naming the field.
  */
 export function earthFieldAt(place: Place): ModelField;
 export function parameterInfo(): ParameterInfo[];

@@ -113,8 +113,9 @@ export function validateOptions(options) {
 
 /**
  * The earth's field at a place and date from the World Magnetic Model (computed here, nothing is
- * looked up): `{lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}`. Pass
- * `{magnitude_ut, inclination_deg}` of the result as `options.earth_field`.
+ * looked up), and the normal gravity there: `{lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}`.
+ * Pass `{magnitude_ut, inclination_deg}` of the result as `options.earth_field` and
+ * `normal_gravity_mps2` as `options.gravity`.
  */
 export function earthFieldAt(place) {
   return call(() => glue.earthFieldAt(place));

@@ -607,17 +607,22 @@ pub fn describe_recording(rec: JsValue) -> JsResult<JsValue> {
     })
 }
 
+/// A plain JS object read into a serde type through JSON text, so that serde reports the field
+/// path and unknown values plainly; `what` names the argument in the message.
+fn from_js_json<T: serde::de::DeserializeOwned>(v: &JsValue, what: &str) -> JsResult<T> {
+    let text = js_sys::JSON::stringify(v)
+        .map_err(|_| opt_err(format!("{what} cannot be converted to JSON")))?
+        .as_string()
+        .unwrap_or_default();
+    serde_json::from_str(&text).map_err(|e| opt_err(format!("{what}: {e}")))
+}
+
 fn options_from_js(v: &JsValue) -> JsResult<CalibrationOptions> {
     let opts: CalibrationOptions = if present(v) {
         if !v.is_object() {
             return Err(opt_err("options must be an object"));
         }
-        // Through JSON text so that serde reports the field path and unknown values plainly.
-        let text = js_sys::JSON::stringify(v)
-            .map_err(|_| opt_err("options cannot be converted to JSON"))?
-            .as_string()
-            .unwrap_or_default();
-        serde_json::from_str(&text).map_err(|e| opt_err(format!("options: {e}")))?
+        from_js_json(v, "options")?
     } else {
         CalibrationOptions::default()
     };
@@ -631,9 +636,10 @@ pub fn default_options() -> JsResult<JsValue> {
     guard(|| to_js(&CalibrationOptions::default()))
 }
 
-/// The earth's field at a place and date from the World Magnetic Model, computed here:
-/// `place = {lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}` → `{magnitude_ut,
-/// inclination_deg, declination_deg, …_sigma…}` (see `geomag::ModelField`).
+/// The earth's field at a place and date from the World Magnetic Model, computed here, and the
+/// normal gravity there: `place = {lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}` →
+/// `{magnitude_ut, inclination_deg, declination_deg, …_sigma…, normal_gravity_mps2}` (see
+/// `geomag::ModelField`).
 #[wasm_bindgen(js_name = earthFieldAt)]
 pub fn earth_field_at(place: JsValue) -> JsResult<JsValue> {
     guard(|| {
@@ -642,13 +648,7 @@ pub fn earth_field_at(place: JsValue) -> JsResult<JsValue> {
                 "expected a place {lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}",
             ));
         }
-        // through JSON text, as the options: serde then names the field plainly
-        let text = js_sys::JSON::stringify(&place)
-            .map_err(|_| opt_err("the place cannot be converted to JSON"))?
-            .as_string()
-            .unwrap_or_default();
-        let p: crate::geomag::Place =
-            serde_json::from_str(&text).map_err(|e| opt_err(format!("place: {e}")))?;
+        let p: crate::geomag::Place = from_js_json(&place, "place")?;
         to_js(&crate::geomag::field_at(&p).map_err(|e| js_error(&e))?)
     })
 }
@@ -966,12 +966,7 @@ pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
             let format = opt_str(&options, "format")?;
             let copy = Object::assign(&Object::new(), options.unchecked_ref());
             let _ = Reflect::delete_property(&copy, &"format".into());
-            let text = js_sys::JSON::stringify(&copy)
-                .map_err(|_| opt_err("import options cannot be converted to JSON"))?
-                .as_string()
-                .unwrap_or_default();
-            opts =
-                serde_json::from_str(&text).map_err(|e| opt_err(format!("import options: {e}")))?;
+            opts = from_js_json(&copy, "import options")?;
             if let Some(f) = format {
                 opts.format = Some(crate::import::Format::from_name(&f).map_err(|e| js_error(&e))?);
             }
@@ -1009,11 +1004,7 @@ pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
     guard(|| {
         let nav = navigation_from_js(&trajectory)?;
         let origin: Option<crate::import::GeoOrigin> = if present(&origin) {
-            let text = js_sys::JSON::stringify(&origin)
-                .map_err(|_| opt_err("origin cannot be converted to JSON"))?
-                .as_string()
-                .unwrap_or_default();
-            Some(serde_json::from_str(&text).map_err(|e| opt_err(format!("origin: {e}")))?)
+            Some(from_js_json(&origin, "origin")?)
         } else {
             None
         };
