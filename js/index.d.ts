@@ -301,10 +301,10 @@ export interface CalibrationOptions {
   /** Block-average faster recordings to about this rate for the adjustment (Hz); 0 = never. Default 100. */
   solver_rate_hz?: number;
   /**
-   * The earth's field where the recording was made, as a geomagnetic model gives it (e.g. NOAA's
-   * World Magnetic Model calculator): the heading is then referred to the first undisturbed rest
-   * whose field matches it, and reported `local` (with a `FIELD_NOT_EARTH` warning) when none
-   * does. null (default): not checked.
+   * The earth's field where the recording was made, as a geomagnetic model gives it
+   * (`earthFieldAt`): the heading is then referred to the first quiet rest whose field matches
+   * it, and reported `local` (with a `FIELD_NOT_EARTH` warning) when none does. null (default):
+   * not checked.
    */
   earth_field?: EarthField | null;
 }
@@ -481,8 +481,9 @@ export interface Trajectory {
 }
 
 /**
- * The calibrated field of the first undisturbed rest period (the first second of data when there
- * is none), or with `options.earth_field` the first such rest whose field matches it.
+ * The calibrated field of the first quiet rest period (≥ 80 % of its field samples kept by the
+ * adjustment; the first second of data when there is none), or with `options.earth_field` the
+ * first quiet rest whose field matches it.
  */
 export interface HeadingReference {
   /** Where it was measured (s). */
