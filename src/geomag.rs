@@ -98,32 +98,32 @@ fn parse_date(s: &str) -> Result<Date> {
 /// longitude or height out of range, a malformed date, or a date the bundled models do not
 /// cover (2020-01-01 to 2029-12-31).
 pub fn field_at(place: &Place) -> Result<ModelField> {
-    if !(place.lat_deg.is_finite() && place.lat_deg.abs() <= 90.0) {
-        return Err(bad(
+    for (field, v, lo, hi, what) in [
+        (
             "lat_deg",
-            format!(
-                "must be a latitude from -90 to 90 deg, got {}",
-                place.lat_deg
-            ),
-        ));
-    }
-    if !(place.lon_deg.is_finite() && place.lon_deg.abs() <= 180.0) {
-        return Err(bad(
+            place.lat_deg,
+            -90.0,
+            90.0,
+            "a latitude from -90 to 90 deg",
+        ),
+        (
             "lon_deg",
-            format!(
-                "must be a longitude from -180 to 180 deg, got {}",
-                place.lon_deg
-            ),
-        ));
-    }
-    if !(place.height_m.is_finite() && (-1000.0..=850_000.0).contains(&place.height_m)) {
-        return Err(bad(
+            place.lon_deg,
+            -180.0,
+            180.0,
+            "a longitude from -180 to 180 deg",
+        ),
+        (
             "height_m",
-            format!(
-                "must be a height from -1 km to 850 km, in metres, got {}",
-                place.height_m
-            ),
-        ));
+            place.height_m,
+            -1000.0,
+            850_000.0,
+            "a height from -1 km to 850 km, in metres",
+        ),
+    ] {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err(bad(field, format!("must be {what}, got {v}")));
+        }
     }
     let date = parse_date(&place.date)?;
     let f = GeomagneticField::new(
@@ -133,13 +133,12 @@ pub fn field_at(place: &Place) -> Result<ModelField> {
         date,
     )
     .map_err(|e| bad("date", format!("'{}': {e}", place.date)))?;
-    let ut = |b: world_magnetic_model::uom::si::f32::MagneticFluxDensity| {
-        f64::from(b.get::<nanotesla>()) / 1000.0
-    };
-    let deg = |a: Angle| f64::from(a.get::<degree>());
     // the model computes in f32: report the digits it has (0.1 nT, 1e-4°), not f32's tail
     let r = |x: f64| (x * 1e4).round() / 1e4;
-    let (ut, deg) = (|b| r(ut(b)), |a| r(deg(a)));
+    let ut = |b: world_magnetic_model::uom::si::f32::MagneticFluxDensity| {
+        r(f64::from(b.get::<nanotesla>()) / 1000.0)
+    };
+    let deg = |a: Angle| r(f64::from(a.get::<degree>()));
     Ok(ModelField {
         magnitude_ut: ut(f.f()),
         inclination_deg: deg(f.inclination()),
