@@ -101,11 +101,20 @@ function loadOptions(file) {
   } catch {
     throw Object.assign(new Error(`cannot read options file ${file}`), { code: 'IO' });
   }
+  let options;
   try {
-    return JSON.parse(text);
+    options = JSON.parse(text);
   } catch (e) {
     throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: 'INVALID_OPTIONS' });
   }
+  // Checked here, to name the file: a misspelt or unknown field is an error (with the nearest
+  // valid name), not a default silently used instead.
+  try {
+    lib.validateOptions(options);
+  } catch (e) {
+    throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: e.code || 'INVALID_OPTIONS' });
+  }
+  return options;
 }
 
 /** `--earth-field F,I`: the earth's field intensity (µT) and inclination (deg) at the place. */
@@ -395,10 +404,15 @@ async function main() {
         duration: { type: 'string' },
         rate: { type: 'string' },
         gravity: { type: 'string' },
+        help: { type: 'boolean', short: 'h' },
       },
     });
   } catch (e) {
     throw new UsageError(e.message);
+  }
+  if (parsed.values.help) {
+    process.stdout.write(USAGE + '\n');
+    process.exit(0);
   }
   const commands = { calibrate: cmdCalibrate, apply: cmdApply, simulate: cmdSimulate, evaluate: cmdEvaluate, demo: cmdDemo };
   const f = commands[cmd];

@@ -249,7 +249,12 @@ export interface GlrtOptions {
   magnitude_tolerance?: number;
 }
 
-/** All calibration options; every field is optional (missing = default). */
+/**
+ * All calibration options; every field is optional (missing = default). A field the library
+ * does not know — a misspelling such as `gravty` — is an `INVALID_OPTIONS` error naming its path
+ * and the nearest valid name, never silently ignored (so is one in a place, import options or a
+ * GeoJSON origin).
+ */
 export interface CalibrationOptions {
   /** Local gravity (m/s², 9.7–9.9). Default 9.80665. */
   gravity?: number;
@@ -727,6 +732,7 @@ export function isImuSelfcalError(e: unknown): e is ImuSelfcalError;
 export function version(): string;
 export function errorCodes(): ErrorCode[];
 export function defaultOptions(): FullCalibrationOptions;
+/** Check (partial) options, as `calibrate` would; returns the full options that would be used. */
 export function validateOptions(options?: CalibrationOptions | null): FullCalibrationOptions;
 /**
  * The earth's field at a place and date from the World Magnetic Model (WMM2020/WMM2025, valid

@@ -21,6 +21,7 @@ use world_magnetic_model::GeomagneticField;
 
 /// Where and when a recording was made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Place {
     /// WGS 84 latitude (deg, north positive).
     pub lat_deg: f64,

@@ -20,6 +20,7 @@ pub mod error;
 pub mod factors;
 pub mod geomag;
 pub mod import;
+pub mod json_input;
 pub mod metrics;
 pub mod navigate;
 pub mod options;

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 /// White-noise standard deviations per sample. `None` = estimate from the rest periods.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct NoiseOptions {
     /// Accelerometer noise per sample (m/s²).
     pub acc: Option<f64>,
@@ -27,6 +28,7 @@ pub struct NoiseOptions {
 /// The intensity and inclination must be given (a default would be a silent guess of the place);
 /// the tolerances have defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct EarthField {
     /// Total intensity F (µT; the earth's lies between about 22 and 67 µT).
     pub magnitude_ut: f64,
@@ -75,6 +77,7 @@ impl EarthField {
 /// than white noise does, and a window factor that is too confident pulls every parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct InstabilityOptions {
     /// Gyro bias instability (rad/s, 1σ over the window).
     pub gyr_bias: f64,
@@ -94,6 +97,7 @@ impl Default for InstabilityOptions {
 /// Rest (quasi-static) period detector, SHOE-style (Skog et al. 2010) on variances.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct RestOptions {
     /// Sliding window length (s).
     pub window_s: f64,
@@ -128,6 +132,7 @@ impl Default for RestOptions {
 /// Units as the blocks: m/s², 1, rad, rad/s, 1, rad, rad/s per m/s², rad, 1, µT.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct PriorSigmas {
     pub b_a: f64,
     pub s_a: f64,
@@ -182,6 +187,7 @@ impl PriorSigmas {
 /// Which blocks are estimated; a block not estimated stays at its prior.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct EstimateBlocks {
     pub b_a: bool,
     pub s_a: bool,
@@ -234,6 +240,7 @@ impl EstimateBlocks {
 /// A user-declared coordinate update (CUPT, DESIGN §5 #6): the sensor was at the same place at
 /// `t_a` (inside or at the end of a rest period) and at `t_b`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LoopClosure {
     /// Time (s) of the first visit; it should lie in a rest period.
     pub t_a: f64,
@@ -247,6 +254,7 @@ pub struct LoopClosure {
 /// GLRT for gradual magnetic disturbances (DESIGN §6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct GlrtOptions {
     /// Sliding window (s).
     pub window_s: f64,
@@ -280,6 +288,7 @@ impl Default for GlrtOptions {
 /// All options of [`crate::calibrate`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct CalibrationOptions {
     /// Local gravity (m/s²).
     pub gravity: f64,
@@ -373,6 +382,20 @@ impl Default for CalibrationOptions {
 }
 
 impl CalibrationOptions {
+    /// Read options from JSON text (a partial object: missing fields take their defaults) and
+    /// check them. An unknown or misspelt field is an error, not ignored; errors name the field
+    /// by its path and give the line and column (`INVALID_OPTIONS`).
+    pub fn from_json(text: &str) -> Result<CalibrationOptions> {
+        let o: CalibrationOptions = crate::json_input::parse(
+            text,
+            "options",
+            crate::error::ErrorCode::InvalidOptions,
+            crate::json_input::Source::Text,
+        )?;
+        o.validate()?;
+        Ok(o)
+    }
+
     /// Check ranges; the error names the offending field.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &str, why: String| {

@@ -614,7 +614,15 @@ fn from_js_json<T: serde::de::DeserializeOwned>(v: &JsValue, what: &str) -> JsRe
         .map_err(|_| opt_err(format!("{what} cannot be converted to JSON")))?
         .as_string()
         .unwrap_or_default();
-    serde_json::from_str(&text).map_err(|e| opt_err(format!("{what}: {e}")))
+    // The text is made here, so its line and column would mean nothing to the caller: the
+    // error names the field by its path instead (and rejects unknown fields, see json_input).
+    crate::json_input::parse(
+        &text,
+        what,
+        ErrorCode::InvalidOptions,
+        crate::json_input::Source::Value,
+    )
+    .map_err(|e| js_error(&e))
 }
 
 fn options_from_js(v: &JsValue) -> JsResult<CalibrationOptions> {

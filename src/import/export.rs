@@ -56,6 +56,7 @@ pub fn trajectory_csv(nav: &Navigation) -> String {
 
 /// Where the local navigation frame is on Earth, for [`trajectory_geojson`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GeoOrigin {
     /// Latitude (deg, WGS84) of the trajectory's origin `p = 0`.
     pub lat_deg: f64,

@@ -82,6 +82,7 @@ pub enum ColumnRef {
 /// `m/s^2` or `deg/s` are accepted too).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct ColumnMapping {
     pub t: Option<ColumnRef>,
     pub acc_x: Option<ColumnRef>,
@@ -102,6 +103,7 @@ pub struct ColumnMapping {
 /// Options of [`import`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct ImportOptions {
     /// `None`: detect from the content.
     pub format: Option<Format>,

@@ -229,3 +229,20 @@ test('earth_field: a phone resting beside a computer gets a local heading, a wal
   assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48.5 } }), (e) => e.code === 'INVALID_OPTIONS' && /inclination_deg/.test(e.message));
   assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48500, inclination_deg: 68 } }), (e) => e.code === 'INVALID_OPTIONS' && /earth_field\.magnitude_ut/.test(e.message));
 });
+
+test('a misspelt or unknown field is an error naming it, everywhere a plain object is read', () => {
+  // Ignored, `gravty` would leave standard gravity in use without a word.
+  const walk = lib.simulate('torso_walk', { seed: 1, duration_s: 10 });
+  const misspelt = [
+    [() => lib.calibrate(walk.recording, { gravty: 9.81 }), /^options\.gravty: unknown field `gravty` — did you mean `gravity`\?/],
+    [() => lib.validateOptions({ earth_field: { magnitude_ut: 49.8, inclination: 68 } }), /^options\.earth_field\.inclination: unknown field .*did you mean `inclination_deg`\?/],
+    [() => lib.validateOptions({ loop_closures: [{ t_a: 1, t_b: 9, sigma: 0.1 }] }), /^options\.loop_closures\[0\]\.sigma: unknown field .*did you mean `sigma_m`\?/],
+    [() => lib.earthFieldAt({ lat: 52.5, lon_deg: 13.3, date: '2026-01-01' }), /^place\.lat: unknown field/],
+    [() => lib.importFiles([{ name: 'a.csv', bytes: 't,ax\n' }], { mapping: { acc_xx: 'ax' } }), /^import options\.mapping\.acc_xx: unknown field .*did you mean `acc_x`\?/],
+  ];
+  for (const [f, re] of misspelt) {
+    assert.throws(f, (e) => e.code === 'INVALID_OPTIONS' && re.test(e.message) && e.line === undefined, f.toString());
+  }
+  // what the defaults hold is accepted back as it is
+  assert.deepEqual(lib.validateOptions(lib.defaultOptions()), lib.defaultOptions());
+});

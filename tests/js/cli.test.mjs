@@ -107,6 +107,26 @@ test('calibrate with --options; bad options file fails with a one-line reason', 
   assert.equal(bad.status, 1);
   assert.match(bad.stderr, /^imu-selfcal: INVALID_OPTIONS: .*gravity/);
   assert.equal(bad.stderr.trim().split('\n').length, 1);
+  // A misspelt field is not dropped (the run would silently use the default): it is named,
+  // with the file, its path and the nearest valid name, and nothing is written.
+  writeFileSync(opt, JSON.stringify({ gravity: 9.81, rest: { min_duration: 1 } }));
+  const typo = cli(['calibrate', src, '--out', join(dir, 'opt-out3'), '--options', opt]);
+  assert.equal(typo.status, 1);
+  assert.ok(
+    typo.stderr.startsWith(`imu-selfcal: INVALID_OPTIONS: options file ${opt}: options.rest.min_duration: unknown field \`min_duration\` — did you mean \`min_duration_s\`?`),
+    typo.stderr,
+  );
+  assert.equal(typo.stderr.trim().split('\n').length, 1);
+  assert.ok(!existsSync(join(dir, 'opt-out3')), 'no output for a refused options file');
+});
+
+test('--help / -h after a command prints the usage and exits 0', () => {
+  for (const args of [['calibrate', '--help'], ['simulate', '-h'], ['--help']]) {
+    const r = cli(args);
+    assert.equal(r.status, 0, `${args.join(' ')}: ${r.stderr}`);
+    assert.match(r.stdout, /^usage:\n {2}imu-selfcal calibrate/);
+    assert.equal(r.stderr, '');
+  }
 });
 
 test('calibrate --earth-field: the heading line says what the heading is referred to', () => {

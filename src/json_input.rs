@@ -1,0 +1,234 @@
+//! Reading user-written JSON (options, places, import settings) into typed structs.
+//!
+//! Every such struct rejects fields it does not know (`#[serde(deny_unknown_fields)]`): a
+//! misspelt option (`"gravty": 9.81`) would otherwise be dropped without a word and the run
+//! would use the default — a silent wrong answer. The error names the field by its path in the
+//! document (`instability.acc_bia`), suggests the nearest valid name, and gives the line and
+//! column when the text is the user's own.
+
+use crate::error::{Error, ErrorCode, Result};
+use serde::de::DeserializeOwned;
+
+/// Whether the line and column of an error refer to text the user wrote (a file) or to text
+/// made here from a JavaScript object (whose positions would mean nothing to the user).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// The user's own text: line and column are reported.
+    Text,
+    /// JSON made from a value (e.g. a JS object): only the field's path is reported.
+    Value,
+}
+
+/// Parse `text` as a `T`; `what` names the document in the message ("options", "place").
+/// Errors carry `code` and say which field is wrong and why.
+pub fn parse<T: DeserializeOwned>(
+    text: &str,
+    what: &str,
+    code: ErrorCode,
+    source: Source,
+) -> Result<T> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let parsed: std::result::Result<T, _> = serde_path_to_error::deserialize(de);
+    let value = parsed.map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let (line, column) = (inner.line(), inner.column());
+        // serde_json appends " at line L column C"; the position is reported separately.
+        let text = inner.to_string();
+        let reason = text
+            .rfind(" at line ")
+            .map_or(text.as_str(), |i| &text[..i])
+            .to_string();
+        // serde_path_to_error writes "?" where the path is unknown (a syntax error).
+        let at = if path.is_empty() || path == "." || path == "?" {
+            what.to_string()
+        } else {
+            format!("{what}.{path}")
+        };
+        let message = match (did_you_mean(&reason), reason.split_once(", expected")) {
+            (Some(name), Some((head, tail))) => {
+                format!("{head} — did you mean `{name}`? (expected{tail})")
+            }
+            _ => reason,
+        };
+        let err = Error::new(code, format!("{at}: {}", plain_types(&message)));
+        match source {
+            Source::Text if line > 0 => err.at_line(line).at_column(column),
+            _ => err,
+        }
+    })?;
+    Ok(value)
+}
+
+/// serde names Rust types ("expected f64"); the user wrote JSON.
+fn plain_types(message: &str) -> String {
+    [
+        ("expected f64", "expected a number"),
+        ("expected usize", "expected a whole number"),
+        ("expected u32", "expected a whole number"),
+        ("expected u64", "expected a whole number"),
+        ("expected a boolean", "expected true or false"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (a, b)| m.replace(a, b))
+}
+
+/// For serde's "unknown field `x`, expected one of `a`, `b`", the expected name nearest to `x`
+/// (edit distance at most a third of its length, and at least 1 allowed), else one that is `x`
+/// with a unit suffix (`x_deg`); `None` otherwise.
+fn did_you_mean(reason: &str) -> Option<String> {
+    let rest = reason.strip_prefix("unknown field `")?;
+    let (unknown, expected) = rest.split_once('`')?;
+    let names: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let limit = (unknown.chars().count() / 3).max(1);
+    let unknown = unknown.to_lowercase();
+    let near = names
+        .iter()
+        .map(|n| (edit_distance(&unknown, &n.to_lowercase()), n))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, n)| n.to_string());
+    // a name without its unit suffix (`inclination` for `inclination_deg`)
+    near.or_else(|| {
+        names
+            .iter()
+            .find(|n| n.to_lowercase().starts_with(&format!("{unknown}_")))
+            .map(|n| n.to_string())
+    })
+}
+
+/// Levenshtein distance (insertions, deletions, substitutions), on characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::CalibrationOptions;
+
+    fn options_err(text: &str) -> Error {
+        parse::<CalibrationOptions>(text, "options", ErrorCode::InvalidOptions, Source::Text)
+            .unwrap_err()
+    }
+
+    #[test]
+    fn a_misspelt_option_is_an_error_that_names_it_and_the_nearest_valid_name() {
+        let e = options_err("{\n  \"gravty\": 9.81\n}");
+        assert_eq!(e.code, ErrorCode::InvalidOptions);
+        assert!(
+            e.message
+                .starts_with("options.gravty: unknown field `gravty`"),
+            "{}",
+            e.message
+        );
+        assert!(
+            e.message.starts_with(
+                "options.gravty: unknown field `gravty` — did you mean `gravity`? \
+                 (expected one of `gravity`, `noise`"
+            ),
+            "{}",
+            e.message
+        );
+        assert_eq!(e.line, Some(2));
+
+        // nested: the path says where
+        let e = options_err(r#"{"instability": {"acc_bia": 0.001}}"#);
+        assert!(
+            e.message
+                .starts_with("options.instability.acc_bia: unknown field"),
+            "{}",
+            e.message
+        );
+        assert!(
+            e.message.contains("did you mean `acc_bias`?"),
+            "{}",
+            e.message
+        );
+        let e = options_err(r#"{"earth_field": {"magnitude_ut": 49.8, "inclination": 68}}"#);
+        assert!(
+            e.message.contains("did you mean `inclination_deg`?"),
+            "{}",
+            e.message
+        );
+        let e = options_err(r#"{"prior_sigma": {"g_g": 0.001}}"#);
+        assert!(e.message.contains("did you mean `G_g`?"), "{}", e.message);
+        let e = options_err(r#"{"loop_closures": [{"t_a": 1, "t_b": 2, "sigma": 0.1}]}"#);
+        assert!(
+            e.message
+                .starts_with("options.loop_closures[0].sigma: unknown field"),
+            "{}",
+            e.message
+        );
+
+        // nothing near: no suggestion, the valid names are listed by serde
+        let e = options_err(r#"{"colour": "red"}"#);
+        assert!(!e.message.contains("did you mean"), "{}", e.message);
+        assert!(e.message.contains("expected one of"), "{}", e.message);
+
+        // a wrong type names the field too
+        let e = options_err(r#"{"gravity": "9.81"}"#);
+        assert_eq!(
+            e.message,
+            "options.gravity: invalid type: string \"9.81\", expected a number"
+        );
+
+        // a syntax error has no path: the position says where
+        let e = options_err("{\"gravity\": 9.8,}");
+        assert!(
+            e.message.starts_with("options: trailing comma"),
+            "{}",
+            e.message
+        );
+        assert_eq!((e.line, e.column), (Some(1), Some(17)));
+    }
+
+    #[test]
+    fn json_made_from_a_value_reports_the_path_but_no_position() {
+        let e = parse::<CalibrationOptions>(
+            r#"{"rest":{"min_duration":1}}"#,
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Value,
+        )
+        .unwrap_err();
+        assert!(
+            e.message
+                .starts_with("options.rest.min_duration: unknown field"),
+            "{}",
+            e.message
+        );
+        assert!(
+            e.message.contains("did you mean `min_duration_s`?"),
+            "{}",
+            e.message
+        );
+        assert_eq!((e.line, e.column), (None, None));
+    }
+
+    #[test]
+    fn every_default_field_is_accepted_back() {
+        let text = serde_json::to_string(&CalibrationOptions::default()).unwrap();
+        let back: CalibrationOptions =
+            parse(&text, "options", ErrorCode::InvalidOptions, Source::Text).unwrap();
+        assert_eq!(back, CalibrationOptions::default());
+    }
+
+    #[test]
+    fn edit_distance_counts_single_character_edits() {
+        assert_eq!(edit_distance("gravty", "gravity"), 1);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("same", "same"), 0);
+    }
+}
