@@ -252,8 +252,8 @@ export interface GlrtOptions {
 /**
  * All calibration options; every field is optional (missing = default). A field the library
  * does not know — a misspelling such as `gravty` — is an `INVALID_OPTIONS` error naming its path
- * and the nearest valid name, never silently ignored (so is one in a place, import options or a
- * GeoJSON origin).
+ * and the nearest valid name, never silently ignored (so is one in a place, import options, a
+ * GeoJSON origin, units, streams, DeviceMotion input, or simulate / evaluate options).
  */
 export interface CalibrationOptions {
   /** Local gravity (m/s², 9.7–9.9). Default 9.80665. */

@@ -300,7 +300,12 @@ export function evaluate(rec, referenceCsv, options = {}) {
 
 /** The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g). */
 export function trivialBaseline(rec, options = {}) {
-  return new Recording(call(() => glue.trivialBaseline(asRecording(rec), options.gravity ?? undefined)));
+  // its one option: anything else is a misspelling that would leave standard gravity in use
+  const unknown = Object.keys(options ?? {}).find((k) => k !== 'gravity');
+  if (unknown !== undefined) {
+    throw codedError('INVALID_OPTIONS', `trivialBaseline options.${unknown}: unknown field \`${unknown}\`, expected \`gravity\``);
+  }
+  return new Recording(call(() => glue.trivialBaseline(asRecording(rec), options?.gravity ?? undefined)));
 }
 
 function trajectoryOf(x) {

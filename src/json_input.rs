@@ -73,13 +73,34 @@ fn plain_types(message: &str) -> String {
     .fold(message.to_string(), |m, (a, b)| m.replace(a, b))
 }
 
-/// For serde's "unknown field `x`, expected one of `a`, `b`", the expected name nearest to `x`
-/// (edit distance at most a third of its length, and at least 1 allowed), else one that is `x`
-/// with a unit suffix (`x_deg`); `None` otherwise.
+/// The message for a field `key` of `what` that is not one of `allowed` (for objects read
+/// field by field rather than through serde), in the same words as [`parse`]'s.
+pub fn unknown_field(what: &str, key: &str, allowed: &[&str]) -> String {
+    let list = allowed
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    match nearest(key, allowed) {
+        Some(name) => format!(
+            "{what}.{key}: unknown field `{key}` — did you mean `{name}`? (expected one of {list})"
+        ),
+        None => format!("{what}.{key}: unknown field `{key}`, expected one of {list}"),
+    }
+}
+
+/// For serde's "unknown field `x`, expected one of `a`, `b`", the nearest expected name.
 fn did_you_mean(reason: &str) -> Option<String> {
     let rest = reason.strip_prefix("unknown field `")?;
     let (unknown, expected) = rest.split_once('`')?;
     let names: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    nearest(unknown, &names)
+}
+
+/// The name in `names` nearest to `unknown` (edit distance at most a third of its length, and
+/// at least 1 allowed, ignoring case), else one that is `unknown` with a unit suffix
+/// (`x_deg`); `None` otherwise.
+fn nearest(unknown: &str, names: &[&str]) -> Option<String> {
     let limit = (unknown.chars().count() / 3).max(1);
     let unknown = unknown.to_lowercase();
     let near = names
@@ -222,6 +243,20 @@ mod tests {
         let back: CalibrationOptions =
             parse(&text, "options", ErrorCode::InvalidOptions, Source::Text).unwrap();
         assert_eq!(back, CalibrationOptions::default());
+    }
+
+    #[test]
+    fn a_field_read_by_name_gets_the_same_message() {
+        let allowed = ["seed", "duration", "rate"];
+        assert_eq!(
+            unknown_field("simulate options", "duration_s", &allowed),
+            "simulate options.duration_s: unknown field `duration_s` — did you mean `duration`? \
+             (expected one of `seed`, `duration`, `rate`)"
+        );
+        assert_eq!(
+            unknown_field("units", "colour", &allowed),
+            "units.colour: unknown field `colour`, expected one of `seed`, `duration`, `rate`"
+        );
     }
 
     #[test]

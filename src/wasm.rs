@@ -144,6 +144,25 @@ fn present(v: &JsValue) -> bool {
     !(v.is_undefined() || v.is_null())
 }
 
+/// Reject a key of the plain object `o` that is not in `allowed`: a misspelt one (`gyro` for
+/// `gyr`, `duration_s` for `duration`) would otherwise be skipped and its default used in
+/// silence. `what` names the object in the message. Anything but a plain object passes (the
+/// reader of its fields says what is wrong with it).
+fn check_keys(o: &JsValue, allowed: &[&str], what: &str) -> JsResult<()> {
+    if !o.is_object() || is_array_like(o) || o.is_function() {
+        return Ok(());
+    }
+    for key in Object::keys(o.unchecked_ref::<Object>()).iter() {
+        let key = key.as_string().unwrap_or_default();
+        if !allowed.contains(&key.as_str()) {
+            return Err(opt_err(crate::json_input::unknown_field(
+                what, &key, allowed,
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn set(o: &Object, key: &str, v: impl Into<JsValue>) {
     let _ = Reflect::set(o, &key.into(), &v.into());
 }
@@ -394,6 +413,9 @@ pub fn recording_from_arrays(input: JsValue, units: JsValue) -> JsResult<JsValue
         if !input.is_object() {
             return Err(opt_err("expected an object {t, acc, gyr, mag?}"));
         }
+        // `warnings`: a Recording passed back in keeps its shape.
+        check_keys(&input, &["t", "acc", "gyr", "mag", "warnings"], "input")?;
+        check_keys(&units, &["time", "acc", "gyr", "mag"], "units")?;
         let kt = time_factor(opt_str(&units, "time")?)?;
         let ka = acc_factor(opt_str(&units, "acc")?)?;
         let kg = gyr_factor(opt_str(&units, "gyr")?)?;
@@ -422,6 +444,11 @@ fn stream_from_js(v: &JsValue, name: &str, kt: f64, kv: f64) -> JsResult<Stream>
             format!("the `{name}` stream {{t, values}} is missing"),
         ));
     }
+    check_keys(
+        v,
+        &["t", "values", "x", "y", "z", "timeUnit"],
+        &format!("input.{name}"),
+    )?;
     let kt = match opt_str(v, "timeUnit")? {
         Some(u) => time_factor(Some(u))?,
         None => kt,
@@ -449,6 +476,13 @@ pub fn recording_from_streams(input: JsValue) -> JsResult<JsValue> {
             return Err(opt_err("expected an object {acc, gyr, mag?, rateHz?}"));
         }
         let units = get(&input, "units");
+        check_keys(
+            &input,
+            &["acc", "gyr", "mag", "rateHz", "timeUnit", "units"],
+            "input",
+        )?;
+        // The time unit is the input's `timeUnit`, not a member of `units`.
+        check_keys(&units, &["acc", "gyr", "mag"], "input.units")?;
         let kt = time_factor(opt_str(&input, "timeUnit")?)?;
         let ka = acc_factor(opt_str(&units, "acc")?)?;
         let kg = gyr_factor(opt_str(&units, "gyr")?)?;
@@ -483,6 +517,20 @@ pub fn recording_from_device_motion(input: JsValue) -> JsResult<JsValue> {
                 "expected an object {timeStamp, interval, acc, rotationRate}",
             ));
         }
+        check_keys(
+            &input,
+            &[
+                "timeStamp",
+                "interval",
+                "acc",
+                "rotationRate",
+                "accelerationSign",
+                "rotationRateUnit",
+                "rateHz",
+                "mag",
+            ],
+            "input",
+        )?;
         let acc = vectors(&get(&input, "acc"), "acc")?;
         let rot = vectors(&get(&input, "rotationRate"), "rotationRate")?;
         let n = acc.len();
@@ -826,6 +874,20 @@ pub fn scenarios() -> JsResult<JsValue> {
 pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
         let sc = crate::sim::Scenario::from_name(scenario).map_err(|e| js_error(&e))?;
+        check_keys(
+            &options,
+            &[
+                "seed",
+                "duration",
+                "rate",
+                "withMag",
+                "gravity",
+                "strongDipole",
+                "errors",
+                "noise",
+            ],
+            "simulate options",
+        )?;
         let seed = opt_f64(&options, "seed")?.unwrap_or(1.0);
         if !(seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9.007e15) {
             return Err(opt_err(format!(
@@ -1028,6 +1090,7 @@ pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
 #[wasm_bindgen]
 pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
+        check_keys(&options, &["name", "gravity", "truth"], "evaluate options")?;
         let r = recording_from_js(&rec)?;
         let name = opt_str(&options, "name")?.unwrap_or_else(|| "reference.csv".into());
         let mut reference =

@@ -232,7 +232,7 @@ test('earth_field: a phone resting beside a computer gets a local heading, a wal
 
 test('a misspelt or unknown field is an error naming it, everywhere a plain object is read', () => {
   // Ignored, `gravty` would leave standard gravity in use without a word.
-  const walk = lib.simulate('torso_walk', { seed: 1, duration_s: 10 });
+  const walk = lib.simulate('torso_walk', { seed: 1, duration: 10 });
   const misspelt = [
     [() => lib.calibrate(walk.recording, { gravty: 9.81 }), /^options\.gravty: unknown field `gravty` — did you mean `gravity`\?/],
     [() => lib.validateOptions({ earth_field: { magnitude_ut: 49.8, inclination: 68 } }), /^options\.earth_field\.inclination: unknown field .*did you mean `inclination_deg`\?/],
@@ -240,6 +240,20 @@ test('a misspelt or unknown field is an error naming it, everywhere a plain obje
     [() => lib.earthFieldAt({ lat: 52.5, lon_deg: 13.3, date: '2026-01-01' }), /^place\.lat: unknown field/],
     [() => lib.importFiles([{ name: 'a.csv', bytes: 't,ax\n' }], { mapping: { acc_xx: 'ax' } }), /^import options\.mapping\.acc_xx: unknown field .*did you mean `acc_x`\?/],
   ];
+  // objects read field by field: the same words
+  const t = [0, 0.01, 0.02];
+  const still = { t, acc: [0, 0, 9.81, 0, 0, 9.81, 0, 0, 9.81], gyr: new Float64Array(9) };
+  misspelt.push(
+    [() => lib.simulate('torso_walk', { seed: 1, duration_s: 10 }), /^simulate options\.duration_s: unknown field `duration_s` — did you mean `duration`\?/],
+    [() => lib.Recording.fromArrays({ ...still, magnetometer: new Float64Array(9) }), /^input\.magnetometer: unknown field .*expected one of `t`, `acc`, `gyr`, `mag`/],
+    [() => lib.Recording.fromArrays(still, { gyro: 'deg/s' }), /^units\.gyro: unknown field `gyro` — did you mean `gyr`\?/],
+    [() => lib.Recording.fromStreams({ acc: { t, values: still.acc }, gyr: { t, values: still.gyr }, rate_hz: 100 }), /^input\.rate_hz: unknown field .*did you mean `rateHz`\?/],
+    [() => lib.Recording.fromStreams({ acc: { t, values: still.acc, timeunit: 'ms' }, gyr: { t, values: still.gyr } }), /^input\.acc\.timeunit: unknown field .*did you mean `timeUnit`\?/],
+    [() => lib.Recording.fromStreams({ acc: { t, values: still.acc }, gyr: { t, values: still.gyr }, units: { time: 'ms' } }), /^input\.units\.time: unknown field/],
+    [() => lib.Recording.fromDeviceMotion([], { accelerationsign: -1 }), /^input\.accelerationsign: unknown field .*did you mean `accelerationSign`\?/],
+    [() => lib.evaluate(walk.recording, walk.refCsv, { gravty: 9.81 }), /^evaluate options\.gravty: unknown field .*did you mean `gravity`\?/],
+    [() => lib.trivialBaseline(walk.recording, { gravty: 9.81 }), /^trivialBaseline options\.gravty: unknown field/],
+  );
   for (const [f, re] of misspelt) {
     assert.throws(f, (e) => e.code === 'INVALID_OPTIONS' && re.test(e.message) && e.line === undefined, f.toString());
   }
