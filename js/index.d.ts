@@ -629,6 +629,28 @@ export interface InputFile {
   bytes: Uint8Array | ArrayBuffer | string;
 }
 
+/**
+ * What a CSV file looks like to the generic reader (`inspectCsv`): for choosing its columns by
+ * hand when their names say nothing (a `MISSING_COLUMN` error).
+ */
+export interface CsvLayout {
+  file: string;
+  /** Field separator detected on the header line: `,` `;` `\t` `|`. */
+  separator: string;
+  /** `,` inside numbers is the decimal separator (the separator is not `,`). */
+  decimal_comma: boolean;
+  /** 1-based line of the header (of the first data line when there is none). */
+  header_line: number;
+  /** No header line: the columns are `column 1`, `column 2`, … (map them by index). */
+  headerless: boolean;
+  /** Column names in file order. */
+  columns: string[];
+  /** What the header detection assigned (0-based indices, units read from the names; null where nothing matched): a valid `mapping` as it is. */
+  detected: { [K in keyof ColumnMapping]-?: ColumnMapping[K] | null };
+  /** Up to 5 first data rows, as text. */
+  preview: string[][];
+}
+
 export interface Imported {
   recording: Recording;
   format: Format;
@@ -750,6 +772,12 @@ export function apply(calibration: string | Calibration, rec: Recording | Record
 export function parseCalibration(json: string): Calibration;
 export function simulate(scenario: string, options?: SimulateOptions): Simulation;
 export function importFiles(files: InputFile[], options?: ImportOptions | null): Imported;
+/**
+ * The columns of one CSV file and what the header detection made of them, to choose them by
+ * hand: complete `detected` and import with `importFiles([file], { format: 'generic_csv',
+ * mapping })`. Errors: a zip (`UNKNOWN_FORMAT`), binary data, an empty file (`PARSE`).
+ */
+export function inspectCsv(file: InputFile): CsvLayout;
 /** `truth`: a simulation's truth, to score the accelerometer/gyroscope too (simulation conventions). */
 export function evaluate(
   rec: Recording | RecordingData,

@@ -298,6 +298,11 @@ export function evaluate(rec, referenceCsv, options = {}) {
   );
 }
 
+/** The columns of one CSV file and what the header detection found (see index.d.ts). */
+export function inspectCsv(file) {
+  return call(() => glue.inspectCsv(file));
+}
+
 /** The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g). */
 export function trivialBaseline(rec, options = {}) {
   // its one option: anything else is a misspelling that would leave standard gravity in use

@@ -996,6 +996,45 @@ pub fn parameter_info() -> JsResult<JsValue> {
     })
 }
 
+/// One `{name, bytes}` file: its name (default `file<i>`) and its bytes (Uint8Array,
+/// ArrayBuffer or string); `what` names it in the message.
+fn input_file(f: &JsValue, what: &str, i: usize) -> JsResult<(String, Vec<u8>)> {
+    let name = opt_str(f, "name")?.unwrap_or_else(|| format!("file{i}"));
+    let b = get(f, "bytes");
+    let bytes = if b.is_instance_of::<Uint8Array>() {
+        b.unchecked_ref::<Uint8Array>().to_vec()
+    } else if b.is_instance_of::<js_sys::ArrayBuffer>() {
+        Uint8Array::new(&b).to_vec()
+    } else if let Some(s) = b.as_string() {
+        s.into_bytes()
+    } else {
+        return Err(opt_err(format!(
+            "{what}.bytes must be a Uint8Array, an ArrayBuffer or a string"
+        )));
+    };
+    Ok((name, bytes))
+}
+
+/// The layout of one CSV file for the generic reader (`{name, bytes}`): its columns, what the
+/// header detection found (a column mapping by index), the first rows. For choosing the
+/// columns by hand after a `MISSING_COLUMN`; pass the chosen mapping as
+/// `importFiles(files, {format: "generic_csv", mapping})`.
+#[wasm_bindgen(js_name = inspectCsv)]
+pub fn inspect_csv(file: JsValue) -> JsResult<JsValue> {
+    guard(|| {
+        if !file.is_object() {
+            return Err(opt_err("expected a file {name, bytes}"));
+        }
+        let (name, bytes) = input_file(&file, "file", 0)?;
+        let layout = crate::import::inspect_csv(&crate::import::InputFile {
+            name: &name,
+            bytes: &bytes,
+        })
+        .map_err(|e| js_error(&e))?;
+        to_js(&layout)
+    })
+}
+
 /// Import recordings from files. `files`: `[{name, bytes: Uint8Array}]` (several for a
 /// Sensor Logger export, or one zip); `options`: an `ImportOptions` object (format, column
 /// mapping, …). Returns `{recording, format, report, platform}`.
@@ -1008,20 +1047,7 @@ pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
         let arr: &Array = files.unchecked_ref();
         let mut owned: Vec<(String, Vec<u8>)> = Vec::with_capacity(arr.length() as usize);
         for (i, f) in arr.iter().enumerate() {
-            let name = opt_str(&f, "name")?.unwrap_or_else(|| format!("file{i}"));
-            let b = get(&f, "bytes");
-            let bytes = if b.is_instance_of::<Uint8Array>() {
-                b.unchecked_ref::<Uint8Array>().to_vec()
-            } else if b.is_instance_of::<js_sys::ArrayBuffer>() {
-                Uint8Array::new(&b).to_vec()
-            } else if let Some(s) = b.as_string() {
-                s.into_bytes()
-            } else {
-                return Err(opt_err(format!(
-                    "files[{i}].bytes must be a Uint8Array, an ArrayBuffer or a string"
-                )));
-            };
-            owned.push((name, bytes));
+            owned.push(input_file(&f, &format!("files[{i}]"), i)?);
         }
         let inputs: Vec<crate::import::InputFile> = owned
             .iter()

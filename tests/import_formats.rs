@@ -4,8 +4,9 @@
 use glam::{DQuat, DVec3};
 use imu_selfcal::calibration::Navigation;
 use imu_selfcal::import::{
-    check_gyro_consistency, import, read_generic_csv, to_generic_csv, trajectory_csv,
-    trajectory_geojson, ColumnMapping, ColumnRef, Format, GeoOrigin, ImportOptions, InputFile,
+    check_gyro_consistency, import, inspect_csv, read_generic_csv, to_generic_csv, trajectory_csv,
+    trajectory_geojson, ColumnMapping, ColumnRef, CsvLayout, Format, GeoOrigin, ImportOptions,
+    InputFile,
 };
 use imu_selfcal::{ErrorCode, Recording};
 use std::f64::consts::PI;
@@ -250,6 +251,79 @@ fn generic_csv_mapping_override() {
     let e = read_generic_csv(&text, "m.csv", Some(&bad)).unwrap_err();
     assert_eq!(e.code, ErrorCode::MissingColumn);
     assert!(e.message.contains("nope"), "{e}");
+}
+
+#[test]
+fn inspect_csv_shows_the_columns_and_what_was_detected_so_they_can_be_chosen_by_hand() {
+    let s = sim(6.0, 100.0, 1.0);
+    // A German export: semicolons, decimal commas, names the detection half understands.
+    let header = "Zeit (ms);Beschl. X (g);Beschl. Y (g);Beschl. Z (g);gyro_x (deg/s);gyro_y (deg/s);gyro_z (deg/s)";
+    let body = csv_text(&s, "", ";", [1e3, 1.0 / G, 180.0 / PI, 1.0], false);
+    let text = format!("{header}{}", body.replace('.', ","));
+    let e = import(&[file("de.csv", text.as_bytes())], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn, "{e}");
+    let l = inspect_csv(&file("de.csv", text.as_bytes())).unwrap();
+    assert_eq!(
+        (
+            l.separator.as_str(),
+            l.decimal_comma,
+            l.headerless,
+            l.header_line
+        ),
+        (";", true, false, 1)
+    );
+    assert_eq!(l.columns.len(), 7);
+    assert_eq!(l.columns[1], "Beschl. X (g)");
+    assert_eq!(l.preview.len(), CsvLayout::PREVIEW_ROWS);
+    assert_eq!(l.preview[1][0], "10,000000000");
+    // the gyro columns are recognised with their unit; time and accelerometer are not
+    let d = &l.detected;
+    assert_eq!(
+        (&d.gyr_x, &d.gyr_y, &d.gyr_z, d.gyr_unit.as_deref()),
+        (
+            &Some(ColumnRef::Index(4)),
+            &Some(ColumnRef::Index(5)),
+            &Some(ColumnRef::Index(6)),
+            Some("deg/s")
+        )
+    );
+    assert_eq!(
+        (&d.t, &d.acc_x, &d.mag_x, &d.time_unit),
+        (&None, &None, &None, &None)
+    );
+    // What a user picks in the page's column chooser: detected + the rest by hand.
+    let chosen = ColumnMapping {
+        t: Some(ColumnRef::Index(0)),
+        acc_x: Some(ColumnRef::Index(1)),
+        acc_y: Some(ColumnRef::Index(2)),
+        acc_z: Some(ColumnRef::Index(3)),
+        time_unit: Some("ms".into()),
+        acc_unit: Some("g".into()),
+        ..d.clone()
+    };
+    let o = ImportOptions {
+        mapping: Some(chosen),
+        ..opts()
+    };
+    let imp = import(&[file("de.csv", text.as_bytes())], &o).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+
+    // Without a header the columns are numbered and nothing is detected.
+    let bare = csv_text(&s, "", ",", [1.0, 1.0, 1.0, 1.0], false);
+    let bare = bare.trim_start_matches('\n');
+    let l = inspect_csv(&file("bare.csv", bare.as_bytes())).unwrap();
+    assert!(l.headerless);
+    assert_eq!(l.columns[0], "column 1");
+    assert_eq!(l.preview[0].len(), 7);
+    assert_eq!(l.detected, ColumnMapping::default());
+
+    // A zip or an empty file says what it is.
+    let e = inspect_csv(&file("x.zip", b"PK\x03\x04rest")).unwrap_err();
+    assert_eq!(e.code, ErrorCode::UnknownFormat);
+    assert_eq!(
+        inspect_csv(&file("e.csv", b"")).unwrap_err().code,
+        ErrorCode::Parse
+    );
 }
 
 #[test]

@@ -7,6 +7,7 @@ use super::{ImportOptions, Imported, Raw, TextFile};
 use crate::error::{Error, ErrorCode, Result};
 use crate::recording::Stream;
 use glam::DVec3;
+use serde::Serialize;
 
 /// Slot names in the order t, acc xyz, gyr xyz, mag xyz.
 const SLOTS: [&str; 10] = [
@@ -108,6 +109,110 @@ pub(crate) fn import_generic(
                 ),
             ))
         }
+    }
+}
+
+/// What a CSV file looks like to the generic reader, for choosing its columns by hand (the
+/// page's column chooser, after a `MISSING_COLUMN`): its columns, what the header detection made
+/// of them, and the first rows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CsvLayout {
+    pub file: String,
+    /// The field separator, as detected on the header line (`,` `;` tab `|`).
+    pub separator: String,
+    /// Whether `,` inside numbers is read as the decimal separator (the separator is not `,`).
+    pub decimal_comma: bool,
+    /// 1-based line of the header (of the first data line when there is no header).
+    pub header_line: usize,
+    /// The file has no header line: the columns are named `column 1`, `column 2`, … and are
+    /// mapped by their 0-based index.
+    pub headerless: bool,
+    /// Column names in file order.
+    pub columns: Vec<String>,
+    /// What the header detection assigned: 0-based column indices and the units read from
+    /// the names (`None` where nothing matched). A valid `ImportOptions::mapping` as it is.
+    pub detected: ColumnMapping,
+    /// Up to [`CsvLayout::PREVIEW_ROWS`] first data rows, as text.
+    pub preview: Vec<Vec<String>>,
+}
+
+impl CsvLayout {
+    pub const PREVIEW_ROWS: usize = 5;
+}
+
+/// The layout of one CSV text (see [`CsvLayout`]).
+pub(crate) fn layout(text: &str, file: &str) -> Result<CsvLayout> {
+    let csv = Csv::parse(text, file)?;
+    let mut detected = ColumnMapping::default();
+    let columns: Vec<String> = if csv.headerless {
+        (1..=csv.header.len())
+            .map(|k| format!("column {k}"))
+            .collect()
+    } else {
+        csv.header.clone()
+    };
+    if !csv.headerless {
+        for (i, h) in csv.header.iter().enumerate() {
+            let (role, unit) = classify(h);
+            let (slot, q) = match role {
+                Some(Role::Time) => (0, Quantity::Time),
+                Some(Role::Acc(a)) => (1 + a, Quantity::Acc),
+                Some(Role::Gyr(a)) => (4 + a, Quantity::Gyr),
+                Some(Role::Mag(a)) => (7 + a, Quantity::Mag),
+                _ => continue,
+            };
+            let refs = mapping_refs_mut(&mut detected);
+            if refs[slot].is_none() {
+                *refs[slot] = Some(ColumnRef::Index(i));
+                let u = mapping_unit_mut(&mut detected, q);
+                if u.is_none() {
+                    *u = unit;
+                }
+            }
+        }
+    }
+    let mut preview = csv.text_rows(CsvLayout::PREVIEW_ROWS);
+    if csv.headerless {
+        preview.insert(0, csv.header.clone());
+        preview.truncate(CsvLayout::PREVIEW_ROWS);
+    }
+    let separator = match csv.sep {
+        b'\t' => "\t".to_string(),
+        b => (b as char).to_string(),
+    };
+    Ok(CsvLayout {
+        file: file.to_string(),
+        separator,
+        decimal_comma: csv.decimal_comma,
+        header_line: csv.header_line,
+        headerless: csv.headerless,
+        columns,
+        detected,
+        preview,
+    })
+}
+
+fn mapping_refs_mut(m: &mut ColumnMapping) -> [&mut Option<ColumnRef>; 10] {
+    [
+        &mut m.t,
+        &mut m.acc_x,
+        &mut m.acc_y,
+        &mut m.acc_z,
+        &mut m.gyr_x,
+        &mut m.gyr_y,
+        &mut m.gyr_z,
+        &mut m.mag_x,
+        &mut m.mag_y,
+        &mut m.mag_z,
+    ]
+}
+
+fn mapping_unit_mut(m: &mut ColumnMapping, q: Quantity) -> &mut Option<String> {
+    match q {
+        Quantity::Time => &mut m.time_unit,
+        Quantity::Acc => &mut m.acc_unit,
+        Quantity::Gyr => &mut m.gyr_unit,
+        Quantity::Mag => &mut m.mag_unit,
     }
 }
 

@@ -15,7 +15,7 @@ mod phone;
 
 pub use checks::check_gyro_consistency;
 pub use export::{to_generic_csv, trajectory_csv, trajectory_geojson, GeoOrigin};
-pub use generic::read_generic_csv;
+pub use generic::{read_generic_csv, CsvLayout};
 
 use crate::error::{Error, ErrorCode, Result};
 use crate::recording::{Recording, Stream};
@@ -477,6 +477,23 @@ fn detect(files: &[TextFile]) -> Result<Format> {
 
 /// Import a recording from one or more files (zips are expanded). The format is detected from
 /// the content unless `opts.format` is set. The order of `files` does not matter.
+/// The layout of one CSV file for the generic reader (columns, what the header detection
+/// found, the first rows): to choose its columns by hand when the names say nothing
+/// (`MISSING_COLUMN`). Errors: a zip or binary data (`UNKNOWN_FORMAT`), an empty file (`PARSE`).
+pub fn inspect_csv(file: &InputFile) -> Result<CsvLayout> {
+    if is_zip(file.bytes) {
+        return Err(Error::new(
+            ErrorCode::UnknownFormat,
+            "this is a zip archive; its columns can be chosen in one of its CSV files",
+        )
+        .in_file(file.name));
+    }
+    if file.bytes.is_empty() {
+        return Err(Error::new(ErrorCode::Parse, "the file is empty").in_file(file.name));
+    }
+    generic::layout(&decode(file.name, file.bytes)?, file.name)
+}
+
 pub fn import(files: &[InputFile], opts: &ImportOptions) -> Result<Imported> {
     if files.is_empty() {
         return Err(Error::new(ErrorCode::InvalidOptions, "no file given"));

@@ -230,6 +230,25 @@ test('earth_field: a phone resting beside a computer gets a local heading, a wal
   assert.throws(() => lib.validateOptions({ earth_field: { magnitude_ut: 48500, inclination_deg: 68 } }), (e) => e.code === 'INVALID_OPTIONS' && /earth_field\.magnitude_ut/.test(e.message));
 });
 
+test('inspectCsv: the columns of a CSV and what the detection found, for a mapping chosen by hand', () => {
+  const text = 'clock|a1|a2|a3|gyr_x_dps|gyr_y_dps|gyr_z_dps\n0|0|0|1|0|0|0\n0.01|0|0|1|0|0|0\n0.02|0|0|1|0|0|0\n';
+  const file = { name: 'pipes.csv', bytes: text };
+  assert.throws(() => lib.importFiles([file]), (e) => e.code === 'MISSING_COLUMN' && /t, acc_x, acc_y, acc_z/.test(e.message));
+  const l = lib.inspectCsv(file);
+  assert.deepEqual([l.file, l.separator, l.decimal_comma, l.headerless, l.header_line], ['pipes.csv', '|', true, false, 1]);
+  assert.deepEqual(l.columns, ['clock', 'a1', 'a2', 'a3', 'gyr_x_dps', 'gyr_y_dps', 'gyr_z_dps']);
+  assert.deepEqual([l.detected.gyr_x, l.detected.gyr_z, l.detected.gyr_unit, l.detected.t, l.detected.acc_x], [4, 6, 'dps', null, null]);
+  assert.deepEqual(l.preview, [['0', '0', '0', '1', '0', '0', '0'], ['0.01', '0', '0', '1', '0', '0', '0'], ['0.02', '0', '0', '1', '0', '0', '0']]);
+  // detected as it is, plus the rest by hand
+  const mapping = { ...l.detected, t: 'clock', acc_x: 1, acc_y: 2, acc_z: 3, acc_unit: 'g' };
+  const rec = lib.importFiles([file], { format: 'generic_csv', mapping }).recording;
+  assert.equal(rec.length, 3);
+  assert.ok(Math.abs(rec.acc[2] - 9.80665) < 1e-9, `acc z ${rec.acc[2]} m/s² from 1 g`);
+  assert.throws(() => lib.inspectCsv({ name: 'x.zip', bytes: new Uint8Array([0x50, 0x4b, 3, 4, 0, 0]) }), (e) => e.code === 'UNKNOWN_FORMAT' && /zip/.test(e.message));
+  assert.throws(() => lib.inspectCsv({ name: 'e.csv', bytes: '' }), (e) => e.code === 'PARSE');
+  assert.throws(() => lib.inspectCsv('pipes.csv'), (e) => e.code === 'INVALID_OPTIONS');
+});
+
 test('a misspelt or unknown field is an error naming it, everywhere a plain object is read', () => {
   // Ignored, `gravty` would leave standard gravity in use without a word.
   const walk = lib.simulate('torso_walk', { seed: 1, duration: 10 });
