@@ -10,13 +10,16 @@ import * as lib from '../js/index.js';
 
 const USAGE = `usage:
   imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
-                        [--format F] [--json]
-  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--json]
+                        [--format F] [--import-options FILE] [--json]
+  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] --out FILE [--json]
-  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--json]
+  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--format F] [--import-options FILE] [--json]
+  imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
   imu-selfcal demo [--json]
 
-formats: generic_csv, sensor_logger, phyphox, json (default: detected from the content)`;
+formats: generic_csv, sensor_logger, phyphox, json (default: detected from the content)
+--options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix}
+(JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)`;
 
 class UsageError extends Error {}
 
@@ -94,19 +97,7 @@ function progressBar(enabled) {
 }
 
 function loadOptions(file) {
-  if (!file) return {};
-  let text;
-  try {
-    text = fs.readFileSync(file, 'utf8');
-  } catch {
-    throw Object.assign(new Error(`cannot read options file ${file}`), { code: 'IO' });
-  }
-  let options;
-  try {
-    options = JSON.parse(text);
-  } catch (e) {
-    throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: 'INVALID_OPTIONS' });
-  }
+  const options = loadJsonObject(file, 'options');
   // Checked here, to name the file: a misspelt or unknown field is an error (with the nearest
   // valid name), not a default silently used instead.
   try {
@@ -145,10 +136,44 @@ function headingLine(tr) {
   return `${tr.heading} (field at t = ${fmt(r.t_start, 1)}–${fmt(r.t_end, 1)} s: ${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°; ${check})`;
 }
 
-function importFrom(p, format) {
+/** A JSON file's object (`what` names it in errors); `{}` without a file. */
+function loadJsonObject(file, what) {
+  if (!file) return {};
+  let text;
+  try {
+    text = fs.readFileSync(file, 'utf8');
+  } catch {
+    throw Object.assign(new Error(`cannot read ${what} file ${file}`), { code: 'IO' });
+  }
+  let v;
+  try {
+    v = JSON.parse(text);
+  } catch (e) {
+    throw Object.assign(new Error(`${what} file ${file}: ${e.message}`), { code: 'INVALID_OPTIONS' });
+  }
+  if (v === null || typeof v !== 'object' || Array.isArray(v)) {
+    throw Object.assign(new Error(`${what} file ${file}: expected a JSON object`), { code: 'INVALID_OPTIONS' });
+  }
+  return v;
+}
+
+/** Import `p` with `--format` and `--import-options` (format, column mapping, resampling). */
+function importFrom(p, o) {
   const inputs = readInputs(p);
-  const imp = lib.importFiles(inputs.map(({ name, bytes }) => ({ name, bytes })), format ? { format } : null);
-  return { inputs, imp };
+  const file = o['import-options'];
+  const io = loadJsonObject(file, 'import options');
+  if (o.format) io.format = o.format;
+  try {
+    const imp = lib.importFiles(inputs.map(({ name, bytes }) => ({ name, bytes })), Object.keys(io).length ? io : null);
+    return { inputs, imp };
+  } catch (e) {
+    if (e.code === 'INVALID_OPTIONS' && file) e.message = `import options file ${file}: ${e.message}`;
+    // Columns whose names say nothing: say how to choose them.
+    if (e.code === 'MISSING_COLUMN' && inputs.length === 1 && !/linear/.test(e.message)) {
+      e.message += `. Choose them by hand: \`imu-selfcal columns ${p}\` lists the columns and writes a template for --import-options`;
+    }
+    throw e;
+  }
 }
 
 function fmt(v, digits = 4) {
@@ -194,7 +219,7 @@ function improvement(before, after) {
 async function cmdCalibrate(args, o) {
   if (args.length !== 1) throw new UsageError('calibrate needs exactly one <file|folder>');
   const src = args[0];
-  const { inputs, imp } = importFrom(src, o.format);
+  const { inputs, imp } = importFrom(src, o);
   const options = loadOptions(o.options);
   // --place: the earth's field there from the World Magnetic Model (computed here), for the
   // heading check (unless --earth-field gives it) and to put the GeoJSON on the map
@@ -279,7 +304,7 @@ async function cmdApply(args, o) {
   } catch {
     throw Object.assign(new Error(`cannot read ${calFile}`), { code: 'IO' });
   }
-  const { inputs, imp } = importFrom(src, o.format);
+  const { inputs, imp } = importFrom(src, o);
   const out = o.out || `${stemOf(src)}.calibrated.csv`;
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(json, imp.recording);
@@ -321,7 +346,7 @@ async function cmdSimulate(args, o) {
 async function cmdEvaluate(args, o) {
   if (args.length !== 2) throw new UsageError('evaluate needs <calibrated.csv> <reference.csv>');
   const [sig, refFile] = args;
-  const { imp } = importFrom(sig, o.format);
+  const { imp } = importFrom(sig, o);
   let refText;
   try {
     refText = fs.readFileSync(refFile, 'utf8');
@@ -372,6 +397,55 @@ async function cmdDemo(args, o) {
   );
 }
 
+/** The columns of a CSV and what the header detection made of them; a template mapping. */
+async function cmdColumns(args, o) {
+  if (args.length !== 1) throw new UsageError('columns needs exactly one <file>');
+  const inputs = readInputs(args[0]);
+  if (inputs.length !== 1) {
+    throw Object.assign(new Error(`${args[0]} is a folder of ${inputs.length} files: give one CSV file`), { code: 'INVALID_OPTIONS' });
+  }
+  const layout = lib.inspectCsv({ name: inputs[0].name, bytes: inputs[0].bytes });
+  const template = { format: 'generic_csv', mapping: layout.detected };
+  if (o.out) {
+    guardOutput(o.out, inputs);
+    fs.writeFileSync(o.out, JSON.stringify(template, null, 2) + '\n');
+  }
+  if (o.json) {
+    process.stdout.write(JSON.stringify({ layout, template, out: o.out ?? null }) + '\n');
+    return;
+  }
+  const d = layout.detected;
+  const unitOf = (role) => d[{ t: 'time_unit', acc: 'acc_unit', gyr: 'gyr_unit', mag: 'mag_unit' }[role.split('_')[0]]];
+  const roleOf = new Map();
+  for (const role of ['t', 'acc_x', 'acc_y', 'acc_z', 'gyr_x', 'gyr_y', 'gyr_z', 'mag_x', 'mag_y', 'mag_z']) {
+    if (typeof d[role] === 'number') roleOf.set(d[role], role);
+  }
+  const sep = layout.separator === '\t' ? 'tab' : `'${layout.separator}'`;
+  const lines = [
+    `${layout.file}: separator ${sep}${layout.decimal_comma ? ', decimal comma' : ''}, ${layout.headerless ? `no header (data from line ${layout.header_line})` : `header on line ${layout.header_line}`}`,
+    '',
+  ];
+  const width = Math.min(32, Math.max(6, ...layout.columns.map((c) => c.length)));
+  lines.push(`index  ${'column'.padEnd(width)}  recognised as`);
+  layout.columns.forEach((c, i) => {
+    const role = roleOf.get(i);
+    const unit = role ? unitOf(role) : null;
+    lines.push(`${String(i).padStart(5)}  ${c.padEnd(width)}  ${role ? `${role}${unit ? ` (${unit})` : ''}` : '—'}`);
+  });
+  lines.push('', 'first rows:');
+  for (const r of layout.preview) lines.push(`  ${r.join(' | ')}`);
+  const missing = ['t', 'acc_x', 'acc_y', 'acc_z', 'gyr_x', 'gyr_y', 'gyr_z'].filter((k) => d[k] === null);
+  lines.push(
+    '',
+    missing.length
+      ? `not recognised: ${missing.join(', ')}. Put their column index (or name) into the mapping, and the units (time_unit s|ms|us|ns, acc_unit mps2|g, gyr_unit radps|dps, mag_unit uT|nT|mG|G; null = SI or read from the name), then pass it with --import-options:`
+      : 'every required column is recognised; a mapping to change them, for --import-options:',
+    JSON.stringify(template, null, 2),
+  );
+  if (o.out) lines.push(`wrote ${o.out}`);
+  process.stdout.write(lines.join('\n') + '\n');
+}
+
 async function main() {
   const argv = process.argv.slice(2);
   if (argv.length === 0 || argv[0] === '--help' || argv[0] === '-h' || argv[0] === 'help') {
@@ -396,6 +470,7 @@ async function main() {
       options: {
         out: { type: 'string', short: 'o' },
         options: { type: 'string' },
+        'import-options': { type: 'string' },
         'earth-field': { type: 'string' },
         place: { type: 'string' },
         format: { type: 'string', short: 'f' },
@@ -414,7 +489,7 @@ async function main() {
     process.stdout.write(USAGE + '\n');
     process.exit(0);
   }
-  const commands = { calibrate: cmdCalibrate, apply: cmdApply, simulate: cmdSimulate, evaluate: cmdEvaluate, demo: cmdDemo };
+  const commands = { calibrate: cmdCalibrate, apply: cmdApply, simulate: cmdSimulate, evaluate: cmdEvaluate, columns: cmdColumns, demo: cmdDemo };
   const f = commands[cmd];
   if (!f) throw new UsageError(`unknown command '${cmd}'`);
   await lib.init();

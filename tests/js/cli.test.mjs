@@ -178,6 +178,59 @@ test('calibrate --earth-field: the heading line says what the heading is referre
   assert.match(range.stderr, /^imu-selfcal: INVALID_OPTIONS: .*earth_field\.magnitude_ut/);
 });
 
+test('columns + --import-options: a CSV whose names say nothing is imported with a mapping chosen by hand', () => {
+  // A German spreadsheet export: semicolons, decimal commas, accelerometer in g, gyro in deg/s.
+  const sim = lib.simulate('torso_walk', { seed: 3, duration: 10 });
+  const r = sim.recording;
+  const rows = ['Zeit (s);Beschl. X (g);Beschl. Y (g);Beschl. Z (g);Drehrate X (deg/s);Drehrate Y (deg/s);Drehrate Z (deg/s)'];
+  const f = (v) => v.toFixed(6).replace('.', ',');
+  for (let k = 0; k < r.length; k++) {
+    const a = [0, 1, 2].map((i) => f(r.acc[3 * k + i] / 9.80665));
+    const g = [0, 1, 2].map((i) => f((r.gyr[3 * k + i] * 180) / Math.PI));
+    rows.push([f(r.t[k]), ...a, ...g].join(';'));
+  }
+  const src = join(dir, 'messung.csv');
+  writeFileSync(src, rows.join('\n') + '\n');
+  const plain = cli(['calibrate', src, '--out', join(dir, 'messung-out')]);
+  assert.equal(plain.status, 1);
+  assert.match(plain.stderr, /^imu-selfcal: MISSING_COLUMN: .*missing column\(s\) t, acc_x, acc_y, acc_z, gyr_x, gyr_y, gyr_z .*`imu-selfcal columns .*messung\.csv` lists the columns/);
+  assert.equal(plain.stderr.trim().split('\n').length, 1);
+
+  const tpl = join(dir, 'messung.map.json');
+  const cols = cli(['columns', src, '--out', tpl]);
+  assert.equal(cols.status, 0, cols.stderr);
+  assert.match(cols.stdout, /separator ';', decimal comma, header on line 1/);
+  assert.match(cols.stdout, /\n {4}4 {2}Drehrate X \(deg\/s\) +—\n/);
+  assert.match(cols.stdout, /not recognised: t, acc_x, acc_y, acc_z, gyr_x, gyr_y, gyr_z/);
+  const template = JSON.parse(readFileSync(tpl, 'utf8'));
+  assert.equal(template.format, 'generic_csv');
+  assert.equal(template.mapping.t, null);
+  // fill in the template as a user would (the units are read from the names)
+  Object.assign(template.mapping, { t: 0, acc_x: 1, acc_y: 2, acc_z: 3, gyr_x: 4, gyr_y: 5, gyr_z: 6 });
+  writeFileSync(tpl, JSON.stringify(template));
+  const ok = cli(['calibrate', src, '--import-options', tpl, '--out', join(dir, 'messung-out'), '--json']);
+  assert.equal(ok.status, 0, ok.stderr);
+  const out = JSON.parse(ok.stdout);
+  assert.equal(out.samples, r.length);
+  assert.ok(out.import_report.some((l) => l.includes("acc_x=Beschl. X (g)")), out.import_report.join("\n"));
+  // the same samples as the simulation's, to the 6 decimals written
+  const back = lib.importFiles([{ name: 'messung.csv', bytes: readFileSync(src) }], template).recording;
+  let worst = 0;
+  for (let i = 0; i < r.acc.length; i++) worst = Math.max(worst, Math.abs(back.acc[i] - r.acc[i]) / 9.80665, Math.abs(back.gyr[i] - r.gyr[i]) * (180 / Math.PI));
+  assert.ok(worst < 1e-6, `worst difference ${worst}`);
+
+  // a misspelt mapping field names the file and the field
+  writeFileSync(tpl, JSON.stringify({ mapping: { ...template.mapping, acc_xx: 1 } }));
+  const bad = cli(['calibrate', src, '--import-options', tpl, '--out', join(dir, 'messung-out2')]);
+  assert.equal(bad.status, 1);
+  assert.ok(bad.stderr.startsWith(`imu-selfcal: INVALID_OPTIONS: import options file ${tpl}: import options.mapping.acc_xx: unknown field \`acc_xx\` — did you mean \`acc_x\`?`), bad.stderr);
+  const json = cli(['columns', src, '--json']);
+  assert.equal(json.status, 0, json.stderr);
+  const l = JSON.parse(json.stdout).layout;
+  assert.deepEqual([l.columns.length, l.separator, l.decimal_comma, l.preview.length], [7, ';', true, 5]);
+  assert.equal(cli(['columns', join(dir, 'nope.csv')]).status, 1);
+});
+
 test('bad input: non-zero exit and one line on stderr', () => {
   const garbage = join(dir, 'garbage.bin');
   writeFileSync(garbage, Buffer.from([0, 1, 2, 250, 251, 0, 9]));
