@@ -29,6 +29,7 @@ const state = {
   recorder: null,
   recTimer: null,
   place: null, // {lat_deg, lon_deg, date, model}: the World Magnetic Model look-up in Options
+  columns: null, // {file, refs}: the CSV whose columns the chooser is asking for
 };
 
 // For the browser tests (and curious users): timings and checks of what is drawn.
@@ -186,6 +187,7 @@ function headingText(tr) {
  * `src`: {kind, name, stem, recording, report[], reference?: {csv, truth?, label}}.
  */
 async function calibrateSource(src) {
+  hideColumns();
   let opts;
   try {
     opts = options(src);
@@ -297,13 +299,21 @@ async function handleFiles(fileList) {
   }
   // Let the browser paint "Importing…" before the (synchronous) import of a large file.
   await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+  hideColumns();
   let imp;
   try {
     imp = lib.importFiles(data);
   } catch (e) {
     showError(e, data.map((f) => f.name).join(', '));
+    // One CSV whose column names say nothing: let the user choose them.
+    if (e.code === 'MISSING_COLUMN' && data.length === 1 && !/linear/.test(e.message)) offerColumns(data[0], refs);
     return;
   }
+  return calibrateImported(imp, data, refs);
+}
+
+/** Calibrate what `importFiles` returned (`data`: its files; `refs`: reference files). */
+function calibrateImported(imp, data, refs) {
   const names = data.map((f) => f.name);
   const report = [...imp.report];
   if (!report.some((r) => r.includes(imp.format))) report.unshift(`Format: ${imp.format}.`);
@@ -318,6 +328,97 @@ async function handleFiles(fileList) {
     report,
     reference: ref,
   });
+}
+
+// ------------------------------------------------------------------ column chooser
+
+const ROLES = [
+  ['time', [['t', 'column']]],
+  ['accelerometer', [['acc_x', 'x'], ['acc_y', 'y'], ['acc_z', 'z']]],
+  ['gyroscope', [['gyr_x', 'x'], ['gyr_y', 'y'], ['gyr_z', 'z']]],
+  ['magnetometer (optional)', [['mag_x', 'x'], ['mag_y', 'y'], ['mag_z', 'z']]],
+];
+// '' (auto) = the unit in the column's name, else SI
+const UNITS = {
+  time_unit: [['', 'auto'], ['s', 's'], ['ms', 'ms'], ['us', 'µs'], ['ns', 'ns']],
+  acc_unit: [['', 'auto'], ['mps2', 'm/s²'], ['g', 'g']],
+  gyr_unit: [['', 'auto'], ['radps', 'rad/s'], ['dps', 'deg/s']],
+  mag_unit: [['', 'auto'], ['uT', 'µT'], ['nT', 'nT'], ['mG', 'mG'], ['G', 'G']],
+};
+const UNIT_OF_GROUP = ['time_unit', 'acc_unit', 'gyr_unit', 'mag_unit'];
+
+function hideColumns() {
+  $('columns').hidden = true;
+  state.columns = null;
+}
+
+/** Show the column chooser for `file` (what `inspectCsv` says of it, pre-filled with what the header detection found). */
+function offerColumns(file, refs) {
+  let layout;
+  try {
+    layout = lib.inspectCsv(file);
+  } catch {
+    return; // not a CSV the generic reader can open: the error card says why
+  }
+  state.columns = { file, refs };
+  $('columns-file').textContent = file.name;
+  $('columns-msg').textContent = '';
+  const grid = $('columns-grid');
+  grid.replaceChildren();
+  const d = layout.detected;
+  ROLES.forEach(([group, roles], gi) => {
+    grid.append(el('div', { className: 'group', textContent: group }));
+    for (const [role, label] of roles) {
+      const sel = el('select', { id: `col-${role}` }, el('option', { value: '', textContent: '—' }));
+      layout.columns.forEach((c, i) => sel.append(el('option', { value: String(i), textContent: `${i + 1}: ${c}` })));
+      if (typeof d[role] === 'number') sel.value = String(d[role]);
+      grid.append(el('label', { htmlFor: sel.id }, `${label} `, sel));
+    }
+    const key = UNIT_OF_GROUP[gi];
+    const us = el('select', { id: `col-${key}` }, ...UNITS[key].map(([v, t]) => el('option', { value: v, textContent: t })));
+    if (d[key] && UNITS[key].some(([v]) => v === d[key])) us.value = d[key];
+    grid.append(el('label', { htmlFor: us.id }, 'unit ', us));
+  });
+  const table = $('columns-preview');
+  table.replaceChildren(
+    el('thead', {}, el('tr', {}, ...layout.columns.map((c, i) => el('th', { textContent: `${i + 1}: ${c}` })))),
+    el('tbody', {}, ...layout.preview.map((r) => el('tr', {}, ...r.map((v) => el('td', { textContent: v }))))),
+  );
+  grid.onchange = () => {
+    $('columns-msg').textContent = '';
+  };
+  $('columns').hidden = false;
+  $('columns').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
+}
+
+/** Import the chooser's file with the columns and units picked. */
+function importWithColumns() {
+  const c = state.columns;
+  if (!c) return;
+  const mapping = {};
+  for (const [, roles] of ROLES) for (const [role] of roles) {
+    const v = $(`col-${role}`).value;
+    if (v !== '') mapping[role] = Number(v);
+  }
+  for (const key of UNIT_OF_GROUP) {
+    const v = $(`col-${key}`).value;
+    if (v !== '') mapping[key] = v;
+  }
+  const missing = ['t', 'acc_x', 'acc_y', 'acc_z', 'gyr_x', 'gyr_y', 'gyr_z'].filter((r) => mapping[r] === undefined);
+  if (missing.length) {
+    $('columns-msg').textContent = `Choose a column for ${missing.join(', ')}.`;
+    return;
+  }
+  let imp;
+  try {
+    imp = lib.importFiles([c.file], { format: 'generic_csv', mapping });
+  } catch (e) {
+    $('columns-msg').textContent = `${e.code}: ${e.message}`;
+    return;
+  }
+  hideColumns();
+  hideError();
+  return calibrateImported(imp, [c.file], c.refs);
 }
 
 // ------------------------------------------------------------------ live recording
@@ -636,6 +737,8 @@ function onDownload(kind) {
 function wire() {
   $('btn-sample').addEventListener('click', () => runSample());
   $('btn-wmm').addEventListener('click', () => lookUpEarthField());
+  $('columns-import').addEventListener('click', () => importWithColumns());
+  $('columns-cancel').addEventListener('click', () => hideColumns());
   // a place edited after the look-up no longer matches the field filled in for it
   for (const id of ['opt-lat', 'opt-lon', 'opt-date']) $(id).addEventListener('input', () => (state.place = null));
   $('opt-date').value = new Date().toISOString().slice(0, 10);

@@ -258,6 +258,47 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#params tr.param').count(), 42);
   });
 
+  it('lets the user choose the columns of a CSV whose names say nothing, then calibrates it', { timeout: 90_000 }, async () => {
+    // A spreadsheet export in German: semicolons, decimal commas, g and deg/s in the names.
+    const sim = lib.simulate('torso_walk', { seed: 4, duration: 15 });
+    const r = sim.recording;
+    const f = (v) => v.toFixed(6).replace('.', ',');
+    const rows = ['Zeit (s);Beschl. X (g);Beschl. Y (g);Beschl. Z (g);Drehrate X (deg/s);Drehrate Y (deg/s);Drehrate Z (deg/s);Magnetfeld X (uT);Magnetfeld Y (uT);Magnetfeld Z (uT)'];
+    for (let k = 0; k < r.length; k++) {
+      const a = [0, 1, 2].map((i) => f(r.acc[3 * k + i] / 9.80665));
+      const g = [0, 1, 2].map((i) => f((r.gyr[3 * k + i] * 180) / Math.PI));
+      const m = [0, 1, 2].map((i) => f(r.mag[3 * k + i]));
+      rows.push([f(r.t[k]), ...a, ...g, ...m].join(';'));
+    }
+    await page.setInputFiles('#file-input', { name: 'messung.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') });
+    await waitState(page, ['error'], 15_000);
+    assert.equal(await text('#error-code'), 'MISSING_COLUMN');
+    await page.locator('#columns').waitFor({ state: 'visible', timeout: 5_000 });
+    assert.match(await text('#columns-title'), /messung\.csv/);
+    // the preview shows the file's own first rows, and nothing is chosen that was not recognised
+    assert.equal(await page.locator('#columns-preview tbody tr').count(), 5);
+    assert.match(await text('#columns-preview thead'), /2: Beschl\. X \(g\)/);
+    assert.equal(await page.inputValue('#col-t'), '');
+    // importing with columns missing says which
+    await page.click('#columns-import');
+    assert.match(await text('#columns-msg'), /Choose a column for t, acc_x/);
+    const pick = { t: 0, acc_x: 1, acc_y: 2, acc_z: 3, gyr_x: 4, gyr_y: 5, gyr_z: 6, mag_x: 7, mag_y: 8, mag_z: 9 };
+    for (const [role, i] of Object.entries(pick)) await page.selectOption(`#col-${role}`, String(i));
+    assert.equal(await text('#columns-msg'), '', 'a new choice clears the message');
+    await page.locator('#columns').screenshot({ path: join(ARTIFACTS, 'columns-chooser.png') });
+    const before = await runs(page);
+    await page.click('#columns-import');
+    await waitNewRun(page, before, ['running', 'results', 'error'], 30_000);
+    const st = await waitState(page, ['results', 'error'], 60_000);
+    assert.equal(st, 'results', `the chosen columns failed: ${await text('#error').catch(() => '')}`);
+    assert.equal(await page.locator('#columns').isVisible(), false);
+    assert.match(await text('#res-title'), /messung\.csv/);
+    assert.match(await text('#res-sub'), new RegExp(`${r.length} samples`));
+    // the import report says which column became what (the units are read from the names)
+    assert.match(await text('#res-report'), /acc_x=Beschl\. X \(g\)/);
+    assert.equal(await page.locator('#params tr.param').count(), 42);
+  });
+
   it('says clearly that there are no motion sensors to record from', async () => {
     await page.click('#btn-record');
     await page.waitForFunction(() => document.getElementById('rec-msg').classList.contains('bad'), null, { timeout: 15_000 });
