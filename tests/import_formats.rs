@@ -180,6 +180,15 @@ fn generic_csv_reordered_and_extra_columns() {
     }
     let imp = read_generic_csv(&text, "r.csv", None).unwrap();
     assert_matches(&imp.recording, &s, 1e-12);
+    // the columns left out are named
+    assert!(
+        imp.report
+            .iter()
+            .any(|l| l.starts_with("r.csv: columns t=t_s, ")
+                && l.ends_with("; not used: label, temperature.")),
+        "{:?}",
+        imp.report
+    );
 }
 
 #[test]
@@ -817,6 +826,23 @@ fn json_arrays_axis_objects_streams_and_errors() {
     let doc = serde_json::json!({ "time_unit": "ms", "acc": stream(&s.acc, 1), "gyr": stream(&s.gyr, 2) });
     let imp = import(&[file("s.json", doc.to_string().as_bytes())], &opts()).unwrap();
     assert!(imp.recording.mag.is_none());
+    assert!(
+        !imp.report.iter().any(|l| l.contains("not used")),
+        "{:?}",
+        imp.report
+    );
+    // A key the reader does not know is named in the report (a misnamed magnetometer would
+    // otherwise be a silent 6-DoF recording).
+    let doc = serde_json::json!({ "time_unit": "ms", "acc": stream(&s.acc, 1), "gyr": stream(&s.gyr, 2), "compass": stream(&s.mag, 2), "device": "Pixel" });
+    let imp = import(&[file("c.json", doc.to_string().as_bytes())], &opts()).unwrap();
+    assert!(imp.recording.mag.is_none());
+    assert!(
+        imp.report.iter().any(|l| l.starts_with(
+            "c.json: not used: \"compass\", \"device\" (the sensors are read from acc/"
+        )),
+        "{:?}",
+        imp.report
+    );
     assert!((1.0 / imp.recording.median_dt() - 50.0).abs() < 0.1);
     // Errors: syntax (with line/column), missing field, null value (with sample).
     let e = import(&[file("bad.json", b"{\n \"t\": [0, 0.01,\n ]\n}")], &opts()).unwrap_err();

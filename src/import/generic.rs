@@ -416,7 +416,18 @@ fn read_with(
         })
         .collect();
     if !csv.headerless {
-        report.push(format!("{file}: columns {}.", names.join(", ")));
+        // The columns left out, named: a magnetometer whose names were not recognised shows
+        // here rather than as a silent 6-DoF recording.
+        let unused: Vec<&str> = (0..csv.header.len())
+            .filter(|i| !idx.contains(i))
+            .map(|i| csv.header[i].as_str())
+            .collect();
+        let unused = if unused.is_empty() {
+            String::new()
+        } else {
+            format!("; not used: {}", unused.join(", "))
+        };
+        report.push(format!("{file}: columns {}{unused}.", names.join(", ")));
     }
     if csv.sep != b',' {
         report.push(format!(

@@ -248,6 +248,40 @@ pub(crate) fn read_json(
     if !shared {
         report.push("JSON streams with their own timestamps: resampled onto one time base.".into());
     }
+    // Keys this reader does not know are skipped; name them, so that a misnamed sensor
+    // (`"compass"` for the magnetometer) is not silently a 6-DoF recording.
+    let known = |k: &str| {
+        [ACC_KEYS, GYR_KEYS, MAG_KEYS, T_KEYS]
+            .iter()
+            .any(|ks| ks.contains(&k))
+            || [
+                "t_unit",
+                "time_unit",
+                "acc_unit",
+                "gyr_unit",
+                "gyro_unit",
+                "mag_unit",
+            ]
+            .contains(&k)
+    };
+    let unused: Vec<&str> = obj
+        .keys()
+        .map(|k| k.as_str())
+        .filter(|k| !known(k))
+        .collect();
+    if !unused.is_empty() {
+        report.push(format!(
+            "{file}: not used: {} (the sensors are read from {}, {} and {}).",
+            unused
+                .iter()
+                .map(|k| format!("\"{k}\""))
+                .collect::<Vec<_>>()
+                .join(", "),
+            ACC_KEYS.join("/"),
+            GYR_KEYS.join("/"),
+            MAG_KEYS.join("/"),
+        ));
+    }
     let raw = Raw {
         acc: scale(acc, k_a),
         gyr: scale(gyr, k_g),
