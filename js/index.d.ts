@@ -410,7 +410,7 @@ export interface Calibration {
   version: number;
   /** The 42 parameters in X order; the hard iron in µT. */
   model: SensorModel;
-  /** Covariance diagonal (1σ²) in the units of `model`. */
+  /** Posterior standard deviation (1σ, the square root of the covariance diagonal) per parameter, in the units of `model`; the prior σ where not estimated. */
   sigma: number[];
   parameters: ParameterReport[];
   /** Local gravity assumed (m/s²). */

@@ -52,7 +52,8 @@ pub struct Calibration {
     pub version: u32,
     /// The 42 parameters in X order; the hard iron in µT.
     pub model: SensorModel,
-    /// Covariance diagonal (1σ²) in the units of `model`.
+    /// Posterior standard deviation (1σ, the square root of the covariance diagonal) of each
+    /// parameter, in the units of `model`; the prior σ for a parameter that was not estimated.
     pub sigma: Vec<f64>,
     /// Per-parameter report (names, units, 1σ, observability).
     pub parameters: Vec<ParameterReport>,
