@@ -30,6 +30,7 @@ const state = {
   recTimer: null,
   place: null, // {lat_deg, lon_deg, date, model}: the World Magnetic Model look-up in Options
   columns: null, // {file, refs}: the CSV whose columns the chooser is asking for
+  recorded: null, // {stem, recording}: the last recording of this device, savable whatever its calibration does
 };
 
 // For the browser tests (and curious users): timings and checks of what is drawn.
@@ -498,6 +499,10 @@ async function toggleRecording() {
   recMsg(`Recorded ${fmtDuration(recording.duration)}, ${recording.length} samples${recording.hasMag ? '' : ' (no magnetometer)'}.`);
   const report = [...cap.warnings, ...recording.warnings.map((w) => `${w.code}: ${w.message}`)];
   const stamp = new Date().toISOString().slice(0, 19).replace(/[:T]/g, '-');
+  // The user's motion exists nowhere else: keep it savable, whether the calibration succeeds,
+  // fails or is cancelled.
+  state.recorded = { stem: `recording_${stamp}`, recording };
+  $('btn-rec-save').hidden = false;
   return calibrateSource({ kind: 'record', name: `this device (${cap.source}, ${fmtDuration(recording.duration)})`, stem: `recording_${stamp}`, recording, report });
 }
 
@@ -769,6 +774,16 @@ function wire() {
     if (e.dataTransfer?.files?.length) handleFiles(e.dataTransfer.files);
   });
   $('btn-record').addEventListener('click', () => toggleRecording());
+  $('btn-rec-save').addEventListener('click', () => {
+    const r = state.recorded;
+    if (!r) return;
+    try {
+      // the raw samples (SI units, one time base), in the generic CSV format every importer reads
+      download(`${r.stem}.csv`, lib.toCalibratedCsv(r.recording), 'text/csv');
+    } catch (e) {
+      showError(e, 'saving the recording');
+    }
+  });
   for (const b of document.querySelectorAll('[data-color]')) {
     b.addEventListener('click', () => {
       state.colorMode = b.dataset.color;

@@ -306,6 +306,52 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#btn-record').isEnabled(), true);
   });
 
+  it('records this device (fake Generic Sensors fed with a simulation), calibrates it, and saves the recording', { timeout: 90_000 }, async () => {
+    const sim = lib.simulate('phone_check', { seed: 6, duration: 2 });
+    const r = sim.recording;
+    const data = { t: Array.from(r.t), acc: Array.from(r.acc), gyr: Array.from(r.gyr), mag: Array.from(r.mag) };
+    // Sensors that replay the simulation 20× faster than real time, with its timestamps.
+    await page.evaluate((d) => {
+      const make = (kind) =>
+        class extends EventTarget {
+          start() {
+            this.k = 0;
+            this.timer = setInterval(() => {
+              for (let j = 0; j < 20 && this.k < d.t.length; j++, this.k++) {
+                this.timestamp = 1000 + 1000 * d.t[this.k];
+                [this.x, this.y, this.z] = d[kind].slice(3 * this.k, 3 * this.k + 3);
+                this.dispatchEvent(new Event('reading'));
+              }
+            }, 10);
+          }
+          stop() {
+            clearInterval(this.timer);
+          }
+        };
+      Object.assign(window, { Accelerometer: make('acc'), Gyroscope: make('gyr'), Magnetometer: make('mag') });
+      navigator.permissions.query = async () => ({ state: 'granted' });
+    }, data);
+    assert.equal(await page.locator('#btn-rec-save').isVisible(), false, 'nothing to save before a recording');
+    await page.click('#btn-record');
+    await page.waitForFunction((n) => /accelerometer (\d+)/.exec(document.getElementById('rec-counts').textContent)?.[1] >= n, r.length, { timeout: 20_000 });
+    const before = await runs(page);
+    await page.click('#btn-record'); // stop and calibrate
+    await waitNewRun(page, before, ['running', 'results', 'error'], 30_000);
+    const st = await waitState(page, ['results', 'error'], 60_000);
+    assert.equal(st, 'results', `the recording failed: ${await text('#error').catch(() => '')}`);
+    assert.match(await text('#res-title'), /this device \(generic-sensor/);
+    assert.match(await text('#rec-msg'), new RegExp(`Recorded .*, ${r.length} samples\\.`));
+    // the recording itself can be saved: the simulation's samples, in the generic CSV
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-rec-save')]);
+    assert.match(dl.suggestedFilename(), /^recording_.*\.csv$/);
+    const saved = lib.importFiles([{ name: 'saved.csv', bytes: readFileSync(await dl.path()) }]).recording;
+    assert.equal(saved.length, r.length);
+    assert.equal(saved.hasMag, true);
+    let worst = 0;
+    for (let i = 0; i < r.acc.length; i++) worst = Math.max(worst, Math.abs(saved.acc[i] - r.acc[i]), Math.abs(saved.gyr[i] - r.gyr[i]), Math.abs(saved.mag[i] - r.mag[i]));
+    assert.ok(worst < 1e-9, `saved samples differ by ${worst}`);
+  });
+
   it('calibrates an uploaded BROAD recording (with its reference) and shows 42 parameters', { timeout: 150_000 }, async (t) => {
     if (!existsSync(BROAD)) {
       t.skip(`${BROAD} is absent`);
