@@ -15,6 +15,10 @@ const ACC_KEYS: &[&str] = &["acc", "accel", "accelerometer", "acceleration"];
 const GYR_KEYS: &[&str] = &["gyr", "gyro", "gyroscope"];
 const MAG_KEYS: &[&str] = &["mag", "magnetometer", "magnetic_field"];
 const T_KEYS: &[&str] = &["t", "time", "timestamp", "t_s"];
+const T_UNIT_KEYS: &[&str] = &["t_unit", "time_unit"];
+const ACC_UNIT_KEYS: &[&str] = &["acc_unit"];
+const GYR_UNIT_KEYS: &[&str] = &["gyr_unit", "gyro_unit"];
+const MAG_UNIT_KEYS: &[&str] = &["mag_unit"];
 
 fn get<'a>(obj: &'a Map<String, Value>, keys: &[&str]) -> Option<(&'a str, &'a Value)> {
     keys.iter()
@@ -164,10 +168,10 @@ pub(crate) fn read_json(
     let obj = root
         .as_object()
         .ok_or_else(|| cx.err(ErrorCode::Parse, "the JSON must be an object".into()))?;
-    let k_t = cx.unit(obj, &["t_unit", "time_unit"], Quantity::Time)?;
-    let k_a = cx.unit(obj, &["acc_unit"], Quantity::Acc)?;
-    let k_g = cx.unit(obj, &["gyr_unit", "gyro_unit"], Quantity::Gyr)?;
-    let k_m = cx.unit(obj, &["mag_unit"], Quantity::Mag)?;
+    let k_t = cx.unit(obj, T_UNIT_KEYS, Quantity::Time)?;
+    let k_a = cx.unit(obj, ACC_UNIT_KEYS, Quantity::Acc)?;
+    let k_g = cx.unit(obj, GYR_UNIT_KEYS, Quantity::Gyr)?;
+    let k_m = cx.unit(obj, MAG_UNIT_KEYS, Quantity::Mag)?;
     let (_, acc_v) = get(obj, ACC_KEYS)
         .ok_or_else(|| cx.err(ErrorCode::MissingColumn, "no \"acc\" field".into()))?;
     let (_, gyr_v) = get(obj, GYR_KEYS)
@@ -251,18 +255,18 @@ pub(crate) fn read_json(
     // Keys this reader does not know are skipped; name them, so that a misnamed sensor
     // (`"compass"` for the magnetometer) is not silently a 6-DoF recording.
     let known = |k: &str| {
-        [ACC_KEYS, GYR_KEYS, MAG_KEYS, T_KEYS]
-            .iter()
-            .any(|ks| ks.contains(&k))
-            || [
-                "t_unit",
-                "time_unit",
-                "acc_unit",
-                "gyr_unit",
-                "gyro_unit",
-                "mag_unit",
-            ]
-            .contains(&k)
+        [
+            ACC_KEYS,
+            GYR_KEYS,
+            MAG_KEYS,
+            T_KEYS,
+            T_UNIT_KEYS,
+            ACC_UNIT_KEYS,
+            GYR_UNIT_KEYS,
+            MAG_UNIT_KEYS,
+        ]
+        .iter()
+        .any(|ks| ks.contains(&k))
     };
     let unused: Vec<&str> = obj
         .keys()

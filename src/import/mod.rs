@@ -475,8 +475,6 @@ fn detect(files: &[TextFile]) -> Result<Format> {
     ))
 }
 
-/// Import a recording from one or more files (zips are expanded). The format is detected from
-/// the content unless `opts.format` is set. The order of `files` does not matter.
 /// The layout of one CSV file for the generic reader (columns, what the header detection
 /// found, the first rows): to choose its columns by hand when the names say nothing
 /// (`MISSING_COLUMN`). Errors: a zip or binary data (`UNKNOWN_FORMAT`), an empty file (`PARSE`).
@@ -494,6 +492,8 @@ pub fn inspect_csv(file: &InputFile) -> Result<CsvLayout> {
     generic::layout(&decode(file.name, file.bytes)?, file.name)
 }
 
+/// Import a recording from one or more files (zips are expanded). The format is detected from
+/// the content unless `opts.format` is set. The order of `files` does not matter.
 pub fn import(files: &[InputFile], opts: &ImportOptions) -> Result<Imported> {
     if files.is_empty() {
         return Err(Error::new(ErrorCode::InvalidOptions, "no file given"));
