@@ -492,6 +492,17 @@ async function main() {
   const commands = { calibrate: cmdCalibrate, apply: cmdApply, simulate: cmdSimulate, evaluate: cmdEvaluate, columns: cmdColumns, demo: cmdDemo };
   const f = commands[cmd];
   if (!f) throw new UsageError(`unknown command '${cmd}'`);
+  // A flag the command does not read would be ignored without a word (`simulate --options`).
+  const flags = {
+    calibrate: ['out', 'options', 'earth-field', 'place', 'format', 'import-options', 'json'],
+    apply: ['out', 'format', 'import-options', 'json'],
+    simulate: ['seed', 'duration', 'rate', 'out', 'json'],
+    evaluate: ['gravity', 'format', 'import-options', 'json'],
+    columns: ['out', 'json'],
+    demo: ['json'],
+  }[cmd];
+  const stray = Object.keys(parsed.values).filter((k) => !flags.includes(k));
+  if (stray.length) throw new UsageError(`${cmd} does not take ${stray.map((k) => `--${k}`).join(', ')}`);
   await lib.init();
   await f(parsed.positionals, parsed.values);
 }

@@ -250,6 +250,12 @@ test('bad input: non-zero exit and one line on stderr', () => {
   assert.equal(usage.status, 2);
   assert.match(usage.stderr, /unknown command/);
   assert.equal(cli(['simulate', 'torso_walk']).status, 2, '--out is required');
+  // a flag the command does not read is refused, not ignored
+  const stray = cli(['simulate', 'torso_walk', '--out', join(dir, 'm.csv'), '--gravity', '9.81']);
+  assert.equal(stray.status, 2);
+  assert.match(stray.stderr, /^imu-selfcal: simulate does not take --gravity\n/);
+  assert.ok(!existsSync(join(dir, 'm.csv')));
+  assert.match(cli(['demo', '--seed', '3']).stderr, /demo does not take --seed/);
 });
 
 test('never overwrites the input file', () => {
