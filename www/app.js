@@ -489,21 +489,49 @@ async function toggleRecording() {
     return;
   }
   const cap = stopRecorder();
+  const stamp = new Date().toISOString().slice(0, 19).replace(/[:T]/g, '-');
   let recording;
   try {
     recording = lib.Recording.fromCapture(cap);
   } catch (e) {
+    // Not a valid recording (e.g. its timestamps), but still the user's only copy: the raw
+    // capture stays savable, as JSON the importer reads.
+    state.recorded = { stem: `recording_${stamp}`, capture: cap };
+    $('btn-rec-save').hidden = false;
     showError(e, 'the recording of this device');
     return;
   }
   recMsg(`Recorded ${fmtDuration(recording.duration)}, ${recording.length} samples${recording.hasMag ? '' : ' (no magnetometer)'}.`);
   const report = [...cap.warnings, ...recording.warnings.map((w) => `${w.code}: ${w.message}`)];
-  const stamp = new Date().toISOString().slice(0, 19).replace(/[:T]/g, '-');
   // The user's motion exists nowhere else: keep it savable, whether the calibration succeeds,
   // fails or is cancelled.
   state.recorded = { stem: `recording_${stamp}`, recording };
   $('btn-rec-save').hidden = false;
   return calibrateSource({ kind: 'record', name: `this device (${cap.source}, ${fmtDuration(recording.duration)})`, stem: `recording_${stamp}`, recording, report });
+}
+
+/**
+ * A capture as the JSON importer's per-sensor streams (`{time_unit, acc: {t, x, y, z}, …}`):
+ * what is saved when the capture could not be made into a recording.
+ */
+function captureJson(cap) {
+  const axes = (t, v, order = [0, 1, 2]) => ({
+    t: Array.from(t),
+    x: Array.from({ length: t.length }, (_, k) => v[3 * k + order[0]]),
+    y: Array.from({ length: t.length }, (_, k) => v[3 * k + order[1]]),
+    z: Array.from({ length: t.length }, (_, k) => v[3 * k + order[2]]),
+  });
+  if (cap.source === 'devicemotion') {
+    const d = cap.deviceMotion;
+    // rotationRate is [alpha (about z), beta (about x), gamma (about y)] in deg/s
+    const out = { time_unit: 'ms', gyr_unit: 'dps', acc: axes(d.timeStamp, d.acc), gyr: axes(d.timeStamp, d.rotationRate, [1, 2, 0]) };
+    if (d.mag) out.mag = axes(d.mag.t, d.mag.values);
+    return out;
+  }
+  const st = cap.streams;
+  const out = { time_unit: st.timeUnit ?? 's', acc: axes(st.acc.t, st.acc.values), gyr: axes(st.gyr.t, st.gyr.values) };
+  if (st.mag) out.mag = axes(st.mag.t, st.mag.values);
+  return out;
 }
 
 // ------------------------------------------------------------------ results
@@ -779,7 +807,8 @@ function wire() {
     if (!r) return;
     try {
       // the raw samples (SI units, one time base), in the generic CSV format every importer reads
-      download(`${r.stem}.csv`, lib.toCalibratedCsv(r.recording), 'text/csv');
+      if (r.recording) download(`${r.stem}.csv`, lib.toCalibratedCsv(r.recording), 'text/csv');
+      else download(`${r.stem}.capture.json`, JSON.stringify(captureJson(r.capture)), 'application/json');
     } catch (e) {
       showError(e, 'saving the recording');
     }

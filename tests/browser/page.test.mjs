@@ -350,6 +350,31 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     let worst = 0;
     for (let i = 0; i < r.acc.length; i++) worst = Math.max(worst, Math.abs(saved.acc[i] - r.acc[i]), Math.abs(saved.gyr[i] - r.gyr[i]), Math.abs(saved.mag[i] - r.mag[i]));
     assert.ok(worst < 1e-9, `saved samples differ by ${worst}`);
+
+    // A capture that is not a valid recording (a timestamp goes back): an error, and the
+    // capture itself is still saved, as the importer's JSON streams.
+    await page.evaluate(() => {
+      const Acc = window.Accelerometer;
+      window.Accelerometer = class extends Acc {
+        dispatchEvent(ev) {
+          if (this.k === 300) this.timestamp -= 50; // 50 ms back, once
+          return super.dispatchEvent(ev);
+        }
+      };
+    });
+    await page.click('#btn-record');
+    await page.waitForFunction((n) => /accelerometer (\d+)/.exec(document.getElementById('rec-counts').textContent)?.[1] >= n, r.length, { timeout: 20_000 });
+    await page.click('#btn-record');
+    await waitState(page, ['error'], 15_000);
+    assert.match(await text('#error-code'), /NON_MONOTONIC_TIME|PARSE/);
+    assert.equal(await page.locator('#btn-rec-save').isVisible(), true);
+    const [dl2] = await Promise.all([page.waitForEvent('download'), page.click('#btn-rec-save')]);
+    assert.match(dl2.suggestedFilename(), /^recording_.*\.capture\.json$/);
+    const cap = JSON.parse(readFileSync(await dl2.path(), 'utf8'));
+    assert.equal(cap.time_unit, 'ms');
+    assert.deepEqual([cap.acc.t.length, cap.gyr.t.length, cap.mag.t.length], [r.length, r.length, r.length]);
+    assert.equal(cap.acc.t[300], cap.acc.t[299] - 40, 'the glitch is kept as it was recorded');
+    assert.equal(cap.gyr.z[123], r.gyr[3 * 123 + 2]);
   });
 
   it('calibrates an uploaded BROAD recording (with its reference) and shows 42 parameters', { timeout: 150_000 }, async (t) => {
