@@ -498,6 +498,7 @@ async function toggleRecording() {
     // capture stays savable, as JSON the importer reads.
     state.recorded = { stem: `recording_${stamp}`, capture: cap };
     $('btn-rec-save').hidden = false;
+    recMsg(`The capture is not a valid recording (${e.code}); save it to keep it.`, true);
     showError(e, 'the recording of this device');
     return;
   }

@@ -368,6 +368,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await waitState(page, ['error'], 15_000);
     assert.match(await text('#error-code'), /NON_MONOTONIC_TIME|PARSE/);
     assert.equal(await page.locator('#btn-rec-save').isVisible(), true);
+    assert.match(await text('#rec-msg'), /not a valid recording .*save it/);
     const [dl2] = await Promise.all([page.waitForEvent('download'), page.click('#btn-rec-save')]);
     assert.match(dl2.suggestedFilename(), /^recording_.*\.capture\.json$/);
     const cap = JSON.parse(readFileSync(await dl2.path(), 'utf8'));
