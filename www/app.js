@@ -497,6 +497,7 @@ async function toggleRecording() {
     // Not a valid recording (e.g. its timestamps), but still the user's only copy: the raw
     // capture stays savable, as JSON the importer reads.
     state.recorded = { stem: `recording_${stamp}`, capture: cap };
+    $('btn-rec-save').textContent = 'Save the capture (JSON)';
     $('btn-rec-save').hidden = false;
     recMsg(`The capture is not a valid recording (${e.code}); save it to keep it.`, true);
     showError(e, 'the recording of this device');
@@ -507,6 +508,7 @@ async function toggleRecording() {
   // The user's motion exists nowhere else: keep it savable, whether the calibration succeeds,
   // fails or is cancelled.
   state.recorded = { stem: `recording_${stamp}`, recording };
+  $('btn-rec-save').textContent = 'Save the recording (CSV)';
   $('btn-rec-save').hidden = false;
   return calibrateSource({ kind: 'record', name: `this device (${cap.source}, ${fmtDuration(recording.duration)})`, stem: `recording_${stamp}`, recording, report });
 }

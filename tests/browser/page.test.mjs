@@ -369,6 +369,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(await text('#error-code'), /NON_MONOTONIC_TIME|PARSE/);
     assert.equal(await page.locator('#btn-rec-save').isVisible(), true);
     assert.match(await text('#rec-msg'), /not a valid recording .*save it/);
+    assert.equal(await text('#btn-rec-save'), 'Save the capture (JSON)');
     const [dl2] = await Promise.all([page.waitForEvent('download'), page.click('#btn-rec-save')]);
     assert.match(dl2.suggestedFilename(), /^recording_.*\.capture\.json$/);
     const cap = JSON.parse(readFileSync(await dl2.path(), 'utf8'));
