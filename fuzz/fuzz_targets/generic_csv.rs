@@ -1,8 +1,11 @@
-//! `read_generic_csv` on arbitrary text, with or without an arbitrary column mapping.
+//! `read_generic_csv` on arbitrary text, with or without an arbitrary column mapping; and
+//! `inspect_csv` on the same text: never a panic, at least one column, at most
+//! `CsvLayout::PREVIEW_ROWS` preview rows, and what it detected is a mapping the reader accepts
+//! (a valid recording) or refuses with an error.
 #![no_main]
 
 use arbitrary::Arbitrary;
-use imu_selfcal::import::{read_generic_csv, ColumnMapping, ColumnRef};
+use imu_selfcal::import::{inspect_csv, read_generic_csv, ColumnMapping, ColumnRef, InputFile};
 use libfuzzer_sys::fuzz_target;
 
 #[derive(Arbitrary, Debug)]
@@ -49,9 +52,20 @@ fuzz_target!(|inp: Input| {
             mag_unit: mu,
         }
     });
-    if let Ok(imp) = read_generic_csv(&inp.text, "fuzz.csv", mapping.as_ref()) {
+    let check = |imp: imu_selfcal::import::Imported| {
         let r = &imp.recording;
         assert!(r.len() >= 2 && r.t.windows(2).all(|w| w[1] > w[0]));
         assert!(r.acc.iter().chain(&r.gyr).all(|v| v.is_finite()));
+    };
+    if let Ok(imp) = read_generic_csv(&inp.text, "fuzz.csv", mapping.as_ref()) {
+        check(imp);
+    }
+    let file = InputFile { name: "fuzz.csv", bytes: inp.text.as_bytes() };
+    if let Ok(layout) = inspect_csv(&file) {
+        assert!(!layout.columns.is_empty());
+        assert!(layout.preview.len() <= imu_selfcal::import::CsvLayout::PREVIEW_ROWS);
+        if let Ok(imp) = read_generic_csv(&inp.text, "fuzz.csv", Some(&layout.detected)) {
+            check(imp);
+        }
     }
 });
