@@ -813,6 +813,12 @@ fn json_arrays_axis_objects_streams_and_errors() {
     let again = serde_json::to_string(&imp.recording).unwrap();
     let imp2 = import(&[file("rec.json", again.as_bytes())], &opts()).unwrap();
     assert_eq!(imp2.recording.acc, imp.recording.acc);
+    assert!(again.contains("\"warnings\""));
+    assert!(
+        !imp2.report.iter().any(|l| l.contains("not used")),
+        "{:?}",
+        imp2.report
+    );
     // Streams with their own times.
     let stream = |v: &[DVec3], step: usize| {
         let idx: Vec<usize> = (0..s.t.len()).step_by(step).collect();

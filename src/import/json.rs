@@ -254,19 +254,21 @@ pub(crate) fn read_json(
     }
     // Keys this reader does not know are skipped; name them, so that a misnamed sensor
     // (`"compass"` for the magnetometer) is not silently a 6-DoF recording.
+    // (`warnings` of a serialised Recording: validation finds them again.)
     let known = |k: &str| {
-        [
-            ACC_KEYS,
-            GYR_KEYS,
-            MAG_KEYS,
-            T_KEYS,
-            T_UNIT_KEYS,
-            ACC_UNIT_KEYS,
-            GYR_UNIT_KEYS,
-            MAG_UNIT_KEYS,
-        ]
-        .iter()
-        .any(|ks| ks.contains(&k))
+        k == "warnings"
+            || [
+                ACC_KEYS,
+                GYR_KEYS,
+                MAG_KEYS,
+                T_KEYS,
+                T_UNIT_KEYS,
+                ACC_UNIT_KEYS,
+                GYR_UNIT_KEYS,
+                MAG_UNIT_KEYS,
+            ]
+            .iter()
+            .any(|ks| ks.contains(&k))
     };
     let unused: Vec<&str> = obj
         .keys()
