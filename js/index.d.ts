@@ -775,7 +775,7 @@ export function importFiles(files: InputFile[], options?: ImportOptions | null):
 /**
  * The columns of one CSV file and what the header detection made of them, to choose them by
  * hand: complete `detected` and import with `importFiles([file], { format: 'generic_csv',
- * mapping })`. Errors: a zip (`UNKNOWN_FORMAT`), binary data, an empty file (`PARSE`).
+ * mapping })`. Errors: a zip or binary data (`UNKNOWN_FORMAT`), an empty file (`PARSE`).
  */
 export function inspectCsv(file: InputFile): CsvLayout;
 /** `truth`: a simulation's truth, to score the accelerometer/gyroscope too (simulation conventions). */
