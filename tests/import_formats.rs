@@ -326,6 +326,10 @@ fn inspect_csv_shows_the_columns_and_what_was_detected_so_they_can_be_chosen_by_
     assert_eq!(l.preview[0].len(), 7);
     assert_eq!(l.detected, ColumnMapping::default());
 
+    // JSON has no columns to choose.
+    let e = inspect_csv(&file("r.json", b"{\"t\": [0, 1]}")).unwrap_err();
+    assert_eq!(e.code, ErrorCode::UnknownFormat);
+    assert!(e.message.contains("JSON"), "{e}");
     // A zip or an empty file says what it is.
     let e = inspect_csv(&file("x.zip", b"PK\x03\x04rest")).unwrap_err();
     assert_eq!(e.code, ErrorCode::UnknownFormat);
@@ -850,6 +854,16 @@ fn json_arrays_axis_objects_streams_and_errors() {
         imp.report
     );
     assert!((1.0 / imp.recording.median_dt() - 50.0).abs() < 0.1);
+    // Our own calibration file dropped where a recording goes says what it is.
+    let zeros = vec![0.0; 42];
+    let cal = serde_json::json!({ "version": 1, "model": { "x": zeros }, "parameters": [], "gravity": 9.81 });
+    let e = import(
+        &[file("walk.calibration.json", cal.to_string().as_bytes())],
+        &opts(),
+    )
+    .unwrap_err();
+    assert_eq!(e.code, ErrorCode::UnknownFormat);
+    assert!(e.message.starts_with("this is a calibration"), "{e}");
     // Errors: syntax (with line/column), missing field, null value (with sample).
     let e = import(&[file("bad.json", b"{\n \"t\": [0, 0.01,\n ]\n}")], &opts()).unwrap_err();
     assert_eq!(e.code, ErrorCode::Parse);

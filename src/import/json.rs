@@ -168,6 +168,13 @@ pub(crate) fn read_json(
     let obj = root
         .as_object()
         .ok_or_else(|| cx.err(ErrorCode::Parse, "the JSON must be an object".into()))?;
+    // Our own calibration file (the page's "Parameters JSON"), dropped where a recording goes.
+    if obj.contains_key("parameters") && obj.contains_key("model") && obj.contains_key("version") {
+        return Err(cx.err(
+            ErrorCode::UnknownFormat,
+            "this is a calibration (parameters JSON), not a recording: apply it to a recording (CLI `imu-selfcal apply`, JS `apply`) or pass it as `options.prior`".into(),
+        ));
+    }
     let k_t = cx.unit(obj, T_UNIT_KEYS, Quantity::Time)?;
     let k_a = cx.unit(obj, ACC_UNIT_KEYS, Quantity::Acc)?;
     let k_g = cx.unit(obj, GYR_UNIT_KEYS, Quantity::Gyr)?;

@@ -489,7 +489,15 @@ pub fn inspect_csv(file: &InputFile) -> Result<CsvLayout> {
     if file.bytes.is_empty() {
         return Err(Error::new(ErrorCode::Parse, "the file is empty").in_file(file.name));
     }
-    generic::layout(&decode(file.name, file.bytes)?, file.name)
+    let text = decode(file.name, file.bytes)?;
+    if looks_json(&text) {
+        return Err(Error::new(
+            ErrorCode::UnknownFormat,
+            "this is JSON, not a CSV: it has no columns to choose",
+        )
+        .in_file(file.name));
+    }
+    generic::layout(&text, file.name)
 }
 
 /// Import a recording from one or more files (zips are expanded). The format is detected from

@@ -247,6 +247,11 @@ test('inspectCsv: the columns of a CSV and what the detection found, for a mappi
   assert.throws(() => lib.inspectCsv({ name: 'x.zip', bytes: new Uint8Array([0x50, 0x4b, 3, 4, 0, 0]) }), (e) => e.code === 'UNKNOWN_FORMAT' && /zip/.test(e.message));
   assert.throws(() => lib.inspectCsv({ name: 'e.csv', bytes: '' }), (e) => e.code === 'PARSE');
   assert.throws(() => lib.inspectCsv('pipes.csv'), (e) => e.code === 'INVALID_OPTIONS');
+  // a calibration file (the page's "Parameters JSON") is not a recording, and has no columns
+  const walk = lib.simulate('torso_walk', { seed: 1, duration: 5 });
+  const json = lib.calibrate(walk.recording, {}).calibrationJson;
+  assert.throws(() => lib.importFiles([{ name: 'walk.calibration.json', bytes: json }]), (e) => e.code === 'UNKNOWN_FORMAT' && /this is a calibration \(parameters JSON\), not a recording/.test(e.message));
+  assert.throws(() => lib.inspectCsv({ name: 'walk.calibration.json', bytes: json }), (e) => e.code === 'UNKNOWN_FORMAT' && /JSON/.test(e.message));
 });
 
 test('a misspelt or unknown field is an error naming it, everywhere a plain object is read', () => {
