@@ -177,7 +177,10 @@ pub struct Summary {
     pub rest_periods: usize,
     pub disturbed_spans: usize,
     pub glrt_rounds: usize,
-    /// Non-fatal findings (input validation, detection, solver).
+    /// Non-fatal findings: the recording's own (input validation) and the calibration's —
+    /// `NO_REST`, `ONE_POSE` (every rest in one pose: advice for a better recording),
+    /// `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`,
+    /// `FIELD_NOT_EARTH`.
     pub warnings: Vec<Warning>,
 }
 

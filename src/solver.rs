@@ -1118,6 +1118,36 @@ fn finish(
     })
 }
 
+/// Rests whose gravity directions lie within this angle (deg) of each other count as one pose
+/// (the `ONE_POSE` advice).
+pub const ONE_POSE_SPREAD_DEG: f64 = 30.0;
+
+/// The largest angle (deg) between the mean specific-force directions of two rest periods (0
+/// for one rest), when all of them lie within [`ONE_POSE_SPREAD_DEG`] of each other; `None`
+/// without a rest, or as soon as two rests are further apart (so many rests stay cheap).
+pub fn rests_in_one_pose(rec: &Recording, rests: &[Span]) -> Option<f64> {
+    let dirs: Vec<DVec3> = rests
+        .iter()
+        .filter(|r| r.end > r.start && r.end <= rec.acc.len())
+        .map(|r| rec.acc[r.start..r.end].iter().copied().sum::<DVec3>())
+        .filter(|v| v.length() > 0.0)
+        .map(|v| v.normalize())
+        .collect();
+    if dirs.is_empty() {
+        return None;
+    }
+    let mut widest = 0.0f64;
+    for (i, a) in dirs.iter().enumerate() {
+        for b in &dirs[i + 1..] {
+            widest = widest.max(a.angle_between(*b).to_degrees());
+            if widest >= ONE_POSE_SPREAD_DEG {
+                return None;
+            }
+        }
+    }
+    Some(widest)
+}
+
 /// Detection, adjustment, GLRT rounds and covariance: everything but the navigation.
 fn adjust(
     rec: &Recording,
@@ -1148,6 +1178,19 @@ fn adjust(
         warnings.push(Warning {
             code: "NO_REST".into(),
             message: "no rest period found: accelerometer and gyro bias rest on the magnetometer and the prior only; keep the device still for a second at the start and end".into(),
+            sample: None,
+        });
+    }
+    if let Some(spread) = rests_in_one_pose(rec, &rests_in) {
+        // Not an error, but the one thing a user can change to calibrate better: with every
+        // rest in one pose the accelerometer's scale and non-orthogonality, and the split of
+        // gyro bias and g-sensitivity, show only along one direction of gravity.
+        warnings.push(Warning {
+            code: "ONE_POSE".into(),
+            message: format!(
+                "the {} rest period(s) are all in one pose (gravity within {spread:.1}° in the sensor frame): the accelerometer's scale factors and non-orthogonality and the gyro's g-sensitivity stay mostly at their priors (see each parameter's observability); for a better calibration, also rest the device for a few seconds on two or three other faces",
+                rests_in.len()
+            ),
             sample: None,
         });
     }

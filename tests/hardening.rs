@@ -1168,3 +1168,35 @@ fn no_false_saturation_or_magnitude_warnings() {
     }
     println!("{checked} BROAD files and 3 simulations without false warnings");
 }
+
+/// The `ONE_POSE` advice: given when every rest is in one pose (a walk that starts and ends
+/// standing), and not when the device rested in two poses.
+#[test]
+fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
+    let opts = CalibrationOptions::default();
+    let advice = |rec: &Recording| {
+        let r = calibrate(rec, &opts, &mut |_| true).expect("calibrates");
+        r.summary
+            .warnings
+            .iter()
+            .find(|w| w.code == "ONE_POSE")
+            .map(|w| w.message.clone())
+    };
+    // A torso walk: both rests standing, in the same pose.
+    let walk = sim_with(Scenario::TorsoWalk, 1, 10.0, 100.0, true);
+    let msg = advice(&walk).expect("a walk that starts and ends standing gets the advice");
+    assert!(
+        msg.starts_with("the 2 rest period(s) are all in one pose (gravity within "),
+        "{msg}"
+    );
+    assert!(msg.contains("two or three other faces"), "{msg}");
+    // A rotation that ends in another pose: the two rests see gravity far apart.
+    let turned = pure_rotation(100.0);
+    let g = |k: usize| turned.acc[k].normalize();
+    let apart = g(0).angle_between(g(turned.len() - 1)).to_degrees();
+    assert!(
+        apart > 45.0,
+        "the fixture's rests are only {apart:.1}° apart"
+    );
+    assert_eq!(advice(&turned), None);
+}
