@@ -512,3 +512,51 @@ fn reference_csv_has_the_broad_format() {
     assert!(lines[1].ends_with(",0"));
     assert!(lines[b0 + 10].ends_with(",1"));
 }
+
+/// `extra_rest_poses`: the prelude's rests see gravity along other sensor axes (90° apart),
+/// the whole recording stays consistent (strapdown of the true signals), and the scenario
+/// after it is the scenario without it, shifted by `scenario_start_s`.
+#[test]
+fn extra_rest_poses_put_gravity_on_other_axes_before_the_scenario() {
+    for sc in Scenario::ALL {
+        let mut cfg = clean(sc, 2);
+        cfg.extra_rest_poses = 3;
+        let s = sim(&cfg);
+        let plain = sim(&clean(sc, 2));
+        let tr = &s.truth;
+        assert_eq!(tr.scenario_start_s, 5.0 + 3.0 * 7.0 + 2.0);
+        // the start rest, three poses, then the scenario's two
+        assert_eq!(tr.rest.len(), 6, "{}: {:?}", sc.name(), tr.rest);
+        let g_at = |(a, _): (usize, usize)| tr.specific_force[a].normalize();
+        let g0 = g_at(tr.rest[0]);
+        for &r in &tr.rest[1..4] {
+            let angle = g0.angle_between(g_at(r)).to_degrees();
+            assert!(
+                angle > 80.0,
+                "{}: pose {r:?} is {angle:.1}° from the first",
+                sc.name()
+            );
+        }
+        // the scenario's own rests are in the start pose again
+        assert!(g0.angle_between(g_at(tr.rest[4])).to_degrees() < 1e-6);
+        // strapdown of the true signals reproduces the whole trajectory
+        let (ep, _, eq, ev) = strapdown_errors(&s);
+        assert!(
+            ep < 0.01 && ev < 1e-6 && eq < 1e-8,
+            "{}: {ep} m, {ev} m/s, {eq} rad",
+            sc.name()
+        );
+        // after the prelude: the plain scenario's motion, shifted
+        let k0 = (tr.scenario_start_s * cfg.rate_hz).round() as usize;
+        assert_eq!(s.recording.len(), plain.recording.len() + k0);
+        for k in (0..plain.recording.len()).step_by(997) {
+            let (a, b) = (tr.p[k0 + k], plain.truth.p[k]);
+            assert!((a - b).length() < 1e-9, "{}: p[{k}] {a} vs {b}", sc.name());
+        }
+    }
+    let mut bad = SimConfig::new(Scenario::TorsoWalk, 1);
+    bad.extra_rest_poses = 5;
+    let e = bad.validate().unwrap_err();
+    assert_eq!(e.code, ErrorCode::InvalidOptions);
+    assert!(e.message.contains("extra_rest_poses"), "{e}");
+}

@@ -51,13 +51,17 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal, UnitSphere};
 use serde::{Deserialize, Serialize};
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt::Write as _;
 
 const DEG: f64 = PI / 180.0;
 
 /// Length of the rest phases at the start and at the end (s).
 pub const REST_S: f64 = 5.0;
+/// Largest number of extra rest poses ([`SimConfig::extra_rest_poses`]).
+pub const MAX_EXTRA_REST_POSES: usize = 4;
+/// Turn between two extra rest poses (s).
+const POSE_TURN_S: f64 = 2.0;
 /// Shortest motion part accepted (s).
 pub const MIN_DURATION_S: f64 = 2.0;
 /// Most samples one simulation may produce (memory: ~250 bytes per sample with the truth).
@@ -158,6 +162,14 @@ pub struct SimConfig {
     /// Local gravity (m/s²), default 9.80665.
     #[serde(default = "default_gravity")]
     pub gravity: f64,
+    /// Extra rest poses before the scenario (0–4, default 0, DESIGN §9's scenarios): the device
+    /// rests 5 s in its start pose, turns in place (2 s) to each of up to four other poses — 90°
+    /// about one horizontal axis of the start pose, 90° about the other, −90° about the first,
+    /// then upside down — resting 5 s in each, and turns back (2 s); then the scenario follows
+    /// ([`Truth::scenario_start_s`]). What a recording made for calibration can start with:
+    /// gravity seen along several sensor axes (the `ONE_POSE` advice).
+    #[serde(default)]
+    pub extra_rest_poses: usize,
 }
 
 impl SimConfig {
@@ -173,6 +185,16 @@ impl SimConfig {
             noise: true,
             strong_dipole: false,
             gravity: STANDARD_GRAVITY,
+            extra_rest_poses: 0,
+        }
+    }
+
+    /// Length of the extra-poses prelude (s; 0 without extra poses).
+    pub fn prelude_s(&self) -> f64 {
+        if self.extra_rest_poses == 0 {
+            0.0
+        } else {
+            REST_S + self.extra_rest_poses as f64 * (POSE_TURN_S + REST_S) + POSE_TURN_S
         }
     }
 
@@ -184,7 +206,7 @@ impl SimConfig {
 
     /// Number of samples the simulation will produce.
     pub fn sample_count(&self) -> f64 {
-        ((2.0 * REST_S + self.motion_duration_s()) * self.rate_hz).round() + 1.0
+        ((self.prelude_s() + 2.0 * REST_S + self.motion_duration_s()) * self.rate_hz).round() + 1.0
     }
 
     /// Check ranges; the error (`InvalidOptions`) names the field.
@@ -206,6 +228,12 @@ impl SimConfig {
                     "duration_s is {d}; it must be a finite number of seconds ≥ {MIN_DURATION_S} (or absent for the scenario default)"
                 ));
             }
+        }
+        if self.extra_rest_poses > MAX_EXTRA_REST_POSES {
+            return bad(format!(
+                "extra_rest_poses is {}; at most {MAX_EXTRA_REST_POSES} are simulated",
+                self.extra_rest_poses
+            ));
         }
         let n = self.sample_count();
         if n > MAX_SAMPLES as f64 {
@@ -255,6 +283,9 @@ pub struct Truth {
     pub rest: Vec<(usize, usize)>,
     /// The motion ends (within a few cm) where it started.
     pub returns_to_start: bool,
+    /// Where the scenario starts (s): after the extra rest poses, 0 without them.
+    #[serde(default)]
+    pub scenario_start_s: f64,
     /// Local gravity used (m/s²).
     pub gravity: f64,
     /// The uniform earth field (µT, ENU) without the dipoles.
@@ -496,17 +527,65 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
             (Motion::Phone(p), f, true)
         }
     };
+    // The extra rest poses (SimConfig::extra_rest_poses) before the scenario, which starts at
+    // `pre`: the device turns in place, so the position stays the scenario's first.
+    let pre = cfg.prelude_s();
+    let (q0, p0) = (motion.orientation(0.0).normalize(), motion.position(0.0));
+    // Turns about the two horizontal axes of the start pose (in the sensor frame), so that
+    // each pose puts gravity on another axis: 90° about one, 90° about the other, −90° about
+    // the first, and 180° (upside down).
+    let up = q0.conjugate() * DVec3::Z;
+    let h1 = up.any_orthonormal_vector();
+    let h2 = up.cross(h1);
+    let turns = [
+        DQuat::from_axis_angle(h1, FRAC_PI_2),
+        DQuat::from_axis_angle(h2, FRAC_PI_2),
+        DQuat::from_axis_angle(h1, -FRAC_PI_2),
+        DQuat::from_axis_angle(h1, PI),
+    ];
+    let mut poses = vec![q0];
+    poses.extend(
+        turns
+            .iter()
+            .take(cfg.extra_rest_poses)
+            .map(|r| (q0 * *r).normalize()),
+    );
+    poses.push(q0);
+    // Without extra poses, bit for bit the scenario alone (its rest starts before t = 0).
+    let plain = cfg.extra_rest_poses == 0;
+    let orientation = |s: f64| -> DQuat {
+        if plain || s >= pre {
+            return motion.orientation(s - pre);
+        }
+        if s < REST_S {
+            return q0;
+        }
+        // segment i: turn from pose i to pose i + 1 (smoothstep: the rate starts and ends at
+        // zero), then rest there
+        let u = s - REST_S;
+        let i = ((u / (POSE_TURN_S + REST_S)).floor() as usize).min(poses.len() - 2);
+        let within = u - i as f64 * (POSE_TURN_S + REST_S);
+        if within < POSE_TURN_S {
+            poses[i].slerp(poses[i + 1], route::smoothstep5(within / POSE_TURN_S))
+        } else {
+            poses[i + 1]
+        }
+    };
+    let position = |s: f64| -> DVec3 {
+        if plain || s >= pre {
+            motion.position(s - pre)
+        } else {
+            p0
+        }
+    };
     let n = cfg.sample_count() as usize;
     // Time stamps t_k = k / rate. Sample k covers the interval that ends at its stamp,
     // [t_k − Δt, t_k) (as a real IMU reports, see `strapdown`): n + 1 poses at
     // τ_j = (j − 1) / rate, j = 0 … n, so that τ_{k+1} = t_k; the truth is the pose at the stamp.
     let t: Vec<f64> = (0..n).map(|k| k as f64 / cfg.rate_hz).collect();
     let tau: Vec<f64> = (0..=n).map(|j| (j as f64 - 1.0) / cfg.rate_hz).collect();
-    let q_all: Vec<DQuat> = tau
-        .iter()
-        .map(|&s| motion.orientation(s).normalize())
-        .collect();
-    let p_all: Vec<DVec3> = tau.iter().map(|&s| motion.position(s)).collect();
+    let q_all: Vec<DQuat> = tau.iter().map(|&s| orientation(s).normalize()).collect();
+    let p_all: Vec<DVec3> = tau.iter().map(|&s| position(s)).collect();
     // The field of sample k is the one at its interval's start τ_k: the magnetometer is one
     // sample late (BROAD's is, too), and the calibration pairs a field sample with the
     // orientation at the start of its interval.
@@ -538,9 +617,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
 
     let v_all: Vec<DVec3> = tau
         .iter()
-        .map(|&s| {
-            (motion.position(s + VEL_STEP_S) - motion.position(s - VEL_STEP_S)) / (2.0 * VEL_STEP_S)
-        })
+        .map(|&s| (position(s + VEL_STEP_S) - position(s - VEL_STEP_S)) / (2.0 * VEL_STEP_S))
         .collect();
     let gn = gravity_enu(cfg.gravity);
     let mut angular_rate = Vec::with_capacity(n);
@@ -606,6 +683,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation> {
             noise,
             rest,
             returns_to_start,
+            scenario_start_s: pre,
             gravity: cfg.gravity,
             earth_field: field.earth,
         },
