@@ -21,6 +21,11 @@
 //! Berlin, [`BROAD_GRAVITY`], for the baseline, the calibration and the scoring, and declare no
 //! earth field.
 //!
+//! An extra section runs each scenario again with three extra rest poses before it
+//! (`SimConfig::extra_rest_poses`: the device put down on other faces for 5 s each, 28 s in
+//! all) and scores only the scenario part (from `Truth::scenario_start_s`). It is not one of
+//! DESIGN §9's scenarios: it measures what the `ONE_POSE` advice is worth.
+//!
 //! The fused-orientation rows compare the calibrated navigation with the reference as BROAD
 //! does, without aligning headings. BROAD's reference is in a magnetic-north ENU frame (its own
 //! example code starts the filters from the magnetometer), and `Reference::from_truth` turns
@@ -378,6 +383,134 @@ fn load_broad(dir: &Path, stem: &str) -> Result<(Recording, Reference), String> 
     Ok((imported.recording, reference))
 }
 
+/// The samples of `rec` from `k0` on (warnings dropped).
+fn tail_recording(rec: &Recording, k0: usize) -> Result<Recording, String> {
+    Recording::new(
+        rec.t[k0..].to_vec(),
+        rec.acc[k0..].to_vec(),
+        rec.gyr[k0..].to_vec(),
+        rec.mag.as_ref().map(|m| m[k0..].to_vec()),
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// The reference from sample `k0` on.
+fn tail_reference(r: &Reference, k0: usize) -> Reference {
+    let tail = |v: &Option<Vec<glam::DVec3>>| v.as_ref().map(|v| v[k0..].to_vec());
+    Reference {
+        t: r.t[k0..].to_vec(),
+        q: r.q[k0..].to_vec(),
+        p: r.p[k0..].to_vec(),
+        v: tail(&r.v),
+        movement: r.movement[k0..].to_vec(),
+        specific_force: tail(&r.specific_force),
+        angular_rate: tail(&r.angular_rate),
+        score_all_samples: r.score_all_samples,
+    }
+}
+
+/// Orientation raw / calibrated (deg), position @ 10 s raw / calibrated (m), fused total (deg).
+type PosedFigures = (f64, f64, f64, f64, f64);
+
+/// Each scenario with three extra rest poses before it, scored on the scenario part only.
+fn extra_poses_section(results: &mut Vec<Value>) {
+    const POSES: usize = 3;
+    println!(
+        "
+with {POSES} extra rest poses before the scenario (not DESIGN §9's scenarios; the device rests 5 s on {POSES} other faces first; scored on the scenario part only), mean over seeds {}–{}",
+        SEEDS.start(),
+        SEEDS.end()
+    );
+    println!(
+        "{:<12} {:>24} {:>27} {:>13} {:>10}",
+        "scenario",
+        "orientation raw → cal.",
+        "position @ 10 s raw → cal.",
+        "fused total",
+        "ONE_POSE"
+    );
+    for scenario in sim::Scenario::ALL {
+        let mut rows: Vec<PosedFigures> = Vec::new();
+        let mut advised = 0usize;
+        for seed in SEEDS {
+            let cfg = sim::SimConfig {
+                extra_rest_poses: POSES,
+                ..sim::SimConfig::new(scenario, seed)
+            };
+            let run = || -> Result<(PosedFigures, bool), String> {
+                let s = sim::simulate(&cfg).map_err(|e| e.to_string())?;
+                let opts = CalibrationOptions {
+                    gravity: s.truth.gravity,
+                    returns_to_start: s.truth.returns_to_start,
+                    earth_field: Some(imu_selfcal::options::EarthField::from_enu(
+                        s.truth.earth_field,
+                    )),
+                    ..CalibrationOptions::default()
+                };
+                let res =
+                    calibrate(&s.recording, &opts, &mut |_| true).map_err(|e| e.to_string())?;
+                let k0 = s
+                    .truth
+                    .t
+                    .iter()
+                    .position(|&t| t >= s.truth.scenario_start_s)
+                    .unwrap_or(0);
+                let reference = tail_reference(&Reference::from_truth(&s.truth), k0);
+                let g = s.truth.gravity;
+                let raw = evaluate(&tail_recording(&s.recording, k0)?, &reference, g)
+                    .map_err(|e| e.to_string())?;
+                let cal = evaluate(&tail_recording(&res.corrected, k0)?, &reference, g)
+                    .map_err(|e| e.to_string())?;
+                let fused = fused_orientation_rmse(&res.navigation.q[k0..], &reference)
+                    .map_err(|e| e.to_string())?;
+                let one_pose = res.summary.warnings.iter().any(|w| w.code == "ONE_POSE");
+                Ok((
+                    (
+                        raw.orientation_rmse_deg,
+                        cal.orientation_rmse_deg,
+                        raw.position_10s_m,
+                        cal.position_10s_m,
+                        fused.total_deg,
+                    ),
+                    one_pose,
+                ))
+            };
+            match run() {
+                Ok((r, one_pose)) => {
+                    results.push(json!({
+                        "recording": format!("{}/seed{seed}/extra_rest_poses{POSES}", scenario.name()),
+                        "kind": "simulation_extra_rest_poses",
+                        "scenario": scenario.name(),
+                        "seed": seed,
+                        "extra_rest_poses": POSES,
+                        "orientation_rmse_deg": {"raw": r.0, "calibrated": r.1},
+                        "position_10s_m": {"raw": r.2, "calibrated": r.3},
+                        "fused_orientation_total_deg": r.4,
+                        "one_pose_warning": one_pose,
+                    }));
+                    advised += usize::from(one_pose);
+                    rows.push(r);
+                }
+                Err(e) => println!("{} seed {seed}: {e}", scenario.name()),
+            }
+        }
+        if rows.is_empty() {
+            continue;
+        }
+        let m = |f: fn(&PosedFigures) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
+        let (o0, o1, p0, p1, fu) = (m(|r| r.0), m(|r| r.1), m(|r| r.2), m(|r| r.3), m(|r| r.4));
+        println!(
+            "{:<12} {:>24} {:>27} {:>12.2}° {:>7} of {}",
+            scenario.name(),
+            format!("{o0:.2}° → {o1:.3}° ({:.1} %)", improvement_pct(o0, o1)),
+            format!("{p0:.2} → {p1:.3} m ({:.1} %)", improvement_pct(p0, p1)),
+            fu,
+            advised,
+            rows.len()
+        );
+    }
+}
+
 fn main() {
     let mut results: Vec<Value> = Vec::new();
     let mut means: Vec<Value> = Vec::new();
@@ -472,6 +605,8 @@ fn main() {
             true,
         );
     }
+
+    extra_poses_section(&mut results);
 
     let dir = broad_dir();
     let mut stems: Vec<String> = std::fs::read_dir(&dir)
