@@ -12,7 +12,7 @@ const USAGE = `usage:
   imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
                         [--format F] [--import-options FILE] [--json]
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--json]
-  imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] --out FILE [--json]
+  imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
   imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--format F] [--import-options FILE] [--json]
   imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
   imu-selfcal demo [--json]
@@ -322,7 +322,8 @@ async function cmdSimulate(args, o) {
     if (!Number.isFinite(x)) throw Object.assign(new Error(`--${name} must be a number, got '${v}'`), { code: 'INVALID_OPTIONS' });
     return x;
   };
-  const sim = lib.simulate(args[0], { seed: num(o.seed, 'seed'), duration: num(o.duration, 'duration'), rate: num(o.rate, 'rate') });
+  // --poses K: K extra rest poses (other faces) before the scenario
+  const sim = lib.simulate(args[0], { seed: num(o.seed, 'seed'), duration: num(o.duration, 'duration'), rate: num(o.rate, 'rate'), extraRestPoses: num(o.poses, 'poses') });
   const out = o.out;
   const dir = path.dirname(out);
   const stem = stemOf(out);
@@ -336,7 +337,7 @@ async function cmdSimulate(args, o) {
   fs.writeFileSync(ref, sim.refCsv);
   fs.writeFileSync(
     truth,
-    JSON.stringify({ scenario: sim.scenario, seed: num(o.seed, 'seed') ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField }, null, 1) + '\n',
+    JSON.stringify({ scenario: sim.scenario, seed: num(o.seed, 'seed') ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField, scenario_start_s: sim.truth.scenarioStartS }, null, 1) + '\n',
   );
   const info = { scenario: sim.scenario, samples: sim.recording.length, duration_s: sim.recording.duration, files: [out, ref, truth] };
   if (o.json) process.stdout.write(JSON.stringify(info) + '\n');
@@ -478,6 +479,7 @@ async function main() {
         seed: { type: 'string' },
         duration: { type: 'string' },
         rate: { type: 'string' },
+        poses: { type: 'string' },
         gravity: { type: 'string' },
         help: { type: 'boolean', short: 'h' },
       },
@@ -496,7 +498,7 @@ async function main() {
   const flags = {
     calibrate: ['out', 'options', 'earth-field', 'place', 'format', 'import-options', 'json'],
     apply: ['out', 'format', 'import-options', 'json'],
-    simulate: ['seed', 'duration', 'rate', 'out', 'json'],
+    simulate: ['seed', 'duration', 'rate', 'poses', 'out', 'json'],
     evaluate: ['gravity', 'format', 'import-options', 'json'],
     columns: ['out', 'json'],
     demo: ['json'],

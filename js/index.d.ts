@@ -444,6 +444,11 @@ export interface Summary {
   rest_periods: number;
   disturbed_spans: number;
   glrt_rounds: number;
+  /**
+   * The recording's own warnings and the calibration's: `NO_REST`, `ONE_POSE` (every rest in one
+   * pose — rest the device on other faces too for a better calibration), `LOW_RATE`,
+   * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `FIELD_NOT_EARTH`.
+   */
   warnings: Warning[];
 }
 
@@ -551,6 +556,12 @@ export interface SimulateOptions {
   gravity?: number;
   /** Add a strong magnetic dipole near the path. */
   strongDipole?: boolean;
+  /**
+   * Extra rest poses before the scenario (0–4, default 0): the device rests 5 s in its start
+   * pose, then 5 s on each of up to four other faces (2-s turns in place), then the scenario
+   * follows at `truth.scenarioStartS`. What a recording made for calibration can start with.
+   */
+  extraRestPoses?: number;
 }
 
 export interface NamedParameter {
@@ -571,6 +582,8 @@ export interface SimulationTruth {
   angularRate: Float64Array;
   /** True velocity (m/s, ENU, interleaved). */
   velocity: Float64Array;
+  /** Where the scenario starts (s): after the extra rest poses, 0 without them. */
+  scenarioStartS: number;
   /**
    * The simulated place's undisturbed earth field, as a geomagnetic model would give it (for
    * `options.earth_field`), with the default tolerances.

@@ -885,6 +885,7 @@ pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
                 "strongDipole",
                 "errors",
                 "noise",
+                "extraRestPoses",
             ],
             "simulate options",
         )?;
@@ -904,6 +905,15 @@ pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
         }
         if let Some(g) = opt_f64(&options, "gravity")? {
             cfg.gravity = g;
+        }
+        if let Some(k) = opt_f64(&options, "extraRestPoses")? {
+            if !(k.fract() == 0.0 && (0.0..=crate::sim::MAX_EXTRA_REST_POSES as f64).contains(&k)) {
+                return Err(opt_err(format!(
+                    "`extraRestPoses` must be a whole number from 0 to {}, got {k}",
+                    crate::sim::MAX_EXTRA_REST_POSES
+                )));
+            }
+            cfg.extra_rest_poses = k as usize;
         }
         for (key, field) in [
             ("withMag", &mut cfg.with_mag),
@@ -934,6 +944,7 @@ pub fn simulate(scenario: &str, options: JsValue) -> JsResult<JsValue> {
         set(&truth, "specificForce", flat3(&sim.truth.specific_force));
         set(&truth, "angularRate", flat3(&sim.truth.angular_rate));
         set(&truth, "velocity", flat3(&sim.truth.v));
+        set(&truth, "scenarioStartS", sim.truth.scenario_start_s);
         // what a geomagnetic model would give for the simulated place (for `earth_field`)
         set(
             &truth,

@@ -254,6 +254,19 @@ test('inspectCsv: the columns of a CSV and what the detection found, for a mappi
   assert.throws(() => lib.inspectCsv({ name: 'walk.calibration.json', bytes: json }), (e) => e.code === 'UNKNOWN_FORMAT' && /JSON/.test(e.message));
 });
 
+test('simulate extraRestPoses: rests on other faces first, and no ONE_POSE advice then', () => {
+  const plain = lib.simulate('phone_check', { seed: 3, duration: 4 });
+  const posed = lib.simulate('phone_check', { seed: 3, duration: 4, extraRestPoses: 3 });
+  assert.equal(plain.truth.scenarioStartS, 0);
+  assert.equal(posed.truth.scenarioStartS, 28);
+  assert.equal(posed.recording.length, plain.recording.length + 2800);
+  const advice = (sim) => lib.calibrate(sim.recording, {}).summary.warnings.find((w) => w.code === 'ONE_POSE');
+  assert.match(advice(plain)?.message ?? '', /all in one pose/);
+  assert.equal(advice(posed), undefined);
+  assert.throws(() => lib.simulate('phone_check', { extraRestPoses: 5 }), (e) => e.code === 'INVALID_OPTIONS' && /extraRestPoses/.test(e.message));
+  assert.throws(() => lib.simulate('phone_check', { extraRestPoses: 1.5 }), (e) => e.code === 'INVALID_OPTIONS');
+});
+
 test('a misspelt or unknown field is an error naming it, everywhere a plain object is read', () => {
   // Ignored, `gravty` would leave standard gravity in use without a word.
   const walk = lib.simulate('torso_walk', { seed: 1, duration: 10 });
