@@ -723,6 +723,13 @@ function render(src, result, ms, opts) {
   $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? '9-DoF' : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
   const rep = $('res-report');
   rep.replaceChildren(...src.report.map((r) => el('li', { textContent: r })));
+  // The one thing the user can do better next time (bench: extra rest poses take the simulated
+  // position @ 10 s from 4–8 m to 0.4–0.6 m).
+  const onePose = result.summary.warnings.some((w) => w.code === 'ONE_POSE');
+  $('res-tip').hidden = !onePose;
+  $('res-tip').textContent = onePose
+    ? 'To calibrate better: every rest in this recording is in one pose, so the accelerometer\'s scale factors and non-orthogonality stay near their priors. Start the next recording by resting the device for about 5 s on each of two or three other faces (on its side, on its edge, upside down). On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.'
+    : '';
   $('results').hidden = false;
   const refPos = src.reference ? parseReferencePositions(src.reference.csv) : null;
   const path = preparePath(result, opts, refPos);

@@ -58,6 +58,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(d.metrics >= 5, `${d.metrics} metric rows`);
     assert.equal(d.uplots, 2, 'signals and magnetometer-weight plots');
     assert.equal(d.isolated, true, 'the page is cross-origin isolated (cooperative cancel)');
+    // the sample rests in one pose only: the page says how to record better
+    assert.match(await text('#res-tip'), /^To calibrate better: .*two or three other faces/);
     // Every parameter has a unit, a value, a 1σ and an observability mark.
     const row = await page.locator('#params tr.param').first().locator('td').allInnerTexts();
     // parameter, value, 1σ, prior σ, true, |err|/σ, unit, observability (the sample has a truth)
@@ -307,7 +309,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   });
 
   it('records this device (fake Generic Sensors fed with a simulation), calibrates it, and saves the recording', { timeout: 90_000 }, async () => {
-    const sim = lib.simulate('phone_check', { seed: 6, duration: 2 });
+    // a recording made as the ONE_POSE advice says: rests on three other faces first
+    const sim = lib.simulate('phone_check', { seed: 6, duration: 2, extraRestPoses: 3 });
     const r = sim.recording;
     const data = { t: Array.from(r.t), acc: Array.from(r.acc), gyr: Array.from(r.gyr), mag: Array.from(r.mag) };
     // Sensors that replay the simulation 20× faster than real time, with its timestamps.
@@ -340,6 +343,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const st = await waitState(page, ['results', 'error'], 60_000);
     assert.equal(st, 'results', `the recording failed: ${await text('#error').catch(() => '')}`);
     assert.match(await text('#res-title'), /this device \(generic-sensor/);
+    assert.equal(await page.locator('#res-tip').isVisible(), false, 'no advice for a recording with rests on several faces');
     assert.match(await text('#rec-msg'), new RegExp(`Recorded .*, ${r.length} samples\\.`));
     // the recording itself can be saved: the simulation's samples, in the generic CSV
     const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-rec-save')]);
