@@ -518,18 +518,19 @@ fn reference_csv_has_the_broad_format() {
 /// after it is the scenario without it, shifted by `scenario_start_s`.
 #[test]
 fn extra_rest_poses_put_gravity_on_other_axes_before_the_scenario() {
-    for sc in Scenario::ALL {
+    // every scenario with three poses, one with all four (the last upside down)
+    for (sc, k) in Scenario::ALL.into_iter().zip([3usize, 4, 3]) {
         let mut cfg = clean(sc, 2);
-        cfg.extra_rest_poses = 3;
+        cfg.extra_rest_poses = k;
         let s = sim(&cfg);
         let plain = sim(&clean(sc, 2));
         let tr = &s.truth;
-        assert_eq!(tr.scenario_start_s, 5.0 + 3.0 * 7.0 + 2.0);
-        // the start rest, three poses, then the scenario's two
-        assert_eq!(tr.rest.len(), 6, "{}: {:?}", sc.name(), tr.rest);
+        assert_eq!(tr.scenario_start_s, 5.0 + k as f64 * 7.0 + 2.0);
+        // the start rest, k poses, then the scenario's two
+        assert_eq!(tr.rest.len(), 3 + k, "{}: {:?}", sc.name(), tr.rest);
         let g_at = |(a, _): (usize, usize)| tr.specific_force[a].normalize();
         let g0 = g_at(tr.rest[0]);
-        for &r in &tr.rest[1..4] {
+        for &r in &tr.rest[1..=k] {
             let angle = g0.angle_between(g_at(r)).to_degrees();
             assert!(
                 angle > 80.0,
@@ -538,7 +539,7 @@ fn extra_rest_poses_put_gravity_on_other_axes_before_the_scenario() {
             );
         }
         // the scenario's own rests are in the start pose again
-        assert!(g0.angle_between(g_at(tr.rest[4])).to_degrees() < 1e-6);
+        assert!(g0.angle_between(g_at(tr.rest[k + 1])).to_degrees() < 1e-6);
         // strapdown of the true signals reproduces the whole trajectory
         let (ep, _, eq, ev) = strapdown_errors(&s);
         assert!(
