@@ -17,7 +17,24 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   let s;
   let page;
   let calibratedCsv = '';
-  const shot = (name, opts = {}) => page.screenshot({ path: join(ARTIFACTS, name), fullPage: true, ...opts });
+  let crashes = 0;
+  const shot = async (name, opts = {}) => {
+    try {
+      await page.screenshot({ path: join(ARTIFACTS, name), fullPage: true, ...opts });
+    } catch (e) {
+      // Headless Chromium's software renderer crashed once in ~15 runs while capturing the whole
+      // tall results page with its WebGL view. A screenshot is an artifact, not a check: reopen
+      // the page at the state every later test starts from (the sample's results), and say so.
+      // A second crash, or a crash anywhere else, still fails.
+      if (!/Target crashed/.test(String(e?.message)) || crashes > 0) throw e;
+      crashes++;
+      console.log(`# the renderer crashed while capturing ${name}: artifact skipped, page reopened on the sample`);
+      await page.close().catch(() => {});
+      page = await s.context.newPage();
+      await page.goto(s.url);
+      assert.equal(await waitState(page, ['results', 'error'], 90_000), 'results');
+    }
+  };
   const text = (sel) => page.locator(sel).innerText();
 
   before(async () => {
