@@ -305,12 +305,7 @@ export function inspectCsv(file) {
 
 /** The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g). */
 export function trivialBaseline(rec, options = {}) {
-  // its one option: anything else is a misspelling that would leave standard gravity in use
-  const unknown = Object.keys(options ?? {}).find((k) => k !== 'gravity');
-  if (unknown !== undefined) {
-    throw codedError('INVALID_OPTIONS', `trivialBaseline options.${unknown}: unknown field \`${unknown}\`, expected \`gravity\``);
-  }
-  return new Recording(call(() => glue.trivialBaseline(asRecording(rec), options?.gravity ?? undefined)));
+  return new Recording(call(() => glue.trivialBaseline(asRecording(rec), options ?? {})));
 }
 
 function trajectoryOf(x) {

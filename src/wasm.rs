@@ -1161,11 +1161,13 @@ pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult
 }
 
 /// The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g).
+/// `options`: `{gravity?}` (m/s², default standard gravity); another key is an error.
 #[wasm_bindgen(js_name = trivialBaseline)]
-pub fn trivial_baseline(rec: JsValue, gravity: Option<f64>) -> JsResult<JsValue> {
+pub fn trivial_baseline(rec: JsValue, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
+        check_keys(&options, &["gravity"], "trivialBaseline options")?;
         let r = recording_from_js(&rec)?;
-        let g = gravity.unwrap_or(crate::recording::STANDARD_GRAVITY);
+        let g = opt_f64(&options, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
         recording_to_js(&crate::metrics::trivial_baseline(&r, g))
     })
 }

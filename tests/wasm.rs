@@ -397,7 +397,7 @@ fn info_entry_points() {
     assert_eq!(get(&p.get(39), "unit").as_string().unwrap(), "uT");
     assert_eq!(wasm::error_codes().length(), 15);
     assert_eq!(wasm::version(), env!("CARGO_PKG_VERSION"));
-    let base = wasm::trivial_baseline(recording(300, false), None).unwrap();
+    let base = wasm::trivial_baseline(recording(300, false), JsValue::UNDEFINED).unwrap();
     assert_eq!(f64s(&get(&base, "t")).len(), 300);
     assert!(wasm::take_panic_message().is_none());
 }
