@@ -383,6 +383,19 @@ fn load_broad(dir: &Path, stem: &str) -> Result<(Recording, Reference), String> 
     Ok((imported.recording, reference))
 }
 
+/// What a user would declare for a simulated recording: its local gravity, its return to the
+/// start, and its place's earth field (see the module docs).
+fn sim_options(truth: &sim::Truth) -> CalibrationOptions {
+    CalibrationOptions {
+        gravity: truth.gravity,
+        returns_to_start: truth.returns_to_start,
+        earth_field: Some(imu_selfcal::options::EarthField::from_enu(
+            truth.earth_field,
+        )),
+        ..CalibrationOptions::default()
+    }
+}
+
 /// The samples of `rec` from `k0` on (warnings dropped).
 fn tail_recording(rec: &Recording, k0: usize) -> Result<Recording, String> {
     Recording::new(
@@ -439,16 +452,8 @@ with {POSES} extra rest poses before the scenario (not DESIGN §9's scenarios; t
             };
             let run = || -> Result<(PosedFigures, bool), String> {
                 let s = sim::simulate(&cfg).map_err(|e| e.to_string())?;
-                let opts = CalibrationOptions {
-                    gravity: s.truth.gravity,
-                    returns_to_start: s.truth.returns_to_start,
-                    earth_field: Some(imu_selfcal::options::EarthField::from_enu(
-                        s.truth.earth_field,
-                    )),
-                    ..CalibrationOptions::default()
-                };
-                let res =
-                    calibrate(&s.recording, &opts, &mut |_| true).map_err(|e| e.to_string())?;
+                let res = calibrate(&s.recording, &sim_options(&s.truth), &mut |_| true)
+                    .map_err(|e| e.to_string())?;
                 let k0 = s
                     .truth
                     .t
@@ -532,14 +537,7 @@ fn main() {
             };
             let reference = Reference::from_truth(&s.truth);
             let gravity = s.truth.gravity;
-            let opts = CalibrationOptions {
-                gravity,
-                returns_to_start: s.truth.returns_to_start,
-                earth_field: Some(imu_selfcal::options::EarthField::from_enu(
-                    s.truth.earth_field,
-                )),
-                ..CalibrationOptions::default()
-            };
+            let opts = sim_options(&s.truth);
             let outcomes = run_methods(&s.recording, &reference, gravity, &opts, Some(&s.truth));
             for (m, o) in outcomes.iter().enumerate() {
                 results.push(merge(
