@@ -418,7 +418,6 @@ function importWithColumns() {
     return;
   }
   hideColumns();
-  hideError();
   return calibrateImported(imp, [c.file], c.refs);
 }
 
