@@ -350,6 +350,42 @@ fn generic_csv_missing_column_is_named() {
 }
 
 #[test]
+fn a_file_with_thousands_of_columns_gets_a_short_message() {
+    // 5000 unnamed columns: the message names the first 20 and says how many more there are.
+    let header: Vec<String> = (0..5000)
+        .map(|i| format!("channel number {i:04} of the logger"))
+        .collect();
+    let row = vec!["1"; 5000].join(",");
+    let text = format!("{}\n{row}\n{row}\n", header.join(","));
+    let e = read_generic_csv(&text, "wide.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn);
+    assert!(e.message.contains("channel number 0019"), "{e}");
+    assert!(!e.message.contains("channel number 0020"), "{e}");
+    assert!(e.message.contains("… and 4980 more"), "{e}");
+    assert!(e.message.len() < 1500, "{} characters", e.message.len());
+}
+
+#[test]
+fn an_inferred_time_unit_is_reported_with_a_readable_interval() {
+    // Time stamps 0.0035 s apart whose differences are not exact in binary, and no unit.
+    let s = sim(2.0, 285.714, 1.0);
+    let text = csv_text(
+        &s,
+        "t,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps",
+        ",",
+        [1.0; 4],
+        false,
+    );
+    let imp = read_generic_csv(&text, "t.csv", None).unwrap();
+    let line = imp
+        .report
+        .iter()
+        .find(|r| r.contains("median interval"))
+        .expect("the inferred unit is reported");
+    assert!(line.contains("(0.0035 s = 285.71 Hz)"), "{line}");
+}
+
+#[test]
 fn generic_csv_garbage_and_nan_cells_have_line_and_column() {
     let s = sim(4.0, 100.0, 1.0);
     let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);

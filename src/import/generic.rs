@@ -235,7 +235,7 @@ fn resolve(csv: &Csv, r: &ColumnRef, slot: usize) -> Result<usize> {
                 format!(
                     "the mapping names column '{n}' for {}, but the header has: {}",
                     SLOTS[slot],
-                    csv.header.join(", ")
+                    super::name_list(&csv.header)
                 ),
             )
             .in_file(csv.file.clone())
@@ -330,7 +330,7 @@ fn read_with(
             format!(
                 "missing column(s) {} (header: {}); name them e.g. t_s, acc_x_mps2, gyr_x_radps, or give a column mapping",
                 missing.join(", "),
-                csv.header.join(", ")
+                super::name_list(&csv.header)
             )
         };
         return Err(Error::new(ErrorCode::MissingColumn, msg)
@@ -425,7 +425,7 @@ fn read_with(
         let unused = if unused.is_empty() {
             String::new()
         } else {
-            format!("; not used: {}", unused.join(", "))
+            format!("; not used: {}", super::name_list(&unused))
         };
         report.push(format!("{file}: columns {}{unused}.", names.join(", ")));
     }

@@ -295,6 +295,45 @@ pub(crate) fn align_times(
     out
 }
 
+/// Names for a message: the first [`NAME_LIST_MAX`] (each cut to 40 characters), then how many
+/// more. A file with thousands of columns must not make a message thousands of lines long.
+pub(crate) fn name_list<S: AsRef<str>>(names: &[S]) -> String {
+    let cut = |s: &str| -> String {
+        if s.chars().count() > 40 {
+            format!("{}…", s.chars().take(39).collect::<String>())
+        } else {
+            s.to_string()
+        }
+    };
+    let mut out: Vec<String> = names
+        .iter()
+        .take(NAME_LIST_MAX)
+        .map(|s| cut(s.as_ref()))
+        .collect();
+    if names.len() > NAME_LIST_MAX {
+        out.push(format!("… and {} more", names.len() - NAME_LIST_MAX));
+    }
+    out.join(", ")
+}
+
+/// At most this many names are listed in one message (see [`name_list`]).
+pub(crate) const NAME_LIST_MAX: usize = 20;
+
+/// `x` with `digits` significant digits, without trailing zeros (`0.0034999999999998366` →
+/// `0.0035`): a difference of time stamps is seldom exact in binary.
+pub(crate) fn fmt_sig(x: f64, digits: i32) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (digits - 1 - x.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Infer a time unit from the median interval when the file does not say: the unit whose
 /// sampling rate is closest to 100 Hz (log scale) among s, ms, µs, ns.
 pub(crate) fn infer_time_factor(offsets: &[f64], what: &str, report: &mut Vec<String>) -> f64 {
@@ -318,7 +357,8 @@ pub(crate) fn infer_time_factor(offsets: &[f64], what: &str, report: &mut Vec<St
         })
         .unwrap_or((1.0, "s"));
     report.push(format!(
-        "{what}: the time unit is not given; {name} assumed from the median interval ({dt} {name} = {:.2} Hz).",
+        "{what}: the time unit is not given; {name} assumed from the median interval ({} {name} = {:.2} Hz).",
+        fmt_sig(dt, 4),
         1.0 / (dt * k)
     ));
     k

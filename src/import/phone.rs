@@ -134,7 +134,7 @@ pub(crate) fn sensor_logger(
             csv.find(name).ok_or_else(|| {
                 missing(format!(
                     "column '{name}' not found (header: {})",
-                    csv.header.join(", ")
+                    super::name_list(&csv.header)
                 ))
                 .in_file(f.name.clone())
                 .at_line(csv.header_line)
@@ -246,7 +246,7 @@ pub(crate) fn phyphox(
             else {
                 return Err(missing(format!(
                     "no 'Time (s)' column (header: {})",
-                    csv.header.join(", ")
+                    super::name_list(&csv.header)
                 ))
                 .in_file(csv.file.clone())
                 .at_line(csv.header_line));
