@@ -250,6 +250,7 @@ async function calibrateSource(src) {
 }
 
 function runSample() {
+  hideColumns();
   let sim;
   try {
     sim = lib.simulate(SAMPLE.scenario, { seed: SAMPLE.seed });
@@ -278,6 +279,8 @@ function isReference(name, head) {
 async function handleFiles(fileList) {
   const files = [...fileList];
   if (files.length === 0) return;
+  // Any new input replaces the previous one's column chooser, whatever becomes of it.
+  hideColumns();
   hideError();
   markSource('files');
   $('status').hidden = false;
@@ -300,7 +303,6 @@ async function handleFiles(fileList) {
   }
   // Let the browser paint "Importing…" before the (synchronous) import of a large file.
   await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
-  hideColumns();
   let imp;
   try {
     imp = lib.importFiles(data);
@@ -452,6 +454,7 @@ async function toggleRecording() {
   const btn = $('btn-record');
   if (!state.recorder) {
     btn.disabled = true;
+    hideColumns(); // a new input: the previous file's chooser no longer applies
     recMsg('Waiting for the sensors…');
     $('rec-timer').textContent = '0:00.0';
     $('rec-counts').textContent = '';

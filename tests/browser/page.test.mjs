@@ -318,8 +318,24 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#params tr.param').count(), 42);
   });
 
+  it('closes a column chooser when another input is given (a reference file alone, the recorder)', async () => {
+    const sim = lib.simulate('torso_walk', { seed: 5, duration: 5 });
+    const rows = lib.toCalibratedCsv(sim.recording).trim().split('\n');
+    rows[0] = rows[0].split(',').map((_, i) => String.fromCharCode(97 + i)).join(',');
+    const anon = { name: 'anon.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') };
+    await page.setInputFiles('#file-input', anon);
+    await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
+    await page.setInputFiles('#file-input', { name: 'walk.ref.csv', mimeType: 'text/csv', buffer: Buffer.from(sim.refCsv) });
+    await page.waitForFunction(() => /only a reference file/.test(document.getElementById('error-message').textContent), null, { timeout: 10_000 });
+    assert.equal(await page.locator('#columns').isVisible(), false, 'the chooser of anon.csv stays open under the new error');
+    // the next test starts the recorder with the chooser open
+    await page.setInputFiles('#file-input', anon);
+    await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
+  });
+
   it('says clearly that there are no motion sensors to record from', async () => {
     await page.click('#btn-record');
+    assert.equal(await page.locator('#columns').isVisible(), false, 'recording is a new input: the chooser closes');
     await page.waitForFunction(() => document.getElementById('rec-msg').classList.contains('bad'), null, { timeout: 15_000 });
     assert.match(await text('#rec-msg'), /No motion sensors/);
     assert.equal(await page.locator('#btn-record').isEnabled(), true);
