@@ -80,11 +80,37 @@ function stemOf(name) {
 
 // ------------------------------------------------------------------ errors and progress
 
+// The form fields behind the library's option paths: an options error names what the user typed
+// in, not the internal key, and marks that field.
+const OPTION_FIELDS = {
+  'earth_field.magnitude_ut': ['opt-earth-f', "Options → the earth's field → intensity (µT)"],
+  'earth_field.inclination_deg': ['opt-earth-i', "Options → the earth's field → inclination (°)"],
+  gravity: ['opt-lat', 'Options → World Magnetic Model → latitude (its normal gravity)'],
+};
+
+function clearInvalid() {
+  for (const e of document.querySelectorAll('#options [aria-invalid]')) e.removeAttribute('aria-invalid');
+}
+
 function showError(e, context) {
   const err = $('error');
   const code = (e && e.code) || 'INTERNAL';
+  let message = String((e && e.message) || e);
+  clearInvalid();
+  $('error-title').textContent = code === 'INVALID_OPTIONS' ? 'Could not use these options' : 'Could not use this recording';
+  if (code === 'INVALID_OPTIONS') {
+    // `option \`earth_field.magnitude_ut\` must be …` → the field's label, and that field marked
+    const key = e.field ? null : /option `([\w.]+)`/.exec(message)?.[1];
+    const [id, label] = e.field ? [e.field, e.label] : (OPTION_FIELDS[key] ?? []);
+    if (key && label) message = message.replace(`option \`${key}\``, label);
+    if (id) {
+      $(id).setAttribute('aria-invalid', 'true');
+      $('options').open = true;
+    }
+    context = 'Options';
+  }
   $('error-code').textContent = code;
-  $('error-message').textContent = String((e && e.message) || e);
+  $('error-message').textContent = message;
   const where = [];
   if (e && e.file) where.push(`file ${e.file}`);
   else if (context) where.push(context);
@@ -136,9 +162,19 @@ function options(src) {
   };
   // The earth's field: both numbers or neither (the library names an out-of-range value). An
   // input that is not a number reads as empty.
+  // The fields' own limits (min/max in the page) are checked before anything runs.
+  for (const [id, name, unit] of [['opt-earth-f', 'intensity', 'µT'], ['opt-earth-i', 'inclination', '°']]) {
+    const inp = $(id);
+    const v = inp.validity;
+    if (v.rangeUnderflow || v.rangeOverflow || v.badInput) {
+      const label = `Options → the earth's field → ${name} (${unit})`;
+      throw Object.assign(new Error(`${label} must be from ${inp.min} to ${inp.max} ${unit}, got ${v.badInput ? 'something that is not a number' : inp.value}`), { code: 'INVALID_OPTIONS', field: id, label });
+    }
+  }
   const [f, i] = [$('opt-earth-f').value.trim(), $('opt-earth-i').value.trim()];
   if ((f === '') !== (i === '')) {
-    throw Object.assign(new Error(`Options: the earth's field needs both its intensity (µT) and its inclination (°), or neither; the ${f === '' ? 'intensity' : 'inclination'} is missing or not a number`), { code: 'INVALID_OPTIONS' });
+    const missing = f === '' ? ['opt-earth-f', 'intensity'] : ['opt-earth-i', 'inclination'];
+    throw Object.assign(new Error(`Options: the earth's field needs both its intensity (µT) and its inclination (°), or neither; the ${missing[1]} is missing or not a number`), { code: 'INVALID_OPTIONS', field: missing[0], label: `Options → the earth's field → ${missing[1]}` });
   }
   if (f !== '') o.earth_field = { magnitude_ut: Number(f), inclination_deg: Number(i) };
   // the place's normal gravity for the user's own recordings (the sample has its own)
@@ -201,6 +237,7 @@ async function calibrateSource(src) {
   const ctl = new AbortController();
   state.controller = ctl;
   hideError();
+  clearInvalid();
   markSource(src.kind);
   $('status').hidden = false;
   $('status-title').textContent = `Calibrating: ${src.name}`;
@@ -786,6 +823,8 @@ function wire() {
   $('columns-cancel').addEventListener('click', () => hideColumns());
   // a place edited after the look-up no longer matches the field filled in for it
   for (const id of ['opt-lat', 'opt-lon', 'opt-date']) $(id).addEventListener('input', () => (state.place = null));
+  // an edited field is no longer the one the options error was about
+  $('options').addEventListener('input', (e) => e.target.removeAttribute?.('aria-invalid'));
   $('opt-date').value = new Date().toISOString().slice(0, 10);
   $('btn-cancel').addEventListener('click', () => {
     $('status-line').textContent = 'Cancelling…';

@@ -212,6 +212,20 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       await waitState(page, ['error'], 15_000);
       assert.equal(await text('#error-code'), 'INVALID_OPTIONS');
       assert.match(await text('#error-message'), /intensity/);
+      assert.equal(await text('#error-title'), 'Could not use these options');
+      assert.equal(await page.getAttribute('#opt-earth-f', 'aria-invalid'), 'true', 'the missing field is marked');
+      // an intensity outside the field's own range: named by its label, not the library's key
+      await page.fill('#opt-earth-f', '500');
+      assert.equal(await page.getAttribute('#opt-earth-f', 'aria-invalid'), null, 'typing clears the mark');
+      await page.click('#btn-sample');
+      await page.waitForFunction(() => /500/.test(document.getElementById('error-message').textContent), null, { timeout: 15_000 });
+      assert.equal(await text('#error-title'), 'Could not use these options');
+      const msg = await text('#error-message');
+      assert.match(msg, /intensity \(µT\) must be from 15 to 80 µT, got 500/);
+      assert.doesNotMatch(`${msg} ${await text('#error-where')}`, /earth_field|sample —/);
+      assert.equal(await page.getAttribute('#opt-earth-f', 'aria-invalid'), 'true');
+      assert.equal(await page.getAttribute('#opt-earth-i', 'aria-invalid'), null);
+      await page.locator('#options').screenshot({ path: join(ARTIFACTS, 'options-invalid.png') });
       await page.fill('#opt-earth-f', m[1]);
       before = await runs(page);
       await page.click('#btn-sample');
