@@ -358,7 +358,7 @@ function calibrateImported(imp, data, refs) {
   const report = [...imp.report];
   if (!report.some((r) => r.includes(imp.format))) report.unshift(`Format: ${imp.format}.`);
   if (imp.platform) report.push(`Platform: ${imp.platform}.`);
-  for (const w of imp.recording.warnings) report.push(`${w.code}: ${w.message}`);
+  // (the recording's warnings are the calibration's too: listed with them)
   const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `against ${refs[0].name}` } : null;
   return calibrateSource({
     kind: 'files',
@@ -543,7 +543,7 @@ async function toggleRecording() {
     return;
   }
   recMsg(`Recorded ${fmtDuration(recording.duration)}, ${recording.length} samples${recording.hasMag ? '' : ' (no magnetometer)'}.`);
-  const report = [...cap.warnings, ...recording.warnings.map((w) => `${w.code}: ${w.message}`)];
+  const report = [...cap.warnings]; // the recording's own warnings are listed with the calibration's
   // The user's motion exists nowhere else: keep it savable, whether the calibration succeeds,
   // fails or is cancelled.
   state.recorded = { stem: `recording_${stamp}`, recording };
@@ -753,7 +753,40 @@ function renderSummary(result, ms) {
   // (the raw median includes the hard iron: not the field's magnitude, which the heading row gives)
   if (c.mag_reference_ut) row('field unit', `${fmt(c.mag_reference_ut, 4)} µT (median raw magnetometer reading; the adjustment works in this unit)`);
   row('heading', headingText(result.trajectory));
-  row('warnings', s.warnings.length ? s.warnings.map((w) => `${w.code}: ${w.message}`).join('; ') : 'none');
+  // (their messages are listed under the results' title)
+  row('warnings', s.warnings.length ? s.warnings.map((w) => w.code).join(', ') : 'none');
+}
+
+// What each warning means for the results, in a few words. The serious ones (the results are
+// weaker than they look, or the data are flawed) come first and stand out; a code the page does
+// not know counts as serious.
+const WARNINGS = {
+  MAG_INCONSISTENT: ['The magnetometer was disregarded', true],
+  NO_REST: ['No rest period found', true],
+  SATURATION: ['A sensor saturated', true],
+  GAP: ['Samples are missing', true],
+  SENSOR_CONSTANT: ['A sensor reads a constant', true],
+  MAG_CONSTANT: ['The magnetometer reads a constant', true],
+  MAG_MAGNITUDE: ['The magnetometer unit looks wrong', true],
+  LOW_RATE: ['Low sample rate', true],
+  FIELD_NOT_EARTH: ['The heading is not magnetic north', true],
+  LOOP_CLOSURE_SKIPPED: ['The loop closure was skipped', true],
+  GYRO_BIAS_WANDER: ['The gyro bias wanders', false],
+  RESAMPLED: ['Resampled to one time base', false],
+};
+
+/** The calibration's warnings as a list (ONE_POSE is the tip instead). */
+function renderWarnings(warnings) {
+  const list = warnings
+    .filter((w) => w.code !== 'ONE_POSE')
+    .map((w) => ({ w, title: WARNINGS[w.code]?.[0] ?? w.code, serious: WARNINGS[w.code]?.[1] ?? true }))
+    .sort((a, b) => b.serious - a.serious);
+  $('res-warn-list').replaceChildren(
+    ...list.map(({ w, title, serious }) =>
+      el('li', { className: serious ? 'serious' : '' }, el('strong', { textContent: title }), ' ', el('code', { textContent: w.code }), el('br'), el('span', { textContent: w.message })),
+    ),
+  );
+  $('res-warnings').hidden = list.length === 0;
 }
 
 function render(src, result, ms, opts) {
@@ -769,6 +802,7 @@ function render(src, result, ms, opts) {
   $('res-tip').textContent = onePose
     ? 'To calibrate better: every rest in this recording is in one pose, so the accelerometer\'s scale factors and non-orthogonality stay near their priors. Start the next recording by resting the device for about 5 s on each of two or three other faces (on its side, on its edge, upside down). On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.'
     : '';
+  renderWarnings(result.summary.warnings);
   $('results').hidden = false;
   const refPos = src.reference ? parseReferencePositions(src.reference.csv) : null;
   const path = preparePath(result, opts, refPos);

@@ -15,6 +15,8 @@ export const ARTIFACTS = join(ROOT, 'test-artifacts');
 export const CHROMIUM = '/usr/bin/chromium';
 export const BROAD = join(ROOT, '../shared/data/broad/14_undisturbed_slow_translation_with_breaks_B.imu.csv');
 export const BROAD_REF = BROAD.replace(/\.imu\.csv$/, '.ref.csv');
+/** A magnet beside a still device: the magnetometer is disregarded (MAG_INCONSISTENT). */
+export const BROAD_MAGNET = join(ROOT, '../shared/data/broad/31_disturbed_stationary_magnet_D.imu.csv');
 
 /** Why the browser tests cannot run here, or null. */
 export function skipReason() {

@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { lib, sensorLoggerFiles } from '../js/helpers.mjs';
-import { ARTIFACTS, BROAD, BROAD_REF, openSession, runs, skipReason, waitNewRun, waitState } from './helpers.mjs';
+import { ARTIFACTS, BROAD, BROAD_MAGNET, BROAD_REF, openSession, runs, skipReason, waitNewRun, waitState } from './helpers.mjs';
 
 const skip = skipReason();
 if (skip) console.log(`browser tests skipped: ${skip}`);
@@ -448,6 +448,23 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 100);
     if (files.length === 2) assert.equal(await page.locator('#metrics-card').isVisible(), true);
     await shot('broad-results.png');
+  });
+
+  it('lists the warnings of BROAD 31 (a magnet: the magnetometer disregarded) apart from the tip', { timeout: 90_000 }, async (t) => {
+    const ref = BROAD_MAGNET.replace(/\.imu\.csv$/, '.ref.csv');
+    if (!existsSync(BROAD_MAGNET) || !existsSync(ref)) {
+      t.skip(`${BROAD_MAGNET} or its reference is absent`);
+      return;
+    }
+    const before = await runs(page);
+    await page.setInputFiles('#file-input', [BROAD_MAGNET, ref]);
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    const items = await page.locator('#res-warn-list li').allInnerTexts();
+    assert.match(items[0] ?? '', /^The magnetometer was disregarded MAG_INCONSISTENT\n.*keeps its prior calibration/s, items.join(' | '));
+    assert.match(await page.locator('#res-warn-list li').first().getAttribute('class'), /serious/);
+    assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
+    assert.match(await text('#res-tip'), /^To calibrate better/);
+    await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad31-warnings.png') });
   });
 
   it('fits a phone screen (390×844) without horizontal scrolling', async () => {
