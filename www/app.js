@@ -122,6 +122,7 @@ function showError(e, context) {
   $('error-where').textContent = where.filter((w) => !msg.includes(w.replace(/^file /, ''))).join(', ');
   err.hidden = false;
   $('status').hidden = true;
+  markPrevious('kept');
   setState('error');
   err.scrollIntoView({ block: 'nearest', behavior: 'smooth' });
 }
@@ -132,21 +133,57 @@ function hideError() {
 
 const STAGES = { detect: 'detecting rest periods', solve: 'adjusting the 42 parameters', glrt: 'testing for magnetic disturbances', navigate: 'reconstructing the trajectory', done: 'done' };
 
+// The solver reports its iterations per round (rest poses alone, the magnetometer, then all
+// parameters, again after each disturbance test): its iteration count restarts each round, so
+// the page counts the rounds from every report (not only the drawn ones).
+let roundsSeen = { stage: null, iteration: 0, round: 0 };
+
+/** The progress line's text of one report (`round`: the solver round it belongs to). */
+function progressText(q, round, pct, secs) {
+  const parts = [STAGES[q.stage] ?? q.stage];
+  if (q.stage === 'solve') parts.push(`round ${round}, iteration ${q.iteration}`);
+  else if (q.stage === 'glrt') parts.push(`test ${q.iteration}`);
+  // one notation for every cost (it spans orders of magnitude between rounds)
+  if (q.stage === 'solve' || q.stage === 'glrt') parts.push(`cost ${Number.isFinite(q.cost) ? q.cost.toExponential(3) : '—'}`);
+  parts.push(`${pct} %`, `${secs} s`);
+  return parts.join(' · ');
+}
+
 let pendingProgress = null;
 function onProgress(p, t0) {
+  const r = roundsSeen;
+  // a new round: the first solver report after another stage, or an iteration count that restarts
+  if (p.stage === 'solve' && (r.stage !== 'solve' || p.iteration <= r.iteration)) r.round++;
+  r.stage = p.stage;
+  r.iteration = p.iteration;
   // Many reports per second can arrive: draw at most once per frame.
   const first = pendingProgress === null;
-  pendingProgress = { p, t0 };
+  pendingProgress = { p, t0, round: r.round };
   if (!first) return;
   requestAnimationFrame(() => {
-    const { p: q, t0: t } = pendingProgress;
+    if (!pendingProgress) return; // cancelled meanwhile
+    const { p: q, t0: t, round } = pendingProgress;
     pendingProgress = null;
     const pct = Math.round(100 * Math.min(1, Math.max(0, q.fraction || 0)));
     $('progress-fill').style.width = `${pct}%`;
     $('progress').setAttribute('aria-valuenow', String(pct));
     const secs = ((performance.now() - t) / 1000).toFixed(1);
-    $('status-line').textContent = `${STAGES[q.stage] ?? q.stage} · iteration ${q.iteration} · cost ${fmt(q.cost, 5)} · ${pct} % · ${secs} s`;
+    $('status-line').textContent = progressText(q, round, pct, secs);
   });
+}
+
+/**
+ * Say whose results are on the page while they are not the current input's: `running` (a new
+ * calibration is computing: dimmed until its results replace them), `kept` (it was cancelled or
+ * failed: they stay, undimmed, labelled), or null (they are the latest).
+ */
+function markPrevious(mode) {
+  const name = state.current?.src.name;
+  const on = Boolean(mode && name);
+  $('results').classList.toggle('stale', on && mode === 'running');
+  $('res-stale').hidden = !on;
+  $('res-stale').textContent = !on ? '' : mode === 'running' ? `Previous results: ${name} — a new calibration is running; these are replaced when it ends.` : `The results shown are still those of ${name}.`;
+  for (const b of document.querySelectorAll('[data-dl]')) b.title = on ? `the previous results: ${name}` : '';
 }
 
 function markSource(which) {
@@ -243,7 +280,11 @@ async function calibrateSource(src) {
   $('status-title').textContent = `Calibrating: ${src.name}`;
   $('status-line').textContent = `${src.recording.length} samples · starting the worker…`;
   $('progress-fill').style.width = '0%';
+  $('progress').hidden = false;
   $('btn-cancel').disabled = false;
+  $('btn-cancel').hidden = false;
+  roundsSeen = { stage: null, iteration: 0, round: 0 };
+  markPrevious('running');
   setState('running');
   const t0 = performance.now();
   let result;
@@ -259,9 +300,15 @@ async function calibrateSource(src) {
     if (my !== state.run) return; // superseded by a newer run
     state.controller = null;
     if (e && e.code === 'CANCELLED') {
+      // a progress report still queued for the next frame must not overwrite this
+      pendingProgress = null;
       $('status-title').textContent = 'Cancelled';
-      $('status-line').textContent = 'The calibration was cancelled. Choose a recording to start again.';
-      $('btn-cancel').disabled = true;
+      $('status-line').textContent = state.current
+        ? `Cancelled; the results shown are still those of ${state.current.src.name}.`
+        : 'Cancelled. Choose a recording to start again.';
+      $('btn-cancel').hidden = true;
+      $('progress').hidden = true;
+      markPrevious(null); // the status card says whose they are
       setState(state.current ? 'results' : 'idle');
       return;
     }
@@ -278,6 +325,7 @@ async function calibrateSource(src) {
     return;
   }
   $('status').hidden = true;
+  markPrevious(null);
   setState('results');
   debug.runs.push({ kind: src.kind, name: src.name, ms, samples: src.recording.length });
   if (src.kind === 'sample' && debug.sampleResultsMs === null) {

@@ -177,10 +177,24 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await shot('calibration-running.png', { fullPage: false });
     console.log(`longest main-thread stall while calibrating a 20-min recording: ${gap.toFixed(0)} ms`);
     assert.ok(gap < 250, `the page stalled for ${gap} ms during the calibration`);
+    // the previous results are marked as such while the new ones compute
+    assert.match(await page.getAttribute('#results', 'class'), /\bstale\b/);
+    assert.match(await text('#res-stale'), /^Previous results: 4 files .*a new calibration is running/);
+    // the solver's iterations restart per round: the line names the round, one notation for the cost
+    await page.waitForFunction(() => /round \d+, iteration \d+ · cost/.test(document.getElementById('status-line').textContent), null, { timeout: 20_000, polling: 20 });
+    assert.match(await text('#status-line'), /^adjusting the 42 parameters · round \d+, iteration \d+ · cost \d\.\d{3}e[+-]\d+ · \d+ % · [\d.]+ s$/);
     await page.click('#btn-cancel');
     await waitState(page, ['results'], 15_000);
     assert.equal(await text('#status-title'), 'Cancelled');
     assert.equal(await page.locator('#error').isVisible(), false);
+    // restored and said so; no greyed Cancel button or progress line left over
+    await page.waitForTimeout(100); // a progress report queued for the next frame must not come back
+    assert.match(await text('#status-line'), /^Cancelled; the results shown are still those of 4 files/);
+    assert.equal(await page.locator('#btn-cancel').isVisible(), false);
+    assert.equal(await page.locator('#progress').isVisible(), false);
+    assert.doesNotMatch(await page.getAttribute('#results', 'class') ?? '', /\bstale\b/);
+    assert.match(await text('#res-title'), /^4 files/);
+    await shot('cancelled.png', { fullPage: false });
   });
 
   it('marks the loop closure when the recording is declared to end where it started', async () => {
@@ -191,6 +205,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       await page.click('#btn-sample');
       assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
       assert.match(await text('#summary'), /cupt 1/);
+      assert.equal(await page.locator('#res-stale').isVisible(), false, 'new results: no "previous" label');
       assert.match(await text('#legend'), /loop closure/);
       await page.locator('.grid-traj').screenshot({ path: join(ARTIFACTS, 'sample-loop-closure.png') });
     } finally {
