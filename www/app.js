@@ -525,6 +525,13 @@ function noSensors(e) {
   }
 }
 
+/** Nothing was recorded: the card as before (no counts, no time), only its message stays. */
+function recIdle() {
+  $('rec-timer').textContent = '0:00.0';
+  $('rec-counts').textContent = '';
+  $('src-record').classList.remove('active');
+}
+
 function stopRecorder() {
   const rec = state.recorder;
   state.recorder = null;
@@ -549,6 +556,7 @@ async function toggleRecording() {
     } catch (e) {
       btn.disabled = false;
       state.recorder = null;
+      recIdle();
       noSensors(e);
       return;
     }
@@ -570,6 +578,7 @@ async function toggleRecording() {
       // starts the recorder: real sensors deliver tens of readings per second.
       if (performance.now() - t0 > 2500 && c.acc < 10) {
         stopRecorder();
+        recIdle();
         noSensors({ code: 'NO_SENSORS' });
       }
     }, 100);

@@ -368,6 +368,11 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.waitForFunction(() => document.getElementById('rec-msg').classList.contains('bad'), null, { timeout: 15_000 });
     assert.match(await text('#rec-msg'), /No motion sensors/);
     assert.equal(await page.locator('#btn-record').isEnabled(), true);
+    // nothing was recorded: no sample counts, no running time, the card idle again
+    assert.equal(await text('#rec-counts'), '');
+    assert.equal(await text('#rec-timer'), '0:00.0');
+    assert.doesNotMatch(await page.getAttribute('#src-record', 'class'), /active/);
+    assert.equal(await text('#btn-record'), 'Start recording');
   });
 
   it('records this device (fake Generic Sensors fed with a simulation), calibrates it, and saves the recording', { timeout: 90_000 }, async () => {
