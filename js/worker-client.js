@@ -60,7 +60,23 @@ export async function calibrateInWorker(rec, options, opts = {}) {
   if (signal && signal.aborted) throw codedError('CANCELLED', 'calibration cancelled before it started');
   const data = rec && typeof rec.toData === 'function' ? rec.toData() : rec;
   const flag = sharedFlag();
-  const worker = await spawn();
+  // Listen before spawning: an abort while the worker module loads must not be missed (it
+  // was, and the promise then resolved with a full result).
+  let abortedEarly = false;
+  const onEarlyAbort = () => {
+    abortedEarly = true;
+  };
+  if (signal) signal.addEventListener?.('abort', onEarlyAbort, { once: true });
+  let worker;
+  try {
+    worker = await spawn();
+  } finally {
+    if (signal) signal.removeEventListener?.('abort', onEarlyAbort);
+  }
+  if (abortedEarly || (signal && signal.aborted)) {
+    worker.terminate();
+    throw codedError('CANCELLED', 'calibration cancelled before it started');
+  }
   return new Promise((resolve, reject) => {
     let done = false;
     let killTimer = null;

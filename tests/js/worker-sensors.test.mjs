@@ -29,6 +29,30 @@ test('calibrateInWorker: cancel through an AbortSignal and through onProgress', 
   await assert.rejects(lib.calibrateInWorker(sim.recording, {}, { signal: pre.signal }), (e) => e.code === 'CANCELLED');
 });
 
+test('calibrateInWorker: an abort right after the call (before the worker has started) rejects with CANCELLED', async () => {
+  const sim = shortSim();
+  // Aborted synchronously after the call: the worker is still being spawned.
+  const ac = new AbortController();
+  const p = lib.calibrateInWorker(sim.recording, null, { signal: ac.signal });
+  ac.abort();
+  await assert.rejects(p, (e) => e.code === 'CANCELLED' && /cancelled/.test(e.message));
+  // Aborted one macrotask later (the worker may be starting or have the message already).
+  for (const later of [(f) => setImmediate(f), (f) => setTimeout(f, 2)]) {
+    const ac2 = new AbortController();
+    const p2 = lib.calibrateInWorker(sim.recording, null, { signal: ac2.signal });
+    later(() => ac2.abort());
+    await assert.rejects(p2, (e) => e.code === 'CANCELLED');
+  }
+  // An already-aborted signal rejects at once: before any macrotask (no worker is spawned).
+  const pre = new AbortController();
+  pre.abort();
+  const first = await Promise.race([
+    lib.calibrateInWorker(sim.recording, null, { signal: pre.signal }).then(() => 'resolved', (e) => e.code),
+    new Promise((r) => setImmediate(() => r('still pending'))),
+  ]);
+  assert.equal(first, 'CANCELLED');
+});
+
 test('calibrateInWorker: errors keep their code', async () => {
   await assert.rejects(lib.calibrateInWorker(shortSim().recording, { gravity: 1 }), (e) => e.code === 'INVALID_OPTIONS' && /gravity/.test(e.message));
 });
