@@ -1000,11 +1000,23 @@ async function compileWasm() {
   return WebAssembly.compile(await resp.arrayBuffer());
 }
 
+/** Mark the table boxes whose table is wider than they are (a hint and edge shadows show it scrolls). */
+function watchOverflow() {
+  const check = (w) => w.classList.toggle('scrolls', w.scrollWidth > w.clientWidth + 1);
+  const ro = new ResizeObserver((entries) => entries.forEach((e) => check(e.target)));
+  for (const w of document.querySelectorAll('#results .table-wrap')) {
+    ro.observe(w);
+    // the table inside changes size with each result, not its box
+    if (w.firstElementChild) ro.observe(w.firstElementChild);
+  }
+}
+
 async function boot() {
   view3d = new View3D($('view3d'), $('view3d-msg'));
   topView = new TopView($('topview'), $('top-scale'));
   plots = new Plots($('plot-signals'), $('plot-weight'));
   wire();
+  watchOverflow();
   try {
     state.wasm = await compileWasm();
     await lib.init(state.wasm);

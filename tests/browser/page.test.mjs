@@ -498,6 +498,18 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await shot('phone-390x844-results.png', { fullPage: false });
     await page.evaluate(() => document.getElementById('metrics-card').scrollIntoView());
     await shot('phone-390x844-tables.png', { fullPage: false });
+    // a table wider than the phone says that it scrolls sideways (its caption), one that fits does not
+    const wraps = await page.evaluate(() =>
+      [...document.querySelectorAll('#results .table-wrap')].filter((w) => w.offsetParent).map((w) => ({
+        table: w.querySelector('table').id,
+        overflows: w.scrollWidth > w.clientWidth + 1,
+        hint: getComputedStyle(w.previousElementSibling).display !== 'none' && w.previousElementSibling.textContent,
+      })),
+    );
+    assert.ok(wraps.some((w) => w.table === 'params' && w.overflows), JSON.stringify(wraps));
+    for (const w of wraps) assert.equal(w.hint, w.overflows ? 'scroll →' : false, JSON.stringify(w));
+    await page.locator('#params').evaluate((t) => t.closest('.card').scrollIntoView());
+    await shot('phone-390x844-params.png', { fullPage: false });
     await shot('phone-390x844-full.png');
     await page.setViewportSize({ width: 1280, height: 900 });
   });
