@@ -425,6 +425,13 @@ impl CalibrationOptions {
                 }
             }
         }
+        if self.mag_spans_s.is_empty() {
+            // The magnetometer's noise and its GLRT are those of the first span.
+            return bad(
+                "mag_spans_s",
+                "must hold at least one span in seconds (default [0.01, 0.1]); to calibrate without the magnetometer, set use_magnetometer: false".to_string(),
+            );
+        }
         if self.mag_spans_s.iter().any(|s| !pos(*s) || *s > 10.0) {
             return bad(
                 "mag_spans_s",
@@ -574,6 +581,17 @@ mod tests {
         let mut o = CalibrationOptions::default();
         o.noise.gyr = Some(-1.0);
         assert!(o.validate().unwrap_err().message.contains("noise.gyr"));
+        // No magnetic span: the solver indexed the first one and panicked.
+        let o = CalibrationOptions {
+            mag_spans_s: vec![],
+            ..Default::default()
+        };
+        let e = o.validate().unwrap_err();
+        assert_eq!(e.code, ErrorCode::InvalidOptions);
+        assert!(
+            e.message.contains("mag_spans_s") && e.message.contains("use_magnetometer"),
+            "{e}"
+        );
     }
 
     #[test]
