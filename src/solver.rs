@@ -1148,6 +1148,59 @@ pub fn rests_in_one_pose(rec: &Recording, rests: &[Span]) -> Option<f64> {
     Some(widest)
 }
 
+/// The `ONE_POSE` advice. Not an error, but the one thing a user can change to calibrate
+/// better: rests in one pose show the accelerometer along one direction only, and across it
+/// the motion must tell a bias from a tilt of the gyro against the accelerometer, which turns
+/// about the vertical cannot (both give the same residual in every factor). So the message
+/// gives the bias σ across gravity that the data left, what that is worth after 10 s, and the
+/// accelerometer and gyro parameters that stayed near their priors.
+fn one_pose_warning(
+    rec: &Recording,
+    rests: &[Span],
+    spread_deg: f64,
+    cov: &SMatrix<f64, N_PARAMS, N_PARAMS>,
+    calibration: &Calibration,
+) -> Warning {
+    let up = rests
+        .iter()
+        .filter(|r| r.end > r.start && r.end <= rec.acc.len())
+        .map(|r| rec.acc[r.start..r.end].iter().copied().sum::<DVec3>())
+        .sum::<DVec3>()
+        .normalize_or_zero();
+    // b_a's covariance across gravity: trace(P) − uᵀ P u is the sum over the two directions.
+    let p = |i: usize, j: usize| cov[(idx::B_A + i, idx::B_A + j)];
+    let u = [up.x, up.y, up.z];
+    let along: f64 = (0..3)
+        .flat_map(|i| (0..3).map(move |j| (i, j)))
+        .map(|(i, j)| u[i] * p(i, j) * u[j])
+        .sum();
+    let across = (((0..3).map(|i| p(i, i)).sum::<f64>() - along) / 2.0)
+        .max(0.0)
+        .sqrt();
+    let near_prior: Vec<&str> = calibration.parameters[..idx::D_M]
+        .iter()
+        .filter(|r| r.estimated && !r.observable)
+        .map(|r| r.name.as_str())
+        .collect();
+    let left = if near_prior.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; near their priors (σ over 90 % of the prior): {}",
+            near_prior.join(", ")
+        )
+    };
+    Warning {
+        code: "ONE_POSE".into(),
+        message: format!(
+            "the {} rest period(s) are all in one pose (gravity within {spread_deg:.1}° in the sensor frame), so they show the accelerometer along one axis only; across it, the motion must tell the accelerometer's bias from a tilt of the gyro against it, which turns about the vertical alone cannot: here the bias across gravity is known to ±{across:.3} m/s² (1σ), about {:.1} m of position after 10 s (½σt²){left}. For a better calibration, also rest the device for a few seconds on two or three other faces",
+            rests.len(),
+            0.5 * across * 100.0,
+        ),
+        sample: None,
+    }
+}
+
 /// Detection, adjustment, GLRT rounds and covariance: everything but the navigation.
 fn adjust(
     rec: &Recording,
@@ -1181,19 +1234,8 @@ fn adjust(
             sample: None,
         });
     }
-    if let Some(spread) = rests_in_one_pose(rec, &rests_in) {
-        // Not an error, but the one thing a user can change to calibrate better: with every
-        // rest in one pose the accelerometer's scale and non-orthogonality, and the split of
-        // gyro bias and g-sensitivity, show only along one direction of gravity.
-        warnings.push(Warning {
-            code: "ONE_POSE".into(),
-            message: format!(
-                "the {} rest period(s) are all in one pose (gravity within {spread:.1}° in the sensor frame): the accelerometer's scale factors and non-orthogonality and the gyro's g-sensitivity stay mostly at their priors (see each parameter's observability); for a better calibration, also rest the device for a few seconds on two or three other faces",
-                rests_in.len()
-            ),
-            sample: None,
-        });
-    }
+    // Given after the adjustment: what it says depends on what the motion determined.
+    let one_pose = rests_in_one_pose(rec, &rests_in);
     // Block averaging to about solver_rate_hz (DESIGN §6: the models are affine in y).
     let rate = 1.0 / rec.median_dt();
     if rate < 25.0 {
@@ -1649,6 +1691,9 @@ fn adjust(
         if use_mag { mag_ref } else { 0.0 },
         noise,
     );
+    if let Some(spread) = one_pose {
+        warnings.push(one_pose_warning(rec, &rests_in, spread, &cov, &calibration));
+    }
     report(
         progress,
         Progress {

@@ -1190,6 +1190,31 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
         "{msg}"
     );
     assert!(msg.contains("two or three other faces"), "{msg}");
+    // It says what this recording left open: the bias σ across gravity and its position error
+    // after 10 s (½σt²), and names only real parameters.
+    let sigma: f64 = msg
+        .split("known to ±")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .expect("the message gives the bias σ across gravity");
+    assert!(sigma > 0.0 && sigma < 0.3, "{msg}");
+    assert!(
+        msg.contains(&format!(
+            "about {:.1} m of position after 10 s",
+            50.0 * sigma
+        )),
+        "{msg}"
+    );
+    if let Some(list) = msg
+        .split("near their priors (σ over 90 % of the prior): ")
+        .nth(1)
+    {
+        let names = imu_selfcal::params::param_names();
+        for name in list.split(". ").next().unwrap_or("").split(", ") {
+            assert!(names.iter().any(|n| n == name), "{name:?} in {msg}");
+        }
+    }
     // A rotation that ends in another pose: the two rests see gravity far apart.
     let turned = pure_rotation(100.0);
     let g = |k: usize| turned.acc[k].normalize();
