@@ -171,6 +171,18 @@ export interface NoiseOptions {
   mag?: number | null;
 }
 
+/**
+ * Slowly varying sensor errors that white noise does not describe (in-run bias instability):
+ * the noise floor of the long-window factors (levelling, zero-velocity updates, loop closures).
+ * Over 30 s a gyro bias wander of 5e-5 rad/s tilts the frame by about 0.09°.
+ */
+export interface InstabilityOptions {
+  /** Gyroscope bias instability (rad/s, 1σ over a window; > 0). Default 5e-5. */
+  gyr_bias?: number;
+  /** Accelerometer bias instability (m/s², 1σ over a window; > 0). Default 0.002. */
+  acc_bias?: number;
+}
+
 /** Rest (quasi-static) period detector, SHOE-style on variances. */
 export interface RestOptions {
   /** Sliding window length (s). Default 0.25. */
@@ -187,27 +199,30 @@ export interface RestOptions {
   gyr_magnitude_gate?: number;
 }
 
-/** Prior standard deviations per parameter block (the L2 regularisation). */
+/**
+ * Prior standard deviations per parameter block (the L2 regularisation): the error ranges of
+ * consumer MEMS, what is known of the device class before the recording says more.
+ */
 export interface PriorSigmas {
-  /** Accelerometer bias (m/s²). Default 0.5. */
+  /** Accelerometer bias (m/s²). Default 0.2. */
   b_a?: number;
-  /** Accelerometer scale factor (1). Default 0.05. */
+  /** Accelerometer scale factor (1). Default 0.02. */
   s_a?: number;
-  /** Accelerometer non-orthogonality (rad). Default 0.02. */
+  /** Accelerometer non-orthogonality (rad). Default 0.01. */
   n_a?: number;
-  /** Gyroscope bias (rad/s). Default 0.05. */
+  /** Gyroscope bias (rad/s). Default 0.02. */
   b_g?: number;
-  /** Gyroscope scale factor (1). Default 0.05. */
+  /** Gyroscope scale factor (1). Default 0.02. */
   s_g?: number;
-  /** Gyroscope non-orthogonality (rad). Default 0.02. */
+  /** Gyroscope non-orthogonality (rad). Default 0.01. */
   n_g?: number;
-  /** Gyroscope g-sensitivity (rad/s per m/s²). Default 0.002. */
+  /** Gyroscope g-sensitivity (rad/s per m/s²). Default 0.0005. */
   G_g?: number;
-  /** Gyroscope-to-accelerometer misalignment (rad). Default 0.02. */
+  /** Gyroscope-to-accelerometer misalignment (rad). Default 0.01. */
   r_g?: number;
-  /** Magnetometer soft iron (1). Default 0.2. */
+  /** Magnetometer soft iron (1). Default 0.1. */
   D_m?: number;
-  /** Magnetometer hard iron (µT). Default 100. */
+  /** Magnetometer hard iron (µT). Default 50. */
   o_m?: number;
 }
 
@@ -260,6 +275,8 @@ export interface CalibrationOptions {
   gravity?: number;
   /** Noise levels; missing ones are estimated from the rest periods. */
   noise?: NoiseOptions;
+  /** Bias instability, the noise of the long-window factors. */
+  instability?: InstabilityOptions;
   /** Rest detector. */
   rest?: RestOptions;
   /** Spans of the relative magnetic updates (s). Default [0.01, 0.1]. */
@@ -358,9 +375,10 @@ export interface EarthField {
 
 /** Every option filled in (what `defaultOptions()` and `validateOptions()` return). */
 export type FullCalibrationOptions = Required<
-  Omit<CalibrationOptions, 'noise' | 'rest' | 'glrt' | 'prior_sigma' | 'estimate' | 'prior'>
+  Omit<CalibrationOptions, 'noise' | 'instability' | 'rest' | 'glrt' | 'prior_sigma' | 'estimate' | 'prior'>
 > & {
   noise: NoiseOptions;
+  instability: Required<InstabilityOptions>;
   rest: Required<RestOptions>;
   glrt: Required<GlrtOptions>;
   prior_sigma: Required<PriorSigmas>;

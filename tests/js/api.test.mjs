@@ -297,3 +297,63 @@ test('a misspelt or unknown field is an error naming it, everywhere a plain obje
   // what the defaults hold is accepted back as it is
   assert.deepEqual(lib.validateOptions(lib.defaultOptions()), lib.defaultOptions());
 });
+
+// ---- the documented defaults of index.d.ts against the runtime (they had drifted: every
+// prior sigma was documented 2–4× too large)
+
+/** `{ InterfaceName: { field: { type, doc } } }` of every `export interface` in a .d.ts. */
+function dtsInterfaces(text) {
+  const out = {};
+  for (const m of text.matchAll(/(?:\/\*\*((?:[^*]|\*(?!\/))*)\*\/\s*)?export interface (\w+)[^{]*\{([\s\S]*?)\n\}/g)) {
+    const fields = {};
+    for (const f of m[3].matchAll(/(?:\/\*\*((?:[^*]|\*(?!\/))*)\*\/\s*)?(\w+)(\??):\s*([^;]+);/g)) {
+      fields[f[2]] = { optional: f[3] === '?', type: f[4].trim(), doc: (f[1] || '').replace(/\s*\n\s*\*\s?/g, ' ').trim() };
+    }
+    out[m[2]] = { doc: (m[1] || '').replace(/\s*\n\s*\*\s?/g, ' ').trim(), fields };
+  }
+  return out;
+}
+
+/** The value after `Default` in a doc comment (`Default 0.2.`, `Default [0.01, 0.1].`, `All default true`). */
+function documentedDefault(doc) {
+  const m = /\b[Dd]efault:?\s+(\[[^\]]*\]|true|false|null|-?\d[\d.]*(?:e[+-]?\d+)?)/.exec(doc);
+  if (!m) return undefined;
+  return JSON.parse(m[1].replace(/\.$/, '').replace(/^(-?)\./, '$10.'));
+}
+
+test('every default documented in index.d.ts is what defaultOptions() returns', async () => {
+  const { readFileSync } = await import('node:fs');
+  const dts = dtsInterfaces(readFileSync(new URL('../../js/index.d.ts', import.meta.url), 'utf8'));
+  assert.ok(dts.CalibrationOptions && dts.PriorSigmas && dts.InstabilityOptions, 'the parser finds the option interfaces');
+  const checked = [];
+  const undocumented = [];
+  // Walk the interfaces from CalibrationOptions, following fields typed by another interface.
+  const walk = (iface, actual, path) => {
+    const interfaceDefault = documentedDefault(dts[iface].doc);
+    for (const [name, { optional, type, doc }] of Object.entries(dts[iface].fields)) {
+      const p = path ? `${path}.${name}` : name;
+      const sub = type.replace(/\s*\|\s*null$/, '');
+      const value = actual[name];
+      if (dts[sub] && sub !== 'Calibration') {
+        if (value && typeof value === 'object') walk(sub, value, p);
+        continue;
+      }
+      const documented = documentedDefault(doc) ?? interfaceDefault;
+      if (documented === undefined) {
+        // (a required field has no default)
+        if (optional && value !== null && typeof value !== 'object') undocumented.push(`${p} = ${value}`);
+        continue;
+      }
+      assert.deepEqual(value, documented, `index.d.ts documents ${p} default ${JSON.stringify(documented)}, defaultOptions() has ${JSON.stringify(value)}`);
+      checked.push(p);
+    }
+  };
+  walk('CalibrationOptions', lib.defaultOptions(), '');
+  // earth_field is null by default; its tolerances' defaults show once it is given.
+  walk('EarthField', lib.validateOptions({ earth_field: { magnitude_ut: 50, inclination_deg: 60 } }).earth_field, 'earth_field');
+  assert.deepEqual(undocumented, [], 'every scalar option has its default documented');
+  for (const p of ['gravity', 'prior_sigma.b_a', 'prior_sigma.o_m', 'prior_sigma.G_g', 'instability.gyr_bias', 'instability.acc_bias', 'rest.window_s', 'glrt.p_value', 'estimate.D_m', 'mag_spans_s', 'earth_field.inclination_tolerance_deg']) {
+    assert.ok(checked.includes(p), `${p} was checked (${checked.length} checked)`);
+  }
+  assert.ok(checked.length >= 45, `${checked.length} documented defaults checked`);
+});

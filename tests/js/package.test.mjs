@@ -7,7 +7,7 @@ import { execFileSync, spawnSync } from 'node:child_process';
 import { mkdtempSync, writeFileSync, readdirSync, existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { ROOT } from './helpers.mjs';
+import { ROOT, lib } from './helpers.mjs';
 
 const npm = process.platform === 'win32' ? 'npm.cmd' : 'npm';
 const tsc = join(ROOT, 'node_modules', 'typescript', 'bin', 'tsc');
@@ -79,14 +79,37 @@ void recordSensors({ frequency: 60, preferDeviceMotion: true });
 void [sigma, q, rest, o, imported.format, geo];
 `,
   );
+  // Every option field there is at runtime, typed by the declarations: the literal is what
+  // defaultOptions() returns (plus an earth field and a loop closure, null/empty by default),
+  // so a field the library has but index.d.ts lacks is an excess-property error (TS2353), and
+  // one the declarations require but the library does not return is a TS2741.
+  const every = { ...lib.defaultOptions(), earth_field: { magnitude_ut: 49.5, inclination_deg: 67, magnitude_tolerance: 0.2, inclination_tolerance_deg: 2 }, loop_closures: [{ t_a: 1, t_b: 3, sigma_m: 0.2 }] };
+  assert.deepEqual(lib.validateOptions(every), every, 'the literal is a complete, valid options object');
+  assert.ok('instability' in every && 'prior_sigma' in every);
+  const literal = JSON.stringify(every, null, 2);
+  writeFileSync(
+    join(app, 'options.ts'),
+    `import { defaultOptions, validateOptions, type CalibrationOptions, type FullCalibrationOptions, type InstabilityOptions } from 'imu-selfcal';
+const every: CalibrationOptions = ${literal};
+const full: FullCalibrationOptions = ${literal};
+const d: FullCalibrationOptions = defaultOptions();
+const g: number = d.instability.gyr_bias + d.prior_sigma.o_m + validateOptions(every).instability.acc_bias;
+const inst: InstabilityOptions = { gyr_bias: 1e-4 };
+const partial: CalibrationOptions = { instability: inst, prior_sigma: { b_a: 0.1 }, prior: null, earth_field: null };
+void [every, full, g, partial];
+`,
+  );
   // A deliberately wrong use must be rejected by the same declarations.
-  writeFileSync(join(app, 'wrong.ts'), `import { calibrate, simulate } from 'imu-selfcal';\nconst s = simulate('torso_walk', { seed: 'one' });\ncalibrate(s.recording, { gravity: '9.8' });\n`);
+  writeFileSync(join(app, 'wrong.ts'), `import { calibrate, simulate } from 'imu-selfcal';\nconst s = simulate('torso_walk', { seed: 'one' });\ncalibrate(s.recording, { gravity: '9.8' });\ncalibrate(s.recording, { instability: { gyr_bias: 1e-4, drift: 1 } });\n`);
   // lib es2022 only: the declarations need neither DOM nor Node types.
   const base = ['--strict', '--noEmit', '--module', 'nodenext', '--moduleResolution', 'nodenext', '--target', 'es2022', '--lib', 'es2022', '--skipLibCheck', 'false'];
   const ok = spawnSync(process.execPath, [tsc, ...base, 'main.ts'], { cwd: app, encoding: 'utf8' });
   assert.equal(ok.status, 0, `tsc --strict main.ts:\n${ok.stdout}${ok.stderr}`);
+  const opt = spawnSync(process.execPath, [tsc, ...base, '--exactOptionalPropertyTypes', 'options.ts'], { cwd: app, encoding: 'utf8' });
+  assert.equal(opt.status, 0, `tsc --strict --exactOptionalPropertyTypes options.ts (every option field):\n${opt.stdout}${opt.stderr}`);
   const bad = spawnSync(process.execPath, [tsc, ...base, 'wrong.ts'], { cwd: app, encoding: 'utf8' });
   assert.notEqual(bad.status, 0, 'tsc must reject wrong option types');
   assert.match(bad.stdout, /wrong\.ts\(2,\d+\): error TS2322/, 'seed must be a number');
   assert.match(bad.stdout, /wrong\.ts\(3,\d+\): error TS2322/, 'gravity must be a number');
+  assert.match(bad.stdout, /wrong\.ts\(4,\d+\): error TS2353/, 'an unknown instability field is an excess property');
 });
