@@ -728,24 +728,34 @@ function renderMetrics(src, result) {
   const cal = lib.evaluate(result.corrected, src.reference.csv, ev);
   const t = $('metrics');
   t.replaceChildren();
-  t.append(
-    el('thead', {}, el('tr', {}, el('th', { textContent: 'metric' }), el('th', { className: 'num', textContent: 'raw' }), el('th', { className: 'num', textContent: 'trivial' }), el('th', { className: 'num', textContent: 'calibrated' }), el('th', { className: 'num', textContent: 'vs raw' }))),
-  );
+  const heads = ['raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial'];
+  t.append(el('thead', {}, el('tr', {}, el('th', { textContent: 'metric' }), ...heads.map((h) => el('th', { className: 'num', textContent: h })))));
+  // calibrated against `base`: "−x %" is lower (better), "+x %" higher (worse)
+  const vs = (base, c) => {
+    const imp = base && c !== null ? (100 * (base - c)) / base : null;
+    return el('td', { className: `num ${imp === null ? '' : imp >= 0 ? 'better' : 'worse'}`, textContent: imp === null ? '—' : `${imp >= 0 ? '−' : '+'}${Math.abs(imp).toFixed(0)} %` });
+  };
+  const worse = { raw: [], trivial: [] };
   const body = el('tbody');
   for (const [k, label, unit] of METRIC_ROWS) {
     const r = raw[k];
+    const b = trivial[k];
     const c = cal[k];
     if (r === null && c === null) continue;
-    const imp = r && c !== null ? (100 * (r - c)) / r : null;
-    const best = Math.min(...[r, trivial[k], c].filter((v) => v !== null));
+    if (c !== null && r !== null && c > r) worse.raw.push(label);
+    if (c !== null && b !== null && c > b) worse.trivial.push(label);
+    const best = Math.min(...[r, b, c].filter((v) => v !== null));
     const cell = (v) => el('td', { className: `num${v !== null && v === best ? ' better' : ''}`, textContent: fmt(v) });
-    body.append(
-      el('tr', {}, el('td', {}, `${label} `, el('span', { className: 'muted', textContent: `(${unit})` })), cell(r), cell(trivial[k]), cell(c),
-        el('td', { className: `num ${imp === null ? '' : imp >= 0 ? 'better' : 'worse'}`, textContent: imp === null ? '—' : `${imp >= 0 ? '−' : '+'}${Math.abs(imp).toFixed(0)} %` })),
-    );
+    body.append(el('tr', {}, el('td', {}, `${label} `, el('span', { className: 'muted', textContent: `(${unit})` })), cell(r), cell(b), cell(c), vs(r, c), vs(b, c)));
   }
-  body.append(el('tr', { className: 'dim' }, el('td', { textContent: '10-s windows scored' }), el('td', { className: 'num', textContent: String(raw.windows) }), el('td', { className: 'num', textContent: String(trivial.windows) }), el('td', { className: 'num', textContent: String(cal.windows) }), el('td')));
+  body.append(el('tr', { className: 'dim' }, el('td', { textContent: '10-s windows scored' }), el('td', { className: 'num', textContent: String(raw.windows) }), el('td', { className: 'num', textContent: String(trivial.windows) }), el('td', { className: 'num', textContent: String(cal.windows) }), el('td'), el('td')));
   t.append(body);
+  // Losing to the raw data or to the trivial baseline is said in words, not only in red.
+  const notes = [];
+  if (worse.raw.length) notes.push(`worse than raw on: ${worse.raw.join(', ')}`);
+  if (worse.trivial.length) notes.push(`worse than the trivial baseline on: ${worse.trivial.join(', ')}`);
+  $('metrics-worse').textContent = notes.length ? `The calibrated figures are ${notes.join('; ')}.` : '';
+  $('metrics-worse').hidden = notes.length === 0;
   $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
   card.hidden = false;
 }

@@ -466,7 +466,20 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(await text('#res-title'), /14_undisturbed_slow_translation_with_breaks_B/);
     assert.equal(await page.locator('#params tr.param').count(), 42);
     assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 100);
-    if (files.length === 2) assert.equal(await page.locator('#metrics-card').isVisible(), true);
+    if (files.length === 2) {
+      assert.equal(await page.locator('#metrics-card').isVisible(), true);
+      assert.deepEqual(await page.locator('#metrics thead th').allInnerTexts().then((h) => h.map((x) => x.toLowerCase())), ['metric', 'raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial']);
+      // the note under the table names every row where the calibrated figure loses, from the table's own figures
+      const rows = await page.locator('#metrics tbody tr:not(.dim)').evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+      const losing = (col) => rows.filter((r) => Number(r[3]) > Number(r[col])).map((r) => r[0].replace(/ \([^()]*\)$/, ''));
+      const note = await page.locator('#metrics-worse').innerText().catch(() => '');
+      const want = [];
+      if (losing(1).length) want.push(`worse than raw on: ${losing(1).join(', ')}`);
+      if (losing(2).length) want.push(`worse than the trivial baseline on: ${losing(2).join(', ')}`);
+      assert.ok(want.length > 0, 'BROAD 14: the calibration loses to the trivial baseline on the 10-s position (measured)');
+      assert.equal(note, `The calibrated figures are ${want.join('; ')}.`);
+      for (const r of rows) assert.match(r[5], /^(—|[−+]\d+ %)$/, r.join(' | '));
+    }
     await shot('broad-results.png');
   });
 
