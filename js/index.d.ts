@@ -393,7 +393,7 @@ export interface ParameterReport {
   /** e.g. `b_g.z`. */
   name: string;
   /** Block name, e.g. `b_g`. */
-  block: string;
+  block: BlockName;
   /** Unit of `value` and `sigma`. */
   unit: string;
   value: number;
@@ -420,7 +420,13 @@ export interface NoiseLevels {
 }
 
 /** The 42-parameter sensor model (serialised form of `SensorModel`). */
-export type SensorModel = { x: number[] } | Record<string, unknown>;
+export interface SensorModel {
+  /** The 42 parameters in the order of `parameterInfo()` (blocks b_a … o_m); the hard iron in µT. */
+  x: number[];
+}
+
+/** The 10 parameter blocks (src/params.rs `BLOCKS`), in parameter order. */
+export type BlockName = 'b_a' | 's_a' | 'n_a' | 'b_g' | 's_g' | 'n_g' | 'G_g' | 'r_g' | 'D_m' | 'o_m';
 
 /** A saved calibration (the calibration JSON, parsed). */
 export interface Calibration {
@@ -543,9 +549,16 @@ export interface CalibrationResult {
   disturbedSpans: Span[];
 }
 
-/** Progress report: `stage` is `detect`, `solve`, `glrt`, `navigate` or `done`. */
+/**
+ * A stage of the calibration as progress reports it: `detect` (rest periods, noise), `solve`
+ * (the adjustment, again after each GLRT round), `glrt` (a magnetic disturbance round),
+ * `navigate` (the trajectory), `done` (last).
+ */
+export type Stage = 'detect' | 'solve' | 'glrt' | 'navigate' | 'done';
+
+/** Progress report. */
 export interface Progress {
-  stage: string;
+  stage: Stage;
   iteration: number;
   cost: number;
   /** Rough overall completion in [0, 1]. */
@@ -584,7 +597,7 @@ export interface SimulateOptions {
 
 export interface NamedParameter {
   name: string;
-  block: string;
+  block: BlockName;
   unit: string;
   value: number;
 }
@@ -736,7 +749,7 @@ export interface GeoOrigin {
 
 export interface ParameterInfo {
   name: string;
-  block: string;
+  block: BlockName;
   unit: string;
   meaning: string;
 }

@@ -357,3 +357,35 @@ test('every default documented in index.d.ts is what defaultOptions() returns', 
   }
   assert.ok(checked.length >= 45, `${checked.length} documented defaults checked`);
 });
+
+/** The string literals of `export type Name = 'a' | 'b' …;` in index.d.ts. */
+async function dtsUnion(name) {
+  const { readFileSync } = await import('node:fs');
+  const text = readFileSync(new URL('../../js/index.d.ts', import.meta.url), 'utf8');
+  const m = new RegExp(`export type ${name} =([^;]+);`).exec(text);
+  assert.ok(m, `index.d.ts declares type ${name}`);
+  return [...m[1].matchAll(/'([^']+)'/g)].map((x) => x[1]);
+}
+
+test('the declared Stage, BlockName and SensorModel are what the library emits', async () => {
+  const stages = await dtsUnion('Stage');
+  const blocks = await dtsUnion('BlockName');
+  // A strong dipole makes the GLRT run a round: every stage shows.
+  const sim = lib.simulate('torso_walk', { seed: 2, duration: 20, strongDipole: true });
+  const seen = [];
+  const res = lib.calibrate(sim.recording, { max_iterations: 10 }, (p) => {
+    if (!seen.includes(p.stage)) seen.push(p.stage);
+  });
+  assert.ok(res.summary.glrt_rounds >= 1, 'a GLRT round ran');
+  assert.deepEqual([...seen].sort(), [...stages].sort(), `stages emitted ${seen} vs declared ${stages}`);
+  assert.equal(seen.at(-1), 'done');
+  const distinct = (xs) => [...new Set(xs)];
+  assert.deepEqual(distinct(lib.parameterInfo().map((p) => p.block)), blocks, 'parameterInfo blocks, in order');
+  assert.deepEqual(distinct(res.parameters.map((p) => p.block)), blocks);
+  assert.deepEqual(distinct(sim.truth.parameters.map((p) => p.block)), blocks);
+  // SensorModel is { x: number[] } and nothing else.
+  for (const model of [res.calibration.model, sim.truth.model, lib.parseCalibration(res.calibrationJson).model]) {
+    assert.deepEqual(Object.keys(model), ['x']);
+    assert.ok(Array.isArray(model.x) && model.x.length === 42 && model.x.every(Number.isFinite));
+  }
+});

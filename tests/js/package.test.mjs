@@ -76,6 +76,11 @@ const geo: string = exports.toGeoJson(res, { lat_deg: 1, lon_deg: 2, heading_deg
 try { Recording.fromDeviceMotion([{ timeStamp: 1, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: { alpha: 0, beta: 0, gamma: null } }]); }
 catch (e) { if (isImuSelfcalError(e)) { const code: string = e.code; void code; } }
 void recordSensors({ frequency: 60, preferDeviceMotion: true });
+// The data's own types, not string / unknown: a stage, a block name, the model's parameters.
+const stage: 'detect' | 'solve' | 'glrt' | 'navigate' | 'done' = ({} as Progress).stage;
+const block: 'b_a' | 's_a' | 'n_a' | 'b_g' | 's_g' | 'n_g' | 'G_g' | 'r_g' | 'D_m' | 'o_m' = res.parameters[0]!.block;
+const x0: number | undefined = res.calibration.model.x[0];
+void [stage, block, x0];
 void [sigma, q, rest, o, imported.format, geo];
 `,
   );
@@ -100,7 +105,7 @@ void [every, full, g, partial];
 `,
   );
   // A deliberately wrong use must be rejected by the same declarations.
-  writeFileSync(join(app, 'wrong.ts'), `import { calibrate, simulate } from 'imu-selfcal';\nconst s = simulate('torso_walk', { seed: 'one' });\ncalibrate(s.recording, { gravity: '9.8' });\ncalibrate(s.recording, { instability: { gyr_bias: 1e-4, drift: 1 } });\n`);
+  writeFileSync(join(app, 'wrong.ts'), `import { calibrate, simulate } from 'imu-selfcal';\nconst s = simulate('torso_walk', { seed: 'one' });\ncalibrate(s.recording, { gravity: '9.8' });\ncalibrate(s.recording, { instability: { gyr_bias: 1e-4, drift: 1 } });\ncalibrate(s.recording, null, (p) => p.stage === 'solving');\n`);
   // lib es2022 only: the declarations need neither DOM nor Node types.
   const base = ['--strict', '--noEmit', '--module', 'nodenext', '--moduleResolution', 'nodenext', '--target', 'es2022', '--lib', 'es2022', '--skipLibCheck', 'false'];
   const ok = spawnSync(process.execPath, [tsc, ...base, 'main.ts'], { cwd: app, encoding: 'utf8' });
@@ -112,4 +117,5 @@ void [every, full, g, partial];
   assert.match(bad.stdout, /wrong\.ts\(2,\d+\): error TS2322/, 'seed must be a number');
   assert.match(bad.stdout, /wrong\.ts\(3,\d+\): error TS2322/, 'gravity must be a number');
   assert.match(bad.stdout, /wrong\.ts\(4,\d+\): error TS2353/, 'an unknown instability field is an excess property');
+  assert.match(bad.stdout, /wrong\.ts\(5,\d+\): error TS2367/, 'a stage that does not exist cannot be compared with');
 });
