@@ -127,6 +127,22 @@ export interface RecordingData {
   warnings: Warning[];
 }
 
+/** A JSON-parsed typed array: `{"0": v0, "1": v1, …}`. */
+export type IndexedNumbers = { readonly [index: string]: number };
+
+/** Plain recording data as `Recording.fromData` also accepts it (arrays, or parsed from JSON). */
+export interface RecordingDataInput {
+  /** s, strictly increasing. */
+  t: NumberArray | IndexedNumbers;
+  /** m/s², interleaved. */
+  acc: NumberArray | IndexedNumbers;
+  /** rad/s, interleaved. */
+  gyr: NumberArray | IndexedNumbers;
+  /** µT, interleaved; null or omitted when 6-DoF. */
+  mag?: NumberArray | IndexedNumbers | null;
+  warnings?: Warning[];
+}
+
 /** What `recordSensors(...).stop()` returns. */
 export type SensorCapture =
   | { source: 'generic-sensor'; streams: StreamsInput; warnings: string[] }
@@ -145,8 +161,11 @@ export declare class Recording implements RecordingData {
   static fromDeviceMotion(events: readonly DeviceMotionLike[], options?: DeviceMotionOptions): Recording;
   static fromDeviceMotionArrays(input: DeviceMotionArrays): Recording;
   static fromCapture(capture: SensorCapture): Recording;
-  /** Re-validate plain data (e.g. from a worker or JSON). */
-  static fromData(data: RecordingData): Recording;
+  /**
+   * Re-validate plain data (e.g. from a worker, or `JSON.parse(JSON.stringify(rec.toData()))`).
+   * Float64Arrays are kept; arrays of numbers and JSON's form of a typed array are converted.
+   */
+  static fromData(data: RecordingData | RecordingDataInput): Recording;
   /** Number of samples. */
   readonly length: number;
   /** s */

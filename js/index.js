@@ -207,10 +207,27 @@ export class Recording {
     return Recording.fromStreams(capture.streams);
   }
 
-  /** Re-validate plain recording data (e.g. received from a worker or JSON). */
+  /**
+   * Re-validate plain recording data (e.g. received from a worker or JSON). Float64Arrays are
+   * kept as they are; arrays of numbers, other typed arrays and what JSON makes of a typed
+   * array (`{"0": v0, "1": v1, …}`) are converted to Float64Arrays.
+   */
   static fromData(data) {
-    call(() => glue.describeRecording(data));
-    return new Recording(data);
+    if (!data || typeof data !== 'object') {
+      throw codedError('INVALID_OPTIONS', 'Recording.fromData expects an object {t, acc, gyr, mag, warnings} (what recording.toData() returns)');
+    }
+    const plain = {
+      t: float64s(data.t, 't'),
+      acc: float64s(data.acc, 'acc'),
+      gyr: float64s(data.gyr, 'gyr'),
+      mag: data.mag === null || data.mag === undefined ? null : float64s(data.mag, 'mag'),
+      warnings: data.warnings ?? [],
+    };
+    call(() => glue.describeRecording(plain));
+    for (const k of ['t', 'acc', 'gyr', 'mag']) {
+      if (plain[k] !== null && !(plain[k] instanceof Float64Array)) plain[k] = Float64Array.from(plain[k]);
+    }
+    return new Recording(plain);
   }
 
   /** Number of samples. */
@@ -237,6 +254,21 @@ export class Recording {
   toData() {
     return { t: this.t, acc: this.acc, gyr: this.gyr, mag: this.mag, warnings: this.warnings };
   }
+}
+
+// One field of plain recording data as an array-like of numbers (the Rust side checks the
+// values and names the bad sample). JSON.stringify turns a Float64Array into an object keyed
+// "0", "1", …: that form is read back in index order.
+function float64s(v, what) {
+  if (ArrayBuffer.isView(v) || Array.isArray(v)) return v;
+  if (v && typeof v === 'object' && Object.getPrototypeOf(v) === Object.prototype) {
+    const keys = Object.keys(v);
+    if (keys.every((k, i) => k === String(i))) return keys.map((k) => v[k]);
+  }
+  throw codedError(
+    'INVALID_OPTIONS',
+    `\`${what}\` must be a Float64Array or an array of numbers (interleaved x, y, z for the sensors), as recording.toData() gives it`,
+  );
 }
 
 function asRecording(rec) {

@@ -1,7 +1,7 @@
 // Every entry point of the JS API, on real data paths (simulation → calibration → exports).
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { lib, shortSim, maxDiff } from './helpers.mjs';
+import { lib, shortSim, maxDiff, expectCode } from './helpers.mjs';
 
 test('init is idempotent, info functions answer', async () => {
   await lib.init();
@@ -388,4 +388,38 @@ test('the declared Stage, BlockName and SensorModel are what the library emits',
     assert.deepEqual(Object.keys(model), ['x']);
     assert.ok(Array.isArray(model.x) && model.x.length === 42 && model.x.every(Number.isFinite));
   }
+});
+
+test('Recording.fromData: a JSON round trip, plain arrays, and the typed-array fast path', () => {
+  const sim = shortSim();
+  const rec = lib.Recording.fromStreams({
+    acc: { t: sim.recording.t, values: sim.recording.acc },
+    gyr: { t: sim.recording.t, values: sim.recording.gyr },
+    mag: { t: sim.recording.t.filter((_, i) => i % 2 === 0), values: sim.recording.mag.filter((_, i) => i % 6 < 3) },
+  });
+  assert.ok(rec.warnings.length > 0, 'a warning to carry through');
+  const data = rec.toData();
+  const back = lib.Recording.fromData(JSON.parse(JSON.stringify(data)));
+  assert.ok(back instanceof lib.Recording);
+  for (const k of ['t', 'acc', 'gyr', 'mag']) {
+    assert.ok(back[k] instanceof Float64Array, `${k} is a Float64Array`);
+    assert.equal(back[k].length, data[k].length);
+    assert.equal(maxDiff(back[k], data[k]), 0, `${k} exactly (JSON keeps doubles)`);
+  }
+  assert.deepEqual(back.warnings, rec.warnings);
+  assert.equal(lib.calibrate(back, { max_iterations: 3 }).parameters.length, 42);
+  // 6-DoF, from plain arrays.
+  const six = lib.Recording.fromData({ t: Array.from(data.t), acc: Array.from(data.acc), gyr: Array.from(data.gyr), mag: null });
+  assert.ok(six.t instanceof Float64Array && six.acc instanceof Float64Array && six.mag === null && !six.hasMag);
+  assert.deepEqual(six.warnings, []);
+  // Float64Arrays are kept, not copied.
+  assert.equal(lib.Recording.fromData(data).t, data.t);
+  // Still validated: a value lost in JSON (NaN → null) names its sample; a hole in the keys, the field.
+  const bad = JSON.parse(JSON.stringify({ ...data, gyr: data.gyr.map((v, i) => (i === 31 ? NaN : v)) }));
+  const e = expectCode(assert, () => lib.Recording.fromData(bad), 'NON_FINITE');
+  assert.equal(e.sample, 10);
+  const holed = JSON.parse(JSON.stringify(data));
+  delete holed.acc['5'];
+  assert.match(expectCode(assert, () => lib.Recording.fromData(holed), 'INVALID_OPTIONS').message, /`acc`/);
+  expectCode(assert, () => lib.Recording.fromData(null), 'INVALID_OPTIONS');
 });
