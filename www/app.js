@@ -39,6 +39,7 @@ const debug = {
   runs: [],
   pathPixels: () => view3d?.pathPixels() ?? 0,
   topPixels: () => topView?.litPixels() ?? 0,
+  refPixels: () => topView?.refPixels() ?? 0,
   scenePoints: () => view3d?.points ?? 0,
 };
 globalThis.__imuSelfcal = debug;
@@ -687,7 +688,13 @@ function preparePath(result, opts, refPos) {
   let ref = null;
   if (refPos) {
     ref = new Float64Array(refPos.length);
-    for (let i = 0; i < refPos.length; i++) ref[i] = refPos[i] - refPos[i % 3] + tr.p[i % 3];
+    for (let i = 0; i < refPos.length; i++) {
+      ref[i] = refPos[i] - refPos[i % 3] + tr.p[i % 3];
+      // the 3-D view frames both
+      const a = i % 3;
+      if (ref[i] < box.min[a]) box.min[a] = ref[i];
+      if (ref[i] > box.max[a]) box.max[a] = ref[i];
+    }
   }
   return { n, p, uTime, uMag, box, rest, loops, ref, heading: tr.heading };
 }
@@ -702,7 +709,7 @@ function renderLegend(mode, path) {
   item(el('span', { className: 'sw end' }), 'end');
   if (path.rest.length) item(el('span', { className: 'sw rest' }), `rest periods (${path.rest.length})`);
   if (path.loops.length) item(el('span', { className: 'dash loop' }), 'loop closure');
-  if (path.ref) item(el('span', { className: 'dash ref' }), 'reference');
+  if (path.ref) item(el('span', { className: 'dash ref' }), 'reference (drawn on top: white in 3-D, black from above)');
 }
 
 const METRIC_ROWS = [
@@ -720,7 +727,7 @@ function renderMetrics(src, result) {
   const card = $('metrics-card');
   if (!src.reference) {
     card.hidden = true;
-    return;
+    return null;
   }
   const ev = { name: 'reference', truth: src.reference.truth };
   const raw = lib.evaluate(src.recording, src.reference.csv, ev);
@@ -758,6 +765,15 @@ function renderMetrics(src, result) {
   $('metrics-worse').hidden = notes.length === 0;
   $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
   card.hidden = false;
+  return cal;
+}
+
+/** What the drawn trajectory is worth: an IMU alone drifts between rests; with a reference, by how much. */
+function renderCaveat(cal) {
+  const p10 = cal?.position_10s_m;
+  $('traj-caveat').textContent =
+    'Positions from an IMU alone drift between rests (only the rests, and a declared loop closure, hold them): read the path as a sketch, not a survey.' +
+    (Number.isFinite(p10) ? ` Against the reference, the calibrated position is off by ${fmt(p10)} m after 10 s of free integration (before/after table).` : '');
 }
 
 const prettyUnit = (u) => u.replace(/\^2/g, '²').replace(/^uT$/, 'µT');
@@ -882,7 +898,7 @@ function render(src, result, ms, opts) {
   renderParams(result, src.reference?.truth);
   $('params-truth').hidden = !src.reference?.truth;
   renderSummary(result, ms);
-  renderMetrics(src, result);
+  renderCaveat(renderMetrics(src, result));
 }
 
 // ------------------------------------------------------------------ downloads

@@ -4,6 +4,8 @@
 import { colorOf, COLORS } from './colors.js';
 
 const BG = '#fbfcfd';
+// The reference path: pure black, which nothing else here is drawn in (see refPixels).
+const REF = '#000000';
 
 function niceStep(span) {
   const raw = span / 6;
@@ -115,23 +117,6 @@ export class TopView {
     ctx.fillText(path.heading === 'absolute' ? 'N' : 'y', 0, 8);
     ctx.restore();
 
-    // Reference path.
-    if (path.ref) {
-      ctx.save();
-      ctx.setLineDash([5, 4]);
-      ctx.strokeStyle = COLORS.reference;
-      ctx.lineWidth = 1.5;
-      ctx.beginPath();
-      for (let i = 0; i + 2 < path.ref.length; i += 3) {
-        const fx = X(path.ref[i]);
-        const fy = Y(path.ref[i + 1]);
-        if (i === 0) ctx.moveTo(fx, fy);
-        else ctx.lineTo(fx, fy);
-      }
-      ctx.stroke();
-      ctx.restore();
-    }
-
     // The path, one segment per decimated step (coloured).
     const u = this.mode === 'mag' ? path.uMag : path.uTime;
     ctx.lineWidth = 2.2;
@@ -144,6 +129,24 @@ export class TopView {
       ctx.lineTo(X(p[3 * i]), Y(p[3 * i + 1]));
       ctx.stroke();
     }
+
+    // The reference, above the estimate (which may drift far from it) so that it stays visible.
+    if (path.ref) {
+      ctx.save();
+      ctx.setLineDash([5, 4]);
+      ctx.strokeStyle = REF;
+      ctx.lineWidth = 2.5;
+      ctx.beginPath();
+      for (let i = 0; i + 2 < path.ref.length; i += 3) {
+        const fx = X(path.ref[i]);
+        const fy = Y(path.ref[i + 1]);
+        if (i === 0) ctx.moveTo(fx, fy);
+        else ctx.lineTo(fx, fy);
+      }
+      ctx.stroke();
+      ctx.restore();
+    }
+
 
     // Loop closures, rest periods, start and end.
     ctx.save();
@@ -176,6 +179,15 @@ export class TopView {
     }
     dot(p[0], p[1], 6.5, COLORS.start);
     dot(p[3 * n - 3], p[3 * n - 2], 6.5, COLORS.end);
+  }
+
+  /** For tests: the number of pixels of the reference's colour (visible, not covered by the estimate). */
+  refPixels() {
+    const ctx = this.canvas.getContext('2d');
+    const d = ctx.getImageData(0, 0, this.canvas.width, this.canvas.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] < 24) n++;
+    return n;
   }
 
   /** For tests: the number of pixels that differ from the background. */

@@ -116,7 +116,7 @@ export class View3D {
     this.group.add(this.dots);
     this.points = n;
 
-    // The reference (simulation truth / reference file), grey and dashed.
+    // The reference (simulation truth / reference file), dashed.
     if (path.ref && path.ref.length >= 6) {
       const m = path.ref.length / 3;
       const rp = new Float32Array(path.ref.length);
@@ -127,7 +127,9 @@ export class View3D {
       }
       const rg = new THREE.BufferGeometry();
       rg.setAttribute('position', new THREE.BufferAttribute(rp, 3));
-      const rl = new THREE.Line(rg, new THREE.LineDashedMaterial({ color: COLORS.reference, dashSize: ext / 60, gapSize: ext / 90 }));
+      // white, drawn over the estimate (no depth test) so that a drifting estimate cannot hide it
+      const rl = new THREE.Line(rg, new THREE.LineDashedMaterial({ color: 0xffffff, dashSize: ext / 60, gapSize: ext / 90, depthTest: false, transparent: true }));
+      rl.renderOrder = 2;
       rl.computeLineDistances();
       this.group.add(rl);
     }

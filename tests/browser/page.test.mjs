@@ -479,6 +479,12 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.ok(want.length > 0, 'BROAD 14: the calibration loses to the trivial baseline on the 10-s position (measured)');
       assert.equal(note, `The calibrated figures are ${want.join('; ')}.`);
       for (const r of rows) assert.match(r[5], /^(—|[−+]\d+ %)$/, r.join(' | '));
+      // the trajectory's caveat gives the table's position error @ 10 s, and the reference is visible on top
+      const pos = rows.find((r) => /^position error after 10 s/.test(r[0]));
+      assert.match(await text('#traj-caveat'), new RegExp(`^Positions from an IMU alone drift between rests.* off by ${pos[3].replace('.', '\\.')} m after 10 s`));
+      const refPx = await page.evaluate(() => globalThis.__imuSelfcal.refPixels());
+      assert.ok(refPx > 100, `only ${refPx} pixels of the reference are visible in the top view`);
+      assert.match(await text('#legend'), /reference/);
     }
     await shot('broad-results.png');
   });
