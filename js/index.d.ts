@@ -809,7 +809,13 @@ export interface ImuSelfcalError extends Error {
 
 // ---------------------------------------------------------------- functions
 
-/** Instantiate the WebAssembly module (reads/fetches the package's .wasm unless given one). */
+/**
+ * Instantiate the WebAssembly module (reads/fetches the package's .wasm unless given one): the
+ * bytes, a compiled module, a URL (in Node also a file path or `file:` URL), a Request or a
+ * Response. Rejects with code `IO` when the file or URL cannot be read (the message and `file`
+ * name it), `UNKNOWN_FORMAT` when what was read is not this package's WebAssembly module,
+ * `INVALID_OPTIONS` for an argument of no usable kind.
+ */
 export function init(source?: ArrayBuffer | ArrayBufferView | WasmModule | { readonly href: string } | string | PromiseLike<unknown>): Promise<void>;
 export function initSync(source: ArrayBuffer | ArrayBufferView | WasmModule): void;
 export function isInitialised(): boolean;

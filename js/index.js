@@ -17,27 +17,35 @@ let initialised = false;
 
 /**
  * Load and instantiate the WebAssembly module. Call (and await) once before anything else.
- * `source` (optional): the .wasm bytes, a WebAssembly.Module, a URL or a Response; by default
- * the file beside this package (`pkg/imu_selfcal_bg.wasm`) is read (Node) or fetched (browser).
+ * `source` (optional): the .wasm bytes, a WebAssembly.Module, a URL (in Node also a file path
+ * or `file:` URL) or a Response; by default the file beside this package
+ * (`pkg/imu_selfcal_bg.wasm`) is read (Node) or fetched (browser). Failures are errors with a
+ * code: `IO` (the file or URL could not be read; the message names it), `UNKNOWN_FORMAT` (what
+ * was read is not this package's WebAssembly module), `INVALID_OPTIONS` (a source of no usable
+ * kind).
  */
 export function init(source) {
   if (initialised) return Promise.resolve();
   if (ready) return ready;
   ready = (async () => {
     if (source !== undefined && source !== null) {
-      if (source instanceof ArrayBuffer || ArrayBuffer.isView(source) || source instanceof WebAssembly.Module) {
-        glue.initSync({ module: source });
+      if (isBytesOrModule(source)) {
+        instantiate(source, null);
       } else {
-        await glue.default({ module_or_path: source });
+        const where = describeSource(source);
+        const file = isNode ? nodeFilePath(where) : null;
+        if (file !== null) {
+          instantiate(await readNodeFile(file), file);
+        } else {
+          await instantiateAsync(await compileFrom(source, where), where);
+        }
       }
     } else if (isNode) {
-      // A variable specifier keeps bundlers from trying to resolve a Node built-in.
-      const fsName = 'node:fs/promises';
-      const fs = await import(/* webpackIgnore: true */ /* @vite-ignore */ fsName);
-      const bytes = await fs.readFile(new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url));
-      glue.initSync({ module: bytes });
+      const file = new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url);
+      instantiate(await readNodeFile(file), file.href);
     } else {
-      await glue.default({ module_or_path: new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url) });
+      const url = new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url);
+      await instantiateAsync(await compileFrom(url, url.href), url.href);
     }
     initialised = true;
   })();
@@ -50,8 +58,156 @@ export function init(source) {
 /** Synchronous initialisation from the .wasm bytes or a compiled WebAssembly.Module. */
 export function initSync(source) {
   if (initialised) return;
-  glue.initSync({ module: source });
+  if (!isBytesOrModule(source)) {
+    throw codedError('INVALID_OPTIONS', 'initSync expects the .wasm bytes (ArrayBuffer, Uint8Array) or a WebAssembly.Module; for a URL use `await init(url)`');
+  }
+  instantiate(source, null);
   initialised = true;
+}
+
+function isBytesOrModule(x) {
+  return x instanceof ArrayBuffer || ArrayBuffer.isView(x) || x instanceof WebAssembly.Module;
+}
+
+// What init was given, for messages: a URL's text, else null (bytes, a Response promise).
+function describeSource(source) {
+  if (typeof source === 'string') return source;
+  if (source && typeof source === 'object') {
+    if (typeof source.href === 'string') return source.href; // URL, Location
+    if (typeof source.url === 'string' && source.url) return source.url; // Request, Response
+  }
+  return null;
+}
+
+// In Node a `file:` URL or a path is read from disk (Node's fetch reads neither); null: fetch it.
+function nodeFilePath(where) {
+  if (where === null) return null;
+  if (/^file:/i.test(where)) return where;
+  if (/^[a-z][a-z0-9+.-]*:\/\//i.test(where) || /^(data|blob):/i.test(where)) return null;
+  return where;
+}
+
+async function readNodeFile(file) {
+  // A variable specifier keeps bundlers from trying to resolve a Node built-in.
+  const fsName = 'node:fs/promises';
+  const fs = await import(/* webpackIgnore: true */ /* @vite-ignore */ fsName);
+  const shown = typeof file === 'string' ? file : file.href;
+  try {
+    return await fs.readFile(typeof file === 'string' && /^file:/i.test(file) ? new URL(file) : file);
+  } catch (e) {
+    throw codedError(
+      'IO',
+      `cannot read the imu-selfcal WebAssembly module from ${shown}: ${e.message}. Pass the path or bytes of imu-selfcal's pkg/imu_selfcal_bg.wasm, or call init() without arguments`,
+      { file: shown, cause: e },
+    );
+  }
+}
+
+const loadHint = 'Serve pkg/imu_selfcal_bg.wasm there or give init() its URL or bytes; with a bundler, make it emit the file (README, "Using the package")';
+
+// Fetch (a URL or Request) or await (a Response or its promise) and compile. Compiling here,
+// not in the wasm-bindgen glue, lets the module be checked before the glue adopts it (an
+// instance of some other module would leave the glue unusable).
+async function compileFrom(source, where) {
+  const at = where ?? 'the given Response';
+  let resp;
+  try {
+    const isRequest = typeof Request === 'function' && source instanceof Request;
+    resp = typeof source === 'string' || isRequest || typeof source.href === 'string'
+      ? await fetch(isRequest || typeof source === 'string' ? source : source.href)
+      : await source;
+  } catch (e) {
+    throw codedError('IO', `cannot load the imu-selfcal WebAssembly module from ${at}: ${e && e.message}. ${loadHint}`, { ...(where ? { file: where } : {}), cause: e });
+  }
+  if (isBytesOrModule(resp)) return compileSync(resp, where);
+  if (!resp || typeof resp.arrayBuffer !== 'function') {
+    throw codedError('INVALID_OPTIONS', 'init() expects the .wasm bytes, a WebAssembly.Module, a URL, a Request or a Response (or a promise of one)');
+  }
+  if (resp.ok === false) {
+    throw codedError('IO', `cannot load the imu-selfcal WebAssembly module from ${at}: HTTP ${resp.status} ${resp.statusText || ''}`.trimEnd() + `. ${loadHint}`, where ? { file: where } : {});
+  }
+  const type = resp.headers && typeof resp.headers.get === 'function' ? resp.headers.get('Content-Type') : null;
+  if (typeof WebAssembly.compileStreaming === 'function' && type && type.startsWith('application/wasm')) {
+    // Compiles while the bytes arrive.
+    let module;
+    try {
+      module = await WebAssembly.compileStreaming(resp);
+    } catch (e) {
+      if (e instanceof WebAssembly.CompileError) throw initError(e, where, at);
+      throw codedError('IO', `cannot read the imu-selfcal WebAssembly module from ${at}: ${e && e.message}. ${loadHint}`, { ...(where ? { file: where } : {}), cause: e });
+    }
+    return checked(module, where, at);
+  }
+  let bytes;
+  try {
+    bytes = await resp.arrayBuffer();
+  } catch (e) {
+    throw codedError('IO', `cannot read the imu-selfcal WebAssembly module from ${at}: ${e && e.message}. ${loadHint}`, { ...(where ? { file: where } : {}), cause: e });
+  }
+  try {
+    return checked(await WebAssembly.compile(bytes), where, at);
+  } catch (e) {
+    throw initError(e, where, at);
+  }
+}
+
+function compileSync(bytesOrModule, where) {
+  try {
+    return checked(bytesOrModule instanceof WebAssembly.Module ? bytesOrModule : new WebAssembly.Module(bytesOrModule), where);
+  } catch (e) {
+    throw initError(e, where);
+  }
+}
+
+// A module without the exports the glue calls is some other WebAssembly module.
+function checked(module, where, label = where) {
+  const names = new Set(WebAssembly.Module.exports(module).map((e) => e.name));
+  const missing = ['memory', '__wbindgen_start', 'calibrate', 'version'].filter((n) => !names.has(n));
+  if (missing.length > 0) {
+    throw codedError(
+      'UNKNOWN_FORMAT',
+      `${subject(label)} a WebAssembly module, but not imu-selfcal's (it lacks ${missing.join(', ')}). Give init() the URL or bytes of this package's pkg/imu_selfcal_bg.wasm`,
+      where ? { file: where } : {},
+    );
+  }
+  return module;
+}
+
+function instantiate(bytesOrModule, where) {
+  const module = compileSync(bytesOrModule, where);
+  try {
+    glue.initSync({ module });
+  } catch (e) {
+    throw initError(e, where);
+  }
+}
+
+async function instantiateAsync(module, where) {
+  try {
+    await glue.default({ module_or_path: module });
+  } catch (e) {
+    throw initError(e, where);
+  }
+}
+
+function subject(label) {
+  if (!label) return 'the bytes given to init() are';
+  return label === 'the given Response' ? 'the body of the given Response is' : `the file at ${label} is`;
+}
+
+// A failure to compile or instantiate the module, as an error with a code that says what to do.
+function initError(e, where, label = where) {
+  if (isImuSelfcalError(e)) return e;
+  const what = subject(label);
+  if (e instanceof WebAssembly.CompileError || e instanceof WebAssembly.LinkError) {
+    const kind = e instanceof WebAssembly.LinkError ? 'a WebAssembly module of another build, not this version of imu-selfcal' : 'not a WebAssembly module';
+    return codedError(
+      'UNKNOWN_FORMAT',
+      `${what} ${kind} (${e.message}). Give init() the URL or bytes of this package's pkg/imu_selfcal_bg.wasm (import 'imu-selfcal/wasm'); with a bundler, make it emit that file (README, "Using the package")`,
+      { cause: e, ...(where ? { file: where } : {}) },
+    );
+  }
+  return codedError('INTERNAL', `internal error while starting imu-selfcal (a bug, please report it): ${e && e.message}`, { cause: e });
 }
 
 /** Whether init() has completed. */

@@ -139,3 +139,53 @@ test('calling before init gives NOT_INITIALIZED (fresh module instance)', async 
     assert.match(fresh.version(), /\d/);
   }
 });
+
+test('init() failures are coded errors that name the file or URL (in a fresh process)', async () => {
+  const { spawnSync } = await import('node:child_process');
+  const index = new URL('../../js/index.js', import.meta.url).href;
+  const script = `
+import * as S from ${JSON.stringify(index)};
+const out = [];
+const attempt = async (label, f) => {
+  try { await f(); out.push({ label, ok: true }); }
+  catch (e) { out.push({ label, is: S.isImuSelfcalError(e), name: e.name, code: e.code, file: e.file, message: e.message }); }
+};
+await attempt('bogus', () => S.init('bogus'));
+await attempt('closed port', () => S.init(new URL('http://127.0.0.1:9/imu_selfcal_bg.wasm')));
+await attempt('404', () => S.init(Promise.resolve(new Response('gone', { status: 404, statusText: 'Not Found' }))));
+await attempt('html', () => S.init(new Response('<!doctype html>')));
+await attempt('bad bytes', () => S.init(new Uint8Array([1, 2, 3, 4, 5, 6, 7, 8])));
+await attempt('other module', () => S.init(new Uint8Array([0, 0x61, 0x73, 0x6d, 1, 0, 0, 0])));
+await attempt('number', () => S.init(42));
+await attempt('initSync string', () => S.initSync('x'));
+out.push({ label: 'still uninitialised', ok: S.isInitialised() === false });
+await attempt('then the right file', () => S.init());
+out.push({ label: 'works', ok: S.isInitialised() && /^\\d/.test(S.version()) });
+console.log(JSON.stringify(out));
+`;
+  const run = spawnSync(process.execPath, ['--input-type=module', '-e', script], { encoding: 'utf8', timeout: 60000 });
+  assert.equal(run.status, 0, run.stderr);
+  const r = Object.fromEntries(JSON.parse(run.stdout).map((x) => [x.label, x]));
+  for (const label of ['bogus', 'closed port', '404', 'html', 'bad bytes', 'other module', 'number', 'initSync string']) {
+    assert.equal(r[label].is, true, `${label}: isImuSelfcalError (${r[label].name}: ${r[label].message})`);
+    assert.equal(r[label].name, 'ImuSelfcalError');
+    assert.match(r[label].message, /init|pkg\/imu_selfcal_bg\.wasm/, `${label}: says what to do`);
+  }
+  assert.equal(r.bogus.code, 'IO');
+  assert.equal(r.bogus.file, 'bogus');
+  assert.match(r.bogus.message, /bogus/);
+  assert.equal(r['closed port'].code, 'IO');
+  assert.match(r['closed port'].message, /http:\/\/127\.0\.0\.1:9\/imu_selfcal_bg\.wasm/);
+  assert.equal(r['404'].code, 'IO');
+  assert.match(r['404'].message, /HTTP 404/);
+  assert.equal(r.html.code, 'UNKNOWN_FORMAT');
+  assert.match(r.html.message, /not a WebAssembly module/);
+  assert.equal(r['bad bytes'].code, 'UNKNOWN_FORMAT');
+  assert.equal(r['other module'].code, 'UNKNOWN_FORMAT');
+  assert.match(r['other module'].message, /not imu-selfcal's/);
+  assert.equal(r.number.code, 'INVALID_OPTIONS');
+  assert.equal(r['initSync string'].code, 'INVALID_OPTIONS');
+  // A failed attempt (even another module that instantiates) leaves init() usable.
+  assert.ok(r['still uninitialised'].ok);
+  assert.ok(r['then the right file'].ok && r.works.ok, JSON.stringify(r['then the right file']));
+});
