@@ -228,6 +228,7 @@ function options(src) {
  */
 function lookUpEarthField() {
   state.place = null;
+  geoNote();
   const out = $('wmm-out');
   const num = (id) => ($(id).value.trim() === '' ? NaN : Number($(id).value));
   const place = { lat_deg: num('opt-lat'), lon_deg: num('opt-lon'), date: $('opt-date').value };
@@ -238,12 +239,21 @@ function lookUpEarthField() {
     $('opt-earth-f').value = m.magnitude_ut.toFixed(1);
     $('opt-earth-i').value = m.inclination_deg.toFixed(1);
     state.place = { ...place, model: m };
+    geoNote();
     out.textContent = `World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}: ${m.magnitude_ut.toFixed(2)} ± ${m.magnitude_sigma_ut.toFixed(2)} µT, inclination ${m.inclination_deg.toFixed(2)} ± ${m.inclination_sigma_deg.toFixed(2)}°, declination ${Math.abs(m.declination_deg).toFixed(2)}° ${m.declination_deg >= 0 ? 'E' : 'W'}, normal gravity ${m.normal_gravity_mps2.toFixed(4)} m/s² — the field is filled in above; your recordings use that gravity, and the GeoJSON download is placed there.`;
     out.classList.remove('bad');
   } catch (e) {
     out.textContent = `Could not compute the field: ${e.message}`;
     out.classList.add('bad');
   }
+}
+
+/** Where the GeoJSON download puts the track: the looked-up place, else latitude 0, longitude 0. */
+function geoNote() {
+  const p = state.place;
+  $('geo-note').textContent = p
+    ? `GeoJSON: placed at ${p.lat_deg}°, ${p.lon_deg}° (the place under Options).`
+    : 'GeoJSON: placed at latitude 0°, longitude 0° — set the place under Options → World Magnetic Model (latitude, longitude, Look up) to put it where you recorded.';
 }
 
 /** The summary's heading line: what the heading is referred to, and whether that was checked. */
@@ -886,6 +896,7 @@ function render(src, result, ms, opts) {
     ? 'To calibrate better: every rest in this recording is in one pose, so the accelerometer\'s scale factors and non-orthogonality stay near their priors. Start the next recording by resting the device for about 5 s on each of two or three other faces (on its side, on its edge, upside down). On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.'
     : '';
   renderWarnings(result.summary.warnings);
+  geoNote();
   $('results').hidden = false;
   const refPos = src.reference ? parseReferencePositions(src.reference.csv) : null;
   const path = preparePath(result, opts, refPos);
@@ -939,7 +950,11 @@ function wire() {
   $('columns-import').addEventListener('click', () => importWithColumns());
   $('columns-cancel').addEventListener('click', () => hideColumns());
   // a place edited after the look-up no longer matches the field filled in for it
-  for (const id of ['opt-lat', 'opt-lon', 'opt-date']) $(id).addEventListener('input', () => (state.place = null));
+  for (const id of ['opt-lat', 'opt-lon', 'opt-date'])
+    $(id).addEventListener('input', () => {
+      state.place = null;
+      geoNote();
+    });
   // an edited field is no longer the one the options error was about
   $('options').addEventListener('input', (e) => e.target.removeAttribute?.('aria-invalid'));
   $('opt-date').value = new Date().toISOString().slice(0, 10);

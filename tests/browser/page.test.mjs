@@ -117,6 +117,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(traj.body.trim().split('\n').length, 7001 + 1);
     const geo = JSON.parse((await get('geojson')).body);
     assert.equal(geo.type, 'FeatureCollection');
+    // without a place it is at 0°, 0°: said at the button, with where to set one
+    assert.equal(geo.features[0].properties.origin_arbitrary, true);
+    assert.match(await text('#geo-note'), /latitude 0°, longitude 0° — set the place under Options → World Magnetic Model/);
+    assert.equal(await page.getAttribute('[data-dl="geojson"]', 'aria-describedby'), 'geo-note');
     calibratedCsv = cal.body;
   });
 
@@ -275,6 +279,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       const [dl] = await Promise.all([page.waitForEvent('download'), page.click('[data-dl="geojson"]')]);
       const props = JSON.parse(readFileSync(await dl.path(), 'utf8')).features[0].properties;
       assert.deepEqual(props.origin, { lat_deg: 52.512, lon_deg: 13.327, heading_deg: 0 });
+      assert.match(await text('#geo-note'), /^GeoJSON: placed at 52\.512°, 13\.327°/);
       assert.equal(props.heading, 'local');
       assert.equal(props.origin_arbitrary, false);
       // the sample keeps its own (standard) gravity; the place's applies to the user's recordings
