@@ -257,12 +257,18 @@ function geoNote() {
 }
 
 /** The summary's heading line: what the heading is referred to, and whether that was checked. */
-function headingText(tr) {
+function headingText(tr, opts) {
   const r = tr.headingReference;
   const where = r ? `the field at t = ${r.t_start.toFixed(1)}–${r.t_end.toFixed(1)} s (${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°)` : '';
   if (tr.heading === 'relative') return 'relative (no magnetometer: heading at the start = 0)';
   if (tr.heading === 'local') return `local: ${where} is not the earth's, so the heading is consistent but not referred to magnetic north`;
-  if (r?.is_earth_field) return `absolute (magnetic north): ${where} matches the declared earth field`;
+  if (r?.is_earth_field) {
+    // what was compared, and within which tolerances (the library's defaults unless given)
+    const e = lib.validateOptions(opts).earth_field;
+    const dF = (100 * Math.abs(r.magnitude_ut - e.magnitude_ut)) / e.magnitude_ut;
+    const dI = Math.abs(r.inclination_deg - e.inclination_deg);
+    return `absolute (magnetic north): ${where} is within ${fmt(100 * e.magnitude_tolerance)} % and ${fmt(e.inclination_tolerance_deg)}° of the declared earth field (${e.magnitude_ut.toFixed(1)} µT, inclination ${e.inclination_deg.toFixed(1)}°): it differs by ${dF.toFixed(0)} % and ${dI.toFixed(1)}°`;
+  }
   return `absolute (magnetic north), if ${where} is the earth's: declare the earth's field under Options to check`;
 }
 
@@ -826,7 +832,7 @@ function renderParams(result, truth) {
   t.append(body);
 }
 
-function renderSummary(result, ms) {
+function renderSummary(result, ms, opts) {
   const s = result.summary;
   const c = result.calibration;
   const dl = $('summary');
@@ -845,7 +851,7 @@ function renderSummary(result, ms) {
   row('gravity', `${fmt(c.gravity, 6)} m/s²`);
   // (the raw median includes the hard iron: not the field's magnitude, which the heading row gives)
   if (c.mag_reference_ut) row('field unit', `${fmt(c.mag_reference_ut, 4)} µT (median raw magnetometer reading; the adjustment works in this unit)`);
-  row('heading', headingText(result.trajectory));
+  row('heading', headingText(result.trajectory, opts));
   // (their messages are listed under the results' title)
   row('warnings', s.warnings.length ? s.warnings.map((w) => w.code).join(', ') : 'none');
 }
@@ -908,7 +914,7 @@ function render(src, result, ms, opts) {
   plots.show(state.sensor);
   renderParams(result, src.reference?.truth);
   $('params-truth').hidden = !src.reference?.truth;
-  renderSummary(result, ms);
+  renderSummary(result, ms, opts);
   renderCaveat(renderMetrics(src, result));
 }
 

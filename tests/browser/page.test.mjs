@@ -250,7 +250,13 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       await page.click('#btn-sample');
       assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
       const summary = await text('#summary');
-      assert.match(summary, /absolute \(magnetic north\): the field at t = [\d.]+–[\d.]+ s .* matches the declared earth field/, summary);
+      // what was compared with what, the tolerances, and by how much it differs
+      const h = summary.match(/absolute \(magnetic north\): the field at t = [\d.]+–[\d.]+ s \(([\d.]+) µT, inclination ([\d.]+)°\) is within 20 % and 2° of the declared earth field \(([\d.]+) µT, inclination ([\d.]+)°\): it differs by (\d+) % and ([\d.]+)°/);
+      assert.ok(h, summary);
+      assert.equal(Number(h[3]), Number(Number(m[1]).toFixed(1)));
+      assert.equal(Number(h[4]), Number(Number(m[2]).toFixed(1)));
+      assert.ok(Math.abs(Number(h[5]) - (100 * Math.abs(h[1] - h[3])) / h[3]) <= 1, h[0]);
+      assert.ok(Number(h[6]) <= 2 && Math.abs(Number(h[6]) - Math.abs(h[2] - h[4])) <= 0.11, h[0]);
       // 10° steeper than the place's: no rest sees it, the heading is local and the page says so
       await page.fill('#opt-earth-i', String(Number(m[2]) + 10));
       before = await runs(page);
