@@ -90,6 +90,33 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await shot('sample-results.png');
   });
 
+  it('shows a clear keyboard focus ring on the Options summary, the file input and the buttons', async () => {
+    const ring = () =>
+      page.evaluate(() => {
+        const a = document.activeElement;
+        // the file input is invisible: its drop zone carries the ring
+        const e = a.id === 'file-input' ? a.closest('.drop') : a;
+        const c = getComputedStyle(e);
+        return { id: a.id || a.tagName, style: c.outlineStyle, width: parseFloat(c.outlineWidth), color: c.outlineColor };
+      });
+    const seen = [];
+    await page.focus('#btn-sample');
+    for (let i = 0; i < 4; i++) {
+      const r = await ring();
+      seen.push(r);
+      if (r.id === 'SUMMARY') break;
+      await page.keyboard.press('Tab');
+    }
+    assert.deepEqual(seen.map((r) => r.id), ['btn-sample', 'file-input', 'btn-record', 'SUMMARY']);
+    for (const r of seen) {
+      assert.equal(r.style, 'solid', JSON.stringify(r));
+      assert.ok(r.width >= 2, JSON.stringify(r));
+      assert.match(r.color, /^rgb\(/, `an opaque colour: ${JSON.stringify(r)}`);
+    }
+    await page.locator('#options').screenshot({ path: join(ARTIFACTS, 'focus-options.png') });
+    await page.evaluate(() => document.activeElement.blur());
+  });
+
   it('colours the path by magnetic weight and switches the plotted sensor', async () => {
     await page.click('[data-color="mag"]');
     assert.match(await text('#legend'), /disturbed/);
