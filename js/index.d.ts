@@ -876,11 +876,18 @@ export interface WorkerOptions {
   onProgress?: ProgressCallback;
   /** Aborting rejects the promise with code `CANCELLED`. */
   signal?: AbortSignalLike;
-  /** The .wasm bytes or module to reuse in the worker. */
+  /**
+   * The .wasm bytes or module for the worker. Default: the module `init()` compiled in this
+   * thread (so a bundled worker needs no .wasm URL); without one the worker loads the package's file.
+   */
   wasm?: ArrayBuffer | ArrayBufferView | WasmModule;
 }
 
-/** Calibrate in a Web Worker (browsers) or worker thread (Node). `corrected` is plain data there. */
+/**
+ * Calibrate in a Web Worker (browsers) or worker thread (Node). `corrected` is plain data there.
+ * The worker is `js/worker.js` beside this module; when it does not start (a bundler did not
+ * emit it) the promise rejects with code `IO` naming its URL.
+ */
 export function calibrateInWorker(
   rec: Recording | RecordingData,
   options?: CalibrationOptions | null,

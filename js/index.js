@@ -14,6 +14,14 @@ const isNode =
 
 let ready = null;
 let initialised = false;
+// The compiled module, for calibrateInWorker to hand to its worker (no second fetch and
+// compile there, and a bundled worker needs no URL of its own for the .wasm).
+let compiledModule = null;
+
+/** @internal The WebAssembly.Module init() instantiated, or null. */
+export function _compiledModule() {
+  return compiledModule;
+}
 
 /**
  * Load and instantiate the WebAssembly module. Call (and await) once before anything else.
@@ -180,6 +188,7 @@ function instantiate(bytesOrModule, where) {
   } catch (e) {
     throw initError(e, where);
   }
+  compiledModule = module;
 }
 
 async function instantiateAsync(module, where) {
@@ -188,6 +197,7 @@ async function instantiateAsync(module, where) {
   } catch (e) {
     throw initError(e, where);
   }
+  compiledModule = module;
 }
 
 function subject(label) {

@@ -1,6 +1,7 @@
 // calibrateInWorker: run the calibration in a Web Worker (browsers) or a worker thread
 // (Node), with progress and cancellation, so that the page (or event loop) stays responsive.
 import { codedError } from './errors.js';
+import { _compiledModule } from './index.js';
 
 const isNode =
   typeof process !== 'undefined' && !!(process.versions && process.versions.node) &&
@@ -24,8 +25,10 @@ async function spawn() {
   if (isNode) {
     const name = 'node:worker_threads';
     const { Worker } = await import(/* webpackIgnore: true */ /* @vite-ignore */ name);
-    const w = new Worker(new URL('./worker.js', import.meta.url));
+    const url = new URL('./worker.js', import.meta.url);
+    const w = new Worker(url);
     return {
+      url: url.href,
       post: (m) => w.postMessage(m),
       on: (f) => {
         w.on('message', f);
@@ -37,6 +40,7 @@ async function spawn() {
   // This literal form lets bundlers (Vite, webpack 5, esbuild) find and bundle the worker.
   const w = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
   return {
+    url: new URL('./worker.js', import.meta.url).href,
     post: (m) => w.postMessage(m),
     on: (f) => {
       w.onmessage = (ev) => f(ev.data);
@@ -52,8 +56,10 @@ async function spawn() {
 /**
  * Calibrate in a worker. `rec`: a Recording (or its plain data); `options`: calibration
  * options; `opts.onProgress(progress)`; `opts.signal`: an AbortSignal that cancels (the promise
- * then rejects with code CANCELLED); `opts.wasm`: the .wasm bytes or a WebAssembly.Module to
- * reuse (default: the worker loads the package's own file).
+ * then rejects with code CANCELLED); `opts.wasm`: the .wasm bytes or a WebAssembly.Module for
+ * the worker (default: the module init() compiled in this thread; without one, the worker
+ * loads the package's own file). A worker that does not start rejects with code IO naming its
+ * URL.
  */
 export async function calibrateInWorker(rec, options, opts = {}) {
   const { onProgress, signal, wasm } = opts;
@@ -101,8 +107,11 @@ export async function calibrateInWorker(rec, options, opts = {}) {
       }
     };
     if (signal) signal.addEventListener?.('abort', onAbort, { once: true });
+    let started = false;
     worker.on((m) => {
       if (!m || typeof m !== 'object') return;
+      const before = started;
+      if (m.type !== 'crash') started = true;
       if (m.type === 'progress') {
         if (typeof onProgress === 'function') {
           let r;
@@ -119,10 +128,23 @@ export async function calibrateInWorker(rec, options, opts = {}) {
       } else if (m.type === 'error') {
         const { message, ...rest } = m.error || {};
         finish(reject, codedError(rest.code || 'INTERNAL', message || 'calibration failed', rest));
+      } else if (m.type === 'crash' && !before) {
+        // The script did not load or evaluate (not found, not bundled, a syntax error): the
+        // usual cause is a bundler that did not emit js/worker.js where this module looks.
+        finish(
+          reject,
+          codedError(
+            'IO',
+            `the calibration worker ${worker.url} failed to start (${m.message}). A bundler must emit imu-selfcal's js/worker.js as a module worker at that URL (Vite does; with esbuild, build it as a second entry point next to your bundle: README, "Using the package")`,
+            { file: worker.url },
+          ),
+        );
       } else if (m.type === 'crash') {
         finish(reject, codedError('INTERNAL', `the calibration worker failed: ${m.message}`));
       }
     });
-    worker.post({ type: 'calibrate', recording: data, options: options ?? null, flag: flag ? flag.buffer : null, wasm: wasm ?? null });
+    // By default the worker instantiates the module this thread compiled (if any).
+    const module = wasm ?? _compiledModule();
+    worker.post({ type: 'calibrate', recording: data, options: options ?? null, flag: flag ? flag.buffer : null, wasm: module ?? null });
   });
 }

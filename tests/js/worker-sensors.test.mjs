@@ -175,3 +175,54 @@ test('recordSensors: permission denied and no sensors are reported with codes', 
   await assert.rejects(lib.recordSensors({ env: fake.env, timeoutMs: 100 }), (e) => e.code === 'NO_SENSORS');
   fake.done();
 });
+
+test('js/worker.js has no top-level await (Vite emits workers as classic iife scripts by default)', async () => {
+  const { readFileSync } = await import('node:fs');
+  const { createRequire } = await import('node:module');
+  const ts = createRequire(import.meta.url)('typescript');
+  const file = new URL('../../js/worker.js', import.meta.url);
+  const src = ts.createSourceFile('worker.js', readFileSync(file, 'utf8'), ts.ScriptTarget.ES2022, true, ts.ScriptKind.JS);
+  const found = [];
+  const visit = (node) => {
+    // An await inside a function belongs to that function, not to the module.
+    if (ts.isFunctionLike(node)) return;
+    if (ts.isAwaitExpression(node) || (ts.isForOfStatement(node) && node.awaitModifier)) {
+      found.push(`line ${src.getLineAndCharacterOfPosition(node.getStart()).line + 1}: ${node.getText().slice(0, 60)}`);
+    }
+    ts.forEachChild(node, visit);
+  };
+  visit(src);
+  assert.deepEqual(found, [], 'top-level await in js/worker.js');
+});
+
+test('calibrateInWorker: a worker that is not there is an IO error naming its URL; the worker reuses the compiled module', async () => {
+  const { mkdtempSync, cpSync, rmSync, readFileSync } = await import('node:fs');
+  const { tmpdir } = await import('node:os');
+  const { join } = await import('node:path');
+  const { pathToFileURL } = await import('node:url');
+  const { ROOT } = await import('./helpers.mjs');
+  // A copy of the package as a careless bundle leaves it: no js/worker.js, no .wasm beside it.
+  const dir = mkdtempSync(join(tmpdir(), 'imu-selfcal-noworker-'));
+  cpSync(join(ROOT, 'js'), join(dir, 'js'), { recursive: true });
+  cpSync(join(ROOT, 'pkg'), join(dir, 'pkg'), { recursive: true });
+  const wasm = readFileSync(join(dir, 'pkg', 'imu_selfcal_bg.wasm'));
+  rmSync(join(dir, 'pkg', 'imu_selfcal_bg.wasm'));
+  const copy = await import(pathToFileURL(join(dir, 'js', 'index.js')).href);
+  await copy.init(wasm);
+  const sim = shortSim();
+  // With worker.js present, the worker instantiates the module compiled here: the missing
+  // .wasm file is not needed.
+  const res = await copy.calibrateInWorker(sim.recording, { max_iterations: 3 });
+  assert.equal(res.parameters.length, 42);
+  rmSync(join(dir, 'js', 'worker.js'));
+  const workerUrl = pathToFileURL(join(dir, 'js', 'worker.js')).href;
+  await assert.rejects(copy.calibrateInWorker(sim.recording, { max_iterations: 3 }), (e) => {
+    assert.equal(e.code, 'IO', e.message);
+    assert.equal(e.file, workerUrl);
+    assert.ok(e.message.includes(workerUrl), e.message);
+    assert.match(e.message, /failed to start/);
+    assert.match(e.message, /bundler must emit imu-selfcal's js\/worker\.js/);
+    return true;
+  });
+  rmSync(dir, { recursive: true, force: true });
+});
