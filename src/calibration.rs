@@ -180,7 +180,8 @@ pub struct Summary {
     /// Non-fatal findings: the recording's own (input validation) and the calibration's —
     /// `NO_REST`, `ONE_POSE` (every rest in one pose: advice for a better recording),
     /// `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`,
-    /// `FIELD_NOT_EARTH`.
+    /// `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do not fit the sensor model: swapped axes,
+    /// wrong units; the calibration is not to be trusted).
     pub warnings: Vec<Warning>,
 }
 

@@ -1092,10 +1092,21 @@ fn finish(
                 format!("its magnitude is outside any earth field's ({lo:.0}–{hi:.0} µT)")
             }
         };
+        // An accelerometer that reads −g at rest (some exports) turns the field's inclination
+        // upside down, and rotations cannot show it: the declared field can.
+        let flipped = match &opts.earth_field {
+            Some(e)
+                if (r.inclination_deg + e.inclination_deg).abs() <= e.inclination_tolerance_deg
+                    && e.inclination_deg.abs() > e.inclination_tolerance_deg =>
+            {
+                ". Its inclination is the declared one with the sign reversed: the accelerometer's sign may be inverted (it reads −g at rest, as some exports do); negate its three columns and calibrate again".to_string()
+            }
+            _ => String::new(),
+        };
         summary.warnings.push(Warning {
             code: "FIELD_NOT_EARTH".into(),
             message: format!(
-                "the heading is measured against the field at t = {:.1}–{:.1} s ({:.1} µT, inclination {:.1}°), which is not the earth's: {why}. The heading is consistent over the recording, but its zero is that field's direction, not magnetic north",
+                "the heading is measured against the field at t = {:.1}–{:.1} s ({:.1} µT, inclination {:.1}°), which is not the earth's: {why}{flipped}. The heading is consistent over the recording, but its zero is that field's direction, not magnetic north",
                 r.t_start, r.t_end, r.magnitude_ut, r.inclination_deg
             ),
             sample: corrected.t.iter().position(|&t| t >= r.t_start),
@@ -1199,6 +1210,67 @@ fn one_pose_warning(
         ),
         sample: None,
     }
+}
+
+/// Upper-tail probability of the prior-conflict test: a block's estimate this unlikely under its
+/// prior is not a consumer IMU's error.
+pub const PRIOR_CONFLICT_P: f64 = 1e-6;
+
+/// The `PRIOR_CONFLICT` warning: the data do not fit the model (axes swapped or mislabelled, a
+/// wrong unit, sensors not in one rigid device) and the adjustment bent the parameters to
+/// absorb it. The test, per block: Σ ((x − x₀)/σ₀)² over its estimated parameters against the
+/// χ² quantile at [`PRIOR_CONFLICT_P`] (the prior's own distribution; the posterior mean is
+/// closer to the prior than a draw from it, so the test is conservative). `None` when every
+/// block passes.
+fn prior_conflict_warning(
+    model: &SensorModel,
+    prior: &ParamVector,
+    prior_sigma: &ParamVector,
+    free: &[bool; N_PARAMS],
+) -> Option<Warning> {
+    let names = crate::params::param_names();
+    let mut failed: Vec<(f64, String)> = Vec::new();
+    for b in BLOCKS.iter() {
+        let z: Vec<(f64, usize)> = (b.offset..b.offset + b.len)
+            .filter(|&i| free[i] && prior_sigma[i] > 0.0)
+            .map(|i| ((model.x[i] - prior[i]) / prior_sigma[i], i))
+            .collect();
+        if z.is_empty() {
+            continue;
+        }
+        let chi2: f64 = z.iter().map(|(z, _)| z * z).sum();
+        let limit = chi2_quantile(z.len() as f64, PRIOR_CONFLICT_P);
+        if chi2 > limit {
+            let (zw, iw) = z
+                .iter()
+                .copied()
+                .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()))
+                .unwrap_or((0.0, b.offset));
+            failed.push((
+                chi2 / limit,
+                format!(
+                    "{} ({}; worst {} at {:.1} prior σ)",
+                    b.name,
+                    b.meaning.split(',').next().unwrap_or(b.meaning),
+                    names[iw],
+                    zw.abs()
+                ),
+            ));
+        }
+    }
+    if failed.is_empty() {
+        return None;
+    }
+    failed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let listed: Vec<String> = failed.into_iter().map(|(_, s)| s).collect();
+    Some(Warning {
+        code: "PRIOR_CONFLICT".into(),
+        message: format!(
+            "the data do not fit the sensor model: the estimate of {} is far beyond a consumer IMU's errors (prior test, p < {PRIOR_CONFLICT_P:.0e}). Check the axes (swapped, or with a wrong sign), the units (deg/s vs rad/s, g, µT) and that the three sensors are in one rigid device; until then the calibration and the trajectory are not to be trusted",
+            listed.join("; ")
+        ),
+        sample: None,
+    })
 }
 
 /// Detection, adjustment, GLRT rounds and covariance: everything but the navigation.
@@ -1693,6 +1765,9 @@ fn adjust(
     );
     if let Some(spread) = one_pose {
         warnings.push(one_pose_warning(rec, &rests_in, spread, &cov, &calibration));
+    }
+    if let Some(w) = prior_conflict_warning(&sol.model, &prob.prior, &prior_sigma, &free) {
+        warnings.push(w);
     }
     report(
         progress,

@@ -79,6 +79,17 @@ fn observable_parameters_are_within_three_sigma() {
                 ..Default::default()
             };
             let r = calibrate(&s.recording, &opts, &mut |_| true).unwrap();
+            // Data that fit the model: no parameter is called implausible.
+            let conflict = r
+                .summary
+                .warnings
+                .iter()
+                .find(|w| w.code == "PRIOR_CONFLICT");
+            assert!(
+                conflict.is_none(),
+                "{} seed {seed}: {conflict:?}",
+                scenario.name()
+            );
             for (i, p) in r.calibration.parameters.iter().enumerate() {
                 if p.observable {
                     total += 1;
@@ -410,4 +421,33 @@ fn a_declared_earth_field_tells_a_deflected_rest_field_from_magnetic_north() {
         Some(true)
     );
     assert!(!warned(&walk));
+    // The same walk with the accelerometer's sign inverted (−g at rest): the field's
+    // inclination comes out reversed, and the warning says what that suggests.
+    let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 1)).unwrap();
+    let mut flipped = s.recording.clone();
+    flipped.acc.iter_mut().for_each(|f| *f = -*f);
+    let opts = CalibrationOptions {
+        gravity: s.truth.gravity,
+        returns_to_start: s.truth.returns_to_start,
+        earth_field: Some(EarthField::from_enu(s.truth.earth_field)),
+        ..Default::default()
+    };
+    let r = calibrate(&flipped, &opts, &mut |_| true).unwrap();
+    let w = r
+        .summary
+        .warnings
+        .iter()
+        .find(|w| w.code == "FIELD_NOT_EARTH");
+    let msg = &w
+        .expect("an inverted accelerometer does not see the earth field")
+        .message;
+    assert!(
+        msg.contains("accelerometer's sign may be inverted"),
+        "{msg}"
+    );
+    assert!(!walk
+        .summary
+        .warnings
+        .iter()
+        .any(|w| w.message.contains("sign may be inverted")));
 }

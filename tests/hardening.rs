@@ -1169,6 +1169,36 @@ fn no_false_saturation_or_magnitude_warnings() {
     println!("{checked} BROAD files and 3 simulations without false warnings");
 }
 
+/// Data that do not fit the model (the gyro's x and y columns swapped, the user's own mistake in
+/// a column mapping) are calibrated by bending the parameters far from any consumer IMU's: the
+/// `PRIOR_CONFLICT` warning says so, names the worst and is not given for the same recording
+/// with its axes right.
+#[test]
+fn swapped_gyro_axes_give_a_prior_conflict_warning() {
+    let opts = CalibrationOptions::default();
+    let conflict = |rec: &Recording| {
+        let r = calibrate(rec, &opts, &mut |_| true).expect("calibrates");
+        r.summary
+            .warnings
+            .iter()
+            .find(|w| w.code == "PRIOR_CONFLICT")
+            .map(|w| w.message.clone())
+    };
+    let rec = sim_with(Scenario::WristWalk, 2, 20.0, 100.0, true);
+    assert_eq!(conflict(&rec), None);
+    let mut swapped = rec.clone();
+    for w in swapped.gyr.iter_mut() {
+        *w = DVec3::new(w.y, w.x, w.z);
+    }
+    let msg = conflict(&swapped).expect("swapped gyro axes are flagged");
+    assert!(
+        msg.starts_with("the data do not fit the sensor model: "),
+        "{msg}"
+    );
+    assert!(msg.contains("prior σ") && msg.contains("axes"), "{msg}");
+    eprintln!("{msg}");
+}
+
 /// The `ONE_POSE` advice: given when every rest is in one pose (a walk that starts and ends
 /// standing), and not when the device rested in two poses.
 #[test]
