@@ -26,64 +26,79 @@ export function skipReason() {
   return null;
 }
 
-/** Start the server and the browser. Returns a session with `page`, `requests`, `consoleErrors`, `close()`. */
+/**
+ * Start the server and the browser. Returns a session with `page`, `context`, `requests`,
+ * `foreign`, `consoleErrors`, `relaunch()` and `close()`. The request and console logs span
+ * relaunches.
+ */
 export async function openSession() {
   // Always rebuild www/gen from pkg/ and js/: cheap (copies), and never tests stale assets.
   execFileSync(process.execPath, [join(ROOT, 'scripts/build-www.mjs')], { stdio: ['ignore', 'ignore', 'inherit'] });
   mkdirSync(ARTIFACTS, { recursive: true });
   const { chromium } = await import('playwright-core');
   const server = await startServer({ root: join(ROOT, 'www'), port: 0 });
-  const profile = mkdtempSync(join(tmpdir(), 'imu-selfcal-chromium-'));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: CHROMIUM,
-    headless: true,
-    args: [
-      '--headless',
-      '--no-sandbox',
-      '--disable-gpu',
-      '--disable-background-networking',
-      '--disable-component-update',
-      '--disable-sync',
-      '--no-first-run',
-    ],
-    viewport: { width: 1280, height: 900 },
-    acceptDownloads: true,
-  });
   const origin = new URL(server.url).origin;
   const requests = [];
   const foreign = [];
   const consoleErrors = [];
-  // Context-level: also sees the workers' and the service worker's requests.
-  context.on('request', (r) => {
-    requests.push(r.url());
-    const u = new URL(r.url());
-    // data: and blob: URLs are local by construction; anything else must be this origin.
-    if (u.protocol !== 'data:' && u.protocol !== 'blob:' && u.origin !== origin) foreign.push(r.url());
-  });
+  const profiles = [];
   const watch = (page) => {
     page.on('console', (m) => {
       if (m.type() === 'error') consoleErrors.push(m.text());
     });
     page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
   };
-  context.on('page', watch);
-  const page = context.pages()[0] ?? (await context.newPage());
-  watch(page);
-  return {
+  const launch = async () => {
+    const profile = mkdtempSync(join(tmpdir(), 'imu-selfcal-chromium-'));
+    profiles.push(profile);
+    const context = await chromium.launchPersistentContext(profile, {
+      executablePath: CHROMIUM,
+      headless: true,
+      args: [
+        '--headless',
+        '--no-sandbox',
+        '--disable-gpu',
+        '--disable-background-networking',
+        '--disable-component-update',
+        '--disable-sync',
+        '--no-first-run',
+      ],
+      viewport: { width: 1280, height: 900 },
+      acceptDownloads: true,
+    });
+    // Context-level: also sees the workers' and the service worker's requests.
+    context.on('request', (r) => {
+      requests.push(r.url());
+      const u = new URL(r.url());
+      // data: and blob: URLs are local by construction; anything else must be this origin.
+      if (u.protocol !== 'data:' && u.protocol !== 'blob:' && u.origin !== origin) foreign.push(r.url());
+    });
+    context.on('page', watch);
+    const page = context.pages()[0] ?? (await context.newPage());
+    watch(page);
+    return { context, page };
+  };
+  const session = {
     server,
-    context,
-    page,
     origin,
     url: server.url,
     requests,
     foreign,
     consoleErrors,
+    ...(await launch()),
+    /** A new browser (after the old one crashed): sets and returns `page`. */
+    async relaunch() {
+      await session.context.close().catch(() => {});
+      Object.assign(session, await launch());
+      return session.page;
+    },
     async close() {
-      await context.close().catch(() => {});
+      await session.context.close().catch(() => {});
       await server.close();
-      rmSync(profile, { recursive: true, force: true });
+      for (const p of profiles) rmSync(p, { recursive: true, force: true });
     },
   };
+  return session;
 }
 
 /** The number of calibrations the page has started (`body[data-runs]`). */

@@ -22,15 +22,23 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     try {
       await page.screenshot({ path: join(ARTIFACTS, name), fullPage: true, ...opts });
     } catch (e) {
-      // Headless Chromium's software renderer crashed once in ~15 runs while capturing the whole
-      // tall results page with its WebGL view. A screenshot is an artifact, not a check: reopen
-      // the page at the state every later test starts from (the sample's results), and say so.
-      // A second crash, or a crash anywhere else, still fails.
-      if (!/Target crashed/.test(String(e?.message)) || crashes > 0) throw e;
+      // Headless Chromium's software renderer has crashed in about 1 of 10 runs while capturing
+      // the whole tall results page with its WebGL view, sometimes taking the browser with it.
+      // A screenshot is an artifact, not a check: reopen the page (in a new browser if the old
+      // one is gone) at the state every later test starts from, the sample's results, and say
+      // so. A second crash, or a crash anywhere else, still fails.
+      const crashed = /Target crashed|has been closed|Browser closed/.test(String(e?.message));
+      if (!crashed || crashes > 0) throw e;
       crashes++;
-      console.log(`# the renderer crashed while capturing ${name}: artifact skipped, page reopened on the sample`);
       await page.close().catch(() => {});
-      page = await s.context.newPage();
+      let reopened = 'page';
+      try {
+        page = await s.context.newPage();
+      } catch {
+        page = await s.relaunch();
+        reopened = 'browser';
+      }
+      console.log(`# the renderer crashed while capturing ${name}: artifact skipped, ${reopened} reopened on the sample`);
       await page.goto(s.url);
       assert.equal(await waitState(page, ['results', 'error'], 90_000), 'results');
     }
