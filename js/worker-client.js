@@ -46,7 +46,7 @@ async function spawn() {
       w.onmessage = (ev) => f(ev.data);
       w.onerror = (ev) => {
         ev.preventDefault?.();
-        f({ type: 'crash', message: String(ev.message || 'worker failed to start') });
+        f({ type: 'crash', message: String(ev.message || 'the script was not found or did not evaluate') });
       };
     },
     terminate: () => w.terminate(),
