@@ -13,13 +13,15 @@ const USAGE = `usage:
                         [--format F] [--import-options FILE] [--json]
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
-  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--gravity G] [--format F] [--import-options FILE] [--json]
+  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
   imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
   imu-selfcal demo [--json]
 
 formats: generic_csv, sensor_logger, phyphox, json (default: detected from the content)
 --options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix}
-(JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)`;
+(JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
+--trajectory FILE: the trajectory.csv that calibrate wrote; its orientation is scored as BROAD scores a
+filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)`;
 
 class UsageError extends Error {}
 
@@ -192,6 +194,9 @@ const METRIC_ROWS = [
   ['integrated_acc_position_10s_m', 'integrated-acc position error 10 s (m)'],
   ['integrated_acc_position_10s_best_bias_m', '  … with the best constant bias, oracle (m)'],
   ['windows', '10-s windows scored'],
+  ['fused_total_deg', 'navigation orientation RMSE, total (deg)'],
+  ['fused_heading_deg', '  … heading (deg)'],
+  ['fused_inclination_deg', '  … inclination (deg)'],
 ];
 
 function table(columns) {
@@ -355,9 +360,45 @@ async function cmdEvaluate(args, o) {
     throw Object.assign(new Error(`cannot read ${refFile}`), { code: 'IO' });
   }
   const gravity = o.gravity !== undefined ? Number(o.gravity) : undefined;
-  const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity });
-  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, metrics: m }) + '\n');
-  else process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}\n`);
+  // The navigation's orientation: --trajectory, or calibrate's trajectory.csv beside the signals.
+  const beside = path.join(path.dirname(sig), 'trajectory.csv');
+  const trajFile = o.trajectory ?? (fs.existsSync(beside) && fs.statSync(sig).isFile() ? beside : null);
+  const trajectory = trajFile ? readTrajectory(trajFile) : undefined;
+  const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory });
+  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, metrics: m }) + '\n');
+  else {
+    const from = trajFile ? `\n(navigation orientation from ${trajFile})` : '';
+    process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${from}\n`);
+  }
+}
+
+/** The orientation of a trajectory.csv that calibrate wrote: `{q}`, w, x, y, z per row. */
+function readTrajectory(file) {
+  let text;
+  try {
+    text = fs.readFileSync(file, 'utf8');
+  } catch {
+    throw Object.assign(new Error(`cannot read ${file}`), { code: 'IO' });
+  }
+  const lines = text.split(/\r?\n/);
+  const header = lines[0].split(',').map((h) => h.trim());
+  const cols = ['qw', 'qx', 'qy', 'qz'].map((c) => header.indexOf(c));
+  if (cols.some((c) => c < 0)) {
+    throw Object.assign(new Error(`${file}, line 1: a trajectory needs the columns qw, qx, qy, qz (the trajectory.csv that calibrate writes); the header has ${header.slice(0, 12).join(', ')}`), { code: 'MISSING_COLUMN' });
+  }
+  const q = [];
+  for (let i = 1; i < lines.length; i++) {
+    if (lines[i].trim() === '') continue;
+    const cells = lines[i].split(',');
+    for (const c of cols) {
+      const v = Number(cells[c]);
+      if (cells[c] === undefined || cells[c].trim() === '' || !Number.isFinite(v)) {
+        throw Object.assign(new Error(`${file}, line ${i + 1}, column ${c + 1} ('${header[c]}'): not a number: '${cells[c] ?? ''}'`), { code: 'PARSE' });
+      }
+      q.push(v);
+    }
+  }
+  return { q: Float64Array.from(q) };
 }
 
 // The bundled sample: a simulated recording with a known truth.
@@ -379,7 +420,7 @@ async function cmdDemo(args, o) {
   const ev = { name: `${scenario}.ref.csv`, truth: sim.truth };
   const raw = lib.evaluate(sim.recording, sim.refCsv, ev);
   const trivial = lib.evaluate(lib.trivialBaseline(sim.recording), sim.refCsv, ev);
-  const cal = lib.evaluate(result.corrected, sim.refCsv, ev);
+  const cal = lib.evaluate(result.corrected, sim.refCsv, { ...ev, trajectory: result.trajectory });
   const imp = improvement(raw, cal);
   if (o.json) {
     process.stdout.write(JSON.stringify({ scenario, seed: DEMO.seed, samples: sim.recording.length, time_ms: ms, summary: result.summary, metrics: { raw, trivial, calibrated: cal, improvement_pct: imp } }, null, 1) + '\n');
@@ -481,6 +522,7 @@ async function main() {
         rate: { type: 'string' },
         poses: { type: 'string' },
         gravity: { type: 'string' },
+        trajectory: { type: 'string' },
         help: { type: 'boolean', short: 'h' },
       },
     });
@@ -499,7 +541,7 @@ async function main() {
     calibrate: ['out', 'options', 'earth-field', 'place', 'format', 'import-options', 'json'],
     apply: ['out', 'format', 'import-options', 'json'],
     simulate: ['seed', 'duration', 'rate', 'poses', 'out', 'json'],
-    evaluate: ['gravity', 'format', 'import-options', 'json'],
+    evaluate: ['trajectory', 'gravity', 'format', 'import-options', 'json'],
     columns: ['out', 'json'],
     demo: ['json'],
   }[cmd];

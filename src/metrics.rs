@@ -432,23 +432,28 @@ fn check_lengths(what: &str, len: usize, n: usize) -> Result<()> {
 /// Errors: `LENGTH_MISMATCH` when the sample counts or times differ (by more than half a
 /// sample interval), `TOO_FEW_SAMPLES` when the reference orientation is never valid.
 pub fn evaluate(signals: &Recording, reference: &Reference, gravity: f64) -> Result<Metrics> {
-    // Different time bases (a phone export resampled onto its own grid): score against the
-    // reference interpolated at the recording's times.
+    match on_time_base(reference, &signals.t)? {
+        Some(r) => evaluate_same_base(signals, &r, gravity),
+        None => evaluate_same_base(signals, reference, gravity),
+    }
+}
+
+/// The reference on the time base `t` of the signals it scores: `None` when it is already on it
+/// (same count, times within half a sample), else interpolated there
+/// ([`Reference::resampled_to`]): a phone export resampled onto its own grid.
+pub fn on_time_base(reference: &Reference, t: &[f64]) -> Result<Option<Reference>> {
     let n = reference.t.len();
     if n >= 2 && reference.q.len() == n && reference.p.len() == n && reference.movement.len() == n {
         let half = 0.5 * (reference.t[n - 1] - reference.t[0]) / (n - 1) as f64;
-        let same = signals.t.len() == n
-            && signals
-                .t
-                .iter()
+        let same = t.len() == n
+            && t.iter()
                 .zip(&reference.t)
                 .all(|(a, b)| (a - b).abs() <= half);
         if !same {
-            let r = reference.resampled_to(&signals.t)?;
-            return evaluate_same_base(signals, &r, gravity);
+            return reference.resampled_to(t).map(Some);
         }
     }
-    evaluate_same_base(signals, reference, gravity)
+    Ok(None)
 }
 
 fn evaluate_same_base(signals: &Recording, reference: &Reference, gravity: f64) -> Result<Metrics> {

@@ -1122,12 +1122,19 @@ pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
 /// Score signals against a reference CSV (BROAD `*.ref.csv` or a simulation's `refCsv`).
 /// `options`: `{name?, gravity? (m/s²), truth?}`; `truth` is the `truth` object of
 /// [`simulate`]: its true specific force, angular rate and velocity are then used too (the
-/// simulation's scoring: accelerometer/gyroscope RMSE, every sample scored).
+/// simulation's scoring: accelerometer/gyroscope RMSE, every sample scored). `trajectory`: a
+/// calibration's `trajectory` (or `{q}`, 4 numbers w, x, y, z per reference sample): its
+/// orientation is scored too, as BROAD scores a filter (`fused_total_deg`, `fused_heading_deg`,
+/// `fused_inclination_deg`).
 /// Returns the metrics of DESIGN §8 (null where not available).
 #[wasm_bindgen]
 pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
-        check_keys(&options, &["name", "gravity", "truth"], "evaluate options")?;
+        check_keys(
+            &options,
+            &["name", "gravity", "truth", "trajectory"],
+            "evaluate options",
+        )?;
         let r = recording_from_js(&rec)?;
         let name = opt_str(&options, "name")?.unwrap_or_else(|| "reference.csv".into());
         let mut reference =
@@ -1156,7 +1163,50 @@ pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult
         }
         let g = opt_f64(&options, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
         let m = crate::metrics::evaluate(&r, &reference, g).map_err(|e| js_error(&e))?;
-        to_js(&m)
+        let out = to_js(&m)?;
+        // The navigation's own orientation (a calibration's `trajectory`, or `{q}`), scored as
+        // BROAD scores a filter: on the reference's movement samples, headings not aligned.
+        let trajectory = get(&options, "trajectory");
+        if present(&trajectory) {
+            let qf = numbers(&get(&trajectory, "q"), "trajectory.q")?;
+            // on the signals' time base, as `evaluate` scores them
+            let aligned =
+                crate::metrics::on_time_base(&reference, &r.t).map_err(|e| js_error(&e))?;
+            let reference = aligned.as_ref().unwrap_or(&reference);
+            let n = reference.t.len();
+            if qf.len() != 4 * n {
+                return Err(err(
+                    ErrorCode::LengthMismatch,
+                    format!(
+                        "trajectory.q has {} numbers; the signals scored have {n} samples, so 4 × {n} = {} were expected (w, x, y, z per sample)",
+                        qf.len(),
+                        4 * n
+                    ),
+                ));
+            }
+            let q: Vec<DQuat> = qf
+                .chunks_exact(4)
+                .map(|c| DQuat::from_xyzw(c[1], c[2], c[3], c[0]))
+                .collect();
+            let e =
+                crate::metrics::fused_orientation_rmse(&q, reference).map_err(|e| js_error(&e))?;
+            set(
+                out.unchecked_ref::<Object>(),
+                "fused_total_deg",
+                e.total_deg,
+            );
+            set(
+                out.unchecked_ref::<Object>(),
+                "fused_heading_deg",
+                e.heading_deg,
+            );
+            set(
+                out.unchecked_ref::<Object>(),
+                "fused_inclination_deg",
+                e.inclination_deg,
+            );
+        }
+        Ok(out)
     })
 }
 

@@ -55,6 +55,21 @@ test('calibrate writes the four files with exact headers, one row per input samp
   const mc = JSON.parse(evj.stdout).metrics;
   const mr = JSON.parse(raw.stdout).metrics;
   assert.ok(mc.orientation_rmse_deg < mr.orientation_rmse_deg, `calibrated ${mc.orientation_rmse_deg} vs raw ${mr.orientation_rmse_deg}`);
+  // The navigation's orientation, from the trajectory.csv beside calibrated.csv: the same
+  // figures as the library gives for the calibration's own trajectory (to print precision).
+  assert.match(ev.stdout, /navigation orientation RMSE, total/);
+  assert.match(ev.stdout, /navigation orientation from .*trajectory\.csv/);
+  const res = lib.calibrate(lib.importFiles([{ name: 'walk.imu.csv', bytes: readFileSync(src) }]).recording, {});
+  const direct = lib.evaluate(res.corrected, readFileSync(join(dir, 'walk.ref.csv'), 'utf8'), { trajectory: res.trajectory });
+  assert.ok(Math.abs(mc.fused_total_deg - direct.fused_total_deg) < 1e-4, `${mc.fused_total_deg} vs ${direct.fused_total_deg}`);
+  for (const k of ['fused_heading_deg', 'fused_inclination_deg']) assert.ok(mc[k] >= 0 && mc[k] <= mc.fused_total_deg + 1e-9, k);
+  assert.equal(mr.fused_total_deg, undefined, 'no trajectory beside the raw file: no navigation figure');
+  // A trajectory file that is not one: its line and column.
+  const badTraj = join(dir, 'bad-trajectory.csv');
+  writeFileSync(badTraj, readFileSync(join(out, 'trajectory.csv'), 'utf8').replace(/\n([^,\n]*),([^,\n]*),/, '\n$1,oops,'));
+  const bt = cli(['evaluate', join(out, 'calibrated.csv'), join(dir, 'walk.ref.csv'), '--trajectory', badTraj]);
+  assert.equal(bt.status, 1);
+  assert.match(bt.stderr, /PARSE: .*bad-trajectory\.csv, line 2, column 2 \('qw'\): not a number: 'oops'/);
 
   // apply the calibration to the same file: equals calibrated.csv up to print precision.
   const applied = join(dir, 'applied.csv');
