@@ -4,7 +4,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawnSync } from 'node:child_process';
-import { mkdtempSync, writeFileSync, readdirSync, existsSync } from 'node:fs';
+import { mkdtempSync, writeFileSync, readdirSync, existsSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { ROOT, lib } from './helpers.mjs';
@@ -46,6 +46,21 @@ console.log(JSON.stringify({ n: sim.recording.length, params: res.parameters.len
   assert.equal(out.params, 42);
   assert.equal(out.rows, out.n);
   assert.ok(out.isRec);
+
+  // The README's Node example, as it is written there, on a CSV of a simulated recording.
+  const readme = readFileSync(join(ROOT, 'README.md'), 'utf8');
+  const section = readme.slice(readme.indexOf('## Using the package (npm)'));
+  const snippet = /```js\n([\s\S]*?)```/.exec(section);
+  assert.ok(snippet && snippet[1].includes("from 'imu-selfcal'"), 'the README has a Node example');
+  writeFileSync(join(app, 'recording.csv'), lib.simulate('torso_walk', { seed: 5, duration: 12 }).recording.toCsv());
+  writeFileSync(join(app, 'readme.mjs'), snippet[1]);
+  const ex = spawnSync(process.execPath, ['readme.mjs'], { cwd: app, encoding: 'utf8', timeout: 120000 });
+  assert.equal(ex.status, 0, `README example:\n${ex.stderr}`);
+  assert.match(ex.stdout, /^converged|^max iterations/m, ex.stdout.slice(0, 300));
+  assert.equal((ex.stdout.match(/^(b_a|s_a|n_a|b_g|s_g|n_g|G_g|r_g|D_m|o_m)\.\w+ -?\d.* ± \d/gm) || []).length, 42, 'one line per parameter');
+  assert.match(ex.stdout, /^end position \[.*\] heading (absolute|local|relative)$/m);
+  assert.match(ex.stdout, /^solve \d\.\d\d$/m, 'worker progress');
+  assert.match(ex.stdout, /^worker: /m);
 
   // The installed bin works too.
   const bin = spawnSync(process.execPath, [join(app, 'node_modules', '.bin', 'imu-selfcal'), 'simulate', 'wrist_walk', '--duration', '2', '--out', join(app, 'w.csv')], { encoding: 'utf8' });
