@@ -367,7 +367,7 @@ async function cmdEvaluate(args, o) {
   const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory });
   if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, metrics: m }) + '\n');
   else {
-    const from = trajFile ? `\n(navigation orientation from ${trajFile})` : '';
+    const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
     process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${from}\n`);
   }
 }

@@ -490,7 +490,9 @@ export interface Summary {
   /**
    * The recording's own warnings and the calibration's: `NO_REST`, `ONE_POSE` (every rest in one
    * pose — rest the device on other faces too for a better calibration), `LOW_RATE`,
-   * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `FIELD_NOT_EARTH`.
+   * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `FIELD_NOT_EARTH`,
+   * `PRIOR_CONFLICT` (the data do not fit the sensor model — swapped axes, wrong units — and the
+   * calibration is not to be trusted).
    */
   warnings: Warning[];
 }
@@ -749,6 +751,16 @@ export interface Metrics {
   best_constant_acc_bias_mps2: [number, number, number] | null;
   /** Number of 10-s windows scored. */
   windows: number;
+  /**
+   * With `evaluate(…, {trajectory})`: the navigation's orientation against the reference, as
+   * BROAD scores a filter (movement samples, headings not aligned), total / heading /
+   * inclination (deg). Absent otherwise.
+   */
+  fused_total_deg?: number;
+  fused_heading_deg?: number;
+  fused_inclination_deg?: number;
+  /** Present when the reference and the signals span different times (it may be another recording's). */
+  reference_note?: string;
 }
 
 /** Where the trajectory starts on the map (WGS84). */
@@ -847,11 +859,16 @@ export function importFiles(files: InputFile[], options?: ImportOptions | null):
  * mapping })`. Errors: a zip or binary data (`UNKNOWN_FORMAT`), an empty file (`PARSE`).
  */
 export function inspectCsv(file: InputFile): CsvLayout;
-/** `truth`: a simulation's truth, to score the accelerometer/gyroscope too (simulation conventions). */
+/**
+ * Score signals against a reference CSV. `truth`: a simulation's truth, to score the
+ * accelerometer/gyroscope too (simulation conventions). `trajectory`: a calibration's
+ * `trajectory` (or `{q}`, w, x, y, z per sample of the signals), to score the navigation's
+ * orientation (`fused_*_deg`).
+ */
 export function evaluate(
   rec: Recording | RecordingData,
   referenceCsv: string,
-  options?: { name?: string; gravity?: number; truth?: SimulationTruth },
+  options?: { name?: string; gravity?: number; truth?: SimulationTruth; trajectory?: Trajectory | { q: Float64Array | number[] } },
 ): Metrics;
 export function trivialBaseline(rec: Recording | RecordingData, options?: { gravity?: number }): Recording;
 export function toCalibratedCsv(resultOrRecording: CalibrationResult | Recording | RecordingData): string;

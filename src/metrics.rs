@@ -438,6 +438,21 @@ pub fn evaluate(signals: &Recording, reference: &Reference, gravity: f64) -> Res
     }
 }
 
+/// A note when the reference and the signals it scores do not span the same time (by more
+/// than 1 s and 2 %): a reference for another recording still lies around the recording's
+/// times and is scored without an error, but its figures mean nothing.
+pub fn span_mismatch(reference: &Reference, t: &[f64]) -> Option<String> {
+    let (r0, r1) = (*reference.t.first()?, *reference.t.last()?);
+    let (s0, s1) = (*t.first()?, *t.last()?);
+    let (lr, ls) = (r1 - r0, s1 - s0);
+    let off = (r0 - s0).abs().max((r1 - s1).abs());
+    (off > 1.0 && off > 0.02 * lr.max(ls)).then(|| {
+        format!(
+            "the reference spans {lr:.1} s ({r0:.1}–{r1:.1} s) and the recording {ls:.1} s ({s0:.1}–{s1:.1} s): only the common part is scored; if this is not the recording's own reference, the figures mean nothing"
+        )
+    })
+}
+
 /// The reference on the time base `t` of the signals it scores: `None` when it is already on it
 /// (same count, times within half a sample), else interpolated there
 /// ([`Reference::resampled_to`]): a phone export resampled onto its own grid.
@@ -1021,6 +1036,22 @@ mod tests {
         assert_eq!(
             fused_orientation_rmse(&q, &r).unwrap_err().code,
             ErrorCode::TooFewSamples
+        );
+    }
+
+    #[test]
+    fn a_reference_of_another_span_is_noted() {
+        let (_, r) = rotating(DVec3::new(0.2, 0.1, 0.3), DQuat::IDENTITY, 100.0, 10.0);
+        // the same span: nothing to say
+        assert_eq!(span_mismatch(&r, &r.t), None);
+        // 0.5 s shorter at the end: within 1 s
+        let n = r.t.len();
+        assert_eq!(span_mismatch(&r, &r.t[..n - 50]), None);
+        // 3 s shorter: noted, with both spans
+        let note = span_mismatch(&r, &r.t[..n - 300]).expect("noted");
+        assert!(
+            note.contains("the reference spans 10.0 s") && note.contains("the recording 7.0 s"),
+            "{note}"
         );
     }
 

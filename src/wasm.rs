@@ -1125,7 +1125,8 @@ pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
 /// simulation's scoring: accelerometer/gyroscope RMSE, every sample scored). `trajectory`: a
 /// calibration's `trajectory` (or `{q}`, 4 numbers w, x, y, z per reference sample): its
 /// orientation is scored too, as BROAD scores a filter (`fused_total_deg`, `fused_heading_deg`,
-/// `fused_inclination_deg`).
+/// `fused_inclination_deg`). `reference_note` (when present): the reference and the signals
+/// span different times, so it may be another recording's.
 /// Returns the metrics of DESIGN §8 (null where not available).
 #[wasm_bindgen]
 pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult<JsValue> {
@@ -1164,6 +1165,9 @@ pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult
         let g = opt_f64(&options, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
         let m = crate::metrics::evaluate(&r, &reference, g).map_err(|e| js_error(&e))?;
         let out = to_js(&m)?;
+        if let Some(note) = crate::metrics::span_mismatch(&reference, &r.t) {
+            set(out.unchecked_ref::<Object>(), "reference_note", note);
+        }
         // The navigation's own orientation (a calibration's `trajectory`, or `{q}`), scored as
         // BROAD scores a filter: on the reference's movement samples, headings not aligned.
         let trajectory = get(&options, "trajectory");

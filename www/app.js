@@ -737,6 +737,9 @@ const METRIC_ROWS = [
   ['integrated_acc_10s_mps', 'integrated-acc velocity error 10 s', 'm/s'],
   ['integrated_acc_position_10s_m', 'integrated-acc position error 10 s', 'm'],
   ['integrated_acc_position_10s_best_bias_m', '… with the best constant bias (oracle)', 'm'],
+  // the navigation's own orientation (smoother with levelling and magnetic heading): only the
+  // calibrated column has one
+  ['fused_total_deg', 'navigation orientation RMSE', '°'],
 ];
 
 function renderMetrics(src, result) {
@@ -748,7 +751,7 @@ function renderMetrics(src, result) {
   const ev = { name: 'reference', truth: src.reference.truth };
   const raw = lib.evaluate(src.recording, src.reference.csv, ev);
   const trivial = lib.evaluate(lib.trivialBaseline(src.recording), src.reference.csv, ev);
-  const cal = lib.evaluate(result.corrected, src.reference.csv, ev);
+  const cal = lib.evaluate(result.corrected, src.reference.csv, { ...ev, trajectory: result.trajectory });
   const t = $('metrics');
   t.replaceChildren();
   const heads = ['raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial'];
@@ -761,9 +764,9 @@ function renderMetrics(src, result) {
   const worse = { raw: [], trivial: [] };
   const body = el('tbody');
   for (const [k, label, unit] of METRIC_ROWS) {
-    const r = raw[k];
-    const b = trivial[k];
-    const c = cal[k];
+    const r = raw[k] ?? null;
+    const b = trivial[k] ?? null;
+    const c = cal[k] ?? null;
     if (r === null && c === null) continue;
     if (c !== null && r !== null && c > r) worse.raw.push(label);
     if (c !== null && b !== null && c > b) worse.trivial.push(label);
@@ -777,8 +780,12 @@ function renderMetrics(src, result) {
   const notes = [];
   if (worse.raw.length) notes.push(`worse than raw on: ${worse.raw.join(', ')}`);
   if (worse.trivial.length) notes.push(`worse than the trivial baseline on: ${worse.trivial.join(', ')}`);
-  $('metrics-worse').textContent = notes.length ? `The calibrated figures are ${notes.join('; ')}.` : '';
-  $('metrics-worse').hidden = notes.length === 0;
+  const said = [];
+  if (notes.length) said.push(`The calibrated figures are ${notes.join('; ')}.`);
+  // a reference that does not span the recording's time may be another recording's
+  if (cal.reference_note) said.push(`Note: ${cal.reference_note}.`);
+  $('metrics-worse').textContent = said.join(' ');
+  $('metrics-worse').hidden = said.length === 0;
   $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
   card.hidden = false;
   return cal;

@@ -525,6 +525,12 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.ok(want.length > 0, 'BROAD 14: the calibration loses to the trivial baseline on the 10-s position (measured)');
       assert.equal(note, `The calibrated figures are ${want.join('; ')}.`);
       for (const r of rows) assert.match(r[5], /^(—|[−+]\d+ %)$/, r.join(' | '));
+      // the navigation's own orientation: only the calibrated column has one
+      const nav = rows.find((r) => /^navigation orientation RMSE/.test(r[0]));
+      assert.ok(nav, rows.map((r) => r[0]).join(' | '));
+      assert.deepEqual([nav[1], nav[2]], ['—', '—']);
+      assert.ok(Number(nav[3]) > 0 && Number(nav[3]) < 5, nav.join(' | '));
+      assert.doesNotMatch(note, /Note: the reference spans/);
       // the trajectory's caveat gives the table's position error @ 10 s, and the reference is visible on top
       const pos = rows.find((r) => /^position error after 10 s/.test(r[0]));
       assert.match(await text('#traj-caveat'), new RegExp(`^Positions from an IMU alone drift between rests.* off by ${pos[3].replace('.', '\\.')} m after 10 s`));
@@ -550,6 +556,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better/);
     await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad31-warnings.png') });
+    // another recording's reference (BROAD 14's, 194 s, for this 174-s recording) is scored on
+    // the common part, and the table says that it may be the wrong one
+    if (existsSync(BROAD_REF)) {
+      const again = await runs(page);
+      await page.setInputFiles('#file-input', [BROAD_MAGNET, BROAD_REF]);
+      assert.equal(await waitNewRun(page, again, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+      assert.match(await text('#metrics-worse'), /Note: the reference spans 193\.9 s \(0\.0–193\.9 s\) and the recording 174\.4 s .*if this is not the recording's own reference, the figures mean nothing/);
+    }
   });
 
   it('fits a phone screen (390×844) without horizontal scrolling', async () => {
