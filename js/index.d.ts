@@ -324,8 +324,12 @@ export interface CalibrationOptions {
   reuse_normal_matrix?: boolean;
   glrt?: GlrtOptions;
   prior_sigma?: PriorSigmas;
-  /** Prior mean: a previous calibration (the parsed calibration JSON), else zero. */
-  prior?: Calibration | null;
+  /**
+   * Prior mean: a previous calibration — its object (`result.calibration`,
+   * `parseCalibration(text)`) or its JSON text (`result.calibrationJson`, a calibration.json) —
+   * else zero.
+   */
+  prior?: Calibration | string | null;
   estimate?: EstimateBlocks;
   loop_closures?: LoopClosure[];
   /** The recording ends where it started (loop closure first rest → last rest). Default false. */

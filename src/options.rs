@@ -332,7 +332,10 @@ pub struct CalibrationOptions {
     pub glrt: GlrtOptions,
     /// Prior standard deviations.
     pub prior_sigma: PriorSigmas,
-    /// Prior mean: a previous calibration (JSON of [`crate::Calibration`]), else zero.
+    /// Prior mean: a previous calibration, else zero. Read as the calibration object or as its
+    /// JSON text (what `calibrationJson` / `calibration.json` hold), checked as
+    /// [`crate::Calibration::from_json`] checks it.
+    #[serde(deserialize_with = "calibration_object_or_text")]
     pub prior: Option<Box<crate::calibration::Calibration>>,
     /// Blocks to estimate.
     pub estimate: EstimateBlocks,
@@ -550,6 +553,36 @@ impl CalibrationOptions {
     }
 }
 
+/// `prior`: a calibration object, its JSON text, or null.
+fn calibration_object_or_text<'de, D>(
+    d: D,
+) -> std::result::Result<Option<Box<crate::calibration::Calibration>>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    use serde::de::Error as _;
+    let text = match serde_json::Value::deserialize(d)? {
+        serde_json::Value::Null => return Ok(None),
+        serde_json::Value::String(s) => s,
+        v @ serde_json::Value::Object(_) => v.to_string(),
+        other => {
+            let kind = match other {
+                serde_json::Value::Bool(_) => "a boolean",
+                serde_json::Value::Number(_) => "a number",
+                _ => "an array",
+            };
+            return Err(D::Error::custom(format!(
+                "expected a calibration (its object or its JSON text), got {kind}"
+            )));
+        }
+    };
+    // Its own line and column would point into text the user may not have written as such:
+    // the message says what is wrong.
+    crate::calibration::Calibration::from_json(&text)
+        .map(|c| Some(Box::new(c)))
+        .map_err(|e| D::Error::custom(format!("not a usable calibration: {}", e.message)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -592,6 +625,59 @@ mod tests {
             e.message.contains("mag_spans_s") && e.message.contains("use_magnetometer"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn the_prior_is_a_calibration_object_or_its_json_text() {
+        use crate::calibration::{Calibration, NoiseLevels};
+        let mut model = crate::params::SensorModel::default();
+        model.x[0] = 0.05;
+        let cal = Calibration::new(
+            model,
+            [0.01; crate::N_PARAMS],
+            [0.02; crate::N_PARAMS],
+            [true; crate::N_PARAMS],
+            9.81,
+            48.0,
+            NoiseLevels {
+                acc: 0.02,
+                gyr: 0.002,
+                mag: 0.3,
+                estimated: true,
+            },
+        );
+        let text = cal.to_json();
+        // the text, as `calibrationJson` and calibration.json hold it
+        let as_text = serde_json::json!({ "prior": text }).to_string();
+        let o = CalibrationOptions::from_json(&as_text).unwrap();
+        assert_eq!(o.prior.as_ref().unwrap().model.x[0], 0.05);
+        // the object
+        let as_object = format!(r#"{{"prior": {text}}}"#);
+        let o2 = CalibrationOptions::from_json(&as_object).unwrap();
+        assert_eq!(o2.prior, o.prior);
+        // null: no prior
+        assert_eq!(
+            CalibrationOptions::from_json(r#"{"prior": null}"#)
+                .unwrap()
+                .prior,
+            None
+        );
+        // neither: said so, briefly (the old message repeated the whole text)
+        for (json, want) in [
+            (r#"{"prior": 3}"#, "got a number"),
+            (
+                r#"{"prior": "{\"version\": 1"}"#,
+                "not a usable calibration",
+            ),
+        ] {
+            let e = CalibrationOptions::from_json(json).unwrap_err();
+            assert_eq!(e.code, ErrorCode::InvalidOptions);
+            assert!(
+                e.message.contains("prior") && e.message.contains(want),
+                "{e}"
+            );
+            assert!(e.message.len() < 300, "{e}");
+        }
     }
 
     #[test]

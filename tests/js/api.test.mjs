@@ -156,6 +156,11 @@ test('simulate → calibrate (progress) → exports → apply (waits on the solv
   // As a prior.
   const again = lib.calibrate(sim.recording, { prior: parsed, max_iterations: 5 });
   assert.equal(again.parameters.length, 42);
+  // …or as its JSON text, as calibrationJson holds it (documented so; it was refused with the
+  // whole text repeated in the message): the same calibration.
+  const fromText = lib.calibrate(sim.recording, { prior: res.calibrationJson, max_iterations: 5 });
+  assert.deepEqual(fromText.parameters.map((p) => p.value), again.parameters.map((p) => p.value));
+  assert.throws(() => lib.calibrate(sim.recording, { prior: '{"version": 1' }), (e) => e.code === 'INVALID_OPTIONS' && /prior.*not a usable calibration/.test(e.message) && e.message.length < 300);
 });
 
 test('calibrate: returning false cancels with CANCELLED; a throwing callback rethrows', () => {
