@@ -600,6 +600,13 @@ mod tests {
         assert_eq!(p.gravity, 9.81);
         assert_eq!(p.rest.min_duration_s, 1.0);
         assert_eq!(p.rest.window_s, RestOptions::default().window_s);
+        // A number with more digits than a double holds reads to the nearest double, so that
+        // options written back read the same (serde_json's fast float parsing was one ulp off
+        // here; found by the options_json fuzz target).
+        let o = CalibrationOptions::from_json(r#"{"gravity": 9.8882888888888888888888}"#).unwrap();
+        assert_eq!(o.gravity, 9.888288888888889);
+        let again = CalibrationOptions::from_json(&serde_json::to_string(&o).unwrap()).unwrap();
+        assert_eq!(again, o);
     }
 
     #[test]
