@@ -30,6 +30,8 @@ const state = {
   recTimer: null,
   place: null, // {lat_deg, lon_deg, date, model}: the World Magnetic Model look-up in Options
   columns: null, // {file, refs}: the CSV whose columns the chooser is asking for
+  pendingRef: null, // {run, refs}: reference files given while run `run` was calibrating
+  runningName: null, // the name of the recording being calibrated (while state.controller is set)
   recorded: null, // {stem, recording}: the last recording of this device, savable whatever its calibration does
 };
 
@@ -93,13 +95,14 @@ function clearInvalid() {
   for (const e of document.querySelectorAll('#options [aria-invalid]')) e.removeAttribute('aria-invalid');
 }
 
-function showError(e, context) {
+/** `title`: the card's heading when the default (by the code) would mislead. */
+function showError(e, context, title) {
   const err = $('error');
   const code = (e && e.code) || 'INTERNAL';
   let message = String((e && e.message) || e);
   clearInvalid();
-  $('error-title').textContent = code === 'INVALID_OPTIONS' ? 'Could not use these options' : 'Could not use this recording';
-  if (code === 'INVALID_OPTIONS') {
+  $('error-title').textContent = title ?? (code === 'INVALID_OPTIONS' ? 'Could not use these options' : 'Could not use this recording');
+  if (code === 'INVALID_OPTIONS' && !title) {
     // `option \`earth_field.magnitude_ut\` must be …` → the field's label, and that field marked
     const key = e.field ? null : /option `([\w.]+)`/.exec(message)?.[1];
     const [id, label] = e.field ? [e.field, e.label] : (OPTION_FIELDS[key] ?? []);
@@ -290,6 +293,7 @@ async function calibrateSource(src) {
   const my = ++state.run;
   const ctl = new AbortController();
   state.controller = ctl;
+  state.runningName = src.name;
   hideError();
   clearInvalid();
   markSource(src.kind);
@@ -344,6 +348,9 @@ async function calibrateSource(src) {
   $('status').hidden = true;
   markPrevious(null);
   setState('results');
+  const pending = state.pendingRef;
+  state.pendingRef = null;
+  if (pending?.run === my) addReference(pending.refs);
   debug.runs.push({ kind: src.kind, name: src.name, ms, samples: src.recording.length });
   if (src.kind === 'sample' && debug.sampleResultsMs === null) {
     debug.sampleResultsMs = performance.now();
@@ -399,22 +406,72 @@ async function handleFiles(fileList) {
   const head = (b) => new TextDecoder().decode(b.subarray(0, 64));
   const refs = inputs.filter((f) => isReference(f.name, head(f.bytes)));
   const data = inputs.filter((f) => !refs.includes(f));
-  if (data.length === 0) {
-    showError({ code: 'MISSING_COLUMN', message: 'only a reference file was given: add the recording itself (e.g. *.imu.csv)' }, refs[0]?.name);
-    return;
-  }
+  if (data.length === 0) return addReference(refs);
   // Let the browser paint "Importing…" before the (synchronous) import of a large file.
   await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
   let imp;
   try {
     imp = lib.importFiles(data);
   } catch (e) {
+    // The importer's code for several complete recordings at once is INVALID_OPTIONS, but no
+    // option is wrong: say what to do instead of pointing at the Options.
+    if (e.code === 'INVALID_OPTIONS' && /several files hold a complete recording/.test(e.message)) {
+      showError({ code: e.code, message: `${e.message}: choose one recording (with its *.ref.csv reference, if any) per calibration` }, null, 'Several recordings at once');
+      return;
+    }
     showError(e, data.map((f) => f.name).join(', '));
     // One CSV whose column names say nothing: let the user choose them.
     if (e.code === 'MISSING_COLUMN' && data.length === 1 && !/linear/.test(e.message)) offerColumns(data[0], refs);
     return;
   }
   return calibrateImported(imp, data, refs);
+}
+
+/**
+ * Only reference file(s) were given: score the results on the page against the first one
+ * (the before/after table, as when it comes with its recording), without recalibrating. With no
+ * results to score it is an error (no recording, no samples); while a calibration runs, its
+ * results are scored when they come.
+ */
+function addReference(refs) {
+  const ref = refs[0];
+  const cur = state.current;
+  const names = refs.map((f) => f.name).join(', ');
+  if (state.controller) {
+    // a calibration is running: its results are scored when they come
+    state.pendingRef = { run: state.run, refs };
+    $('status').hidden = false;
+    $('status-title').textContent = `Calibrating: ${state.runningName} — then scoring it against ${ref.name}`;
+    return;
+  }
+  if (!cur) {
+    const why = `only a reference file was given (${names}): choose the recording itself (e.g. *.imu.csv) together with it, or calibrate the recording first and then add its reference`;
+    showError({ code: 'TOO_FEW_SAMPLES', message: why }, null, 'No recording to score against');
+    return;
+  }
+  const src = { ...cur.src, reference: { csv: new TextDecoder().decode(ref.bytes), label: `against ${ref.name}` } };
+  let cal;
+  try {
+    // (scores first: a reference that cannot be read leaves the page as it was)
+    cal = renderMetrics(src, cur.result);
+  } catch (e) {
+    showError(e, ref.name); // (the results stay, labelled as still those of their recording)
+    return;
+  }
+  const path = preparePath(cur.result, cur.opts, parseReferencePositions(src.reference.csv));
+  state.current = { ...cur, src, path };
+  view3d.setPath(path, state.colorMode);
+  topView.setPath(path, state.colorMode);
+  renderLegend(state.colorMode, path);
+  renderCaveat(cal);
+  $('status').hidden = false;
+  $('progress').hidden = true;
+  $('btn-cancel').hidden = true;
+  $('status-title').textContent = `Reference ${ref.name} added to ${cur.src.name}`;
+  $('status-line').textContent = `The results shown were scored against it, without calibrating again: see the before/after table${refs.length > 1 ? ` (only the first reference is used; ${refs.length - 1} more given)` : ''}.`;
+  markPrevious(null);
+  setState('results');
+  $('metrics-card').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
 }
 
 /** Calibrate what `importFiles` returned (`data`: its files; `refs`: reference files). */
@@ -913,7 +970,7 @@ function render(src, result, ms, opts) {
   $('results').hidden = false;
   const refPos = src.reference ? parseReferencePositions(src.reference.csv) : null;
   const path = preparePath(result, opts, refPos);
-  state.current = { src, result, path };
+  state.current = { src, result, path, opts };
   view3d.setPath(path, state.colorMode);
   topView.setPath(path, state.colorMode);
   renderLegend(state.colorMode, path);

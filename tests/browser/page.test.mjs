@@ -10,6 +10,9 @@ import { join } from 'node:path';
 import { lib, sensorLoggerFiles } from '../js/helpers.mjs';
 import { ARTIFACTS, BROAD, BROAD_MAGNET, BROAD_REF, openSession, runs, skipReason, waitNewRun, waitState } from './helpers.mjs';
 
+/** BROAD 05 (slow rotations with breaks): its reference is added after its results. */
+const BROAD_05 = BROAD.replace(/14_undisturbed_slow_translation_with_breaks_B/, '05_undisturbed_slow_rotation_with_breaks_B');
+
 const skip = skipReason();
 if (skip) console.log(`browser tests skipped: ${skip}`);
 
@@ -96,6 +99,49 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const z = (await page.locator('#params tr.param td:nth-child(6)').allInnerTexts()).map(Number);
     console.log(`sample: ${z.filter((v) => v <= 3).length} of 42 estimates within 3σ of the truth`);
     await shot('sample-results.png');
+  });
+
+  it('says what to do with a reference alone when no results are shown, and with two recordings at once', async (t) => {
+    const ref05 = BROAD_05.replace(/\.imu\.csv$/, '.ref.csv');
+    if (!existsSync(BROAD_05) || !existsSync(ref05) || !existsSync(BROAD)) {
+      t.skip('BROAD 05 or 14 is absent');
+      return;
+    }
+    // A second page whose workers never receive their job: its sample stays running, with no results.
+    const p2 = await s.context.newPage();
+    try {
+      await p2.addInitScript(() => {
+        Worker.prototype.postMessage = () => {};
+      });
+      await p2.goto(s.url);
+      await waitState(p2, ['running'], 30_000);
+      const err = async () => ({ title: await p2.innerText('#error-title'), code: await p2.innerText('#error-code'), msg: await p2.innerText('#error-message'), where: await p2.innerText('#error-where') });
+      // while the sample runs: its results are to be scored against it when they come
+      await p2.setInputFiles('#file-input', ref05);
+      await p2.waitForFunction(() => /then scoring it against 05_\S+\.ref\.csv$/.test(document.getElementById('status-title').textContent), null, { timeout: 10_000 });
+      assert.match(await p2.innerText('#status-title'), /^Calibrating: sample — /);
+      assert.equal(await p2.locator('#error').isVisible(), false);
+      // cancelled: nothing on the page to score
+      await p2.click('#btn-cancel');
+      await waitState(p2, ['idle'], 10_000);
+      await p2.setInputFiles('#file-input', ref05);
+      await waitState(p2, ['error'], 10_000);
+      let e = await err();
+      assert.equal(e.title, 'No recording to score against', JSON.stringify(e));
+      assert.equal(e.code, 'TOO_FEW_SAMPLES');
+      assert.match(e.msg, /^only a reference file was given \(05_\S+\.ref\.csv\): /);
+      assert.match(e.msg, /choose the recording itself \(e\.g\. \*\.imu\.csv\) together with it, or calibrate the recording first and then add its reference/);
+      // two recordings: the importer's code stays, but nothing points at the Options
+      await p2.setInputFiles('#file-input', [BROAD_05, BROAD]);
+      await p2.waitForFunction(() => document.getElementById('error-title').textContent === 'Several recordings at once', null, { timeout: 20_000 });
+      e = await err();
+      assert.equal(e.code, 'INVALID_OPTIONS');
+      assert.match(e.msg, /several files hold a complete recording \(05_.*, 14_.*\); import them one at a time: choose one recording \(with its \*\.ref\.csv reference, if any\) per calibration/);
+      assert.doesNotMatch(e.where, /Options/);
+      assert.equal(await p2.evaluate(() => document.getElementById('options').open), false, 'the Options are not opened for it');
+    } finally {
+      await p2.close();
+    }
   });
 
   it('shows a clear keyboard focus ring on the Options summary, the file input and the buttons', async () => {
@@ -400,8 +446,12 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const anon = { name: 'anon.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') };
     await page.setInputFiles('#file-input', anon);
     await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
+    // (scored against the results shown, messung.csv's, whose times it does not cover: an error
+    // naming the reference, the results kept)
     await page.setInputFiles('#file-input', { name: 'walk.ref.csv', mimeType: 'text/csv', buffer: Buffer.from(sim.refCsv) });
-    await page.waitForFunction(() => /only a reference file/.test(document.getElementById('error-message').textContent), null, { timeout: 10_000 });
+    await waitState(page, ['error'], 10_000);
+    assert.match(`${await text('#error-message')} ${await text('#error-where')}`, /walk\.ref\.csv/);
+    assert.match(await text('#res-stale'), /still those of messung\.csv/);
     assert.equal(await page.locator('#columns').isVisible(), false, 'the chooser of anon.csv stays open under the new error');
     // the next test starts the recorder with the chooser open
     await page.setInputFiles('#file-input', anon);
@@ -539,6 +589,48 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.match(await text('#legend'), /reference/);
     }
     await shot('broad-results.png');
+  });
+
+  it('scores the results shown against a reference added afterwards (BROAD 05), without calibrating again', { timeout: 90_000 }, async (t) => {
+    const ref05 = BROAD_05.replace(/\.imu\.csv$/, '.ref.csv');
+    if (!existsSync(BROAD_05) || !existsSync(ref05)) {
+      t.skip(`${BROAD_05} or its reference is absent`);
+      return;
+    }
+    let before = await runs(page);
+    await page.setInputFiles('#file-input', BROAD_05);
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    assert.equal(await page.locator('#metrics-card').isVisible(), false, 'no reference yet: no table');
+    const refPx0 = await page.evaluate(() => globalThis.__imuSelfcal.refPixels());
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('[data-dl="calibrated"]')]);
+    const calibrated = lib.importFiles([{ name: 'c.csv', bytes: readFileSync(await dl.path()) }]).recording;
+    before = await runs(page);
+    await page.setInputFiles('#file-input', ref05);
+    await page.locator('#metrics-card').waitFor({ state: 'visible', timeout: 20_000 });
+    assert.equal(await runs(page), before, 'no new calibration');
+    assert.equal(await page.evaluate(() => document.body.dataset.state), 'results');
+    assert.equal(await page.locator('#error').isVisible(), false);
+    assert.equal(await text('#status-title'), 'Reference 05_undisturbed_slow_rotation_with_breaks_B.ref.csv added to 05_undisturbed_slow_rotation_with_breaks_B.imu.csv');
+    assert.match(await text('#status-line'), /without calibrating again/);
+    assert.match(await text('#metrics-ref'), /against 05_undisturbed_slow_rotation_with_breaks_B\.ref\.csv/);
+    // the table's figures are this reference's: raw from the file, calibrated from the page's own CSV
+    const refCsv = readFileSync(ref05, 'utf8');
+    const raw = lib.evaluate(lib.importFiles([{ name: '05.imu.csv', bytes: readFileSync(BROAD_05) }]).recording, refCsv, { name: 'reference' });
+    const cal = lib.evaluate(calibrated, refCsv, { name: 'reference' });
+    const rows = await page.locator('#metrics tbody tr').evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+    const row = (label) => rows.find((r) => r[0].startsWith(label)) ?? assert.fail(`no row ${label}: ${JSON.stringify(rows)}`);
+    const close = (cell, v) => Math.abs(Number(cell) - v) <= 0.006 * Math.abs(v) + 1e-9;
+    for (const [label, k] of [['velocity error after 10 s', 'velocity_10s_mps'], ['orientation RMSE', 'orientation_rmse_deg'], ['position error after 10 s', 'position_10s_m']]) {
+      assert.ok(close(row(label)[1], raw[k]), `${label} raw: ${row(label)[1]} vs ${raw[k]}`);
+      assert.ok(close(row(label)[3], cal[k]), `${label} calibrated: ${row(label)[3]} vs ${cal[k]}`);
+    }
+    assert.equal(row('10-s windows scored')[1], String(raw.windows));
+    // the reference is drawn too
+    assert.match(await text('#legend'), /reference/);
+    await shot('broad05-reference-added.png', { fullPage: false });
+    // (BROAD 05 turns in place: its reference moves 0.3 m, a few pixels at the path's scale)
+    const refPx = await page.evaluate(() => globalThis.__imuSelfcal.refPixels());
+    assert.ok(refPx > 0 && refPx0 === 0, `${refPx0} → ${refPx} reference pixels`);
   });
 
   it('lists the warnings of BROAD 31 (a magnet: the magnetometer disregarded) apart from the tip', { timeout: 90_000 }, async (t) => {
