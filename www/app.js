@@ -40,6 +40,7 @@ const debug = {
   sampleResultsMs: null,
   runs: [],
   pathPixels: () => view3d?.pathPixels() ?? 0,
+  plotX: () => plots?.xState() ?? null, // the two plots' time ranges and plotting areas (they are synced)
   topPixels: () => topView?.litPixels() ?? 0,
   refPixels: () => topView?.refPixels() ?? 0,
   scenePoints: () => view3d?.points ?? 0,

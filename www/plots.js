@@ -52,13 +52,56 @@ function restShading(spans) {
   };
 }
 
+// The two plots share one time axis: the same cursor (uPlot's sync by key), the same zoom (the
+// setScale hook below passes a plot's x range to the other) and the same plotting area (equal
+// left and right axis sizes), so that a time is at the same x in both.
+const SYNC_KEY = 'imu-selfcal-time';
+const LEFT = 56; // the left axis (its values), plus its label's 30 px
+const RIGHT = 50; // the signals' second (µT) axis, and the weight plot's blank one that matches it
+
 export class Plots {
   constructor(signalsEl, weightEl) {
     this.signalsEl = signalsEl;
     this.weightEl = weightEl;
     this.sig = null;
     this.wt = null;
+    this.wtRight = false;
+    this.syncing = false;
     new ResizeObserver(() => this.resize()).observe(signalsEl);
+  }
+
+  /** Options both plots share: the synced cursor and drag-zoom, and zoom passed to the other plot. */
+  common(other) {
+    return {
+      cursor: { drag: { x: true, y: false }, sync: { key: SYNC_KEY, scales: ['x', null] } },
+      hooks: {
+        drawClear: [restShading(this.rest)],
+        setScale: [
+          (u, key) => {
+            const o = other();
+            if (key !== 'x' || this.syncing || !o) return;
+            const { min, max } = u.scales.x;
+            if (o.scales.x.min === min && o.scales.x.max === max) return;
+            this.syncing = true;
+            try {
+              o.setScale('x', { min, max });
+            } finally {
+              this.syncing = false;
+            }
+          },
+        ],
+      },
+    };
+  }
+
+  /** The x (time) range each plot shows, and where its plotting area is on the page (CSS px). */
+  xState() {
+    const one = (u) => {
+      if (!u) return null;
+      const r = u.over.getBoundingClientRect();
+      return { min: u.scales.x.min, max: u.scales.x.max, left: r.left, width: r.width };
+    };
+    return { sig: one(this.sig), wt: one(this.wt) };
   }
 
   width() {
@@ -77,6 +120,9 @@ export class Plots {
     this.cal = cal;
     this.traj = traj;
     this.rest = rest;
+    // a new recording: its plots start unzoomed (the signals plot is redrawn by show())
+    this.sig?.destroy();
+    this.sig = null;
     this.drawWeight();
   }
 
@@ -138,13 +184,20 @@ export class Plots {
     const idx = pickIndices(n, cols[1]);
     const pick = (a) => Array.from(idx, (i) => a[i]);
     const data = [pick(raw.t), ...cols.map(pick)];
-    const axes = [{ label: 'time (s)', size: 36 }, { label: ylabel, size: 56 }];
+    const axes = [{ label: 'time (s)', size: 36 }, { label: ylabel, size: LEFT }];
     const scales = { x: { time: false } };
-    if (sensor === 'norm' && raw.mag) {
-      axes.push({ side: 1, scale: 'mag', label: 'µT', size: 50, grid: { show: false } });
+    const right = sensor === 'norm' && Boolean(raw.mag);
+    if (right) {
+      axes.push({ side: 1, scale: 'mag', label: 'µT', size: RIGHT, grid: { show: false } });
       axes[1].scale = 'acc';
     }
+    // the weight plot gets (or loses) the blank right axis that keeps the two areas equal
+    if (right !== this.wtRight) {
+      this.wtRight = right;
+      this.drawWeight(this.sig ? { min: this.sig.scales.x.min, max: this.sig.scales.x.max } : null);
+    }
     this.signalsEl.replaceChildren();
+    const zoom = this.wt ? { min: this.wt.scales.x.min, max: this.wt.scales.x.max } : null;
     this.sig = new uPlot(
       {
         width: this.width(),
@@ -152,21 +205,25 @@ export class Plots {
         scales,
         series,
         axes,
-        cursor: { drag: { x: true, y: false } },
-        hooks: { drawClear: [restShading(this.rest)] },
+        ...this.common(() => this.wt),
         legend: { live: true },
       },
       data,
       this.signalsEl,
     );
+    // a new sensor keeps the time range the user zoomed to
+    if (zoom && Number.isFinite(zoom.min)) this.sig.setScale('x', zoom);
   }
 
-  drawWeight() {
+  /** `zoom`: the time range to show ({min, max}; default: all). */
+  drawWeight(zoom = null) {
     this.wt?.destroy();
     this.weightEl.replaceChildren();
     const { traj } = this;
     const idx = pickIndices(traj.t.length, traj.magWeight);
     const data = [Array.from(idx, (i) => traj.t[i]), Array.from(idx, (i) => traj.magWeight[i])];
+    const axes = [{ label: 'time (s)', size: 36 }, { label: 'weight', size: LEFT, values: (u, v) => v.map((x) => x.toFixed(1)) }];
+    if (this.wtRight) axes.push({ side: 1, label: '', size: RIGHT, values: (u, v) => v.map(() => ''), grid: { show: false }, ticks: { show: false } });
     this.wt = new uPlot(
       {
         width: this.width(),
@@ -176,11 +233,12 @@ export class Plots {
           { label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) },
           { label: 'magnetometer weight', stroke: '#2a9d8f', fill: 'rgba(42, 157, 143, 0.15)', width: 1.3 },
         ],
-        axes: [{ label: 'time (s)', size: 36 }, { size: 56, values: (u, v) => v.map((x) => x.toFixed(1)) }],
-        hooks: { drawClear: [restShading(this.rest)] },
+        axes,
+        ...this.common(() => this.sig),
       },
       data,
       this.weightEl,
     );
+    if (zoom && Number.isFinite(zoom.min)) this.wt.setScale('x', zoom);
   }
 }

@@ -183,6 +183,47 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.click('[data-sensor="acc"]');
   });
 
+  it('zooms the signals and the magnetometer-weight plots together, on one time axis', async () => {
+    const x = () => page.evaluate(() => globalThis.__imuSelfcal.plotX());
+    const drag = async (sel, a, b) => {
+      await page.locator(sel).scrollIntoViewIfNeeded();
+      const r = await page.locator(`${sel} .u-over`).boundingBox();
+      await page.mouse.move(r.x + a * r.width, r.y + r.height / 2);
+      await page.mouse.down();
+      await page.mouse.move(r.x + ((a + b) / 2) * r.width, r.y + r.height / 2, { steps: 4 });
+      await page.mouse.move(r.x + b * r.width, r.y + r.height / 2, { steps: 4 });
+      await page.mouse.up();
+    };
+    // the same plotting area: a time is at the same x in both (also with the µT axis on the right)
+    const aligned = (v, what) => {
+      assert.ok(Math.abs(v.sig.left - v.wt.left) < 1 && Math.abs(v.sig.width - v.wt.width) < 1, `${what}: ${JSON.stringify(v)}`);
+      assert.deepEqual([v.sig.min, v.sig.max], [v.wt.min, v.wt.max], `${what}: the same time range`);
+    };
+    const full = await x();
+    aligned(full, 'at first');
+    await drag('#plot-signals', 0.3, 0.6);
+    const z = await x();
+    aligned(z, 'zoomed in the signals');
+    assert.ok(z.wt.max - z.wt.min < 0.5 * (full.wt.max - full.wt.min), `the weight plot zoomed too: ${JSON.stringify(z)}`);
+    // another sensor keeps the zoom, and its second axis does not shift the times
+    await page.click('[data-sensor="norm"]');
+    const n = await x();
+    aligned(n, 'magnitudes');
+    assert.ok(n.sig.width < full.sig.width, 'the µT axis takes room on the right');
+    assert.deepEqual([n.sig.min, n.sig.max], [z.sig.min, z.sig.max]);
+    // zooming the weight plot zooms the signals; a double click resets both
+    await drag('#plot-weight', 0.4, 0.6);
+    const w = await x();
+    aligned(w, 'zoomed in the weight plot');
+    assert.ok(w.sig.max - w.sig.min < z.sig.max - z.sig.min);
+    const r = await page.locator('#plot-weight .u-over').boundingBox();
+    await page.mouse.dblclick(r.x + r.width / 2, r.y + r.height / 2);
+    aligned(await x(), 'reset');
+    assert.deepEqual([(await x()).sig.min, (await x()).sig.max], [full.sig.min, full.sig.max]);
+    await page.click('[data-sensor="acc"]');
+    aligned(await x(), 'accelerometer again');
+  });
+
   it('downloads the parameters JSON, calibrated CSV, trajectory CSV and GeoJSON', async () => {
     const get = async (kind) => {
       const [dl] = await Promise.all([page.waitForEvent('download'), page.click(`[data-dl="${kind}"]`)]);
