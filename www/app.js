@@ -783,7 +783,8 @@ function renderLegend(mode, path) {
   item(el('span', { className: 'sw end' }), 'end');
   if (path.rest.length) item(el('span', { className: 'sw rest' }), `rest periods (${path.rest.length})`);
   if (path.loops.length) item(el('span', { className: 'dash loop' }), 'loop closure');
-  if (path.ref) item(el('span', { className: 'dash ref' }), 'reference (drawn on top: white in 3-D, black from above)');
+  const dark = matchMedia('(prefers-color-scheme: dark)').matches; // (the top view's reference is white on dark)
+  if (path.ref) item(el('span', { className: 'dash ref' }), `reference (drawn on top: white in 3-D, ${dark ? 'white' : 'black'} from above)`);
 }
 
 const METRIC_ROWS = [
@@ -1129,6 +1130,12 @@ async function boot() {
   plots = new Plots($('plot-signals'), $('plot-weight'));
   wire();
   watchOverflow();
+  // The theme follows the system's: the canvases and plots take their colours from CSS variables.
+  matchMedia('(prefers-color-scheme: dark)').addEventListener('change', () => {
+    topView.draw();
+    plots.retheme();
+    if (state.current) renderLegend(state.colorMode, state.current.path);
+  });
   try {
     state.wasm = await compileWasm();
     await lib.init(state.wasm);

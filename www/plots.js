@@ -7,8 +7,25 @@ import uPlot from './gen/vendor/uplot/uPlot.esm.js';
 const MAX_POINTS = 3000;
 const RAD2DEG = 180 / Math.PI;
 const AXES = ['x', 'y', 'z'];
-const RAW = ['#f4a3a8', '#a8d5a2', '#a9c6ef'];
-const CAL = ['#c0392b', '#2e8b3d', '#1f5fbf'];
+
+/** The plots' colours: the page's CSS variables (light or dark theme), read at each drawing. */
+function theme() {
+  const cs = getComputedStyle(document.documentElement);
+  const v = (name, fallback) => cs.getPropertyValue(name).trim() || fallback;
+  const list = (name, fallback) => v(name, fallback).split(',').map((c) => c.trim());
+  return {
+    axis: v('--plot-axis', '#3c4854'),
+    grid: v('--plot-grid', 'rgba(0, 0, 0, 0.08)'),
+    raw: list('--plot-raw', '#f4a3a8, #a8d5a2, #a9c6ef'),
+    cal: list('--plot-cal', '#c0392b, #2e8b3d, #1f5fbf'),
+    weight: v('--plot-weight', '#2a9d8f'),
+  };
+}
+
+/** uPlot axes in the theme's colours (values, labels, ticks and grid). */
+function themed(axes, th) {
+  return axes.map((a) => ({ stroke: th.axis, ...a, grid: { stroke: th.grid, ...a.grid }, ticks: { stroke: th.grid, ...a.ticks } }));
+}
 
 /** Indices to plot: every sample when short; else per bucket the sample furthest from the bucket mean of `ref`. */
 function pickIndices(n, ref) {
@@ -132,12 +149,22 @@ export class Plots {
     this.sig = this.wt = null;
   }
 
+  /** Draw both plots again in the current theme's colours, keeping the zoom. */
+  retheme() {
+    if (!this.raw) return;
+    this.drawWeight(this.wt ? { min: this.wt.scales.x.min, max: this.wt.scales.x.max } : null);
+    this.show(this.sensor);
+  }
+
   /** `sensor`: 'acc', 'gyr', 'mag' or 'norm'. */
   show(sensor) {
     const { raw, cal } = this;
     if (!raw) return;
+    this.sensor = sensor;
     this.sig?.destroy();
     const n = raw.t.length;
+    const th = theme();
+    const [RAW, CAL] = [th.raw, th.cal];
     const series = [{ label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) }];
     const cols = [];
     let ylabel = '';
@@ -204,7 +231,7 @@ export class Plots {
         height: 260,
         scales,
         series,
-        axes,
+        axes: themed(axes, th),
         ...this.common(() => this.wt),
         legend: { live: true },
       },
@@ -222,6 +249,7 @@ export class Plots {
     const { traj } = this;
     const idx = pickIndices(traj.t.length, traj.magWeight);
     const data = [Array.from(idx, (i) => traj.t[i]), Array.from(idx, (i) => traj.magWeight[i])];
+    const th = theme();
     const axes = [{ label: 'time (s)', size: 36 }, { label: 'weight', size: LEFT, values: (u, v) => v.map((x) => x.toFixed(1)) }];
     if (this.wtRight) axes.push({ side: 1, label: '', size: RIGHT, values: (u, v) => v.map(() => ''), grid: { show: false }, ticks: { show: false } });
     this.wt = new uPlot(
@@ -231,9 +259,9 @@ export class Plots {
         scales: { x: { time: false }, y: { range: [0, 1.05] } },
         series: [
           { label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) },
-          { label: 'magnetometer weight', stroke: '#2a9d8f', fill: 'rgba(42, 157, 143, 0.15)', width: 1.3 },
+          { label: 'magnetometer weight', stroke: th.weight, fill: `${th.weight}29` /* (#rrggbb + alpha 0.16) */, width: 1.3 },
         ],
-        axes,
+        axes: themed(axes, th),
         ...this.common(() => this.sig),
       },
       data,

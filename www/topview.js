@@ -3,9 +3,20 @@
 
 import { colorOf, COLORS } from './colors.js';
 
-const BG = '#fbfcfd';
-// The reference path: pure black, which nothing else here is drawn in (see refPixels).
-const REF = '#000000';
+// The colours of the canvas: the page's CSS variables (light or dark theme). The reference path
+// is pure black on the light background, pure white on the dark one: a colour nothing else here
+// is drawn in (see refPixels).
+function theme() {
+  const cs = getComputedStyle(document.documentElement);
+  const v = (name, fallback) => cs.getPropertyValue(name).trim() || fallback;
+  return { bg: v('--top-bg', '#fbfcfd'), grid: v('--top-grid', '#e5eaef'), label: v('--top-label', '#6b7a89'), ref: v('--top-ref', '#000000') };
+}
+
+/** `#rrggbb` → [r, g, b]. */
+function rgb(hex) {
+  const m = /^#([0-9a-f]{2})([0-9a-f]{2})([0-9a-f]{2})$/i.exec(hex);
+  return m ? [1, 2, 3].map((i) => parseInt(m[i], 16)) : [0, 0, 0];
+}
 
 function niceStep(span) {
   const raw = span / 6;
@@ -49,8 +60,10 @@ export class TopView {
       cv.height = H;
     }
     const ctx = cv.getContext('2d');
+    const th = theme();
+    this.theme = th;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
-    ctx.fillStyle = BG;
+    ctx.fillStyle = th.bg;
     ctx.fillRect(0, 0, W, H);
     const path = this.path;
     if (!path) return;
@@ -81,8 +94,8 @@ export class TopView {
     // Grid with metre labels.
     const step = niceStep(Math.max((w - 2 * pad) / s, (h - 2 * pad) / s));
     ctx.lineWidth = 1;
-    ctx.strokeStyle = '#e5eaef';
-    ctx.fillStyle = '#8a99a8';
+    ctx.strokeStyle = th.grid;
+    ctx.fillStyle = th.label;
     ctx.font = '10px system-ui, sans-serif';
     const gx0 = Math.floor((cx - w / 2 / s) / step) * step;
     const gy0 = Math.floor((cy - h / 2 / s) / step) * step;
@@ -104,7 +117,7 @@ export class TopView {
     // North arrow (the frame is ENU).
     ctx.save();
     ctx.translate(w - 18, 22);
-    ctx.fillStyle = '#5d6b7a';
+    ctx.fillStyle = th.label;
     ctx.beginPath();
     ctx.moveTo(0, -10);
     ctx.lineTo(6, 6);
@@ -134,7 +147,7 @@ export class TopView {
     if (path.ref) {
       ctx.save();
       ctx.setLineDash([5, 4]);
-      ctx.strokeStyle = REF;
+      ctx.strokeStyle = th.ref;
       ctx.lineWidth = 2.5;
       ctx.beginPath();
       for (let i = 0; i + 2 < path.ref.length; i += 3) {
@@ -166,7 +179,7 @@ export class TopView {
       ctx.fillStyle = fill;
       ctx.fill();
       ctx.lineWidth = 1.5;
-      ctx.strokeStyle = '#ffffff';
+      ctx.strokeStyle = th.bg; // (not the reference's colour)
       ctx.stroke();
     };
     // Rest periods as rings: they often sit under the start and end dots.
@@ -185,8 +198,9 @@ export class TopView {
   refPixels() {
     const ctx = this.canvas.getContext('2d');
     const d = ctx.getImageData(0, 0, this.canvas.width, this.canvas.height).data;
+    const ref = rgb(this.theme?.ref ?? '#000000');
     let n = 0;
-    for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] < 24) n++;
+    for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - ref[0]) + Math.abs(d[i + 1] - ref[1]) + Math.abs(d[i + 2] - ref[2]) < 24) n++;
     return n;
   }
 
@@ -194,8 +208,9 @@ export class TopView {
   litPixels() {
     const ctx = this.canvas.getContext('2d');
     const d = ctx.getImageData(0, 0, this.canvas.width, this.canvas.height).data;
+    const bg = rgb(this.theme?.bg ?? '#fbfcfd');
     let lit = 0;
-    for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - 0xfb) + Math.abs(d[i + 1] - 0xfc) + Math.abs(d[i + 2] - 0xfd) > 60) lit++;
+    for (let i = 0; i < d.length; i += 4) if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 60) lit++;
     return lit;
   }
 }

@@ -699,6 +699,51 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     }
   });
 
+  it('has a readable dark theme: dark background, light text with a contrast of at least 4.5', async () => {
+    await page.emulateMedia({ colorScheme: 'dark' });
+    try {
+      await page.waitForTimeout(200); // the canvases and plots redraw in the new colours
+      const c = await page.evaluate(() => {
+        const rgb = (s) => (s.match(/[\d.]+/g) ?? []).slice(0, 3).map(Number);
+        const lum = ([r, g, b]) => {
+          const f = (v) => ((v /= 255) <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4);
+          return 0.2126 * f(r) + 0.7152 * f(g) + 0.0722 * f(b);
+        };
+        const ratio = (a, b) => (Math.max(lum(a), lum(b)) + 0.05) / (Math.min(lum(a), lum(b)) + 0.05);
+        // the background an element is drawn on: its own or the nearest opaque one around it
+        const bgOf = (e) => {
+          for (; e; e = e.parentElement) {
+            const b = getComputedStyle(e).backgroundColor;
+            if (!/rgba\(.*, 0\)$/.test(b) && b !== 'transparent') return rgb(b);
+          }
+          return [255, 255, 255];
+        };
+        const pairs = {};
+        for (const sel of ['body', '.tagline', '#res-title', '#res-sub', '.import-report li', '.caveat', '#metrics td', '#metrics th', '#metrics-worse', '#params td', '#summary dt', '.warnings li.serious', '.seg button.on', 'button.primary', '.step', '.plot .u-legend', '#top-scale']) {
+          const e = document.querySelector(sel);
+          if (e) pairs[sel] = ratio(rgb(getComputedStyle(e).color), bgOf(e));
+        }
+        const cv = document.getElementById('topview');
+        const px = Array.from(cv.getContext('2d').getImageData(2, 2, 1, 1).data.slice(0, 3));
+        return { bg: lum(bgOf(document.body)), ink: lum(rgb(getComputedStyle(document.body).color)), pairs, topBg: lum(px), refPx: globalThis.__imuSelfcal.refPixels() };
+      });
+      console.log(`dark theme contrasts: ${Object.entries(c.pairs).map(([k, v]) => `${k} ${v.toFixed(1)}`).join(', ')}`);
+      assert.ok(c.bg < 0.05, `the body's background is dark: luminance ${c.bg}`);
+      assert.ok(c.ink > 0.6, `the main text is light: luminance ${c.ink}`);
+      assert.ok(Object.keys(c.pairs).length >= 15, Object.keys(c.pairs).join(', '));
+      for (const [sel, r] of Object.entries(c.pairs)) assert.ok(r >= 4.5, `${sel}: contrast ${r.toFixed(2)} < 4.5`);
+      // the top view is dark too, and its reference (white there) still shows
+      assert.ok(c.topBg < 0.05, `top view background luminance ${c.topBg}`);
+      assert.ok(c.refPx > 100, `${c.refPx} reference pixels in the dark top view`);
+      assert.match(await text('#legend'), /white from above/);
+      await shot('dark-results.png');
+    } finally {
+      await page.emulateMedia({ colorScheme: 'light' });
+    }
+    await page.waitForTimeout(200);
+    assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.refPixels())) > 100, 'the light top view again');
+  });
+
   it('fits a phone screen (390×844) without horizontal scrolling', async () => {
     await page.setViewportSize({ width: 390, height: 844 });
     await page.waitForTimeout(300); // resize observers redraw the views
