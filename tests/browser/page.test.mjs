@@ -750,6 +750,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const w = await page.evaluate(() => document.documentElement.scrollWidth);
     assert.ok(w <= 391, `the page is ${w} px wide at 390 px`);
     await page.evaluate(() => window.scrollTo(0, 0));
+    // no dropping on a phone: the zone says what it does; the sample and the formats are described
+    assert.equal(await text('#drop-main'), 'Choose files');
+    assert.match(await text('#src-sample'), /A simulated 70-s walk whose true sensor errors and path are known/);
+    assert.equal(await page.locator('#formats').isVisible(), true);
+    await page.click('#formats summary');
+    assert.match(await text('#formats'), /Generic CSV .*Sensor Logger .*phyphox, JSON.*\*\.ref\.csv/s);
+    await shot('phone-390x844-formats.png', { fullPage: false });
+    await page.click('#formats summary');
     await shot('phone-390x844.png', { fullPage: false });
     await page.evaluate(() => document.getElementById('results').scrollIntoView());
     await shot('phone-390x844-results.png', { fullPage: false });
@@ -769,6 +777,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await shot('phone-390x844-params.png', { fullPage: false });
     await shot('phone-390x844-full.png');
     await page.setViewportSize({ width: 1280, height: 900 });
+    assert.equal(await text('#drop-main'), 'Drop files here or choose');
+    assert.equal(await page.locator('#formats').isVisible(), false, 'the formats are in the drop zone on a desktop');
   });
 
   it('works offline once loaded (service worker), sample included', async () => {
