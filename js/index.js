@@ -454,14 +454,16 @@ function wrapResult(r) {
  */
 export function calibrate(rec, options, onProgress) {
   const r = asRecording(rec);
-  const cb = typeof onProgress === 'function' ? onProgress : undefined;
+  if (onProgress != null && typeof onProgress !== 'function') {
+    throw codedError('INVALID_OPTIONS', `calibrate: onProgress must be a function (or omitted), got ${typeof onProgress}`);
+  }
+  const cb = onProgress ?? undefined;
   return wrapResult(call(() => glue.calibrate(r, options ?? null, cb)));
 }
 
 /** Correct a recording with a saved calibration (its JSON text or the parsed object). */
 export function apply(calibration, rec) {
-  const json = typeof calibration === 'string' ? calibration : JSON.stringify(calibration);
-  return new Recording(call(() => glue.apply(json, asRecording(rec))));
+  return new Recording(call(() => glue.apply(calibration, asRecording(rec))));
 }
 
 /** Parse and check a calibration JSON. */
@@ -491,9 +493,11 @@ export function importFiles(files, options) {
 
 /** Score signals against a reference CSV (the paper's metrics; DESIGN §8). */
 export function evaluate(rec, referenceCsv, options = {}) {
-  return call(() =>
-    glue.evaluate(asRecording(rec), String(referenceCsv), options ?? {}),
-  );
+  if (typeof referenceCsv !== 'string') {
+    // String(5) would be read as a one-line CSV and fail as "reference.csv, line 1: …"
+    throw codedError('INVALID_OPTIONS', `evaluate: referenceCsv must be the reference's CSV text (a string), got ${referenceCsv === null ? 'null' : typeof referenceCsv}`);
+  }
+  return call(() => glue.evaluate(asRecording(rec), referenceCsv, options ?? {}));
 }
 
 /** The columns of one CSV file and what the header detection found (see index.d.ts). */

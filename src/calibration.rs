@@ -105,9 +105,12 @@ impl Calibration {
     /// Parse and check a calibration JSON.
     pub fn from_json(text: &str) -> Result<Calibration> {
         let c: Calibration = serde_json::from_str(text).map_err(|e| {
+            // serde_json ends its message with " at line L column C": they are reported apart
+            let text = e.to_string();
+            let reason = text.rfind(" at line ").map_or(text.as_str(), |i| &text[..i]);
             Error::new(
                 ErrorCode::InvalidCalibration,
-                format!("calibration JSON: {e}"),
+                format!("calibration JSON: {reason}"),
             )
             .at_line(e.line())
             .at_column(e.column())

@@ -51,13 +51,40 @@ pub fn parse<T: DeserializeOwned>(
             }
             _ => reason,
         };
-        let err = Error::new(code, format!("{at}: {}", plain_types(&message)));
+        let mut message = shorten_quoted(&plain_types(&message));
+        if matches!(source, Source::Value) && message.contains("invalid type: null") {
+            // JSON.stringify turns these into null: `{gravity: NaN}` said only "got null".
+            message.push_str(" (a NaN, an Infinity or undefined in JavaScript becomes null)");
+        }
+        let err = Error::new(code, format!("{at}: {message}"));
         match source {
             Source::Text if line > 0 => err.at_line(line).at_column(column),
             _ => err,
         }
     })?;
     Ok(value)
+}
+
+/// serde quotes a misplaced string whole (`invalid type: string "…"`): a calibration's text
+/// given where an object goes made a message of several kilobytes. Quoted runs longer than 60
+/// characters keep their first 40.
+fn shorten_quoted(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(400));
+    let mut parts = message.split('"');
+    if let Some(first) = parts.next() {
+        out.push_str(first);
+    }
+    for (i, part) in parts.enumerate() {
+        out.push('"');
+        let quoted = i % 2 == 0; // between an opening and a closing quote
+        if quoted && part.chars().count() > 60 {
+            out.extend(part.chars().take(40));
+            out.push('…');
+        } else {
+            out.push_str(part);
+        }
+    }
+    out
 }
 
 /// serde names Rust types ("expected f64"); the user wrote JSON.
@@ -136,6 +163,47 @@ fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_quoted_strings_are_cut_and_null_from_javascript_is_explained() {
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct G {
+            gravity: f64,
+        }
+        let long = "x".repeat(5000);
+        let text = format!(r#"{{"gravity": "{long}"}}"#);
+        let e = parse::<G>(&text, "options", ErrorCode::InvalidOptions, Source::Text).unwrap_err();
+        assert!(e.message.len() < 200, "{}", e.message);
+        assert!(
+            e.message.contains(&format!("\"{}…\"", "x".repeat(40))),
+            "{}",
+            e.message
+        );
+        // from JavaScript, {gravity: NaN} arrives as null
+        let e = parse::<G>(
+            r#"{"gravity": null}"#,
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Value,
+        )
+        .unwrap_err();
+        assert!(
+            e.message
+                .contains("NaN, an Infinity or undefined in JavaScript becomes null"),
+            "{}",
+            e.message
+        );
+        // a file's null is just null
+        let e = parse::<G>(
+            r#"{"gravity": null}"#,
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Text,
+        )
+        .unwrap_err();
+        assert!(!e.message.contains("JavaScript"), "{}", e.message);
+    }
     use crate::options::CalibrationOptions;
 
     fn options_err(text: &str) -> Error {

@@ -149,8 +149,22 @@ fn present(v: &JsValue) -> bool {
 /// silence. `what` names the object in the message. Anything but a plain object passes (the
 /// reader of its fields says what is wrong with it).
 fn check_keys(o: &JsValue, allowed: &[&str], what: &str) -> JsResult<()> {
-    if !o.is_object() || is_array_like(o) || o.is_function() {
+    if !present(o) {
         return Ok(());
+    }
+    // `simulate('torso_walk', 5)` read nothing from the 5 and ran the defaults.
+    if !o.is_object() || is_array_like(o) || o.is_function() {
+        let kind = if o.is_function() {
+            "a function".to_string()
+        } else if is_array_like(o) {
+            "an array".to_string()
+        } else {
+            format!("a {}", o.js_typeof().as_string().unwrap_or_default())
+        };
+        return Err(opt_err(format!(
+            "{what} must be an object {{{}}}, got {kind}",
+            allowed.join(", ")
+        )));
     }
     for key in Object::keys(o.unchecked_ref::<Object>()).iter() {
         let key = key.as_string().unwrap_or_default();
@@ -838,11 +852,39 @@ pub fn calibrate(
     })
 }
 
-/// Apply a saved calibration (its JSON text) to a recording: returns the corrected recording.
+/// A calibration from its JSON text (errors with line and column) or from an object (the text is
+/// made here, so no line and column: the message says what is wrong).
+fn calibration_from_js(v: &JsValue) -> JsResult<Calibration> {
+    if let Some(text) = v.as_string() {
+        return Calibration::from_json(&text).map_err(|e| js_error(&e));
+    }
+    if !v.is_object() || is_array_like(v) {
+        return Err(err(
+            ErrorCode::InvalidCalibration,
+            "expected a calibration: its JSON text or its object (result.calibration)",
+        ));
+    }
+    let text = js_sys::JSON::stringify(v)
+        .ok()
+        .and_then(|t| t.as_string())
+        .unwrap_or_default();
+    Calibration::from_json(&text).map_err(|mut e| {
+        e.line = None;
+        e.column = None;
+        if e.message.contains("invalid type: null") {
+            e.message
+                .push_str(" (a NaN, an Infinity or undefined in JavaScript becomes null)");
+        }
+        js_error(&e)
+    })
+}
+
+/// Apply a saved calibration (its JSON text or its object) to a recording: returns the
+/// corrected recording.
 #[wasm_bindgen]
-pub fn apply(calibration_json: &str, rec: JsValue) -> JsResult<JsValue> {
+pub fn apply(calibration: JsValue, rec: JsValue) -> JsResult<JsValue> {
     guard(|| {
-        let cal = Calibration::from_json(calibration_json).map_err(|e| js_error(&e))?;
+        let cal = calibration_from_js(&calibration)?;
         let r = recording_from_js(&rec)?;
         let out = crate::apply(&r, &cal).map_err(|e| js_error(&e))?;
         recording_to_js(&out)

@@ -300,7 +300,7 @@ fn simulate_then_calibrate_then_apply_and_export() {
 
     // apply reproduces the corrected signals.
     let json = get(&res, "calibrationJson").as_string().unwrap();
-    let applied = wasm::apply(&json, rec.clone()).unwrap();
+    let applied = wasm::apply(JsValue::from_str(&json), rec.clone()).unwrap();
     let a1 = f64s(&get(&applied, "gyr"));
     let a2 = f64s(&get(&get(&res, "corrected"), "gyr"));
     assert!(a1.iter().zip(&a2).all(|(x, y)| (x - y).abs() < 1e-9));
@@ -354,7 +354,7 @@ fn simulate_bad_inputs() {
 
 #[wasm_bindgen_test]
 fn apply_rejects_bad_calibration() {
-    let e = wasm::apply("{ not json", recording(100, false)).unwrap_err();
+    let e = wasm::apply(JsValue::from_str("{ not json"), recording(100, false)).unwrap_err();
     assert_eq!(code(&e), "INVALID_CALIBRATION");
     assert!(get(&e, "line").as_f64().is_some());
 }

@@ -303,6 +303,30 @@ test('a misspelt or unknown field is an error naming it, everywhere a plain obje
   assert.deepEqual(lib.validateOptions(lib.defaultOptions()), lib.defaultOptions());
 });
 
+test('an argument of the wrong kind is an error saying so, not ignored or misread', () => {
+  const walk = lib.simulate('torso_walk', { seed: 1, duration: 10 });
+  const wrong = [
+    // each was ignored (the defaults ran) or misread
+    [() => lib.simulate('torso_walk', 5), /^simulate options must be an object \{seed, .*\}, got a number$/],
+    [() => lib.trivialBaseline(walk.recording, 'g'), /^trivialBaseline options must be an object \{gravity\}, got a string$/],
+    [() => lib.evaluate(walk.recording, walk.refCsv, [1]), /^evaluate options must be an object .*got an array$/],
+    [() => lib.calibrate(walk.recording, null, 'progress'), /^calibrate: onProgress must be a function \(or omitted\), got string$/],
+    // String(5) was read as a one-line CSV named reference.csv
+    [() => lib.evaluate(walk.recording, 5), /^evaluate: referenceCsv must be the reference's CSV text \(a string\), got number$/],
+    // JSON.stringify turns NaN into null
+    [() => lib.calibrate(walk.recording, { gravity: NaN }), /^options\.gravity: invalid type: null, expected a number \(a NaN, an Infinity or undefined in JavaScript becomes null\)$/],
+  ];
+  for (const [f, re] of wrong) assert.throws(f, (e) => e.code === 'INVALID_OPTIONS' && re.test(e.message), f.toString());
+  // a calibration object with a NaN: no line and column of a text the caller never wrote
+  const res = lib.calibrate(walk.recording, { max_iterations: 3 });
+  const cal = structuredClone(res.calibration);
+  cal.model.x[0] = NaN;
+  assert.throws(() => lib.apply(cal, walk.recording), (e) => e.code === 'INVALID_CALIBRATION' && e.line === undefined && /becomes null/.test(e.message) && !/line 1/.test(e.message));
+  assert.throws(() => lib.apply(42, walk.recording), (e) => e.code === 'INVALID_CALIBRATION' && /its JSON text or its object/.test(e.message));
+  // the object itself still applies, as its text does
+  assert.deepEqual(lib.apply(res.calibration, walk.recording).acc, lib.apply(res.calibrationJson, walk.recording).acc);
+});
+
 // ---- the documented defaults of index.d.ts against the runtime (they had drifted: every
 // prior sigma was documented 2–4× too large)
 
