@@ -107,7 +107,9 @@ impl Calibration {
         let c: Calibration = serde_json::from_str(text).map_err(|e| {
             // serde_json ends its message with " at line L column C": they are reported apart
             let text = e.to_string();
-            let reason = text.rfind(" at line ").map_or(text.as_str(), |i| &text[..i]);
+            let reason = text
+                .rfind(" at line ")
+                .map_or(text.as_str(), |i| &text[..i]);
             Error::new(
                 ErrorCode::InvalidCalibration,
                 format!("calibration JSON: {reason}"),
