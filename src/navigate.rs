@@ -336,7 +336,13 @@ pub fn navigate(
         p[k + 1] = p[k] + (v[k] + v[k + 1]) * (0.5 * dt);
     }
     // Loop closures: the position error at t_b is removed linearly over [t_a, t_b].
-    let mut closures: Vec<(f64, f64)> = opts.loop_closures.iter().map(|l| (l.t_a, l.t_b)).collect();
+    // (the adjustment warns about a closure outside the recording, LOOP_CLOSURE_SKIPPED)
+    let mut closures: Vec<(f64, f64)> = opts
+        .loop_closures
+        .iter()
+        .filter(|l| l.within(&rec.t))
+        .map(|l| (l.t_a, l.t_b))
+        .collect();
     if opts.returns_to_start && rests.len() >= 2 {
         closures.push((rests[0].t_end, rests[rests.len() - 1].t_start));
     }

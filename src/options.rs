@@ -251,6 +251,24 @@ pub struct LoopClosure {
     pub sigma_m: Option<f64>,
 }
 
+impl LoopClosure {
+    /// Whether both times lie within a recording's time stamps `t` (give or take half a
+    /// sample): a closure outside it would be clamped to its first or last sample.
+    pub fn within(&self, t: &[f64]) -> bool {
+        match (t.first(), t.last()) {
+            (Some(&t0), Some(&t1)) => {
+                let half = if t.len() > 1 {
+                    0.5 * (t1 - t0) / (t.len() - 1) as f64
+                } else {
+                    0.0
+                };
+                self.t_a >= t0 - half && self.t_b <= t1 + half
+            }
+            _ => false,
+        }
+    }
+}
+
 /// GLRT for gradual magnetic disturbances (DESIGN §6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

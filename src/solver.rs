@@ -1403,11 +1403,24 @@ fn adjust(
         }
     }
     let index_at = |t: f64| data.t.partition_point(|&x| x < t).min(n - 1);
-    let mut closures: Vec<(f64, f64, f64)> = opts
-        .loop_closures
-        .iter()
-        .map(|lc| (lc.t_a, lc.t_b, lc.sigma_m.unwrap_or(opts.cupt_sigma_m)))
-        .collect();
+    let mut closures: Vec<(f64, f64, f64)> = Vec::new();
+    for lc in &opts.loop_closures {
+        if lc.within(&rec.t) {
+            closures.push((lc.t_a, lc.t_b, lc.sigma_m.unwrap_or(opts.cupt_sigma_m)));
+        } else {
+            warnings.push(Warning {
+                code: "LOOP_CLOSURE_SKIPPED".into(),
+                message: format!(
+                    "loop closure from t = {:.3} s to {:.3} s: the recording runs from {:.3} s to {:.3} s; skipped",
+                    lc.t_a,
+                    lc.t_b,
+                    rec.t.first().copied().unwrap_or(f64::NAN),
+                    rec.t.last().copied().unwrap_or(f64::NAN)
+                ),
+                sample: None,
+            });
+        }
+    }
     if opts.returns_to_start {
         if rests.len() >= 2 {
             closures.push((

@@ -451,3 +451,48 @@ fn a_declared_earth_field_tells_a_deflected_rest_field_from_magnetic_north() {
         .iter()
         .any(|w| w.message.contains("sign may be inverted")));
 }
+
+/// A declared loop closure outside the recording's time is skipped with a warning that says
+/// why (it was clamped to the first or last sample and used); one inside it becomes a CUPT.
+#[test]
+fn a_loop_closure_outside_the_recording_is_skipped_and_said() {
+    use imu_selfcal::options::LoopClosure;
+    let s = simulate(&SimConfig::new(Scenario::PhoneCheck, 1)).unwrap();
+    let t_end = *s.recording.t.last().unwrap();
+    let run = |t_a: f64, t_b: f64| {
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            loop_closures: vec![LoopClosure {
+                t_a,
+                t_b,
+                sigma_m: None,
+            }],
+            ..Default::default()
+        };
+        calibrate(&s.recording, &opts, &mut |_| true).unwrap()
+    };
+    let skipped = |r: &imu_selfcal::CalibrationResult| {
+        r.summary
+            .warnings
+            .iter()
+            .find(|w| w.code == "LOOP_CLOSURE_SKIPPED")
+            .map(|w| w.message.clone())
+    };
+    let cupts = |r: &imu_selfcal::CalibrationResult| {
+        r.summary.factor_counts.get("cupt").copied().unwrap_or(0)
+    };
+    // from the first rest to the last one: used
+    let inside = run(2.0, t_end - 2.0);
+    assert_eq!(skipped(&inside), None);
+    assert_eq!(cupts(&inside), 1);
+    // past the end, and before the start: skipped, with the recording's span
+    for (t_a, t_b) in [(2.0, t_end + 100.0), (-5.0, t_end - 2.0)] {
+        let r = run(t_a, t_b);
+        let msg = skipped(&r).expect("a closure outside the recording is skipped");
+        assert!(
+            msg.contains(&format!("the recording runs from 0.000 s to {t_end:.3} s")),
+            "{msg}"
+        );
+        assert_eq!(cupts(&r), 0, "{msg}");
+    }
+}
