@@ -151,7 +151,18 @@ function loadJsonObject(file, what) {
   try {
     v = JSON.parse(text);
   } catch (e) {
-    throw Object.assign(new Error(`${what} file ${file}: ${e.message}`), { code: 'INVALID_OPTIONS' });
+    // V8 says "at position 28" (a character offset): give the line and column instead
+    const m = /at position (\d+)/.exec(e.message);
+    let where = '';
+    let reason = e.message;
+    if (m) {
+      const before = text.slice(0, Number(m[1]));
+      const line = before.split('\n').length;
+      const column = Number(m[1]) - before.lastIndexOf('\n');
+      where = `, line ${line}, column ${column}`;
+      reason = e.message.replace(/ in JSON at position \d+( \(line \d+ column \d+\))?/, '');
+    }
+    throw Object.assign(new Error(`${what} file ${file}${where}: ${reason}`), { code: 'INVALID_OPTIONS' });
   }
   if (v === null || typeof v !== 'object' || Array.isArray(v)) {
     throw Object.assign(new Error(`${what} file ${file}: expected a JSON object`), { code: 'INVALID_OPTIONS' });

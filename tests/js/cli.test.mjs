@@ -133,6 +133,12 @@ test('calibrate with --options; bad options file fails with a one-line reason', 
   );
   assert.equal(typo.stderr.trim().split('\n').length, 1);
   assert.ok(!existsSync(join(dir, 'opt-out3')), 'no output for a refused options file');
+  // A syntax error: its line and column (V8 gives a character offset)
+  writeFileSync(opt, '{\n  "gravity": 9.81,\n  oops\n}\n');
+  const syn = cli(['calibrate', src, '--out', join(dir, 'opt-out4'), '--options', opt]);
+  assert.equal(syn.status, 1);
+  assert.match(syn.stderr, new RegExp(`^imu-selfcal: INVALID_OPTIONS: options file ${opt.replace(/[.\\]/g, '\\$&')}, line 3, column 3: `), syn.stderr);
+  assert.doesNotMatch(syn.stderr, /position/);
 });
 
 test('--help / -h after a command prints the usage and exits 0', () => {
