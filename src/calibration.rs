@@ -287,7 +287,19 @@ pub fn calibrate(
     opts: &CalibrationOptions,
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<CalibrationResult> {
-    crate::solver::run(rec, opts, progress)
+    crate::solver::run(rec, opts, &mut monotonic(progress))
+}
+
+/// The progress callback with a fraction that never goes back: each solver round counts its
+/// own iterations against the iteration limit, so a round that stops early would be followed
+/// by a lower figure.
+fn monotonic(progress: &mut dyn FnMut(Progress) -> bool) -> impl FnMut(Progress) -> bool + '_ {
+    let mut done = 0.0f64;
+    move |mut p: Progress| {
+        p.fraction = p.fraction.max(done);
+        done = p.fraction;
+        progress(p)
+    }
 }
 
 /// [`calibrate`] consuming the recording: its raw signals are overwritten by the corrected
@@ -298,5 +310,5 @@ pub fn calibrate_owned(
     opts: &CalibrationOptions,
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<CalibrationResult> {
-    crate::solver::run_owned(rec, opts, progress)
+    crate::solver::run_owned(rec, opts, &mut monotonic(progress))
 }

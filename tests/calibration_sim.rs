@@ -65,6 +65,33 @@ fn cancelling_from_the_progress_callback_stops_with_cancelled() {
     assert_eq!(e.code, ErrorCode::Cancelled);
 }
 
+/// The progress fraction never goes back and ends at 1 (each solver round restarts its count,
+/// and the GLRT rounds of a strong dipole made it go back), on every scenario.
+#[test]
+fn progress_only_goes_forward() {
+    for scenario in Scenario::ALL {
+        let mut cfg = SimConfig::new(scenario, 2);
+        cfg.strong_dipole = true;
+        let s = simulate(&cfg).unwrap();
+        let mut seen: Vec<(String, f64)> = Vec::new();
+        calibrate(&s.recording, &CalibrationOptions::default(), &mut |p| {
+            seen.push((p.stage.to_string(), p.fraction));
+            true
+        })
+        .unwrap();
+        for w in seen.windows(2) {
+            assert!(
+                w[1].1 >= w[0].1,
+                "{}: {:?} after {:?}",
+                scenario.name(),
+                w[1],
+                w[0]
+            );
+        }
+        assert_eq!(seen.last().map(|p| p.1), Some(1.0), "{}", scenario.name());
+    }
+}
+
 /// DESIGN §9 scenarios, 5 seeds each: the parameters flagged observable lie within 3σ of the
 /// truth in at least 95 % of cases (the covariance is honest).
 #[test]
