@@ -324,7 +324,7 @@ async function cmdApply(args, o) {
   const out = o.out || `${stemOf(src)}.calibrated.csv`;
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(json, imp.recording);
-  fs.writeFileSync(out, corrected.toCsv());
+  fs.writeFileSync(out, lib.toCalibratedCsv(corrected));
   if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length }) + '\n');
   else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);
 }

@@ -875,6 +875,10 @@ export function evaluate(
   options?: { name?: string; gravity?: number; truth?: SimulationTruth; trajectory?: Trajectory | { q: Float64Array | number[] } },
 ): Metrics;
 export function trivialBaseline(rec: Recording | RecordingData, options?: { gravity?: number }): Recording;
+/**
+ * Calibrated signals as generic CSV with fixed decimals (1 µm/s², 1e-8 rad/s, 0.1 nT; time
+ * stamps exact). A raw recording that must read back exactly: `recording.toCsv()`.
+ */
 export function toCalibratedCsv(resultOrRecording: CalibrationResult | Recording | RecordingData): string;
 export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | Trajectory): string;
 export function toGeoJson(resultOrTrajectory: CalibrationResult | Trajectory, origin?: GeoOrigin | null): string;

@@ -515,10 +515,13 @@ function trajectoryOf(x) {
   return x;
 }
 
-/** Calibrated signals (a result or a Recording) as generic CSV. */
+/**
+ * Calibrated signals (a result or a Recording) as generic CSV, with fixed decimals (1 µm/s²,
+ * 1e-8 rad/s, 0.1 nT). For a raw recording that must read back exactly, use `recording.toCsv()`.
+ */
 export function toCalibratedCsv(resultOrRecording) {
   const rec = resultOrRecording && resultOrRecording.corrected ? resultOrRecording.corrected : resultOrRecording;
-  return call(() => glue.toGenericCsv(asRecording(rec)));
+  return call(() => glue.toCalibratedCsv(asRecording(rec)));
 }
 
 /** The trajectory (of a result, or a trajectory object) as CSV. */

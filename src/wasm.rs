@@ -1136,6 +1136,12 @@ pub fn to_generic_csv(rec: JsValue) -> JsResult<String> {
     guard(|| Ok(crate::import::to_generic_csv(&recording_from_js(&rec)?)))
 }
 
+/// Calibrated signals as generic CSV with fixed decimals (`import::to_calibrated_csv`).
+#[wasm_bindgen(js_name = toCalibratedCsv)]
+pub fn to_calibrated_csv(rec: JsValue) -> JsResult<String> {
+    guard(|| Ok(crate::import::to_calibrated_csv(&recording_from_js(&rec)?)))
+}
+
 /// The trajectory as CSV (`t_s,qw,qx,qy,qz,pos_x_m,…,rest,mag_weight`).
 #[wasm_bindgen(js_name = toTrajectoryCsv)]
 pub fn to_trajectory_csv(trajectory: JsValue) -> JsResult<String> {

@@ -4,9 +4,9 @@
 use glam::{DQuat, DVec3};
 use imu_selfcal::calibration::Navigation;
 use imu_selfcal::import::{
-    check_gyro_consistency, import, inspect_csv, read_generic_csv, to_generic_csv, trajectory_csv,
-    trajectory_geojson, ColumnMapping, ColumnRef, CsvLayout, Format, GeoOrigin, ImportOptions,
-    InputFile,
+    check_gyro_consistency, import, inspect_csv, read_generic_csv, to_calibrated_csv,
+    to_generic_csv, trajectory_csv, trajectory_geojson, ColumnMapping, ColumnRef, CsvLayout,
+    Format, GeoOrigin, ImportOptions, InputFile,
 };
 use imu_selfcal::{ErrorCode, Recording};
 use std::f64::consts::PI;
@@ -954,6 +954,45 @@ fn format_names_and_forced_format() {
     let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
     let e = import(&[file("r.csv", text.as_bytes())], &o).unwrap_err();
     assert_eq!(e.code, ErrorCode::Parse);
+}
+
+/// Calibrated signals are written with fixed decimals: read back within half a unit of the last
+/// decimal, at well under the size of the exact form (17 digits per computed value).
+#[test]
+fn calibrated_export_is_compact_and_reads_back_within_its_decimals() {
+    let s = sim(5.0, 100.0, 1.0);
+    // computed values, as a calibration's corrected signals are
+    let rec = Recording::new(
+        s.t.clone(),
+        s.acc
+            .iter()
+            .map(|a| *a * 1.0123456789 + DVec3::splat(0.0123456789))
+            .collect(),
+        s.gyr.iter().map(|w| *w * 0.987654321).collect(),
+        Some(s.mag.iter().map(|m| *m * 1.01010101).collect()),
+    )
+    .unwrap();
+    let compact = to_calibrated_csv(&rec);
+    let exact = to_generic_csv(&rec);
+    assert_eq!(
+        compact.lines().next(),
+        exact.lines().next(),
+        "the same header"
+    );
+    assert!(
+        compact.len() * 10 < exact.len() * 7,
+        "{} vs {} bytes",
+        compact.len(),
+        exact.len()
+    );
+    let back = read_generic_csv(&compact, "c.csv", None).unwrap().recording;
+    assert_eq!(back.t, rec.t, "time stamps exact");
+    for k in 0..rec.len() {
+        assert!((back.acc[k] - rec.acc[k]).abs().max_element() <= 0.5e-6 + 1e-12);
+        assert!((back.gyr[k] - rec.gyr[k]).abs().max_element() <= 0.5e-8 + 1e-14);
+        let (bm, rm) = (back.mag.as_ref().unwrap()[k], rec.mag.as_ref().unwrap()[k]);
+        assert!((bm - rm).abs().max_element() <= 0.5e-4 + 1e-10);
+    }
 }
 
 #[test]

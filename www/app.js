@@ -1062,7 +1062,8 @@ function wire() {
     if (!r) return;
     try {
       // the raw samples (SI units, one time base), in the generic CSV format every importer reads
-      if (r.recording) download(`${r.stem}.csv`, lib.toCalibratedCsv(r.recording), 'text/csv');
+      // (written exactly: each number reads back to the same double)
+      if (r.recording) download(`${r.stem}.csv`, r.recording.toCsv(), 'text/csv');
       else download(`${r.stem}.capture.json`, JSON.stringify(captureJson(r.capture)), 'application/json');
     } catch (e) {
       showError(e, 'saving the recording');

@@ -31,6 +31,33 @@ pub fn to_generic_csv(rec: &Recording) -> String {
     s
 }
 
+/// The calibrated signals as generic CSV (the header of [`to_generic_csv`]), with fixed decimals:
+/// acceleration 6 (1 µm/s²), angular rate 8 (1e-8 rad/s), field 4 (0.1 nT), far below any
+/// sensor's noise. Derived values written in full took 17 digits each: the file was twice the
+/// size of its input. Time stamps are the input's, written exactly.
+pub fn to_calibrated_csv(rec: &Recording) -> String {
+    let mag = rec.mag.as_deref();
+    let mut s = String::with_capacity(rec.len() * if mag.is_some() { 110 } else { 80 } + 128);
+    s.push_str("t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps");
+    if mag.is_some() {
+        s.push_str(",mag_x_uT,mag_y_uT,mag_z_uT");
+    }
+    s.push('\n');
+    for (k, &t) in rec.t.iter().enumerate() {
+        let (a, g) = (rec.acc[k], rec.gyr[k]);
+        let _ = write!(
+            s,
+            "{t},{:.6},{:.6},{:.6},{:.8},{:.8},{:.8}",
+            a.x, a.y, a.z, g.x, g.y, g.z
+        );
+        if let Some(m) = mag.and_then(|m| m.get(k)) {
+            let _ = write!(s, ",{:.4},{:.4},{:.4}", m.x, m.y, m.z);
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// The trajectory as CSV: header
 /// `t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight`;
 /// `q` is `q_ns` (sensor → ENU navigation frame, Hamilton, scalar first), `rest` is 0/1.

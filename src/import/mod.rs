@@ -14,7 +14,9 @@ mod json;
 mod phone;
 
 pub use checks::check_gyro_consistency;
-pub use export::{to_generic_csv, trajectory_csv, trajectory_geojson, GeoOrigin};
+pub use export::{
+    to_calibrated_csv, to_generic_csv, trajectory_csv, trajectory_geojson, GeoOrigin,
+};
 pub use generic::{read_generic_csv, CsvLayout};
 
 use crate::error::{Error, ErrorCode, Result};
