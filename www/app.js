@@ -962,10 +962,14 @@ function render(src, result, ms, opts) {
   rep.replaceChildren(...src.report.map((r) => el('li', { textContent: r })));
   // The one thing the user can do better next time (bench: extra rest poses take the simulated
   // position @ 10 s from 4–8 m to 0.4–0.6 m).
-  const onePose = result.summary.warnings.some((w) => w.code === 'ONE_POSE');
+  const onePose = result.summary.warnings.find((w) => w.code === 'ONE_POSE');
+  // the warning gives what this recording left open: the bias σ across gravity, in metres after 10 s
+  const left = onePose && /known to ±([\d.]+) m\/s² \(1σ\), about ([\d.]+) m of position after 10 s/.exec(onePose.message);
   $('res-tip').hidden = !onePose;
   $('res-tip').textContent = onePose
-    ? 'To calibrate better: every rest in this recording is in one pose, so the accelerometer\'s scale factors and non-orthogonality stay near their priors. Start the next recording by resting the device for about 5 s on each of two or three other faces (on its side, on its edge, upside down). On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.'
+    ? 'To calibrate better: every rest in this recording is in one pose, so the accelerometer\'s bias across gravity could not be told from a tilt of the gyro' +
+      (left ? ` (here ±${left[1]} m/s², about ${left[2]} m of position after 10 s)` : '') +
+      '. Start the next recording by resting the device for about 5 s on each of two or three other faces (on its side, on its edge, upside down). On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.'
     : '';
   renderWarnings(result.summary.warnings);
   geoNote();

@@ -87,7 +87,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(d.uplots, 2, 'signals and magnetometer-weight plots');
     assert.equal(d.isolated, true, 'the page is cross-origin isolated (cooperative cancel)');
     // the sample rests in one pose only: the page says how to record better
-    assert.match(await text('#res-tip'), /^To calibrate better: .*two or three other faces/);
+    assert.match(await text('#res-tip'), /^To calibrate better: .*could not be told from a tilt of the gyro \(here ±0\.\d+ m\/s², about \d+\.\d m of position after 10 s\)\..*two or three other faces/);
     // Every parameter has a unit, a value, a 1σ and an observability mark.
     const row = await page.locator('#params tr.param').first().locator('td').allInnerTexts();
     // parameter, value, 1σ, prior σ, true, |err|/σ, unit, observability (the sample has a truth)
