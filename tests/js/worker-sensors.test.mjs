@@ -196,7 +196,7 @@ test('js/worker.js has no top-level await (Vite emits workers as classic iife sc
 });
 
 test('calibrateInWorker: a worker that is not there is an IO error naming its URL; the worker reuses the compiled module', async () => {
-  const { mkdtempSync, cpSync, rmSync, readFileSync } = await import('node:fs');
+  const { mkdtempSync, cpSync, rmSync, readFileSync, writeFileSync } = await import('node:fs');
   const { tmpdir } = await import('node:os');
   const { join } = await import('node:path');
   const { pathToFileURL } = await import('node:url');
@@ -205,6 +205,8 @@ test('calibrateInWorker: a worker that is not there is an IO error naming its UR
   const dir = mkdtempSync(join(tmpdir(), 'imu-selfcal-noworker-'));
   cpSync(join(ROOT, 'js'), join(dir, 'js'), { recursive: true });
   cpSync(join(ROOT, 'pkg'), join(dir, 'pkg'), { recursive: true });
+  // as in the package: its .js files are ES modules (Node 18 does not detect them by syntax)
+  writeFileSync(join(dir, 'package.json'), JSON.stringify({ type: 'module' }));
   const wasm = readFileSync(join(dir, 'pkg', 'imu_selfcal_bg.wasm'));
   rmSync(join(dir, 'pkg', 'imu_selfcal_bg.wasm'));
   const copy = await import(pathToFileURL(join(dir, 'js', 'index.js')).href);
