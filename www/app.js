@@ -44,6 +44,8 @@ const debug = {
   topPixels: () => topView?.litPixels() ?? 0,
   refPixels: () => topView?.refPixels() ?? 0,
   scenePoints: () => view3d?.points ?? 0,
+  // the 3-D camera: its distance to the orbit target and its azimuth (rad)
+  camera: () => (view3d?.ok ? { distance: view3d.camera.position.distanceTo(view3d.controls.target), azimuth: view3d.controls.getAzimuthalAngle() } : null),
 };
 globalThis.__imuSelfcal = debug;
 

@@ -44,6 +44,20 @@ export class View3D {
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = false;
     this.controls.addEventListener('change', () => this.render());
+    // Keyboard: the view takes focus; arrows pan, Shift + arrows orbit (OrbitControls), + and −
+    // zoom.
+    const canvas = this.renderer.domElement;
+    canvas.tabIndex = 0;
+    canvas.setAttribute('role', 'img');
+    canvas.setAttribute('aria-label', 'Trajectory in 3-D. Keys: arrows pan, Shift and arrows orbit, + and − zoom');
+    this.controls.listenToKeyEvents(canvas);
+    canvas.addEventListener('keydown', (e) => {
+      // dollyIn(s) scales the camera's distance by s (three's wheel passes s < 1 to come closer)
+      if (e.key === '+' || e.key === '=') this.controls.dollyIn(0.8);
+      else if (e.key === '-' || e.key === '_') this.controls.dollyIn(1.25);
+      else return;
+      e.preventDefault();
+    });
     this.group = new THREE.Group();
     this.scene.add(this.group);
     this.scene.add(new THREE.AmbientLight(0xffffff, 1.5));

@@ -744,6 +744,23 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.refPixels())) > 100, 'the light top view again');
   });
 
+  it('the 3-D view can be operated by keyboard: it takes focus, + zooms, Shift + arrow orbits', async () => {
+    const canvas = page.locator('#view3d canvas');
+    assert.equal(await canvas.getAttribute('tabindex'), '0');
+    assert.match(await canvas.getAttribute('aria-label'), /Shift and arrows orbit/);
+    await canvas.focus();
+    const before = await page.evaluate(() => globalThis.__imuSelfcal.camera());
+    await page.keyboard.press('+');
+    const zoomed = await page.evaluate(() => globalThis.__imuSelfcal.camera());
+    assert.ok(zoomed.distance < before.distance * 0.9, `${JSON.stringify(before)} → ${JSON.stringify(zoomed)}`);
+    await page.keyboard.press('Shift+ArrowLeft');
+    const turned = await page.evaluate(() => globalThis.__imuSelfcal.camera());
+    assert.ok(Math.abs(turned.azimuth - zoomed.azimuth) > 0.01, `${JSON.stringify(zoomed)} → ${JSON.stringify(turned)}`);
+    await page.keyboard.press('-');
+    const back = await page.evaluate(() => globalThis.__imuSelfcal.camera());
+    assert.ok(Math.abs(back.distance - before.distance) < 1e-6 * before.distance, `${JSON.stringify(before)} → ${JSON.stringify(back)}`);
+  });
+
   it('fits a phone screen (390×844) without horizontal scrolling', async () => {
     await page.setViewportSize({ width: 390, height: 844 });
     await page.waitForTimeout(300); // resize observers redraw the views
