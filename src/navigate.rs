@@ -251,11 +251,33 @@ pub fn navigate(
     // state at the interval's start (the magnetometer's field is the one there, the
     // accelerometer's force turned to the interval's middle), then its rate carries the state to
     // t_k. Sample 0's interval is taken as long as the next one.
-    let interval = |k: usize| -> f64 {
+    //
+    // Across a gap in the time stamps (`recording::is_gap`) nothing is known of the motion: the
+    // sample after it is integrated over one median interval (the trajectory is joined across
+    // the gap, not extrapolated through it with one sample's rate: a 5-s gap in a walk put the
+    // end 400 m off), and the attitude's covariance is widened by 1 rad/s of unknown rotation
+    // over the gap (at most 1 rad²), so the measurements after it set the orientation again.
+    let raw_interval = |k: usize| -> f64 {
         match k {
             0 if n > 1 => rec.t[1] - rec.t[0],
             0 => 0.0,
             _ => rec.t[k] - rec.t[k - 1],
+        }
+    };
+    let interval = |k: usize| -> f64 {
+        let dt = raw_interval(k);
+        if crate::recording::is_gap(dt, dt_med) {
+            dt_med
+        } else {
+            dt
+        }
+    };
+    let gap_variance = |k: usize| -> f64 {
+        let dt = raw_interval(k);
+        if crate::recording::is_gap(dt, dt_med) {
+            (dt * dt).min(1.0)
+        } else {
+            0.0
         }
     };
     let measure = |f: &mut AttFilter, k: usize| {
@@ -270,6 +292,7 @@ pub fn navigate(
     for k in 0..n {
         measure(&mut f, k);
         f.predict(rec.gyr[k], interval(k), 1.0, &noise);
+        f.p += DMat3::from_diagonal(DVec3::splat(gap_variance(k)));
         q_out.push(f.q);
         p_fw.push(pack(&f.p));
     }
@@ -283,6 +306,7 @@ pub fn navigate(
     for k in (0..n).rev() {
         if k + 1 < n {
             b.predict(rec.gyr[k + 1], interval(k + 1), -1.0, &noise);
+            b.p += DMat3::from_diagonal(DVec3::splat(gap_variance(k + 1)));
             measure(&mut b, k + 1);
         }
         let pf = unpack(&p_fw[k]);
@@ -307,7 +331,7 @@ pub fn navigate(
         q_out[k - 1] * midpoint_force(rec.gyr[k], rec.acc[k], interval(k)) + gn
     };
     for k in 0..n.saturating_sub(1) {
-        let dt = rec.t[k + 1] - rec.t[k];
+        let dt = interval(k + 1);
         let a = accel(k + 1);
         v[k + 1] = if rest[k + 1] {
             DVec3::ZERO
@@ -332,7 +356,7 @@ pub fn navigate(
         }
     }
     for k in 0..n.saturating_sub(1) {
-        let dt = rec.t[k + 1] - rec.t[k];
+        let dt = interval(k + 1);
         p[k + 1] = p[k] + (v[k] + v[k + 1]) * (0.5 * dt);
     }
     // Loop closures: the position error at t_b is removed linearly over [t_a, t_b].

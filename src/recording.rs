@@ -66,6 +66,12 @@ pub struct Stream {
     pub v: Vec<DVec3>,
 }
 
+/// Whether an interval `dt` (s) between two samples is a gap, with `dt_med` the median
+/// interval: longer than 10 intervals and than 50 ms. Nothing is known of the motion in it.
+pub fn is_gap(dt: f64, dt_med: f64) -> bool {
+    dt > 10.0 * dt_med && dt > 0.05
+}
+
 /// Median (NaN for an empty input); O(n) by selection.
 pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
@@ -179,11 +185,8 @@ impl Recording {
                 ),
             ));
         }
-        if let Some(i) = dts.iter().position(|&d| d > 10.0 * dt_med && d > 0.05) {
-            let count = dts
-                .iter()
-                .filter(|&&d| d > 10.0 * dt_med && d > 0.05)
-                .count();
+        if let Some(i) = dts.iter().position(|&d| is_gap(d, dt_med)) {
+            let count = dts.iter().filter(|&&d| is_gap(d, dt_med)).count();
             warnings.push(Warning {
                 code: "GAP".into(),
                 message: format!(

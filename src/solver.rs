@@ -109,6 +109,20 @@ impl<'r> SolverData<'r> {
     fn len(&self) -> usize {
         self.t.len()
     }
+    /// `out[k]`: how many gaps lie between samples 0 and k (a gap: an interval longer than
+    /// [`crate::recording::is_gap`] allows). A window from i to k spans one when
+    /// `out[k] > out[i]`: nothing is known of the motion in a gap, so no constraint crosses it.
+    fn gaps_before(&self) -> Vec<u32> {
+        let dt_med = median(self.t.windows(2).map(|w| w[1] - w[0]).collect());
+        let mut out = Vec::with_capacity(self.t.len());
+        let mut count = 0u32;
+        out.push(0);
+        for w in self.t.windows(2) {
+            count += u32::from(crate::recording::is_gap(w[1] - w[0], dt_med));
+            out.push(count);
+        }
+        out
+    }
     fn dt(&self, k: usize) -> f64 {
         let n = self.t.len();
         if k + 1 < n {
@@ -147,6 +161,9 @@ struct Problem<'a> {
     /// Rest period of each sample (`NOT_AT_REST` outside them); u32 keeps it 4 bytes a sample.
     in_rest: Vec<u32>,
     windows: Vec<Window>,
+    /// Gaps before each sample (`SolverData::gaps_before`): the relative magnetic factors and
+    /// the GLRT windows skip a pair of samples with a gap between them.
+    gaps_before: Vec<u32>,
     /// Sorted unique snapshot indices.
     snaps: Vec<usize>,
     spans: Vec<usize>,
@@ -487,7 +504,7 @@ impl<'a> Problem<'a> {
                     // Every pair (t, t+T) (DESIGN §5 #3). Tried: the longer span only on a grid of
                     // step T (non-overlapping, statistically cleaner) lost too much: BROAD 05
                     // orientation 1.1° → 4.9°.
-                    if k < span {
+                    if k < span || self.gaps_before[k] != self.gaps_before[k - span] {
                         continue;
                     }
                     let i = k - span;
@@ -902,8 +919,14 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let step = (w / 4).max(1);
     let mut stats = Vec::new();
     let mut a = 0;
+    let gaps = &prob.gaps_before;
     while a + w < n {
         let b = a + w;
+        if gaps[b] != gaps[a] {
+            // the rotation across a gap is unknown: no test there
+            a += step;
+            continue;
+        }
         let r = pass.mag[a] - (pass.rot[a].inverse() * pass.rot[b]) * pass.mag[b];
         let t = d.t[b] - d.t[a];
         let var = 2.0 * sig_m * sig_m
@@ -942,6 +965,10 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let mut a = 0;
     while a + w < n {
         let b = a + w;
+        if gaps[b] != gaps[a] {
+            a += step;
+            continue;
+        }
         let (first, last) = ((a, a + q), (b + 1 - q, b + 1));
         let magnitude_changed = match (norm.mean(first), norm.mean(last)) {
             (Some(na), Some(nb)) => (na - nb).abs() > tol_m * na.max(nb),
@@ -1373,8 +1400,15 @@ fn adjust(
             .for_each(|x| *x = i as u32);
     }
     let mut windows = Vec::new();
+    let gaps_before = data.gaps_before();
+    let across_gap = |from: usize, to: usize| gaps_before[to] != gaps_before[from];
+    let mut skipped_across_gaps = 0usize;
     for i in 0..rests.len().saturating_sub(1) {
         let (from, to) = (rests[i].end - 1, rests[i + 1].start);
+        if across_gap(from, to) {
+            skipped_across_gaps += 1;
+            continue;
+        }
         windows.push(Window {
             kind: FactorKind::Levelling,
             rest_a: i,
@@ -1400,6 +1434,20 @@ fn adjust(
                 to,
                 sigma_place: 0.0,
             });
+        }
+    }
+    if gaps_before.last().is_some_and(|&g| g > 0) {
+        // what the gaps mean for this calibration, added to the recording's own GAP warning
+        let what = format!(
+            " Nothing is known of the motion in a gap: no constraint crosses one ({skipped_across_gaps} between rest periods left out), and the navigation joins the trajectory across it, so the positions after a gap carry its unknown displacement"
+        );
+        match warnings.iter_mut().find(|w| w.code == "GAP") {
+            Some(w) => w.message.push_str(&what),
+            None => warnings.push(Warning {
+                code: "GAP".into(),
+                message: format!("gap(s) in the time base.{what}"),
+                sample: None,
+            }),
         }
     }
     let index_at = |t: f64| data.t.partition_point(|&x| x < t).min(n - 1);
@@ -1444,7 +1492,13 @@ fn adjust(
             Some(ra) => {
                 let from = rests[ra].end - 1;
                 let to = index_at(tb);
-                if to > from + 1 {
+                if to > from + 1 && across_gap(from, to) {
+                    warnings.push(Warning {
+                        code: "LOOP_CLOSURE_SKIPPED".into(),
+                        message: format!("loop closure from t = {ta:.3} s to {tb:.3} s: there is a gap in the time stamps between them, and the motion during it is unknown; skipped"),
+                        sample: Some(ka * block),
+                    });
+                } else if to > from + 1 {
                     windows.push(Window { kind: FactorKind::Cupt, rest_a: ra, rest_b: ra, from, to, sigma_place: sigma });
                 }
             }
@@ -1501,6 +1555,7 @@ fn adjust(
         rests: rests.clone(),
         in_rest,
         windows,
+        gaps_before,
         snaps,
         spans: spans.clone(),
         sigma_a,

@@ -1255,3 +1255,51 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
     );
     assert_eq!(advice(&turned), None);
 }
+
+/// A gap in the time stamps (the recording paused for 5 s in the middle of a walk): no
+/// constraint crosses it and the trajectory is joined across it. Integrated through the gap
+/// with one sample's rate, the walk used to end 540 m from where it started.
+#[test]
+fn a_gap_is_neither_integrated_through_nor_constrained_across() {
+    let mut cfg = SimConfig::new(Scenario::TorsoWalk, 1);
+    cfg.extra_rest_poses = 3;
+    let full = simulate(&cfg)
+        .expect("valid simulator configuration")
+        .recording;
+    let keep: Vec<usize> = (0..full.len())
+        .filter(|&k| !(40.0..45.0).contains(&full.t[k]))
+        .collect();
+    let pick = |v: &[DVec3]| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
+    let gap = Recording::new(
+        keep.iter().map(|&k| full.t[k]).collect(),
+        pick(&full.acc),
+        pick(&full.gyr),
+        full.mag.as_deref().map(pick),
+    )
+    .expect("a recording with a gap is valid");
+    let opts = CalibrationOptions::default();
+    let a = calibrate(&full, &opts, &mut |_| true).expect("calibrates");
+    let b = calibrate(&gap, &opts, &mut |_| true).expect("calibrates with a gap");
+    let w = b
+        .summary
+        .warnings
+        .iter()
+        .find(|w| w.code == "GAP")
+        .expect("GAP warning");
+    assert!(
+        w.message
+            .contains("the positions after a gap carry its unknown displacement"),
+        "{}",
+        w.message
+    );
+    let end = |r: &imu_selfcal::CalibrationResult| *r.navigation.p.last().unwrap();
+    // without the gap the walk returns to within metres of its start; 5 s of walking at
+    // ~1.2 m/s are missing from the one with the gap
+    eprintln!("end without gap {:?}, with gap {:?}", end(&a), end(&b));
+    assert!(end(&b).length() < end(&a).length() + 10.0, "{:?}", end(&b));
+    // the calibration itself is that of the rest of the data
+    for i in 9..12 {
+        let (x, y) = (a.calibration.model.x[i], b.calibration.model.x[i]);
+        assert!((x - y).abs() < 2e-3, "gyro bias {i}: {x} vs {y}");
+    }
+}
