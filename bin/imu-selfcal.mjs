@@ -318,12 +318,22 @@ async function cmdApply(args, o) {
   try {
     json = fs.readFileSync(calFile, 'utf8');
   } catch {
-    throw Object.assign(new Error(`cannot read ${calFile}`), { code: 'IO' });
+    throw Object.assign(new Error(`cannot read ${calFile}`), { code: 'IO', file: calFile });
+  }
+  // Parsed first, on its own, so that its errors name the calibration file (the library's
+  // message says only "line L, column C: …") and none is mistaken for one of the recording's.
+  let calibration;
+  try {
+    calibration = lib.parseCalibration(json);
+  } catch (e) {
+    const reason = String(e.message).replace(/^line \d+, column \d+: /, '');
+    const where = e.line ? `, line ${e.line}${e.column ? `, column ${e.column}` : ''}` : '';
+    throw Object.assign(new Error(`calibration file ${calFile}${where}: ${reason}`), { code: e.code || 'INVALID_CALIBRATION', file: calFile, line: e.line, column: e.column });
   }
   const { inputs, imp } = importFrom(src, o);
   const out = o.out || `${stemOf(src)}.calibrated.csv`;
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
-  const corrected = lib.apply(json, imp.recording);
+  const corrected = lib.apply(calibration, imp.recording);
   fs.writeFileSync(out, lib.toCalibratedCsv(corrected));
   if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length }) + '\n');
   else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);

@@ -337,3 +337,31 @@ for (const name of [
     assert.ok(mag.every((p) => p.estimated));
   }
 });
+
+// A small simulation and its calibration, for the tests below (made once, on first use).
+let tinyCache = null;
+function tiny() {
+  if (tinyCache) return tinyCache;
+  const d = join(dir, 'tiny');
+  mkdirSync(d, { recursive: true });
+  const src = join(d, 'tiny.csv');
+  const s = cli(['simulate', 'phone_check', '--seed', '3', '--duration', '2', '--out', src]);
+  assert.equal(s.status, 0, s.stderr);
+  const out = join(d, 'tiny.selfcal');
+  const c = cli(['calibrate', src, '--out', out]);
+  assert.equal(c.status, 0, c.stderr);
+  tinyCache = { d, src, ref: join(d, 'tiny.ref.csv'), out, cal: join(out, 'calibration.json'), calibrated: join(out, 'calibrated.csv') };
+  return tinyCache;
+}
+
+test('apply: an error in the calibration names the calibration file, its line and column', () => {
+  const t = tiny();
+  const bad = join(t.d, 'no-version.json');
+  const cal = JSON.parse(readFileSync(t.cal, 'utf8'));
+  delete cal.version;
+  writeFileSync(bad, JSON.stringify(cal, null, 1));
+  const r = cli(['apply', bad, t.src, '--out', join(t.d, 'nv.csv')]);
+  assert.equal(r.status, 1);
+  assert.match(r.stderr, new RegExp(`^imu-selfcal: INVALID_CALIBRATION: calibration file ${bad.replace(/[.\\]/g, '\\$&')}, line \\d+, column \\d+: calibration JSON: missing field .version.\\n$`), r.stderr);
+  assert.ok(!existsSync(join(t.d, 'nv.csv')));
+});
