@@ -255,10 +255,24 @@ pub struct Progress {
     pub fraction: f64,
 }
 
-/// Correct a recording with a calibration (out-of-sample use).
+/// Correct a recording with a calibration (out-of-sample use). A magnetometer the calibration
+/// did not estimate (made without one, or with it off) is passed through uncorrected, with a
+/// `MAG_NOT_CALIBRATED` warning on the result: it would otherwise pass as calibrated.
 pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
     let mut out = rec.clone();
     apply_in_place(&mut out, cal)?;
+    // (a hand-made calibration without the per-parameter reports says nothing: no warning)
+    let mag_not_estimated = cal
+        .parameters
+        .get(crate::params::INERTIAL..)
+        .is_some_and(|ps| !ps.is_empty() && ps.iter().all(|p| !p.estimated));
+    if out.mag.is_some() && mag_not_estimated {
+        out.warnings.push(crate::recording::Warning {
+            code: "MAG_NOT_CALIBRATED".into(),
+            message: "this calibration did not estimate the magnetometer (it was made without one, or with it switched off): the magnetometer's samples are passed through uncorrected".into(),
+            sample: None,
+        });
+    }
     Ok(out)
 }
 

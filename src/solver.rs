@@ -1603,12 +1603,19 @@ fn adjust(
     // which a constant-bias model cannot follow: measure it and widen the window factors.
     if let Some(change) = stage1.last.gyro_bias_change(sigma_w) {
         if change > prob.instability.1 {
+            let assumed = prob.instability.1;
             prob.instability.1 = change;
             warnings.push(Warning {
                 code: "GYRO_BIAS_WANDER".into(),
                 message: format!(
-                    "the gyro bias changes by {:.2e} rad/s between rest periods; the levelling, ZUPT and loop-closure constraints were widened accordingly",
-                    change
+                    "the gyro bias changes by about {:.4} °/s between rest periods, more than the {:.4} °/s assumed (options.instability.gyr_bias): the constraints between rests (levelling, zero velocity{}) were widened to match. Usual for consumer gyros warming up; a constant-bias calibration cannot follow it",
+                    change.to_degrees(),
+                    assumed.to_degrees(),
+                    if opts.loop_closures.is_empty() && !opts.returns_to_start {
+                        ""
+                    } else {
+                        ", loop closures"
+                    }
                 ),
                 sample: None,
             });
@@ -1762,7 +1769,7 @@ fn adjust(
                 warnings.push(Warning {
                     code: "MAG_INCONSISTENT".into(),
                     message: format!(
-                        "the magnetometer disagrees with the gyro and accelerometer (χ² = {chi2:.0} > {thr:.0} on the gyro bias and g-sensitivity): the field is disturbed in a way the robust weights did not catch; the inertial parameters come from the inertial sensors alone and the magnetometer keeps its prior calibration"
+                        "the magnetometer's field disagrees with the gyro and accelerometer: it is disturbed in a way the robust weights did not catch (a magnet or steel close by). So the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior (uncalibrated) values. The heading still uses the field where it looked homogeneous; to keep it out entirely, switch the magnetometer off (use_magnetometer: false). For a calibrated magnetometer, record away from the disturbance. (Test: χ² = {chi2:.0} > {thr:.0} between the gyro bias and g-sensitivity found with and without the magnetometer)"
                     ),
                     sample: None,
                 });

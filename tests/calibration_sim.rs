@@ -53,6 +53,24 @@ fn six_dof_leaves_the_magnetometer_blocks_at_their_prior() {
         );
     }
     assert_eq!(r.navigation.heading, "relative");
+    // Applied to a 9-DoF recording, this calibration passes the magnetometer through
+    // uncorrected, and says so (it passed silently); a 9-DoF calibration does not warn.
+    let nine = simulate(&SimConfig::new(Scenario::PhoneCheck, 2)).unwrap();
+    let applied = imu_selfcal::calibration::apply(&nine.recording, &r.calibration).unwrap();
+    assert_eq!(applied.mag, nine.recording.mag, "passed through");
+    assert!(applied
+        .warnings
+        .iter()
+        .any(|w| w.code == "MAG_NOT_CALIBRATED"));
+    let r9 = calibrate(&nine.recording, &CalibrationOptions::default(), &mut |_| {
+        true
+    })
+    .unwrap();
+    let applied9 = imu_selfcal::calibration::apply(&nine.recording, &r9.calibration).unwrap();
+    assert!(!applied9
+        .warnings
+        .iter()
+        .any(|w| w.code == "MAG_NOT_CALIBRATED"));
 }
 
 #[test]
