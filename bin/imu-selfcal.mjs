@@ -25,7 +25,55 @@ filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)`
 
 class UsageError extends Error {}
 
+/** "ENOTDIR: not a directory, mkdir '/x'" → "not a directory" (Node's system errors). */
+function systemReason(e) {
+  return String(e.message).replace(/^E[A-Z]+: /, '').replace(/, [a-z]+ '.*'$/, '');
+}
+
+/** A Node fs error as the IO error it is: what could not be done to which path, and why. */
+function ioError(what, e, file) {
+  return Object.assign(new Error(`${what}: ${systemReason(e)}`), { code: 'IO', file });
+}
+
+/**
+ * Make the output folder (and its parents) before any work whose result would go there;
+ * returns the topmost folder it created (undefined when it existed), to remove on failure.
+ */
+function makeOutputFolder(dir) {
+  let created;
+  try {
+    created = fs.mkdirSync(dir, { recursive: true });
+  } catch (e) {
+    throw ioError(`cannot create the output folder ${dir}`, e, dir);
+  }
+  try {
+    fs.accessSync(dir, fs.constants.W_OK);
+  } catch (e) {
+    throw ioError(`cannot write into the output folder ${dir}`, e, dir);
+  }
+  return created;
+}
+
+/** Remove the (empty) folders makeOutputFolder created, from `dir` up to `created`. */
+function removeCreatedFolders(dir, created) {
+  if (!created) return;
+  const top = path.resolve(created);
+  for (let d = path.resolve(dir); d.startsWith(top); d = path.dirname(d)) {
+    try {
+      fs.rmdirSync(d);
+    } catch {
+      return; // not empty: keep it and its parents
+    }
+    if (d === top) return;
+  }
+}
+
 function fail(e) {
+  // Any other fs error (writing a file): the code IO once, not Node's code twice.
+  if (e && e.syscall && typeof e.code === 'string' && /^E[A-Z]+$/.test(e.code)) {
+    const verb = { open: 'write', mkdir: 'create the folder', rmdir: 'remove', read: 'read', write: 'write' }[e.syscall] || e.syscall;
+    e = ioError(`cannot ${verb}${e.path ? ` ${e.path}` : ''}`, e, e.path);
+  }
   if (e instanceof UsageError) {
     process.stderr.write(`imu-selfcal: ${e.message}\n${USAGE}\n`);
     process.exit(2);
@@ -248,16 +296,20 @@ async function cmdCalibrate(args, o) {
   const outDir = o.out || `${stemOf(src)}.selfcal`;
   const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
   for (const f of files) guardOutput(f, inputs);
+  // The folder is made (or found unusable) before the solve, which may take minutes.
+  const created = makeOutputFolder(outDir);
   const bar = progressBar(!o.json);
   const t0 = Date.now();
   let result;
   try {
     result = lib.calibrate(imp.recording, options, (p) => bar.update(p));
+  } catch (e) {
+    removeCreatedFolders(outDir, created);
+    throw e;
   } finally {
     bar.done();
   }
   const ms = Date.now() - t0;
-  fs.mkdirSync(outDir, { recursive: true });
   fs.writeFileSync(files[0], result.calibrationJson + '\n');
   fs.writeFileSync(files[1], lib.toCalibratedCsv(result));
   fs.writeFileSync(files[2], lib.toTrajectoryCsv(result));
@@ -358,7 +410,7 @@ async function cmdSimulate(args, o) {
   if (realish(out) === realish(ref) || realish(out) === realish(truth)) {
     throw Object.assign(new Error(`--out ${out} would collide with its own reference/truth file`), { code: 'IO' });
   }
-  fs.mkdirSync(dir, { recursive: true });
+  makeOutputFolder(dir);
   fs.writeFileSync(out, sim.recording.toCsv());
   fs.writeFileSync(ref, sim.refCsv);
   fs.writeFileSync(

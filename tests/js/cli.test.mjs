@@ -365,3 +365,20 @@ test('apply: an error in the calibration names the calibration file, its line an
   assert.match(r.stderr, new RegExp(`^imu-selfcal: INVALID_CALIBRATION: calibration file ${bad.replace(/[.\\]/g, '\\$&')}, line \\d+, column \\d+: calibration JSON: missing field .version.\\n$`), r.stderr);
   assert.ok(!existsSync(join(t.d, 'nv.csv')));
 });
+
+test('calibrate: an output folder that cannot be made is an IO error, before the solve, code once', () => {
+  const t = tiny();
+  const r = cli(['calibrate', t.src, '--out', '/dev/null/x']);
+  assert.equal(r.status, 1);
+  assert.equal(r.stderr, 'imu-selfcal: IO: cannot create the output folder /dev/null/x: not a directory\n');
+  // a file where the folder should be
+  const file = join(t.d, 'a-file');
+  writeFileSync(file, 'x');
+  const f = cli(['calibrate', t.src, '--out', join(file, 'sub'), '--json']);
+  assert.equal(f.status, 1);
+  assert.match(f.stderr, /^imu-selfcal: IO: cannot create the output folder .*a-file\/sub: not a directory\n$/);
+  // an fs error elsewhere (apply's --out) has the code IO once, not ENOTDIR twice
+  const a = cli(['apply', t.cal, t.src, '--out', '/dev/null/x.csv']);
+  assert.equal(a.status, 1);
+  assert.match(a.stderr, /^imu-selfcal: IO: cannot write \/dev\/null\/x\.csv: not a directory\n$/);
+});
