@@ -670,6 +670,58 @@ fn sensor_logger_android_zip_prefers_raw_streams() {
     let b = import(&rev, &opts()).unwrap();
     assert_eq!(a.recording, b.recording);
     assert_eq!(a.recording, imp.recording);
+    // A repeated row (phone exports have them) is dropped and reported, with its line; the
+    // recording is the same. It stopped the import with a sample index and no file.
+    let dup_line = 501; // a data line of the gyro file (line 1 is the header)
+    let mut gyr_lines: Vec<&str> = gyr.lines().collect();
+    gyr_lines.insert(dup_line, gyr_lines[dup_line - 1]);
+    let gyr_dup = gyr_lines.join("\n") + "\n";
+    let with_dup: Vec<InputFile> = names
+        .iter()
+        .zip(datas)
+        .map(|(n, d)| {
+            if *n == "GyroscopeUncalibrated.csv" {
+                file(n, gyr_dup.as_bytes())
+            } else {
+                file(n, d)
+            }
+        })
+        .collect();
+    let c = import(&with_dup, &opts()).unwrap();
+    assert_eq!(c.recording, imp.recording);
+    let said = c
+        .report
+        .iter()
+        .find(|r| r.contains("repeated row"))
+        .expect("reported");
+    assert!(
+        said.starts_with("GyroscopeUncalibrated.csv: 1 repeated row(s)")
+            && said.contains(&format!("line {}", dup_line + 1)),
+        "{said}"
+    );
+    // The same time stamp with other values, or one going back: an error naming the file and line.
+    let mut bad_lines = gyr_lines.clone();
+    let mut cells: Vec<String> = bad_lines[dup_line].split(',').map(String::from).collect();
+    let last = cells.len() - 1;
+    cells[last] = format!("{}", cells[last].parse::<f64>().unwrap() + 1.0);
+    let other = cells.join(",");
+    bad_lines[dup_line] = &other;
+    let gyr_bad = bad_lines.join("\n") + "\n";
+    let with_bad: Vec<InputFile> = names
+        .iter()
+        .zip(datas)
+        .map(|(n, d)| {
+            if *n == "GyroscopeUncalibrated.csv" {
+                file(n, gyr_bad.as_bytes())
+            } else {
+                file(n, d)
+            }
+        })
+        .collect();
+    let e = import(&with_bad, &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonMonotonicTime, "{e}");
+    assert_eq!(e.file.as_deref(), Some("GyroscopeUncalibrated.csv"), "{e}");
+    assert_eq!(e.line, Some(dup_line + 1), "{e}");
 }
 
 #[test]

@@ -25,14 +25,59 @@ fn read_part(
     report: &mut Vec<String>,
 ) -> Result<Part> {
     let c = csv.read_columns(&cols, Some(0), report)?;
+    let lines = c.lines;
     let mut d = c.data.into_iter();
-    let t = d.next().unwrap_or_default();
+    let t_in = d.next().unwrap_or_default();
     let x = d.next().unwrap_or_default();
     let y = d.next().unwrap_or_default();
     let z = d.next().unwrap_or_default();
-    let v = (0..t.len())
-        .map(|i| DVec3::new(x[i], y[i], z[i]) * k_v)
-        .collect();
+    // Phone exports repeat a row now and then (same time stamp, same values): dropped and
+    // reported. A time stamp that goes back is an error naming the file and its line here,
+    // where they are known (after the streams are merged only a sample index would be).
+    let line_of = |i: usize| lines.get(i).copied().unwrap_or(0) as usize;
+    let (mut t, mut v) = (
+        Vec::with_capacity(t_in.len()),
+        Vec::with_capacity(t_in.len()),
+    );
+    let mut dropped: Vec<usize> = Vec::new();
+    let mut last = 0usize; // index (in the file's rows) of the last row kept
+    for i in 0..t_in.len() {
+        let vi = DVec3::new(x[i], y[i], z[i]) * k_v;
+        if let (Some(&tp), Some(&vp)) = (t.last(), v.last()) {
+            if t_in[i] == tp && vi == vp {
+                dropped.push(i);
+                continue;
+            }
+            if t_in[i] <= tp {
+                let message = if t_in[i] == tp {
+                    format!(
+                        "the time stamp repeats that of line {} with other values",
+                        line_of(last)
+                    )
+                } else {
+                    format!(
+                        "the time stamp goes back {} s from line {}",
+                        (tp - t_in[i]) * k_t,
+                        line_of(last)
+                    )
+                };
+                return Err(Error::new(ErrorCode::NonMonotonicTime, message)
+                    .in_file(csv.file.clone())
+                    .at_line(line_of(i)));
+            }
+        }
+        t.push(t_in[i]);
+        v.push(vi);
+        last = i;
+    }
+    if let Some(&first) = dropped.first() {
+        report.push(format!(
+            "{}: {} repeated row(s) (same time stamp and values as the row before) dropped; the first at line {}.",
+            csv.file,
+            dropped.len(),
+            line_of(first)
+        ));
+    }
     Ok(Part {
         base: c.time_base,
         t,
