@@ -1,12 +1,21 @@
 #!/usr/bin/env node
 // imu-selfcal command line: calibrate / apply / simulate / evaluate / demo.
-// Everything runs locally; exit code 0 on success, 1 on bad input (one-line reason on
-// stderr), 2 on bad usage.
+// Everything runs locally. Exit codes, by one rule:
+//   0  success;
+//   2  bad usage, found by the CLI before any work: an unknown command or flag, a missing or
+//      stray argument, or a flag value that is not of its flag's form (not a number, not an
+//      integer, a latitude outside ±90° or a longitude outside ±180°, not a calendar date
+//      YYYY-MM-DD, not a format name); the message quotes what was typed, then the usage;
+//   1  bad input: a file that cannot be read or is not valid, or a well-formed value that the
+//      library refuses for a physical or model reason (a duration ≤ 0, gravity 98 m/s², a field
+//      of 48500 µT, a date outside the World Magnetic Model); one line on stderr with its code.
 
 import { parseArgs } from 'node:util';
 import * as fs from 'node:fs';
 import * as path from 'node:path';
 import * as lib from '../js/index.js';
+
+const FORMATS = ['generic_csv', 'sensor_logger', 'phyphox', 'json'];
 
 const USAGE = `usage:
   imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
@@ -17,11 +26,13 @@ const USAGE = `usage:
   imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
   imu-selfcal demo [--json]
 
-formats: generic_csv, sensor_logger, phyphox, json (default: detected from the content)
+formats: ${FORMATS.join(', ')} (default: detected from the content)
 --options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix}
 (JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
 --trajectory FILE: the trajectory.csv that calibrate wrote; its orientation is scored as BROAD scores a
-filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)`;
+filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)
+exit codes: 0 success, 1 bad input (a file, or a value the library refuses as physically implausible),
+2 bad usage (unknown command or flag, a missing or stray argument, a value not of its flag's form)`;
 
 class UsageError extends Error {}
 
@@ -158,6 +169,16 @@ function loadOptions(file) {
   return options;
 }
 
+/** A flag's number (`integer`: a whole number); not one of that form is a usage error. */
+function flagNumber(v, name, { integer = false } = {}) {
+  if (v === undefined) return undefined;
+  const x = Number(v);
+  if (String(v).trim() === '' || !Number.isFinite(x) || (integer && !Number.isInteger(x))) {
+    throw new UsageError(`--${name} needs ${integer ? 'a whole number' : 'a number'}, got '${v}'`);
+  }
+  return x;
+}
+
 /** `--earth-field F,I`: the earth's field intensity (µT) and inclination (deg) at the place. */
 function parseEarthField(v) {
   const parts = String(v).split(',').map((x) => x.trim());
@@ -172,8 +193,20 @@ function parseEarthField(v) {
 function parsePlace(v) {
   const parts = String(v).split(',').map((x) => x.trim());
   const [lat, lon] = parts.slice(0, 2).map(Number);
-  if (parts.length < 2 || parts.length > 3 || parts.slice(0, 2).some((x) => x === '') || !Number.isFinite(lat) || !Number.isFinite(lon)) {
-    throw new UsageError(`--place needs LAT,LON[,YYYY-MM-DD] in degrees (e.g. 52.512,13.327,2021-06-01), got '${v}'`);
+  const date = parts[2];
+  // A calendar date: 2021-02-30 would roll over to March in Date.
+  const realDate = (d) => /^\d{4}-\d{2}-\d{2}$/.test(d) && new Date(`${d}T00:00:00Z`).toISOString().slice(0, 10) === d;
+  if (
+    parts.length < 2 ||
+    parts.length > 3 ||
+    parts.slice(0, 2).some((x) => x === '') ||
+    !Number.isFinite(lat) ||
+    !Number.isFinite(lon) ||
+    Math.abs(lat) > 90 ||
+    Math.abs(lon) > 180 ||
+    (date !== undefined && !realDate(date))
+  ) {
+    throw new UsageError(`--place needs LAT,LON[,YYYY-MM-DD] in degrees (latitude −90…90, longitude −180…180; e.g. 52.512,13.327,2021-06-01), got '${v}'`);
   }
   return { lat_deg: lat, lon_deg: lon, date: parts[2] ?? new Date().toISOString().slice(0, 10) };
 }
@@ -394,14 +427,9 @@ async function cmdApply(args, o) {
 async function cmdSimulate(args, o) {
   if (args.length !== 1) throw new UsageError('simulate needs exactly one <scenario>');
   if (!o.out) throw new UsageError('simulate needs --out FILE');
-  const num = (v, name) => {
-    if (v === undefined) return undefined;
-    const x = Number(v);
-    if (!Number.isFinite(x)) throw Object.assign(new Error(`--${name} must be a number, got '${v}'`), { code: 'INVALID_OPTIONS' });
-    return x;
-  };
+  const seed = flagNumber(o.seed, 'seed', { integer: true });
   // --poses K: K extra rest poses (other faces) before the scenario
-  const sim = lib.simulate(args[0], { seed: num(o.seed, 'seed'), duration: num(o.duration, 'duration'), rate: num(o.rate, 'rate'), extraRestPoses: num(o.poses, 'poses') });
+  const sim = lib.simulate(args[0], { seed, duration: flagNumber(o.duration, 'duration'), rate: flagNumber(o.rate, 'rate'), extraRestPoses: flagNumber(o.poses, 'poses', { integer: true }) });
   const out = o.out;
   const dir = path.dirname(out);
   const stem = stemOf(out);
@@ -415,7 +443,7 @@ async function cmdSimulate(args, o) {
   fs.writeFileSync(ref, sim.refCsv);
   fs.writeFileSync(
     truth,
-    JSON.stringify({ scenario: sim.scenario, seed: num(o.seed, 'seed') ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField, scenario_start_s: sim.truth.scenarioStartS }, null, 1) + '\n',
+    JSON.stringify({ scenario: sim.scenario, seed: seed ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField, scenario_start_s: sim.truth.scenarioStartS }, null, 1) + '\n',
   );
   const info = { scenario: sim.scenario, samples: sim.recording.length, duration_s: sim.recording.duration, files: [out, ref, truth] };
   if (o.json) process.stdout.write(JSON.stringify(info) + '\n');
@@ -432,7 +460,7 @@ async function cmdEvaluate(args, o) {
   } catch {
     throw Object.assign(new Error(`cannot read ${refFile}`), { code: 'IO' });
   }
-  const gravity = o.gravity !== undefined ? Number(o.gravity) : undefined;
+  const gravity = flagNumber(o.gravity, 'gravity');
   // The navigation's orientation: --trajectory, or calibrate's trajectory.csv beside the signals.
   const beside = path.join(path.dirname(sig), 'trajectory.csv');
   const trajFile = o.trajectory ?? (fs.existsSync(beside) && fs.statSync(sig).isFile() ? beside : null);
@@ -478,6 +506,7 @@ function readTrajectory(file) {
 const DEMO = { scenario: 'torso_walk', seed: 1 };
 
 async function cmdDemo(args, o) {
+  if (args.length !== 0) throw new UsageError(`demo takes no argument, got '${args.join(' ')}'`);
   const names = lib.scenarios();
   const scenario = names.includes(DEMO.scenario) ? DEMO.scenario : names[0];
   const sim = lib.simulate(scenario, { seed: DEMO.seed });
@@ -563,9 +592,14 @@ async function cmdColumns(args, o) {
 
 async function main() {
   const argv = process.argv.slice(2);
-  if (argv.length === 0 || argv[0] === '--help' || argv[0] === '-h' || argv[0] === 'help') {
+  if (argv.length === 0) {
+    // not asked for: the usage is the error message
+    process.stderr.write(USAGE + '\n');
+    process.exit(2);
+  }
+  if (argv[0] === '--help' || argv[0] === '-h' || argv[0] === 'help') {
     process.stdout.write(USAGE + '\n');
-    process.exit(argv.length === 0 ? 2 : 0);
+    process.exit(0);
   }
   const [cmd, ...raw] = argv;
   // `--duration -1` would be refused by parseArgs as ambiguous: join negative numbers so that
@@ -620,6 +654,9 @@ async function main() {
   }[cmd];
   const stray = Object.keys(parsed.values).filter((k) => !flags.includes(k));
   if (stray.length) throw new UsageError(`${cmd} does not take ${stray.map((k) => `--${k}`).join(', ')}`);
+  if (parsed.values.format !== undefined && !FORMATS.includes(parsed.values.format)) {
+    throw new UsageError(`--format needs one of ${FORMATS.join(', ')}, got '${parsed.values.format}'`);
+  }
   await lib.init();
   await f(parsed.positionals, parsed.values);
 }

@@ -382,3 +382,45 @@ test('calibrate: an output folder that cannot be made is an IO error, before the
   assert.equal(a.status, 1);
   assert.match(a.stderr, /^imu-selfcal: IO: cannot write \/dev\/null\/x\.csv: not a directory\n$/);
 });
+
+test('a malformed flag value or a stray argument is a usage error (exit 2) naming what was typed; a refused physical value exits 1', () => {
+  const t = tiny();
+  const o = join(t.d, 'usage-out');
+  const sim = join(t.d, 'usage.csv');
+  for (const [args, typed] of [
+    [['calibrate', t.src, '--out', o, '--place', '91,0'], '91,0'],
+    [['calibrate', t.src, '--out', o, '--place', '0,181'], '0,181'],
+    [['calibrate', t.src, '--out', o, '--place', '52,13,garbage'], 'garbage'],
+    [['calibrate', t.src, '--out', o, '--place', '52,13,2021-02-30'], '2021-02-30'],
+    [['calibrate', t.src, '--out', o, '--format', 'nope'], 'nope'],
+    [['simulate', 'phone_check', '--rate', 'abc', '--out', sim], 'abc'],
+    [['simulate', 'phone_check', '--duration', '', '--out', sim], "''"],
+    [['simulate', 'phone_check', '--seed', '1.5', '--out', sim], '1.5'],
+    [['simulate', 'phone_check', '--poses', 'two', '--out', sim], 'two'],
+    [['evaluate', t.calibrated, t.ref, '--gravity', 'abc'], 'abc'],
+    [['demo', 'extra'], 'extra'],
+  ]) {
+    const r = cli(args);
+    assert.equal(r.status, 2, `${args.join(' ')}: ${r.stderr}`);
+    assert.ok(r.stderr.split('\n')[0].includes(typed), `${args.join(' ')}: ${r.stderr}`);
+    assert.doesNotMatch(r.stderr, /NaN/);
+    assert.match(r.stderr, /\nusage:\n/);
+    assert.equal(r.stdout, '');
+  }
+  assert.ok(!existsSync(o) && !existsSync(sim), 'nothing written');
+  // no arguments at all: the usage, on stderr
+  const none = cli([]);
+  assert.equal(none.status, 2);
+  assert.equal(none.stdout, '');
+  assert.match(none.stderr, /^usage:\n/);
+  // well-formed values the library refuses (outside what is physically plausible): exit 1
+  for (const args of [
+    ['simulate', 'phone_check', '--rate', '0', '--out', sim],
+    ['evaluate', t.calibrated, t.ref, '--gravity', '-1'],
+  ]) {
+    const r = cli(args);
+    assert.equal(r.status, 1, `${args.join(' ')}: ${r.stderr}`);
+    assert.match(r.stderr, /^imu-selfcal: INVALID_OPTIONS: /);
+  }
+  assert.match(cli(['--help']).stdout, /exit codes: 0 success, 1 bad input [^]*2 bad usage /);
+});
