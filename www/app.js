@@ -868,7 +868,9 @@ function renderParams(result, truth) {
   t.replaceChildren();
   const tv = truth ? new Map(truth.parameters.map((p) => [p.name, p.value])) : null;
   const heads = ['parameter', 'value', '1σ', 'prior σ', ...(tv ? ['true', '|err|/σ'] : []), 'unit', 'obs.'];
-  t.append(el('thead', {}, el('tr', {}, ...heads.map((h, i) => el('th', { className: i > 0 && i < heads.length - 2 ? 'num' : '', textContent: h })))));
+  // (the headers are set in capitals, which would turn σ into Σ, a sum: σ keeps its case)
+  const head = (h) => h.split(/(σ)/).filter(Boolean).map((x) => (x === 'σ' ? el('span', { className: 'lc', textContent: x }) : x));
+  t.append(el('thead', {}, el('tr', {}, ...heads.map((h, i) => el('th', { className: i > 0 && i < heads.length - 2 ? 'num' : '' }, ...head(h))))));
   const body = el('tbody');
   let block = null;
   for (const p of result.parameters) {

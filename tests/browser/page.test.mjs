@@ -96,6 +96,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     for (const i of [1, 2, 3, 4, 5]) assert.ok(Number.isFinite(Number(row[i])), `cell ${i}: ${row.join(' | ')}`);
     assert.equal(row[6], 'm/s²');
     assert.match(row[7], /^[●○]$/);
+    // the headers are in capitals, but σ (a standard deviation) must not become Σ (a sum)
+    const heads = await page.locator('#params thead th').allInnerTexts();
+    assert.deepEqual(heads.slice(2, 6), ['1σ', 'PRIOR σ', 'TRUE', '|ERR|/σ'], heads.join(' | '));
     const z = (await page.locator('#params tr.param td:nth-child(6)').allInnerTexts()).map(Number);
     console.log(`sample: ${z.filter((v) => v <= 3).length} of 42 estimates within 3σ of the truth`);
     await shot('sample-results.png');
@@ -538,9 +541,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       Object.assign(window, { Accelerometer: make('acc'), Gyroscope: make('gyr'), Magnetometer: make('mag') });
       navigator.permissions.query = async () => ({ state: 'granted' });
     }, data);
+    // every sensor (each on its own timer) has delivered the whole simulation: stopping earlier
+    // could cut the last sample of one of them
+    const allDelivered = (n) => {
+      const m = /accelerometer (\d+) · gyroscope (\d+) · magnetometer (\d+)/.exec(document.getElementById('rec-counts').textContent);
+      return Boolean(m) && m.slice(1).every((c) => Number(c) >= n);
+    };
     assert.equal(await page.locator('#btn-rec-save').isVisible(), false, 'nothing to save before a recording');
     await page.click('#btn-record');
-    await page.waitForFunction((n) => /accelerometer (\d+)/.exec(document.getElementById('rec-counts').textContent)?.[1] >= n, r.length, { timeout: 20_000 });
+    await page.waitForFunction(allDelivered, r.length, { timeout: 20_000 });
     const before = await runs(page);
     await page.click('#btn-record'); // stop and calibrate
     await waitNewRun(page, before, ['running', 'results', 'error'], 30_000);
@@ -571,7 +580,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       };
     });
     await page.click('#btn-record');
-    await page.waitForFunction((n) => /accelerometer (\d+)/.exec(document.getElementById('rec-counts').textContent)?.[1] >= n, r.length, { timeout: 20_000 });
+    await page.waitForFunction(allDelivered, r.length, { timeout: 20_000 });
     await page.click('#btn-record');
     await waitState(page, ['error'], 15_000);
     assert.match(await text('#error-code'), /NON_MONOTONIC_TIME|PARSE/);
