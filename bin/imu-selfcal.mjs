@@ -31,10 +31,15 @@ formats: ${FORMATS.join(', ')} (default: detected from the content)
 (JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
 --trajectory FILE: the trajectory.csv that calibrate wrote; its orientation is scored as BROAD scores a
 filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)
+--json: the result as one JSON document on stdout; a failure as {"error": {code, message, file?, line?,
+column?, sample?}} (code USAGE for bad usage), the message on stderr as without --json
 exit codes: 0 success, 1 bad input (a file, or a value the library refuses as physically implausible),
 2 bad usage (unknown command or flag, a missing or stray argument, a value not of its flag's form)`;
 
 class UsageError extends Error {}
+
+// --json anywhere on the command line: failures too are reported as JSON on stdout.
+const JSON_MODE = process.argv.slice(2).includes('--json');
 
 /** "ENOTDIR: not a directory, mkdir '/x'" → "not a directory" (Node's system errors). */
 function systemReason(e) {
@@ -85,12 +90,19 @@ function fail(e) {
     const verb = { open: 'write', mkdir: 'create the folder', rmdir: 'remove', read: 'read', write: 'write' }[e.syscall] || e.syscall;
     e = ioError(`cannot ${verb}${e.path ? ` ${e.path}` : ''}`, e, e.path);
   }
-  if (e instanceof UsageError) {
-    process.stderr.write(`imu-selfcal: ${e.message}\n${USAGE}\n`);
+  const usage = e instanceof UsageError;
+  const msg = String((e && e.message) || e).replace(/\s*\n\s*/g, ' ');
+  // With --json a script reads stdout: one JSON document says what failed, and where.
+  if (JSON_MODE) {
+    const error = { code: usage ? 'USAGE' : (e && e.code) || 'INTERNAL', message: msg };
+    for (const k of ['file', 'line', 'column', 'sample']) if (e && e[k] !== undefined && e[k] !== null) error[k] = e[k];
+    process.stdout.write(JSON.stringify({ error }) + '\n');
+  }
+  if (usage) {
+    process.stderr.write(`imu-selfcal: ${msg}\n${USAGE}\n`);
     process.exit(2);
   }
   const code = e && e.code ? `${e.code}: ` : '';
-  const msg = String((e && e.message) || e).replace(/\s*\n\s*/g, ' ');
   process.stderr.write(`imu-selfcal: ${code}${msg}\n`);
   process.exit(1);
 }
@@ -100,12 +112,12 @@ function readInputs(p) {
   try {
     st = fs.statSync(p);
   } catch {
-    throw Object.assign(new Error(`no such file or folder: ${p}`), { code: 'IO' });
+    throw Object.assign(new Error(`no such file or folder: ${p}`), { code: 'IO', file: p });
   }
   if (st.isDirectory()) {
     // A folder (e.g. an unzipped Sensor Logger export): every regular file in it.
     const names = fs.readdirSync(p).filter((n) => !n.startsWith('.') && fs.statSync(path.join(p, n)).isFile()).sort();
-    if (names.length === 0) throw Object.assign(new Error(`folder ${p} holds no file`), { code: 'IO' });
+    if (names.length === 0) throw Object.assign(new Error(`folder ${p} holds no file`), { code: 'IO', file: p });
     return names.map((n) => ({ name: n, bytes: fs.readFileSync(path.join(p, n)), path: path.resolve(p, n) }));
   }
   return [{ name: path.basename(p), bytes: fs.readFileSync(p), path: path.resolve(p) }];
@@ -164,7 +176,7 @@ function loadOptions(file) {
   try {
     lib.validateOptions(options);
   } catch (e) {
-    throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: e.code || 'INVALID_OPTIONS' });
+    throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: e.code || 'INVALID_OPTIONS', file });
   }
   return options;
 }
@@ -226,7 +238,7 @@ function loadJsonObject(file, what) {
   try {
     text = fs.readFileSync(file, 'utf8');
   } catch {
-    throw Object.assign(new Error(`cannot read ${what} file ${file}`), { code: 'IO' });
+    throw Object.assign(new Error(`cannot read ${what} file ${file}`), { code: 'IO', file });
   }
   let v;
   try {
@@ -236,17 +248,19 @@ function loadJsonObject(file, what) {
     const m = /at position (\d+)/.exec(e.message);
     let where = '';
     let reason = e.message;
+    let line;
+    let column;
     if (m) {
       const before = text.slice(0, Number(m[1]));
-      const line = before.split('\n').length;
-      const column = Number(m[1]) - before.lastIndexOf('\n');
+      line = before.split('\n').length;
+      column = Number(m[1]) - before.lastIndexOf('\n');
       where = `, line ${line}, column ${column}`;
       reason = e.message.replace(/ in JSON at position \d+( \(line \d+ column \d+\))?/, '');
     }
-    throw Object.assign(new Error(`${what} file ${file}${where}: ${reason}`), { code: 'INVALID_OPTIONS' });
+    throw Object.assign(new Error(`${what} file ${file}${where}: ${reason}`), { code: 'INVALID_OPTIONS', file, line, column });
   }
   if (v === null || typeof v !== 'object' || Array.isArray(v)) {
-    throw Object.assign(new Error(`${what} file ${file}: expected a JSON object`), { code: 'INVALID_OPTIONS' });
+    throw Object.assign(new Error(`${what} file ${file}: expected a JSON object`), { code: 'INVALID_OPTIONS', file });
   }
   return v;
 }
@@ -261,7 +275,10 @@ function importFrom(p, o) {
     const imp = lib.importFiles(inputs.map(({ name, bytes }) => ({ name, bytes })), Object.keys(io).length ? io : null);
     return { inputs, imp };
   } catch (e) {
-    if (e.code === 'INVALID_OPTIONS' && file) e.message = `import options file ${file}: ${e.message}`;
+    if (e.code === 'INVALID_OPTIONS' && file) {
+      e.message = `import options file ${file}: ${e.message}`;
+      e.file ??= file;
+    }
     // Columns whose names say nothing: say how to choose them.
     if (e.code === 'MISSING_COLUMN' && inputs.length === 1 && !/linear/.test(e.message)) {
       e.message += `. Choose them by hand: \`imu-selfcal columns ${p}\` lists the columns and writes a template for --import-options`;
@@ -458,7 +475,7 @@ async function cmdEvaluate(args, o) {
   try {
     refText = fs.readFileSync(refFile, 'utf8');
   } catch {
-    throw Object.assign(new Error(`cannot read ${refFile}`), { code: 'IO' });
+    throw Object.assign(new Error(`cannot read ${refFile}`), { code: 'IO', file: refFile });
   }
   const gravity = flagNumber(o.gravity, 'gravity');
   // The navigation's orientation: --trajectory, or calibrate's trajectory.csv beside the signals.
@@ -479,13 +496,13 @@ function readTrajectory(file) {
   try {
     text = fs.readFileSync(file, 'utf8');
   } catch {
-    throw Object.assign(new Error(`cannot read ${file}`), { code: 'IO' });
+    throw Object.assign(new Error(`cannot read ${file}`), { code: 'IO', file });
   }
   const lines = text.split(/\r?\n/);
   const header = lines[0].split(',').map((h) => h.trim());
   const cols = ['qw', 'qx', 'qy', 'qz'].map((c) => header.indexOf(c));
   if (cols.some((c) => c < 0)) {
-    throw Object.assign(new Error(`${file}, line 1: a trajectory needs the columns qw, qx, qy, qz (the trajectory.csv that calibrate writes); the header has ${header.slice(0, 12).join(', ')}`), { code: 'MISSING_COLUMN' });
+    throw Object.assign(new Error(`${file}, line 1: a trajectory needs the columns qw, qx, qy, qz (the trajectory.csv that calibrate writes); the header has ${header.slice(0, 12).join(', ')}`), { code: 'MISSING_COLUMN', file, line: 1 });
   }
   const q = [];
   for (let i = 1; i < lines.length; i++) {
@@ -494,7 +511,7 @@ function readTrajectory(file) {
     for (const c of cols) {
       const v = Number(cells[c]);
       if (cells[c] === undefined || cells[c].trim() === '' || !Number.isFinite(v)) {
-        throw Object.assign(new Error(`${file}, line ${i + 1}, column ${c + 1} ('${header[c]}'): not a number: '${cells[c] ?? ''}'`), { code: 'PARSE' });
+        throw Object.assign(new Error(`${file}, line ${i + 1}, column ${c + 1} ('${header[c]}'): not a number: '${cells[c] ?? ''}'`), { code: 'PARSE', file, line: i + 1, column: c + 1 });
       }
       q.push(v);
     }

@@ -424,3 +424,33 @@ test('a malformed flag value or a stray argument is a usage error (exit 2) namin
   }
   assert.match(cli(['--help']).stdout, /exit codes: 0 success, 1 bad input [^]*2 bad usage /);
 });
+
+test('--json: a failure prints one JSON document {error: {code, message, file, line, column}} on stdout', () => {
+  const t = tiny();
+  const rows = readFileSync(t.src, 'utf8').split('\n');
+  const cells = rows[50].split(',');
+  cells[1] = 'nan';
+  rows[50] = cells.join(',');
+  const nanFile = join(t.d, 'nanrow.csv');
+  writeFileSync(nanFile, rows.join('\n'));
+  const bad = join(t.d, 'no-version.json');
+  const cal = JSON.parse(readFileSync(t.cal, 'utf8'));
+  delete cal.version;
+  writeFileSync(bad, JSON.stringify(cal, null, 1));
+  for (const [args, status, want] of [
+    [['calibrate', nanFile, '--out', join(t.d, 'nan-out'), '--json'], 1, { code: 'NON_FINITE', file: 'nanrow.csv', line: 51, column: 2 }],
+    [['apply', bad, t.src, '--out', join(t.d, 'nv.csv'), '--json'], 1, { code: 'INVALID_CALIBRATION', file: bad }],
+    [['calibrate', join(t.d, 'missing.csv'), '--json'], 1, { code: 'IO', file: join(t.d, 'missing.csv') }],
+    [['evaluate', t.calibrated, t.ref, '--gravity', 'abc', '--json'], 2, { code: 'USAGE' }],
+  ]) {
+    const r = cli(args);
+    assert.equal(r.status, status, `${args.join(' ')}: ${r.stderr}`);
+    const j = JSON.parse(r.stdout);
+    assert.deepEqual(Object.keys(j), ['error']);
+    for (const [k, v] of Object.entries(want)) assert.equal(j.error[k], v, `${k} of ${r.stdout}`);
+    // stderr keeps the one-line message, which is the JSON's message with its code
+    assert.equal(r.stderr.split('\n')[0], `imu-selfcal: ${status === 1 ? `${j.error.code}: ` : ''}${j.error.message}`);
+  }
+  const c = JSON.parse(cli(['apply', bad, t.src, '--json']).stdout).error;
+  assert.ok(Number.isInteger(c.line) && Number.isInteger(c.column) && c.message.startsWith(`calibration file ${bad}, line ${c.line}, column ${c.column}: `), JSON.stringify(c));
+});
