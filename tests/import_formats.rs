@@ -966,6 +966,13 @@ fn json_arrays_axis_objects_streams_and_errors() {
     .unwrap_err();
     assert_eq!(e.code, ErrorCode::MissingColumn);
     assert!(e.message.contains("gyr"), "{e}");
+    // it says what a recording looks like and what this object has
+    assert!(
+        e.message.contains("(or gyro/gyroscope)")
+            && e.message.contains("a recording is {\"t\"")
+            && e.message.contains("this object has \"acc\", \"t\""),
+        "{e}"
+    );
     let e = import(
         &[file(
             "bad.json",

@@ -179,10 +179,19 @@ pub(crate) fn read_json(
     let k_a = cx.unit(obj, ACC_UNIT_KEYS, Quantity::Acc)?;
     let k_g = cx.unit(obj, GYR_UNIT_KEYS, Quantity::Gyr)?;
     let k_m = cx.unit(obj, MAG_UNIT_KEYS, Quantity::Mag)?;
-    let (_, acc_v) = get(obj, ACC_KEYS)
-        .ok_or_else(|| cx.err(ErrorCode::MissingColumn, "no \"acc\" field".into()))?;
-    let (_, gyr_v) = get(obj, GYR_KEYS)
-        .ok_or_else(|| cx.err(ErrorCode::MissingColumn, "no \"gyr\" field".into()))?;
+    // What a recording looks like, for the message when a sensor is missing.
+    let shape = |key: &str| {
+        let keys: Vec<String> = obj.keys().take(8).map(|k| format!("\"{k}\"")).collect();
+        format!(
+            "no \"{key}\" field (or {}); a recording is {{\"t\": [s…], \"acc\": [[x,y,z]…], \"gyr\": [[x,y,z]…], \"mag\"?: […]}} or per-sensor streams {{\"acc\": {{\"t\": […], \"x\": […], …}}, …}} (src/import/README.md); this object has {}",
+            if key == "acc" { ACC_KEYS } else { GYR_KEYS }[1..].join("/"),
+            if keys.is_empty() { "no keys".to_string() } else { keys.join(", ") }
+        )
+    };
+    let (_, acc_v) =
+        get(obj, ACC_KEYS).ok_or_else(|| cx.err(ErrorCode::MissingColumn, shape("acc")))?;
+    let (_, gyr_v) =
+        get(obj, GYR_KEYS).ok_or_else(|| cx.err(ErrorCode::MissingColumn, shape("gyr")))?;
     let mag_v = get(obj, MAG_KEYS).map(|(_, v)| v);
     let shared_t = get(obj, T_KEYS);
     // A stream object carries its own time: {"t": [...], ...}.
