@@ -53,16 +53,18 @@ function norms(v, n) {
   return out;
 }
 
-// Shade the rest periods (times in s) behind the series.
+// Shade the rest periods (times in s) behind the series, within the plotting area: zoomed in, a
+// rest that starts before the shown range must not spill over the axis and its label.
 function restShading(spans) {
   return (u) => {
     const ctx = u.ctx;
-    const { top, height } = u.bbox;
+    const { left, top, width, height } = u.bbox;
     ctx.save();
     ctx.fillStyle = 'rgba(46, 196, 182, 0.13)';
     for (const s of spans) {
-      const a = u.valToPos(s.t_start, 'x', true);
-      const b = u.valToPos(s.t_end, 'x', true);
+      const a = Math.max(left, u.valToPos(s.t_start, 'x', true));
+      const b = Math.min(left + width, u.valToPos(s.t_end, 'x', true));
+      if (b <= left || a >= left + width) continue; // outside the range shown
       ctx.fillRect(a, top, Math.max(1, b - a), height);
     }
     ctx.restore();
@@ -116,7 +118,8 @@ export class Plots {
     const one = (u) => {
       if (!u) return null;
       const r = u.over.getBoundingClientRect();
-      return { min: u.scales.x.min, max: u.scales.x.max, left: r.left, width: r.width };
+      // (bbox: the plotting area in canvas pixels)
+      return { min: u.scales.x.min, max: u.scales.x.max, left: r.left, width: r.width, bbox: { ...u.bbox } };
     };
     return { sig: one(this.sig), wt: one(this.wt) };
   }

@@ -225,6 +225,36 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.deepEqual([(await x()).sig.min, (await x()).sig.max], [full.sig.min, full.sig.max]);
     await page.click('[data-sensor="acc"]');
     aligned(await x(), 'accelerometer again');
+    // zoomed to start inside the first rest (the sample starts at rest), its shading stays in the
+    // plotting area in both plots: the pixels tinted by it (faint teal) are counted just inside
+    // the area's left edge and in the axis to its left
+    await drag('#plot-signals', 0.01, 0.3);
+    const v = await x();
+    const tint = await page.evaluate((b) => {
+      const count = (sel, bb) => {
+        const c = document.querySelector(`${sel} canvas`);
+        const d = c.getContext('2d').getImageData(0, Math.round(bb.top), Math.round(bb.left) + 3, Math.round(bb.height)).data;
+        const w = Math.round(bb.left) + 3;
+        let inside = 0;
+        let outside = 0;
+        for (let i = 0; i < d.length; i += 4) {
+          const faintTeal = d[i + 3] > 15 && d[i + 3] < 70 && d[i + 1] > d[i] + 40;
+          const col = (i / 4) % w;
+          if (faintTeal && col >= Math.round(bb.left) + 1) inside++;
+          if (faintTeal && col < Math.round(bb.left) - 1) outside++;
+        }
+        return { inside, outside, rows: Math.round(bb.height) };
+      };
+      return { sig: count('#plot-signals', b.sig), wt: count('#plot-weight', b.wt) };
+    }, { sig: v.sig.bbox, wt: v.wt.bbox });
+    for (const [k, c] of Object.entries(tint)) {
+      assert.ok(c.inside > c.rows, `${k}: the rest is shaded at the left edge of the area: ${JSON.stringify(c)}`);
+      assert.equal(c.outside, 0, `${k}: the shading spills over the axis: ${JSON.stringify(c)}`);
+    }
+    await page.locator('#plot-signals').evaluate((e) => e.closest('.card').scrollIntoView());
+    await shot('plots-zoomed-rest.png', { fullPage: false });
+    const r2 = await page.locator('#plot-signals .u-over').boundingBox();
+    await page.mouse.dblclick(r2.x + r2.width / 2, r2.y + r2.height / 2);
   });
 
   it('downloads the parameters JSON, calibrated CSV, trajectory CSV and GeoJSON', async () => {
