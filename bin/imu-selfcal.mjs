@@ -131,12 +131,25 @@ function realish(p) {
   }
 }
 
-// Refuse to write over any input file.
+/** Device and inode of an existing file (null when there is none). */
+function fileId(p) {
+  try {
+    const st = fs.statSync(p);
+    return `${st.dev}:${st.ino}`;
+  } catch {
+    return null;
+  }
+}
+
+// Refuse to write over any input file: by its real path (symbolic links) and by device + inode
+// (a hard link has its own path but is the same file).
 function guardOutput(out, inputs) {
   const o = realish(out);
+  const oid = fileId(out);
   for (const i of inputs) {
-    if (realish(i.path) === o) {
-      throw Object.assign(new Error(`refusing to overwrite the input file ${i.path}`), { code: 'IO' });
+    if (realish(i.path) === o || (oid !== null && fileId(i.path) === oid)) {
+      const how = path.resolve(out) === path.resolve(i.path) ? '' : ` (--out ${out} is the same file)`;
+      throw Object.assign(new Error(`refusing to overwrite the input file ${i.path}${how}`), { code: 'IO', file: i.path });
     }
   }
 }

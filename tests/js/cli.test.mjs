@@ -1,7 +1,7 @@
 // The CLI, spawned as a user would run it.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync } from 'node:fs';
+import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync, linkSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { lib, cli, BROAD, sensorLoggerFiles, phyphoxFiles } from './helpers.mjs';
@@ -453,4 +453,23 @@ test('--json: a failure prints one JSON document {error: {code, message, file, l
   }
   const c = JSON.parse(cli(['apply', bad, t.src, '--json']).stdout).error;
   assert.ok(Number.isInteger(c.line) && Number.isInteger(c.column) && c.message.startsWith(`calibration file ${bad}, line ${c.line}, column ${c.column}: `), JSON.stringify(c));
+});
+
+test('never overwrites the input through a hard link to it', () => {
+  const t = tiny();
+  const input = join(t.d, 'linked-input.csv');
+  copyFileSync(t.src, input);
+  const hard = join(t.d, 'hard.csv');
+  linkSync(input, hard);
+  const before = readFileSync(input, 'utf8');
+  const r = cli(['apply', t.cal, input, '--out', hard]);
+  assert.equal(r.status, 1, r.stderr);
+  assert.match(r.stderr, /^imu-selfcal: IO: refusing to overwrite the input file .*linked-input\.csv \(--out .*hard\.csv is the same file\)\n$/);
+  assert.equal(readFileSync(input, 'utf8'), before);
+  // the calibration file, too
+  const calLink = join(t.d, 'cal-link.json');
+  linkSync(t.cal, calLink);
+  const c = cli(['apply', t.cal, input, '--out', calLink]);
+  assert.equal(c.status, 1, c.stderr);
+  assert.match(c.stderr, /refusing to overwrite the input file .*calibration\.json/);
 });
