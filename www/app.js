@@ -191,6 +191,25 @@ function markPrevious(mode) {
   $('res-stale').hidden = !on;
   $('res-stale').textContent = !on ? '' : mode === 'running' ? `Previous results: ${name} — a new calibration is running; these are replaced when it ends.` : `The results shown are still those of ${name}.`;
   for (const b of document.querySelectorAll('[data-dl]')) b.title = on ? `the previous results: ${name}` : '';
+  checkOptionsChanged();
+}
+
+/**
+ * Options edited after the results were computed apply to the next run only: say so under the
+ * Options, with a button that runs the results' recording again with them (not automatically:
+ * a long recording takes a while, and several fields are often edited one after the other).
+ */
+function checkOptionsChanged() {
+  const cur = state.current;
+  let now;
+  try {
+    now = cur && JSON.stringify(options(cur.src));
+  } catch {
+    now = 'invalid'; // (running says what is wrong with them)
+  }
+  const changed = Boolean(cur) && !state.controller && now !== JSON.stringify(cur.opts);
+  $('opt-changed').hidden = !changed;
+  $('opt-changed-text').textContent = changed ? `Options changed — run again to apply them to ${cur.src.name}; the results shown used the previous options.` : '';
 }
 
 function markSource(which) {
@@ -252,6 +271,7 @@ function lookUpEarthField() {
     out.textContent = `Could not compute the field: ${e.message}`;
     out.classList.add('bad');
   }
+  checkOptionsChanged(); // (the field filled in, or the place's gravity gone)
 }
 
 /** Where the GeoJSON download puts the track: the looked-up place, else latitude 0, longitude 0. */
@@ -1037,6 +1057,11 @@ function wire() {
     });
   // an edited field is no longer the one the options error was about
   $('options').addEventListener('input', (e) => e.target.removeAttribute?.('aria-invalid'));
+  $('options').addEventListener('input', () => checkOptionsChanged());
+  $('options').addEventListener('change', () => checkOptionsChanged());
+  $('btn-rerun').addEventListener('click', () => {
+    if (state.current) calibrateSource(state.current.src);
+  });
   $('opt-date').value = new Date().toISOString().slice(0, 10);
   $('btn-cancel').addEventListener('click', () => {
     $('status-line').textContent = 'Cancelling…';

@@ -357,12 +357,25 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   });
 
   it('marks the loop closure when the recording is declared to end where it started', async () => {
+    let before = await runs(page);
+    await page.click('#btn-sample');
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+    assert.equal(await page.locator('#opt-changed').isVisible(), false);
     await page.click('#options summary');
     await page.check('#opt-returns');
     try {
-      const before = await runs(page);
-      await page.click('#btn-sample');
+      // the results shown used other options: said, with a button that runs them again
+      assert.equal(await page.locator('#opt-changed').isVisible(), true, 'changed options are said');
+      assert.match(await text('#opt-changed'), /^Options changed — run again to apply them to sample — simulated torso_walk \(seed 1\); the results shown used the previous options\.\s*Run again$/);
+      await page.uncheck('#opt-returns');
+      assert.equal(await page.locator('#opt-changed').isVisible(), false, 'changed back: nothing to say');
+      await page.check('#opt-returns');
+      await shot('options-changed.png', { fullPage: false, clip: { x: 0, y: 0, width: 1280, height: 700 } });
+      before = await runs(page);
+      await page.click('#btn-rerun');
       assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.match(await text('#res-title'), /^sample — simulated torso_walk/);
+      assert.equal(await page.locator('#opt-changed').isVisible(), false, 'the results now use them');
       assert.match(await text('#summary'), /cupt 1/);
       assert.equal(await page.locator('#res-stale').isVisible(), false, 'new results: no "previous" label');
       assert.match(await text('#legend'), /loop closure/);
@@ -723,7 +736,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.setInputFiles('#file-input', [BROAD_MAGNET, ref]);
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
     const items = await page.locator('#res-warn-list li').allInnerTexts();
-    assert.match(items[0] ?? '', /^The magnetometer was disregarded MAG_INCONSISTENT\n.*keeps its prior calibration/s, items.join(' | '));
+    assert.match(items[0] ?? '', /^The magnetometer was disregarded MAG_INCONSISTENT\n.*keeps its prior \(uncalibrated\) values/s, items.join(' | '));
     assert.match(await page.locator('#res-warn-list li').first().getAttribute('class'), /serious/);
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better/);
