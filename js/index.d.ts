@@ -842,6 +842,11 @@ export function defaultOptions(): FullCalibrationOptions;
 /** Check (partial) options, as `calibrate` would; returns the full options that would be used. */
 export function validateOptions(options?: CalibrationOptions | null): FullCalibrationOptions;
 /**
+ * Options from the JSON text of an options file, checked as `validateOptions` checks an object;
+ * an error gives the line and column in that text.
+ */
+export function parseOptions(text: string): FullCalibrationOptions;
+/**
  * The earth's field at a place and date from the World Magnetic Model (WMM2020/WMM2025, valid
  * 2020-01-01 to 2029-12-31), computed here: nothing is looked up. Pass `magnitude_ut` and
  * `inclination_deg` of the result as `options.earth_field` and `normal_gravity_mps2` as

@@ -277,6 +277,12 @@ export function validateOptions(options) {
   return call(() => glue.validateOptions(options ?? null));
 }
 
+/** Options from an options file's JSON text: errors give its line and column. */
+export function parseOptions(text) {
+  if (typeof text !== 'string') throw codedError('INVALID_OPTIONS', `parseOptions expects the JSON text of an options file, got ${typeof text}`);
+  return call(() => glue.parseOptions(text));
+}
+
 /**
  * The earth's field at a place and date from the World Magnetic Model (computed here, nothing is
  * looked up), and the normal gravity there: `{lat_deg, lon_deg, height_m?, date: 'YYYY-MM-DD'}`.

@@ -723,6 +723,14 @@ pub fn earth_field_at(place: JsValue) -> JsResult<JsValue> {
     })
 }
 
+/// Options from the text of an options file (JSON): errors give the line and column in that
+/// text (`CalibrationOptions::from_json`), which `validateOptions` of a parsed object cannot.
+/// Returns the full set that would be used.
+#[wasm_bindgen(js_name = parseOptions)]
+pub fn parse_options(text: &str) -> JsResult<JsValue> {
+    guard(|| to_js(&CalibrationOptions::from_json(text).map_err(|e| js_error(&e))?))
+}
+
 /// Check options (a partial object; missing fields take their defaults) and return the full
 /// set that would be used.
 #[wasm_bindgen(js_name = validateOptions)]

@@ -303,6 +303,17 @@ test('a misspelt or unknown field is an error naming it, everywhere a plain obje
   assert.deepEqual(lib.validateOptions(lib.defaultOptions()), lib.defaultOptions());
 });
 
+test('parseOptions: an options file\'s text, with the line and column of what is wrong', () => {
+  assert.equal(lib.parseOptions('{"gravity": 9.81}').gravity, 9.81);
+  assert.deepEqual(lib.parseOptions('{}'), lib.defaultOptions());
+  assert.throws(
+    () => lib.parseOptions('{\n  "gravity": 9.81,\n  "rest": {"min_duration": 1}\n}'),
+    (e) => e.code === 'INVALID_OPTIONS' && e.line === 3 && e.column > 0 && /did you mean `min_duration_s`/.test(e.message),
+  );
+  assert.throws(() => lib.parseOptions('{"gravity": 98}'), (e) => e.code === 'INVALID_OPTIONS' && /gravity/.test(e.message));
+  assert.throws(() => lib.parseOptions({ gravity: 9.81 }), (e) => e.code === 'INVALID_OPTIONS' && /JSON text/.test(e.message));
+});
+
 test('an argument of the wrong kind is an error saying so, not ignored or misread', () => {
   const walk = lib.simulate('torso_walk', { seed: 1, duration: 10 });
   const wrong = [
