@@ -22,6 +22,7 @@ const USAGE = `usage:
                         [--format F] [--import-options FILE] [--json]
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
+                       (also writes <stem>.ref.csv and <stem>.truth.json beside FILE)
   imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
   imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
   imu-selfcal demo [--json]
@@ -29,6 +30,8 @@ const USAGE = `usage:
 formats: ${FORMATS.join(', ')} (default: detected from the content)
 --options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix}
 (JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
+--duration S: the motion between the scenario's two 5-s rests: the recording is S + 10 s long, and
+7·(K + 1) s more with --poses K ≥ 1 (K ≤ 4 extra 5-s rests on other faces first); default: the scenario's
 --trajectory FILE: the trajectory.csv that calibrate wrote; its orientation is scored as BROAD scores a
 filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)
 --json: the result as one JSON document on stdout; a failure as {"error": {code, message, file?, line?,
@@ -458,8 +461,7 @@ async function cmdSimulate(args, o) {
   if (args.length !== 1) throw new UsageError('simulate needs exactly one <scenario>');
   if (!o.out) throw new UsageError('simulate needs --out FILE');
   const seed = flagNumber(o.seed, 'seed', { integer: true });
-  // --poses K: K extra rest poses (other faces) before the scenario
-  const sim = lib.simulate(args[0], { seed, duration: flagNumber(o.duration, 'duration'), rate: flagNumber(o.rate, 'rate'), extraRestPoses: flagNumber(o.poses, 'poses', { integer: true }) });
+  const opts = { seed, duration: flagNumber(o.duration, 'duration'), rate: flagNumber(o.rate, 'rate'), extraRestPoses: flagNumber(o.poses, 'poses', { integer: true }) };
   const out = o.out;
   const dir = path.dirname(out);
   const stem = stemOf(out);
@@ -468,6 +470,9 @@ async function cmdSimulate(args, o) {
   if (realish(out) === realish(ref) || realish(out) === realish(truth)) {
     throw Object.assign(new Error(`--out ${out} would collide with its own reference/truth file`), { code: 'IO' });
   }
+  guardSimulationFiles(ref, truth);
+  // --poses K: K extra rest poses (other faces) before the scenario
+  const sim = lib.simulate(args[0], opts);
   makeOutputFolder(dir);
   fs.writeFileSync(out, sim.recording.toCsv());
   fs.writeFileSync(ref, sim.refCsv);
@@ -475,9 +480,50 @@ async function cmdSimulate(args, o) {
     truth,
     JSON.stringify({ scenario: sim.scenario, seed: seed ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField, scenario_start_s: sim.truth.scenarioStartS }, null, 1) + '\n',
   );
-  const info = { scenario: sim.scenario, samples: sim.recording.length, duration_s: sim.recording.duration, files: [out, ref, truth] };
+  // The scenario is a 5-s rest, the motion (--duration), a 5-s rest; --poses puts rests before it.
+  const posesS = sim.truth.scenarioStartS || 0;
+  const motionS = Math.round((sim.recording.duration - posesS - 10) * 1e6) / 1e6;
+  const info = { scenario: sim.scenario, samples: sim.recording.length, duration_s: sim.recording.duration, rest_poses_s: posesS, motion_s: motionS, files: [out, ref, truth] };
   if (o.json) process.stdout.write(JSON.stringify(info) + '\n');
-  else process.stdout.write(`simulated ${sim.scenario}: ${info.samples} samples, ${fmt(info.duration_s, 1)} s\nwrote ${info.files.join(', ')}\n`);
+  else {
+    const parts = `${posesS > 0 ? `${fmt(posesS, 1)} s of rest poses, ` : ''}a 5-s rest, ${fmt(motionS, 1)} s of motion (--duration${o.duration === undefined ? `, the scenario's default` : ''}), a 5-s rest`;
+    process.stdout.write(`simulated ${sim.scenario}: ${info.samples} samples, ${fmt(info.duration_s, 1)} s (${parts})\nwrote ${info.files.join(', ')}\n`);
+  }
+}
+
+const REF_HEADER = 't_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement';
+
+/** A truth.json that simulate wrote (its keys), false for anything else. */
+function isSimulateTruth(file) {
+  try {
+    const v = JSON.parse(fs.readFileSync(file, 'utf8'));
+    return v !== null && typeof v === 'object' && typeof v.scenario === 'string' && 'seed' in v && Array.isArray(v.parameters) && 'scenario_start_s' in v;
+  } catch {
+    return false;
+  }
+}
+
+/**
+ * simulate writes <stem>.ref.csv and <stem>.truth.json beside --out: never over a file that is
+ * not one of its earlier outputs. A real recording's reference (BROAD's) has the same header as
+ * ours, so a reference counts as simulate's only with simulate's truth file beside it.
+ */
+function guardSimulationFiles(ref, truth) {
+  const refuse = (f, why) => {
+    throw Object.assign(new Error(`refusing to overwrite ${f}: ${why}; choose another --out`), { code: 'IO', file: f });
+  };
+  const truthExists = fs.existsSync(truth);
+  if (truthExists && !isSimulateTruth(truth)) refuse(truth, 'it was not written by simulate (not a truth file)');
+  if (fs.existsSync(ref)) {
+    let first = '';
+    try {
+      first = fs.readFileSync(ref, 'utf8').split(/\r?\n/, 1)[0].replace(/^\uFEFF/, '');
+    } catch {
+      refuse(ref, 'it cannot be read');
+    }
+    if (first !== REF_HEADER) refuse(ref, 'it was not written by simulate (another header)');
+    if (!truthExists) refuse(ref, `it was not written by simulate (no ${path.basename(truth)} from simulate beside it): a real recording's reference?`);
+  }
 }
 
 async function cmdEvaluate(args, o) {

@@ -473,3 +473,38 @@ test('never overwrites the input through a hard link to it', () => {
   assert.equal(c.status, 1, c.stderr);
   assert.match(c.stderr, /refusing to overwrite the input file .*calibration\.json/);
 });
+
+test('simulate: --duration is the motion between two 5-s rests, said in the output; never overwrites a reference or truth file it did not write', () => {
+  const t = tiny();
+  const d = join(t.d, 'sim6');
+  mkdirSync(d, { recursive: true });
+  const out = join(d, 'a.imu.csv');
+  const r = cli(['simulate', 'phone_check', '--duration', '3', '--rate', '50', '--out', out]);
+  assert.equal(r.status, 0, r.stderr);
+  assert.match(r.stdout, /^simulated phone_check: 651 samples, 13\.0 s \(a 5-s rest, 3\.0 s of motion \(--duration\), a 5-s rest\)\n/);
+  const p = cli(['simulate', 'phone_check', '--duration', '3', '--poses', '1', '--out', out, '--json']);
+  assert.equal(p.status, 0, p.stderr);
+  const pj = JSON.parse(p.stdout);
+  assert.equal(pj.motion_s, 3);
+  assert.ok(pj.rest_poses_s > 5 && Math.abs(pj.duration_s - (pj.rest_poses_s + 13)) < 0.02, p.stdout);
+  assert.match(cli(['--help']).stdout, /--duration S: .*S \+ 10 s/);
+  // a previous simulate output is overwritten (run again, same --out)
+  const again = cli(['simulate', 'phone_check', '--duration', '3', '--out', out]);
+  assert.equal(again.status, 0, again.stderr);
+  // a real recording's reference (same header, no truth file from simulate beside it) is not
+  const real = join(d, '05_x.ref.csv');
+  const refText = 't_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement\n0.000000,nan,nan,nan,nan,0.1,0.2,0.3,0.000000\n';
+  writeFileSync(real, refText);
+  const x = cli(['simulate', 'phone_check', '--duration', '3', '--out', join(d, '05_x.imu.csv')]);
+  assert.equal(x.status, 1);
+  assert.match(x.stderr, /^imu-selfcal: IO: refusing to overwrite .*05_x\.ref\.csv: .*not written by simulate/);
+  assert.equal(readFileSync(real, 'utf8'), refText);
+  assert.ok(!existsSync(join(d, '05_x.imu.csv')) && !existsSync(join(d, '05_x.truth.json')), 'nothing written');
+  // nor another JSON file where the truth would go
+  const other = join(d, 'b.truth.json');
+  writeFileSync(other, '{"mine": 1}\n');
+  const y = cli(['simulate', 'phone_check', '--duration', '3', '--out', join(d, 'b.csv')]);
+  assert.equal(y.status, 1);
+  assert.match(y.stderr, /refusing to overwrite .*b\.truth\.json/);
+  assert.equal(readFileSync(other, 'utf8'), '{"mine": 1}\n');
+});
