@@ -336,6 +336,13 @@ function table(columns) {
   return lines.join('\n');
 }
 
+/** Why the signal RMSE rows are empty, when they are (a reference has no true signals). */
+function truthNote(metrics) {
+  const absent = (k) => !Number.isFinite(metrics[k]);
+  if (!absent('acc_rmse_mps2') && !absent('gyr_rmse_dps')) return '';
+  return '\n(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has; `npm run bench:accuracy` scores them)';
+}
+
 function improvement(before, after) {
   const out = {};
   for (const [k] of METRIC_ROWS) {
@@ -545,7 +552,7 @@ async function cmdEvaluate(args, o) {
   if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, metrics: m }) + '\n');
   else {
     const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
-    process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${from}\n`);
+    process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${truthNote(m)}${from}\n`);
   }
 }
 

@@ -508,3 +508,16 @@ test('simulate: --duration is the motion between two 5-s rests, said in the outp
   assert.match(y.stderr, /refusing to overwrite .*b\.truth\.json/);
   assert.equal(readFileSync(other, 'utf8'), '{"mine": 1}\n');
 });
+
+test('evaluate: under the table, why the accelerometer and gyroscope RMSE rows are empty', () => {
+  const t = tiny();
+  const r = cli(['evaluate', t.calibrated, t.ref]);
+  assert.equal(r.status, 0, r.stderr);
+  assert.match(r.stdout, /\naccelerometer RMSE \(m\/s\^2\) +—\n/);
+  assert.match(r.stdout, /\n\(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has; `npm run bench:accuracy` scores them\)\n/);
+  // the demo has the truth: the rows are filled and the note is not printed
+  const d = cli(['demo']);
+  assert.equal(d.status, 0, d.stderr);
+  assert.doesNotMatch(d.stdout, /need the true signals/);
+  assert.doesNotMatch(d.stdout, /\naccelerometer RMSE \(m\/s\^2\) +—/);
+});
