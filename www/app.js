@@ -837,10 +837,12 @@ function renderMetrics(src, result) {
   t.replaceChildren();
   const heads = ['raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial'];
   t.append(el('thead', {}, el('tr', {}, el('th', { textContent: 'metric' }), ...heads.map((h) => el('th', { className: 'num', textContent: h })))));
-  // calibrated against `base`: "−x %" is lower (better), "+x %" higher (worse)
+  // calibrated against `base` in whole per cent: "−x %" is lower (better), "+x %" higher
+  // (worse), "0 %" (neither colour) a change that rounds to nothing
+  const change = (base, c) => (base && c !== null ? Math.round((100 * (c - base)) / base) : null);
   const vs = (base, c) => {
-    const imp = base && c !== null ? (100 * (base - c)) / base : null;
-    return el('td', { className: `num ${imp === null ? '' : imp >= 0 ? 'better' : 'worse'}`, textContent: imp === null ? '—' : `${imp >= 0 ? '−' : '+'}${Math.abs(imp).toFixed(0)} %` });
+    const d = change(base, c);
+    return el('td', { className: `num ${d === null || d === 0 ? '' : d < 0 ? 'better' : 'worse'}`, textContent: d === null ? '—' : d === 0 ? '0 %' : `${d < 0 ? '−' : '+'}${Math.abs(d)} %` });
   };
   const worse = { raw: [], trivial: [] };
   const body = el('tbody');
@@ -849,8 +851,9 @@ function renderMetrics(src, result) {
     const b = trivial[k] ?? null;
     const c = cal[k] ?? null;
     if (r === null && c === null) continue;
-    if (c !== null && r !== null && c > r) worse.raw.push(label);
-    if (c !== null && b !== null && c > b) worse.trivial.push(label);
+    // (as the table's red cells: a change that rounds to 0 % is not a loss)
+    if (change(r, c) > 0) worse.raw.push(label);
+    if (change(b, c) > 0) worse.trivial.push(label);
     const best = Math.min(...[r, b, c].filter((v) => v !== null));
     const cell = (v) => el('td', { className: `num${v !== null && v === best ? ' better' : ''}`, textContent: fmt(v) });
     body.append(el('tr', {}, el('td', {}, `${label} `, el('span', { className: 'muted', textContent: `(${unit})` })), cell(r), cell(b), cell(c), vs(r, c), vs(b, c)));
@@ -861,12 +864,12 @@ function renderMetrics(src, result) {
   const notes = [];
   if (worse.raw.length) notes.push(`worse than raw on: ${worse.raw.join(', ')}`);
   if (worse.trivial.length) notes.push(`worse than the trivial baseline on: ${worse.trivial.join(', ')}`);
-  const said = [];
-  if (notes.length) said.push(`The calibrated figures are ${notes.join('; ')}.`);
-  // a reference that does not span the recording's time may be another recording's
-  if (cal.reference_note) said.push(`Note: ${cal.reference_note}.`);
-  $('metrics-worse').textContent = said.join(' ');
-  $('metrics-worse').hidden = said.length === 0;
+  $('metrics-worse').textContent = notes.length ? `The calibrated figures are ${notes.join('; ')}.` : '';
+  $('metrics-worse').hidden = notes.length === 0;
+  // a reference that does not span the recording's time may be another recording's: that puts
+  // every figure in doubt, so it is said first, on its own
+  $('metrics-refnote').textContent = cal.reference_note ? `This reference may belong to another recording: ${cal.reference_note}.` : '';
+  $('metrics-refnote').hidden = !cal.reference_note;
   $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
   card.hidden = false;
   return cal;

@@ -47,6 +47,19 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     }
   };
   const text = (sel) => page.locator(sel).innerText();
+  /**
+   * The before/after table's change columns: "−x %" green, "+x %" red with x ≥ 1, a change that
+   * rounds to nothing "0 %" in neither colour (never "−0 %" or "+0 %"). Returns the cells.
+   */
+  const vsCellsAgree = async () => {
+    const cells = await page.locator('#metrics tbody tr:not(.dim) td:nth-child(n+5)').evaluateAll((tds) => tds.map((td) => [td.textContent, td.className]));
+    for (const [t, c] of cells) {
+      const want = /^−[1-9]\d* %$/.test(t) ? 'better' : /^\+[1-9]\d* %$/.test(t) ? 'worse' : /^(0 %|—)$/.test(t) ? '' : null;
+      assert.notEqual(want, null, `a change reads ${t}`);
+      assert.equal(c.replace('num', '').trim(), want, `${t}: class ${c}`);
+    }
+    return cells.map(([t]) => t);
+  };
 
   before(async () => {
     s = await openSession();
@@ -660,20 +673,21 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.deepEqual(await page.locator('#metrics thead th').allInnerTexts().then((h) => h.map((x) => x.toLowerCase())), ['metric', 'raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial']);
       // the note under the table names every row where the calibrated figure loses, from the table's own figures
       const rows = await page.locator('#metrics tbody tr:not(.dim)').evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
-      const losing = (col) => rows.filter((r) => Number(r[3]) > Number(r[col])).map((r) => r[0].replace(/ \([^()]*\)$/, ''));
+      // (losing: calibrated higher by at least 1 % once rounded, "+x %" in the vs-raw (4) or vs-trivial (5) column)
+      const losing = (col) => rows.filter((r) => /^\+/.test(r[col + 3])).map((r) => r[0].replace(/ \([^()]*\)$/, ''));
       const note = await page.locator('#metrics-worse').innerText().catch(() => '');
       const want = [];
       if (losing(1).length) want.push(`worse than raw on: ${losing(1).join(', ')}`);
       if (losing(2).length) want.push(`worse than the trivial baseline on: ${losing(2).join(', ')}`);
       assert.ok(want.length > 0, 'BROAD 14: the calibration loses to the trivial baseline on the 10-s position (measured)');
       assert.equal(note, `The calibrated figures are ${want.join('; ')}.`);
-      for (const r of rows) assert.match(r[5], /^(—|[−+]\d+ %)$/, r.join(' | '));
+      await vsCellsAgree();
       // the navigation's own orientation: only the calibrated column has one
       const nav = rows.find((r) => /^navigation orientation RMSE/.test(r[0]));
       assert.ok(nav, rows.map((r) => r[0]).join(' | '));
       assert.deepEqual([nav[1], nav[2]], ['—', '—']);
       assert.ok(Number(nav[3]) > 0 && Number(nav[3]) < 5, nav.join(' | '));
-      assert.doesNotMatch(note, /Note: the reference spans/);
+      assert.equal(await page.locator('#metrics-refnote').isVisible(), false, "the recording's own reference: no doubt about it");
       // the trajectory's caveat gives the table's position error @ 10 s, and the reference is visible on top
       const pos = rows.find((r) => /^position error after 10 s/.test(r[0]));
       assert.match(await text('#traj-caveat'), new RegExp(`^Positions from an IMU alone drift between rests.* off by ${pos[3].replace('.', '\\.')} m after 10 s`));
@@ -741,13 +755,21 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better/);
     await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad31-warnings.png') });
-    // another recording's reference (BROAD 14's, 194 s, for this 174-s recording) is scored on
-    // the common part, and the table says that it may be the wrong one
-    if (existsSync(BROAD_REF)) {
+    // another recording's reference (BROAD 05's, 207 s, for this 174-s recording) is scored on
+    // the common part, and a warning above the table says that it may be the wrong one
+    const ref05 = BROAD_05.replace(/\.imu\.csv$/, '.ref.csv');
+    if (existsSync(ref05)) {
       const again = await runs(page);
-      await page.setInputFiles('#file-input', [BROAD_MAGNET, BROAD_REF]);
+      await page.setInputFiles('#file-input', [BROAD_MAGNET, ref05]);
       assert.equal(await waitNewRun(page, again, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
-      assert.match(await text('#metrics-worse'), /Note: the reference spans 193\.9 s \(0\.0–193\.9 s\) and the recording 174\.4 s .*if this is not the recording's own reference, the figures mean nothing/);
+      assert.match(await text('#metrics-refnote'), /^This reference may belong to another recording: the reference spans 207\.2 s \(0\.0–207\.2 s\) and the recording 174\.4 s .*if this is not the recording's own reference, the figures mean nothing\.$/);
+      const order = await page.evaluate(() => document.getElementById('metrics-refnote').compareDocumentPosition(document.getElementById('metrics')) & Node.DOCUMENT_POSITION_FOLLOWING);
+      assert.ok(order, 'the warning comes before the table');
+      assert.doesNotMatch(await text('#metrics-worse').catch(() => ''), /reference spans/, 'apart from the worse-than note');
+      // its figures barely change: changes that round to 0 % are "0 %", in neither colour
+      const cells = await vsCellsAgree();
+      assert.ok(cells.includes('0 %'), cells.join(' '));
+      await page.locator('#metrics-card').screenshot({ path: join(ARTIFACTS, 'broad31-wrong-reference.png') });
     }
   });
 
