@@ -478,7 +478,9 @@ function addReference(refs) {
     // (scores first: a reference that cannot be read leaves the page as it was)
     cal = renderMetrics(src, cur.result);
   } catch (e) {
-    showError(e, ref.name); // (the results stay, labelled as still those of their recording)
+    // (the results stay, labelled as still those of their recording; the recording is fine, the
+    // reference cannot score it: the title says so, the library's message why)
+    showError(e, ref.name, `This reference cannot score ${cur.src.name}`);
     return;
   }
   const path = preparePath(cur.result, cur.opts, parseReferencePositions(src.reference.csv));

@@ -551,6 +551,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.setInputFiles('#file-input', { name: 'walk.ref.csv', mimeType: 'text/csv', buffer: Buffer.from(sim.refCsv) });
     await waitState(page, ['error'], 10_000);
     assert.match(`${await text('#error-message')} ${await text('#error-where')}`, /walk\.ref\.csv/);
+    assert.equal(await text('#error-title'), 'This reference cannot score messung.csv', 'not "Could not use this recording"');
+    assert.match(await text('#error-code'), /^[A-Z_]+$/);
     assert.match(await text('#res-stale'), /still those of messung\.csv/);
     assert.equal(await page.locator('#columns').isVisible(), false, 'the chooser of anon.csv stays open under the new error');
     // the next test starts the recorder with the chooser open
