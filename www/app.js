@@ -442,9 +442,15 @@ async function handleFiles(fileList) {
       showError({ code: e.code, message: `${e.message}: choose one recording (with its *.ref.csv reference, if any) per calibration` }, null, 'Several recordings at once');
       return;
     }
+    // One CSV whose column names say nothing: let the user choose them. The chooser is the
+    // remedy the library's message asks for (a column mapping): a calm line above it, no error.
+    if (e.code === 'MISSING_COLUMN' && data.length === 1 && !/linear/.test(e.message) && offerColumns(data[0], refs)) {
+      $('status').hidden = true;
+      markPrevious('kept');
+      setState('columns');
+      return;
+    }
     showError(e, data.map((f) => f.name).join(', '));
-    // One CSV whose column names say nothing: let the user choose them.
-    if (e.code === 'MISSING_COLUMN' && data.length === 1 && !/linear/.test(e.message)) offerColumns(data[0], refs);
     return;
   }
   return calibrateImported(imp, data, refs);
@@ -539,16 +545,21 @@ function hideColumns() {
   state.columns = null;
 }
 
-/** Show the column chooser for `file` (what `inspectCsv` says of it, pre-filled with what the header detection found). */
+/**
+ * Show the column chooser for `file` (what `inspectCsv` says of it, pre-filled with what the
+ * header detection found); false when the generic reader cannot open it (then the import's
+ * error is the one to show).
+ */
 function offerColumns(file, refs) {
   let layout;
   try {
     layout = lib.inspectCsv(file);
   } catch {
-    return; // not a CSV the generic reader can open: the error card says why
+    return false;
   }
   state.columns = { file, refs };
   $('columns-file').textContent = file.name;
+  $('columns-info').textContent = `The columns of ${file.name} were not recognised: choose them below.`;
   $('columns-msg').textContent = '';
   const grid = $('columns-grid');
   grid.replaceChildren();
@@ -576,6 +587,7 @@ function offerColumns(file, refs) {
   };
   $('columns').hidden = false;
   $('columns').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
+  return true;
 }
 
 /** Import the chooser's file with the columns and units picked. */
@@ -1053,7 +1065,11 @@ function wire() {
   $('btn-sample').addEventListener('click', () => runSample());
   $('btn-wmm').addEventListener('click', () => lookUpEarthField());
   $('columns-import').addEventListener('click', () => importWithColumns());
-  $('columns-cancel').addEventListener('click', () => hideColumns());
+  $('columns-cancel').addEventListener('click', () => {
+    hideColumns();
+    markPrevious(null);
+    setState(state.current ? 'results' : 'idle');
+  });
   // a place edited after the look-up no longer matches the field filled in for it
   for (const id of ['opt-lat', 'opt-lon', 'opt-date'])
     $(id).addEventListener('input', () => {

@@ -511,9 +511,11 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       rows.push([f(r.t[k]), ...a, ...g, ...m].join(';'));
     }
     await page.setInputFiles('#file-input', { name: 'messung.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') });
-    await waitState(page, ['error'], 15_000);
-    assert.equal(await text('#error-code'), 'MISSING_COLUMN');
-    await page.locator('#columns').waitFor({ state: 'visible', timeout: 5_000 });
+    // the chooser is the remedy: a calm line above it, not a red error card
+    await waitState(page, ['columns'], 15_000);
+    assert.equal(await page.locator('#columns').isVisible(), true);
+    assert.equal(await page.locator('#error').isVisible(), false, 'no error card above the chooser');
+    assert.equal(await text('#columns-info'), 'The columns of messung.csv were not recognised: choose them below.');
     assert.match(await text('#columns-title'), /messung\.csv/);
     // the preview shows the file's own first rows, and nothing is chosen that was not recognised
     assert.equal(await page.locator('#columns-preview tbody tr').count(), 5);
