@@ -399,7 +399,7 @@ function runSample() {
       'Simulated in this browser with the true 42 parameters and noise of a phone-grade IMU.',
       `The simulated place's earth field is ${sim.truth.earthField.magnitude_ut.toFixed(1)} µT at an inclination of ${sim.truth.earthField.inclination_deg.toFixed(1)}°: enter it under Options to have the heading checked against it.`,
     ],
-    reference: { csv: sim.refCsv, truth: sim.truth, label: 'against the simulation truth' },
+    reference: { csv: sim.refCsv, truth: sim.truth, label: "scored against the simulation's truth" },
   });
 }
 
@@ -478,7 +478,7 @@ function addReference(refs) {
     showError({ code: 'TOO_FEW_SAMPLES', message: why }, null, 'No recording to score against');
     return;
   }
-  const src = { ...cur.src, reference: { csv: new TextDecoder().decode(ref.bytes), label: `against ${ref.name}` } };
+  const src = { ...cur.src, reference: { csv: new TextDecoder().decode(ref.bytes), label: `scored against ${ref.name}` } };
   let cal;
   try {
     // (scores first: a reference that cannot be read leaves the page as it was)
@@ -512,7 +512,7 @@ function calibrateImported(imp, data, refs) {
   if (!report.some((r) => r.includes(imp.format))) report.unshift(`Format: ${imp.format}.`);
   if (imp.platform) report.push(`Platform: ${imp.platform}.`);
   // (the recording's warnings are the calibration's too: listed with them)
-  const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `against ${refs[0].name}` } : null;
+  const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `scored against ${refs[0].name}` } : null;
   return calibrateSource({
     kind: 'files',
     name: names.length === 1 ? names[0] : `${names.length} files (${names.join(', ')})`,
@@ -823,18 +823,20 @@ function renderLegend(mode, path) {
   if (path.ref) item(el('span', { className: 'dash ref' }), `reference (drawn on top: white in 3-D, ${dark ? 'white' : 'black'} from above)`);
 }
 
+// [key, label, unit, what it is (REF: "the reference" or, for the sample, "the simulation's
+// truth"), whether the legend under the table defines it (the terms that are not self-evident)]
 const METRIC_ROWS = [
-  ['acc_rmse_mps2', 'accelerometer RMSE', 'm/s²'],
-  ['gyr_rmse_dps', 'gyroscope RMSE', '°/s'],
-  ['orientation_rmse_deg', 'orientation RMSE', '°'],
-  ['velocity_10s_mps', 'velocity error after 10 s', 'm/s'],
-  ['position_10s_m', 'position error after 10 s', 'm'],
-  ['integrated_acc_10s_mps', 'integrated-acc velocity error 10 s', 'm/s'],
-  ['integrated_acc_position_10s_m', 'integrated-acc position error 10 s', 'm'],
-  ['integrated_acc_position_10s_best_bias_m', '… with the best constant bias (oracle)', 'm'],
+  ['acc_rmse_mps2', 'accelerometer RMSE', 'm/s²', 'the accelerometer against the true specific force, over all samples (simulations only)'],
+  ['gyr_rmse_dps', 'gyroscope RMSE', '°/s', 'the gyroscope against the true angular rate, over all samples (simulations only)'],
+  ['orientation_rmse_deg', 'orientation RMSE', '°', 'the gyroscope alone integrated over the whole recording (strapdown), against the orientation of REF'],
+  ['velocity_10s_mps', 'velocity error after 10 s', 'm/s', 'free strapdown (gyroscope and accelerometer, no constraint) for 10 s from the state of REF, RMS over the 10-s windows'],
+  ['position_10s_m', 'position error after 10 s', 'm', 'free strapdown for 10 s from the state of REF, RMS over the 10-s windows'],
+  ['integrated_acc_10s_mps', 'integrated-acc velocity error 10 s', 'm/s', "the accelerometer integrated for 10 s with the orientation of REF (as with a perfect gyroscope): the accelerometer's share of the velocity error", true],
+  ['integrated_acc_position_10s_m', 'integrated-acc position error 10 s', 'm', "the accelerometer integrated for 10 s with the orientation of REF: the accelerometer's share of the position error", true],
+  ['integrated_acc_position_10s_best_bias_m', '… with the best constant bias (oracle)', 'm', 'the same after removing the one constant accelerometer bias that fits REF best (an oracle: it needs REF): the floor for any calibration whose accelerometer error is a constant bias', true],
   // the navigation's own orientation (smoother with levelling and magnetic heading): only the
   // calibrated column has one
-  ['fused_total_deg', 'navigation orientation RMSE', '°'],
+  ['fused_total_deg', 'navigation orientation RMSE', '°', "the orientation of this page's navigation (the smoother with levelling and the magnetic heading) against REF, as BROAD scores orientation filters; only the calibrated signals have one", true],
 ];
 
 function renderMetrics(src, result) {
@@ -860,7 +862,9 @@ function renderMetrics(src, result) {
   };
   const worse = { raw: [], trivial: [] };
   const body = el('tbody');
-  for (const [k, label, unit] of METRIC_ROWS) {
+  const refWord = src.reference.truth ? "the simulation's truth" : 'the reference';
+  const legend = [];
+  for (const [k, label, unit, what, defined] of METRIC_ROWS) {
     const r = raw[k] ?? null;
     const b = trivial[k] ?? null;
     const c = cal[k] ?? null;
@@ -870,7 +874,9 @@ function renderMetrics(src, result) {
     if (change(b, c) > 0) worse.trivial.push(label);
     const best = Math.min(...[r, b, c].filter((v) => v !== null));
     const cell = (v) => el('td', { className: `num${v !== null && v === best ? ' better' : ''}`, textContent: fmt(v) });
-    body.append(el('tr', {}, el('td', {}, `${label} `, el('span', { className: 'muted', textContent: `(${unit})` })), cell(r), cell(b), cell(c), vs(r, c), vs(b, c)));
+    const meaning = what.replace(/REF/g, refWord);
+    if (defined) legend.push(el('li', {}, el('strong', { textContent: label.replace(/^… /, '') }), `: ${meaning}.`));
+    body.append(el('tr', {}, el('td', { title: `${label}: ${meaning}` }, `${label} `, el('span', { className: 'muted', textContent: `(${unit})` })), cell(r), cell(b), cell(c), vs(r, c), vs(b, c)));
   }
   body.append(el('tr', { className: 'dim' }, el('td', { textContent: '10-s windows scored' }), el('td', { className: 'num', textContent: String(raw.windows) }), el('td', { className: 'num', textContent: String(trivial.windows) }), el('td', { className: 'num', textContent: String(cal.windows) }), el('td'), el('td')));
   t.append(body);
@@ -885,6 +891,8 @@ function renderMetrics(src, result) {
   $('metrics-refnote').textContent = cal.reference_note ? `This reference may belong to another recording: ${cal.reference_note}.` : '';
   $('metrics-refnote').hidden = !cal.reference_note;
   $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
+  $('metrics-legend').replaceChildren(...legend);
+  $('metrics-how').textContent = `Orientation: gyro-only strapdown vs ${refWord}. Velocity and position: free strapdown over 10-s windows. Lower is better.`;
   card.hidden = false;
   return cal;
 }

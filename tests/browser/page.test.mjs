@@ -99,6 +99,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(d.metrics >= 5, `${d.metrics} metric rows`);
     assert.equal(d.uplots, 2, 'signals and magnetometer-weight plots');
     assert.equal(d.isolated, true, 'the page is cross-origin isolated (cooperative cancel)');
+    // the table is scored against the simulation's truth, said so, and its terms are defined
+    assert.match(await text('#metrics-ref'), /^\(scored against the simulation's truth; /);
+    assert.equal(await text('#metrics-how'), "Orientation: gyro-only strapdown vs the simulation's truth. Velocity and position: free strapdown over 10-s windows. Lower is better.");
+    const terms = await page.locator('#metrics-legend li').allInnerTexts();
+    assert.deepEqual(terms.map((t) => t.split(':')[0]), ['integrated-acc velocity error 10 s', 'integrated-acc position error 10 s', 'with the best constant bias (oracle)', 'navigation orientation RMSE'], terms.join(' | '));
+    assert.match(terms[1], /the accelerometer integrated for 10 s with the orientation of the simulation's truth: the accelerometer's share of the position error/);
+    assert.match(terms[3], /as BROAD scores orientation filters/);
+    const titles = await page.locator('#metrics tbody tr:not(.dim) td:first-child').evaluateAll((tds) => tds.map((td) => td.title));
+    assert.ok(titles.length >= 5 && titles.every((t) => /^[^:]+: .{20,}/.test(t) && !/the reference/.test(t)), titles.join(' | '));
     // the sample rests in one pose only: the page says how to record better
     assert.match(await text('#res-tip'), /^To calibrate better: .*could not be told from a tilt of the gyro \(here ±0\.\d+ m\/s², about \d+\.\d m of position after 10 s\)\..*two or three other faces/);
     // Every parameter has a unit, a value, a 1σ and an observability mark.
@@ -692,6 +701,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.deepEqual([nav[1], nav[2]], ['—', '—']);
       assert.ok(Number(nav[3]) > 0 && Number(nav[3]) < 5, nav.join(' | '));
       assert.equal(await page.locator('#metrics-refnote').isVisible(), false, "the recording's own reference: no doubt about it");
+      assert.match(await text('#metrics-how'), /vs the reference\./);
+      assert.match(await text('#metrics-legend'), /orientation of the reference/);
       // the trajectory's caveat gives the table's position error @ 10 s, and the reference is visible on top
       const pos = rows.find((r) => /^position error after 10 s/.test(r[0]));
       assert.match(await text('#traj-caveat'), new RegExp(`^Positions from an IMU alone drift between rests.* off by ${pos[3].replace('.', '\\.')} m after 10 s`));
@@ -723,7 +734,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#error').isVisible(), false);
     assert.equal(await text('#status-title'), 'Reference 05_undisturbed_slow_rotation_with_breaks_B.ref.csv added to 05_undisturbed_slow_rotation_with_breaks_B.imu.csv');
     assert.match(await text('#status-line'), /without calibrating again/);
-    assert.match(await text('#metrics-ref'), /against 05_undisturbed_slow_rotation_with_breaks_B\.ref\.csv/);
+    assert.match(await text('#metrics-ref'), /^\(scored against 05_undisturbed_slow_rotation_with_breaks_B\.ref\.csv/);
     // the table's figures are this reference's: raw from the file, calibrated from the page's own CSV
     const refCsv = readFileSync(ref05, 'utf8');
     const raw = lib.evaluate(lib.importFiles([{ name: '05.imu.csv', bytes: readFileSync(BROAD_05) }]).recording, refCsv, { name: 'reference' });
