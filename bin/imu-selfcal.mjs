@@ -325,13 +325,13 @@ const METRIC_ROWS = [
 ];
 
 function table(columns) {
-  // columns: [{title, metrics}]
+  // columns: [{title, metrics, digits?}] (digits: decimals of that column; default 4)
   const w0 = Math.max(...METRIC_ROWS.map((r) => r[1].length));
   const ws = columns.map((c) => Math.max(14, c.title.length + 2));
   const head = 'metric'.padEnd(w0) + columns.map((c, i) => c.title.padStart(ws[i])).join('');
   const lines = [head, '-'.repeat(head.length)];
   for (const [k, label] of METRIC_ROWS) {
-    lines.push(label.padEnd(w0) + columns.map((c, i) => fmt(c.metrics[k], k === 'windows' ? 0 : 4).padStart(ws[i])).join(''));
+    lines.push(label.padEnd(w0) + columns.map((c, i) => fmt(c.metrics[k], k === 'windows' ? 0 : c.digits ?? 4).padStart(ws[i])).join(''));
   }
   return lines.join('\n');
 }
@@ -341,6 +341,30 @@ function truthNote(metrics) {
   const absent = (k) => !Number.isFinite(metrics[k]);
   if (!absent('acc_rmse_mps2') && !absent('gyr_rmse_dps')) return '';
   return '\n(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has; `npm run bench:accuracy` scores them)';
+}
+
+/** `text` in lines of at most `width` characters (at spaces), the later ones indented. */
+function wrap(text, width = 100, indent = '    ') {
+  const lines = [];
+  let line = '';
+  for (const word of String(text).split(/\s+/)) {
+    if (line && (line + ' ' + word).length > width) {
+      lines.push(line);
+      line = indent + word;
+    } else line = line ? `${line} ${word}` : word;
+  }
+  if (line) lines.push(line);
+  return lines.join('\n');
+}
+
+/** A metric's name for a sentence ("… heading" rows named with the row they belong to). */
+function metricName(k) {
+  const i = METRIC_ROWS.findIndex((r) => r[0] === k);
+  const label = METRIC_ROWS[i][1];
+  if (!label.startsWith('  … ')) return label.replace(/ \([^)]*\)$/, '');
+  let parent = i - 1;
+  while (parent > 0 && METRIC_ROWS[parent][1].startsWith('  … ')) parent--;
+  return `${METRIC_ROWS[parent][1].replace(/ \([^)]*\)$/, '')}, ${label.slice(4).replace(/ \([^)]*\)$/, '')}`;
 }
 
 function improvement(before, after) {
@@ -618,10 +642,24 @@ async function cmdDemo(args, o) {
         { title: 'raw', metrics: raw },
         { title: 'trivial', metrics: trivial },
         { title: 'calibrated', metrics: cal },
-        { title: 'improv. %', metrics: imp },
+        { title: 'improv. %', metrics: imp, digits: 1 },
       ]) +
-      '\n',
+      '\n' +
+      demoNotes(imp, result.summary.warnings || []),
   );
+}
+
+/** Under the demo's table: the legend, which figures got worse, the calibration's warnings. */
+function demoNotes(imp, warnings) {
+  const lines = ['', 'trivial = rest gyro mean removed, accelerometer scaled to g; improv. % = calibrated vs raw'];
+  const worse = METRIC_ROWS.map(([k]) => k).filter((k) => Number.isFinite(imp[k]) && imp[k] < 0);
+  if (worse.length) {
+    const list = worse.map((k) => `${metricName(k)} (${imp[k].toFixed(1)} %)`);
+    const joined = list.length > 1 ? `${list.slice(0, -1).join(', ')} and ${list[list.length - 1]}` : list[0];
+    lines.push(wrap(`Worse than raw after the calibration: ${joined}${warnings.length ? ' (see the warnings below)' : ''}.`));
+  }
+  for (const w of warnings) lines.push(wrap(`warning ${w.code}: ${w.message}`));
+  return lines.join('\n') + '\n';
 }
 
 /** The columns of a CSV and what the header detection made of them; a template mapping. */

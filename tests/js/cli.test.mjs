@@ -521,3 +521,32 @@ test('evaluate: under the table, why the accelerometer and gyroscope RMSE rows a
   assert.doesNotMatch(d.stdout, /need the true signals/);
   assert.doesNotMatch(d.stdout, /\naccelerometer RMSE \(m\/s\^2\) +—/);
 });
+
+test('demo: a legend, improvements to 1 decimal, which figures got worse, and the calibration warnings wrapped', () => {
+  const j = JSON.parse(cli(['demo', '--json']).stdout);
+  const r = cli(['demo']);
+  assert.equal(r.status, 0, r.stderr);
+  const out = r.stdout;
+  assert.match(out, /\ntrivial = rest gyro mean removed, accelerometer scaled to g; improv\. % = calibrated vs raw/);
+  // the improvement column: 1 decimal, the JSON's figures
+  const row = out.split('\n').find((l) => l.startsWith('gyroscope RMSE (deg/s)'));
+  assert.ok(row.endsWith(` ${j.metrics.improvement_pct.gyr_rmse_dps.toFixed(1)}`), row);
+  const worse = Object.entries(j.metrics.improvement_pct).filter(([, v]) => Number.isFinite(v) && v < 0);
+  if (worse.length) {
+    const at = out.indexOf('\nWorse than raw after the calibration: ');
+    assert.ok(at >= 0, out);
+    // one wrapped sentence: its first line and the indented ones after it
+    const sentence = out.slice(at + 1).split('\n').filter((l, i, a) => i === 0 || (l.startsWith('    ') && a.slice(1, i).every((x) => x.startsWith('    ')))).map((l) => l.trim()).join(' ');
+    assert.ok(sentence.includes(`accelerometer RMSE (${j.metrics.improvement_pct.acc_rmse_mps2.toFixed(1)} %)`) || j.metrics.improvement_pct.acc_rmse_mps2 >= 0, sentence);
+    assert.equal((sentence.match(/ %\)/g) || []).length, worse.length, sentence);
+  } else assert.doesNotMatch(out, /Worse than raw/);
+  assert.ok(j.summary.warnings.length > 0, 'the demo recording has one pose: ONE_POSE');
+  for (const w of j.summary.warnings) {
+    const at = out.indexOf(`warning ${w.code}: `);
+    assert.ok(at >= 0, `${w.code} in ${out}`);
+    // wrapped: the message's words are all there, across indented lines
+    const block = out.slice(at).split('\n').filter((l, i, a) => i === 0 || (l.startsWith('    ') && a.slice(1, i).every((x) => x.startsWith('    ')))).join(' ');
+    assert.ok(block.replace(/\s+/g, ' ').includes(w.message.replace(/\s+/g, ' ').slice(0, 200)), block);
+  }
+  for (const l of out.split('\n')) assert.ok(l.length <= 100, `line of ${l.length}: ${l}`);
+});
