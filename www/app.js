@@ -397,8 +397,23 @@ function runSample() {
     recording: sim.recording,
     report: [
       'Simulated in this browser with the true 42 parameters and noise of a phone-grade IMU.',
-      `The simulated place's earth field is ${sim.truth.earthField.magnitude_ut.toFixed(1)} µT at an inclination of ${sim.truth.earthField.inclination_deg.toFixed(1)}°: enter it under Options to have the heading checked against it.`,
+      // the page knows the simulated place's field: one click puts it in the Options and runs again
+      (opts) => {
+        const [f, i] = [sim.truth.earthField.magnitude_ut.toFixed(1), sim.truth.earthField.inclination_deg.toFixed(1)];
+        const text = `The simulated place's earth field is ${f} µT at an inclination of ${i}°`;
+        const used = opts.earth_field && opts.earth_field.magnitude_ut === Number(f) && opts.earth_field.inclination_deg === Number(i);
+        if (used) return el('li', { textContent: `${text}: the heading was checked against it (Options → the earth's field).` });
+        const use = el('button', { type: 'button', className: 'inline', textContent: 'Use it', title: "Fill it in under Options → the earth's field and run the sample again" });
+        use.addEventListener('click', () => {
+          $('opt-earth-f').value = f;
+          $('opt-earth-i').value = i;
+          clearInvalid();
+          if (state.current) calibrateSource(state.current.src);
+        });
+        return el('li', {}, `${text}: use it to have the heading checked against it. `, use);
+      },
     ],
+    sample: true,
     reference: { csv: sim.refCsv, truth: sim.truth, label: "scored against the simulation's truth" },
   });
 }
@@ -1008,18 +1023,23 @@ function render(src, result, ms, opts) {
   $('res-title').textContent = src.name;
   $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? '9-DoF' : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
   const rep = $('res-report');
-  rep.replaceChildren(...src.report.map((r) => el('li', { textContent: r })));
+  // (a line is text, or a function of the options that makes its item; units as they are written)
+  rep.replaceChildren(...src.report.map((r) => (typeof r === 'function' ? r(opts) : el('li', { textContent: r.replace(/m\/s\^2/g, 'm/s²') }))));
   // The one thing the user can do better next time (bench: extra rest poses take the simulated
   // position @ 10 s from 4–8 m to 0.4–0.6 m).
   const onePose = result.summary.warnings.find((w) => w.code === 'ONE_POSE');
   // the warning gives what this recording left open: the bias σ across gravity, in metres after 10 s
   const left = onePose && /known to ±([\d.]+) m\/s² \(1σ\), about ([\d.]+) m of position after 10 s/.exec(onePose.message);
   $('res-tip').hidden = !onePose;
-  $('res-tip').textContent = onePose
-    ? 'To calibrate better: every rest in this recording is in one pose, so the accelerometer\'s bias across gravity could not be told from a tilt of the gyro' +
-      (left ? ` (here ±${left[1]} m/s², about ${left[2]} m of position after 10 s)` : '') +
-      '. Start the next recording by resting the device for about 5 s on each of two or three other faces (on its side, on its edge, upside down). On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.'
-    : '';
+  const figures = left ? ` (here ±${left[1]} m/s², about ${left[2]} m of position after 10 s)` : '';
+  const faces = 'for about 5 s on each of two or three other faces (on its side, on its edge, upside down)';
+  const gain = 'On the simulations this takes the position error after 10 s from 4–8 m to 0.4–0.6 m.';
+  // (the sample is nobody's recording: it says what it shows, and what to do when recording)
+  $('res-tip').textContent = !onePose
+    ? ''
+    : src.sample
+      ? `To calibrate better: this simulated walk rests in one pose, like most recordings, so the accelerometer's bias across gravity could not be told from a tilt of the gyro${figures}. When you record, start by resting the device ${faces}. ${gain}`
+      : `To calibrate better: every rest in this recording is in one pose, so the accelerometer's bias across gravity could not be told from a tilt of the gyro${figures}. Start the next recording by resting the device ${faces}. ${gain}`;
   renderWarnings(result.summary.warnings);
   geoNote();
   $('results').hidden = false;

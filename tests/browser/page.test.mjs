@@ -109,7 +109,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const titles = await page.locator('#metrics tbody tr:not(.dim) td:first-child').evaluateAll((tds) => tds.map((td) => td.title));
     assert.ok(titles.length >= 5 && titles.every((t) => /^[^:]+: .{20,}/.test(t) && !/the reference/.test(t)), titles.join(' | '));
     // the sample rests in one pose only: the page says how to record better
-    assert.match(await text('#res-tip'), /^To calibrate better: .*could not be told from a tilt of the gyro \(here ±0\.\d+ m\/s², about \d+\.\d m of position after 10 s\)\..*two or three other faces/);
+    // (the sample is nobody's recording: it says what it shows and what to do when recording)
+    const tip = await text('#res-tip');
+    assert.match(tip, /^To calibrate better: this simulated walk rests in one pose, like most recordings, so .*could not be told from a tilt of the gyro \(here ±0\.\d+ m\/s², about \d+\.\d m of position after 10 s\)\. When you record, start by resting the device .*two or three other faces/);
+    assert.doesNotMatch(tip, /next recording/);
     // Every parameter has a unit, a value, a 1σ and an observability mark.
     const row = await page.locator('#params tr.param').first().locator('td').allInnerTexts();
     // parameter, value, 1σ, prior σ, true, |err|/σ, unit, observability (the sample has a truth)
@@ -481,6 +484,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       // the sample keeps its own (standard) gravity; the place's applies to the user's recordings
       assert.match(await text('#summary'), /gravity\s+9\.80665 m\/s²/);
       assert.match(await text('#wmm-out'), /normal gravity 9\.812\d m\/s²/);
+      // the sample's report offers the simulated place's field: "Use it" fills it in and runs again
+      before = await runs(page);
+      await page.click('#res-report button:has-text("Use it")');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.deepEqual([await page.inputValue('#opt-earth-f'), await page.inputValue('#opt-earth-i')], [m[1], m[2]]);
+      assert.match(await text('#summary'), /absolute \(magnetic north\)/);
+      assert.match(await text('#res-report'), /the heading was checked against it/);
+      assert.equal(await page.locator('#res-report button').count(), 0, 'in use: no button');
+      assert.equal(await page.locator('#opt-changed').isVisible(), false);
     } finally {
       for (const id of ['#opt-earth-f', '#opt-earth-i', '#opt-lat', '#opt-lon']) await page.fill(id, '');
       await page.click('#options summary');
@@ -768,7 +780,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(items[0] ?? '', /^The magnetometer was disregarded MAG_INCONSISTENT\n.*keeps its prior \(uncalibrated\) values/s, items.join(' | '));
     assert.match(await page.locator('#res-warn-list li').first().getAttribute('class'), /serious/);
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
-    assert.match(await text('#res-tip'), /^To calibrate better/);
+    assert.match(await text('#res-tip'), /^To calibrate better: every rest in this recording is in one pose.*Start the next recording by resting/);
     await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad31-warnings.png') });
     // another recording's reference (BROAD 05's, 207 s, for this 174-s recording) is scored on
     // the common part, and a warning above the table says that it may be the wrong one
