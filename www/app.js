@@ -1021,7 +1021,7 @@ function renderWarnings(warnings) {
 function render(src, result, ms, opts) {
   const rec = src.recording;
   $('res-title').textContent = src.name;
-  $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? '9-DoF' : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
+  $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? (opts.use_magnetometer ? '9-DoF' : '9-DoF, magnetometer not used') : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
   const rep = $('res-report');
   // (a line is text, or a function of the options that makes its item; units as they are written)
   rep.replaceChildren(...src.report.map((r) => (typeof r === 'function' ? r(opts) : el('li', { textContent: r.replace(/m\/s\^2/g, 'm/s²') }))));

@@ -405,7 +405,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.equal(await page.locator('#res-stale').isVisible(), false, 'new results: no "previous" label');
       assert.match(await text('#legend'), /loop closure/);
       await page.locator('.grid-traj').screenshot({ path: join(ARTIFACTS, 'sample-loop-closure.png') });
+      assert.match(await text('#res-sub'), / · 9-DoF · /);
+      // the magnetometer switched off: the subtitle does not claim 9 degrees of freedom in use
+      await page.uncheck('#opt-mag');
+      before = await runs(page);
+      await page.click('#btn-rerun');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.match(await text('#res-sub'), / · 9-DoF, magnetometer not used · /);
     } finally {
+      await page.check('#opt-mag');
       await page.uncheck('#opt-returns');
       await page.click('#options summary');
     }
