@@ -187,12 +187,16 @@ function progressBar(enabled) {
 
 function loadOptions(file) {
   const options = loadJsonObject(file, 'options');
-  // Checked here, to name the file: a misspelt or unknown field is an error (with the nearest
-  // valid name), not a default silently used instead.
+  if (!file) return options;
+  // Checked here, on the file's own text, to name the file and the line and column: a misspelt
+  // or unknown field is an error (with the nearest valid name), not a default silently used.
   try {
-    lib.validateOptions(options);
+    lib.parseOptions(fs.readFileSync(file, 'utf8'));
   } catch (e) {
-    throw Object.assign(new Error(`options file ${file}: ${e.message}`), { code: e.code || 'INVALID_OPTIONS', file });
+    // the library's message starts with its location ("line L, column C: "): said once, after the file
+    const at = e.line ? `, line ${e.line}${e.column ? `, column ${e.column}` : ''}` : '';
+    const msg = String(e.message).replace(/^line \d+(, column \d+)?: /, '');
+    throw Object.assign(new Error(`options file ${file}${at}: ${msg}`), { code: e.code || 'INVALID_OPTIONS', file, line: e.line, column: e.column });
   }
   return options;
 }
@@ -484,7 +488,11 @@ async function cmdApply(args, o) {
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(calibration, imp.recording);
   fs.writeFileSync(out, lib.toCalibratedCsv(corrected));
-  if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length }) + '\n');
+  // what applying it found (e.g. MAG_NOT_CALIBRATED: a calibration made without a magnetometer)
+  const before = new Set((imp.recording.warnings ?? []).map((w) => w.code));
+  const found = (corrected.warnings ?? []).filter((w) => !before.has(w.code));
+  for (const w of found) process.stderr.write(`imu-selfcal: warning: ${w.code}: ${w.message}\n`);
+  if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length, warnings: found }) + '\n');
   else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);
 }
 

@@ -124,11 +124,12 @@ test('calibrate with --options; bad options file fails with a one-line reason', 
   assert.equal(bad.stderr.trim().split('\n').length, 1);
   // A misspelt field is not dropped (the run would silently use the default): it is named,
   // with the file, its path and the nearest valid name, and nothing is written.
-  writeFileSync(opt, JSON.stringify({ gravity: 9.81, rest: { min_duration: 1 } }));
+  // (in a file written over several lines: its line and column, as for a syntax error)
+  writeFileSync(opt, JSON.stringify({ gravity: 9.81, rest: { min_duration: 1 } }, null, 2));
   const typo = cli(['calibrate', src, '--out', join(dir, 'opt-out3'), '--options', opt]);
   assert.equal(typo.status, 1);
   assert.ok(
-    typo.stderr.startsWith(`imu-selfcal: INVALID_OPTIONS: options file ${opt}: options.rest.min_duration: unknown field \`min_duration\` — did you mean \`min_duration_s\`?`),
+    typo.stderr.startsWith(`imu-selfcal: INVALID_OPTIONS: options file ${opt}, line 4, column 18: options.rest.min_duration: unknown field \`min_duration\` — did you mean \`min_duration_s\`?`),
     typo.stderr,
   );
   assert.equal(typo.stderr.trim().split('\n').length, 1);
@@ -549,4 +550,19 @@ test('demo: a legend, improvements to 1 decimal, which figures got worse, and th
     assert.ok(block.replace(/\s+/g, ' ').includes(w.message.replace(/\s+/g, ' ').slice(0, 200)), block);
   }
   for (const l of out.split('\n')) assert.ok(l.length <= 100, `line of ${l.length}: ${l}`);
+});
+
+test('apply says when the calibration did not estimate the magnetometer it passes through', () => {
+  const six = lib.simulate('torso_walk', { seed: 2, duration: 10, withMag: false });
+  const nine = lib.simulate('torso_walk', { seed: 2, duration: 10 });
+  const sixCsv = join(dir, 'six.imu.csv');
+  const nineCsv = join(dir, 'nine.imu.csv');
+  writeFileSync(sixCsv, six.recording.toCsv());
+  writeFileSync(nineCsv, nine.recording.toCsv());
+  const cal = cli(['calibrate', sixCsv, '--out', join(dir, 'six-out')]);
+  assert.equal(cal.status, 0, cal.stderr);
+  const ap = cli(['apply', join(dir, 'six-out', 'calibration.json'), nineCsv, '--out', join(dir, 'nine-applied.csv'), '--json']);
+  assert.equal(ap.status, 0, ap.stderr);
+  assert.match(ap.stderr, /^imu-selfcal: warning: MAG_NOT_CALIBRATED: this calibration did not estimate the magnetometer/);
+  assert.deepEqual(JSON.parse(ap.stdout).warnings.map((w) => w.code), ['MAG_NOT_CALIBRATED']);
 });
