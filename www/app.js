@@ -631,6 +631,8 @@ function importWithColumns() {
     return;
   }
   hideColumns();
+  // (the library says the format was "requested": the user chose the columns)
+  imp.report = imp.report.map((r) => r.replace(/^Format (\S+) \(as requested\)\.$/, 'Format $1, with the columns you chose.'));
   return calibrateImported(imp, [c.file], c.refs);
 }
 
@@ -689,8 +691,8 @@ async function toggleRecording() {
     btn.disabled = false;
     btn.textContent = 'Stop and calibrate';
     btn.classList.add('recording');
-    const src = state.recorder.source === 'generic-sensor' ? 'Generic Sensor API' : 'DeviceMotion';
-    recMsg(`Recording with the ${src}…`);
+    const src = state.recorder.source === 'generic-sensor' ? 'the Generic Sensor API' : 'DeviceMotion events';
+    recMsg(`Recording from the motion sensors (${src})…`);
     const recorder = state.recorder;
     const t0 = performance.now();
     state.recTimer = setInterval(() => {

@@ -318,6 +318,18 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await text('#res-title'), 'sample.calibrated.csv');
     assert.match(await text('#res-sub'), /^7001 samples/);
     assert.equal(await page.locator('#params tr.param').count(), 42);
+    // a CSV without units (the accelerometer in g): the import report writes units as m/s², not m/s^2
+    const sim = lib.simulate('torso_walk', { seed: 4, duration: 5 });
+    const r = sim.recording;
+    const rows = ['t,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z'];
+    for (let k = 0; k < r.length; k++) rows.push([r.t[k], ...[0, 1, 2].map((i) => r.acc[3 * k + i] / 9.80665), ...[0, 1, 2].map((i) => r.gyr[3 * k + i])].join(','));
+    const again = await runs(page);
+    await page.setInputFiles('#file-input', { name: 'g.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n')) });
+    assert.equal(await waitNewRun(page, again, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    const report = await text('#res-report');
+    assert.match(report, /no unit given for the accelerometer; m\/s² assumed/);
+    assert.match(report, /multiplied by 9\.80665 to get m\/s²/);
+    assert.doesNotMatch(report, /\^2/);
   });
 
   it('imports several files at once (a Sensor Logger export: one CSV per sensor + metadata)', async () => {
@@ -567,6 +579,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(await text('#res-sub'), new RegExp(`${r.length} samples`));
     // the import report says which column became what (the units are read from the names)
     assert.match(await text('#res-report'), /acc_x=Beschl\. X \(g\)/);
+    assert.match(await text('#res-report'), /^Format generic_csv, with the columns you chose\./);
+    assert.doesNotMatch(await text('#res-report'), /as requested/);
     assert.equal(await page.locator('#params tr.param').count(), 42);
   });
 
@@ -638,6 +652,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     };
     assert.equal(await page.locator('#btn-rec-save').isVisible(), false, 'nothing to save before a recording');
     await page.click('#btn-record');
+    await page.waitForFunction(() => /^Recording/.test(document.getElementById('rec-msg').textContent), null, { timeout: 10_000 });
+    assert.equal(await text('#rec-msg'), 'Recording from the motion sensors (the Generic Sensor API)…');
     await page.waitForFunction(allDelivered, r.length, { timeout: 20_000 });
     const before = await runs(page);
     await page.click('#btn-record'); // stop and calibrate
