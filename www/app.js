@@ -699,9 +699,10 @@ async function toggleRecording() {
       if (state.recorder !== recorder) return;
       const s = recorder.elapsedMs / 1000;
       $('rec-timer').textContent = `${Math.floor(s / 60)}:${(s % 60).toFixed(1).padStart(4, '0')}`;
-      // The recorder's own counts (polled: its update callback is per reading).
+      // The recorder's own counts (polled: its update callback is per reading), once real
+      // readings arrive (not the one empty event of a device without sensors, see below).
       const c = recorder.counts;
-      $('rec-counts').textContent = `samples: accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}`;
+      $('rec-counts').textContent = c.acc >= 10 || c.gyr >= 10 ? `samples: accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}` : '';
       // A desktop browser without sensors may still fire one empty devicemotion event, which
       // starts the recorder: real sensors deliver tens of readings per second.
       if (performance.now() - t0 > 2500 && c.acc < 10) {

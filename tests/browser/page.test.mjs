@@ -606,10 +606,17 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   });
 
   it('says clearly that there are no motion sensors to record from', async () => {
+    // every text the sample counts show meanwhile: none (a desktop's one empty devicemotion event
+    // is no sample to count)
+    await page.evaluate(() => {
+      window.__counts = [];
+      new MutationObserver(() => window.__counts.push(document.getElementById('rec-counts').textContent)).observe(document.getElementById('rec-counts'), { childList: true, characterData: true, subtree: true });
+    });
     await page.click('#btn-record');
     assert.equal(await page.locator('#columns').isVisible(), false, 'recording is a new input: the chooser closes');
     await page.waitForFunction(() => document.getElementById('rec-msg').classList.contains('bad'), null, { timeout: 15_000 });
     assert.match(await text('#rec-msg'), /No motion sensors/);
+    assert.deepEqual((await page.evaluate(() => window.__counts)).filter((t) => t !== ''), [], 'no counts shown before real samples');
     assert.equal(await page.locator('#btn-record').isEnabled(), true);
     // nothing was recorded: no sample counts, no running time, the card idle again
     assert.equal(await text('#rec-counts'), '');
