@@ -157,6 +157,17 @@ function progressText(q, round, pct, secs) {
 }
 
 let pendingProgress = null;
+
+/** An empty bar for a new import or run, at once (not shrinking from the last run's 100 %). */
+function resetProgress() {
+  pendingProgress = null; // (a report of the last run still queued for the next frame)
+  const fill = $('progress-fill');
+  fill.style.transition = 'none';
+  fill.style.width = '0%';
+  void fill.offsetWidth; // (applied before the transition comes back)
+  fill.style.transition = '';
+  $('progress').setAttribute('aria-valuenow', '0');
+}
 function onProgress(p, t0) {
   const r = roundsSeen;
   // a new round: the first solver report after another stage, or an iteration count that restarts
@@ -323,7 +334,7 @@ async function calibrateSource(src) {
   $('status').hidden = false;
   $('status-title').textContent = `Calibrating: ${src.name}`;
   $('status-line').textContent = `${src.recording.length} samples · starting the worker…`;
-  $('progress-fill').style.width = '0%';
+  resetProgress();
   $('progress').hidden = false;
   $('btn-cancel').disabled = false;
   $('btn-cancel').hidden = false;
@@ -433,7 +444,7 @@ async function handleFiles(fileList) {
   $('status').hidden = false;
   $('status-title').textContent = `Reading ${files.map((f) => f.name).join(', ')}`;
   $('status-line').textContent = 'Importing…';
-  $('progress-fill').style.width = '0%';
+  resetProgress();
   let inputs;
   try {
     inputs = await Promise.all(files.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
@@ -1092,6 +1103,12 @@ function onDownload(kind) {
 
 // ------------------------------------------------------------------ wiring
 
+/** A toggle button of a group (.seg): shown selected, and said so to assistive technology. */
+function pressed(b, on) {
+  b.classList.toggle('on', on);
+  b.setAttribute('aria-pressed', String(on));
+}
+
 function wire() {
   $('btn-sample').addEventListener('click', () => runSample());
   $('btn-wmm').addEventListener('click', () => lookUpEarthField());
@@ -1157,7 +1174,7 @@ function wire() {
   for (const b of document.querySelectorAll('[data-color]')) {
     b.addEventListener('click', () => {
       state.colorMode = b.dataset.color;
-      for (const o of document.querySelectorAll('[data-color]')) o.classList.toggle('on', o === b);
+      for (const o of document.querySelectorAll('[data-color]')) pressed(o, o === b);
       if (!state.current) return;
       view3d.setMode(state.colorMode);
       topView.setMode(state.colorMode);
@@ -1167,7 +1184,7 @@ function wire() {
   for (const b of document.querySelectorAll('[data-sensor]')) {
     b.addEventListener('click', () => {
       state.sensor = b.dataset.sensor;
-      for (const o of document.querySelectorAll('[data-sensor]')) o.classList.toggle('on', o === b);
+      for (const o of document.querySelectorAll('[data-sensor]')) pressed(o, o === b);
       plots.show(state.sensor);
     });
   }

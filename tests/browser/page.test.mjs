@@ -200,7 +200,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   });
 
   it('colours the path by magnetic weight and switches the plotted sensor', async () => {
+    const pressedOf = (attr) => page.locator(`[${attr}]`).evaluateAll((bs) => bs.map((b) => `${b.textContent}=${b.getAttribute('aria-pressed')}`).join(' '));
+    assert.equal(await pressedOf('data-color'), 'time=true magnetic weight=false');
     await page.click('[data-color="mag"]');
+    assert.equal(await pressedOf('data-color'), 'time=false magnetic weight=true', 'the toggles say which is selected');
     assert.match(await text('#legend'), /disturbed/);
     assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 300);
     await page.click('[data-color="time"]');
@@ -208,7 +211,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(await text('#plot-signals'), /x calibrated/i);
     await page.click('[data-sensor="norm"]');
     assert.match(await text('#plot-signals'), /\|f\| calibrated/i);
+    assert.equal(await pressedOf('data-sensor'), 'accelerometer=false gyroscope=false magnetometer=false magnitudes=true');
     await page.click('[data-sensor="acc"]');
+    assert.equal(await pressedOf('data-sensor'), 'accelerometer=true gyroscope=false magnetometer=false magnitudes=false');
   });
 
   it('zooms the signals and the magnetometer-weight plots together, on one time axis', async () => {
@@ -350,6 +355,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     // (the 70-s sample now finishes in a fraction of a second).
     const long = lib.simulate('torso_walk', { seed: 6, duration: 1190 });
     const before = await runs(page);
+    // the bar as the import starts: empty, not the last run's 100 %
+    await page.evaluate(() => {
+      window.__barAtImport = null;
+      const title = document.getElementById('status-title');
+      new MutationObserver(() => {
+        if (window.__barAtImport === null && /^Reading/.test(title.textContent)) window.__barAtImport = { now: document.getElementById('progress').getAttribute('aria-valuenow'), width: getComputedStyle(document.getElementById('progress-fill')).width };
+      }).observe(title, { childList: true, characterData: true, subtree: true });
+    });
+    assert.equal(await page.getAttribute('#progress', 'aria-valuenow'), '100', 'the last run ended at 100 %');
     await page.setInputFiles('#file-input', { name: 'long.imu.csv', mimeType: 'text/csv', buffer: Buffer.from(lib.toCalibratedCsv(long.recording)) });
     await page.waitForFunction((b) => Number(document.body.dataset.runs || 0) > b && document.body.dataset.state === 'running', before, { timeout: 30_000, polling: 20 });
     // While the worker computes, the page must stay responsive: timers fire on time.
@@ -370,6 +384,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
           setTimeout(tick, 10);
         }),
     );
+    assert.deepEqual(await page.evaluate(() => window.__barAtImport), { now: '0', width: '0px' });
     await shot('calibration-running.png', { fullPage: false });
     console.log(`longest main-thread stall while calibrating a 20-min recording: ${gap.toFixed(0)} ms`);
     assert.ok(gap < 250, `the page stalled for ${gap} ms during the calibration`);
@@ -829,6 +844,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.ok(cells.includes('0 %'), cells.join(' '));
       await page.locator('#metrics-card').screenshot({ path: join(ARTIFACTS, 'broad31-wrong-reference.png') });
     }
+    // BROAD 14's reference added alone (no new calibration) gets the same warning; its path
+    // moves, so the dark theme's test after this one sees it in the top view
+    if (existsSync(BROAD_REF)) {
+      const again = await runs(page);
+      await page.setInputFiles('#file-input', BROAD_REF);
+      await page.waitForFunction(() => /^Reference 14_/.test(document.getElementById('status-title').textContent), null, { timeout: 20_000 });
+      assert.equal(await runs(page), again);
+      assert.match(await text('#metrics-refnote'), /^This reference may belong to another recording: the reference spans 193\.9 s \(0\.0–193\.9 s\) and the recording 174\.4 s /);
+    }
   });
 
   it('has a readable dark theme: dark background, light text with a contrast of at least 4.5', async () => {
@@ -868,6 +892,26 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.ok(c.topBg < 0.05, `top view background luminance ${c.topBg}`);
       assert.ok(c.refPx > 100, `${c.refPx} reference pixels in the dark top view`);
       assert.match(await text('#legend'), /white from above/);
+      // the keyboard focus ring on a selected toggle (light blue in the dark theme) contrasts with it
+      await page.focus('[data-sensor="gyr"]');
+      await page.keyboard.press('Shift+Tab');
+      const fr = await page.evaluate(() => {
+        const rgb = (s) => (s.match(/[\d.]+/g) ?? []).slice(0, 3).map(Number);
+        const lum = ([r, g, b]) => {
+          const f = (v) => ((v /= 255) <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4);
+          return 0.2126 * f(r) + 0.7152 * f(g) + 0.0722 * f(b);
+        };
+        const a = document.activeElement;
+        const c = getComputedStyle(a);
+        const [o, bg] = [rgb(c.outlineColor), rgb(c.backgroundColor)];
+        return { sensor: a.dataset.sensor, visible: a.matches(':focus-visible'), style: c.outlineStyle, ratio: (Math.max(lum(o), lum(bg)) + 0.05) / (Math.min(lum(o), lum(bg)) + 0.05) };
+      });
+      assert.equal(fr.sensor, 'acc');
+      assert.ok(fr.visible && fr.style === 'solid', JSON.stringify(fr));
+      assert.ok(fr.ratio >= 3, `the ring on the selected toggle: contrast ${fr.ratio.toFixed(2)} < 3`);
+      await page.locator('#plot-signals').evaluate((e) => e.closest('.card').scrollIntoView());
+      await shot('dark-seg-focus.png', { fullPage: false });
+      await page.evaluate(() => document.activeElement.blur());
       await shot('dark-results.png');
     } finally {
       await page.emulateMedia({ colorScheme: 'light' });
