@@ -974,6 +974,34 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#formats').isVisible(), false, 'the formats are in the drop zone on a desktop');
   });
 
+  it('lays out a fresh page on a phone: the toggles on one line, no empty gap in the recorder card', async () => {
+    const p2 = await s.context.newPage();
+    try {
+      await p2.setViewportSize({ width: 390, height: 844 });
+      await p2.goto(s.url);
+      assert.equal(await waitState(p2, ['results', 'error'], 60_000), 'results');
+      for (const attr of ['data-sensor', 'data-color']) {
+        const bs = await p2.locator(`[${attr}]`).evaluateAll((l) => l.map((b) => ({ text: b.textContent, top: b.getBoundingClientRect().top, clipped: b.scrollWidth > b.clientWidth + 1 })));
+        assert.equal(new Set(bs.map((b) => Math.round(b.top))).size, 1, `${attr}: the buttons on one line: ${JSON.stringify(bs)}`);
+        assert.ok(bs.every((b) => !b.clipped), `${attr}: no label cut: ${JSON.stringify(bs)}`);
+        const fit = await p2.locator(`[${attr}]`).first().evaluate((b) => {
+          const seg = b.parentElement;
+          const card = seg.closest('.card').getBoundingClientRect();
+          return { overflow: seg.scrollWidth - seg.clientWidth, right: seg.getBoundingClientRect().right, cardRight: card.right };
+        });
+        assert.ok(fit.overflow <= 1 && fit.right <= fit.cardRight, `${attr}: the group fits in its card: ${JSON.stringify(fit)}`);
+      }
+      // under the recorder's button: the card's padding only (its empty count and message lines take no room)
+      const gap = await p2.evaluate(() => document.getElementById('src-record').getBoundingClientRect().bottom - document.querySelector('#src-record .rec-row').getBoundingClientRect().bottom);
+      assert.ok(gap <= 16, `${gap} px under the recorder's button`);
+      await p2.screenshot({ path: join(ARTIFACTS, 'phone-fresh-sources.png') });
+      await p2.evaluate(() => document.getElementById('plot-signals').closest('.card').scrollIntoView());
+      await p2.screenshot({ path: join(ARTIFACTS, 'phone-fresh-signals.png') });
+    } finally {
+      await p2.close();
+    }
+  });
+
   it('works offline once loaded (service worker), sample included', async () => {
     await page.waitForFunction(() => !document.getElementById('offline').hidden, null, { timeout: 20_000 });
     await s.context.setOffline(true);
