@@ -1004,7 +1004,8 @@ function renderSummary(result, ms, opts) {
 // weaker than they look, or the data are flawed) come first and stand out; a code the page does
 // not know counts as serious.
 const WARNINGS = {
-  MAG_INCONSISTENT: ['The magnetometer was disregarded', true],
+  MAG_INCONSISTENT: ['The magnetometer was not calibrated (disturbed field)', true],
+  PRIOR_CONFLICT: ['The data do not fit the sensor model', true],
   NO_REST: ['No rest period found', true],
   SATURATION: ['A sensor saturated', true],
   GAP: ['Samples are missing', true],

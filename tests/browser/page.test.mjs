@@ -813,7 +813,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(refPx > 0 && refPx0 === 0, `${refPx0} → ${refPx} reference pixels`);
   });
 
-  it('lists the warnings of BROAD 31 (a magnet: the magnetometer disregarded) apart from the tip', { timeout: 90_000 }, async (t) => {
+  it('lists the warnings of BROAD 31 (a magnet: the magnetometer not calibrated) apart from the tip', { timeout: 90_000 }, async (t) => {
     const ref = BROAD_MAGNET.replace(/\.imu\.csv$/, '.ref.csv');
     if (!existsSync(BROAD_MAGNET) || !existsSync(ref)) {
       t.skip(`${BROAD_MAGNET} or its reference is absent`);
@@ -823,7 +823,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.setInputFiles('#file-input', [BROAD_MAGNET, ref]);
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
     const items = await page.locator('#res-warn-list li').allInnerTexts();
-    assert.match(items[0] ?? '', /^The magnetometer was disregarded MAG_INCONSISTENT\n.*keeps its prior \(uncalibrated\) values/s, items.join(' | '));
+    assert.match(items[0] ?? '', /^The magnetometer was not calibrated \(disturbed field\) MAG_INCONSISTENT\n.*keeps its prior \(uncalibrated\) values/s, items.join(' | '));
     assert.match(await page.locator('#res-warn-list li').first().getAttribute('class'), /serious/);
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better: every rest in this recording is in one pose.*Start the next recording by resting/);
@@ -935,6 +935,30 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.keyboard.press('-');
     const back = await page.evaluate(() => globalThis.__imuSelfcal.camera());
     assert.ok(Math.abs(back.distance - before.distance) < 1e-6 * before.distance, `${JSON.stringify(before)} → ${JSON.stringify(back)}`);
+  });
+
+  it('says when the data do not fit the model (BROAD 05 with its gyro x and y columns swapped)', { timeout: 90_000 }, async (t) => {
+    if (!existsSync(BROAD_05)) {
+      t.skip(`${BROAD_05} is absent`);
+      return;
+    }
+    // the user's own mistake in a column mapping: it used to calibrate without a word (88.6°)
+    const lines = readFileSync(BROAD_05, 'utf8').split('\n');
+    const swapped = lines
+      .map((l, i) => {
+        if (i === 0 || l === '') return l;
+        const c = l.split(',');
+        [c[4], c[5]] = [c[5], c[4]];
+        return c.join(',');
+      })
+      .join('\n');
+    const before = await runs(page);
+    await page.setInputFiles('#file-input', { name: 'swapped.imu.csv', mimeType: 'text/csv', buffer: Buffer.from(swapped) });
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    const items = await page.locator('#res-warn-list li').allInnerTexts();
+    const conflict = items.find((i) => /PRIOR_CONFLICT/.test(i));
+    assert.match(conflict ?? '', /^The data do not fit the sensor model PRIOR_CONFLICT\n.*Check the axes/s, items.join(' | '));
+    assert.equal(items[0], conflict, 'it is the first, most serious warning');
   });
 
   it('fits a phone screen (390×844) without horizontal scrolling', async () => {
