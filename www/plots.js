@@ -78,6 +78,32 @@ const SYNC_KEY = 'imu-selfcal-time';
 const LEFT = 56; // the left axis (its values), plus its label's 30 px
 const RIGHT = 50; // the signals' second (µT) axis, and the weight plot's blank one that matches it
 
+/** A key's pan or zoom of a plot's time axis; false for a key that does nothing. */
+function keyZoom(u, key) {
+  const xs = u.data[0];
+  if (!xs || xs.length < 2) return false;
+  const [lo, hi] = [xs[0], xs[xs.length - 1]];
+  const { min, max } = u.scales.x;
+  const span = max - min;
+  let next = null;
+  if (key === 'ArrowLeft' || key === 'ArrowRight') {
+    const shift = (key === 'ArrowLeft' ? -0.2 : 0.2) * span;
+    const a = Math.min(Math.max(min + shift, lo), hi - span);
+    next = { min: a, max: a + span };
+  } else if (key === '+' || key === '=' || key === '-' || key === '_') {
+    const f = key === '+' || key === '=' ? 0.8 : 1.25;
+    const mid = (min + max) / 2;
+    const half = Math.min((span * f) / 2, (hi - lo) / 2);
+    const a = Math.min(Math.max(mid - half, lo), hi - 2 * half);
+    next = { min: a, max: a + 2 * half };
+  } else if (key === '0' || key === 'Home') {
+    next = { min: lo, max: hi };
+  }
+  if (!next) return false;
+  u.setScale('x', next);
+  return true;
+}
+
 export class Plots {
   constructor(signalsEl, weightEl) {
     this.signalsEl = signalsEl;
@@ -87,6 +113,17 @@ export class Plots {
     this.wtRight = false;
     this.syncing = false;
     new ResizeObserver(() => this.resize()).observe(signalsEl);
+    // Keyboard: each plot takes focus; ← → pan, + − zoom the time axis (the other plot follows),
+    // 0 or Home shows it all.
+    for (const [el, plot] of [[signalsEl, () => this.sig], [weightEl, () => this.wt]]) {
+      el.tabIndex = 0;
+      el.setAttribute('role', 'img');
+      el.setAttribute('aria-label', `${el === signalsEl ? 'Signals' : 'Magnetometer weight'} over time. Keys: left and right arrows pan, + and − zoom, 0 shows all`);
+      el.addEventListener('keydown', (e) => {
+        const u = plot();
+        if (u && keyZoom(u, e.key)) e.preventDefault();
+      });
+    }
   }
 
   /** Options both plots share: the synced cursor and drag-zoom, and zoom passed to the other plot. */

@@ -920,6 +920,28 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.refPixels())) > 100, 'the light top view again');
   });
 
+  it('the signal plots can be zoomed and panned by keyboard, both following', async () => {
+    const sig = page.locator('#plot-signals');
+    assert.equal(await sig.getAttribute('tabindex'), '0');
+    assert.match(await sig.getAttribute('aria-label'), /arrows pan, \+ and − zoom/);
+    await sig.focus();
+    const x = () => page.evaluate(() => globalThis.__imuSelfcal.plotX());
+    await page.keyboard.press('0'); // (an earlier test may have left it zoomed)
+    const all = await x();
+    await page.keyboard.press('+');
+    const zoomed = await x();
+    const span = (p) => p.max - p.min;
+    assert.ok(span(zoomed.sig) < 0.85 * span(all.sig), `${JSON.stringify(all.sig)} → ${JSON.stringify(zoomed.sig)}`);
+    assert.deepEqual([zoomed.wt.min, zoomed.wt.max], [zoomed.sig.min, zoomed.sig.max], 'the weight plot follows');
+    await page.keyboard.press('ArrowRight');
+    const panned = await x();
+    assert.ok(panned.sig.min > zoomed.sig.min && Math.abs(span(panned.sig) - span(zoomed.sig)) < 1e-9 * span(all.sig));
+    await page.keyboard.press('-');
+    await page.keyboard.press('0');
+    const back = await x();
+    assert.ok(Math.abs(span(back.sig) - span(all.sig)) < 1e-9 * span(all.sig) + 1e-9, `${JSON.stringify(back.sig)}`);
+  });
+
   it('the 3-D view can be operated by keyboard: it takes focus, + zooms, Shift + arrow orbits', async () => {
     const canvas = page.locator('#view3d canvas');
     assert.equal(await canvas.getAttribute('tabindex'), '0');
