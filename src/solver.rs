@@ -747,8 +747,37 @@ fn lm_on_subset(
     Ok((sol?, subset))
 }
 
+/// [`lm_iterations_until_done`], then progress at the end of the stage's share: a stage that
+/// converges in 5 of its 30 allowed iterations reported 0.42 and the next event 0.75.
 #[allow(clippy::too_many_arguments)] // the stage's settings, kept explicit
 fn lm_iterations(
+    prob: &mut Problem,
+    start: SensorModel,
+    max_iter: usize,
+    tukey: bool,
+    disturbed: &[bool],
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    stage: &'static str,
+    fraction: (f64, f64),
+) -> Result<Solve> {
+    let sol = lm_iterations_until_done(
+        prob, start, max_iter, tukey, disturbed, opts, progress, stage, fraction,
+    )?;
+    report(
+        progress,
+        Progress {
+            stage,
+            iteration: sol.iterations,
+            cost: sol.last.cost,
+            fraction: fraction.1,
+        },
+    )?;
+    Ok(sol)
+}
+
+#[allow(clippy::too_many_arguments)] // the stage's settings, kept explicit
+fn lm_iterations_until_done(
     prob: &mut Problem,
     start: SensorModel,
     max_iter: usize,
@@ -772,7 +801,11 @@ fn lm_iterations(
                 stage,
                 iteration: it,
                 cost: cur.cost,
-                fraction: fraction.0 + (fraction.1 - fraction.0) * it as f64 / max_iter as f64,
+                // Half of the stage's share every two iterations: most stages converge in a
+                // handful of their 30 allowed, and counted against the limit the fraction then
+                // leapt at the stage's end (0.42 → 0.75).
+                fraction: fraction.0
+                    + (fraction.1 - fraction.0) * (1.0 - 0.5f64.powf(it as f64 / 2.0)),
             },
         )?;
         let mut accepted = false;
@@ -1692,7 +1725,7 @@ fn adjust(
         opts,
         progress,
         "solve",
-        (0.3, 0.7),
+        (if inertial.is_some() { 0.4 } else { 0.3 }, 0.7),
     )?;
     total_iter += sol.iterations;
     let mut rounds = 0;
@@ -1736,6 +1769,16 @@ fn adjust(
             )?;
             total_iter += sol.iterations;
         }
+        // the GLRT's share is done, whether or not it found spans to re-adjust for
+        report(
+            progress,
+            Progress {
+                stage: "glrt",
+                iteration: rounds,
+                cost: sol.last.cost,
+                fraction: 0.85,
+            },
+        )?;
     }
 
     // Covariance from the undamped normal equations at the solution.

@@ -83,8 +83,9 @@ fn cancelling_from_the_progress_callback_stops_with_cancelled() {
     assert_eq!(e.code, ErrorCode::Cancelled);
 }
 
-/// The progress fraction never goes back and ends at 1 (each solver round restarts its count,
-/// and the GLRT rounds of a strong dipole made it go back), on every scenario.
+/// The progress fraction never goes back, never leaps by more than 0.15 and ends at 1 (each
+/// solver round restarts its count, and the GLRT rounds of a strong dipole made it go back), on
+/// every scenario.
 #[test]
 fn progress_only_goes_forward() {
     for scenario in Scenario::ALL {
@@ -100,6 +101,14 @@ fn progress_only_goes_forward() {
         for w in seen.windows(2) {
             assert!(
                 w[1].1 >= w[0].1,
+                "{}: {:?} after {:?}",
+                scenario.name(),
+                w[1],
+                w[0]
+            );
+            // and without a leap (a stage that converged early jumped 0.42 → 0.75)
+            assert!(
+                w[1].1 - w[0].1 <= 0.15 + 1e-9,
                 "{}: {:?} after {:?}",
                 scenario.name(),
                 w[1],
