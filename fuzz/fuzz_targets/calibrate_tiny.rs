@@ -1,5 +1,6 @@
-//! `calibrate` on tiny arbitrary recordings (at most 300 samples): values are built around a
-//! phone at rest so that many inputs pass validation and reach the solver.
+//! `calibrate` on tiny arbitrary recordings (at most 300 samples, with gaps in the time stamps
+//! now and then): values are built around a phone at rest so that many inputs pass validation
+//! and reach the solver.
 #![no_main]
 
 use arbitrary::Arbitrary;
@@ -29,6 +30,9 @@ struct Input {
     reuse_normal_matrix: bool,
     /// A declared earth field: intensity 15 + (a % 66) µT, inclination (b % 91)°.
     earth: Option<(u8, i8)>,
+    /// Gaps in the time stamps: after the samples with these indices (mod the count), 0.1–25.6 s
+    /// of nothing (the recording paused).
+    gaps: Vec<(u8, u8)>,
 }
 
 fuzz_target!(|inp: Input| {
@@ -39,7 +43,13 @@ fuzz_target!(|inp: Input| {
     let mut t = Vec::new();
     let (mut acc, mut gyr, mut mag) = (Vec::new(), Vec::new(), Vec::new());
     let mut now = 0.0;
-    for s in &inp.samples {
+    let n_in = inp.samples.len().max(1);
+    for (i, s) in inp.samples.iter().enumerate() {
+        for (at, len) in inp.gaps.iter().take(4) {
+            if *at as usize % n_in == i {
+                now += 0.1 * (1.0 + *len as f64);
+            }
+        }
         for _ in 0..hold {
             now += 0.01 * (1.0 + s.dt as f64 / 64.0);
             t.push(now);
