@@ -1261,12 +1261,23 @@ fn one_pose_warning(
             near_prior.join(", ")
         )
     };
+    // (a bias held at its prior has no posterior σ: the covariance's row is a placeholder there)
+    let bias_estimated = calibration.parameters[idx::B_A..idx::B_A + 3]
+        .iter()
+        .all(|p| p.estimated);
+    let known = if bias_estimated {
+        format!(
+            ": here the bias across gravity is known to ±{across:.3} m/s² (1σ), about {:.1} m of position after 10 s (½σt²)",
+            0.5 * across * 100.0
+        )
+    } else {
+        String::new()
+    };
     Warning {
         code: "ONE_POSE".into(),
         message: format!(
-            "the {} rest period(s) are all in one pose (gravity within {spread_deg:.1}° in the sensor frame), so they show the accelerometer along one axis only; across it, the motion must tell the accelerometer's bias from a tilt of the gyro against it, which turns about the vertical alone cannot: here the bias across gravity is known to ±{across:.3} m/s² (1σ), about {:.1} m of position after 10 s (½σt²){left}. For a better calibration, also rest the device for a few seconds on two or three other faces",
+            "the {} rest period(s) are all in one pose (gravity within {spread_deg:.1}° in the sensor frame), so they show the accelerometer along one axis only; across it, the motion must tell the accelerometer's bias from a tilt of the gyro against it, which turns about the vertical alone cannot{known}{left}. For a better calibration, also rest the device for a few seconds on two or three other faces",
             rests.len(),
-            0.5 * across * 100.0,
         ),
         sample: None,
     }

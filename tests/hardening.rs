@@ -1245,6 +1245,27 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
             assert!(names.iter().any(|n| n == name), "{name:?} in {msg}");
         }
     }
+    // With the accelerometer bias held at its prior there is no σ to give (the covariance has a
+    // placeholder there): the advice says nothing about it.
+    let held = CalibrationOptions {
+        estimate: imu_selfcal::options::EstimateBlocks {
+            b_a: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = calibrate(&walk, &held, &mut |_| true).expect("calibrates");
+    let msg = &r
+        .summary
+        .warnings
+        .iter()
+        .find(|w| w.code == "ONE_POSE")
+        .expect("advice")
+        .message;
+    assert!(
+        !msg.contains("known to ±") && msg.contains("two or three other faces"),
+        "{msg}"
+    );
     // A rotation that ends in another pose: the two rests see gravity far apart.
     let turned = pure_rotation(100.0);
     let g = |k: usize| turned.acc[k].normalize();
