@@ -255,7 +255,7 @@ pub fn navigate(
     // Across a gap in the time stamps (`recording::is_gap`) nothing is known of the motion: the
     // sample after it is integrated over one median interval (the trajectory is joined across
     // the gap, not extrapolated through it with one sample's rate: a 5-s gap in a walk put the
-    // end 400 m off), and the attitude's covariance is widened by 1 rad/s of unknown rotation
+    // end 1.1 km off, tests/hardening.rs), and the attitude's covariance is widened by 1 rad/s of unknown rotation
     // over the gap (at most 1 rad²), so the measurements after it set the orientation again.
     let raw_interval = |k: usize| -> f64 {
         match k {
