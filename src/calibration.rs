@@ -269,7 +269,7 @@ pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
     if out.mag.is_some() && mag_not_estimated {
         out.warnings.push(crate::recording::Warning {
             code: "MAG_NOT_CALIBRATED".into(),
-            message: "this calibration did not estimate the magnetometer (it was made without one, or with it switched off): the magnetometer's samples are passed through uncorrected".into(),
+            message: "this calibration did not estimate the magnetometer (it was made without one, with it switched off, or found its field inconsistent): the magnetometer's samples are corrected by its prior values only, which are no calibration unless options.prior gave one".into(),
             sample: None,
         });
     }

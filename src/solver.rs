@@ -804,8 +804,9 @@ fn lm_iterations_until_done(
                 // Half of the stage's share every two iterations: most stages converge in a
                 // handful of their 30 allowed, and counted against the limit the fraction then
                 // leapt at the stage's end (0.42 → 0.75).
+                // (iterations done before this one: a stage's first report is its start)
                 fraction: fraction.0
-                    + (fraction.1 - fraction.0) * (1.0 - 0.5f64.powf(it as f64 / 2.0)),
+                    + (fraction.1 - fraction.0) * (1.0 - 0.5f64.powf((it - 1) as f64 / 2.0)),
             },
         )?;
         let mut accepted = false;
@@ -1539,7 +1540,7 @@ fn adjust(
                 if to > from + 1 && across_gap(from, to) {
                     warnings.push(Warning {
                         code: "LOOP_CLOSURE_SKIPPED".into(),
-                        message: format!("loop closure from t = {ta:.3} s to {tb:.3} s: there is a gap in the time stamps between them, and the motion during it is unknown; skipped"),
+                        message: format!("loop closure from t = {ta:.3} s to {tb:.3} s: there is a gap in the time stamps between them, and the motion during it is unknown; left out of the adjustment (the trajectory is still closed there)"),
                         sample: Some(ka * block),
                     });
                 } else if to > from + 1 {
@@ -1548,7 +1549,7 @@ fn adjust(
             }
             None => warnings.push(Warning {
                 code: "LOOP_CLOSURE_SKIPPED".into(),
-                message: format!("loop closure from t = {ta:.3} s: that time is not in a rest period, so the velocity there is unknown; skipped"),
+                message: format!("loop closure from t = {ta:.3} s: that time is not in a rest period, so the velocity there is unknown; left out of the adjustment (the trajectory is still closed there)"),
                 sample: Some(ka * block),
             }),
         }
@@ -1736,7 +1737,18 @@ fn adjust(
         opts,
         progress,
         "solve",
-        (if inertial.is_some() { 0.4 } else { 0.3 }, 0.7),
+        // from where the stages before it ended (the magnetometer's and the inertial-only one
+        // run only with a magnetometer)
+        (
+            if inertial.is_some() {
+                0.4
+            } else if use_mag {
+                0.3
+            } else {
+                0.15
+            },
+            0.7,
+        ),
     )?;
     total_iter += sol.iterations;
     let mut rounds = 0;
@@ -1780,17 +1792,18 @@ fn adjust(
             )?;
             total_iter += sol.iterations;
         }
-        // the GLRT's share is done, whether or not it found spans to re-adjust for
-        report(
-            progress,
-            Progress {
-                stage: "glrt",
-                iteration: rounds,
-                cost: sol.last.cost,
-                fraction: 0.85,
-            },
-        )?;
     }
+    // the GLRT's share is done: whether or not it found spans to re-adjust for, or ran at all
+    // (6-DoF, or not robust)
+    report(
+        progress,
+        Progress {
+            stage: "glrt",
+            iteration: rounds,
+            cost: sol.last.cost,
+            fraction: 0.85,
+        },
+    )?;
 
     // Covariance from the undamped normal equations at the solution.
     let mut cov = covariance(&sol.last.h, &free)?;
@@ -1823,7 +1836,7 @@ fn adjust(
                 warnings.push(Warning {
                     code: "MAG_INCONSISTENT".into(),
                     message: format!(
-                        "the magnetometer's field disagrees with the gyro and accelerometer: it is disturbed in a way the robust weights did not catch (a magnet or steel close by). So the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior (uncalibrated) values. The heading still uses the field where it looked homogeneous; to keep it out entirely, switch the magnetometer off (use_magnetometer: false). For a calibrated magnetometer, record away from the disturbance. (Test: χ² = {chi2:.0} > {thr:.0} between the gyro bias and g-sensitivity found with and without the magnetometer)"
+                        "the magnetometer's field disagrees with the gyro and accelerometer: it is disturbed in a way the robust weights did not catch (a magnet or steel close by). So the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration). The heading still uses the field where it looked homogeneous; to keep it out entirely, switch the magnetometer off (use_magnetometer: false). For a calibrated magnetometer, record away from the disturbance. (Test: χ² = {chi2:.0} > {thr:.0} between the gyro bias and g-sensitivity found with and without the magnetometer)"
                     ),
                     sample: None,
                 });

@@ -146,8 +146,9 @@ fn present(v: &JsValue) -> bool {
 
 /// Reject a key of the plain object `o` that is not in `allowed`: a misspelt one (`gyro` for
 /// `gyr`, `duration_s` for `duration`) would otherwise be skipped and its default used in
-/// silence. `what` names the object in the message. Anything but a plain object passes (the
-/// reader of its fields says what is wrong with it).
+/// silence. `what` names the object in the message. Undefined and null pass (the defaults);
+/// anything else that is not a plain object (a number, a string, an array, a function) is an
+/// error saying what was expected.
 fn check_keys(o: &JsValue, allowed: &[&str], what: &str) -> JsResult<()> {
     if !present(o) {
         return Ok(());

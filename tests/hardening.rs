@@ -1279,7 +1279,7 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
 
 /// A gap in the time stamps (the recording paused for 5 s in the middle of a walk): no
 /// constraint crosses it and the trajectory is joined across it. Integrated through the gap
-/// with one sample's rate, the walk used to end 540 m from where it started.
+/// with one sample's rate, the walk used to end 1.1 km from where it started.
 #[test]
 fn a_gap_is_neither_integrated_through_nor_constrained_across() {
     let mut cfg = SimConfig::new(Scenario::TorsoWalk, 1);

@@ -823,7 +823,7 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.setInputFiles('#file-input', [BROAD_MAGNET, ref]);
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
     const items = await page.locator('#res-warn-list li').allInnerTexts();
-    assert.match(items[0] ?? '', /^The magnetometer was not calibrated \(disturbed field\) MAG_INCONSISTENT\n.*keeps its prior \(uncalibrated\) values/s, items.join(' | '));
+    assert.match(items[0] ?? '', /^The magnetometer was not calibrated \(disturbed field\) MAG_INCONSISTENT\n.*keeps its prior values \(uncalibrated, unless/s, items.join(' | '));
     assert.match(await page.locator('#res-warn-list li').first().getAttribute('class'), /serious/);
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better: every rest in this recording is in one pose.*Start the next recording by resting/);
