@@ -87,10 +87,20 @@ function removeCreatedFolders(dir, created) {
   }
 }
 
+/** An input file's bytes; a failure is an IO error that says it was reading. */
+function readInput(file) {
+  try {
+    return fs.readFileSync(file);
+  } catch (e) {
+    throw ioError(`cannot read ${file}`, e, file);
+  }
+}
+
 function fail(e) {
   // Any other fs error (writing a file): the code IO once, not Node's code twice.
   if (e && e.syscall && typeof e.code === 'string' && /^E[A-Z]+$/.test(e.code)) {
-    const verb = { open: 'write', mkdir: 'create the folder', rmdir: 'remove', read: 'read', write: 'write' }[e.syscall] || e.syscall;
+    // (inputs are read through `readInput`, which says so: an `open` failing here is a write)
+    const verb = { open: 'write', mkdir: 'create the folder', rmdir: 'remove', read: 'read', write: 'write', scandir: 'list the folder' }[e.syscall] || e.syscall;
     e = ioError(`cannot ${verb}${e.path ? ` ${e.path}` : ''}`, e, e.path);
   }
   const usage = e instanceof UsageError;
@@ -121,9 +131,9 @@ function readInputs(p) {
     // A folder (e.g. an unzipped Sensor Logger export): every regular file in it.
     const names = fs.readdirSync(p).filter((n) => !n.startsWith('.') && fs.statSync(path.join(p, n)).isFile()).sort();
     if (names.length === 0) throw Object.assign(new Error(`folder ${p} holds no file`), { code: 'IO', file: p });
-    return names.map((n) => ({ name: n, bytes: fs.readFileSync(path.join(p, n)), path: path.resolve(p, n) }));
+    return names.map((n) => ({ name: n, bytes: readInput(path.join(p, n)), path: path.resolve(p, n) }));
   }
-  return [{ name: path.basename(p), bytes: fs.readFileSync(p), path: path.resolve(p) }];
+  return [{ name: path.basename(p), bytes: readInput(p), path: path.resolve(p) }];
 }
 
 function realish(p) {
@@ -577,13 +587,21 @@ async function cmdEvaluate(args, o) {
   }
   const gravity = flagNumber(o.gravity, 'gravity');
   // The navigation's orientation: --trajectory, or calibrate's trajectory.csv beside the signals.
+  // (the one beside the signals is used only when it has their rows: it may be another
+  // recording's, and evaluating these signals must not fail for it)
   const beside = path.join(path.dirname(sig), 'trajectory.csv');
-  const trajFile = o.trajectory ?? (fs.existsSync(beside) && fs.statSync(sig).isFile() ? beside : null);
-  const trajectory = trajFile ? readTrajectory(trajFile) : undefined;
+  let trajFile = o.trajectory ?? (fs.existsSync(beside) && fs.statSync(sig).isFile() ? beside : null);
+  let trajectory = trajFile ? readTrajectory(trajFile) : undefined;
+  let skippedTraj = null;
+  if (trajectory && !o.trajectory && trajectory.q.length !== 4 * imp.recording.length) {
+    skippedTraj = `${trajFile} has ${trajectory.q.length / 4} rows, the signals ${imp.recording.length}: not theirs, not used`;
+    trajFile = null;
+    trajectory = undefined;
+  }
   const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory });
   if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, metrics: m }) + '\n');
   else {
-    const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
+    const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (skippedTraj ? `\nnote: ${skippedTraj}` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
     process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${truthNote(m)}${from}\n`);
   }
 }
@@ -660,7 +678,8 @@ async function cmdDemo(args, o) {
 /** Under the demo's table: the legend, which figures got worse, the calibration's warnings. */
 function demoNotes(imp, warnings) {
   const lines = ['', 'trivial = rest gyro mean removed, accelerometer scaled to g; improv. % = calibrated vs raw'];
-  const worse = METRIC_ROWS.map(([k]) => k).filter((k) => Number.isFinite(imp[k]) && imp[k] < 0);
+  // worse as printed: a change that rounds to 0.0 % is not (the page's rule too)
+  const worse = METRIC_ROWS.map(([k]) => k).filter((k) => Number.isFinite(imp[k]) && Number(imp[k].toFixed(1)) < 0);
   if (worse.length) {
     const list = worse.map((k) => `${metricName(k)} (${imp[k].toFixed(1)} %)`);
     const joined = list.length > 1 ? `${list.slice(0, -1).join(', ')} and ${list[list.length - 1]}` : list[0];

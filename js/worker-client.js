@@ -62,9 +62,20 @@ async function spawn() {
  * URL.
  */
 export async function calibrateInWorker(rec, options, opts = {}) {
-  const { onProgress, signal, wasm } = opts;
+  // The arguments are checked here, as calibrate() checks them: in the worker a wrong one
+  // surfaced as an INTERNAL error (or a bare TypeError for `opts` = null).
+  if (opts != null && (typeof opts !== 'object' || Array.isArray(opts))) {
+    throw codedError('INVALID_OPTIONS', `calibrateInWorker: its third argument must be an object {onProgress?, signal?, wasm?}, got ${Array.isArray(opts) ? 'an array' : typeof opts}`);
+  }
+  const { onProgress, signal, wasm } = opts ?? {};
+  if (onProgress != null && typeof onProgress !== 'function') {
+    throw codedError('INVALID_OPTIONS', `calibrateInWorker: onProgress must be a function (or omitted), got ${typeof onProgress}`);
+  }
+  if (!(rec && typeof rec === 'object' && (typeof rec.toData === 'function' || 't' in rec))) {
+    throw codedError('INVALID_OPTIONS', 'calibrateInWorker: expected a Recording (from Recording.fromArrays, importFiles, simulate, …)');
+  }
   if (signal && signal.aborted) throw codedError('CANCELLED', 'calibration cancelled before it started');
-  const data = rec && typeof rec.toData === 'function' ? rec.toData() : rec;
+  const data = typeof rec.toData === 'function' ? rec.toData() : rec;
   const flag = sharedFlag();
   // Listen before spawning: an abort while the worker module loads must not be missed (it
   // was, and the promise then resolved with a full result).

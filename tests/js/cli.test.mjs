@@ -70,6 +70,13 @@ test('calibrate writes the four files with exact headers, one row per input samp
   const bt = cli(['evaluate', join(out, 'calibrated.csv'), join(dir, 'walk.ref.csv'), '--trajectory', badTraj]);
   assert.equal(bt.status, 1);
   assert.match(bt.stderr, /PARSE: .*bad-trajectory\.csv, line 2, column 2 \('qw'\): not a number: 'oops'/);
+  // signals of another length beside that trajectory.csv: it is not theirs, and not used (the
+  // evaluation failed on it)
+  const shortSig = join(out, 'short.csv');
+  writeFileSync(shortSig, cal.slice(0, 1501).join('\n') + '\n');
+  const sh = cli(['evaluate', shortSig, join(dir, 'walk.ref.csv')]);
+  assert.equal(sh.status, 0, sh.stderr);
+  assert.match(sh.stdout, /note: .*trajectory\.csv has 2001 rows, the signals 1500: not theirs, not used/);
 
   // apply the calibration to the same file: equals calibrated.csv up to print precision.
   const applied = join(dir, 'applied.csv');
@@ -532,13 +539,15 @@ test('demo: a legend, improvements to 1 decimal, which figures got worse, and th
   // the improvement column: 1 decimal, the JSON's figures
   const row = out.split('\n').find((l) => l.startsWith('gyroscope RMSE (deg/s)'));
   assert.ok(row.endsWith(` ${j.metrics.improvement_pct.gyr_rmse_dps.toFixed(1)}`), row);
-  const worse = Object.entries(j.metrics.improvement_pct).filter(([, v]) => Number.isFinite(v) && v < 0);
+  const worse = Object.entries(j.metrics.improvement_pct).filter(([, v]) => Number.isFinite(v) && Number(v.toFixed(1)) < 0);
   if (worse.length) {
     const at = out.indexOf('\nWorse than raw after the calibration: ');
     assert.ok(at >= 0, out);
     // one wrapped sentence: its first line and the indented ones after it
     const sentence = out.slice(at + 1).split('\n').filter((l, i, a) => i === 0 || (l.startsWith('    ') && a.slice(1, i).every((x) => x.startsWith('    ')))).map((l) => l.trim()).join(' ');
-    assert.ok(sentence.includes(`accelerometer RMSE (${j.metrics.improvement_pct.acc_rmse_mps2.toFixed(1)} %)`) || j.metrics.improvement_pct.acc_rmse_mps2 >= 0, sentence);
+    // each worse figure is named with its percentage (the sample's accelerometer RMSE is one)
+    assert.ok(worse.some(([k]) => k === 'acc_rmse_mps2'), JSON.stringify(worse));
+    for (const [, v] of worse) assert.ok(sentence.includes(`(${v.toFixed(1)} %)`), `${v}: ${sentence}`);
     assert.equal((sentence.match(/ %\)/g) || []).length, worse.length, sentence);
   } else assert.doesNotMatch(out, /Worse than raw/);
   assert.ok(j.summary.warnings.length > 0, 'the demo recording has one pose: ONE_POSE');

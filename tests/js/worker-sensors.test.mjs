@@ -55,6 +55,14 @@ test('calibrateInWorker: an abort right after the call (before the worker has st
 
 test('calibrateInWorker: errors keep their code', async () => {
   await assert.rejects(lib.calibrateInWorker(shortSim().recording, { gravity: 1 }), (e) => e.code === 'INVALID_OPTIONS' && /gravity/.test(e.message));
+  // wrong arguments: said as calibrate() says them (they were a bare TypeError, or INTERNAL from the worker)
+  const rec = shortSim().recording;
+  await assert.rejects(lib.calibrateInWorker(null), (e) => e.code === 'INVALID_OPTIONS' && /expected a Recording/.test(e.message));
+  await assert.rejects(lib.calibrateInWorker(rec, null, 'x'), (e) => e.code === 'INVALID_OPTIONS' && /third argument must be an object/.test(e.message));
+  await assert.rejects(lib.calibrateInWorker(rec, null, { onProgress: 'x' }), (e) => e.code === 'INVALID_OPTIONS' && /onProgress must be a function/.test(e.message));
+  // null for "no options" is fine
+  const r = await lib.calibrateInWorker(rec, { max_iterations: 2 }, null);
+  assert.equal(r.parameters.length, 42);
 });
 
 // ---- fake sensor environments
