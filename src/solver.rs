@@ -747,37 +747,8 @@ fn lm_on_subset(
     Ok((sol?, subset))
 }
 
-/// [`lm_iterations_until_done`], then progress at the end of the stage's share: a stage that
-/// converges in 5 of its 30 allowed iterations reported 0.42 and the next event 0.75.
 #[allow(clippy::too_many_arguments)] // the stage's settings, kept explicit
 fn lm_iterations(
-    prob: &mut Problem,
-    start: SensorModel,
-    max_iter: usize,
-    tukey: bool,
-    disturbed: &[bool],
-    opts: &CalibrationOptions,
-    progress: &mut dyn FnMut(Progress) -> bool,
-    stage: &'static str,
-    fraction: (f64, f64),
-) -> Result<Solve> {
-    let sol = lm_iterations_until_done(
-        prob, start, max_iter, tukey, disturbed, opts, progress, stage, fraction,
-    )?;
-    report(
-        progress,
-        Progress {
-            stage,
-            iteration: sol.iterations,
-            cost: sol.last.cost,
-            fraction: fraction.1,
-        },
-    )?;
-    Ok(sol)
-}
-
-#[allow(clippy::too_many_arguments)] // the stage's settings, kept explicit
-fn lm_iterations_until_done(
     prob: &mut Problem,
     start: SensorModel,
     max_iter: usize,
@@ -793,7 +764,7 @@ fn lm_iterations_until_done(
     let mut termination = "max iterations".to_string();
     let mut it = 0;
     let mut cur = prob.pass(&model, true, tukey, disturbed, false, None)?;
-    while it < max_iter {
+    'iterations: while it < max_iter {
         it += 1;
         report(
             progress,
@@ -884,12 +855,7 @@ fn lm_iterations_until_done(
                 } else {
                     break;
                 }
-                return Ok(Solve {
-                    model,
-                    iterations: it,
-                    termination,
-                    last: cur,
-                });
+                break 'iterations;
             }
             if cur.h_reused {
                 // The step came from a normal matrix one step old (the trial it was kept for
@@ -906,6 +872,17 @@ fn lm_iterations_until_done(
             break;
         }
     }
+    // The stage's share is done: a stage that converges in 5 of its 30 allowed iterations
+    // reported 0.42 and the next event 0.75 before this.
+    report(
+        progress,
+        Progress {
+            stage,
+            iteration: it,
+            cost: cur.cost,
+            fraction: fraction.1,
+        },
+    )?;
     Ok(Solve {
         model,
         iterations: it,
