@@ -12,23 +12,7 @@ use std::fmt::Write;
 /// (magnetometer columns only when present), one row per sample. Numbers are written in
 /// the shortest form that reads back to the same `f64`, so the export round-trips exactly.
 pub fn to_generic_csv(rec: &Recording) -> String {
-    let mag = rec.mag.as_deref();
-    let mut s = String::with_capacity(rec.len() * if mag.is_some() { 200 } else { 140 } + 128);
-    s.push_str("t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps");
-    if mag.is_some() {
-        s.push_str(",mag_x_uT,mag_y_uT,mag_z_uT");
-    }
-    s.push('\n');
-    for (k, &t) in rec.t.iter().enumerate() {
-        let (a, g) = (rec.acc[k], rec.gyr[k]);
-        // Writing to a String cannot fail.
-        let _ = write!(s, "{t},{},{},{},{},{},{}", a.x, a.y, a.z, g.x, g.y, g.z);
-        if let Some(m) = mag.and_then(|m| m.get(k)) {
-            let _ = write!(s, ",{},{},{}", m.x, m.y, m.z);
-        }
-        s.push('\n');
-    }
-    s
+    generic_csv(rec, None)
 }
 
 /// The calibrated signals as generic CSV (the header of [`to_generic_csv`]), with fixed decimals:
@@ -36,22 +20,38 @@ pub fn to_generic_csv(rec: &Recording) -> String {
 /// sensor's noise. Derived values written in full took 17 digits each: the file was twice the
 /// size of its input. Time stamps are the input's, written exactly.
 pub fn to_calibrated_csv(rec: &Recording) -> String {
+    generic_csv(rec, Some([6, 8, 4]))
+}
+
+/// The generic CSV, each sensor's values with the given decimals (acc, gyr, mag), or exact.
+fn generic_csv(rec: &Recording, decimals: Option<[usize; 3]>) -> String {
     let mag = rec.mag.as_deref();
-    let mut s = String::with_capacity(rec.len() * if mag.is_some() { 110 } else { 80 } + 128);
+    let per_row = match (decimals, mag.is_some()) {
+        (None, true) => 200,
+        (None, false) => 140,
+        (Some(_), true) => 110,
+        (Some(_), false) => 80,
+    };
+    let mut s = String::with_capacity(rec.len() * per_row + 128);
     s.push_str("t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps");
     if mag.is_some() {
         s.push_str(",mag_x_uT,mag_y_uT,mag_z_uT");
     }
     s.push('\n');
+    // Writing to a String cannot fail.
+    let put = |s: &mut String, v: glam::DVec3, d: Option<usize>| {
+        let _ = match d {
+            Some(d) => write!(s, ",{:.d$},{:.d$},{:.d$}", v.x, v.y, v.z),
+            None => write!(s, ",{},{},{}", v.x, v.y, v.z),
+        };
+    };
+    let [da, dg, dm] = decimals.map_or([None; 3], |d| d.map(Some));
     for (k, &t) in rec.t.iter().enumerate() {
-        let (a, g) = (rec.acc[k], rec.gyr[k]);
-        let _ = write!(
-            s,
-            "{t},{:.6},{:.6},{:.6},{:.8},{:.8},{:.8}",
-            a.x, a.y, a.z, g.x, g.y, g.z
-        );
+        let _ = write!(s, "{t}");
+        put(&mut s, rec.acc[k], da);
+        put(&mut s, rec.gyr[k], dg);
         if let Some(m) = mag.and_then(|m| m.get(k)) {
-            let _ = write!(s, ",{:.4},{:.4},{:.4}", m.x, m.y, m.z);
+            put(&mut s, *m, dm);
         }
         s.push('\n');
     }
