@@ -109,20 +109,6 @@ impl<'r> SolverData<'r> {
     fn len(&self) -> usize {
         self.t.len()
     }
-    /// `out[k]`: how many gaps lie between samples 0 and k (a gap: an interval longer than
-    /// [`crate::recording::is_gap`] allows). A window from i to k spans one when
-    /// `out[k] > out[i]`: nothing is known of the motion in a gap, so no constraint crosses it.
-    fn gaps_before(&self) -> Vec<u32> {
-        let dt_med = median(self.t.windows(2).map(|w| w[1] - w[0]).collect());
-        let mut out = Vec::with_capacity(self.t.len());
-        let mut count = 0u32;
-        out.push(0);
-        for w in self.t.windows(2) {
-            count += u32::from(crate::recording::is_gap(w[1] - w[0], dt_med));
-            out.push(count);
-        }
-        out
-    }
     fn dt(&self, k: usize) -> f64 {
         let n = self.t.len();
         if k + 1 < n {
@@ -130,6 +116,53 @@ impl<'r> SolverData<'r> {
         } else {
             self.t[n - 1] - self.t[n - 2]
         }
+    }
+}
+
+/// Where the time stamps have gaps (an interval longer than [`crate::recording::is_gap`]
+/// allows), found on the recording's own samples: on block averages a 60-ms gap at 285 Hz is
+/// shorter than ten block intervals and would pass unseen. Nothing is known of the motion in a
+/// gap, so no constraint crosses one.
+struct Gaps {
+    /// Per block: gaps before its first sample.
+    from: Vec<u32>,
+    /// Per block: gaps before its last sample (a block straddling a gap averages both sides).
+    /// `None` when a block is one sample (then equal to `from`).
+    to: Option<Vec<u32>>,
+}
+
+impl Gaps {
+    fn new(t: &[f64], block: usize) -> Gaps {
+        let dt_med = median(t.windows(2).map(|w| w[1] - w[0]).collect());
+        let n = t.len() / block.max(1);
+        let mut before = 0u32;
+        let mut from = Vec::with_capacity(n);
+        let mut to = (block > 1).then(|| Vec::with_capacity(n));
+        for k in 0..n {
+            let first = k * block;
+            if first > 0 && crate::recording::is_gap(t[first] - t[first - 1], dt_med) {
+                before += 1;
+            }
+            from.push(before);
+            if let Some(to) = to.as_mut() {
+                for j in first + 1..first + block {
+                    before += u32::from(crate::recording::is_gap(t[j] - t[j - 1], dt_med));
+                }
+                to.push(before);
+            }
+        }
+        Gaps { from, to }
+    }
+    /// Whether a window from block `a` to block `b` (a ≤ b) touches a gap, the blocks' own
+    /// samples included.
+    fn crosses(&self, a: usize, b: usize) -> bool {
+        let end = self.to.as_ref().map_or(self.from[b], |to| to[b]);
+        end != self.from[a]
+    }
+    /// Whether the recording has any gap.
+    fn any(&self) -> bool {
+        let last = self.to.as_ref().unwrap_or(&self.from).last();
+        last.is_some_and(|&g| g > 0)
     }
 }
 
@@ -161,9 +194,9 @@ struct Problem<'a> {
     /// Rest period of each sample (`NOT_AT_REST` outside them); u32 keeps it 4 bytes a sample.
     in_rest: Vec<u32>,
     windows: Vec<Window>,
-    /// Gaps before each sample (`SolverData::gaps_before`): the relative magnetic factors and
-    /// the GLRT windows skip a pair of samples with a gap between them.
-    gaps_before: Vec<u32>,
+    /// Gaps in the time stamps: the relative magnetic factors and the GLRT windows skip a pair
+    /// of samples with a gap between them.
+    gaps: Gaps,
     /// Sorted unique snapshot indices.
     snaps: Vec<usize>,
     spans: Vec<usize>,
@@ -504,7 +537,7 @@ impl<'a> Problem<'a> {
                     // Every pair (t, t+T) (DESIGN §5 #3). Tried: the longer span only on a grid of
                     // step T (non-overlapping, statistically cleaner) lost too much: BROAD 05
                     // orientation 1.1° → 4.9°.
-                    if k < span || self.gaps_before[k] != self.gaps_before[k - span] {
+                    if k < span || self.gaps.crosses(k - span, k) {
                         continue;
                     }
                     let i = k - span;
@@ -930,10 +963,10 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let step = (w / 4).max(1);
     let mut stats = Vec::new();
     let mut a = 0;
-    let gaps = &prob.gaps_before;
+    let gaps = &prob.gaps;
     while a + w < n {
         let b = a + w;
-        if gaps[b] != gaps[a] {
+        if gaps.crosses(a, b) {
             // the rotation across a gap is unknown: no test there
             a += step;
             continue;
@@ -976,7 +1009,7 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let mut a = 0;
     while a + w < n {
         let b = a + w;
-        if gaps[b] != gaps[a] {
+        if gaps.crosses(a, b) {
             a += step;
             continue;
         }
@@ -1422,8 +1455,8 @@ fn adjust(
             .for_each(|x| *x = i as u32);
     }
     let mut windows = Vec::new();
-    let gaps_before = data.gaps_before();
-    let across_gap = |from: usize, to: usize| gaps_before[to] != gaps_before[from];
+    let gaps = Gaps::new(&rec.t, block);
+    let across_gap = |from: usize, to: usize| gaps.crosses(from, to);
     let mut skipped_across_gaps = 0usize;
     for i in 0..rests.len().saturating_sub(1) {
         let (from, to) = (rests[i].end - 1, rests[i + 1].start);
@@ -1458,7 +1491,7 @@ fn adjust(
             });
         }
     }
-    if gaps_before.last().is_some_and(|&g| g > 0) {
+    if gaps.any() {
         // what the gaps mean for this calibration, added to the recording's own GAP warning
         let what = format!(
             " Nothing is known of the motion in a gap: no constraint crosses one ({skipped_across_gaps} between rest periods left out), and the navigation joins the trajectory across it, so the positions after a gap carry its unknown displacement"
@@ -1577,7 +1610,7 @@ fn adjust(
         rests: rests.clone(),
         in_rest,
         windows,
-        gaps_before,
+        gaps,
         snaps,
         spans: spans.clone(),
         sigma_a,
@@ -1950,6 +1983,34 @@ fn adjust(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 60-ms gap at 285.7 Hz is a gap (more than ten intervals and 50 ms), but on blocks of
+    /// three samples it is shorter than ten block intervals: found on the block averages it
+    /// passed unseen, and the constraints crossed it.
+    #[test]
+    fn gaps_are_found_on_the_recordings_own_samples() {
+        let dt = 1.0 / 285.714;
+        let mut t: Vec<f64> = (0..600).map(|k| k as f64 * dt).collect();
+        // the gap between samples 301 and 302 (inside block 100, which holds 300, 301, 302)
+        t.iter_mut().skip(302).for_each(|x| *x += 0.06);
+        let block_t: Vec<f64> = t
+            .chunks_exact(3)
+            .map(|c| c.iter().sum::<f64>() / 3.0)
+            .collect();
+        let old = Gaps::new(&block_t, 1);
+        assert!(!old.any(), "on block averages the gap is not seen");
+        let g = Gaps::new(&t, 3);
+        assert!(g.any());
+        assert!(g.crosses(99, 101) && g.crosses(100, 101) && g.crosses(99, 100));
+        assert!(
+            g.crosses(100, 100),
+            "block 100 averages both sides of the gap"
+        );
+        assert!(!g.crosses(0, 99) && !g.crosses(101, 199));
+        // one sample per block: the gap lies between samples 301 and 302
+        let g1 = Gaps::new(&t, 1);
+        assert!(g1.crosses(301, 302) && !g1.crosses(0, 301) && !g1.crosses(302, 599));
+    }
 
     #[test]
     fn chi2_quantile_is_close() {

@@ -1324,3 +1324,40 @@ fn a_gap_is_neither_integrated_through_nor_constrained_across() {
         assert!((x - y).abs() < 2e-3, "gyro bias {i}: {x} vs {y}");
     }
 }
+
+/// A short gap at a high rate (70 ms at 285.7 Hz: a phone's sensor batch lost) is a gap for
+/// the calibration too. The solver averages blocks of three samples, and on those averages the
+/// gap was shorter than ten intervals: the recording warned of it, but every constraint crossed it.
+#[test]
+fn a_short_gap_at_a_high_rate_is_not_crossed_by_the_constraints() {
+    let mut cfg = SimConfig::new(Scenario::TorsoWalk, 2);
+    cfg.rate_hz = 285.714;
+    cfg.duration_s = Some(30.0);
+    let full = simulate(&cfg)
+        .expect("valid simulator configuration")
+        .recording;
+    let keep: Vec<usize> = (0..full.len())
+        .filter(|&k| !(20.0..20.07).contains(&full.t[k]))
+        .collect();
+    let pick = |v: &[DVec3]| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
+    let gap = Recording::new(
+        keep.iter().map(|&k| full.t[k]).collect(),
+        pick(&full.acc),
+        pick(&full.gyr),
+        full.mag.as_deref().map(pick),
+    )
+    .expect("a recording with a gap is valid");
+    let r = calibrate(&gap, &CalibrationOptions::default(), &mut |_| true)
+        .expect("calibrates with a gap");
+    let w = r
+        .summary
+        .warnings
+        .iter()
+        .find(|w| w.code == "GAP")
+        .expect("GAP warning");
+    assert!(
+        w.message.contains("no constraint crosses one"),
+        "the solver did not see the gap: {}",
+        w.message
+    );
+}
