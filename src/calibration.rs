@@ -62,7 +62,43 @@ pub struct Calibration {
     /// Field magnitude used to normalise the magnetometer (µT); 0 when 6-DoF.
     pub mag_reference_ut: f64,
     pub noise: NoiseLevels,
+    /// The warnings of the adjustment that say how far this calibration can be trusted
+    /// ([`TRUST_WARNINGS`]: e.g. `PRIOR_CONFLICT`, `ONE_POSE`), kept with it so that [`apply`]
+    /// repeats them wherever the calibration is used. Absent from files written before them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<Warning>,
+    /// The recording it was made from (absent from files written before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<CalibrationSource>,
 }
+
+/// What a calibration was made from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationSource {
+    /// Samples of the recording.
+    pub samples: usize,
+    /// Its duration (s).
+    pub duration_s: f64,
+    /// Its median sampling rate (Hz).
+    pub rate_hz: f64,
+    /// Rest periods found in it.
+    pub rest_periods: usize,
+    /// Whether it had a magnetometer that the adjustment used.
+    pub magnetometer: bool,
+}
+
+/// Codes of the adjustment's warnings that qualify the calibration itself (not only the
+/// recording it came from): a calibration saved with one of them carries it ([`Calibration::warnings`]).
+pub const TRUST_WARNINGS: &[&str] = &[
+    "PRIOR_CONFLICT",
+    "ONE_POSE",
+    "MAG_INCONSISTENT",
+    "GYRO_BIAS_WANDER",
+    "NO_REST",
+    "LOW_RATE",
+    "SATURATION",
+    "SENSOR_CONSTANT",
+];
 
 impl Calibration {
     /// Build the per-parameter reports from values, sigmas and flags.
@@ -99,11 +135,29 @@ impl Calibration {
             gravity,
             mag_reference_ut,
             noise,
+            warnings: Vec::new(),
+            source: None,
         }
     }
 
     /// Parse and check a calibration JSON.
     pub fn from_json(text: &str) -> Result<Calibration> {
+        // The version first: a file of another version is said to be one, not reported for
+        // the first field this version lacks.
+        #[derive(Deserialize)]
+        struct Version {
+            version: Option<serde_json::Value>,
+        }
+        if let Ok(Version { version: Some(v) }) = serde_json::from_str::<Version>(text) {
+            if v.as_u64() != Some(u64::from(CALIBRATION_VERSION)) {
+                return Err(Error::new(
+                    ErrorCode::InvalidCalibration,
+                    format!(
+                        "calibration version {v} is not supported (expected {CALIBRATION_VERSION}): it was written by another release of imu-selfcal"
+                    ),
+                ));
+            }
+        }
         let c: Calibration = serde_json::from_str(text).map_err(|e| {
             // serde_json ends its message with " at line L column C": they are reported apart
             let text = e.to_string();
@@ -273,7 +327,37 @@ pub fn apply(rec: &Recording, cal: &Calibration) -> Result<Recording> {
             sample: None,
         });
     }
+    if let Some(w) = made_with_warnings(cal) {
+        out.warnings.push(w);
+    }
     Ok(out)
+}
+
+/// `CALIBRATION_WARNINGS`: the warnings the calibration was saved with, repeated where it is
+/// applied (a calibration flagged `PRIOR_CONFLICT` when it was made is no better on the next
+/// recording). Each message is cut to its first sentence.
+fn made_with_warnings(cal: &Calibration) -> Option<Warning> {
+    if cal.warnings.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = cal
+        .warnings
+        .iter()
+        .map(|w| {
+            let first = w.message.split(". ").next().unwrap_or(&w.message);
+            let first: String = first.chars().take(240).collect();
+            format!("{} ({first})", w.code)
+        })
+        .collect();
+    Some(Warning {
+        code: "CALIBRATION_WARNINGS".into(),
+        message: format!(
+            "the calibration applied was made with {} warning(s), which hold for it wherever it is used: {}",
+            list.len(),
+            list.join("; ")
+        ),
+        sample: None,
+    })
 }
 
 /// [`apply`] in place: the raw signals of `rec` are replaced by the corrected ones (no copy).

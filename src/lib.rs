@@ -36,7 +36,7 @@ pub mod wasm;
 
 pub use calibration::{
     apply, apply_in_place, calibrate, calibrate_owned, Calibration, CalibrationResult,
-    ParameterReport, Progress,
+    CalibrationSource, ParameterReport, Progress, TRUST_WARNINGS,
 };
 pub use error::{Error, ErrorCode, Result};
 pub use options::CalibrationOptions;

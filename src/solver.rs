@@ -1183,6 +1183,24 @@ fn finish(
             sample: corrected.t.iter().position(|&t| t >= r.t_start),
         });
     }
+    let mut calibration = calibration;
+    calibration.warnings = summary
+        .warnings
+        .iter()
+        .filter(|w| crate::calibration::TRUST_WARNINGS.contains(&w.code.as_str()))
+        .cloned()
+        .collect();
+    calibration.source = Some(crate::calibration::CalibrationSource {
+        samples: corrected.len(),
+        duration_s: corrected
+            .t
+            .last()
+            .zip(corrected.t.first())
+            .map_or(0.0, |(b, a)| b - a),
+        rate_hz: 1.0 / corrected.median_dt(),
+        rest_periods: rests.len(),
+        magnetometer: use_mag,
+    });
     summary.time_ms = now_ms() - t_start;
     progress(Progress {
         stage: "done",

@@ -10,7 +10,8 @@ use glam::{DQuat, DVec3};
 use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
 use imu_selfcal::sim::{simulate, Scenario, SimConfig};
 use imu_selfcal::{
-    calibrate, CalibrationOptions, CalibrationResult, Error, ErrorCode, Recording, Stream,
+    apply, calibrate, Calibration, CalibrationOptions, CalibrationResult, Error, ErrorCode,
+    Recording, Stream,
 };
 use std::f64::consts::PI;
 use std::sync::mpsc;
@@ -1197,6 +1198,77 @@ fn swapped_gyro_axes_give_a_prior_conflict_warning() {
     );
     assert!(msg.contains("prior σ") && msg.contains("axes"), "{msg}");
     eprintln!("{msg}");
+}
+
+/// A calibration saved with a warning that qualifies it (here `PRIOR_CONFLICT`) keeps it in its
+/// JSON, and `apply` repeats it on every recording it corrects: saved without it, the flagged
+/// calibration was applied to the next recording as if it were sound.
+#[test]
+fn a_flagged_calibration_carries_its_warning_to_apply() {
+    let rec = sim_with(Scenario::WristWalk, 2, 20.0, 100.0, true);
+    let mut swapped = rec.clone();
+    for w in swapped.gyr.iter_mut() {
+        *w = DVec3::new(w.y, w.x, w.z);
+    }
+    let opts = CalibrationOptions::default();
+    let bad = calibrate(&swapped, &opts, &mut |_| true).expect("calibrates");
+    let json = serde_json::to_string(&bad.calibration).expect("serialises");
+    let saved = Calibration::from_json(&json).expect("reads back");
+    assert!(saved.warnings.iter().any(|w| w.code == "PRIOR_CONFLICT"));
+    let source = saved.source.expect("the source recording is described");
+    assert_eq!(source.samples, swapped.len());
+    assert!((source.rate_hz - 100.0).abs() < 0.1 && source.magnetometer);
+    let applied = apply(&rec, &saved).expect("applies");
+    let w = applied
+        .warnings
+        .iter()
+        .find(|w| w.code == "CALIBRATION_WARNINGS")
+        .expect("apply repeats the calibration's warnings");
+    assert!(
+        w.message
+            .contains("PRIOR_CONFLICT (the data do not fit the sensor model"),
+        "{}",
+        w.message
+    );
+    // a sound calibration is applied without it
+    let good = calibrate(&rec, &opts, &mut |_| true).expect("calibrates");
+    assert!(!good
+        .calibration
+        .warnings
+        .iter()
+        .any(|w| w.code == "PRIOR_CONFLICT"));
+    let applied = apply(&rec, &good.calibration).expect("applies");
+    let repeated: Vec<&str> = good
+        .calibration
+        .warnings
+        .iter()
+        .map(|w| w.code.as_str())
+        .collect();
+    let again = applied
+        .warnings
+        .iter()
+        .find(|w| w.code == "CALIBRATION_WARNINGS");
+    assert_eq!(again.is_some(), !repeated.is_empty(), "{repeated:?}");
+}
+
+/// A calibration file of another format version is said to be one (it used to be reported for
+/// the first field this version lacks: "missing field `model`").
+#[test]
+fn a_calibration_of_another_version_is_named_as_such() {
+    let e = Calibration::from_json(r#"{"version": 2, "parameters": []}"#).unwrap_err();
+    assert_eq!(e.code, ErrorCode::InvalidCalibration);
+    assert!(
+        e.message
+            .contains("calibration version 2 is not supported (expected 1)"),
+        "{}",
+        e.message
+    );
+    let e = Calibration::from_json(r#"{"version": "1.0"}"#).unwrap_err();
+    assert!(
+        e.message.contains("version \"1.0\" is not supported"),
+        "{}",
+        e.message
+    );
 }
 
 /// The `ONE_POSE` advice: given when every rest is in one pose (a walk that starts and ends
