@@ -93,22 +93,61 @@ export interface DeviceMotionOptions {
   mag?: StreamInput;
 }
 
-/** DeviceMotion data packed in typed arrays. */
+/** Numbers where a value may be missing (null, or NaN in a typed array). */
+export type NullableNumberArray = NumberArray | ArrayLike<number | null>;
+
+/**
+ * DeviceMotion data packed in arrays, one entry (three for the vectors) per event. An event
+ * whose acceleration or rotation rate lacks a value (null, or NaN) is dropped: the recording's
+ * warnings say how many (`EVENTS_DROPPED`), and errors still number the events as given. When
+ * no event has a rotation rate (a device without a gyroscope) or none an acceleration, it is a
+ * `NO_SENSORS` error.
+ */
 export interface DeviceMotionArrays extends DeviceMotionOptions {
   /** ms */
-  timeStamp?: NumberArray;
+  timeStamp?: NullableNumberArray;
   /** ms */
-  interval?: NumberArray;
+  interval?: NullableNumberArray;
   /** Interleaved accelerationIncludingGravity (m/s²). */
-  acc: NumberArray;
+  acc: NullableNumberArray;
   /** Interleaved `[alpha, beta, gamma]` (deg/s). */
-  rotationRate: NumberArray;
+  rotationRate: NullableNumberArray;
 }
+
+/**
+ * The code of a warning: every one the library emits (those of the Rust sources, `code: "…"`,
+ * and the JS-only `EVENTS_DROPPED`; a test checks this list against them).
+ * Of the recording: `GAP` (the time base has gaps), `RESAMPLED` (streams put on one uniform time
+ * base), `MAG_MAGNITUDE` (the field is far above the earth's: milligauss?), `MAG_CONSTANT` (the
+ * magnetometer never changes; not used), `SENSOR_CONSTANT` (a stuck sensor), `SATURATION` (an
+ * axis clipped at the sensor's range), `EVENTS_DROPPED` (DeviceMotion events without a value,
+ * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
+ * `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see
+ * `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration did not estimate the
+ * magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made with warnings).
+ */
+export type WarningCode =
+  | 'GAP'
+  | 'RESAMPLED'
+  | 'MAG_MAGNITUDE'
+  | 'MAG_CONSTANT'
+  | 'SENSOR_CONSTANT'
+  | 'SATURATION'
+  | 'EVENTS_DROPPED'
+  | 'NO_REST'
+  | 'ONE_POSE'
+  | 'LOW_RATE'
+  | 'LOOP_CLOSURE_SKIPPED'
+  | 'GYRO_BIAS_WANDER'
+  | 'MAG_INCONSISTENT'
+  | 'FIELD_NOT_EARTH'
+  | 'PRIOR_CONFLICT'
+  | 'MAG_NOT_CALIBRATED'
+  | 'CALIBRATION_WARNINGS';
 
 /** A non-fatal finding (resampling, gaps, stuck sensor, …). */
 export interface Warning {
-  /** e.g. `GAP`, `RESAMPLED`, `MAG_CONSTANT`. */
-  code: string;
+  code: WarningCode;
   message: string;
   /** 0-based sample index, when it concerns one sample. */
   sample?: number;
@@ -143,7 +182,12 @@ export interface RecordingDataInput {
   warnings?: Warning[];
 }
 
-/** What `recordSensors(...).stop()` returns. */
+/**
+ * What `recordSensors(...).stop()` returns: everything recorded, as it came (a DeviceMotion
+ * event without a rotation rate is kept, its values NaN; `Recording.fromCapture` drops it).
+ * `warnings` say what the recording lacked (e.g. how many events had no value, or that none had a
+ * rotation rate: no gyroscope).
+ */
 export type SensorCapture =
   | { source: 'generic-sensor'; streams: StreamsInput; warnings: string[] }
   | { source: 'devicemotion'; deviceMotion: DeviceMotionArrays; warnings: string[] };
@@ -156,10 +200,19 @@ export declare class Recording implements RecordingData {
   gyr: Float64Array;
   mag: Float64Array | null;
   warnings: Warning[];
+  /** A null among the numbers is a `NON_FINITE` error naming its sample and place. */
   static fromArrays(input: ArraysInput, units?: Units): Recording;
   static fromStreams(input: StreamsInput): Recording;
+  /**
+   * From DeviceMotion events. An event without a value (`rotationRate: null`, which Chrome
+   * often sends first, or a null member) is dropped and counted in an `EVENTS_DROPPED` warning
+   * (`recording.warnings`); errors number the events as given. No event with a rotation rate:
+   * `NO_SENSORS` (the device has no gyroscope); none with an acceleration: `NO_SENSORS` too.
+   */
   static fromDeviceMotion(events: readonly DeviceMotionLike[], options?: DeviceMotionOptions): Recording;
+  /** As `fromDeviceMotion`, from arrays (a null or NaN is a missing value). */
   static fromDeviceMotionArrays(input: DeviceMotionArrays): Recording;
+  /** From `recordSensors(...).stop()`; as `fromDeviceMotion` for a DeviceMotion capture. */
   static fromCapture(capture: SensorCapture): Recording;
   /**
    * Re-validate plain data (e.g. from a worker, or `JSON.parse(JSON.stringify(rec.toData()))`).
@@ -323,11 +376,15 @@ export interface CalibrationOptions {
    */
   reuse_normal_matrix?: boolean;
   glrt?: GlrtOptions;
+  /** Per block; they also hold with `prior` (whose own σ are not used). */
   prior_sigma?: PriorSigmas;
   /**
    * Prior mean: a previous calibration — its object (`result.calibration`,
    * `parseCalibration(text)`) or its JSON text (`result.calibrationJson`, a calibration.json) —
-   * else zero.
+   * else zero. Only its 42 values (`model.x`) are used, as the prior mean: its posterior σ
+   * (`sigma`, `parameters[].sigma`), its gravity and noise are not. How far the new calibration
+   * may move from it is `prior_sigma`, one σ per block, as without a prior (narrow them to
+   * trust the previous calibration more).
    */
   prior?: Calibration | string | null;
   estimate?: EstimateBlocks;
@@ -411,14 +468,33 @@ export type FullCalibrationOptions = Required<
 
 // ---------------------------------------------------------------- results (src/calibration.rs)
 
+/**
+ * The names of the 42 parameters, in order (src/params.rs `param_names`): vectors `.x .y .z`,
+ * non-orthogonalities `.yx .zx .zy`, 3×3 matrices row-major `.xx … .zz`.
+ */
+export type ParameterName =
+  | 'b_a.x' | 'b_a.y' | 'b_a.z'
+  | 's_a.x' | 's_a.y' | 's_a.z'
+  | 'n_a.yx' | 'n_a.zx' | 'n_a.zy'
+  | 'b_g.x' | 'b_g.y' | 'b_g.z'
+  | 's_g.x' | 's_g.y' | 's_g.z'
+  | 'n_g.yx' | 'n_g.zx' | 'n_g.zy'
+  | 'G_g.xx' | 'G_g.xy' | 'G_g.xz' | 'G_g.yx' | 'G_g.yy' | 'G_g.yz' | 'G_g.zx' | 'G_g.zy' | 'G_g.zz'
+  | 'r_g.x' | 'r_g.y' | 'r_g.z'
+  | 'D_m.xx' | 'D_m.xy' | 'D_m.xz' | 'D_m.yx' | 'D_m.yy' | 'D_m.yz' | 'D_m.zx' | 'D_m.zy' | 'D_m.zz'
+  | 'o_m.x' | 'o_m.y' | 'o_m.z';
+
+/** The units of the parameter blocks (src/params.rs `BLOCKS`); `1` = dimensionless. */
+export type ParameterUnit = 'm/s^2' | '1' | 'rad' | 'rad/s' | 'rad/s per m/s^2' | 'uT';
+
 /** One of the 42 parameters as reported to the user. */
 export interface ParameterReport {
   /** e.g. `b_g.z`. */
-  name: string;
+  name: ParameterName;
   /** Block name, e.g. `b_g`. */
   block: BlockName;
   /** Unit of `value` and `sigma`. */
-  unit: string;
+  unit: ParameterUnit;
   value: number;
   /** Posterior standard deviation (1σ). */
   sigma: number;
@@ -467,13 +543,21 @@ export interface Calibration {
   noise: NoiseLevels;
 }
 
+/**
+ * Why the adjustment stopped: the relative cost change fell below `cost_tolerance`, the largest
+ * step below `step_tolerance`, no step decreased the cost any more, or `max_iterations` ran out.
+ */
+export type Termination = 'converged (cost)' | 'converged (step)' | 'converged (no decrease)' | 'max iterations';
+
+/** The constraint types of the adjustment (src/factors), as `Summary.factor_counts` names them. */
+export type FactorKind = 'gravity' | 'zero_rate' | 'rel_mag' | 'levelling' | 'zupt' | 'cupt' | 'rest_mag';
+
 /** What the solver did. */
 export interface Summary {
   iterations: number;
   initial_cost: number;
   final_cost: number;
-  /** `converged (cost)`, `converged (step)`, `max iterations`, … */
-  termination: string;
+  termination: Termination;
   /** Streaming passes over the recording (each O(N)): cost evaluations and linearisations. */
   passes: number;
   /** Of those, the linearisations that kept the previous normal matrix (gradient only). */
@@ -484,10 +568,10 @@ export interface Summary {
   samples: number;
   /** Samples the adjustment used (after block averaging). */
   solver_samples: number;
-  /** Number of constraints of each type. */
-  factor_counts: Record<string, number>;
+  /** Number of constraints of each type (a type the recording gave none of is absent). */
+  factor_counts: Partial<Record<FactorKind, number>>;
   /** Share of each constraint type with a robust weight below 0.5 at the end. */
-  downweighted_fraction: Record<string, number>;
+  downweighted_fraction: Partial<Record<FactorKind, number>>;
   rest_periods: number;
   disturbed_spans: number;
   glrt_rounds: number;
@@ -559,8 +643,8 @@ export interface HeadingReference {
   is_earth_field: boolean | null;
 }
 
-/** Everything `calibrate` returns (plain data; structured-cloneable). */
-export interface CalibrationResult {
+/** What `calibrate` and `calibrateInWorker` both return; they differ in `corrected` only. */
+export interface CalibrationResultBase {
   calibration: Calibration;
   /** The calibration as JSON text (for `apply` or `options.prior`). */
   calibrationJson: string;
@@ -568,10 +652,25 @@ export interface CalibrationResult {
   parameters: ParameterReport[];
   summary: Summary;
   /** The corrected signals (same samples as the input). */
-  corrected: Recording;
+  corrected: Recording | RecordingData;
   trajectory: Trajectory;
   restPeriods: Span[];
   disturbedSpans: Span[];
+}
+
+/** Everything `calibrate` returns (plain data but `corrected`, a `Recording`). */
+export interface CalibrationResult extends CalibrationResultBase {
+  /** The corrected signals (same samples as the input). */
+  corrected: Recording;
+}
+
+/**
+ * What `calibrateInWorker` resolves to: `corrected` is the plain data that crossed from the
+ * worker (`Recording.fromData(result.corrected)` makes it a `Recording`). Every function that
+ * takes a `CalibrationResult` or a `Recording` takes this and its `corrected` too.
+ */
+export interface WorkerCalibrationResult extends CalibrationResultBase {
+  corrected: RecordingData;
 }
 
 /**
@@ -621,9 +720,9 @@ export interface SimulateOptions {
 }
 
 export interface NamedParameter {
-  name: string;
+  name: ParameterName;
   block: BlockName;
-  unit: string;
+  unit: ParameterUnit;
   value: number;
 }
 
@@ -647,8 +746,11 @@ export interface SimulationTruth {
   earthField: Required<EarthField>;
 }
 
+/** The simulated scenarios of the paper (`scenarios()`). */
+export type Scenario = 'torso_walk' | 'phone_check' | 'wrist_walk';
+
 export interface Simulation {
-  scenario: string;
+  scenario: Scenario;
   recording: Recording;
   /** The truth in the reference CSV format (`t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement`). */
   refCsv: string;
@@ -783,13 +885,16 @@ export interface GeoOrigin {
 }
 
 export interface ParameterInfo {
-  name: string;
+  name: ParameterName;
   block: BlockName;
-  unit: string;
+  unit: ParameterUnit;
   meaning: string;
 }
 
-/** Error codes of the Rust library, plus the JS-only `NOT_INITIALIZED`, `NO_SENSORS`, `PERMISSION_DENIED`. */
+/**
+ * Error codes of the Rust library, plus the JS-only `NOT_INITIALIZED`, `NO_SENSORS` (no motion
+ * sensors, or DeviceMotion data without any rotation rate: no gyroscope), `PERMISSION_DENIED`.
+ */
 export type ErrorCode =
   | 'TOO_FEW_SAMPLES'
   | 'LENGTH_MISMATCH'
@@ -830,7 +935,10 @@ export interface ImuSelfcalError extends Error {
  * bytes, a compiled module, a URL (in Node also a file path or `file:` URL), a Request or a
  * Response. Rejects with code `IO` when the file or URL cannot be read (the message and `file`
  * name it), `UNKNOWN_FORMAT` when what was read is not this package's WebAssembly module,
- * `INVALID_OPTIONS` for an argument of no usable kind.
+ * `INVALID_OPTIONS` for an argument of no usable kind. Bundled for Node, the package's `.wasm`
+ * stays behind: pass its bytes or path (an `IO` error says so). The package is ESM only: in a
+ * CommonJS bundle (no `import.meta.url`) `init()` without arguments and `calibrateInWorker`
+ * fail with `IO`; `init(bytes)` and the synchronous functions work.
  */
 export function init(source?: ArrayBuffer | ArrayBufferView | WasmModule | { readonly href: string } | string | PromiseLike<unknown>): Promise<void>;
 export function initSync(source: ArrayBuffer | ArrayBufferView | WasmModule): void;
@@ -855,12 +963,12 @@ export function parseOptions(text: string): FullCalibrationOptions;
  */
 export function earthFieldAt(place: Place): ModelField;
 export function parameterInfo(): ParameterInfo[];
-export function scenarios(): string[];
+export function scenarios(): Scenario[];
 /** Synchronous; in a page prefer `calibrateInWorker`. */
 export function calibrate(rec: Recording | RecordingData, options?: CalibrationOptions | null, onProgress?: ProgressCallback): CalibrationResult;
 export function apply(calibration: string | Calibration, rec: Recording | RecordingData): Recording;
 export function parseCalibration(json: string): Calibration;
-export function simulate(scenario: string, options?: SimulateOptions): Simulation;
+export function simulate(scenario: Scenario, options?: SimulateOptions): Simulation;
 export function importFiles(files: InputFile[], options?: ImportOptions | null): Imported;
 /**
  * The columns of one CSV file and what the header detection made of them, to choose them by
@@ -884,10 +992,10 @@ export function trivialBaseline(rec: Recording | RecordingData, options?: { grav
  * Calibrated signals as generic CSV with fixed decimals (1 µm/s², 1e-8 rad/s, 0.1 nT; time
  * stamps exact). A raw recording that must read back exactly: `recording.toCsv()`.
  */
-export function toCalibratedCsv(resultOrRecording: CalibrationResult | Recording | RecordingData): string;
-export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | Trajectory): string;
-export function toGeoJson(resultOrTrajectory: CalibrationResult | Trajectory, origin?: GeoOrigin | null): string;
-export function toCalibrationJson(result: CalibrationResult): string;
+export function toCalibratedCsv(resultOrRecording: CalibrationResult | WorkerCalibrationResult | Recording | RecordingData): string;
+export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory): string;
+export function toGeoJson(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, origin?: GeoOrigin | null): string;
+export function toCalibrationJson(result: CalibrationResult | WorkerCalibrationResult): string;
 export declare const exports: {
   readonly toCalibratedCsv: typeof toCalibratedCsv;
   readonly toTrajectoryCsv: typeof toTrajectoryCsv;
@@ -922,7 +1030,7 @@ export function calibrateInWorker(
   rec: Recording | RecordingData,
   options?: CalibrationOptions | null,
   opts?: WorkerOptions,
-): Promise<Omit<CalibrationResult, 'corrected'> & { corrected: RecordingData }>;
+): Promise<WorkerCalibrationResult>;
 
 export interface RecordSensorsOptions {
   /** Hz, default 100. */
@@ -941,6 +1049,11 @@ export interface RecordSensorsOptions {
 
 export interface SensorRecorder {
   readonly source: 'generic-sensor' | 'devicemotion';
+  /**
+   * Readings with a value so far, per sensor. For DeviceMotion: the events with an
+   * acceleration (`acc`) and with a rotation rate (`gyr`); `gyr` staying 0 while `acc` grows
+   * means no gyroscope.
+   */
   readonly counts: { acc: number; gyr: number; mag: number };
   readonly elapsedMs: number;
   readonly warnings: string[];

@@ -48,9 +48,13 @@ export function init(source) {
           await instantiateAsync(await compileFrom(source, where), where);
         }
       }
+    } else if (typeof import.meta.url !== 'string') {
+      // A CommonJS bundle of this ES module (esbuild --format=cjs) has no import.meta.url, so
+      // the file beside this module cannot be named (it was a bare ERR_INVALID_URL).
+      throw codedError('IO', `init() cannot locate imu-selfcal's WebAssembly module: imu-selfcal is an ES module (ESM only) and this copy runs without import.meta.url, as in a CommonJS bundle (esbuild --format=cjs). Bundle as ESM (--format=esm), or give init() the module: its bytes or path, e.g. \`await init(require('node:fs').readFileSync('node_modules/imu-selfcal/pkg/imu_selfcal_bg.wasm'))\` (copy that file where your bundle runs)`);
     } else if (isNode) {
       const file = new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url);
-      instantiate(await readNodeFile(file), file.href);
+      instantiate(await readNodeFile(file, true), file.href);
     } else {
       const url = new URL('../pkg/imu_selfcal_bg.wasm', import.meta.url);
       await instantiateAsync(await compileFrom(url, url.href), url.href);
@@ -95,7 +99,8 @@ function nodeFilePath(where) {
   return where;
 }
 
-async function readNodeFile(file) {
+// `byDefault`: init() was called without a source and looked beside this module.
+async function readNodeFile(file, byDefault = false) {
   // A variable specifier keeps bundlers from trying to resolve a Node built-in.
   const fsName = 'node:fs/promises';
   const fs = await import(/* webpackIgnore: true */ /* @vite-ignore */ fsName);
@@ -103,11 +108,12 @@ async function readNodeFile(file) {
   try {
     return await fs.readFile(typeof file === 'string' && /^file:/i.test(file) ? new URL(file) : file);
   } catch (e) {
-    throw codedError(
-      'IO',
-      `cannot read the imu-selfcal WebAssembly module from ${shown}: ${e.message}. Pass the path or bytes of imu-selfcal's pkg/imu_selfcal_bg.wasm, or call init() without arguments`,
-      { file: shown, cause: e },
-    );
+    // Without arguments, the file is missing because this module moved without it (a bundle
+    // for Node): "call init() without arguments" was the very call that failed.
+    const what = byDefault
+      ? `init() looks for it beside its own code (../pkg/imu_selfcal_bg.wasm), and it is not there: imu-selfcal was bundled or copied without its .wasm. Copy node_modules/imu-selfcal/pkg/imu_selfcal_bg.wasm next to your bundle and give init() its path or bytes (\`await init(new URL('./imu_selfcal_bg.wasm', import.meta.url))\`), or leave imu-selfcal out of the bundle (esbuild --external:imu-selfcal)`
+      : `Pass the path or bytes of imu-selfcal's pkg/imu_selfcal_bg.wasm, or call init() without arguments to read the package's own file`;
+    throw codedError('IO', `cannot read the imu-selfcal WebAssembly module from ${shown}: ${e.message}. ${what}`, { file: shown, cause: e });
   }
 }
 
@@ -319,30 +325,38 @@ export class Recording {
 
   /** Arrays on one time base; each sensor interleaved or per axis. */
   static fromArrays(input, units) {
+    if (input && typeof input === 'object') {
+      nullTimes(input.t, 't');
+      for (const k of ['acc', 'gyr', 'mag']) if (input[k] != null) nullVectors(input[k], k);
+    }
     return new Recording(call(() => glue.recordingFromArrays(input, units ?? null)));
   }
 
   /** One stream per sensor with its own timestamps, resampled onto one time base. */
   static fromStreams(input) {
+    if (input && typeof input === 'object') for (const k of ['acc', 'gyr', 'mag']) nullStream(input[k], k);
     return new Recording(call(() => glue.recordingFromStreams(input)));
   }
 
   /**
    * From DeviceMotionEvent objects (or plain objects shaped like them):
    * `{timeStamp (ms), interval (ms), accelerationIncludingGravity: {x,y,z} (m/s²),
-   *   rotationRate: {alpha, beta, gamma} (deg/s)}`. Missing values become NaN and are
-   * reported with their event index.
+   *   rotationRate: {alpha, beta, gamma} (deg/s)}`. An event without a value (null, as Chrome
+   * sends `rotationRate: null` first) is dropped and counted in an `EVENTS_DROPPED` warning;
+   * no event with a rotation rate at all is `NO_SENSORS` (no gyroscope).
    */
   static fromDeviceMotion(events, options = {}) {
     if (!Array.isArray(events)) {
       throw codedError('INVALID_OPTIONS', 'fromDeviceMotion expects an array of DeviceMotionEvent-like objects');
     }
     const n = events.length;
-    const timeStamp = new Float64Array(n);
-    const interval = new Float64Array(n);
-    const acc = new Float64Array(3 * n);
-    const rot = new Float64Array(3 * n);
-    const num = (v) => (typeof v === 'number' ? v : NaN);
+    // Plain arrays: a null stays null (not NaN) in messages, and a value that is not a number
+    // is reported as such by deviceMotionInput.
+    const timeStamp = new Array(n);
+    const interval = new Array(n);
+    const acc = new Array(3 * n);
+    const rot = new Array(3 * n);
+    const num = (v) => (v === undefined ? null : v);
     for (let i = 0; i < n; i++) {
       const e = events[i] || {};
       timeStamp[i] = num(e.timeStamp);
@@ -365,9 +379,20 @@ export class Recording {
     });
   }
 
-  /** DeviceMotion data already packed in typed arrays (see index.d.ts). */
+  /**
+   * DeviceMotion data already packed in arrays (see index.d.ts). Events whose acceleration or
+   * rotation rate has a null or NaN member are dropped (`EVENTS_DROPPED` warning).
+   */
   static fromDeviceMotionArrays(input) {
-    return new Recording(call(() => glue.recordingFromDeviceMotion(input)));
+    const { input: kept, dropped } = deviceMotionInput(input);
+    let rec;
+    try {
+      rec = call(() => glue.recordingFromDeviceMotion(kept));
+    } catch (e) {
+      throw dropped ? renumbered(e, dropped) : e;
+    }
+    if (dropped) rec.warnings = [dropped.warning, ...(rec.warnings ?? [])];
+    return new Recording(rec);
   }
 
   /** From a capture returned by `recordSensors(...).stop()`. */
@@ -395,6 +420,9 @@ export class Recording {
       mag: data.mag === null || data.mag === undefined ? null : float64s(data.mag, 'mag'),
       warnings: data.warnings ?? [],
     };
+    const json = ' (JSON writes NaN and Infinity as null)';
+    nullTimes(plain.t, 't', json);
+    for (const k of ['acc', 'gyr', 'mag']) if (plain[k] !== null) nullVectors(plain[k], k, json);
     call(() => glue.describeRecording(plain));
     for (const k of ['t', 'acc', 'gyr', 'mag']) {
       if (plain[k] !== null && !(plain[k] instanceof Float64Array)) plain[k] = Float64Array.from(plain[k]);
@@ -426,6 +454,204 @@ export class Recording {
   toData() {
     return { t: this.t, acc: this.acc, gyr: this.gyr, mag: this.mag, warnings: this.warnings };
   }
+}
+
+// ---- null values. A null in a plain array reached the Rust side as NaN and was reported as
+// "NaN", a value the caller never wrote: it is named here as written, with its sample.
+
+const AXES = ['x', 'y', 'z'];
+
+function nullAt(a) {
+  if (!Array.isArray(a)) return -1; // a typed array holds no null
+  for (let i = 0; i < a.length; i++) if (a[i] === null) return i;
+  return -1;
+}
+
+function nullError(sample, what, where, hint = '') {
+  return codedError('NON_FINITE', `sample ${sample}: ${what} is null (\`${where}\`)${hint}`, { sample });
+}
+
+function nullTimes(a, name, hint) {
+  const i = nullAt(a);
+  if (i >= 0) throw nullError(i, name, `${name}[${i}]`, hint);
+}
+
+// One sensor's vectors in any layout the Rust side reads (interleaved, [x, y, z], {x, y, z}).
+function nullVectors(v, name, hint) {
+  if (Array.isArray(v) && v.length === 3 && (Array.isArray(v[0]) || ArrayBuffer.isView(v[0]))) {
+    v.forEach((a, c) => {
+      const i = nullAt(a);
+      if (i >= 0) throw nullError(i, `${name}.${AXES[c]}`, `${name}[${c}][${i}]`, hint);
+    });
+  } else if (v && typeof v === 'object' && !Array.isArray(v) && !ArrayBuffer.isView(v)) {
+    for (const c of AXES) {
+      const i = nullAt(v[c]);
+      if (i >= 0) throw nullError(i, `${name}.${c}`, `${name}.${c}[${i}]`, hint);
+    }
+  } else {
+    const i = nullAt(v);
+    if (i >= 0) throw nullError(Math.floor(i / 3), `${name}.${AXES[i % 3]}`, `${name}[${i}]`, hint);
+  }
+}
+
+function nullStream(s, name) {
+  if (!s || typeof s !== 'object') return;
+  nullTimes(s.t, `${name}.t`);
+  if (s.values != null) nullVectors(s.values, `${name}.values`);
+  else nullVectors({ x: s.x, y: s.y, z: s.z }, name);
+}
+
+// ---- DeviceMotion events without a value. Chrome often sends the first devicemotion event
+// with `rotationRate: null`, and a device without a gyroscope sends it in every event: one
+// such event made a whole capture unusable (NON_FINITE "gyr.x is NaN"). They are dropped here,
+// counted in a warning; a recording without any rotation rate is a device without a gyroscope.
+
+const ACC_NAMES = ['accelerationIncludingGravity.x', 'accelerationIncludingGravity.y', 'accelerationIncludingGravity.z'];
+const ROT_NAMES = ['rotationRate.alpha', 'rotationRate.beta', 'rotationRate.gamma'];
+
+const noValue = (v) => v === null || v === undefined || (typeof v === 'number' && Number.isNaN(v));
+const shown = (v) => (v === null || v === undefined ? 'null' : String(v));
+
+function isFlatArray(a) {
+  if (ArrayBuffer.isView(a)) return !(a instanceof DataView);
+  return Array.isArray(a) && !(a.length === 3 && (Array.isArray(a[0]) || ArrayBuffer.isView(a[0])));
+}
+
+// Whether one event's 3 values (at 3k) lack one; throws on a value that is not a number at all.
+function lacksValue(a, k, names) {
+  let lacks = false;
+  for (let c = 0; c < 3; c++) {
+    const v = a[3 * k + c];
+    if (noValue(v)) lacks = true;
+    else if (typeof v !== 'number') {
+      throw codedError('INVALID_OPTIONS', `event ${k}: ${names[c]} is not a number (${typeof v} ${JSON.stringify(v)})`, { sample: k });
+    } else if (!Number.isFinite(v)) {
+      throw codedError('NON_FINITE', `event ${k}: ${names[c]} is ${v}`, { sample: k });
+    }
+  }
+  return lacks;
+}
+
+/**
+ * The DeviceMotion input without its events that lack an acceleration or a rotation rate:
+ * `{input, dropped}`, `dropped` null when none was, else `{orig, warning}` (`orig[i]`: the
+ * input index of the i-th kept event).
+ */
+function deviceMotionInput(input) {
+  if (!input || typeof input !== 'object') return { input, dropped: null };
+  if (input.mag != null) nullStream(input.mag, 'mag');
+  const { acc, rotationRate: rot } = input;
+  // Other layouts (per axis) and mismatched lengths: the Rust side reports them.
+  if (!isFlatArray(acc) || !isFlatArray(rot) || acc.length !== rot.length || acc.length % 3 !== 0) {
+    return { input, dropped: null };
+  }
+  const n = acc.length / 3;
+  const keep = new Uint8Array(n);
+  let noAcc = 0;
+  let noRot = 0;
+  let first = -1;
+  let m = 0; // events kept
+  for (let k = 0; k < n; k++) {
+    const a = lacksValue(acc, k, ACC_NAMES);
+    const g = lacksValue(rot, k, ROT_NAMES);
+    noAcc += a ? 1 : 0;
+    noRot += g ? 1 : 0;
+    if (a || g) {
+      if (first < 0) first = k;
+    } else {
+      keep[k] = 1;
+      m++;
+    }
+  }
+  const events = n === 1 ? 'the one DeviceMotion event has' : `none of the ${n} DeviceMotion events has`;
+  if (n > 0 && noRot === n) {
+    throw codedError('NO_SENSORS', `no gyroscope: ${events} a rotation rate (rotationRate is null): this device has no gyroscope, or the browser does not expose it, and imu-selfcal needs one`);
+  }
+  if (n > 0 && noAcc === n) {
+    throw codedError('NO_SENSORS', `no accelerometer: ${events} an acceleration (accelerationIncludingGravity is null)`);
+  }
+  const orig = new Array(m);
+  for (let k = 0, i = 0; k < n; k++) if (keep[k]) orig[i++] = k;
+  const { timeStamp, interval } = input;
+  const stamps = timeStamp != null && timeStamp.length === n ? timeStamp : null;
+  const intervals = interval != null && interval.length === n ? interval : null;
+  if (first < 0) {
+    checkEventTimes(stamps, intervals, orig);
+    return { input, dropped: null };
+  }
+  const acc2 = new Float64Array(3 * m);
+  const rot2 = new Float64Array(3 * m);
+  const ts2 = stamps ? new Array(m) : null;
+  const iv2 = intervals ? new Array(m) : null;
+  // `interval` is the time since the previous event: a dropped event's adds to the next one's.
+  let carried = 0;
+  for (let k = 0, i = 0; k < n; k++) {
+    if (!keep[k]) {
+      if (intervals) carried += noValue(intervals[k]) ? NaN : intervals[k];
+      continue;
+    }
+    for (let c = 0; c < 3; c++) {
+      acc2[3 * i + c] = acc[3 * k + c];
+      rot2[3 * i + c] = rot[3 * k + c];
+    }
+    if (ts2) ts2[i] = stamps[k];
+    if (iv2) iv2[i] = noValue(intervals[k]) || Number.isNaN(carried) ? null : intervals[k] + carried;
+    carried = 0;
+    i++;
+  }
+  checkEventTimes(ts2, iv2, orig);
+  const parts = [];
+  if (noRot) parts.push(`${noRot} without a rotation rate`);
+  if (noAcc) parts.push(`${noAcc} without an acceleration`);
+  const warning = {
+    code: 'EVENTS_DROPPED',
+    message: `${n - m} of ${n} DeviceMotion events were dropped for a missing value (null or NaN; ${parts.join(', ')}), the first at event ${first}; browsers often send the first event with rotationRate null`,
+  };
+  const kept = { ...input, acc: acc2, rotationRate: rot2 };
+  if (timeStamp != null) kept.timeStamp = ts2 ? ts2.map((v) => (noValue(v) ? NaN : v)) : timeStamp;
+  if (interval != null) kept.interval = iv2 ? iv2.map((v) => (noValue(v) ? NaN : v)) : interval;
+  return { input: kept, dropped: { orig, warning } };
+}
+
+// The Rust side times the events by `timeStamp` when it is strictly increasing, else by the
+// running sum of `interval` (the time since the previous event): a null where the one in use
+// lacks a value is named here (it was reported as NaN).
+function checkEventTimes(stamps, intervals, orig) {
+  const m = orig.length;
+  let bad = -1; // the first event whose stamp is missing or not after the previous one
+  if (stamps) {
+    for (let i = 0; i < m && bad < 0; i++) {
+      if (noValue(stamps[i]) || (i > 0 && !(stamps[i] > stamps[i - 1]))) bad = i;
+    }
+    if (bad < 0) return;
+  }
+  const byInterval = intervals && !Array.prototype.every.call(intervals, noValue) ? intervals : null;
+  if (!byInterval) {
+    if (stamps && noValue(stamps[bad])) {
+      throw codedError('NON_FINITE', `event ${orig[bad]}: timeStamp is ${shown(stamps[bad])}, and no interval was given to time the events by instead`, { sample: orig[bad] });
+    }
+    return; // the Rust side reports the stamp that is not increasing, or the missing arrays
+  }
+  let badIv = -1;
+  for (let i = 1; i < m && badIv < 0; i++) if (noValue(byInterval[i])) badIv = i;
+  if (badIv < 0) return;
+  const why = !stamps
+    ? 'there is no timeStamp'
+    : noValue(stamps[bad])
+      ? `event ${orig[bad]} has no timeStamp (${shown(stamps[bad])})`
+      : `timeStamp is not increasing at event ${orig[bad]} (${stamps[bad - 1]} then ${stamps[bad]} ms)`;
+  throw codedError('NON_FINITE', `event ${orig[badIv]}: interval is ${shown(byInterval[badIv])}, and the events are timed by their intervals: ${why}`, { sample: orig[badIv] });
+}
+
+// An error of the Rust side about a kept event, in the input's numbering.
+function renumbered(e, dropped) {
+  const i = e && e.sample;
+  if (Number.isInteger(i) && i >= 0 && i < dropped.orig.length && dropped.orig[i] !== i) {
+    const o = dropped.orig[i];
+    e.message = `${String(e.message).replace(new RegExp(`\\b(sample|event) ${i}\\b`, 'g'), `$1 ${o}`)} (numbered as in the input: ${o - i} event(s) before it had no value and were dropped)`;
+    e.sample = o;
+  }
+  return e;
 }
 
 // One field of plain recording data as an array-like of numbers (the Rust side checks the

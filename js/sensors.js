@@ -55,7 +55,9 @@ async function permitted(env, name) {
 }
 
 // Start one Generic Sensor; resolves once it delivered a reading, rejects on error/timeout.
-function startSensor(Ctor, frequency, buf, onReading, timeoutMs) {
+// `skipped.n` counts the readings without a value (null before the sensor is active), which are
+// not recorded: a NaN in a stream made the whole capture fail.
+function startSensor(Ctor, frequency, buf, onReading, timeoutMs, skipped) {
   return new Promise((resolve, reject) => {
     let s;
     try {
@@ -72,6 +74,10 @@ function startSensor(Ctor, frequency, buf, onReading, timeoutMs) {
       reject(codedError('NO_SENSORS', `${Ctor.name || 'sensor'} delivered no reading`));
     }, timeoutMs);
     s.addEventListener('reading', () => {
+      if (![s.timestamp, s.x, s.y, s.z].every(Number.isFinite)) {
+        skipped.n++;
+        return;
+      }
       buf.push(s.timestamp, s.x, s.y, s.z);
       onReading();
       if (first) {
@@ -114,6 +120,12 @@ export async function recordSensors(options = {}) {
   const gyr = growable();
   const mag = growable();
   const counts = () => ({ acc: acc.length, gyr: gyr.length, mag: mag.length });
+  const skipped = { acc: { n: 0 }, gyr: { n: 0 }, mag: { n: 0 } };
+  // The recorder's warnings and, at stop(), those about readings without a value.
+  const skippedWarnings = () =>
+    Object.entries(skipped)
+      .filter(([, c]) => c.n > 0)
+      .map(([k, c]) => `${c.n} ${k} reading(s) without a value (null) were not recorded`);
   const tick = () => onUpdate && onUpdate(counts());
 
   // Magnetometer (Generic Sensor API only; optional, behind a flag in Chrome).
@@ -124,7 +136,7 @@ export async function recordSensors(options = {}) {
       return null;
     }
     try {
-      return await startSensor(env.Magnetometer, frequency, mag, tick, timeoutMs);
+      return await startSensor(env.Magnetometer, frequency, mag, tick, timeoutMs, skipped.mag);
     } catch (e) {
       warnings.push(`magnetometer unavailable (${e.message}): recording 6-DoF`);
       return null;
@@ -138,8 +150,8 @@ export async function recordSensors(options = {}) {
     if (ok) {
       try {
         const sensors = await Promise.all([
-          startSensor(env.Accelerometer, frequency, acc, tick, timeoutMs),
-          startSensor(env.Gyroscope, frequency, gyr, tick, timeoutMs),
+          startSensor(env.Accelerometer, frequency, acc, tick, timeoutMs, skipped.acc),
+          startSensor(env.Gyroscope, frequency, gyr, tick, timeoutMs, skipped.gyr),
         ]);
         const m = await startMag();
         if (m) sensors.push(m);
@@ -160,7 +172,7 @@ export async function recordSensors(options = {}) {
             }
             const streams = { acc: acc.take(), gyr: gyr.take(), timeUnit: 'ms' };
             if (mag.length > 1) streams.mag = mag.take();
-            return { source: 'generic-sensor', streams, warnings };
+            return { source: 'generic-sensor', streams, warnings: [...warnings, ...skippedWarnings()] };
           },
         };
       } catch (e) {
@@ -184,18 +196,32 @@ export async function recordSensors(options = {}) {
     }
     if (state !== 'granted') throw codedError('PERMISSION_DENIED', `motion sensor permission: ${state}`);
   }
+  // Every event is kept as it came (a missing value as NaN): Recording.fromCapture drops those
+  // without a value and says how many; the capture itself loses nothing.
   const ts = growable(); // t = timeStamp, values = accelerationIncludingGravity
   const rot = [];
   const intervals = [];
   const num = (v) => (typeof v === 'number' ? v : NaN);
+  // Events with a complete acceleration / rotation rate (Chrome often sends the first event
+  // with rotationRate null; a device without a gyroscope, every one).
+  let withAcc = 0;
+  let withRot = 0;
+  let complete = 0;
   let resolveFirst;
   const first = new Promise((r) => (resolveFirst = r));
   const handler = (e) => {
     const a = e.accelerationIncludingGravity || {};
     const r = e.rotationRate || {};
-    ts.push(num(e.timeStamp), num(a.x), num(a.y), num(a.z));
-    rot.push(num(r.alpha), num(r.beta), num(r.gamma));
+    const av = [num(a.x), num(a.y), num(a.z)];
+    const rv = [num(r.alpha), num(r.beta), num(r.gamma)];
+    ts.push(num(e.timeStamp), av[0], av[1], av[2]);
+    rot.push(rv[0], rv[1], rv[2]);
     intervals.push(num(e.interval));
+    const okAcc = av.every(Number.isFinite);
+    const okRot = rv.every(Number.isFinite);
+    withAcc += okAcc ? 1 : 0;
+    withRot += okRot ? 1 : 0;
+    complete += okAcc && okRot ? 1 : 0;
     tick();
     resolveFirst(true);
   };
@@ -209,8 +235,7 @@ export async function recordSensors(options = {}) {
   return {
     source: 'devicemotion',
     get counts() {
-      const c = counts();
-      return { acc: ts.length, gyr: ts.length, mag: c.mag };
+      return { acc: withAcc, gyr: withRot, mag: mag.length };
     },
     get elapsedMs() {
       return now() - t0;
@@ -231,7 +256,16 @@ export async function recordSensors(options = {}) {
         rotationRate: Float64Array.from(rot),
       };
       if (mag.length > 1) deviceMotion.mag = mag.take();
-      return { source: 'devicemotion', deviceMotion, warnings };
+      const n = taken.t.length;
+      const more = skippedWarnings();
+      if (withRot === 0) {
+        more.push(`none of the ${n} devicemotion events had a rotation rate: this device has no gyroscope (or the browser does not expose it); Recording.fromCapture fails with NO_SENSORS`);
+      } else if (withAcc === 0) {
+        more.push(`none of the ${n} devicemotion events had an acceleration; Recording.fromCapture fails with NO_SENSORS`);
+      } else if (complete < n) {
+        more.push(`${n - complete} of ${n} devicemotion events had no value (null; ${n - withRot} without a rotation rate, ${n - withAcc} without an acceleration): Recording.fromCapture drops them`);
+      }
+      return { source: 'devicemotion', deviceMotion, warnings: [...warnings, ...more] };
     },
   };
 }

@@ -22,6 +22,14 @@ function sharedFlag() {
 }
 
 async function spawn() {
+  if (typeof import.meta.url !== 'string') {
+    // A CommonJS bundle of this ES module (esbuild --format=cjs): `new URL('./worker.js',
+    // undefined)` was a bare ERR_INVALID_URL.
+    throw codedError(
+      'IO',
+      'calibrateInWorker cannot locate its worker script (js/worker.js): imu-selfcal is an ES module (ESM only) and this copy runs without import.meta.url, as in a CommonJS bundle (esbuild --format=cjs). Bundle as ESM (--format=esm) with js/worker.js as a second entry point (README, "Using the package"), or call calibrate() in this thread',
+    );
+  }
   if (isNode) {
     const name = 'node:worker_threads';
     const { Worker } = await import(/* webpackIgnore: true */ /* @vite-ignore */ name);

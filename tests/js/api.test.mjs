@@ -82,8 +82,97 @@ test('Recording.fromDeviceMotion: deg/s, alpha=z beta=x gamma=y, ms timestamps, 
   assert.equal(flipped.acc[2], -9.8);
   const resampled = lib.Recording.fromDeviceMotion(events, { rateHz: 50 });
   assert.ok(Math.abs(resampled.rateHz - 50) < 1e-6);
+  // An event with a null member is dropped and counted (it was NON_FINITE "gyr.x is NaN").
   events[17].rotationRate = { alpha: null, beta: 1, gamma: 1 };
-  const e = assert.throws(() => lib.Recording.fromDeviceMotion(events), (err) => err.code === 'NON_FINITE' && err.sample === 17);
+  const dropped = lib.Recording.fromDeviceMotion(events);
+  assert.equal(dropped.length, 299);
+  assert.equal(dropped.warnings[0].code, 'EVENTS_DROPPED');
+  assert.match(dropped.warnings[0].message, /^1 of 300 DeviceMotion events were dropped .*1 without a rotation rate.*the first at event 17/);
+  // A value that is there but not finite is still an error, numbered as given.
+  events[40].accelerationIncludingGravity = { x: 0, y: Infinity, z: 9.8 };
+  const e = expectCode(assert, () => lib.Recording.fromDeviceMotion(events), 'NON_FINITE');
+  assert.equal(e.sample, 40);
+  assert.match(e.message, /event 40: accelerationIncludingGravity\.y is Infinity/);
+});
+
+test('DeviceMotion events without a value: dropped, counted, numbered as given; no gyroscope is NO_SENSORS', () => {
+  const n = 400;
+  const ev = (i) => ({
+    timeStamp: 1000 + 10 * i,
+    interval: 10,
+    accelerationIncludingGravity: { x: 0.1 * Math.sin(i / 30), y: 0.2, z: 9.8 },
+    rotationRate: { alpha: 10 * Math.sin(i / 50), beta: 2, gamma: 3 },
+  });
+  const good = Array.from({ length: n }, (_, i) => ev(i));
+  const ref = lib.Recording.fromDeviceMotion(good);
+  // Chrome's first event: rotationRate null. The rest is the recording, time base unchanged.
+  const chrome = [{ ...ev(-1), rotationRate: null }, ...good];
+  const r = lib.Recording.fromDeviceMotion(chrome);
+  assert.equal(r.length, n);
+  assert.equal(maxDiff(r.gyr, ref.gyr), 0);
+  assert.equal(maxDiff(r.acc, ref.acc), 0);
+  assert.equal(maxDiff(r.t, ref.t), 0);
+  assert.deepEqual(r.warnings.map((w) => w.code), ['EVENTS_DROPPED', ...ref.warnings.map((w) => w.code)]);
+  assert.match(r.warnings[0].message, /^1 of 401 /);
+  assert.equal(lib.calibrate(r, { max_iterations: 2 }).summary.warnings[0].code, 'EVENTS_DROPPED', 'the calibration reports it too');
+  // Typed arrays (what a capture holds): NaN is a missing value; events 5 and 6 lack one.
+  const acc = Float64Array.from(good.flatMap((e) => [e.accelerationIncludingGravity.x, e.accelerationIncludingGravity.y, e.accelerationIncludingGravity.z]));
+  const rot = Float64Array.from(good.flatMap((e) => [e.rotationRate.alpha, e.rotationRate.beta, e.rotationRate.gamma]));
+  const ts = Float64Array.from(good, (e) => e.timeStamp);
+  acc[3 * 5 + 2] = NaN;
+  rot[3 * 6] = NaN;
+  const packed = lib.Recording.fromDeviceMotionArrays({ timeStamp: ts, interval: new Float64Array(n).fill(10), acc, rotationRate: rot });
+  assert.equal(packed.length, n - 2);
+  assert.match(packed.warnings.find((w) => w.code === 'EVENTS_DROPPED').message, /^2 of 400 .*1 without a rotation rate, 1 without an acceleration\), the first at event 5/);
+  assert.ok(Math.abs(packed.t[5] - 0.07) < 1e-12, 'event 7 keeps its time stamp');
+  // Timed by intervals (the stamps do not increase): a dropped event's interval carries over.
+  const flat = new Float64Array(n).fill(5000);
+  const byInterval = lib.Recording.fromDeviceMotionArrays({ timeStamp: flat, interval: new Float64Array(n).fill(10), acc, rotationRate: rot });
+  assert.ok(Math.abs(byInterval.t[5] - 0.07) < 1e-12, `event 7 at 70 ms, got ${byInterval.t[5]}`);
+  assert.ok(Math.abs(byInterval.duration - 3.99) < 1e-9);
+  // An error of a later event keeps the input's numbering.
+  const iv = new Float64Array(n).fill(10);
+  iv[9] = -1;
+  const late = expectCode(assert, () => lib.Recording.fromDeviceMotionArrays({ timeStamp: flat, interval: iv, acc, rotationRate: rot }), 'NON_MONOTONIC_TIME');
+  assert.equal(late.sample, 9, late.message);
+  assert.match(late.message, /event 9\b/);
+  // A null where the time is needed is named null, not NaN.
+  const noTime = good.map((e, i) => (i === 7 ? { ...e, timeStamp: null, interval: null } : e));
+  const t7 = expectCode(assert, () => lib.Recording.fromDeviceMotion(noTime), 'NON_FINITE');
+  assert.equal(t7.sample, 7);
+  assert.match(t7.message, /event 7: interval is null.*event 7 has no timeStamp \(null\)/);
+  assert.doesNotMatch(t7.message, /NaN/);
+  const noTime2 = good.map((e, i) => ({ ...e, interval: undefined, timeStamp: i === 3 ? null : e.timeStamp }));
+  assert.match(expectCode(assert, () => lib.Recording.fromDeviceMotion(noTime2), 'NON_FINITE').message, /^event 3: timeStamp is null, and no interval was given/);
+  // Not a number at all: said so, with the event.
+  const str = good.map((e, i) => (i === 11 ? { ...e, rotationRate: { alpha: '1', beta: 0, gamma: 0 } } : e));
+  assert.equal(expectCode(assert, () => lib.Recording.fromDeviceMotion(str), 'INVALID_OPTIONS').sample, 11);
+  // A device without a gyroscope: every rotationRate null.
+  const noGyro = expectCode(assert, () => lib.Recording.fromDeviceMotion(good.map((e) => ({ ...e, rotationRate: null }))), 'NO_SENSORS');
+  assert.match(noGyro.message, /no gyroscope: none of the 400 DeviceMotion events has a rotation rate/);
+  const noAcc = expectCode(assert, () => lib.Recording.fromDeviceMotion(good.map((e) => ({ ...e, accelerationIncludingGravity: { x: null, y: null, z: null } }))), 'NO_SENSORS');
+  assert.match(noAcc.message, /no accelerometer/);
+});
+
+test('a null in the arrays of fromArrays, fromStreams, fromData is named null with its sample (it was "NaN")', () => {
+  const t = [0, 0.01, 0.02, 0.03];
+  const acc = [0, 0, 9.8, 0, 0, 9.8, 0, 0, 9.8, 0, 0, 9.8];
+  const gyr = new Array(12).fill(0);
+  const cases = [
+    [() => lib.Recording.fromArrays({ t, acc: acc.map((v, i) => (i === 7 ? null : v)), gyr }), 2, /^sample 2: acc\.y is null \(`acc\[7\]`\)/],
+    [() => lib.Recording.fromArrays({ t: [0, null, 0.02, 0.03], acc, gyr }), 1, /^sample 1: t is null/],
+    [() => lib.Recording.fromArrays({ t, acc, gyr: { x: [0, 0, 0, 0], y: [0, 0, null, 0], z: [0, 0, 0, 0] } }), 2, /^sample 2: gyr\.y is null \(`gyr\.y\[2\]`\)/],
+    [() => lib.Recording.fromArrays({ t, acc, gyr: [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, null]] }), 3, /^sample 3: gyr\.z is null/],
+    [() => lib.Recording.fromStreams({ acc: { t, values: acc.map((v, i) => (i === 3 ? null : v)) }, gyr: { t, values: gyr } }), 1, /^sample 1: acc\.values\.x is null/],
+    [() => lib.Recording.fromStreams({ acc: { t, values: acc }, gyr: { t: [0, 0.01, null, 0.03], values: gyr } }), 2, /^sample 2: gyr\.t is null/],
+    [() => lib.Recording.fromData({ t, acc, gyr: gyr.map((v, i) => (i === 4 ? null : v)), mag: null }), 1, /^sample 1: gyr\.y is null.*JSON writes NaN/],
+  ];
+  for (const [f, sample, re] of cases) {
+    const e = expectCode(assert, f, 'NON_FINITE');
+    assert.equal(e.sample, sample, e.message);
+    assert.match(e.message, re);
+    assert.doesNotMatch(e.message, /NaN is|is NaN/);
+  }
 });
 
 test('simulate → calibrate (progress) → exports → apply (waits on the solver)', () => {
@@ -462,4 +551,41 @@ test('Recording.fromData: a JSON round trip, plain arrays, and the typed-array f
   delete holed.acc['5'];
   assert.match(expectCode(assert, () => lib.Recording.fromData(holed), 'INVALID_OPTIONS').message, /`acc`/);
   expectCode(assert, () => lib.Recording.fromData(null), 'INVALID_OPTIONS');
+});
+
+// ---- the string-literal types of index.d.ts against the sources that emit them (they were
+// plain `string`; a code added in Rust must be added to the declarations)
+
+test('the declared WarningCode, Termination, FactorKind, ParameterName/Unit and Scenario are what the library emits', async () => {
+  const { readFileSync, readdirSync } = await import('node:fs');
+  const { join } = await import('node:path');
+  const { ROOT } = await import('./helpers.mjs');
+  const files = (dir, ext) =>
+    readdirSync(join(ROOT, dir), { recursive: true })
+      .filter((f) => f.endsWith(ext))
+      .map((f) => readFileSync(join(ROOT, dir, f), 'utf8'));
+  const rust = files('src', '.rs');
+  const js = files('js', '.js');
+  const found = (texts, re) => [...new Set(texts.flatMap((t) => [...t.matchAll(re)].map((m) => m[1])))].sort();
+  // Every warning is built as `Warning { code: "…".into(), … }` in Rust, `{ code: '…', … }` in JS.
+  const codes = [...found(rust, /\bcode: "([A-Z_]+)"/g), ...found(js, /\bcode: '([A-Z_]+)'/g)].sort();
+  assert.ok(codes.includes('ONE_POSE') && codes.includes('RESAMPLED') && codes.includes('EVENTS_DROPPED'), codes.join(' '));
+  assert.deepEqual([...(await dtsUnion('WarningCode'))].sort(), codes, 'WarningCode lists exactly the codes the sources emit');
+  // The solver's `termination = "…"` (and its initial value).
+  const terms = found(rust, /\btermination = "([^"]+)"/g);
+  assert.ok(terms.length >= 4, terms.join(' | '));
+  assert.deepEqual([...(await dtsUnion('Termination'))].sort(), terms);
+  const sim = lib.simulate('torso_walk', { seed: 4, duration: 8 });
+  const res = lib.calibrate(sim.recording, { max_iterations: 4 });
+  assert.ok(terms.includes(res.summary.termination), res.summary.termination);
+  // FactorKind::name(): `FactorKind::Gravity => "gravity"`.
+  const kinds = found(rust, /FactorKind::\w+ => "(\w+)"/g);
+  assert.deepEqual([...(await dtsUnion('FactorKind'))].sort(), kinds);
+  for (const k of Object.keys(res.summary.factor_counts)) assert.ok(kinds.includes(k), k);
+  // Names and units of the 42 parameters, in order.
+  const info = lib.parameterInfo();
+  assert.deepEqual(await dtsUnion('ParameterName'), info.map((p) => p.name));
+  assert.deepEqual([...(await dtsUnion('ParameterUnit'))].sort(), [...new Set(info.map((p) => p.unit))].sort());
+  assert.deepEqual(res.parameters.map((p) => p.name), info.map((p) => p.name));
+  assert.deepEqual(await dtsUnion('Scenario'), lib.scenarios());
 });

@@ -94,9 +94,13 @@ const cases = [
       acc: { t: [0, 0.01, 0.02], values: [0, 0, 9.8, 0, 0, 9.8, 0, 0, 9.8] },
       gyr: { t: [5, 5.01, 5.02], values: new Float64Array(9) },
     })],
-  ['DeviceMotion with a missing rotationRate', 'NON_FINITE', () =>
-    lib.Recording.fromDeviceMotion(Array.from({ length: 50 }, (_, i) => ({ timeStamp: i * 16, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: i === 20 ? null : { alpha: 0, beta: 0, gamma: 0 } }))),
-    (e) => e.sample === 20],
+  // (one event without a rotation rate is dropped, with a warning: see api.test.mjs)
+  ['DeviceMotion with an infinite rotation rate', 'NON_FINITE', () =>
+    lib.Recording.fromDeviceMotion(Array.from({ length: 50 }, (_, i) => ({ timeStamp: i * 16, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: { alpha: 0, beta: i === 20 ? -Infinity : 0, gamma: 0 } }))),
+    (e) => e.sample === 20 && /event 20: rotationRate\.beta is -Infinity/.test(e.message)],
+  ['DeviceMotion without any rotation rate (no gyroscope)', 'NO_SENSORS', () =>
+    lib.Recording.fromDeviceMotion(Array.from({ length: 50 }, (_, i) => ({ timeStamp: i * 16, accelerationIncludingGravity: { x: 0, y: 0, z: 9.8 }, rotationRate: null }))),
+    (e) => /^no gyroscope/.test(e.message)],
   ['trajectory export with mismatched arrays', 'LENGTH_MISMATCH', () =>
     lib.toTrajectoryCsv({ t: [0, 1], q: [1, 0, 0, 0], p: [0, 0, 0, 0, 0, 0], v: [0, 0, 0, 0, 0, 0], rest: [0, 0], magWeight: [1, 1] })],
   ['calibrate a non-recording', 'INVALID_OPTIONS', () => lib.calibrate(42)],
@@ -188,4 +192,67 @@ console.log(JSON.stringify(out));
   // A failed attempt (even another module that instantiates) leaves init() usable.
   assert.ok(r['still uninitialised'].ok);
   assert.ok(r['then the right file'].ok && r.works.ok, JSON.stringify(r['then the right file']));
+});
+
+// ---- the package bundled for Node. What esbuild makes of it is reproduced on a copy: a
+// CommonJS bundle (--format=cjs) replaces `import.meta` by an empty object, an ESM bundle moves
+// the code away from pkg/imu_selfcal_bg.wasm.
+
+test('bundled for Node: a CommonJS bundle and an ESM bundle without the .wasm get coded errors saying what to do', async () => {
+  const { mkdtempSync, mkdirSync, cpSync, readFileSync, writeFileSync, rmSync } = await import('node:fs');
+  const { tmpdir } = await import('node:os');
+  const { join } = await import('node:path');
+  const { pathToFileURL } = await import('node:url');
+  const { ROOT } = await import('./helpers.mjs');
+  const copy = (transform) => {
+    const dir = mkdtempSync(join(tmpdir(), 'imu-selfcal-bundle-'));
+    mkdirSync(join(dir, 'pkg'));
+    cpSync(join(ROOT, 'js'), join(dir, 'js'), { recursive: true });
+    cpSync(join(ROOT, 'pkg', 'imu_selfcal.js'), join(dir, 'pkg', 'imu_selfcal.js')); // no .wasm
+    writeFileSync(join(dir, 'package.json'), JSON.stringify({ type: 'module' }));
+    for (const f of ['index.js', 'worker-client.js']) {
+      const p = join(dir, 'js', f);
+      writeFileSync(p, transform(readFileSync(p, 'utf8')));
+    }
+    return dir;
+  };
+  const wasm = readFileSync(join(ROOT, 'pkg', 'imu_selfcal_bg.wasm'));
+  const sim = lib.simulate('phone_check', { seed: 2, duration: 3 });
+
+  // esbuild --format=cjs: `var import_meta = {}; … new URL('../pkg/…', import_meta.url)`.
+  const cjs = copy((src) => 'const import_meta = {};\n' + src.replaceAll('import.meta.url', 'import_meta.url'));
+  const c = await import(pathToFileURL(join(cjs, 'js', 'index.js')).href);
+  await assert.rejects(c.init(), (e) => {
+    assert.equal(e.code, 'IO', `${e.code}: ${e.message}`); // was an uncoded ERR_INVALID_URL
+    assert.match(e.message, /ES module \(ESM only\).*CommonJS bundle/);
+    assert.match(e.message, /Bundle as ESM|give init\(\) the module: its bytes or path/);
+    return true;
+  });
+  await c.init(wasm); // the bytes work there
+  assert.equal(c.calibrate(sim.recording, { max_iterations: 2 }).parameters.length, 42);
+  await assert.rejects(c.calibrateInWorker(sim.recording, { max_iterations: 2 }), (e) => {
+    assert.equal(e.code, 'IO', `${e.code}: ${e.message}`);
+    assert.match(e.message, /cannot locate its worker script.*CommonJS bundle.*call calibrate\(\) in this thread/);
+    return true;
+  });
+
+  // An ESM bundle: import.meta.url is the bundle's, and no .wasm is beside it.
+  const esm = copy((src) => src);
+  const m = await import(pathToFileURL(join(esm, 'js', 'index.js')).href);
+  const expected = pathToFileURL(join(esm, 'pkg', 'imu_selfcal_bg.wasm')).href;
+  await assert.rejects(m.init(), (e) => {
+    assert.equal(e.code, 'IO');
+    assert.equal(e.file, expected);
+    assert.ok(e.message.includes(expected), e.message);
+    // It told the caller to "call init() without arguments": the call that had just failed.
+    assert.doesNotMatch(e.message, /call init\(\) without arguments/);
+    assert.match(e.message, /bundled or copied without its \.wasm.*give init\(\) its path or bytes/);
+    return true;
+  });
+  // Given a path that is not there, the advice is the package's own file.
+  await assert.rejects(m.init(join(esm, 'nope.wasm')), (e) => e.code === 'IO' && /call init\(\) without arguments to read the package's own file/.test(e.message));
+  await m.init(join(ROOT, 'pkg', 'imu_selfcal_bg.wasm'));
+  assert.equal(m.simulate('phone_check', { seed: 2, duration: 3 }).recording.length, sim.recording.length);
+  rmSync(cjs, { recursive: true, force: true });
+  rmSync(esm, { recursive: true, force: true });
 });

@@ -17,10 +17,25 @@ test('npm pack → npm install into an empty project → ESM script and tsc --st
   const packOut = execFileSync(npm, ['pack', '--json', '--pack-destination', work], { cwd: ROOT, encoding: 'utf8' });
   const info = JSON.parse(packOut)[0];
   const files = info.files.map((f) => f.path);
-  for (const f of ['js/index.js', 'js/index.d.ts', 'js/worker.js', 'js/sensors.js', 'bin/imu-selfcal.mjs', 'pkg/imu_selfcal.js', 'pkg/imu_selfcal_bg.wasm', 'package.json']) {
+  for (const f of ['js/index.js', 'js/index.d.ts', 'js/wasm.d.ts', 'js/worker.js', 'js/sensors.js', 'bin/imu-selfcal.mjs', 'pkg/imu_selfcal.js', 'pkg/imu_selfcal_bg.wasm', 'package.json']) {
     assert.ok(files.includes(f), `${f} is in the tarball (${files.join(', ')})`);
   }
-  assert.ok(!files.some((f) => f.startsWith('src/') || f.startsWith('tests/') || f.startsWith('target/')), 'no sources or tests shipped');
+  // The documents the README links to, and the licence texts ("MIT OR Apache-2.0").
+  for (const f of ['README.md', 'docs/DESIGN.md', 'src/import/README.md', 'LICENSE-MIT', 'LICENSE-APACHE']) {
+    assert.ok(files.includes(f), `${f} is in the tarball (${files.join(', ')})`);
+  }
+  const readmeText = readFileSync(join(ROOT, 'README.md'), 'utf8');
+  for (const [, link] of readmeText.matchAll(/\]\(((?!https?:|#)[^)#\s]+)[^)]*\)/g)) {
+    assert.ok(files.includes(link), `the README links to ${link}, which the tarball must hold`);
+  }
+  assert.ok(!files.some((f) => (f.startsWith('src/') && !f.endsWith('.md')) || f.startsWith('tests/') || f.startsWith('target/')), 'no sources or tests shipped');
+  assert.equal(JSON.parse(readFileSync(join(ROOT, 'package.json'), 'utf8')).license, 'MIT OR Apache-2.0');
+  const mit = readFileSync(join(ROOT, 'LICENSE-MIT'), 'utf8');
+  assert.match(mit, /^MIT License\n\nCopyright \(c\) 2026 the imu-selfcal authors\n/);
+  assert.match(mit, /Permission is hereby granted, free of charge,[\s\S]*IN NO EVENT SHALL THE\nAUTHORS OR COPYRIGHT HOLDERS BE LIABLE/);
+  const apache = readFileSync(join(ROOT, 'LICENSE-APACHE'), 'utf8');
+  assert.match(apache, /^\s+Apache License\n\s+Version 2\.0, January 2004\n/);
+  assert.match(apache, /9\. Accepting Warranty or Additional Liability\.[\s\S]*END OF TERMS AND CONDITIONS\s*$/);
   const tgz = readdirSync(work).find((f) => /^imu-selfcal-.*\.tgz$/.test(f));
   assert.ok(tgz);
 
@@ -70,7 +85,9 @@ console.log(JSON.stringify({ n: sim.recording.length, params: res.parameters.len
     join(app, 'main.ts'),
     `import {
   init, simulate, calibrate, apply, importFiles, evaluate, exports, Recording, isImuSelfcalError,
+  calibrateInWorker, toCalibratedCsv, toTrajectoryCsv, toGeoJson, toCalibrationJson,
   type CalibrationOptions, type CalibrationResult, type Progress, type Metrics, type ParameterReport,
+  type WorkerCalibrationResult, type Warning, type WarningCode, type ParameterName,
 } from 'imu-selfcal';
 import { recordSensors } from 'imu-selfcal/sensors';
 
@@ -97,6 +114,26 @@ const block: 'b_a' | 's_a' | 'n_a' | 'b_g' | 's_g' | 'n_g' | 'G_g' | 'r_g' | 'D_
 const x0: number | undefined = res.calibration.model.x[0];
 void [stage, block, x0];
 void [sigma, q, rest, o, imported.format, geo];
+// The worker's result (its corrected signals are plain data) goes to the exporters too.
+const w: WorkerCalibrationResult = await calibrateInWorker(sim.recording, { max_iterations: 2 });
+const exported: string[] = [toCalibratedCsv(w), toTrajectoryCsv(w), toGeoJson(w), toCalibrationJson(w), toCalibratedCsv(w.corrected), exports.toGeoJson(w)];
+const m2: Metrics = evaluate(w.corrected, sim.refCsv, { trajectory: w.trajectory });
+// Literal types: a warning code, a termination, a parameter name narrow as they should.
+const codes: WarningCode[] = res.summary.warnings.map((x: Warning) => x.code);
+if (res.summary.termination === 'converged (cost)' || res.summary.termination === 'max iterations') void codes;
+const pname: ParameterName = res.parameters[0]!.name;
+const unit: 'm/s^2' | '1' | 'rad' | 'rad/s' | 'rad/s per m/s^2' | 'uT' = res.parameters[0]!.unit;
+const zupts: number | undefined = res.summary.factor_counts.zupt;
+void [exported, m2, pname, unit, zupts];
+`,
+  );
+  // imu-selfcal/wasm, the README's esbuild snippet, under both module resolutions.
+  writeFileSync(
+    join(app, 'wasm.ts'),
+    `import wasmUrl from 'imu-selfcal/wasm';
+import { init } from 'imu-selfcal';
+const url: string = wasmUrl;
+await init(url);
 `,
   );
   // Every option field there is at runtime, typed by the declarations: the literal is what
@@ -120,17 +157,40 @@ void [every, full, g, partial];
 `,
   );
   // A deliberately wrong use must be rejected by the same declarations.
-  writeFileSync(join(app, 'wrong.ts'), `import { calibrate, simulate } from 'imu-selfcal';\nconst s = simulate('torso_walk', { seed: 'one' });\ncalibrate(s.recording, { gravity: '9.8' });\ncalibrate(s.recording, { instability: { gyr_bias: 1e-4, drift: 1 } });\ncalibrate(s.recording, null, (p) => p.stage === 'solving');\n`);
+  writeFileSync(
+    join(app, 'wrong.ts'),
+    [
+      `import { calibrate, simulate, type Warning } from 'imu-selfcal';`,
+      `const s = simulate('torso_walk', { seed: 'one' });`,
+      `calibrate(s.recording, { gravity: '9.8' });`,
+      `calibrate(s.recording, { instability: { gyr_bias: 1e-4, drift: 1 } });`,
+      `calibrate(s.recording, null, (p) => p.stage === 'solving');`,
+      `const code: Warning['code'] = 'NOPE';`,
+      `if (calibrate(s.recording).summary.termination === 'converged') void code;`,
+      `const name: 'b_g.x' = calibrate(s.recording).parameters[0]!.name;`,
+      `simulate('torso-walk');`,
+      '',
+    ].join('\n'),
+  );
   // lib es2022 only: the declarations need neither DOM nor Node types.
   const base = ['--strict', '--noEmit', '--module', 'nodenext', '--moduleResolution', 'nodenext', '--target', 'es2022', '--lib', 'es2022', '--skipLibCheck', 'false'];
   const ok = spawnSync(process.execPath, [tsc, ...base, 'main.ts'], { cwd: app, encoding: 'utf8' });
   assert.equal(ok.status, 0, `tsc --strict main.ts:\n${ok.stdout}${ok.stderr}`);
   const opt = spawnSync(process.execPath, [tsc, ...base, '--exactOptionalPropertyTypes', 'options.ts'], { cwd: app, encoding: 'utf8' });
   assert.equal(opt.status, 0, `tsc --strict --exactOptionalPropertyTypes options.ts (every option field):\n${opt.stdout}${opt.stderr}`);
+  const wasmNode = spawnSync(process.execPath, [tsc, ...base, 'wasm.ts'], { cwd: app, encoding: 'utf8' });
+  assert.equal(wasmNode.status, 0, `tsc (nodenext) wasm.ts:\n${wasmNode.stdout}${wasmNode.stderr}`);
+  const bundler = ['--strict', '--noEmit', '--module', 'esnext', '--moduleResolution', 'bundler', '--target', 'es2022', '--lib', 'es2022', '--skipLibCheck', 'false'];
+  const wasmBundler = spawnSync(process.execPath, [tsc, ...bundler, 'wasm.ts', 'main.ts'], { cwd: app, encoding: 'utf8' });
+  assert.equal(wasmBundler.status, 0, `tsc (moduleResolution bundler) wasm.ts main.ts:\n${wasmBundler.stdout}${wasmBundler.stderr}`);
   const bad = spawnSync(process.execPath, [tsc, ...base, 'wrong.ts'], { cwd: app, encoding: 'utf8' });
   assert.notEqual(bad.status, 0, 'tsc must reject wrong option types');
   assert.match(bad.stdout, /wrong\.ts\(2,\d+\): error TS2322/, 'seed must be a number');
   assert.match(bad.stdout, /wrong\.ts\(3,\d+\): error TS2322/, 'gravity must be a number');
   assert.match(bad.stdout, /wrong\.ts\(4,\d+\): error TS2353/, 'an unknown instability field is an excess property');
   assert.match(bad.stdout, /wrong\.ts\(5,\d+\): error TS2367/, 'a stage that does not exist cannot be compared with');
+  assert.match(bad.stdout, /wrong\.ts\(6,\d+\): error TS2322/, 'a warning code that does not exist');
+  assert.match(bad.stdout, /wrong\.ts\(7,\d+\): error TS2367/, 'a termination that does not exist cannot be compared with');
+  assert.match(bad.stdout, /wrong\.ts\(8,\d+\): error TS2322/, 'a parameter name is one of the 42');
+  assert.match(bad.stdout, /wrong\.ts\(9,\d+\): error TS2345/, 'a scenario that does not exist');
 });

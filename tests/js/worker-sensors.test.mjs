@@ -14,6 +14,12 @@ test('calibrateInWorker: progress, same result as in the main thread', async () 
   assert.ok(res.corrected.gyr instanceof Float64Array);
   assert.ok(maxDiff(res.corrected.gyr, local.corrected.gyr) < 1e-12, 'deterministic');
   assert.equal(res.trajectory.q.length, local.trajectory.q.length);
+  // The exporters take the worker's result (its `corrected` is plain data) as they take calibrate's.
+  assert.equal(lib.toCalibratedCsv(res), lib.toCalibratedCsv(local));
+  assert.equal(lib.toCalibratedCsv(res.corrected), lib.toCalibratedCsv(local));
+  assert.equal(lib.toTrajectoryCsv(res), lib.toTrajectoryCsv(local));
+  assert.equal(lib.toGeoJson(res), lib.toGeoJson(local));
+  assert.equal(lib.toCalibrationJson(res), local.calibrationJson);
 });
 
 test('calibrateInWorker: cancel through an AbortSignal and through onProgress', async () => {
@@ -67,7 +73,8 @@ test('calibrateInWorker: errors keep their code', async () => {
 
 // ---- fake sensor environments
 
-function fakeGenericSensors({ withMag = true, failGyro = false } = {}) {
+// `nullGyro`: the gyroscope's first readings without a value (x, y, z null).
+function fakeGenericSensors({ withMag = true, failGyro = false, nullGyro = 0 } = {}) {
   const active = [];
   class FakeSensor {
     constructor(opts) {
@@ -100,12 +107,17 @@ function fakeGenericSensors({ withMag = true, failGyro = false } = {}) {
       return [0.1 * Math.sin(ts / 300), 0, 9.81];
     }
   }
+  let nulls = nullGyro;
   class Gyroscope extends FakeSensor {
     constructor(o) {
       super(o);
       this.fail = failGyro;
     }
     sample(ts) {
+      if (nulls > 0) {
+        nulls--;
+        return [null, null, null];
+      }
       return [0, 0, 0.2 * Math.sin(ts / 500)];
     }
   }
@@ -170,6 +182,62 @@ test('recordSensors: falls back to DeviceMotion, asks iOS permission, converts d
   const r = lib.Recording.fromCapture(cap);
   assert.ok(Math.abs(r.gyr[2] - 1) < 1e-9, 'alpha (deg/s) → z (rad/s)');
   assert.equal(r.hasMag, false);
+});
+
+// A fake DeviceMotion device; `fire(rotationRate)` sends one event (10 ms apart).
+function fakeDeviceMotion() {
+  const listeners = {};
+  const env = { DeviceMotionEvent: function () {}, addEventListener: (t, f) => (listeners[t] = f), removeEventListener: (t) => delete listeners[t], performance: { now: () => 0 } };
+  let t = 1000;
+  const fire = (rotationRate) =>
+    listeners.devicemotion?.({ timeStamp: (t += 10), interval: 10, accelerationIncludingGravity: { x: 0.1, y: 0.2, z: 9.8 }, rotationRate });
+  return { env, fire };
+}
+
+test('recordSensors: a first DeviceMotion event with rotationRate null (Chrome) is dropped, not fatal', async () => {
+  // The review's case: one null event, then 2000 good ones; fromCapture threw NON_FINITE "gyr.x is NaN".
+  const { env, fire } = fakeDeviceMotion();
+  const p = lib.recordSensors({ env, preferDeviceMotion: true, useMagnetometer: false });
+  await new Promise((r) => setTimeout(r, 5));
+  fire(null);
+  const rec = await p;
+  for (let i = 0; i < 2000; i++) fire({ alpha: 20 * Math.sin(i / 30), beta: 0.2, gamma: 0.3 });
+  assert.deepEqual(rec.counts, { acc: 2001, gyr: 2000, mag: 0 }, 'counts: events with each value');
+  const cap = rec.stop();
+  assert.equal(cap.deviceMotion.timeStamp.length, 2001, 'the capture keeps every event');
+  assert.ok(cap.warnings.some((w) => /^1 of 2001 devicemotion events had no value .*1 without a rotation rate.*fromCapture drops them/.test(w)), cap.warnings.join('\n'));
+  const r = lib.Recording.fromCapture(cap);
+  assert.equal(r.length, 2000);
+  assert.equal(r.warnings[0].code, 'EVENTS_DROPPED');
+  assert.match(r.warnings[0].message, /^1 of 2001 DeviceMotion events were dropped/);
+  assert.ok(Math.abs(r.gyr[3 * 1 + 2] - ((20 * Math.PI) / 180) * Math.sin(1 / 30)) < 1e-12, 'the second good event is sample 1');
+  assert.equal(r.t[0], 0);
+  assert.equal(lib.Recording.fromDeviceMotionArrays(cap.deviceMotion).length, 2000);
+});
+
+test('recordSensors: a device without a gyroscope (every rotationRate null) is NO_SENSORS at fromCapture, its capture kept', async () => {
+  const { env, fire } = fakeDeviceMotion();
+  const p = lib.recordSensors({ env, preferDeviceMotion: true, useMagnetometer: false });
+  await new Promise((r) => setTimeout(r, 5));
+  fire(null);
+  const rec = await p;
+  for (let i = 0; i < 300; i++) fire(i % 2 ? null : { alpha: null, beta: null, gamma: null });
+  assert.deepEqual(rec.counts, { acc: 301, gyr: 0, mag: 0 });
+  const cap = rec.stop();
+  assert.equal(cap.deviceMotion.acc.length, 3 * 301, 'the accelerometer data are still there');
+  assert.ok(cap.warnings.some((w) => /none of the 301 devicemotion events had a rotation rate: this device has no gyroscope/.test(w)), cap.warnings.join('\n'));
+  assert.throws(() => lib.Recording.fromCapture(cap), (e) => e.code === 'NO_SENSORS' && /^no gyroscope: none of the 301 DeviceMotion events has a rotation rate/.test(e.message) && !/NaN/.test(e.message));
+});
+
+test('recordSensors: Generic Sensor readings without a value are not recorded, and counted', async () => {
+  const fake = fakeGenericSensors({ nullGyro: 3, withMag: false });
+  const rec = await lib.recordSensors({ env: fake.env, frequency: 100 });
+  fake.pump(300);
+  fake.done();
+  const cap = rec.stop();
+  assert.ok(cap.warnings.includes('3 gyr reading(s) without a value (null) were not recorded'), cap.warnings.join('\n'));
+  assert.ok(Array.from(cap.streams.gyr.values).every(Number.isFinite));
+  assert.ok(lib.Recording.fromCapture(cap).length > 250);
 });
 
 test('recordSensors: permission denied and no sensors are reported with codes', async () => {
