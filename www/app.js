@@ -33,6 +33,12 @@ const state = {
   pendingRef: null, // {run, refs}: reference files given while run `run` was calibrating
   runningName: null, // the name of the recording being calibrated (while state.controller is set)
   recorded: null, // {stem, recording}: the last recording of this device, savable whatever its calibration does
+  // Where the earth field under Options came from: {kind, label}; kind 'sample' (the sample's
+  // "Use it": the simulated place's, for the sample only), 'place' (the World Magnetic Model
+  // look-up: where the user recorded, for their recordings, not the simulated sample) or 'typed'.
+  earthFrom: null,
+  cancelled: null, // the source whose calibration was cancelled last ("Run again")
+  refAsk: null, // {refs, src, scores}: a reference waiting for the user's yes (it may be another recording's)
 };
 
 // For the browser tests (and curious users): timings and checks of what is drawn.
@@ -94,6 +100,25 @@ const OPTION_FIELDS = {
   gravity: ['opt-lat', 'Options → World Magnetic Model → latitude (its normal gravity)'],
 };
 
+// The library's messages name its options by their keys; the page says what to do in its form.
+// (Options the page has no field for are said to be the library's.)
+const OPTION_WORDS = [
+  [/\(use_magnetometer: false\)/g, '(untick Options → “Use the magnetometer”)'],
+  [/set use_magnetometer: false/g, 'untick Options → “Use the magnetometer”'],
+  [/use_magnetometer: false/g, 'Options → “Use the magnetometer” unticked'],
+  [/\(options\.instability\.gyr_bias\)/g, '(the gyro-bias instability the library assumes; this page has no field for it)'],
+  [/unless options\.prior gave a calibration/g, 'unless a prior calibration was given (the library can take one; this page does not)'],
+  [/unless options\.prior gave one/g, 'unless a prior calibration was given (the library can take one; this page does not)'],
+  [/or pass it as `options\.prior`/g, '(this page cannot start from a calibration; the library and the command line can, as a prior)'],
+  [/^returns_to_start needs/g, 'Options → “The recording ends where it started” needs'],
+  [/\breturns_to_start\b/g, 'Options → “The recording ends where it started”'],
+];
+function plainOptions(text) {
+  let t = String(text);
+  for (const [re, words] of OPTION_WORDS) t = t.replace(re, words);
+  return t;
+}
+
 function clearInvalid() {
   for (const e of document.querySelectorAll('#options [aria-invalid]')) e.removeAttribute('aria-invalid');
 }
@@ -102,7 +127,7 @@ function clearInvalid() {
 function showError(e, context, title) {
   const err = $('error');
   const code = (e && e.code) || 'INTERNAL';
-  let message = String((e && e.message) || e);
+  let message = plainOptions((e && e.message) || e);
   clearInvalid();
   $('error-title').textContent = title ?? (code === 'INVALID_OPTIONS' ? 'Could not use these options' : 'Could not use this recording');
   if (code === 'INVALID_OPTIONS' && !title) {
@@ -158,6 +183,11 @@ function progressText(q, round, pct, secs) {
 
 let pendingProgress = null;
 
+/** Say `text` through the status card's polite live region (and only there). */
+function announce(text) {
+  $('status-live').textContent = text;
+}
+
 /** An empty bar for a new import or run, at once (not shrinking from the last run's 100 %). */
 function resetProgress() {
   pendingProgress = null; // (a report of the last run still queued for the next frame)
@@ -172,6 +202,8 @@ function onProgress(p, t0) {
   const r = roundsSeen;
   // a new round: the first solver report after another stage, or an iteration count that restarts
   if (p.stage === 'solve' && (r.stage !== 'solve' || p.iteration <= r.iteration)) r.round++;
+  // assistive technology hears the stages, not every iteration (the line changes ~13 times a second)
+  if (p.stage !== r.stage) announce(`${STAGES[p.stage] ?? p.stage}…`);
   r.stage = p.stage;
   r.iteration = p.iteration;
   // Many reports per second can arrive: draw at most once per frame.
@@ -219,6 +251,7 @@ function checkOptionsChanged() {
     now = 'invalid'; // (running says what is wrong with them)
   }
   const changed = Boolean(cur) && !state.controller && now !== JSON.stringify(cur.opts);
+  updateOptActive();
   $('opt-changed').hidden = !changed;
   $('opt-changed-text').textContent = changed ? `Options changed — run again to apply them to ${cur.src.name}; the results shown used the previous options.` : '';
 }
@@ -250,10 +283,55 @@ function options(src) {
     const missing = f === '' ? ['opt-earth-f', 'intensity'] : ['opt-earth-i', 'inclination'];
     throw Object.assign(new Error(`Options: the earth's field needs both its intensity (µT) and its inclination (°), or neither; the ${missing[1]} is missing or not a number`), { code: 'INVALID_OPTIONS', field: missing[0], label: `Options → the earth's field → ${missing[1]}` });
   }
-  if (f !== '') o.earth_field = { magnitude_ut: Number(f), inclination_deg: Number(i) };
+  // (a looked-up place is where the user recorded: not the simulated sample's, see earthSkipped)
+  if (f !== '' && !earthSkipped(src)) o.earth_field = { magnitude_ut: Number(f), inclination_deg: Number(i) };
   // the place's normal gravity for the user's own recordings (the sample has its own)
   if (state.place && src.kind !== 'sample') o.gravity = state.place.model.normal_gravity_mps2;
   return o;
+}
+
+/** Both earth-field numbers are typed in (whether valid or not). */
+function earthFieldSet() {
+  return $('opt-earth-f').value.trim() !== '' && $('opt-earth-i').value.trim() !== '';
+}
+
+/** The earth field under Options is the looked-up place's and `src` is the sample (simulated elsewhere). */
+function earthSkipped(src) {
+  return src.kind === 'sample' && state.earthFrom?.kind === 'place';
+}
+
+/** The Options summary (closed, usually) names the settings that are not the defaults. */
+function updateOptActive() {
+  const on = [];
+  if (earthFieldSet()) on.push(`earth field ${$('opt-earth-f').value} µT, ${$('opt-earth-i').value}°${state.earthFrom?.kind === 'sample' ? ' (the sample\'s)' : ''}`);
+  if ($('opt-returns').checked) on.push('loop closure');
+  if (!$('opt-mag').checked) on.push('magnetometer off');
+  if (!$('opt-robust').checked) on.push('not robust');
+  if (state.place) on.push(`place ${state.place.lat_deg}°, ${state.place.lon_deg}°`);
+  $('opt-active').textContent = on.length ? `— ${on.join(' · ')}` : '';
+}
+
+/**
+ * Beside the results: the earth field their heading was checked against (and where it came
+ * from), with one click to clear it; or that the sample's was cleared for this recording, or
+ * that the looked-up place's was not applied to the sample.
+ */
+function renderEarthNote(src, opts, earthCleared) {
+  const note = $('res-earth');
+  const btn = $('btn-earth-clear');
+  let text = '';
+  btn.hidden = true;
+  if (opts.earth_field) {
+    const from = state.earthFrom?.label ?? 'typed in under Options';
+    text = `The heading was checked against the earth field set under Options: ${opts.earth_field.magnitude_ut} µT, inclination ${opts.earth_field.inclination_deg}° (${from}). If it is not where ${src.kind === 'sample' ? 'the sample was simulated' : 'this was recorded'}, its warnings are false.`;
+    btn.hidden = false;
+  } else if (earthCleared) {
+    text = `The earth field the sample set under Options (${earthCleared.f} µT, ${earthCleared.i}°: the simulated place's) was cleared: it is not where ${src.name} was recorded. Look up your place under Options → World Magnetic Model to have its heading checked.`;
+  } else if (earthSkipped(src) && earthFieldSet()) {
+    text = `The earth field under Options (${$('opt-earth-f').value} µT, ${$('opt-earth-i').value}°, ${state.earthFrom.label}) is for your recordings: the sample is simulated at its own place and was calibrated without it.`;
+  }
+  $('res-earth-text').textContent = text;
+  note.hidden = text === '';
 }
 
 /**
@@ -275,8 +353,9 @@ function lookUpEarthField() {
     $('opt-earth-f').value = m.magnitude_ut.toFixed(1);
     $('opt-earth-i').value = m.inclination_deg.toFixed(1);
     state.place = { ...place, model: m };
+    state.earthFrom = { kind: 'place', label: `the World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}` };
     geoNote();
-    out.textContent = `World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}: ${m.magnitude_ut.toFixed(2)} ± ${m.magnitude_sigma_ut.toFixed(2)} µT, inclination ${m.inclination_deg.toFixed(2)} ± ${m.inclination_sigma_deg.toFixed(2)}°, declination ${Math.abs(m.declination_deg).toFixed(2)}° ${m.declination_deg >= 0 ? 'E' : 'W'}, normal gravity ${m.normal_gravity_mps2.toFixed(4)} m/s² — the field is filled in above; your recordings use that gravity, and the GeoJSON download is placed there.`;
+    out.textContent = `World Magnetic Model at ${place.lat_deg}°, ${place.lon_deg}° on ${place.date}: ${m.magnitude_ut.toFixed(2)} ± ${m.magnitude_sigma_ut.toFixed(2)} µT, inclination ${m.inclination_deg.toFixed(2)} ± ${m.inclination_sigma_deg.toFixed(2)}°, declination ${Math.abs(m.declination_deg).toFixed(2)}° ${m.declination_deg >= 0 ? 'E' : 'W'}, normal gravity ${m.normal_gravity_mps2.toFixed(4)} m/s² — the field is filled in above; your recordings use it and that gravity (the simulated sample keeps its own), and the GeoJSON download is placed there.`;
     out.classList.remove('bad');
   } catch (e) {
     out.textContent = `Could not compute the field: ${e.message}`;
@@ -316,6 +395,17 @@ function headingText(tr, opts) {
  */
 async function calibrateSource(src) {
   hideColumns();
+  hideRefAsk();
+  // The sample's "Use it" earth field is the simulated place's: it must not carry over to another
+  // recording (a false FIELD_NOT_EARTH there). Cleared, and said so with the results.
+  let earthCleared = null;
+  if (state.earthFrom?.kind === 'sample' && src.kind !== 'sample' && earthFieldSet()) {
+    earthCleared = { f: $('opt-earth-f').value, i: $('opt-earth-i').value };
+    $('opt-earth-f').value = '';
+    $('opt-earth-i').value = '';
+    state.earthFrom = null;
+    updateOptActive();
+  }
   let opts;
   try {
     opts = options(src);
@@ -338,6 +428,9 @@ async function calibrateSource(src) {
   $('progress').hidden = false;
   $('btn-cancel').disabled = false;
   $('btn-cancel').hidden = false;
+  $('btn-run-again').hidden = true;
+  state.cancelled = null;
+  announce(`Calibrating ${src.name}…`);
   roundsSeen = { stage: null, iteration: 0, round: 0 };
   markPrevious('running');
   setState('running');
@@ -363,6 +456,12 @@ async function calibrateSource(src) {
         : 'Cancelled. Choose a recording to start again.';
       $('btn-cancel').hidden = true;
       $('progress').hidden = true;
+      // (focus was on Cancel, now hidden: it goes to the button that undoes the cancel)
+      state.cancelled = src;
+      $('btn-run-again').textContent = `Run ${src.kind === 'sample' ? 'the sample' : 'it'} again`;
+      $('btn-run-again').hidden = false;
+      $('btn-run-again').focus();
+      announce($('status-line').textContent);
       markPrevious(null); // the status card says whose they are
       setState(state.current ? 'results' : 'idle');
       return;
@@ -374,12 +473,13 @@ async function calibrateSource(src) {
   state.controller = null;
   const ms = performance.now() - t0;
   try {
-    render(src, result, ms, opts);
+    render(src, result, ms, opts, { earthCleared });
   } catch (e) {
     showError(e, src.name);
     return;
   }
   $('status').hidden = true;
+  announce(`Results of ${src.name} shown.`);
   markPrevious(null);
   setState('results');
   const pending = state.pendingRef;
@@ -418,6 +518,9 @@ function runSample() {
         use.addEventListener('click', () => {
           $('opt-earth-f').value = f;
           $('opt-earth-i').value = i;
+          // (the simulated place's: for the sample only, cleared when another recording is run)
+          state.earthFrom = { kind: 'sample', label: "the sample's simulated place, for the sample only" };
+          updateOptActive();
           clearInvalid();
           if (state.current) calibrateSource(state.current.src);
         });
@@ -425,7 +528,7 @@ function runSample() {
       },
     ],
     sample: true,
-    reference: { csv: sim.refCsv, truth: sim.truth, label: "scored against the simulation's truth" },
+    reference: { csv: sim.refCsv, truth: sim.truth, label: "scored against the simulation's truth", name: "the simulation's truth" },
   });
 }
 
@@ -504,31 +607,87 @@ function addReference(refs) {
     showError({ code: 'TOO_FEW_SAMPLES', message: why }, null, 'No recording to score against');
     return;
   }
-  const src = { ...cur.src, reference: { csv: new TextDecoder().decode(ref.bytes), label: `scored against ${ref.name}` } };
-  let cal;
+  const src = { ...cur.src, reference: { csv: new TextDecoder().decode(ref.bytes), label: `scored against ${ref.name}`, name: ref.name } };
+  hideRefAsk();
+  let scores;
   try {
     // (scores first: a reference that cannot be read leaves the page as it was)
-    cal = renderMetrics(src, cur.result);
+    scores = scoreReference(src, cur.result);
   } catch (e) {
-    // (the results stay, labelled as still those of their recording; the recording is fine, the
-    // reference cannot score it: the title says so, the library's message why)
-    showError(e, ref.name, `This reference cannot score ${cur.src.name}`);
+    // the recording and its results are fine, this reference cannot score them: said apart
+    showRefProblem(e, ref.name, cur.src.name, 'added');
+    $('status').hidden = true;
+    markPrevious(null);
+    setState('results');
+    $('ref-problem').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
     return;
   }
-  const path = preparePath(cur.result, cur.opts, parseReferencePositions(src.reference.csv));
+  const extra = refs.length > 1 ? ` (only the first reference is used; ${refs.length - 1} more given)` : '';
+  // A reference whose time does not cover the recording is probably another recording's: it
+  // does not replace the scoring shown (or score results without one) until the user says so.
+  if (scores.cal.reference_note) {
+    state.refAsk = { src, scores, extra };
+    hideRefProblem();
+    $('ref-ask-title').textContent = `${ref.name} is probably not the reference of ${cur.src.name}`;
+    $('ref-ask-text').textContent = `${scores.cal.reference_note.replace(/^./, (c) => c.toUpperCase())}. ${cur.src.reference ? `The results keep their scoring against ${cur.src.reference.name} unless you choose otherwise.` : 'The results stay unscored unless you choose otherwise.'}`;
+    $('ref-ask').hidden = false;
+    $('status').hidden = true;
+    markPrevious(null);
+    setState('results');
+    $('ref-ask').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
+    $('ref-ask-keep').focus({ preventScroll: true });
+    return;
+  }
+  applyReference(src, scores, extra);
+}
+
+/** Score the results shown against the reference of `src` (already computed: `scores`). */
+function applyReference(src, scores, extra = '') {
+  const cur = state.current;
+  hideRefAsk();
+  hideRefProblem();
+  const cal = renderMetrics(src, cur.result, scores);
+  const path = preparePath(cur.result, cur.opts, parseReference(src.reference.csv));
   state.current = { ...cur, src, path };
   view3d.setPath(path, state.colorMode);
   topView.setPath(path, state.colorMode);
   renderLegend(state.colorMode, path);
-  renderCaveat(cal);
+  renderHeadingLabels(path);
+  renderCaveat(cal, path);
   $('status').hidden = false;
   $('progress').hidden = true;
   $('btn-cancel').hidden = true;
-  $('status-title').textContent = `Reference ${ref.name} added to ${cur.src.name}`;
-  $('status-line').textContent = `The results shown were scored against it, without calibrating again: see the before/after table${refs.length > 1 ? ` (only the first reference is used; ${refs.length - 1} more given)` : ''}.`;
+  $('btn-run-again').hidden = true;
+  $('status-title').textContent = `Reference ${src.reference.name} added to ${cur.src.name}`;
+  $('status-line').textContent = `The results shown were scored against it, without calibrating again: see the before/after table${extra}.`;
   markPrevious(null);
   setState('results');
   $('metrics-card').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
+}
+
+function hideRefAsk() {
+  state.refAsk = null;
+  $('ref-ask').hidden = true;
+}
+
+function hideRefProblem() {
+  $('ref-problem').hidden = true;
+}
+
+/**
+ * A reference that cannot score the results (its time does not cover the recording's, it cannot
+ * be read): said in its own card; the recording's results stay usable. `how`: 'together' (given
+ * with the recording: it was left out) or 'added' (given afterwards: nothing changed).
+ */
+function showRefProblem(e, refName, recName, how) {
+  $('ref-problem-title').textContent = `The reference ${refName} cannot score ${recName}`;
+  $('ref-problem-code').textContent = (e && e.code) || 'INTERNAL';
+  $('ref-problem-message').textContent = plainOptions((e && e.message) || e);
+  $('ref-problem-hint').textContent =
+    how === 'together'
+      ? 'The recording itself is fine: it was calibrated without this reference (no before/after table). Add its own *.ref.csv to score it.'
+      : `Nothing changed: the results shown${state.current?.src.reference ? ` and their scoring against ${state.current.src.reference.name}` : ''} are as before. Add ${recName}'s own *.ref.csv to score it.`;
+  $('ref-problem').hidden = false;
 }
 
 /** Calibrate what `importFiles` returned (`data`: its files; `refs`: reference files). */
@@ -536,9 +695,10 @@ function calibrateImported(imp, data, refs) {
   const names = data.map((f) => f.name);
   const report = [...imp.report];
   if (!report.some((r) => r.includes(imp.format))) report.unshift(`Format: ${imp.format}.`);
-  if (imp.platform) report.push(`Platform: ${imp.platform}.`);
+  // (the importer's report may name the platform already)
+  if (imp.platform && !report.some((r) => /platform/i.test(r))) report.push(`Platform: ${imp.platform}.`);
   // (the recording's warnings are the calibration's too: listed with them)
-  const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `scored against ${refs[0].name}` } : null;
+  const ref = refs[0] ? { csv: new TextDecoder().decode(refs[0].bytes), label: `scored against ${refs[0].name}`, name: refs[0].name } : null;
   return calibrateSource({
     kind: 'files',
     name: names.length === 1 ? names[0] : `${names.length} files (${names.join(', ')})`,
@@ -590,18 +750,26 @@ function offerColumns(file, refs) {
   const grid = $('columns-grid');
   grid.replaceChildren();
   const d = layout.detected;
+  // Each dropdown's accessible name is its group's and its own ("accelerometer x", "gyroscope
+  // unit"), not the bare "x" or "unit" shown beside it.
   ROLES.forEach(([group, roles], gi) => {
-    grid.append(el('div', { className: 'group', textContent: group }));
+    const gid = `col-group-${gi}`;
+    grid.append(el('div', { className: 'group', id: gid, textContent: group }));
+    const pick = (sel, label) => {
+      const lid = `${sel.id}-label`;
+      sel.setAttribute('aria-labelledby', `${gid} ${lid}`);
+      grid.append(el('label', { htmlFor: sel.id }, el('span', { id: lid, textContent: label }), ' ', sel));
+    };
     for (const [role, label] of roles) {
       const sel = el('select', { id: `col-${role}` }, el('option', { value: '', textContent: '—' }));
       layout.columns.forEach((c, i) => sel.append(el('option', { value: String(i), textContent: `${i + 1}: ${c}` })));
       if (typeof d[role] === 'number') sel.value = String(d[role]);
-      grid.append(el('label', { htmlFor: sel.id }, `${label} `, sel));
+      pick(sel, label);
     }
     const key = UNIT_OF_GROUP[gi];
     const us = el('select', { id: `col-${key}` }, ...UNITS[key].map(([v, t]) => el('option', { value: v, textContent: t })));
     if (d[key] && UNITS[key].some(([v]) => v === d[key])) us.value = d[key];
-    grid.append(el('label', { htmlFor: us.id }, 'unit ', us));
+    pick(us, 'unit');
   });
   const table = $('columns-preview');
   table.replaceChildren(
@@ -614,6 +782,18 @@ function offerColumns(file, refs) {
   $('columns').hidden = false;
   $('columns').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
   return true;
+}
+
+/** Roles in words, an axis list folded: ['t', 'acc_x', 'acc_y'] → "the time, the accelerometer's x and y". */
+function humanColumns(roles) {
+  const names = { t: 'the time', acc: "the accelerometer's", gyr: "the gyroscope's", mag: "the magnetometer's" };
+  const parts = [];
+  for (const s of ['t', 'acc', 'gyr', 'mag']) {
+    const axes = roles.filter((r) => r.startsWith(`${s}_`)).map((r) => r.slice(4));
+    if (s === 't' && roles.includes('t')) parts.push(names.t);
+    else if (axes.length) parts.push(`${names[s]} ${axes.length === 3 ? 'x, y and z' : axes.join(' and ')}`);
+  }
+  return parts.length > 1 ? `${parts.slice(0, -1).join(', ')} and ${parts[parts.length - 1]}` : parts[0];
 }
 
 /** Import the chooser's file with the columns and units picked. */
@@ -631,7 +811,8 @@ function importWithColumns() {
   }
   const missing = ['t', 'acc_x', 'acc_y', 'acc_z', 'gyr_x', 'gyr_y', 'gyr_z'].filter((r) => mapping[r] === undefined);
   if (missing.length) {
-    $('columns-msg').textContent = `Choose a column for ${missing.join(', ')}.`;
+    $('columns-msg').textContent = `Choose a column for ${humanColumns(missing)}.`;
+    $(`col-${missing[0]}`).focus();
     return;
   }
   let imp;
@@ -662,6 +843,11 @@ function noSensors(e) {
   } else {
     recMsg(`${(e && e.code) || 'ERROR'}: ${(e && e.message) || e}`, true);
   }
+}
+
+/** Real sensor readings have arrived (tens a second; not a desktop's one empty devicemotion event). */
+function realReadings(c) {
+  return c.acc >= 10 || c.gyr >= 10;
 }
 
 /** Nothing was recorded: the card as before (no counts, no time), only its message stays. */
@@ -700,20 +886,29 @@ async function toggleRecording() {
       return;
     }
     btn.disabled = false;
-    btn.textContent = 'Stop and calibrate';
+    btn.textContent = 'Stop';
     btn.classList.add('recording');
     const src = state.recorder.source === 'generic-sensor' ? 'the Generic Sensor API' : 'DeviceMotion events';
-    recMsg(`Recording from the motion sensors (${src})…`);
+    // Nothing is recorded until real readings arrive: the page says it waits, not that it records.
+    recMsg(`Waiting for the motion sensors (${src})…`);
     const recorder = state.recorder;
     const t0 = performance.now();
+    let live = false;
     state.recTimer = setInterval(() => {
       if (state.recorder !== recorder) return;
-      const s = recorder.elapsedMs / 1000;
-      $('rec-timer').textContent = `${Math.floor(s / 60)}:${(s % 60).toFixed(1).padStart(4, '0')}`;
       // The recorder's own counts (polled: its update callback is per reading), once real
       // readings arrive (not the one empty event of a device without sensors, see below).
       const c = recorder.counts;
-      $('rec-counts').textContent = c.acc >= 10 || c.gyr >= 10 ? `samples: accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}` : '';
+      if (!live && realReadings(c)) {
+        live = true;
+        btn.textContent = 'Stop and calibrate';
+        recMsg(`Recording from the motion sensors (${src})…`);
+      }
+      if (live) {
+        const s = recorder.elapsedMs / 1000;
+        $('rec-timer').textContent = `${Math.floor(s / 60)}:${(s % 60).toFixed(1).padStart(4, '0')}`;
+      }
+      $('rec-counts').textContent = live ? `samples: accelerometer ${c.acc} · gyroscope ${c.gyr} · magnetometer ${c.mag || '—'}` : '';
       // A desktop browser without sensors may still fire one empty devicemotion event, which
       // starts the recorder: real sensors deliver tens of readings per second.
       if (performance.now() - t0 > 2500 && c.acc < 10) {
@@ -722,6 +917,13 @@ async function toggleRecording() {
         noSensors({ code: 'NO_SENSORS' });
       }
     }, 100);
+    return;
+  }
+  // Stopped before any real reading: nothing was recorded (no error, nothing to save).
+  if (!realReadings(state.recorder.counts)) {
+    stopRecorder();
+    recIdle();
+    recMsg('Stopped before the motion sensors delivered any reading: nothing was recorded.');
     return;
   }
   const cap = stopRecorder();
@@ -775,19 +977,74 @@ function captureJson(cap) {
 
 // ------------------------------------------------------------------ results
 
-function parseReferencePositions(csv) {
-  const lines = csv.split(/\r?\n/);
-  const header = (lines[0] || '').replace(/^\uFEFF/, '').split(',');
+/**
+ * The reference's rows (decimated to MAX_REF_POINTS): times `t` (s; null without a t_s column),
+ * positions `pos` (m, 3 per row) and orientations `q` ([w, x, y, z] per row, NaN where the
+ * reference has none); null without position columns or with fewer than two rows.
+ */
+function parseReference(csv) {
+  const lines = csv.split(/\r?\n/).filter((l) => l.trim() !== '');
+  const header = (lines[0] || '').replace(/^\uFEFF/, '').split(',').map((h) => h.trim());
   const ix = ['pos_x_m', 'pos_y_m', 'pos_z_m'].map((c) => header.indexOf(c));
   if (ix.some((i) => i < 0)) return null;
-  const pts = [];
+  const it = header.indexOf('t_s');
+  const iq = ['qw', 'qx', 'qy', 'qz'].map((c) => header.indexOf(c));
+  const t = [];
+  const pos = [];
+  const q = [];
   const step = Math.max(1, Math.ceil((lines.length - 1) / MAX_REF_POINTS));
   for (let k = 1; k < lines.length; k += step) {
     const f = lines[k].split(',');
     const v = ix.map((i) => Number(f[i]));
-    if (v.every(Number.isFinite)) pts.push(...v);
+    if (!v.every(Number.isFinite)) continue;
+    pos.push(...v);
+    t.push(it >= 0 ? Number(f[it]) : NaN);
+    q.push(...iq.map((i) => (i >= 0 ? Number(f[i]) : NaN)));
   }
-  return pts.length >= 6 ? Float64Array.from(pts) : null;
+  if (pos.length < 6) return null;
+  return { t: t.every(Number.isFinite) ? Float64Array.from(t) : null, pos: Float64Array.from(pos), q: Float64Array.from(q) };
+}
+
+/** The row of `ref` nearest to time `time` (the first row without times). */
+function refRowAt(ref, time) {
+  if (!ref.t) return 0;
+  let lo = 0;
+  let hi = ref.t.length - 1;
+  while (hi - lo > 1) {
+    const m = (lo + hi) >> 1;
+    if (ref.t[m] <= time) lo = m;
+    else hi = m;
+  }
+  return Math.abs(ref.t[hi] - time) < Math.abs(ref.t[lo] - time) ? hi : lo;
+}
+
+/** Rotation matrix (row-major 3×3) of the Hamilton quaternion [w, x, y, z]. */
+function rotOf(w, x, y, z) {
+  const n = Math.hypot(w, x, y, z) || 1;
+  [w, x, y, z] = [w / n, x / n, y / n, z / n];
+  return [
+    [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+    [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+    [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+  ];
+}
+
+/**
+ * The turn about the vertical (rad) that takes the reference's orientation at its row `k` to the
+ * trajectory's at its sample `i`: R_path · R_refᵀ, read as a rotation about z. null when the
+ * reference has no valid orientation near there.
+ */
+function startYaw(tr, i, ref, k) {
+  for (let j = k; j < Math.min(ref.q.length / 4, k + 50); j++) {
+    const r = ref.q.subarray(4 * j, 4 * j + 4);
+    if (!Array.from(r).every(Number.isFinite)) continue;
+    const A = rotOf(tr.q[4 * i], tr.q[4 * i + 1], tr.q[4 * i + 2], tr.q[4 * i + 3]);
+    const B = rotOf(r[0], r[1], r[2], r[3]);
+    // D = A Bᵀ: D[r][c] = Σ A[r][m] B[c][m]
+    const d = (a, b) => A[a][0] * B[b][0] + A[a][1] * B[b][1] + A[a][2] * B[b][2];
+    return Math.atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1));
+  }
+  return null;
 }
 
 /** Decimated path, colour parameters, rest markers and loop closures for the two views. */
@@ -823,19 +1080,51 @@ function preparePath(result, opts, refPos) {
   const rest = result.restPeriods.map(meanPos);
   // The only loop closure this page declares is "returns to start": first rest ↔ last rest.
   const loops = opts.returns_to_start && (result.summary.factor_counts.cupt ?? 0) > 0 && rest.length >= 2 ? [[rest[0], rest[rest.length - 1]]] : [];
-  // The reference, shifted so that it starts where the trajectory starts (its origin is arbitrary).
+  // The reference, shifted so that at the trajectory's first time it is where the trajectory
+  // starts (its origin is arbitrary). Its frame is ENU: against a heading that is not referred
+  // to north (relative: no magnetometer; local: a local field) it is also turned about the
+  // vertical to the trajectory's heading there, and the legend says so.
   let ref = null;
+  let turned = null;
+  let stats = null;
   if (refPos) {
-    ref = new Float64Array(refPos.length);
-    for (let i = 0; i < refPos.length; i++) {
-      ref[i] = refPos[i] - refPos[i % 3] + tr.p[i % 3];
-      // the 3-D view frames both
-      const a = i % 3;
-      if (ref[i] < box.min[a]) box.min[a] = ref[i];
-      if (ref[i] > box.max[a]) box.max[a] = ref[i];
+    const P = refPos.pos;
+    const m = P.length / 3;
+    const k0 = refRowAt(refPos, tr.t[0]);
+    const yaw = tr.heading === 'absolute' ? null : startYaw(tr, 0, refPos, k0);
+    turned = yaw === null ? null : (yaw * 180) / Math.PI;
+    const [c, s] = yaw === null ? [1, 0] : [Math.cos(yaw), Math.sin(yaw)];
+    ref = new Float64Array(P.length);
+    for (let j = 0; j < m; j++) {
+      const dx = P[3 * j] - P[3 * k0];
+      const dy = P[3 * j + 1] - P[3 * k0 + 1];
+      const dz = P[3 * j + 2] - P[3 * k0 + 2];
+      const v = [tr.p[0] + c * dx - s * dy, tr.p[1] + s * dx + c * dy, tr.p[2] + dz];
+      for (let a = 0; a < 3; a++) {
+        ref[3 * j + a] = v[a];
+        // the 3-D view frames both
+        if (v[a] < box.min[a]) box.min[a] = v[a];
+        if (v[a] > box.max[a]) box.max[a] = v[a];
+      }
     }
+    // What the reference says the device did, and how far the path is from it: the reference's
+    // greatest distance from its start (over the recording's time), the path's, and the path's
+    // error at its end and at worst (against the reference row nearest in time).
+    const kEnd = refRowAt(refPos, tr.t[N - 1]);
+    const [ka, kb] = refPos.t ? [Math.min(k0, kEnd), Math.max(k0, kEnd)] : [0, m - 1];
+    const dist = (a, i, b, j) => Math.hypot(a[3 * i] - b[3 * j], a[3 * i + 1] - b[3 * j + 1], a[3 * i + 2] - b[3 * j + 2]);
+    let refReach = 0;
+    for (let j = ka; j <= kb; j++) refReach = Math.max(refReach, dist(ref, j, ref, k0));
+    let pathReach = 0;
+    let worst = 0;
+    for (let i = 0; i < N; i += stride) {
+      pathReach = Math.max(pathReach, dist(tr.p, i, tr.p, 0));
+      if (refPos.t) worst = Math.max(worst, dist(tr.p, i, ref, refRowAt(refPos, tr.t[i])));
+    }
+    pathReach = Math.max(pathReach, dist(tr.p, N - 1, tr.p, 0));
+    stats = { refReach, pathReach, endError: dist(tr.p, N - 1, ref, kEnd), worst: refPos.t ? Math.max(worst, dist(tr.p, N - 1, ref, kEnd)) : null };
   }
-  return { n, p, uTime, uMag, box, rest, loops, ref, heading: tr.heading };
+  return { n, p, uTime, uMag, box, rest, loops, ref, turned, stats, heading: tr.heading };
 }
 
 function renderLegend(mode, path) {
@@ -849,7 +1138,24 @@ function renderLegend(mode, path) {
   if (path.rest.length) item(el('span', { className: 'sw rest' }), `rest periods (${path.rest.length})`);
   if (path.loops.length) item(el('span', { className: 'dash loop' }), 'loop closure');
   const dark = matchMedia('(prefers-color-scheme: dark)').matches; // (the top view's reference is white on dark)
-  if (path.ref) item(el('span', { className: 'dash ref' }), `reference (drawn on top: white in 3-D, ${dark ? 'white' : 'black'} from above)`);
+  if (path.ref) {
+    const turn = path.turned === null || path.turned === undefined ? '' : `; turned ${Math.abs(path.turned).toFixed(0)}° ${path.turned >= 0 ? 'anticlockwise' : 'clockwise'} to the path's start heading, which is ${path.heading === 'relative' ? 'relative (no magnetometer)' : 'a local field\'s, not north'}`;
+    item(el('span', { className: 'dash ref' }), `reference (drawn on top: white in 3-D, ${dark ? 'white' : 'black'} from above${turn})`);
+  }
+}
+
+/** The axes' words by what the heading is referred to (north only when it is absolute). */
+const AXIS_WORDS = {
+  absolute: ['x east, y north (magnetic)', 'east–north–up (magnetic north)'],
+  local: ['x, y level; heading from a local field, not north', 'level x, y and up; the heading is a local field\'s, not north'],
+  relative: ['x, y level; heading 0 at the start, not north', 'level x, y and up; the heading is 0 at the start (no magnetometer), not north'],
+};
+
+function renderHeadingLabels(path) {
+  const w = AXIS_WORDS[path.heading] ?? AXIS_WORDS.absolute;
+  $('view3d-caption').textContent = `Positions in metres, ${w[1]}.`;
+  topView.axisWords = w[0];
+  topView.draw();
 }
 
 // [key, label, unit, what it is (REF: "the reference" or, for the sample, "the simulation's
@@ -868,16 +1174,30 @@ const METRIC_ROWS = [
   ['fused_total_deg', 'navigation orientation RMSE', '°', "the orientation of this page's navigation (the smoother with levelling and the magnetic heading) against REF, as BROAD scores orientation filters; only the calibrated signals have one", true],
 ];
 
-function renderMetrics(src, result) {
+/** The before/after figures of `result` against the reference of `src` (throws what `evaluate` throws). */
+function scoreReference(src, result) {
+  const ev = { name: 'reference', truth: src.reference.truth };
+  const raw = lib.evaluate(src.recording, src.reference.csv, ev);
+  const trivial = lib.evaluate(lib.trivialBaseline(src.recording), src.reference.csv, ev);
+  const cal = lib.evaluate(result.corrected, src.reference.csv, { ...ev, trajectory: result.trajectory });
+  return { raw, trivial, cal };
+}
+
+// A change is "worse" (red, and listed in words) only when it is material: more than this share.
+// With a few dozen 10-s windows, differences of a few per cent are within the windows' spread
+// (the library reports no per-window spread yet to test against).
+const MATERIAL = 0.05;
+
+// The metric rows the accelerometer's bias across gravity (ONE_POSE) drives.
+const ACC_ROWS = new Set(['acc_rmse_mps2', 'velocity_10s_mps', 'position_10s_m', 'integrated_acc_10s_mps', 'integrated_acc_position_10s_m']);
+
+function renderMetrics(src, result, scores) {
   const card = $('metrics-card');
   if (!src.reference) {
     card.hidden = true;
     return null;
   }
-  const ev = { name: 'reference', truth: src.reference.truth };
-  const raw = lib.evaluate(src.recording, src.reference.csv, ev);
-  const trivial = lib.evaluate(lib.trivialBaseline(src.recording), src.reference.csv, ev);
-  const cal = lib.evaluate(result.corrected, src.reference.csv, { ...ev, trajectory: result.trajectory });
+  const { raw, trivial, cal } = scores ?? scoreReference(src, result);
   const t = $('metrics');
   t.replaceChildren();
   const heads = ['raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial'];
@@ -885,11 +1205,16 @@ function renderMetrics(src, result) {
   // calibrated against `base` in whole per cent: "−x %" is lower (better), "+x %" higher
   // (worse), "0 %" (neither colour) a change that rounds to nothing
   const change = (base, c) => (base && c !== null ? Math.round((100 * (c - base)) / base) : null);
+  // material: beyond ±5 % (coloured); within it the figure is shown, muted, as noise
+  const material = (d) => d !== null && Math.abs(d) > 100 * MATERIAL;
   const vs = (base, c) => {
     const d = change(base, c);
-    return el('td', { className: `num ${d === null || d === 0 ? '' : d < 0 ? 'better' : 'worse'}`, textContent: d === null ? '—' : d === 0 ? '0 %' : `${d < 0 ? '−' : '+'}${Math.abs(d)} %` });
+    const cls = d === null || d === 0 ? '' : !material(d) ? 'slight' : d < 0 ? 'better' : 'worse';
+    const title = d !== null && d !== 0 && !material(d) ? `within ±${100 * MATERIAL} %: not a material difference` : '';
+    return el('td', { className: `num ${cls}`, title, textContent: d === null ? '—' : d === 0 ? '0 %' : `${d < 0 ? '−' : '+'}${Math.abs(d)} %` });
   };
   const worse = { raw: [], trivial: [] };
+  const worseKeys = new Set();
   const body = el('tbody');
   const refWord = src.reference.truth ? "the simulation's truth" : 'the reference';
   const legend = [];
@@ -898,9 +1223,9 @@ function renderMetrics(src, result) {
     const b = trivial[k] ?? null;
     const c = cal[k] ?? null;
     if (r === null && c === null) continue;
-    // (as the table's red cells: a change that rounds to 0 % is not a loss)
-    if (change(r, c) > 0) worse.raw.push(label);
-    if (change(b, c) > 0) worse.trivial.push(label);
+    // (as the table's red cells: only a material change is a loss)
+    if (material(change(r, c)) && change(r, c) > 0) worse.raw.push(label), worseKeys.add(k);
+    if (material(change(b, c)) && change(b, c) > 0) worse.trivial.push(label), worseKeys.add(k);
     const best = Math.min(...[r, b, c].filter((v) => v !== null));
     const cell = (v) => el('td', { className: `num${v !== null && v === best ? ' better' : ''}`, textContent: fmt(v) });
     const meaning = what.replace(/REF/g, refWord);
@@ -913,26 +1238,59 @@ function renderMetrics(src, result) {
   const notes = [];
   if (worse.raw.length) notes.push(`worse than raw on: ${worse.raw.join(', ')}`);
   if (worse.trivial.length) notes.push(`worse than the trivial baseline on: ${worse.trivial.join(', ')}`);
-  $('metrics-worse').textContent = notes.length ? `The calibrated figures are ${notes.join('; ')}.` : '';
-  $('metrics-worse').hidden = notes.length === 0;
+  const w = $('metrics-worse');
+  w.replaceChildren();
+  if (notes.length) {
+    w.append(`The calibrated figures are ${notes.join('; ')}.`);
+    // the likely cause, when the page knows it: one rest pose leaves the accelerometer's bias
+    // across gravity open, which is what the accelerometer rows measure
+    const onePose = result.summary.warnings.some((x) => x.code === 'ONE_POSE');
+    if (onePose && [...worseKeys].some((k) => ACC_ROWS.has(k))) {
+      const a = el('a', { href: '#res-tip', textContent: 'the advice above (one rest pose)' });
+      a.addEventListener('click', (e) => {
+        e.preventDefault();
+        $('res-tip').scrollIntoView({ block: 'center', behavior: 'smooth' });
+        $('res-tip').focus({ preventScroll: true });
+      });
+      w.append(' Likely cause: ', a, " — the accelerometer's bias across gravity could not be calibrated from this recording.");
+    }
+  }
+  w.hidden = notes.length === 0;
   // a reference that does not span the recording's time may be another recording's: that puts
   // every figure in doubt, so it is said first, on its own
   $('metrics-refnote').textContent = cal.reference_note ? `This reference may belong to another recording: ${cal.reference_note}.` : '';
   $('metrics-refnote').hidden = !cal.reference_note;
   $('metrics-ref').textContent = `(${src.reference.label}; trivial = rest gyro mean removed, accelerometer scaled to g)`;
   $('metrics-legend').replaceChildren(...legend);
-  $('metrics-how').textContent = `Orientation: gyro-only strapdown vs ${refWord}. Velocity and position: free strapdown over 10-s windows. Lower is better.`;
+  $('metrics-how').textContent = `Orientation: gyro-only strapdown vs ${refWord}. Velocity and position: free strapdown over 10-s windows. Lower is better. A change is coloured (green better, red worse) only beyond ±${100 * MATERIAL} %; smaller ones (grey) are within the noise of ${cal.windows} windows.`;
   card.hidden = false;
   return cal;
 }
 
 /** What the drawn trajectory is worth: an IMU alone drifts between rests; with a reference, by how much. */
-function renderCaveat(cal) {
+function renderCaveat(cal, path) {
   const p10 = cal?.position_10s_m;
   $('traj-caveat').textContent =
     'Positions from an IMU alone drift between rests (only the rests, and a declared loop closure, hold them): read the path as a sketch, not a survey.' +
     (Number.isFinite(p10) ? ` Against the reference, the calibrated position is off by ${fmt(p10)} m after 10 s of free integration (before/after table).` : '');
+  // Beside the drawing, in words: how far the reference says the device went, and how far the
+  // drawn path is from it (a path of metres for a device that moved centimetres is drift).
+  const st = path?.stats;
+  const note = $('traj-ref');
+  note.hidden = !st;
+  note.classList.remove('drift');
+  if (!st) return;
+  const m = (v) => `${fmt(v, v < 10 ? 2 : 3)} m`;
+  let text = `The reference: the device was never more than ${m(st.refReach)} from where it started. The drawn path reaches ${m(st.pathReach)} from its start and ends ${m(st.endError)} from the reference's end point${st.worst !== null ? ` (at worst ${m(st.worst)} from it)` : ''}.`;
+  if (st.endError > Math.max(0.5, 2 * st.refReach) || st.pathReach > Math.max(1, 3 * st.refReach)) {
+    text += ` Most of the drawn motion is integration drift, not movement of the device.`;
+    note.classList.add('drift');
+  }
+  note.textContent = text;
 }
+
+const hiddenFromAT = (e) => (e.setAttribute('aria-hidden', 'true'), e);
+const obsWords = (p) => (p.estimated ? (p.observable ? 'observable' : 'not observable: near its prior') : 'held at its prior');
 
 const prettyUnit = (u) => u.replace(/\^2/g, '²').replace(/^uT$/, 'µT');
 
@@ -969,7 +1327,13 @@ function renderParams(result, truth) {
     }
     cells.push(
       el('td', { textContent: prettyUnit(p.unit) }),
-      el('td', {}, el('span', { className: `obs ${p.observable ? 'yes' : 'no'}`, textContent: p.observable ? '●' : '○', title: p.estimated ? (p.observable ? 'observable' : 'not observable: near its prior') : 'held at its prior' })),
+      el(
+        'td',
+        {},
+        // (the glyph is for the eye; a screen reader reads the words)
+        hiddenFromAT(el('span', { className: `obs ${p.observable ? 'yes' : 'no'}`, textContent: p.observable ? '●' : '○', title: obsWords(p) })),
+        el('span', { className: 'sr-only', textContent: obsWords(p) }),
+      ),
     );
     body.append(el('tr', { className: `param${p.estimated ? '' : ' dim'}` }, ...cells));
   }
@@ -1027,15 +1391,34 @@ function renderWarnings(warnings) {
     .sort((a, b) => b.serious - a.serious);
   $('res-warn-list').replaceChildren(
     ...list.map(({ w, title, serious }) =>
-      el('li', { className: serious ? 'serious' : '' }, el('strong', { textContent: title }), ' ', el('code', { textContent: w.code }), el('br'), el('span', { textContent: w.message })),
+      el('li', { className: serious ? 'serious' : '' }, el('strong', { textContent: title }), ' ', el('code', { textContent: w.code }), el('br'), el('span', { textContent: plainOptions(w.message) })),
     ),
   );
   $('res-warnings').hidden = list.length === 0;
 }
 
-function render(src, result, ms, opts) {
+/** A file name for a heading: may break after _ . - (not inside a word). */
+function breakable(name) {
+  const out = [];
+  for (const part of name.split(/(?<=[_.\-/])/)) out.push(part, el('wbr'));
+  return out;
+}
+
+function render(src, result, ms, opts, extra = {}) {
   const rec = src.recording;
-  $('res-title').textContent = src.name;
+  // A reference that cannot score this recording (another recording's): the calibration is
+  // still this recording's and usable; the reference's problem is said apart, and it is dropped.
+  let scores = null;
+  hideRefProblem();
+  if (src.reference) {
+    try {
+      scores = scoreReference(src, result);
+    } catch (e) {
+      showRefProblem(e, src.reference.name, src.name, 'together');
+      src = { ...src, reference: null };
+    }
+  }
+  $('res-title').replaceChildren(...breakable(src.name));
   $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? (opts.use_magnetometer ? '9-DoF' : '9-DoF, magnetometer not used') : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
   const rep = $('res-report');
   // (a line is text, or a function of the options that makes its item; units as they are written)
@@ -1056,9 +1439,10 @@ function render(src, result, ms, opts) {
       ? `To calibrate better: this simulated walk rests in one pose, like most recordings, so the accelerometer's bias across gravity could not be told from a tilt of the gyro${figures}. When you record, start by resting the device ${faces}. ${gain}`
       : `To calibrate better: every rest in this recording is in one pose, so the accelerometer's bias across gravity could not be told from a tilt of the gyro${figures}. Start the next recording by resting the device ${faces}. ${gain}`;
   renderWarnings(result.summary.warnings);
+  renderEarthNote(src, opts, extra.earthCleared);
   geoNote();
   $('results').hidden = false;
-  const refPos = src.reference ? parseReferencePositions(src.reference.csv) : null;
+  const refPos = src.reference ? parseReference(src.reference.csv) : null;
   const path = preparePath(result, opts, refPos);
   state.current = { src, result, path, opts };
   view3d.setPath(path, state.colorMode);
@@ -1069,7 +1453,8 @@ function render(src, result, ms, opts) {
   renderParams(result, src.reference?.truth);
   $('params-truth').hidden = !src.reference?.truth;
   renderSummary(result, ms, opts);
-  renderCaveat(renderMetrics(src, result));
+  renderHeadingLabels(path);
+  renderCaveat(renderMetrics(src, result, scores), path);
 }
 
 // ------------------------------------------------------------------ downloads
@@ -1125,6 +1510,32 @@ function wire() {
       state.place = null;
       geoNote();
     });
+  // a field typed in is the user's own (not the sample's, nor the looked-up place's)
+  for (const id of ['opt-earth-f', 'opt-earth-i'])
+    $(id).addEventListener('input', () => {
+      state.earthFrom = earthFieldSet() ? { kind: 'typed', label: 'typed in under Options' } : null;
+    });
+  $('btn-earth-clear').addEventListener('click', () => {
+    $('opt-earth-f').value = '';
+    $('opt-earth-i').value = '';
+    state.earthFrom = null;
+    clearInvalid();
+    updateOptActive();
+    if (state.current) calibrateSource(state.current.src);
+  });
+  $('ref-ask-use').addEventListener('click', () => {
+    const a = state.refAsk;
+    if (a && state.current) applyReference(a.src, a.scores, a.extra);
+  });
+  $('ref-ask-keep').addEventListener('click', () => {
+    hideRefAsk();
+    // (focus was on this button, now hidden: it goes to the results it kept)
+    $('res-title').focus({ preventScroll: true });
+  });
+  $('btn-run-again').addEventListener('click', () => {
+    const src = state.cancelled;
+    if (src) calibrateSource(src);
+  });
   // an edited field is no longer the one the options error was about
   $('options').addEventListener('input', (e) => e.target.removeAttribute?.('aria-invalid'));
   $('options').addEventListener('input', () => checkOptionsChanged());

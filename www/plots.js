@@ -47,6 +47,37 @@ function pickIndices(n, ref) {
   return Uint32Array.from(out);
 }
 
+/**
+ * The magnetometer weight as a line that can be read: per-sample weights of a fast sensor swing
+ * between 0 and 1 from one sample to the next (a solid band when drawn). Buckets of at least
+ * 0.25 s (and at most MAX_POINTS / 2 of them), and their mean: a disturbance (weights near 0
+ * for a while) still shows as a dip. Returns [t, mean] with `window` (words).
+ */
+function weightSeries(t, w) {
+  const n = t.length;
+  const dur = n > 1 ? t[n - 1] - t[0] : 0;
+  const rate = dur > 0 ? (n - 1) / dur : 1;
+  const size = Math.max(1, Math.round(rate * 0.25), Math.ceil(n / (MAX_POINTS / 2)));
+  const ts = [];
+  const mean = [];
+  for (let i0 = 0; i0 < n; i0 += size) {
+    const i1 = Math.min(n, i0 + size);
+    let sum = 0;
+    for (let i = i0; i < i1; i++) sum += w[i];
+    ts.push((t[i0] + t[i1 - 1]) / 2);
+    mean.push(sum / (i1 - i0));
+  }
+  // (the line spans the recording's whole time, as the signals' plot does: the two share one axis)
+  if (n > 0) {
+    ts[0] = t[0];
+    if (ts.length === 1) ts.push(t[n - 1]), mean.push(mean[0]);
+    else ts[ts.length - 1] = t[n - 1];
+  }
+  const out = [ts, mean];
+  out.window = size === 1 ? 'each sample' : `${(size / rate).toFixed(2)} s`;
+  return out;
+}
+
 function norms(v, n) {
   const out = new Float64Array(n);
   for (let i = 0; i < n; i++) out[i] = Math.hypot(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
@@ -287,8 +318,7 @@ export class Plots {
     this.wt?.destroy();
     this.weightEl.replaceChildren();
     const { traj } = this;
-    const idx = pickIndices(traj.t.length, traj.magWeight);
-    const data = [Array.from(idx, (i) => traj.t[i]), Array.from(idx, (i) => traj.magWeight[i])];
+    const data = weightSeries(traj.t, traj.magWeight);
     const th = theme();
     const axes = [{ label: 'time (s)', size: 36 }, { label: 'weight', size: LEFT, values: (u, v) => v.map((x) => x.toFixed(1)) }];
     if (this.wtRight) axes.push({ side: 1, label: '', size: RIGHT, values: (u, v) => v.map(() => ''), grid: { show: false }, ticks: { show: false } });
@@ -299,12 +329,12 @@ export class Plots {
         scales: { x: { time: false }, y: { range: [0, 1.05] } },
         series: [
           { label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) },
-          { label: 'magnetometer weight', stroke: th.weight, fill: `${th.weight}29` /* (#rrggbb + alpha 0.16) */, width: 1.3 },
+          { label: `magnetometer weight (mean over ${data.window})`, stroke: th.weight, fill: `${th.weight}29` /* (#rrggbb + alpha 0.16) */, width: 1.3 },
         ],
         axes: themed(axes, th),
         ...this.common(() => this.sig),
       },
-      data,
+      data.slice(0, 2),
       this.weightEl,
     );
     if (zoom && Number.isFinite(zoom.min)) this.wt.setScale('x', zoom);

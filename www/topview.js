@@ -1,4 +1,4 @@
-// The top view (x east, y north) on a 2-D canvas: equal scale, metre grid, rest markers, loop
+// The top view (x east, y north when the heading is magnetic; level axes otherwise) on a 2-D canvas: equal scale, metre grid, rest markers, loop
 // closures, start/end, the reference path when there is one.
 
 import { colorOf, COLORS } from './colors.js';
@@ -9,7 +9,7 @@ import { colorOf, COLORS } from './colors.js';
 function theme() {
   const cs = getComputedStyle(document.documentElement);
   const v = (name, fallback) => cs.getPropertyValue(name).trim() || fallback;
-  return { bg: v('--top-bg', '#fbfcfd'), grid: v('--top-grid', '#e5eaef'), label: v('--top-label', '#6b7a89'), ref: v('--top-ref', '#000000') };
+  return { bg: v('--top-bg', '#fbfcfd'), grid: v('--top-grid', '#e5eaef'), label: v('--top-label', '#6b7a89'), ref: v('--top-ref', '#000000'), halo: v('--top-halo', '') };
 }
 
 /** `#rrggbb` → [r, g, b]. */
@@ -36,6 +36,7 @@ export class TopView {
     this.scaleLabel = scaleLabel;
     this.path = null;
     this.mode = 'time';
+    this.axisWords = 'x east, y north'; // set by the page from the navigation's heading kind
     new ResizeObserver(() => this.draw()).observe(canvas);
   }
 
@@ -110,9 +111,13 @@ export class TopView {
     }
     ctx.stroke();
     ctx.textBaseline = 'top';
-    for (let gx = gx0; X(gx) <= w; gx += step) if (X(gx) > 24) ctx.fillText(fmtM(gx, step), X(gx) + 3, h - 13);
+    // (a label that would not fit whole before the right edge is left out, not cut)
+    for (let gx = gx0; X(gx) <= w; gx += step) {
+      const label = fmtM(gx, step);
+      if (X(gx) > 24 && X(gx) + 3 + ctx.measureText(label).width <= w - 2) ctx.fillText(label, X(gx) + 3, h - 13);
+    }
     for (let gy = gy0; Y(gy) >= 0; gy += step) if (Y(gy) < h - 26) ctx.fillText(fmtM(gy, step), 3, Y(gy) + 2);
-    if (this.scaleLabel) this.scaleLabel.textContent = `grid ${fmtM(step, step)} · x east, y north`;
+    if (this.scaleLabel) this.scaleLabel.textContent = `grid ${fmtM(step, step)} · ${this.axisWords}`;
 
     // North arrow (the frame is ENU).
     ctx.save();
@@ -132,8 +137,21 @@ export class TopView {
 
     // The path, one segment per decimated step (coloured).
     const u = this.mode === 'mag' ? path.uMag : path.uTime;
-    ctx.lineWidth = 2.2;
     ctx.lineCap = 'round';
+    // On the dark background the time ramp's dark purple start would vanish: a light halo under
+    // the whole path keeps every part of it visible.
+    if (th.halo) {
+      ctx.strokeStyle = th.halo;
+      ctx.lineWidth = 4.6;
+      ctx.lineJoin = 'round';
+      ctx.beginPath();
+      for (let i = 0; i < n; i++) {
+        if (i === 0) ctx.moveTo(X(p[0]), Y(p[1]));
+        else ctx.lineTo(X(p[3 * i]), Y(p[3 * i + 1]));
+      }
+      ctx.stroke();
+    }
+    ctx.lineWidth = 2.2;
     for (let i = 1; i < n; i++) {
       const [r, g, b] = colorOf(this.mode, u[i]);
       ctx.strokeStyle = `rgb(${r | 0},${g | 0},${b | 0})`;

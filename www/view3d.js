@@ -43,6 +43,14 @@ export class View3D {
     this.camera.up.set(0, 0, 1); // ENU: z is up
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = false;
+    // On a touch screen one finger moving up or down scrolls the page (the view is full width on
+    // a phone: it must not trap the scroll); sideways it orbits, two fingers zoom and pan.
+    // (OrbitControls sets touch-action: none when it connects; this replaces it.)
+    this.renderer.domElement.style.touchAction = 'pan-y';
+    // Shift + arrow: 10° a press (the default turns 2π/height, under 1° on a 340-px view)
+    this.keyRotateFor = () => {
+      this.controls.keyRotateSpeed = (10 / 360) * (this.renderer.domElement.clientHeight || 340);
+    };
     this.controls.addEventListener('change', () => this.render());
     // Keyboard: the view takes focus; arrows pan, Shift + arrows orbit (OrbitControls), + and −
     // zoom.
@@ -70,6 +78,7 @@ export class View3D {
     const w = this.container.clientWidth || 300;
     const h = this.container.clientHeight || 300;
     this.renderer.setSize(w, h, false);
+    this.keyRotateFor?.();
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     this.render();

@@ -48,13 +48,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
   };
   const text = (sel) => page.locator(sel).innerText();
   /**
-   * The before/after table's change columns: "−x %" green, "+x %" red with x ≥ 1, a change that
-   * rounds to nothing "0 %" in neither colour (never "−0 %" or "+0 %"). Returns the cells.
+   * The before/after table's change columns: "−x %" green, "+x %" red when x > 5 (material),
+   * grey ("slight") from 1 to 5, a change that rounds to nothing "0 %" in neither colour (never
+   * "−0 %" or "+0 %"). Returns the cells.
    */
   const vsCellsAgree = async () => {
     const cells = await page.locator('#metrics tbody tr:not(.dim) td:nth-child(n+5)').evaluateAll((tds) => tds.map((td) => [td.textContent, td.className]));
     for (const [t, c] of cells) {
-      const want = /^−[1-9]\d* %$/.test(t) ? 'better' : /^\+[1-9]\d* %$/.test(t) ? 'worse' : /^(0 %|—)$/.test(t) ? '' : null;
+      const x = Number(/^[−+](\d+) %$/.exec(t)?.[1] ?? NaN);
+      const want = x > 5 ? (t[0] === '−' ? 'better' : 'worse') : x >= 1 ? 'slight' : /^(0 %|—)$/.test(t) ? '' : null;
       assert.notEqual(want, null, `a change reads ${t}`);
       assert.equal(c.replace('num', '').trim(), want, `${t}: class ${c}`);
     }
@@ -101,7 +103,20 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(d.isolated, true, 'the page is cross-origin isolated (cooperative cancel)');
     // the table is scored against the simulation's truth, said so, and its terms are defined
     assert.match(await text('#metrics-ref'), /^\(scored against the simulation's truth; /);
-    assert.equal(await text('#metrics-how'), "Orientation: gyro-only strapdown vs the simulation's truth. Velocity and position: free strapdown over 10-s windows. Lower is better.");
+    assert.match(await text('#metrics-how'), /^Orientation: gyro-only strapdown vs the simulation's truth\. Velocity and position: free strapdown over 10-s windows\. Lower is better\. A change is coloured \(green better, red worse\) only beyond ±5 %; smaller ones \(grey\) are within the noise of \d+ windows\.$/);
+    // "worse" only for a material change, and then linked to its likely cause (the one-pose tip)
+    const cells = await vsCellsAgree();
+    const worseRows = cells.filter((c) => Number(/^\+(\d+) %$/.exec(c)?.[1] ?? 0) > 5).length;
+    assert.equal(await page.locator('#metrics-worse').isVisible(), worseRows > 0, cells.join(' '));
+    if (worseRows > 0 && (await page.locator('#res-tip').isVisible())) {
+      const link = page.locator('#metrics-worse a[href="#res-tip"]');
+      if ((await link.count()) > 0) {
+        // (by keyboard: a mouse click would leave the next test's programmatic focus without its ring)
+        await link.focus();
+        await page.keyboard.press('Enter');
+        assert.equal(await page.evaluate(() => document.activeElement?.id), 'res-tip', 'the link takes the focus to the advice');
+      }
+    }
     const terms = await page.locator('#metrics-legend li').allInnerTexts();
     assert.deepEqual(terms.map((t) => t.split(':')[0]), ['integrated-acc velocity error 10 s', 'integrated-acc position error 10 s', 'with the best constant bias (oracle)', 'navigation orientation RMSE'], terms.join(' | '));
     assert.match(terms[1], /the accelerometer integrated for 10 s with the orientation of the simulation's truth: the accelerometer's share of the position error/);
@@ -120,7 +135,11 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(row[0], /^b_a\.x$/);
     for (const i of [1, 2, 3, 4, 5]) assert.ok(Number.isFinite(Number(row[i])), `cell ${i}: ${row.join(' | ')}`);
     assert.equal(row[6], 'm/s²');
-    assert.match(row[7], /^[●○]$/);
+    assert.match(row[7], /^[●○]/);
+    // the glyph is hidden from screen readers, which read words instead
+    const obs = await page.locator('#params tr.param').first().locator('td').last().evaluate((td) => ({ glyph: td.querySelector('.obs').getAttribute('aria-hidden'), words: td.querySelector('.sr-only')?.textContent }));
+    assert.deepEqual([obs.glyph, /^(observable|not observable: near its prior|held at its prior)$/.test(obs.words)], ['true', true], JSON.stringify(obs));
+    assert.equal(await page.getAttribute('#topview', 'role'), 'img');
     // the headers are in capitals, but σ (a standard deviation) must not become Σ (a sum)
     const heads = await page.locator('#params thead th').allInnerTexts();
     assert.deepEqual(heads.slice(2, 6), ['1σ', 'PRIOR σ', 'TRUE', '|ERR|/σ'], heads.join(' | '));
@@ -364,6 +383,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       }).observe(title, { childList: true, characterData: true, subtree: true });
     });
     assert.equal(await page.getAttribute('#progress', 'aria-valuenow'), '100', 'the last run ended at 100 %');
+    // what the live region says meanwhile: the stages, not every progress line
+    await page.evaluate(() => {
+      window.__live = [];
+      window.__lines = 0;
+      new MutationObserver(() => window.__live.push(document.getElementById('status-live').textContent)).observe(document.getElementById('status-live'), { childList: true, characterData: true, subtree: true });
+      new MutationObserver(() => window.__lines++).observe(document.getElementById('status-line'), { childList: true, characterData: true, subtree: true });
+    });
+    assert.equal(await page.getAttribute('#status', 'aria-live'), null, 'the status card itself is not a live region');
     await page.setInputFiles('#file-input', { name: 'long.imu.csv', mimeType: 'text/csv', buffer: Buffer.from(lib.toCalibratedCsv(long.recording)) });
     await page.waitForFunction((b) => Number(document.body.dataset.runs || 0) > b && document.body.dataset.state === 'running', before, { timeout: 30_000, polling: 20 });
     // While the worker computes, the page must stay responsive: timers fire on time.
@@ -405,6 +432,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#progress').isVisible(), false);
     assert.doesNotMatch(await page.getAttribute('#results', 'class') ?? '', /\bstale\b/);
     assert.match(await text('#res-title'), /^4 files/);
+    // the focus (it was on Cancel, now hidden) is on the button that runs the cancelled one again
+    assert.equal(await page.evaluate(() => document.activeElement?.id), 'btn-run-again');
+    assert.equal(await text('#btn-run-again'), 'Run it again');
+    const live = await page.evaluate(() => window.__live);
+    const lines = await page.evaluate(() => window.__lines);
+    console.log(`while calibrating: ${lines} progress lines, ${live.length} live announcements (${live.join(' | ')})`);
+    assert.ok(live.length <= 8 && live.length < lines, `${live.length} announcements for ${lines} lines`);
+    assert.ok(live.some((t) => /^adjusting the 42 parameters…$/.test(t)) && /^Cancelled/.test(live[live.length - 1]), live.join(' | '));
     await shot('cancelled.png', { fullPage: false });
   });
 
@@ -439,6 +474,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       await page.click('#btn-rerun');
       assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
       assert.match(await text('#res-sub'), / · 9-DoF, magnetometer not used · /);
+      // no magnetometer: the heading is relative, and the labels do not claim east and north
+      assert.match(await text('#top-scale'), /· x, y level; heading 0 at the start, not north$/);
+      assert.match(await text('#view3d-caption'), /the heading is 0 at the start \(no magnetometer\), not north/);
+      assert.match(await text('#legend'), /reference \(.*turned \d+° (anti)?clockwise to the path's start heading, which is relative \(no magnetometer\)\)/);
     } finally {
       await page.check('#opt-mag');
       await page.uncheck('#opt-returns');
@@ -506,15 +545,21 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.equal(await page.inputValue('#opt-earth-f'), '49.8');
       assert.equal(await page.inputValue('#opt-earth-i'), '68.0');
       await shot('options-earth-field.png', { fullPage: false, clip: await page.locator('#options').boundingBox() });
-      // the GeoJSON is placed there; the sample's heading is local for this field, so not turned
+      // the looked-up place is where the user recorded, not the simulated sample's place: the
+      // sample is calibrated without that field (no false FIELD_NOT_EARTH), and says so
       before = await runs(page);
       await page.click('#btn-sample');
       assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.doesNotMatch(await text('#summary'), /FIELD_NOT_EARTH/);
+      assert.match(await text('#res-earth'), /^The earth field under Options \(49\.8 µT, 68\.0°, the World Magnetic Model at 52\.512°, 13\.327° on 2021-06-01\) is for your recordings: the sample is simulated at its own place and was calibrated without it\.$/);
+      assert.match(await text('#options summary'), /earth field 49\.8 µT, 68\.0°/, 'the closed Options say which field is set');
+      // the GeoJSON is placed there; the sample's heading is absolute (unchecked), so turned by −D
       const [dl] = await Promise.all([page.waitForEvent('download'), page.click('[data-dl="geojson"]')]);
       const props = JSON.parse(readFileSync(await dl.path(), 'utf8')).features[0].properties;
-      assert.deepEqual(props.origin, { lat_deg: 52.512, lon_deg: 13.327, heading_deg: 0 });
+      assert.deepEqual([props.origin.lat_deg, props.origin.lon_deg], [52.512, 13.327]);
+      assert.ok(Math.abs(props.origin.heading_deg + 4.44) < 0.01, JSON.stringify(props.origin));
       assert.match(await text('#geo-note'), /^GeoJSON: placed at 52\.512°, 13\.327°/);
-      assert.equal(props.heading, 'local');
+      assert.equal(props.heading, 'absolute');
       assert.equal(props.origin_arbitrary, false);
       // the sample keeps its own (standard) gravity; the place's applies to the user's recordings
       assert.match(await text('#summary'), /gravity\s+9\.80665 m\/s²/);
@@ -528,6 +573,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.match(await text('#res-report'), /the heading was checked against it/);
       assert.equal(await page.locator('#res-report button').count(), 0, 'in use: no button');
       assert.equal(await page.locator('#opt-changed').isVisible(), false);
+      // the field in use is said beside the results, with one click to clear it
+      assert.match(await text('#res-earth'), /^The heading was checked against the earth field set under Options: [\d.]+ µT, inclination [\d.]+° \(the sample's simulated place, for the sample only\)/);
+      before = await runs(page);
+      await page.click('#btn-earth-clear');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.deepEqual([await page.inputValue('#opt-earth-f'), await page.inputValue('#opt-earth-i')], ['', '']);
+      assert.equal(await page.locator('#res-earth').isVisible(), false);
+      assert.equal(await page.locator('#res-report button:has-text("Use it")').count(), 1);
     } finally {
       for (const id of ['#opt-earth-f', '#opt-earth-i', '#opt-lat', '#opt-lon']) await page.fill(id, '');
       await page.click('#options summary');
@@ -579,7 +632,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.inputValue('#col-t'), '');
     // importing with columns missing says which
     await page.click('#columns-import');
-    assert.match(await text('#columns-msg'), /Choose a column for t, acc_x/);
+    assert.equal(await text('#columns-msg'), "Choose a column for the time, the accelerometer's x, y and z and the gyroscope's x, y and z.");
+    // each dropdown is named by its group and its own label, not a bare "x" or "unit"
+    for (const name of ['time column', 'accelerometer x', 'gyroscope z', 'magnetometer (optional) y', 'accelerometer unit', 'time unit'])
+      assert.equal(await page.getByRole('combobox', { name, exact: true }).count(), 1, name);
     const pick = { t: 0, acc_x: 1, acc_y: 2, acc_z: 3, gyr_x: 4, gyr_y: 5, gyr_z: 6, mag_x: 7, mag_y: 8, mag_z: 9 };
     for (const [role, i] of Object.entries(pick)) await page.selectOption(`#col-${role}`, String(i));
     assert.equal(await text('#columns-msg'), '', 'a new choice clears the message');
@@ -606,15 +662,17 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const anon = { name: 'anon.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') };
     await page.setInputFiles('#file-input', anon);
     await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
-    // (scored against the results shown, messung.csv's, whose times it does not cover: an error
-    // naming the reference, the results kept)
+    // (scored against the results shown, messung.csv's, whose times it does not cover: the
+    // reference's problem is said apart, the results stay as they were, no error card)
     await page.setInputFiles('#file-input', { name: 'walk.ref.csv', mimeType: 'text/csv', buffer: Buffer.from(sim.refCsv) });
-    await waitState(page, ['error'], 10_000);
-    assert.match(`${await text('#error-message')} ${await text('#error-where')}`, /walk\.ref\.csv/);
-    assert.equal(await text('#error-title'), 'This reference cannot score messung.csv', 'not "Could not use this recording"');
-    assert.match(await text('#error-code'), /^[A-Z_]+$/);
-    assert.match(await text('#res-stale'), /still those of messung\.csv/);
-    assert.equal(await page.locator('#columns').isVisible(), false, 'the chooser of anon.csv stays open under the new error');
+    await page.locator('#ref-problem').waitFor({ state: 'visible', timeout: 10_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.state), 'results');
+    assert.equal(await page.locator('#error').isVisible(), false);
+    assert.equal(await text('#ref-problem-title'), 'The reference walk.ref.csv cannot score messung.csv', 'not "Could not use this recording"');
+    assert.match(await text('#ref-problem-code'), /^[A-Z_]+$/);
+    assert.match(await text('#ref-problem-hint'), /^Nothing changed: the results shown are as before/);
+    assert.match(await text('#res-title'), /messung\.csv/);
+    assert.equal(await page.locator('#columns').isVisible(), false, 'the chooser of anon.csv stays open under the new message');
     // the next test starts the recorder with the chooser open
     await page.setInputFiles('#file-input', anon);
     await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
@@ -638,6 +696,24 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await text('#rec-timer'), '0:00.0');
     assert.doesNotMatch(await page.getAttribute('#src-record', 'class'), /active/);
     assert.equal(await text('#btn-record'), 'Start recording');
+  });
+
+  it('says that nothing was recorded when stopped before the sensors delivered a reading (no error, nothing to save)', async () => {
+    await page.click('#btn-record');
+    // until real readings arrive the page waits: it does not claim to record
+    await page.waitForFunction(() => /^Waiting for the motion sensors/.test(document.getElementById('rec-msg').textContent), null, { timeout: 10_000 });
+    assert.equal(await text('#btn-record'), 'Stop');
+    assert.equal(await text('#rec-timer'), '0:00.0');
+    const before = await runs(page);
+    await page.click('#btn-record');
+    assert.equal(await text('#rec-msg'), 'Stopped before the motion sensors delivered any reading: nothing was recorded.');
+    assert.doesNotMatch(await page.getAttribute('#rec-msg', 'class') ?? '', /\bbad\b/, 'not an error');
+    assert.equal(await page.locator('#error').isVisible(), false, 'no red error card');
+    assert.equal(await page.locator('#btn-rec-save').isVisible(), false, 'nothing to save');
+    assert.equal(await runs(page), before, 'nothing calibrated');
+    assert.notEqual(await page.evaluate(() => document.body.dataset.state), 'error');
+    assert.equal(await text('#btn-record'), 'Start recording');
+    await page.locator('#src-record').screenshot({ path: join(ARTIFACTS, 'record-stopped-early.png') });
   });
 
   it('records this device (fake Generic Sensors fed with a simulation), calibrates it, and saves the recording', { timeout: 90_000 }, async () => {
@@ -744,14 +820,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.deepEqual(await page.locator('#metrics thead th').allInnerTexts().then((h) => h.map((x) => x.toLowerCase())), ['metric', 'raw', 'trivial', 'calibrated', 'vs raw', 'vs trivial']);
       // the note under the table names every row where the calibrated figure loses, from the table's own figures
       const rows = await page.locator('#metrics tbody tr:not(.dim)').evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
-      // (losing: calibrated higher by at least 1 % once rounded, "+x %" in the vs-raw (4) or vs-trivial (5) column)
-      const losing = (col) => rows.filter((r) => /^\+/.test(r[col + 3])).map((r) => r[0].replace(/ \([^()]*\)$/, ''));
+      // (losing: calibrated higher by more than 5 % (material) once rounded, "+x %" in the vs-raw (4) or vs-trivial (5) column)
+      const losing = (col) => rows.filter((r) => Number(/^\+(\d+) %$/.exec(r[col + 3])?.[1] ?? 0) > 5).map((r) => r[0].replace(/ \([^()]*\)$/, ''));
       const note = await page.locator('#metrics-worse').innerText().catch(() => '');
       const want = [];
       if (losing(1).length) want.push(`worse than raw on: ${losing(1).join(', ')}`);
       if (losing(2).length) want.push(`worse than the trivial baseline on: ${losing(2).join(', ')}`);
-      assert.ok(want.length > 0, 'BROAD 14: the calibration loses to the trivial baseline on the 10-s position (measured)');
-      assert.equal(note, `The calibrated figures are ${want.join('; ')}.`);
+      if (want.length) assert.ok(note.startsWith(`The calibrated figures are ${want.join('; ')}.`), `${note} | ${want.join('; ')}`);
+      else assert.equal(await page.locator('#metrics-worse').isVisible(), false);
       await vsCellsAgree();
       // the navigation's own orientation: only the calibrated column has one
       const nav = rows.find((r) => /^navigation orientation RMSE/.test(r[0]));
@@ -767,8 +843,104 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       const refPx = await page.evaluate(() => globalThis.__imuSelfcal.refPixels());
       assert.ok(refPx > 100, `only ${refPx} pixels of the reference are visible in the top view`);
       assert.match(await text('#legend'), /reference/);
+      // beside the drawing, in words: how far the reference went, how far the path is from it
+      assert.match(await text('#traj-ref'), /^The reference: the device was never more than [\d.]+ m from where it started\. The drawn path reaches [\d.]+ m from its start and ends [\d.]+ m from the reference's end point \(at worst [\d.]+ m from it\)\./);
+      assert.match(await text('#top-scale'), /x east, y north \(magnetic\)$/);
     }
     await shot('broad-results.png');
+  });
+
+  it("does not carry the sample's earth field (Use it) to an uploaded recording, and says so (BROAD 05)", { timeout: 90_000 }, async (t) => {
+    if (!existsSync(BROAD_05)) {
+      t.skip(`${BROAD_05} is absent`);
+      return;
+    }
+    let before = await runs(page);
+    await page.click('#btn-sample');
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+    before = await runs(page);
+    await page.click('#res-report button:has-text("Use it")');
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+    const field = [await page.inputValue('#opt-earth-f'), await page.inputValue('#opt-earth-i')];
+    assert.ok(field.every((v) => v !== ''), JSON.stringify(field));
+    assert.match(await text('#options summary'), new RegExp(`earth field ${field[0]} µT, ${field[1]}° \\(the sample's\\)`));
+    before = await runs(page);
+    await page.setInputFiles('#file-input', BROAD_05);
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    // no false warning: the simulated place's field was not applied to BROAD 05, and the page says so
+    assert.doesNotMatch(await text('#summary'), /FIELD_NOT_EARTH/);
+    assert.equal(await page.locator('#res-warn-list li:has-text("FIELD_NOT_EARTH")').count(), 0);
+    assert.deepEqual([await page.inputValue('#opt-earth-f'), await page.inputValue('#opt-earth-i')], ['', '']);
+    assert.equal(await page.locator('#res-earth').isVisible(), true);
+    assert.match(await text('#res-earth'), new RegExp(`^The earth field the sample set under Options \\(${field[0]} µT, ${field[1]}°: the simulated place's\\) was cleared: it is not where 05_\\S+\\.imu\\.csv was recorded\\.`));
+    assert.doesNotMatch(await text('#options summary'), /earth field/);
+    await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad05-earth-cleared.png') });
+    // a field the user typed does apply, and is said beside the results with a one-click clear
+    await page.click('#options summary');
+    try {
+      await page.fill('#opt-earth-f', field[0]);
+      await page.fill('#opt-earth-i', field[1]);
+      before = await runs(page);
+      await page.click('#btn-rerun');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.match(await text('#res-earth'), /^The heading was checked against the earth field set under Options: .*\(typed in under Options\)\. If it is not where this was recorded, its warnings are false\./);
+      assert.match(await text('#summary'), /FIELD_NOT_EARTH/, 'the typed field is not BROAD 05\'s place');
+      before = await runs(page);
+      await page.click('#btn-earth-clear');
+      assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.doesNotMatch(await text('#summary'), /FIELD_NOT_EARTH/);
+      assert.equal(await page.locator('#res-earth').isVisible(), false);
+    } finally {
+      await page.fill('#opt-earth-f', '');
+      await page.fill('#opt-earth-i', '');
+      await page.click('#options summary');
+    }
+  });
+
+  it("asks before another recording's reference replaces the sample's scoring; a mismatched pair is calibrated, its reference's problem said apart", { timeout: 120_000 }, async (t) => {
+    const ref05 = BROAD_05.replace(/\.imu\.csv$/, '.ref.csv');
+    const ref31 = BROAD_MAGNET.replace(/\.imu\.csv$/, '.ref.csv');
+    if (!existsSync(BROAD_05) || !existsSync(ref05) || !existsSync(ref31)) {
+      t.skip('BROAD 05 or 31 is absent');
+      return;
+    }
+    let before = await runs(page);
+    await page.click('#btn-sample');
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+    const table = await text('#metrics');
+    before = await runs(page);
+    await page.setInputFiles('#file-input', ref05);
+    await page.locator('#ref-ask').waitFor({ state: 'visible', timeout: 20_000 });
+    assert.match(await text('#ref-ask-title'), /^05_\S+\.ref\.csv is probably not the reference of sample — simulated torso_walk/);
+    assert.match(await text('#ref-ask-text'), /^The reference spans 207\.2 s .* the recording 70\.0 s .*The results keep their scoring against the simulation's truth unless you choose otherwise\.$/);
+    assert.equal(await text('#metrics'), table, "the sample's scoring stays while asking");
+    assert.match(await text('#metrics-ref'), /^\(scored against the simulation's truth/);
+    assert.equal(await page.evaluate(() => document.body.dataset.state), 'results');
+    await page.locator('#ref-ask').screenshot({ path: join(ARTIFACTS, 'reference-ask.png') });
+    await page.click('#ref-ask-keep');
+    assert.equal(await page.locator('#ref-ask').isVisible(), false);
+    assert.equal(await text('#metrics'), table);
+    assert.equal(await runs(page), before, 'no calibration');
+    // a pair that does not belong together: the recording is calibrated; the reference is said apart
+    before = await runs(page);
+    await page.setInputFiles('#file-input', [BROAD_05, ref31]);
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    assert.equal(await page.locator('#error').isVisible(), false, 'not "Could not use this recording"');
+    assert.match(await text('#res-title'), /05_undisturbed_slow_rotation_with_breaks_B/);
+    assert.equal(await page.locator('#params tr.param').count(), 42);
+    assert.equal(await page.locator('#ref-problem').isVisible(), true);
+    assert.equal(await text('#ref-problem-title'), 'The reference 31_disturbed_stationary_magnet_D.ref.csv cannot score 05_undisturbed_slow_rotation_with_breaks_B.imu.csv');
+    assert.equal(await text('#ref-problem-code'), 'LENGTH_MISMATCH');
+    assert.match(await text('#ref-problem-hint'), /^The recording itself is fine: it was calibrated without this reference/);
+    assert.equal(await page.locator('#metrics-card').isVisible(), false);
+    assert.equal(await page.locator('#traj-ref').isVisible(), false, 'no reference drawn or compared');
+    assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 100);
+    await shot('reference-mismatched-pair.png', { fullPage: false });
+    // the next input without a reference problem: the card goes
+    before = await runs(page);
+    await page.click('#btn-sample');
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+    assert.equal(await page.locator('#ref-problem').isVisible(), false);
   });
 
   it('scores the results shown against a reference added afterwards (BROAD 05), without calibrating again', { timeout: 90_000 }, async (t) => {
@@ -811,6 +983,13 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     // (BROAD 05 turns in place: its reference moves 0.3 m, a few pixels at the path's scale)
     const refPx = await page.evaluate(() => globalThis.__imuSelfcal.refPixels());
     assert.ok(refPx > 0 && refPx0 === 0, `${refPx0} → ${refPx} reference pixels`);
+    // … so the page says in words that the metres of path drawn are drift
+    const words = await text('#traj-ref');
+    const reach = Number(/never more than ([\d.]+) m/.exec(words)?.[1]);
+    const end = Number(/ends ([\d.]+) m from the reference's end point/.exec(words)?.[1]);
+    assert.ok(reach < 1 && end > 3, words);
+    assert.match(words, /Most of the drawn motion is integration drift, not movement of the device\.$/);
+    assert.match(await page.getAttribute('#traj-ref', 'class'), /\bdrift\b/);
   });
 
   it('lists the warnings of BROAD 31 (a magnet: the magnetometer not calibrated) apart from the tip', { timeout: 90_000 }, async (t) => {
@@ -823,8 +1002,11 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     await page.setInputFiles('#file-input', [BROAD_MAGNET, ref]);
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
     const items = await page.locator('#res-warn-list li').allInnerTexts();
-    assert.match(items[0] ?? '', /^The magnetometer was not calibrated \(disturbed field\) MAG_INCONSISTENT\n.*keeps its prior values \(uncalibrated, unless/s, items.join(' | '));
+    assert.match(items[0] ?? '', /^The magnetometer was not calibrated \(disturbed field\) MAG_INCONSISTENT\n.*keeps its prior (values \(uncalibrated|\(uncalibrated\) values)/s, items.join(' | '));
     assert.match(await page.locator('#res-warn-list li').first().getAttribute('class'), /serious/);
+    // the library's option names are said as the form's labels
+    assert.match(items[0], /untick Options → “Use the magnetometer”/);
+    assert.doesNotMatch(items.join(' '), /use_magnetometer|options\.prior|options\.instability/);
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better: every rest in this recording is in one pose.*Start the next recording by resting/);
     await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad31-warnings.png') });
@@ -848,7 +1030,20 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     // moves, so the dark theme's test after this one sees it in the top view
     if (existsSync(BROAD_REF)) {
       const again = await runs(page);
+      const table = await text('#metrics');
       await page.setInputFiles('#file-input', BROAD_REF);
+      // not replacing the scoring shown without a word: asked first, and kept when the answer is no
+      await page.locator('#ref-ask').waitFor({ state: 'visible', timeout: 20_000 });
+      assert.match(await text('#ref-ask-title'), /^14_undisturbed_slow_translation_with_breaks_B\.ref\.csv is probably not the reference of 31_/);
+      assert.match(await text('#ref-ask-text'), /^The reference spans 193\.9 s .*The results keep their scoring against 05_\S+\.ref\.csv unless you choose otherwise\.$/);
+      assert.equal(await page.evaluate(() => document.activeElement?.id), 'ref-ask-keep');
+      assert.equal(await text('#metrics'), table, 'the scoring shown is unchanged while asking');
+      await page.click('#ref-ask-keep');
+      assert.equal(await page.locator('#ref-ask').isVisible(), false);
+      assert.equal(await text('#metrics'), table);
+      await page.setInputFiles('#file-input', BROAD_REF);
+      await page.locator('#ref-ask').waitFor({ state: 'visible', timeout: 20_000 });
+      await page.click('#ref-ask-use');
       await page.waitForFunction(() => /^Reference 14_/.test(document.getElementById('status-title').textContent), null, { timeout: 20_000 });
       assert.equal(await runs(page), again);
       assert.match(await text('#metrics-refnote'), /^This reference may belong to another recording: the reference spans 193\.9 s \(0\.0–193\.9 s\) and the recording 174\.4 s /);
@@ -953,7 +1148,11 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(zoomed.distance < before.distance * 0.9, `${JSON.stringify(before)} → ${JSON.stringify(zoomed)}`);
     await page.keyboard.press('Shift+ArrowLeft');
     const turned = await page.evaluate(() => globalThis.__imuSelfcal.camera());
-    assert.ok(Math.abs(turned.azimuth - zoomed.azimuth) > 0.01, `${JSON.stringify(zoomed)} → ${JSON.stringify(turned)}`);
+    const deg = (Math.abs(turned.azimuth - zoomed.azimuth) * 180) / Math.PI;
+    assert.ok(deg > 8 && deg < 12, `Shift + arrow turned ${deg.toFixed(2)}°: ${JSON.stringify(zoomed)} → ${JSON.stringify(turned)}`);
+    // on a touch screen a vertical swipe scrolls the page (the view does not trap it)
+    assert.equal(await canvas.evaluate((c) => getComputedStyle(c).touchAction), 'pan-y');
+    assert.equal(await page.locator('#view3d').evaluate((c) => getComputedStyle(c).touchAction), 'pan-y');
     await page.keyboard.press('-');
     const back = await page.evaluate(() => globalThis.__imuSelfcal.camera());
     assert.ok(Math.abs(back.distance - before.distance) < 1e-6 * before.distance, `${JSON.stringify(before)} → ${JSON.stringify(back)}`);
