@@ -238,9 +238,12 @@ fn windows(rec: &Recording) -> (Vec<(usize, usize)>, usize) {
 /// Compare, over windows of about 0.5 s, how the gravity direction seen by the accelerometer
 /// turned with how the integrated gyroscope says it turned. Tries the gyro as given, scaled by
 /// π/180 or 180/π (a deg/s ↔ rad/s mix-up), and with each of the 48 axis orders and signs.
-/// Returns the best correction when it explains the accelerometer much better than the gyro as
-/// given (median disagreement at least halved and above 2° before), else `None` (also when the
-/// recording has too few near-static windows or too little rotation to decide).
+/// Returns the best correction when it explains the accelerometer clearly better than the gyro
+/// as given (median disagreement above 2° before, cut by at least a quarter and by 1°, and
+/// smaller in at least 60 % of the windows), else `None` (also when the recording has too few
+/// near-static windows or too little rotation to decide). Rotation about gravity does not move
+/// the gravity direction: an axis the device only turned about while it was vertical cannot
+/// be checked.
 pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
     let (wins, a) = windows(rec);
     if wins.len() < 5 {
@@ -274,9 +277,10 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
     let dirs: Vec<(DVec3, DVec3)> = keep.iter().map(|&i| dirs[i]).collect();
     let observed: Vec<f64> = dirs.iter().map(|(u0, u1)| u0.angle_between(*u1)).collect();
     let informative = observed.iter().filter(|&&x| x > 2f64.to_radians()).count();
-    let score = |m: DMat3| -> f64 {
-        let errs: Vec<f64> = wins
-            .iter()
+    // Per-window disagreement (rad) between the observed end direction of gravity and the one
+    // predicted by integrating the gyroscope corrected by `m`.
+    let errors = |m: DMat3| -> Vec<f64> {
+        wins.iter()
             .zip(&dirs)
             .map(|(&(i0, i1), &(u0, u1))| {
                 // The gravity direction is averaged over `a` samples at each end: integrate
@@ -295,43 +299,51 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
                 let pred = q.inverse() * u0;
                 pred.angle_between(u1)
             })
-            .collect();
-        median(errs)
+            .collect()
     };
-    let ident = score(DMat3::IDENTITY);
+    let e_ident = errors(DMat3::IDENTITY);
+    let ident = median(e_ident.clone());
     if !ident.is_finite() || ident < 2f64.to_radians() {
         return None;
     }
-    // First the unit (identity axes), then the axis order and signs at that unit: 3 + 48
-    // candidates instead of 144 (a unit error dominates any axis error).
-    let mut best_scale = (ident, 1.0, "");
+    // Every unit (as given, π/180, 180/π) with every axis order and sign: 144 candidates. The
+    // unit cannot be chosen first: with wrong axes, a gyro scaled towards zero ("no rotation")
+    // can fit better than the gyro as given, and the axis search then starts from the wrong unit.
+    let mut best: Option<(f64, DMat3, String, Vec<f64>)> = None;
     for (scale, sname) in [
+        (1.0, ""),
         (PI / 180.0, "deg/s read as rad/s"),
         (180.0 / PI, "rad/s read as deg/s"),
     ] {
-        let s = score(DMat3::IDENTITY * scale);
-        if s < best_scale.0 * 0.999 {
-            best_scale = (s, scale, sname);
+        for (p, pname) in signed_permutations() {
+            let m = p * scale;
+            let e = errors(m);
+            let s = median(e.clone());
+            // Earlier candidates (the gyro as given, then sign-only changes) win ties.
+            if best.as_ref().map_or(true, |b| s < b.0 * 0.999) {
+                let mut what = Vec::new();
+                if !sname.is_empty() {
+                    what.push(format!("unit {sname} (scale {scale:.6})"));
+                }
+                if p != DMat3::IDENTITY {
+                    what.push(format!("axes taken as {pname}"));
+                }
+                best = Some((s, m, what.join(", "), e));
+            }
         }
     }
-    let (_, scale, sname) = best_scale;
-    let mut best: Option<(f64, DMat3, String)> = None;
-    for (p, pname) in signed_permutations() {
-        let m = p * scale;
-        let s = score(m);
-        if best.as_ref().map_or(true, |b| s < b.0 * 0.999) {
-            let mut what = Vec::new();
-            if !sname.is_empty() {
-                what.push(format!("unit {sname} (scale {scale:.6})"));
-            }
-            if p != DMat3::IDENTITY {
-                what.push(format!("axes taken as {pname}"));
-            }
-            best = Some((s, m, what.join(", ")));
-        }
-    }
-    let (s, m, what) = best?;
-    if m == DMat3::IDENTITY || s > 0.5 * ident || (informative < 3 && what.contains("axes")) {
+    let (s, m, what, e_best) = best?;
+    // The share of windows the correction explains better than the gyro as given: a wrong
+    // candidate that wins on the median by chance does not win window after window.
+    let wins_better =
+        e_best.iter().zip(&e_ident).filter(|(b, i)| b < i).count() as f64 / e_ident.len() as f64;
+    // Reported when the correction cuts the median disagreement by a quarter and by at least
+    // 1°, and explains most windows better. Measured (BROAD trial 05, 285.7 Hz, 114 windows):
+    // the gyro as given 2.6°; z negated 4.1° (→ 2.6°, 68 % of windows better); x/y swapped 8.8°
+    // (→ 2.6°, 83 %); on trial 14 (translation, hardly any rotation) every wrong candidate is
+    // worse on the median (≥ 1.02×) and better on at most 48 % of the windows.
+    let clear = s <= 0.75 * ident && ident - s >= 1f64.to_radians() && wins_better >= 0.6;
+    if m == DMat3::IDENTITY || !clear || (informative < 3 && what.contains("axes")) {
         return None;
     }
     Some(GyroFinding {

@@ -222,6 +222,79 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
     (role, unit)
 }
 
+/// What the words of a signal column's name say about it, to choose among several columns of
+/// the same axis (`gyro_x`, `gyro_uncal_x`, `gyro_bias_x`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Variant {
+    /// `uncal`, `uncalibrated`, `raw`: what self-calibration needs (preferred).
+    Uncalibrated,
+    /// No qualifier.
+    Plain,
+    /// `calibrated`, `cal`, `corrected`, `compensated`, `filtered`, `fused`, `smoothed`: already
+    /// processed by the device (used only when nothing else is there).
+    Processed,
+    /// `bias`, `offset`, `accuracy`, `std`, `noise`, … : not the signal at all, never used.
+    Auxiliary,
+}
+
+/// The [`Variant`] of a column name (case-insensitive, separators ignored).
+pub(crate) fn variant(name: &str) -> Variant {
+    let (base, _) = split_unit(name);
+    const AUX: &[&str] = &[
+        "bias",
+        "offset",
+        "accuracy",
+        "std",
+        "sigma",
+        "stdev",
+        "variance",
+        "var",
+        "noise",
+        "drift",
+        "error",
+        "err",
+        "cov",
+        "uncertainty",
+        "temp",
+        "status",
+        "quality",
+        "scale",
+        "misalign",
+        "count",
+    ];
+    const PROCESSED: &[&str] = &[
+        "calibrated",
+        "cal",
+        "corrected",
+        "compensated",
+        "filtered",
+        "fused",
+        "smoothed",
+    ];
+    // Word-wise on the original name where it has separators (`gyro_cal_x`), else on the
+    // letters of its base (`gyroBiasX`, lower-cased).
+    let words: Vec<String> = name
+        .split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(|w| w.to_lowercase())
+        .collect();
+    let has_word = |list: &[&str]| words.iter().any(|w| list.contains(&w.as_str()));
+    let contains = |list: &[&str]| {
+        list.iter()
+            .filter(|k| k.len() >= 4)
+            .any(|k| base.contains(k))
+    };
+    if has_word(AUX) || contains(AUX) {
+        Variant::Auxiliary
+    } else if base.contains("uncal") || has_word(&["raw"]) || base.starts_with("raw") {
+        Variant::Uncalibrated
+    } else if has_word(PROCESSED) || contains(PROCESSED) {
+        Variant::Processed
+    } else {
+        Variant::Plain
+    }
+}
+
 /// Why a numeric cell could not be read.
 enum NumErr {
     Empty,
@@ -354,7 +427,24 @@ pub(crate) struct Columns {
     pub time_base: i64,
     /// 1-based file line of each row (to turn a sample index into a line number).
     pub lines: Vec<u32>,
+    /// How many cells held a decimal comma (only counted when decimal commas are read).
+    pub decimal_commas: usize,
 }
+
+/// How [`Csv::read_columns_with`] treats missing values.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ReadSpec {
+    /// Positions in `cols` from this one on may be empty: an empty cell is read as NaN (a
+    /// sensor filled only on some rows, or on none). `nan` written out is still an error.
+    pub optional_from: Option<usize>,
+    /// Drop the rows with an empty or non-finite required cell or with too few fields
+    /// (`ImportOptions::drop_incomplete_rows`), with a report line.
+    pub drop_incomplete: bool,
+}
+
+/// The way out named in the message of an empty, non-finite or missing cell.
+const INCOMPLETE_HINT: &str =
+    "fill or delete that line, or import with the option drop_incomplete_rows (such rows are then dropped and reported)";
 
 fn parse_err(file: &str, line: usize, col: usize, msg: String) -> Error {
     Error::new(ErrorCode::Parse, msg)
@@ -446,12 +536,17 @@ impl<'a> Csv<'a> {
     /// `cols` of the time column, whose large integers (epoch ns) are read exactly.
     /// A last line with too few fields, or an unreadable last line without a line end, is
     /// dropped with a sentence in `report` (a recording cut off while writing).
-    pub(crate) fn read_columns(
+    /// `spec` says which columns may be empty and whether incomplete rows are dropped.
+    pub(crate) fn read_columns_with(
         &self,
         cols: &[usize],
         time: Option<usize>,
+        spec: ReadSpec,
         report: &mut Vec<String>,
     ) -> Result<Columns> {
+        let optional = |k: usize| spec.optional_from.is_some_and(|o| k >= o);
+        let mut dropped: Vec<usize> = Vec::new();
+        let mut decimal_commas = 0usize;
         let file = self.file.as_str();
         let need = cols.iter().copied().max().map(|m| m + 1).unwrap_or(0);
         // Rough row count for the allocation: the body length over the first line's length.
@@ -489,15 +584,30 @@ impl<'a> Csv<'a> {
                     ));
                     break;
                 }
+                if spec.drop_incomplete {
+                    dropped.push(line_no);
+                    continue;
+                }
+                // The location is the first missing field, and the message says so.
+                let first_missing = fields.len() + 1;
+                let name = |c: usize| self.header.get(c - 1).map(String::as_str).unwrap_or("?");
+                let upto = if need > first_missing {
+                    format!(
+                        " (columns {first_missing} to {need} are used, up to '{}')",
+                        name(need)
+                    )
+                } else {
+                    String::new()
+                };
                 return Err(parse_err(
                     file,
                     line_no,
-                    fields.len() + 1,
+                    first_missing,
                     format!(
-                        "line {line_no} has {} fields but column {} ('{}') is needed",
+                        "line {line_no} has only {} of the header's {} fields: column {first_missing} ('{}') is missing{upto}; {INCOMPLETE_HINT}",
                         fields.len(),
-                        need,
-                        self.header.get(need - 1).map(String::as_str).unwrap_or("?")
+                        self.header.len(),
+                        name(first_missing)
                     ),
                 ));
             }
@@ -533,7 +643,8 @@ impl<'a> Csv<'a> {
             if use_vec {
                 row_vec.resize(cols.len(), 0.0);
             }
-            let mut failed: Option<Error> = None;
+            // Some(None): the row is incomplete and dropped; Some(Some(e)): an error.
+            let mut failed: Option<Option<Error>> = None;
             for (k, &c) in cols.iter().enumerate() {
                 let cell = fields[c];
                 let parsed = if time == Some(k) {
@@ -543,13 +654,27 @@ impl<'a> Csv<'a> {
                 };
                 match parsed {
                     Ok(v) => {
+                        if self.decimal_comma && cell.as_bytes().contains(&b',') {
+                            decimal_commas += 1;
+                        }
                         if use_vec {
                             row_vec[k] = v;
                         } else {
                             row[k] = v;
                         }
                     }
+                    Err(NumErr::Empty) if optional(k) => {
+                        if use_vec {
+                            row_vec[k] = f64::NAN;
+                        } else {
+                            row[k] = f64::NAN;
+                        }
+                    }
                     Err(e) => {
+                        if spec.drop_incomplete && matches!(e, NumErr::Empty | NumErr::NonFinite) {
+                            failed = Some(None);
+                            break;
+                        }
                         let name = self.header.get(c).map(String::as_str).unwrap_or("?");
                         let shown: String = cell.trim().chars().take(40).collect();
                         let err = match e {
@@ -557,12 +682,15 @@ impl<'a> Csv<'a> {
                                 file,
                                 line_no,
                                 c + 1,
-                                format!("empty cell in column {} ('{name}')", c + 1),
+                                format!(
+                                    "empty cell in column {} ('{name}'); {INCOMPLETE_HINT}",
+                                    c + 1
+                                ),
                             ),
                             NumErr::NonFinite => Error::new(
                                 ErrorCode::NonFinite,
                                 format!(
-                                    "'{shown}' in column {} ('{name}') is not a finite number",
+                                    "'{shown}' in column {} ('{name}') is not a finite number; {INCOMPLETE_HINT}",
                                     c + 1
                                 ),
                             )
@@ -579,12 +707,17 @@ impl<'a> Csv<'a> {
                                 ),
                             ),
                         };
-                        failed = Some(err);
+                        failed = Some(Some(err));
                         break;
                     }
                 }
             }
             if let Some(err) = failed {
+                let Some(err) = err else {
+                    // An incomplete row, dropped (`drop_incomplete`).
+                    dropped.push(line_no);
+                    continue;
+                };
                 if is_last && !terminated {
                     report.push(format!(
                         "{file}: the last line ({line_no}) could not be read and has no line end (file cut off while writing?); it was dropped"
@@ -598,10 +731,17 @@ impl<'a> Csv<'a> {
             }
             lines.push(line_no.min(u32::MAX as usize) as u32);
         }
+        if let Some(&first) = dropped.first() {
+            report.push(format!(
+                "{file}: {} incomplete row(s) (an empty or non-finite time, accelerometer or gyroscope cell, or too few fields) dropped (drop_incomplete_rows); the first at line {first}.",
+                dropped.len()
+            ));
+        }
         Ok(Columns {
             data,
             time_base: time_base.unwrap_or(0),
             lines,
+            decimal_commas,
         })
     }
 }
@@ -690,6 +830,16 @@ mod tests {
             (Some(Role::Time), Some("ns".into()))
         );
         assert_eq!(classify("label").0, None);
+        assert_eq!(variant("gyro_bias_x"), Variant::Auxiliary);
+        assert_eq!(variant("gyroBiasX"), Variant::Auxiliary);
+        assert_eq!(variant("accuracy_x"), Variant::Auxiliary);
+        assert_eq!(variant("gyro_uncal_x"), Variant::Uncalibrated);
+        assert_eq!(variant("GyroscopeUncalibrated x"), Variant::Uncalibrated);
+        assert_eq!(variant("raw_acc_x"), Variant::Uncalibrated);
+        assert_eq!(variant("gyro_cal_x"), Variant::Processed);
+        assert_eq!(variant("acc_x_mps2"), Variant::Plain);
+        assert_eq!(variant("timestamp"), Variant::Plain);
+        assert_eq!(variant("mag_x_uT"), Variant::Plain);
         assert!((unit_factor(Quantity::Gyr, "°/s").unwrap() - 0.017453292519943295).abs() < 1e-15);
         assert_eq!(unit_factor(Quantity::Mag, "G"), Some(100.0));
         assert_eq!(unit_factor(Quantity::Acc, "G"), Some(G0));

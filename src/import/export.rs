@@ -62,21 +62,35 @@ fn generic_csv(rec: &Recording, decimals: Option<[usize; 3]>) -> String {
 /// `t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight`;
 /// `q` is `q_ns` (sensor → ENU navigation frame, Hamilton, scalar first), `rest` is 0/1.
 pub fn trajectory_csv(nav: &Navigation) -> String {
-    let mut s = String::with_capacity(nav.t.len() * 160 + 128);
+    trajectory_csv_with_unix_time(nav, None)
+}
+
+/// [`trajectory_csv`] with, when `t0_unix_s` (the Unix time of `t = 0`, as
+/// [`Imported::unix_time_origin_s`](super::Imported::unix_time_origin_s) gives it) is a finite
+/// number, a last column `t_unix_s` (seconds since the Unix epoch, 6 decimals) to line the
+/// trajectory up with GPS or video. The other columns are those of [`trajectory_csv`].
+pub fn trajectory_csv_with_unix_time(nav: &Navigation, t0_unix_s: Option<f64>) -> String {
+    let t0 = t0_unix_s.filter(|x| x.is_finite());
+    let mut s = String::with_capacity(nav.t.len() * 180 + 128);
     s.push_str(
-        "t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight\n",
+        "t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight",
     );
+    s.push_str(if t0.is_some() { ",t_unix_s\n" } else { "\n" });
     for (k, &t) in nav.t.iter().enumerate() {
         let (Some(q), Some(p), Some(v)) = (nav.q.get(k), nav.p.get(k), nav.v.get(k)) else {
             break;
         };
         let rest = nav.rest.get(k).copied().unwrap_or(false) as u8;
         let w = nav.mag_weight.get(k).copied().unwrap_or(0.0);
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{t:.6},{:.9},{:.9},{:.9},{:.9},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{rest},{w:.4}",
             q.w, q.x, q.y, q.z, p.x, p.y, p.z, v.x, v.y, v.z
         );
+        if let Some(t0) = t0 {
+            let _ = write!(s, ",{:.6}", t0 + t);
+        }
+        s.push('\n');
     }
     s
 }
@@ -105,6 +119,27 @@ pub struct GeoOrigin {
 /// radii of curvature at the origin (fine for indoor distances). Without `origin`, the
 /// origin is (0°, 0°) with heading 0 and the `LineString` has `"origin_arbitrary": true`.
 pub fn trajectory_geojson(nav: &Navigation, origin: Option<&GeoOrigin>) -> Result<String> {
+    trajectory_geojson_with_unix_time(nav, origin, None)
+}
+
+/// [`trajectory_geojson`] with, when `t0_unix_s` (the Unix time of `t = 0`) is a finite number,
+/// the absolute time on every feature: `t_start_unix_s`, `t_end_unix_s` (s since the Unix
+/// epoch), `start_utc` (ISO 8601), and `time_origin_unix_s` on the `LineString`. The other
+/// properties are those of [`trajectory_geojson`].
+pub fn trajectory_geojson_with_unix_time(
+    nav: &Navigation,
+    origin: Option<&GeoOrigin>,
+    t0_unix_s: Option<f64>,
+) -> Result<String> {
+    let t0 = t0_unix_s.filter(|x| x.is_finite());
+    // Absolute-time properties of a feature spanning [ta, tb] (s from the recording's start).
+    let add_time = |props: &mut Value, ta: f64, tb: f64| {
+        if let (Some(t0), Some(p)) = (t0, props.as_object_mut()) {
+            p.insert("t_start_unix_s".into(), json!(t0 + ta));
+            p.insert("t_end_unix_s".into(), json!(t0 + tb));
+            p.insert("start_utc".into(), json!(super::iso_utc(t0 + ta)));
+        }
+    };
     let o = origin.copied().unwrap_or(GeoOrigin {
         lat_deg: 0.0,
         lon_deg: 0.0,
@@ -153,19 +188,24 @@ pub fn trajectory_geojson(nav: &Navigation, origin: Option<&GeoOrigin>) -> Resul
         json!([r(lon, 1e9), r(lat, 1e9), r(z, 1e4)])
     };
     let coords: Vec<Value> = nav.p[..n].iter().map(|p| to_geo(p.x, p.y, p.z)).collect();
+    let mut line_props = json!({
+        "name": "trajectory",
+        "t_start_s": nav.t[0],
+        "t_end_s": nav.t[n - 1],
+        "samples": n,
+        "heading": nav.heading,
+        "heading_reference": nav.heading_reference,
+        "origin_arbitrary": origin.is_none(),
+        "origin": { "lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "heading_deg": o.heading_deg },
+    });
+    add_time(&mut line_props, nav.t[0], nav.t[n - 1]);
+    if let (Some(t0), Some(p)) = (t0, line_props.as_object_mut()) {
+        p.insert("time_origin_unix_s".into(), json!(t0));
+    }
     let mut features = vec![json!({
         "type": "Feature",
         "geometry": { "type": "LineString", "coordinates": coords },
-        "properties": {
-            "name": "trajectory",
-            "t_start_s": nav.t[0],
-            "t_end_s": nav.t[n - 1],
-            "samples": n,
-            "heading": nav.heading,
-            "heading_reference": nav.heading_reference,
-            "origin_arbitrary": origin.is_none(),
-            "origin": { "lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "heading_deg": o.heading_deg },
-        }
+        "properties": line_props,
     })];
     let mut k = 0;
     while k < n {
@@ -178,16 +218,18 @@ pub fn trajectory_geojson(nav: &Navigation, origin: Option<&GeoOrigin>) -> Resul
             k += 1;
         }
         let mean = nav.p[start..k].iter().copied().sum::<glam::DVec3>() / (k - start) as f64;
+        let mut props = json!({
+            "name": "rest",
+            "t_start_s": nav.t[start],
+            "t_end_s": nav.t[k - 1],
+            "duration_s": nav.t[k - 1] - nav.t[start],
+            "origin_arbitrary": origin.is_none(),
+        });
+        add_time(&mut props, nav.t[start], nav.t[k - 1]);
         features.push(json!({
             "type": "Feature",
             "geometry": { "type": "Point", "coordinates": to_geo(mean.x, mean.y, mean.z) },
-            "properties": {
-                "name": "rest",
-                "t_start_s": nav.t[start],
-                "t_end_s": nav.t[k - 1],
-                "duration_s": nav.t[k - 1] - nav.t[start],
-                "origin_arbitrary": origin.is_none(),
-            }
+            "properties": props,
         }));
     }
     let fc = json!({ "type": "FeatureCollection", "features": features });

@@ -1,7 +1,7 @@
 //! The generic CSV format: one table, a time column, three accelerometer and three gyroscope
 //! columns, optionally three magnetometer columns, recognised by their header names and units.
 
-use super::csv::{classify, unit_factor, Csv, Quantity, Role};
+use super::csv::{classify, unit_factor, variant, Csv, Quantity, ReadSpec, Role, Variant};
 use super::{align_times, finish, infer_time_factor, ColumnMapping, ColumnRef, Format};
 use super::{ImportOptions, Imported, Raw, TextFile};
 use crate::error::{Error, ErrorCode, Result};
@@ -152,22 +152,13 @@ pub(crate) fn layout(text: &str, file: &str) -> Result<CsvLayout> {
         csv.header.clone()
     };
     if !csv.headerless {
-        for (i, h) in csv.header.iter().enumerate() {
-            let (role, unit) = classify(h);
-            let (slot, q) = match role {
-                Some(Role::Time) => (0, Quantity::Time),
-                Some(Role::Acc(a)) => (1 + a, Quantity::Acc),
-                Some(Role::Gyr(a)) => (4 + a, Quantity::Gyr),
-                Some(Role::Mag(a)) => (7 + a, Quantity::Mag),
-                _ => continue,
-            };
-            let refs = mapping_refs_mut(&mut detected);
-            if refs[slot].is_none() {
-                *refs[slot] = Some(ColumnRef::Index(i));
-                let u = mapping_unit_mut(&mut detected, q);
-                if u.is_none() {
-                    *u = unit;
-                }
+        let d = detect_columns(&csv.header, file);
+        for slot in 0..10 {
+            let Some(i) = d.cols[slot] else { continue };
+            *mapping_refs_mut(&mut detected)[slot] = Some(ColumnRef::Index(i));
+            let u = mapping_unit_mut(&mut detected, slot_quantity(slot));
+            if u.is_none() {
+                *u = d.units[slot].clone();
             }
         }
     }
@@ -190,6 +181,144 @@ pub(crate) fn layout(text: &str, file: &str) -> Result<CsvLayout> {
         detected,
         preview,
     })
+}
+
+/// What the header detection assigns: the column of each slot, the unit read from its name,
+/// whether gravity-free acceleration columns were seen, and sentences on the choices made.
+struct Detected {
+    cols: [Option<usize>; 10],
+    units: [Option<String>; 10],
+    lin_acc: bool,
+    notes: Vec<String>,
+}
+
+/// Assign the header's columns to the slots by their names. Among several columns of one
+/// sensor the qualifier decides, for the three axes together: uncalibrated (`gyro_uncal_x`,
+/// what self-calibration needs) before unqualified before device-calibrated or filtered;
+/// `bias`, `offset`, `accuracy`, … columns are never the signal. Columns are not chosen by
+/// position: a bias column before the signal's must not be taken for it.
+fn detect_columns(header: &[String], file: &str) -> Detected {
+    let mut d = Detected {
+        cols: [None; 10],
+        units: Default::default(),
+        lin_acc: false,
+        notes: Vec::new(),
+    };
+    let mut cands: [Vec<(Variant, usize, Option<String>)>; 10] = Default::default();
+    let mut aux: [Vec<usize>; 3] = Default::default();
+    for (i, h) in header.iter().enumerate() {
+        let (role, unit) = classify(h);
+        let slot = match role {
+            Some(Role::Time) => 0,
+            Some(Role::Acc(a)) => 1 + a,
+            Some(Role::Gyr(a)) => 4 + a,
+            Some(Role::Mag(a)) => 7 + a,
+            Some(Role::LinAcc(_)) => {
+                d.lin_acc = true;
+                continue;
+            }
+            None => continue,
+        };
+        let v = if slot == 0 {
+            Variant::Plain
+        } else {
+            variant(h)
+        };
+        if v == Variant::Auxiliary {
+            aux[(slot - 1) / 3].push(i);
+            continue;
+        }
+        cands[slot].push((v, i, unit));
+    }
+    const SENSORS: [&str; 3] = ["accelerometer", "gyroscope", "magnetometer"];
+    let vname = |v: Variant| match v {
+        Variant::Uncalibrated => "uncalibrated",
+        Variant::Plain => "unqualified",
+        Variant::Processed => "device-calibrated or filtered",
+        Variant::Auxiliary => "auxiliary",
+    };
+    let names = |idx: &[usize]| -> String {
+        let n: Vec<&str> = idx.iter().map(|&i| header[i].as_str()).collect();
+        super::name_list(&n)
+    };
+    // The time: the first time-like column.
+    if let Some((_, i, u)) = cands[0].first() {
+        d.cols[0] = Some(*i);
+        d.units[0] = u.clone();
+        for (_, j, _) in &cands[0][1..] {
+            d.notes.push(format!(
+                "{file}: column '{}' also looks like t; using '{}'.",
+                header[*j], header[*i]
+            ));
+        }
+    }
+    for (g, sensor) in SENSORS.iter().enumerate() {
+        let slots = [1 + 3 * g, 2 + 3 * g, 3 + 3 * g];
+        let best_of = |s: usize, v: Option<Variant>| {
+            cands[s]
+                .iter()
+                .filter(|c| v.map_or(true, |v| c.0 == v))
+                .min_by_key(|c| c.0)
+        };
+        // The best qualifier that gives all three axes, else the best per axis.
+        let common = [Variant::Uncalibrated, Variant::Plain, Variant::Processed]
+            .into_iter()
+            .find(|&v| slots.iter().all(|&s| best_of(s, Some(v)).is_some()));
+        let mut used = Vec::new();
+        let mut ignored = Vec::new();
+        let mut kinds = Vec::new();
+        for &s in &slots {
+            let Some((v, i, u)) = best_of(s, common).or_else(|| best_of(s, None)) else {
+                continue;
+            };
+            d.cols[s] = Some(*i);
+            d.units[s] = u.clone();
+            used.push(*i);
+            kinds.push(*v);
+            for (w, j, _) in &cands[s] {
+                if j == i {
+                    continue;
+                }
+                if w == v {
+                    d.notes.push(format!(
+                        "{file}: column '{}' also looks like {}; using '{}'.",
+                        header[*j], SLOTS[s], header[*i]
+                    ));
+                } else {
+                    ignored.push((*j, *w));
+                }
+            }
+        }
+        if !ignored.is_empty() {
+            let iv: Vec<usize> = ignored.iter().map(|x| x.0).collect();
+            let kind_list = |mut v: Vec<Variant>| -> String {
+                v.sort();
+                v.dedup();
+                v.into_iter().map(vname).collect::<Vec<_>>().join("/")
+            };
+            let ikinds = kind_list(ignored.iter().map(|x| x.1).collect());
+            let ukinds = kind_list(kinds.clone());
+            let why = if kinds.iter().all(|&v| v == Variant::Uncalibrated) {
+                " (self-calibration needs the raw signal, not the device's corrected one)"
+            } else {
+                ""
+            };
+            d.notes.push(format!(
+                "{file}: {sensor}: using the {} columns {}; ignored the {} columns {}{why}.",
+                ukinds,
+                names(&used),
+                ikinds,
+                names(&iv)
+            ));
+        }
+        if !aux[g].is_empty() {
+            d.notes.push(format!(
+                "{file}: {} not used as the {sensor}: bias, offset, accuracy and similar columns are not the signal.",
+                names(&aux[g])
+            ));
+        }
+    }
+    d
 }
 
 fn mapping_refs_mut(m: &mut ColumnMapping) -> [&mut Option<ColumnRef>; 10] {
@@ -278,30 +407,11 @@ fn read_with(
             ));
         }
     } else {
-        for (i, h) in csv.header.iter().enumerate() {
-            let (role, unit) = classify(h);
-            let slot = match role {
-                Some(Role::Time) => 0,
-                Some(Role::Acc(a)) => 1 + a,
-                Some(Role::Gyr(a)) => 4 + a,
-                Some(Role::Mag(a)) => 7 + a,
-                Some(Role::LinAcc(_)) => {
-                    lin_acc = true;
-                    continue;
-                }
-                None => continue,
-            };
-            match cols[slot] {
-                None => {
-                    cols[slot] = Some(i);
-                    units[slot] = unit;
-                }
-                Some(j) => report.push(format!(
-                    "{file}: column '{h}' also looks like {}; using '{}'.",
-                    SLOTS[slot], csv.header[j]
-                )),
-            }
-        }
+        let d = detect_columns(&csv.header, file);
+        cols = d.cols;
+        units = d.units;
+        lin_acc = d.lin_acc;
+        report.extend(d.notes);
     }
     if let Some(m) = mapping {
         for (slot, r) in mapping_refs(m).iter().enumerate() {
@@ -429,27 +539,53 @@ fn read_with(
         };
         report.push(format!("{file}: columns {}{unused}.", names.join(", ")));
     }
+    // What was really detected: the separator, and whether decimal commas occur.
+    let sep_name = match csv.sep {
+        b'\t' => "tab".to_string(),
+        b => format!("'{}'", b as char),
+    };
+    let mag_from = (nslots == 10).then_some(7);
+    let spec = ReadSpec {
+        optional_from: mag_from,
+        drop_incomplete: opts.drop_incomplete_rows,
+    };
+    let columns = csv.read_columns_with(&idx, Some(0), spec, &mut report)?;
     if csv.sep != b',' {
+        let commas = columns.decimal_commas;
         report.push(format!(
-            "{file}: separator '{}' with decimal commas accepted.",
-            if csv.sep == b'\t' {
-                "\\t".to_string()
+            "{file}: separator {sep_name}, {}.",
+            if commas > 0 {
+                format!("decimal commas ({commas} cells) read as decimal points")
             } else {
-                (csv.sep as char).to_string()
+                "decimal points".to_string()
             }
         ));
     }
-    let columns = csv.read_columns(&idx, Some(0), &mut report)?;
-    let n = columns.lines.len();
-    let mut data = columns.data.into_iter();
-    let toff = data.next().unwrap_or_default();
+    let mut data = columns.data;
+    let mut lines = columns.lines;
+    // Repeated rows (same time and values) dropped; a repeated or decreasing time stamp with
+    // other values is an error naming the line.
+    let toff_raw = data.first().cloned().unwrap_or_default();
     let k_t = match time_factor {
         Some(k) => k,
-        None => infer_time_factor(&toff, file, &mut report),
+        None => infer_time_factor(&toff_raw, file, &mut report),
     };
-    let t = align_times(vec![(columns.time_base, toff, k_t)], &mut report)
-        .pop()
-        .unwrap_or_default();
+    {
+        let vals: Vec<&[f64]> = data[1..].iter().map(|c| c.as_slice()).collect();
+        let keep =
+            super::drop_repeated_rows(file, &toff_raw, &vals, &lines, k_t, true, &mut report)?;
+        if keep.len() != lines.len() {
+            for c in data.iter_mut() {
+                *c = keep.iter().map(|&i| c[i]).collect();
+            }
+            lines = keep.iter().map(|&i| lines[i]).collect();
+        }
+    }
+    let n = lines.len();
+    let mut data = data.into_iter();
+    let toff = data.next().unwrap_or_default();
+    let (mut times, time_origin_s) = align_times(vec![(columns.time_base, toff, k_t)], &mut report);
+    let t = times.pop().unwrap_or_default();
     let mut vec3 = |slot0: usize| -> Vec<DVec3> {
         let x = data.next().unwrap_or_default();
         let y = data.next().unwrap_or_default();
@@ -461,7 +597,23 @@ fn read_with(
     };
     let acc = vec3(1);
     let gyr = vec3(4);
-    let mag = if nslots == 10 { Some(vec3(7)) } else { None };
+    let mag = if nslots == 10 {
+        let mag_cols: Vec<usize> = (7..10).filter_map(|s| cols[s]).collect();
+        fill_sparse(
+            vec3(7),
+            &t,
+            &Sparse {
+                file,
+                header: &csv.header,
+                cols: &mag_cols,
+                lines: &lines,
+                tolerate_partial: opts.drop_incomplete_rows,
+            },
+            &mut report,
+        )?
+    } else {
+        None
+    };
     let raw = Raw {
         acc: Stream {
             t: t.clone(),
@@ -476,7 +628,115 @@ fn read_with(
         acc_what: format!("file {file}"),
         acc_instead: "export the raw accelerometer (including gravity) instead".into(),
         file: Some(file.to_string()),
-        lines: Some(columns.lines),
+        lines: Some(lines),
+        time_origin_s,
     };
     finish(raw, Format::GenericCsv, None, opts, report)
+}
+
+/// A magnetometer read with empty (NaN) cells where a row has none: every row filled → as
+/// it is; no row filled → `None` (6-DoF); some rows filled (a slower sensor written on every
+/// n-th row) → linearly interpolated in time between the filled rows, the sensor's own
+/// sample times, and held before the first and after the last. Rows with only some axes
+/// filled are an error (naming line and column), or with `tolerate_partial`
+/// (`drop_incomplete_rows`) count as not filled. Each case but the first is a report line.
+fn fill_sparse(
+    v: Vec<DVec3>,
+    t: &[f64],
+    at: &Sparse,
+    report: &mut Vec<String>,
+) -> Result<Option<Vec<DVec3>>> {
+    let n = v.len();
+    let file = at.file;
+    let names = super::name_list(
+        &at.cols
+            .iter()
+            .filter_map(|&c| at.header.get(c))
+            .collect::<Vec<_>>(),
+    );
+    let filled: Vec<usize> = (0..n).filter(|&i| v[i].is_finite()).collect();
+    if filled.len() == n {
+        return Ok(Some(v));
+    }
+    let empty_axes = |m: &DVec3| m.to_array().iter().filter(|x| x.is_nan()).count();
+    let partial = v.iter().filter(|m| (1..3).contains(&empty_axes(m))).count();
+    if partial > 0 && !at.tolerate_partial {
+        let i = v
+            .iter()
+            .position(|m| (1..3).contains(&empty_axes(m)))
+            .unwrap_or(0);
+        let axis = v[i].to_array().iter().position(|x| x.is_nan()).unwrap_or(0);
+        let col = at.cols.get(axis).copied().unwrap_or(0);
+        let line = at.lines.get(i).copied().unwrap_or(0) as usize;
+        return Err(Error::new(
+            ErrorCode::Parse,
+            format!(
+                "the magnetometer cells of line {line} are only partly filled: column {} ('{}') is empty; fill or delete that line, or import with the option drop_incomplete_rows (such rows then count as without magnetometer value)",
+                col + 1,
+                at.header.get(col).map(String::as_str).unwrap_or("?")
+            ),
+        )
+        .in_file(file)
+        .at_line(line)
+        .at_column(col + 1));
+    }
+    if filled.is_empty() {
+        report.push(format!(
+            "{file}: the magnetometer columns ({names}) are empty on every row: imported without magnetometer (6-DoF)."
+        ));
+        return Ok(None);
+    }
+    let mut out = v;
+    let (first, last) = (filled[0], filled[filled.len() - 1]);
+    for i in 0..first {
+        out[i] = out[first];
+    }
+    for i in last + 1..n {
+        out[i] = out[last];
+    }
+    let mut longest = 0.0f64;
+    let mut steps: Vec<usize> = Vec::with_capacity(filled.len());
+    for w in filled.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        steps.push(b - a);
+        let (ta, tb) = (t[a], t[b]);
+        longest = longest.max(tb - ta);
+        let (va, vb) = (out[a], out[b]);
+        for i in a + 1..b {
+            let f = if tb > ta {
+                (t[i] - ta) / (tb - ta)
+            } else {
+                0.0
+            };
+            out[i] = va + (vb - va) * f;
+        }
+    }
+    steps.sort_unstable();
+    let step = steps.get(steps.len() / 2).copied().unwrap_or(1);
+    let rate = if last > first {
+        (filled.len() - 1) as f64 / (t[last] - t[first])
+    } else {
+        f64::NAN
+    };
+    let partial_note = if partial > 0 {
+        format!(" ({partial} row(s) with only some axes filled were treated as empty)")
+    } else {
+        String::new()
+    };
+    report.push(format!(
+        "{file}: the magnetometer ({names}) is filled on {} of {n} rows (every {step} rows, {rate:.1} Hz){partial_note}: interpolated linearly between its filled rows onto the other sensors' time stamps, held before the first and after the last (longest stretch without a value {} s).",
+        filled.len(),
+        super::fmt_sig(longest, 4)
+    ));
+    Ok(Some(out))
+}
+
+/// Where the magnetometer of [`fill_sparse`] was read: for its messages.
+struct Sparse<'a> {
+    file: &'a str,
+    header: &'a [String],
+    /// 0-based columns of mag x, y, z.
+    cols: &'a [usize],
+    lines: &'a [u32],
+    tolerate_partial: bool,
 }

@@ -313,6 +313,7 @@ pub(crate) fn read_json(
         acc_instead: "export the raw accelerometer (including gravity) instead".into(),
         file: Some(file.to_string()),
         lines: None,
+        time_origin_s: None,
     };
     finish(raw, Format::Json, None, opts, report)
 }

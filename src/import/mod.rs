@@ -15,7 +15,8 @@ mod phone;
 
 pub use checks::check_gyro_consistency;
 pub use export::{
-    to_calibrated_csv, to_generic_csv, trajectory_csv, trajectory_geojson, GeoOrigin,
+    to_calibrated_csv, to_generic_csv, trajectory_csv, trajectory_csv_with_unix_time,
+    trajectory_geojson, trajectory_geojson_with_unix_time, GeoOrigin,
 };
 pub use generic::{read_generic_csv, CsvLayout};
 
@@ -114,8 +115,13 @@ pub struct ImportOptions {
     /// Resample onto a uniform time base at this rate (Hz). Phone formats with separate
     /// streams are always resampled, by default at the gyroscope's median rate.
     pub resample_hz: Option<f64>,
-    /// Fix what the physics checks find (units, gyro scale/axes), each with a report line.
+    /// Fix what the physics checks find (units, gyro scale/axes, quantised time stamps), each
+    /// with a report line.
     pub auto_fix: bool,
+    /// Drop, with a report line, the rows whose time, accelerometer or gyroscope cells are
+    /// empty or not finite (`nan`, `inf`), and rows with too few fields. Off by default: such a
+    /// row is an error naming its file, line and column (and this option).
+    pub drop_incomplete_rows: bool,
 }
 
 impl Default for ImportOptions {
@@ -125,6 +131,7 @@ impl Default for ImportOptions {
             mapping: None,
             resample_hz: None,
             auto_fix: true,
+            drop_incomplete_rows: false,
         }
     }
 }
@@ -145,6 +152,22 @@ pub struct Imported {
     pub report: Vec<String>,
     /// `android` or `ios` when the file says so.
     pub platform: Option<String>,
+    /// The time (s) subtracted from the file's time stamps, so that a file's time is
+    /// `recording.t + time_origin_s`: set when the stamps were absolute (epoch) times and the
+    /// recording was shifted to start near 0 s; `None` when `recording.t` are the file's own
+    /// times. Seconds since the Unix epoch when [`Imported::time_origin_unix`].
+    pub time_origin_s: Option<f64>,
+    /// `time_origin_s` is a Unix time (it lies between the years 2000 and 2100; Sensor Logger's
+    /// `time` always is). False for other absolute clocks (e.g. time since boot).
+    pub time_origin_unix: bool,
+}
+
+impl Imported {
+    /// The Unix time (s) of `recording.t = 0`, when the file's stamps were Unix times: for
+    /// lining the trajectory up with GPS or video ([`trajectory_csv_with_unix_time`]).
+    pub fn unix_time_origin_s(&self) -> Option<f64> {
+        self.time_origin_s.filter(|_| self.time_origin_unix)
+    }
 }
 
 /// A decoded text file (name, text). Names inside zips are `archive.zip/inner/path`.
@@ -181,6 +204,8 @@ pub(crate) struct Raw {
     /// The file and the 1-based line of each sample, to locate validation errors.
     pub file: Option<String>,
     pub lines: Option<Vec<u32>>,
+    /// What [`align_times`] subtracted (s), if anything.
+    pub time_origin_s: Option<f64>,
 }
 
 /// Unit checks and fixes, validation (or resampling), gyro consistency check.
@@ -218,15 +243,25 @@ pub(crate) fn finish(
     )
     .map_err(|e| locate(e, &raw.file, &None))?;
     let Raw {
-        acc,
+        mut acc,
         gyr,
         mag,
         shared_time,
         file,
         lines,
+        mut time_origin_s,
         ..
     } = raw;
+    let mut uneven = false;
     let mut rec = if shared_time && opts.resample_hz.is_none() {
+        let what = file.as_deref().unwrap_or("the recording");
+        uneven = regularize_times(
+            &mut acc.t,
+            &mut time_origin_s,
+            what,
+            opts.auto_fix,
+            &mut report,
+        );
         Recording::new(acc.t, acc.v, gyr.v, mag.map(|m| m.v))
             .map_err(|e| locate(e, &file, &lines))?
     } else {
@@ -244,11 +279,22 @@ pub(crate) fn finish(
             report.push(format!("{} (auto_fix is off: not corrected)", f.message));
         }
     }
+    // With uneven stamps the median interval says little: the rate is the span's.
+    let span_rate = (rec.len() as f64 - 1.0) / rec.duration();
+    let rate = if uneven && (span_rate * rec.median_dt() - 1.0).abs() > 1e-3 {
+        format!(
+            "{:.2} Hz over the whole span, {:.2} Hz from the median interval",
+            span_rate,
+            1.0 / rec.median_dt()
+        )
+    } else {
+        format!("{:.2} Hz", 1.0 / rec.median_dt())
+    };
+    let time_origin_unix = time_origin_s.is_some_and(is_unix_time);
     report.push(format!(
-        "Imported {} samples over {:.3} s ({:.2} Hz){}.",
+        "Imported {} samples over {:.3} s ({rate}){}.",
         rec.len(),
         rec.duration(),
-        1.0 / rec.median_dt(),
         if rec.has_mag() {
             " with magnetometer"
         } else {
@@ -260,41 +306,254 @@ pub(crate) fn finish(
         format,
         report,
         platform,
+        time_origin_s,
+        time_origin_unix,
     })
+}
+
+/// Unix times (s) from 2000-01-01 to 2100-01-01: an absolute stamp in this range is taken as
+/// Unix time (a clock since boot would need 30 years of uptime to get there).
+fn is_unix_time(t: f64) -> bool {
+    (946_684_800.0..4_102_444_800.0).contains(&t)
+}
+
+/// A Unix time (s) as ISO 8601 UTC with milliseconds, `2023-11-14T22:13:20.000Z`.
+pub(crate) fn iso_utc(t: f64) -> String {
+    let ms = (t * 1e3).round() as i64;
+    let (days, ms_of_day) = (ms.div_euclid(86_400_000), ms.rem_euclid(86_400_000));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    let (h, mi, s, milli) = (
+        ms_of_day / 3_600_000,
+        ms_of_day / 60_000 % 60,
+        ms_of_day / 1000 % 60,
+        ms_of_day % 1000,
+    );
+    format!("{y:04}-{m:02}-{d:02}T{h:02}:{mi:02}:{s:02}.{milli:03}Z")
+}
+
+/// Uneven time stamps of one table (see `src/import/README.md`, "Time stamps"). Stamps
+/// quantised to a clock tick (integer milliseconds at 285.7 Hz: intervals of 3 and 4 ms) or
+/// jittered around a steady rate are replaced, with `auto_fix`, by the least-squares uniform
+/// time base `a + b·i` of the whole span: they deviate from it by less than their own
+/// quantum, and every later step (gyro integration, windows, the rate) assumes the sensor's
+/// steady clock. Stamps with gaps or rate changes are kept and reported. Returns whether the
+/// stamps were uneven (before any fix).
+fn regularize_times(
+    t: &mut [f64],
+    time_origin_s: &mut Option<f64>,
+    what: &str,
+    auto_fix: bool,
+    report: &mut Vec<String>,
+) -> bool {
+    let n = t.len();
+    if n < 3 {
+        return false;
+    }
+    let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for w in t.windows(2) {
+        let d = w[1] - w[0];
+        dmin = dmin.min(d);
+        dmax = dmax.max(d);
+    }
+    let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
+    // Not increasing: left to the validation, which names the line.
+    if !(dmin > 0.0) || !mean.is_finite() {
+        return false;
+    }
+    let spread = dmax - dmin;
+    // Stamps written with a few decimals differ by a rounding step: still even.
+    if spread <= 1e-3 * mean {
+        return false;
+    }
+    // Least-squares line through (i, t_i), centred for accuracy.
+    let ic = (n - 1) as f64 / 2.0;
+    let tc = t.iter().sum::<f64>() / n as f64;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, &ti) in t.iter().enumerate() {
+        let di = i as f64 - ic;
+        sxy += di * (ti - tc);
+        sxx += di * di;
+    }
+    let b = sxy / sxx;
+    let a = tc - b * ic;
+    let max_dev = t
+        .iter()
+        .enumerate()
+        .map(|(i, &ti)| (ti - (a + b * i as f64)).abs())
+        .fold(0.0, f64::max);
+    let ms = |x: f64| fmt_sig(x * 1e3, 4);
+    let head = format!(
+        "{what}: the time stamps are uneven (intervals {} to {} ms, {} ms on average over the span)",
+        ms(dmin),
+        ms(dmax),
+        ms(mean)
+    );
+    // Quantised or jittered around one rate: every stamp within 3/4 of the interval spread
+    // of the uniform base, and the spread less than half an interval (a missing sample makes
+    // an interval twice as long, a gap or a rate change moves stamps far from the line).
+    if spread <= 0.5 * mean && max_dev <= 0.75 * spread {
+        if auto_fix {
+            match time_origin_s {
+                // Shifted epoch stamps: the intercept goes into the origin, so t starts at 0.
+                Some(o) => {
+                    *o += a;
+                    t.iter_mut()
+                        .enumerate()
+                        .for_each(|(i, ti)| *ti = b * i as f64);
+                }
+                None => t
+                    .iter_mut()
+                    .enumerate()
+                    .for_each(|(i, ti)| *ti = a + b * i as f64),
+            }
+            report.push(format!(
+                "{head}, but every stamp lies within {} ms of a uniform time base (quantised or jittered stamps): replaced by that time base, {:.3} Hz.",
+                ms(max_dev),
+                1.0 / b
+            ));
+        } else {
+            report.push(format!(
+                "{head}; every stamp lies within {} ms of a uniform time base at {:.3} Hz (auto_fix is off: the stamps are used as they are).",
+                ms(max_dev),
+                1.0 / b
+            ));
+        }
+    } else {
+        report.push(format!(
+            "{head}, up to {} ms from a uniform time base (gaps or a changing rate): used as they are.",
+            ms(max_dev)
+        ));
+    }
+    true
 }
 
 /// Combine per-stream times read from CSVs onto one clock, in seconds: each entry is
 /// (integer base subtracted while reading, offsets, factor to s). Epoch-like times (> 1e5 s)
-/// are shifted so that the earliest stream starts at 0; small times are kept as they are.
+/// are shifted so that the earliest stream starts at 0, and the shift (s) is returned; small
+/// times are kept as they are (`None`).
 pub(crate) fn align_times(
     parts: Vec<(i64, Vec<f64>, f64)>,
     report: &mut Vec<String>,
-) -> Vec<Vec<f64>> {
+) -> (Vec<Vec<f64>>, Option<f64>) {
     let origin = parts.iter().map(|p| p.0).min().unwrap_or(0);
-    let mut out: Vec<Vec<f64>> = parts
+    // In the file's unit, relative to the smallest integer base: exact for integer stamps.
+    let raw: Vec<(Vec<f64>, f64)> = parts
         .into_iter()
         .map(|(base, off, k)| {
-            // The integer difference is exact; only then is it converted to f64.
             let b = base.wrapping_sub(origin) as f64;
-            off.into_iter().map(|o| (b + o) * k).collect()
+            (off.into_iter().map(|o| b + o).collect(), k)
         })
         .collect();
-    let start = out
+    let start = raw
         .iter()
-        .filter_map(|t| t.first().copied())
+        .filter_map(|(t, k)| t.first().map(|x| x * k))
         .fold(f64::INFINITY, f64::min);
+    let origin_s = raw.first().map_or(0.0, |(_, k)| origin as f64 * k);
     // Integer bases are only used for 16+ digit timestamps, which are always epoch-like.
-    if origin != 0 || start.abs() > 1e5 {
-        let shift = if start.is_finite() { start } else { 0.0 };
-        for t in out.iter_mut() {
-            t.iter_mut().for_each(|x| *x -= shift);
-        }
-        report.push(
-            "Timestamps are absolute (epoch) times: shifted so that the recording starts at 0 s."
-                .into(),
-        );
+    if origin == 0 && (start + origin_s).abs() <= 1e5 || !start.is_finite() {
+        let out = raw
+            .into_iter()
+            .map(|(t, k)| t.into_iter().map(|x| x * k).collect())
+            .collect();
+        return (out, None);
     }
-    out
+    let same_unit = raw.windows(2).all(|w| w[0].1 == w[1].1);
+    let out: Vec<Vec<f64>> = if same_unit {
+        // Subtract the first stamp in the file's unit, then scale: `1700000000004 ms` becomes
+        // exactly 0.004 s, not 1700000000.004 − 1700000000 with the error of a 1.7e9 in f64.
+        let first = raw
+            .iter()
+            .filter_map(|(t, _)| t.first().copied())
+            .fold(f64::INFINITY, f64::min);
+        let k = raw.first().map_or(1.0, |r| r.1);
+        raw.into_iter()
+            .map(|(t, _)| t.into_iter().map(|x| (x - first) * k).collect())
+            .collect()
+    } else {
+        raw.into_iter()
+            .map(|(t, k)| t.into_iter().map(|x| x * k - start).collect())
+            .collect()
+    };
+    let shift = origin_s + start;
+    let when = if is_unix_time(shift) {
+        format!("Unix time {shift:.3} s, {}", iso_utc(shift))
+    } else {
+        format!("{shift:.3} s, not a Unix time (a clock since boot?)")
+    };
+    report.push(format!(
+        "Timestamps are absolute (epoch) times: shifted so that the recording starts at 0 s; the shift ({when}) is kept as the time origin (time_origin_s)."
+    ));
+    (out, Some(shift))
+}
+
+/// Drop rows that repeat the row before exactly (same time stamp, same values; phone exports
+/// do this now and then), with a report line. A time stamp that repeats with other values, or
+/// goes back, is an error naming the file and its line (found here, where lines are known).
+/// `t` in the file's unit (`k_t` converts to s); `values` one slice per column, NaN equal to
+/// NaN; `lines` the 1-based line of each row; `one_table`: the rows are the recording's
+/// samples (the error then names the sample too). Returns the indices of the rows kept.
+pub(crate) fn drop_repeated_rows(
+    file: &str,
+    t: &[f64],
+    values: &[&[f64]],
+    lines: &[u32],
+    k_t: f64,
+    one_table: bool,
+    report: &mut Vec<String>,
+) -> Result<Vec<usize>> {
+    let line_of = |i: usize| lines.get(i).copied().unwrap_or(0) as usize;
+    let same = |a: f64, b: f64| a == b || a.is_nan() && b.is_nan();
+    let mut keep: Vec<usize> = Vec::with_capacity(t.len());
+    let mut dropped: Vec<usize> = Vec::new();
+    for i in 0..t.len() {
+        if let Some(&last) = keep.last() {
+            let (tp, ti) = (t[last], t[i]);
+            if ti == tp && values.iter().all(|c| same(c[i], c[last])) {
+                dropped.push(i);
+                continue;
+            }
+            if !(ti > tp) {
+                let message = if ti == tp {
+                    format!(
+                        "the time stamp repeats that of line {} with other values",
+                        line_of(last)
+                    )
+                } else {
+                    format!(
+                        "the time stamp goes back {} s from line {}",
+                        fmt_sig((tp - ti) * k_t, 6),
+                        line_of(last)
+                    )
+                };
+                let e = Error::new(ErrorCode::NonMonotonicTime, message)
+                    .in_file(file)
+                    .at_line(line_of(i));
+                return Err(if one_table {
+                    e.at_sample(keep.len())
+                } else {
+                    e
+                });
+            }
+        }
+        keep.push(i);
+    }
+    if let Some(&first) = dropped.first() {
+        report.push(format!(
+            "{file}: {} repeated row(s) (same time stamp and values as the row before) dropped; the first at line {}.",
+            dropped.len(),
+            line_of(first)
+        ));
+    }
+    Ok(keep)
 }
 
 /// Names for a message: the first [`NAME_LIST_MAX`] (each cut to 40 characters), then how many
@@ -478,6 +737,20 @@ fn looks_json(text: &str) -> bool {
         .starts_with('{')
 }
 
+/// File names (lower case, no extension) of Sensor Logger's per-sensor CSVs.
+const SENSOR_LOGGER_FILES: &[&str] = &[
+    "accelerometer",
+    "accelerometeruncalibrated",
+    "totalacceleration",
+    "gravity",
+    "gyroscope",
+    "gyroscopeuncalibrated",
+    "magnetometer",
+    "magnetometeruncalibrated",
+    "orientation",
+    "metadata",
+];
+
 fn detect(files: &[TextFile]) -> Result<Format> {
     if files.iter().all(|f| looks_json(&f.text)) {
         return Ok(Format::Json);
@@ -489,7 +762,15 @@ fn detect(files: &[TextFile]) -> Result<Format> {
         if h.len() >= 2 {
             any_csv = true;
         }
-        if h.iter().any(|x| x == "seconds_elapsed") {
+        // Sensor Logger writes one file per sensor with the columns `time,seconds_elapsed`
+        // and `x,y,z` (or other per-sensor columns under a known file name). A single table
+        // with every sensor's columns and a `seconds_elapsed` time column is a generic CSV.
+        let has = |name: &str| h.iter().any(|x| x == name);
+        let xyz = has("x") && has("y") && has("z");
+        let sl_name = SENSOR_LOGGER_FILES.contains(&f.stem().as_str());
+        if xyz && (has("seconds_elapsed") || sl_name && has("time"))
+            || sl_name && has("seconds_elapsed") && has("time")
+        {
             return Ok(Format::SensorLogger);
         }
         let has_time = h.iter().any(|x| x == "time (s)");

@@ -2,7 +2,7 @@
 //! `seconds_elapsed`, then `z,y,x`) and phyphox (`"Time (s)","Acceleration x (m/s^2)",…`).
 
 use super::checks::apply_platform_sign;
-use super::csv::{classify, unit_factor, Csv, Quantity, Role};
+use super::csv::{classify, unit_factor, Csv, Quantity, ReadSpec, Role};
 use super::{align_times, finish, Format, ImportOptions, Imported, Raw, TextFile};
 use crate::error::{Error, ErrorCode, Result};
 use crate::recording::Stream;
@@ -22,9 +22,10 @@ fn read_part(
     cols: [usize; 4],
     k_t: f64,
     k_v: f64,
+    spec: ReadSpec,
     report: &mut Vec<String>,
 ) -> Result<Part> {
-    let c = csv.read_columns(&cols, Some(0), report)?;
+    let c = csv.read_columns_with(&cols, Some(0), spec, report)?;
     let lines = c.lines;
     let mut d = c.data.into_iter();
     let t_in = d.next().unwrap_or_default();
@@ -34,50 +35,13 @@ fn read_part(
     // Phone exports repeat a row now and then (same time stamp, same values): dropped and
     // reported. A time stamp that goes back is an error naming the file and its line here,
     // where they are known (after the streams are merged only a sample index would be).
-    let line_of = |i: usize| lines.get(i).copied().unwrap_or(0) as usize;
-    let (mut t, mut v) = (
-        Vec::with_capacity(t_in.len()),
-        Vec::with_capacity(t_in.len()),
-    );
-    let mut dropped: Vec<usize> = Vec::new();
-    let mut last = 0usize; // index (in the file's rows) of the last row kept
-    for i in 0..t_in.len() {
-        let vi = DVec3::new(x[i], y[i], z[i]) * k_v;
-        if let (Some(&tp), Some(&vp)) = (t.last(), v.last()) {
-            if t_in[i] == tp && vi == vp {
-                dropped.push(i);
-                continue;
-            }
-            if t_in[i] <= tp {
-                let message = if t_in[i] == tp {
-                    format!(
-                        "the time stamp repeats that of line {} with other values",
-                        line_of(last)
-                    )
-                } else {
-                    format!(
-                        "the time stamp goes back {} s from line {}",
-                        (tp - t_in[i]) * k_t,
-                        line_of(last)
-                    )
-                };
-                return Err(Error::new(ErrorCode::NonMonotonicTime, message)
-                    .in_file(csv.file.clone())
-                    .at_line(line_of(i)));
-            }
-        }
-        t.push(t_in[i]);
-        v.push(vi);
-        last = i;
-    }
-    if let Some(&first) = dropped.first() {
-        report.push(format!(
-            "{}: {} repeated row(s) (same time stamp and values as the row before) dropped; the first at line {}.",
-            csv.file,
-            dropped.len(),
-            line_of(first)
-        ));
-    }
+    let keep =
+        super::drop_repeated_rows(&csv.file, &t_in, &[&x, &y, &z], &lines, k_t, false, report)?;
+    let t: Vec<f64> = keep.iter().map(|&i| t_in[i]).collect();
+    let v: Vec<DVec3> = keep
+        .iter()
+        .map(|&i| DVec3::new(x[i], y[i], z[i]) * k_v)
+        .collect();
     Ok(Part {
         base: c.time_base,
         t,
@@ -86,18 +50,20 @@ fn read_part(
     })
 }
 
-fn streams_from_parts(parts: Vec<Part>, report: &mut Vec<String>) -> Vec<Stream> {
+fn streams_from_parts(parts: Vec<Part>, report: &mut Vec<String>) -> (Vec<Stream>, Option<f64>) {
     let mut vs = Vec::with_capacity(parts.len());
     let mut times = Vec::with_capacity(parts.len());
     for p in parts {
         times.push((p.base, p.t, p.k_t));
         vs.push(p.v);
     }
-    align_times(times, report)
+    let (ts, origin) = align_times(times, report);
+    let streams = ts
         .into_iter()
         .zip(vs)
         .map(|(t, v)| Stream { t, v })
-        .collect()
+        .collect();
+    (streams, origin)
 }
 
 fn missing(msg: String) -> Error {
@@ -173,6 +139,10 @@ pub(crate) fn sensor_logger(
     // `time` (ns since the epoch) is exact and shared by all streams; `seconds_elapsed` is the
     // fallback when a file lacks it.
     let use_ns = csvs.iter().all(|c| c.find("time").is_some());
+    let spec = ReadSpec {
+        optional_from: None,
+        drop_incomplete: opts.drop_incomplete_rows,
+    };
     let mut parts = Vec::new();
     for ((f, _), csv) in chosen.iter().zip(&csvs) {
         let col = |name: &str| {
@@ -191,9 +161,10 @@ pub(crate) fn sensor_logger(
             (col("seconds_elapsed")?, 1.0)
         };
         let cols = [tc, col("x")?, col("y")?, col("z")?];
-        parts.push(read_part(csv, cols, k_t, 1.0, &mut report)?);
+        parts.push(read_part(csv, cols, k_t, 1.0, spec, &mut report)?);
     }
-    let mut streams = streams_from_parts(parts, &mut report).into_iter();
+    let (streams, time_origin_s) = streams_from_parts(parts, &mut report);
+    let mut streams = streams.into_iter();
     let mut acc = streams.next().unwrap_or(Stream {
         t: vec![],
         v: vec![],
@@ -213,6 +184,7 @@ pub(crate) fn sensor_logger(
         acc_instead: "enable \"TotalAcceleration\" or the uncalibrated accelerometer in Sensor Logger and import TotalAcceleration.csv or AccelerometerUncalibrated.csv instead (Accelerometer.csv has gravity removed)".into(),
         file: None,
         lines: None,
+        time_origin_s,
     };
     finish(raw, Format::SensorLogger, platform, opts, report)
 }
@@ -356,6 +328,10 @@ pub(crate) fn phyphox(
         .into_iter()
         .flatten()
         .collect();
+    let spec = ReadSpec {
+        optional_from: None,
+        drop_incomplete: opts.drop_incomplete_rows,
+    };
     let mut parts = Vec::new();
     for s in &sensors {
         let Some(csv) = &csvs[s.file] else { continue };
@@ -364,6 +340,7 @@ pub(crate) fn phyphox(
             [s.time, s.cols[0], s.cols[1], s.cols[2]],
             1.0,
             s.factor,
+            spec,
             &mut report,
         )?);
     }
@@ -375,7 +352,8 @@ pub(crate) fn phyphox(
             .map(|m| data[m.file].name.as_str())
             .unwrap_or("none (6-DoF)")
     ));
-    let mut streams = streams_from_parts(parts, &mut report).into_iter();
+    let (streams, time_origin_s) = streams_from_parts(parts, &mut report);
+    let mut streams = streams.into_iter();
     let acc_s = streams.next().unwrap_or(Stream {
         t: vec![],
         v: vec![],
@@ -399,6 +377,7 @@ pub(crate) fn phyphox(
             None
         },
         lines: None,
+        time_origin_s,
     };
     finish(raw, Format::Phyphox, platform, opts, report)
 }
