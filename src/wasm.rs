@@ -1099,7 +1099,9 @@ pub fn inspect_csv(file: JsValue) -> JsResult<JsValue> {
 
 /// Import recordings from files. `files`: `[{name, bytes: Uint8Array}]` (several for a
 /// Sensor Logger export, or one zip); `options`: an `ImportOptions` object (format, column
-/// mapping, …). Returns `{recording, format, report, platform}`.
+/// mapping, …). Returns `{recording, format, report, platform, timeOriginS, timeOriginUnix}`:
+/// `timeOriginS` (number or null) is what was subtracted from absolute (epoch) time stamps,
+/// file time = `recording.t + timeOriginS`; `timeOriginUnix` says it is a Unix time (s).
 #[wasm_bindgen(js_name = importFiles)]
 pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
@@ -1135,6 +1137,8 @@ pub fn import_files(files: JsValue, options: JsValue) -> JsResult<JsValue> {
         set(&o, "format", imp.format.name());
         set(&o, "report", to_js(&imp.report)?);
         set(&o, "platform", to_js(&imp.platform)?);
+        set(&o, "timeOriginS", to_js(&imp.time_origin_s)?);
+        set(&o, "timeOriginUnix", imp.time_origin_unix);
         Ok(o.into())
     })
 }
@@ -1151,28 +1155,43 @@ pub fn to_calibrated_csv(rec: JsValue) -> JsResult<String> {
     guard(|| Ok(crate::import::to_calibrated_csv(&recording_from_js(&rec)?)))
 }
 
-/// The trajectory as CSV (`t_s,qw,qx,qy,qz,pos_x_m,…,rest,mag_weight`).
+/// The Unix time (s) of `t = 0` a trajectory object may carry as `timeOriginUnixS` (an
+/// import's `timeOriginS` when its `timeOriginUnix`): absent or null → `None`.
+fn unix_origin_of(trajectory: &JsValue) -> JsResult<Option<f64>> {
+    match opt_f64(trajectory, "timeOriginUnixS")? {
+        Some(t) if !t.is_finite() => Err(opt_err(
+            "trajectory.timeOriginUnixS must be a finite number (s since the Unix epoch) or null",
+        )),
+        t => Ok(t),
+    }
+}
+
+/// The trajectory as CSV (`t_s,qw,qx,qy,qz,pos_x_m,…,rest,mag_weight`), plus a last column
+/// `t_unix_s` when the trajectory object carries `timeOriginUnixS` (Unix time of t = 0).
 #[wasm_bindgen(js_name = toTrajectoryCsv)]
 pub fn to_trajectory_csv(trajectory: JsValue) -> JsResult<String> {
     guard(|| {
-        Ok(crate::import::trajectory_csv(&navigation_from_js(
-            &trajectory,
-        )?))
+        let nav = navigation_from_js(&trajectory)?;
+        let t0 = unix_origin_of(&trajectory)?;
+        Ok(crate::import::trajectory_csv_with_unix_time(&nav, t0))
     })
 }
 
 /// The trajectory as GeoJSON; `origin`: `{lat_deg, lon_deg, heading_deg}` (see
-/// [`crate::import::GeoOrigin`]) or null for local coordinates.
+/// [`crate::import::GeoOrigin`]) or null for local coordinates. With `timeOriginUnixS` on the
+/// trajectory object the features carry absolute times (`t_start_unix_s`, `start_utc`, …).
 #[wasm_bindgen(js_name = toGeoJson)]
 pub fn to_geojson(trajectory: JsValue, origin: JsValue) -> JsResult<String> {
     guard(|| {
         let nav = navigation_from_js(&trajectory)?;
+        let t0 = unix_origin_of(&trajectory)?;
         let origin: Option<crate::import::GeoOrigin> = if present(&origin) {
             Some(from_js_json(&origin, "origin")?)
         } else {
             None
         };
-        crate::import::trajectory_geojson(&nav, origin.as_ref()).map_err(|e| js_error(&e))
+        crate::import::trajectory_geojson_with_unix_time(&nav, origin.as_ref(), t0)
+            .map_err(|e| js_error(&e))
     })
 }
 
