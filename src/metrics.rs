@@ -99,9 +99,13 @@ impl Reference {
         }
     }
 
-    /// The reference at the times `t` (which must lie within its span, give or take half a
-    /// sample): positions, velocities and signals interpolated linearly, orientations by slerp,
-    /// `movement` from the nearer sample. A missing (NaN) neighbour makes the value missing.
+    /// The reference at the times `t`: positions, velocities and signals interpolated linearly,
+    /// orientations by slerp, `movement` from the nearer sample. A missing (NaN) neighbour makes
+    /// the value missing, and so does a time outside the reference's span (give or take half a
+    /// sample): a reference that covers only part of a recording scores that part.
+    ///
+    /// Errors: `TOO_FEW_SAMPLES` (a reference of fewer than 2 samples), `LENGTH_MISMATCH` (no
+    /// time of `t` lies within the reference's span).
     pub fn resampled_to(&self, t: &[f64]) -> Result<Reference> {
         let n = self.t.len();
         if n < 2 {
@@ -111,19 +115,22 @@ impl Reference {
             ));
         }
         let half = 0.5 * (self.t[n - 1] - self.t[0]) / (n - 1) as f64;
-        if let Some(i) = t
-            .iter()
-            .position(|&x| !(x >= self.t[0] - half && x <= self.t[n - 1] + half))
-        {
+        let inside = |x: f64| x >= self.t[0] - half && x <= self.t[n - 1] + half;
+        if !t.iter().any(|&x| inside(x)) {
+            let span = |v: &[f64]| match (v.first(), v.last()) {
+                (Some(a), Some(b)) => format!("{a:.3} s to {b:.3} s"),
+                _ => "no time".to_string(),
+            };
             return Err(Error::new(
                 ErrorCode::LengthMismatch,
                 format!(
-                    "the recording's time {:.6} s at sample {i} lies outside the reference ({:.6} s to {:.6} s)",
-                    t[i], self.t[0], self.t[n - 1]
+                    "the reference ({}) and the recording ({}) have no time in common: it is not this recording's reference",
+                    span(&self.t),
+                    span(t)
                 ),
-            )
-            .at_sample(i));
+            ));
         }
+        // (j, u, inside): interpolate between samples j and j + 1 at u
         let mut j = 0usize;
         let mut at = Vec::with_capacity(t.len());
         for &x in t {
@@ -131,18 +138,21 @@ impl Reference {
                 j += 1;
             }
             let u = ((x - self.t[j]) / (self.t[j + 1] - self.t[j])).clamp(0.0, 1.0);
-            at.push((j, u));
+            at.push((j, u, inside(x)));
         }
+        let missing = DVec3::splat(f64::NAN);
         let lerp = |v: &[DVec3]| -> Vec<DVec3> {
-            at.iter().map(|&(j, u)| v[j].lerp(v[j + 1], u)).collect()
+            at.iter()
+                .map(|&(j, u, ok)| if ok { v[j].lerp(v[j + 1], u) } else { missing })
+                .collect()
         };
         Ok(Reference {
             t: t.to_vec(),
             q: at
                 .iter()
-                .map(|&(j, u)| {
+                .map(|&(j, u, ok)| {
                     let (a, b) = (self.q[j], self.q[j + 1]);
-                    if a.is_finite() && b.is_finite() {
+                    if ok && a.is_finite() && b.is_finite() {
                         a.slerp(b, u)
                     } else {
                         DQuat::from_xyzw(f64::NAN, f64::NAN, f64::NAN, f64::NAN)
@@ -153,7 +163,7 @@ impl Reference {
             v: self.v.as_deref().map(lerp),
             movement: at
                 .iter()
-                .map(|&(j, u)| self.movement[if u < 0.5 { j } else { j + 1 }])
+                .map(|&(j, u, ok)| ok && self.movement[if u < 0.5 { j } else { j + 1 }])
                 .collect(),
             specific_force: self.specific_force.as_deref().map(lerp),
             angular_rate: self.angular_rate.as_deref().map(lerp),
@@ -404,15 +414,18 @@ pub fn angle_between(q1: DQuat, q2: DQuat) -> f64 {
 }
 
 fn rmse_vec(a: &[DVec3], b: &[DVec3]) -> f64 {
-    let n = a.len().min(b.len());
+    // over the samples where the reference `b` is known (outside a shorter reference's span
+    // it is missing)
+    let (s, n) = a
+        .iter()
+        .zip(b)
+        .filter(|(_, y)| y.is_finite())
+        .fold((0.0, 0usize), |(s, n), (x, y)| {
+            (s + (*x - *y).length_squared(), n + 1)
+        });
     if n == 0 {
         return f64::NAN;
     }
-    let s: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (*x - *y).length_squared())
-        .sum();
     (s / n as f64).sqrt()
 }
 
@@ -989,12 +1002,19 @@ mod tests {
         r.q.pop();
         r.p.pop();
         r.movement.pop();
-        let e = evaluate(&rec, &r, G).unwrap_err();
-        assert_eq!(e.code, ErrorCode::LengthMismatch);
+        // one sample short: the recording's last sample has no reference and is not scored
+        assert!(evaluate(&rec, &r, G).is_ok());
+        // no time in common
         let (rec, mut r) = rotating(DVec3::ZERO, DQuat::IDENTITY, 100.0, 5.0);
-        r.t.iter_mut().for_each(|t| *t += 0.3);
+        r.t.iter_mut().for_each(|t| *t += 30.0);
         assert_eq!(
             evaluate(&rec, &r, G).unwrap_err().code,
+            ErrorCode::LengthMismatch
+        );
+        // the fused metric still wants one estimate per reference sample
+        let (_, r) = rotating(DVec3::ZERO, DQuat::IDENTITY, 100.0, 5.0);
+        assert_eq!(
+            fused_orientation_rmse(&r.q[1..], &r).unwrap_err().code,
             ErrorCode::LengthMismatch
         );
     }
@@ -1052,6 +1072,37 @@ mod tests {
         assert!(
             note.contains("the reference spans 10.0 s") && note.contains("the recording 7.0 s"),
             "{note}"
+        );
+    }
+
+    /// A reference that covers only part of the recording scores that part (it was an error,
+    /// while a longer reference was scored on the common part); one with no time in common is
+    /// an error saying so.
+    #[test]
+    fn a_reference_shorter_than_the_recording_scores_the_overlap() {
+        let (_, r) = rotating(DVec3::new(0.2, 0.1, 0.3), DQuat::IDENTITY, 100.0, 10.0);
+        let n = r.t.len();
+        let short = Reference {
+            t: r.t[..n / 2].to_vec(),
+            q: r.q[..n / 2].to_vec(),
+            p: r.p[..n / 2].to_vec(),
+            v: None,
+            movement: r.movement[..n / 2].to_vec(),
+            specific_force: None,
+            angular_rate: None,
+            score_all_samples: r.score_all_samples,
+        };
+        let at = short.resampled_to(&r.t).expect("the overlap is scored");
+        assert_eq!(at.t.len(), n);
+        assert!(at.q[n / 4].is_finite() && at.movement[n / 4] == r.movement[n / 4]);
+        assert!(at.q[n - 1].is_nan() && at.p[n - 1].is_nan() && !at.movement[n - 1]);
+        let later: Vec<f64> = r.t.iter().map(|t| t + 100.0).collect();
+        let e = short.resampled_to(&later).unwrap_err();
+        assert_eq!(e.code, ErrorCode::LengthMismatch);
+        assert!(
+            e.message.contains("have no time in common"),
+            "{}",
+            e.message
         );
     }
 

@@ -136,12 +136,33 @@ fn a_recording_on_a_shorter_time_base_is_scored_against_the_interpolated_referen
         m.orientation_rmse_deg < 0.01 && m.position_10s_m < 0.01,
         "{m:?}"
     );
-    // a recording that runs past the reference is refused, naming the sample
-    let mut t = rec.t.clone();
-    t.iter_mut().for_each(|x| *x += 1.0);
-    let late =
+    // a recording that runs past the reference is scored where the reference covers it (the
+    // same signals 1 s later: the error-free recording still scores as error-free there)
+    let late_t: Vec<f64> = rec.t.iter().map(|x| x + 1.0).collect();
+    // (sample k now holds what was sample k + 100, 1 s later at 100 Hz; the last second, past
+    // the reference, repeats the last sample)
+    let step = (1.0 / (rec.t[1] - rec.t[0])).round() as usize;
+    let shifted = |v: &[glam::DVec3]| -> Vec<glam::DVec3> {
+        (0..v.len())
+            .map(|k| v[(k + step).min(v.len() - 1)])
+            .collect()
+    };
+    let late = imu_selfcal::Recording::new(
+        late_t.clone(),
+        shifted(&rec.acc),
+        shifted(&rec.gyr),
+        rec.mag.as_deref().map(shifted),
+    )
+    .unwrap();
+    let m = evaluate(&late, &r, s.truth.gravity).expect("the common part is scored");
+    assert!(m.windows > 0 && m.position_10s_m < 0.05, "{m:?}");
+    // the signal RMSE too is taken where the reference is known
+    assert!(m.acc_rmse_mps2.is_some_and(|e| e < 0.05), "{m:?}");
+    // a recording with no time in common with the reference is refused, saying so
+    let t: Vec<f64> = rec.t.iter().map(|x| x + 1000.0).collect();
+    let apart =
         imu_selfcal::Recording::new(t, rec.acc.clone(), rec.gyr.clone(), rec.mag.clone()).unwrap();
-    let e = evaluate(&late, &r, s.truth.gravity).unwrap_err();
+    let e = evaluate(&apart, &r, s.truth.gravity).unwrap_err();
     assert_eq!(e.code, imu_selfcal::ErrorCode::LengthMismatch);
-    assert!(e.sample.is_some());
+    assert!(e.message.contains("no time in common"), "{}", e.message);
 }
