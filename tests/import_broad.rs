@@ -102,3 +102,54 @@ fn broad_imu_and_ref_together_pick_the_imu_file() {
         a.report
     );
 }
+
+/// A trial with its gyro columns changed by `f` (on the cells of gyr x, y, z).
+fn with_gyro(text: &str, f: impl Fn(&mut Vec<String>)) -> String {
+    let mut out = String::with_capacity(text.len() + 1024);
+    for (i, line) in text.lines().enumerate() {
+        if i == 0 {
+            out.push_str(line);
+        } else {
+            let mut c: Vec<String> = line.split(',').map(String::from).collect();
+            let mut g = c[4..7].to_vec();
+            f(&mut g);
+            c.splice(4..7, g);
+            out.push_str(&c.join(","));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn broad_mislabelled_gyro_axes_are_found_and_fixed() {
+    let Some(dir) = broad_dir() else { return };
+    let name = format!("{}.imu.csv", TRIALS[0]);
+    let text = std::fs::read_to_string(dir.join(&name)).unwrap();
+    let good = read_generic_csv(&text, &name, None).unwrap().recording;
+    // x and y swapped: worse than no gyro at all, which once made the unit search pick
+    // "deg/s read as rad/s" first and then miss the swap.
+    let swapped = with_gyro(&text, |g| g.swap(0, 1));
+    // z negated: the disagreement only grows from 2.6° to 4.1° per window.
+    let negz = with_gyro(&text, |g| {
+        g[2] = match g[2].strip_prefix('-') {
+            Some(v) => v.to_string(),
+            None => format!("-{}", g[2]),
+        }
+    });
+    for (what, t, fix) in [
+        ("x/y swapped", swapped, "axes taken as (y, x, z)"),
+        ("z negated", negz, "axes taken as (x, y, -z)"),
+    ] {
+        let imp = read_generic_csv(&t, &name, None).unwrap();
+        let rep = imp.report.join("\n");
+        assert!(rep.contains(fix), "{what}: {rep}");
+        assert!(!rep.contains("deg/s read as rad/s"), "{what}: {rep}");
+        for k in (0..good.len()).step_by(101) {
+            assert!(
+                (imp.recording.gyr[k] - good.gyr[k]).abs().max_element() < 1e-12,
+                "{what}: sample {k}"
+            );
+        }
+    }
+}

@@ -1179,3 +1179,431 @@ fn export_round_trip_and_trajectory() {
     let bearing = de.atan2(dn).to_degrees(); // clockwise from true north
     assert!((bearing - decl).abs() < 0.01, "bearing {bearing}°");
 }
+
+// ---------------------------------------------------------------- messy real-world files
+
+/// The data lines of a CSV text as cells (header excluded), and back.
+fn cells_of(text: &str) -> (String, Vec<Vec<String>>) {
+    let mut it = text.lines();
+    let header = it.next().unwrap_or_default().to_string();
+    let rows = it
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn text_of(header: &str, rows: &[Vec<String>]) -> String {
+    let mut out = format!("{header}\n");
+    for r in rows {
+        out.push_str(&r.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn a_single_table_timed_by_seconds_elapsed_is_generic_not_sensor_logger() {
+    let s = sim(8.0, 100.0, 1.0);
+    for header in [
+        "seconds_elapsed,ax,ay,az,wx,wy,wz,bx,by,bz",
+        "seconds_elapsed,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,mag_x,mag_y,mag_z",
+    ] {
+        let text = csv_text(&s, header, ",", [1.0; 4], true);
+        let imp = import(&[file("names.csv", text.as_bytes())], &opts()).unwrap();
+        assert_eq!(imp.format, Format::GenericCsv, "{header}");
+        assert_matches(&imp.recording, &s, 1e-8);
+    }
+    // A Sensor Logger file (its name and its `time,seconds_elapsed,z,y,x`) still is one: this
+    // one alone lacks the accelerometer, which the Sensor Logger reader says.
+    let gyr = sl_csv(&s, &s.gyr, 100.0, 0.0, 1.0);
+    let e = import(
+        &[file("GyroscopeUncalibrated.csv", gyr.as_bytes())],
+        &opts(),
+    )
+    .unwrap_err();
+    assert!(e.message.contains("Sensor Logger"), "{e}");
+}
+
+#[test]
+fn bias_columns_are_never_the_signal_and_uncalibrated_is_preferred() {
+    let s = sim(8.0, 100.0, 1.0);
+    // gyro_bias_x/y/z come first and are constant.
+    let base = csv_text(&s, STD_HEADER, ",", [1.0; 4], false);
+    let (_, rows) = cells_of(&base);
+    let with = |header: &str, extra: [&str; 3], before: bool| -> String {
+        let rows: Vec<Vec<String>> = rows
+            .iter()
+            .map(|r| {
+                let mut c = r[..4].to_vec();
+                let ex: Vec<String> = extra.iter().map(|x| x.to_string()).collect();
+                if before {
+                    c.extend(ex);
+                    c.extend(r[4..7].iter().cloned());
+                } else {
+                    c.extend(r[4..7].iter().cloned());
+                    c.extend(ex);
+                }
+                c
+            })
+            .collect();
+        text_of(header, &rows)
+    };
+    let text = with(
+        "time,acc_x,acc_y,acc_z,gyro_bias_x,gyro_bias_y,gyro_bias_z,gyro_x,gyro_y,gyro_z",
+        ["0.001", "0.002", "0.003"],
+        true,
+    );
+    let imp = read_generic_csv(&text, "bias_first.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-8);
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("gyro_bias_x, gyro_bias_y, gyro_bias_z not used as the gyroscope"),
+        "{rep}"
+    );
+    // The column chooser's detection agrees.
+    let layout = inspect_csv(&file("bias_first.csv", text.as_bytes())).unwrap();
+    assert_eq!(layout.detected.gyr_x, Some(ColumnRef::Index(7)));
+    // A device-calibrated `gyro_x` (here all zero) before the uncalibrated one: the
+    // uncalibrated columns are used, and the report says which were ignored.
+    let (_, rows2) = cells_of(&base);
+    let rows2: Vec<Vec<String>> = rows2
+        .iter()
+        .map(|r| {
+            let mut c = r[..4].to_vec();
+            c.extend(["0", "0", "0"].map(String::from));
+            c.extend(r[4..7].iter().cloned());
+            c
+        })
+        .collect();
+    let text = text_of(
+        "time,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z,gyro_uncal_x,gyro_uncal_y,gyro_uncal_z",
+        &rows2,
+    );
+    let imp = read_generic_csv(&text, "uncal.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-8);
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("using the uncalibrated columns gyro_uncal_x, gyro_uncal_y, gyro_uncal_z; ignored the unqualified columns gyro_x, gyro_y, gyro_z"),
+        "{rep}"
+    );
+    // After the signal columns, as well.
+    let text = with(
+        "time,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z,gyro_offset_x,gyro_offset_y,gyro_offset_z",
+        ["0.1", "0.2", "0.3"],
+        false,
+    );
+    let imp = read_generic_csv(&text, "bias_after.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-8);
+}
+
+#[test]
+fn a_sparse_magnetometer_is_interpolated_and_an_empty_one_gives_6dof() {
+    let s = sim(8.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    // Filled on every 10th row only (from row 3), as exports of slower sensors look.
+    let sparse: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            if i % 10 != 3 {
+                for x in &mut c[7..10] {
+                    x.clear();
+                }
+            }
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(&header, &sparse), "sparse.csv", None).unwrap();
+    let rec = &imp.recording;
+    let mag = rec.mag.as_ref().expect("the magnetometer is kept");
+    assert_eq!(rec.len(), s.t.len());
+    // Exact on its own rows, linear in time between them, held before the first.
+    assert!(close(mag[13], s.mag[13], 1e-8));
+    let lin = s.mag[13].lerp(s.mag[23], 0.4);
+    assert!(close(mag[17], lin, 1e-8), "{} vs {lin}", mag[17]);
+    assert!(close(mag[0], s.mag[3], 1e-8));
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("is filled on 80 of 800 rows (every 10 rows"),
+        "{rep}"
+    );
+    // Every magnetometer cell empty: a 6-DoF recording, said in the report.
+    let empty: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let mut c = r.clone();
+            for x in &mut c[7..10] {
+                x.clear();
+            }
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(&header, &empty), "nomag.csv", None).unwrap();
+    assert!(!imp.recording.has_mag());
+    assert!(
+        imp.report.iter().any(|r| r.contains("empty on every row")),
+        "{:?}",
+        imp.report
+    );
+    // A row with only some magnetometer cells: an error at its first empty cell.
+    let mut partial = rows.clone();
+    partial[4][8].clear();
+    let e = read_generic_csv(&text_of(&header, &partial), "partial.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!((e.line, e.column), (Some(6), Some(9)), "{e}");
+    assert!(e.message.contains("mag_y_uT"), "{e}");
+}
+
+#[test]
+fn incomplete_rows_name_the_way_out_and_the_option_drops_them() {
+    let s = sim(8.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    let mut bad = rows.clone();
+    for x in &mut bad[300][1..10] {
+        *x = "nan".into();
+    }
+    bad[500][5].clear();
+    let text = text_of(&header, &bad);
+    let e = read_generic_csv(&text, "nanrow.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonFinite);
+    assert_eq!((e.line, e.column), (Some(302), Some(2)), "{e}");
+    assert!(e.message.contains("drop_incomplete_rows"), "{e}");
+    let o = ImportOptions {
+        drop_incomplete_rows: true,
+        ..opts()
+    };
+    let imp = import(&[file("nanrow.csv", text.as_bytes())], &o).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len() - 2);
+    assert!(
+        imp.report
+            .iter()
+            .any(|r| r.contains("2 incomplete row(s)") && r.contains("line 302")),
+        "{:?}",
+        imp.report
+    );
+    // A short row: the location is its first missing field, and the message says that column.
+    let mut short = rows.clone();
+    short[200].truncate(8);
+    let e = read_generic_csv(&text_of(&header, &short), "short.csv", None).unwrap_err();
+    assert_eq!((e.line, e.column), (Some(202), Some(9)), "{e}");
+    assert!(
+        e.message
+            .contains("has only 8 of the header's 10 fields: column 9 ('mag_y_uT') is missing"),
+        "{e}"
+    );
+    let imp = import(
+        &[file("short.csv", text_of(&header, &short).as_bytes())],
+        &o,
+    )
+    .unwrap();
+    assert_eq!(imp.recording.len(), s.t.len() - 1);
+}
+
+#[test]
+fn a_repeated_row_is_dropped_a_repeated_time_with_other_values_is_an_error() {
+    let s = sim(8.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    let mut dup = rows.clone();
+    dup.insert(101, rows[100].clone());
+    let imp = read_generic_csv(&text_of(&header, &dup), "dup.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-8);
+    assert!(
+        imp.report
+            .iter()
+            .any(|r| r.contains("1 repeated row(s)") && r.contains("line 103")),
+        "{:?}",
+        imp.report
+    );
+    // Two rows swapped: the time goes back, an error naming the file and line.
+    let mut swap = rows.clone();
+    swap.swap(200, 201);
+    let e = read_generic_csv(&text_of(&header, &swap), "swap.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonMonotonicTime);
+    assert_eq!((e.file.as_deref(), e.line), (Some("swap.csv"), Some(203)));
+    assert!(
+        e.message.contains("goes back") && e.message.contains("line 202"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_separator_report_says_what_was_detected() {
+    let s = sim(4.0, 100.0, 1.0);
+    let semi_dot = csv_text(&s, &STD_HEADER.replace(',', ";"), ";", [1.0; 4], true);
+    let imp = read_generic_csv(&semi_dot, "semi.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("separator ';', decimal points"), "{rep}");
+    assert!(!rep.contains("decimal commas"), "{rep}");
+    let tab = csv_text(&s, &STD_HEADER.replace(',', "\t"), "\t", [1.0; 4], true);
+    let rep = read_generic_csv(&tab, "tab.csv", None)
+        .unwrap()
+        .report
+        .join("\n");
+    assert!(rep.contains("separator tab, decimal points"), "{rep}");
+    let comma = semi_dot
+        .lines()
+        .skip(1)
+        .map(|l| l.replace('.', ","))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let text = format!("{}\n{comma}\n", STD_HEADER.replace(',', ";"));
+    let rep = read_generic_csv(&text, "eu.csv", None)
+        .unwrap()
+        .report
+        .join("\n");
+    assert!(
+        rep.contains("separator ';', decimal commas (4000 cells) read as decimal points"),
+        "{rep}"
+    );
+}
+
+#[test]
+fn quantised_millisecond_stamps_give_the_rate_of_the_span() {
+    // 285.714 Hz written with integer epoch milliseconds: intervals of 3 and 4 ms.
+    let rate = 2000.0 / 7.0;
+    let s = sim(20.0, rate, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (_, rows) = cells_of(&text);
+    let t0_ms = 1_700_000_000_000i64;
+    let ms: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            c[0] = (t0_ms + (i as f64 * 3.5).floor() as i64).to_string();
+            c
+        })
+        .collect();
+    let header = STD_HEADER.replacen("t_s", "time_ms", 1);
+    let imp = read_generic_csv(&text_of(&header, &ms), "ms.csv", None).unwrap();
+    let rec = &imp.recording;
+    assert!(
+        (1.0 / rec.median_dt() - rate).abs() < 0.01,
+        "{} Hz",
+        1.0 / rec.median_dt()
+    );
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("the time stamps are uneven (intervals 3 to 4 ms")
+            && rep.contains("replaced by that time base, 285.714 Hz"),
+        "{rep}"
+    );
+    // The uniform base is the stamps' own line: every sample within half a millisecond.
+    let origin = imp.time_origin_s.unwrap();
+    for (i, &t) in rec.t.iter().enumerate().step_by(37) {
+        let stamp = (t0_ms + (i as f64 * 3.5).floor() as i64) as f64 * 1e-3;
+        assert!(
+            (origin + t - stamp).abs() <= 0.00051,
+            "{i}: {}",
+            origin + t - stamp
+        );
+    }
+    // Stamps with a gap are not evened out: used as they are, and reported.
+    let gap: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            let extra = if i >= 2000 { 0.5 } else { 0.0 };
+            c[0] = format!("{:.6}", i as f64 / rate + extra);
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(STD_HEADER, &gap), "gap.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("(gaps or a changing rate): used as they are"),
+        "{rep}"
+    );
+    assert!((imp.recording.t[2000] - (2000.0 / rate + 0.5)).abs() < 1e-9);
+}
+
+#[test]
+fn the_absolute_time_origin_is_returned_and_exported() {
+    let s = sim(4.0, 100.0, 1.0);
+    // Epoch nanoseconds: the origin is the first stamp, exact to the microsecond.
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (_, rows) = cells_of(&text);
+    let t0_ns = 1_700_000_000_123_456_789i64;
+    let ns: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            c[0] = (t0_ns + i as i64 * 10_000_000).to_string();
+            c
+        })
+        .collect();
+    let header = STD_HEADER.replacen("t_s", "timestamp_ns", 1);
+    let imp = read_generic_csv(&text_of(&header, &ns), "ns.csv", None).unwrap();
+    let origin = imp.time_origin_s.expect("epoch stamps have an origin");
+    assert!((origin - t0_ns as f64 * 1e-9).abs() < 1e-6, "{origin}");
+    assert!(imp.time_origin_unix);
+    assert_eq!(imp.unix_time_origin_s(), Some(origin));
+    assert_eq!(imp.recording.t[0], 0.0);
+    assert_eq!(imp.recording.t[1], 0.01);
+    // Time stamps from 0: no origin.
+    let plain = read_generic_csv(&text, "plain.csv", None).unwrap();
+    assert_eq!(plain.time_origin_s, None);
+    assert_eq!(plain.unix_time_origin_s(), None);
+    // Sensor Logger: the `time` column's epoch.
+    let acc = sl_csv(&s, &s.acc, 100.0, 0.0, 1.0);
+    let gyr = sl_csv(&s, &s.gyr, 100.0, 0.0, 1.0);
+    let imp = import(
+        &[
+            file("AccelerometerUncalibrated.csv", acc.as_bytes()),
+            file("GyroscopeUncalibrated.csv", gyr.as_bytes()),
+        ],
+        &opts(),
+    )
+    .unwrap();
+    let o = imp
+        .unix_time_origin_s()
+        .expect("Sensor Logger time is Unix");
+    assert!((o - EPOCH_NS as f64 * 1e-9).abs() < 1e-6, "{o}");
+    // The exports carry it: a last column t_unix_s, and GeoJSON properties.
+    let n = 201;
+    let nav = Navigation {
+        t: (0..n).map(|i| i as f64 * 0.01).collect(),
+        q: vec![DQuat::IDENTITY; n],
+        v: vec![DVec3::ZERO; n],
+        p: (0..n)
+            .map(|i| DVec3::new(i as f64 * 0.01, 0.0, 0.0))
+            .collect(),
+        rest: (0..n).map(|i| i < 20).collect(),
+        mag_weight: vec![1.0; n],
+        heading: "relative".into(),
+        heading_reference: None,
+    };
+    let t0 = 1_700_000_000.123;
+    let csv = imu_selfcal::import::trajectory_csv_with_unix_time(&nav, Some(t0));
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,vel_x_mps,vel_y_mps,vel_z_mps,rest,mag_weight,t_unix_s"
+    );
+    let row: Vec<&str> = lines.nth(10).unwrap().split(',').collect();
+    assert_eq!(row[0], "0.100000");
+    assert_eq!(row[13], "1700000000.223000");
+    // Without it the export is the old one.
+    assert_eq!(
+        imu_selfcal::import::trajectory_csv_with_unix_time(&nav, None),
+        trajectory_csv(&nav)
+    );
+    let gj: serde_json::Value = serde_json::from_str(
+        &imu_selfcal::import::trajectory_geojson_with_unix_time(&nav, None, Some(t0)).unwrap(),
+    )
+    .unwrap();
+    let p = &gj["features"][0]["properties"];
+    assert_eq!(p["time_origin_unix_s"], t0);
+    assert_eq!(p["start_utc"], "2023-11-14T22:13:20.123Z");
+    assert!((p["t_end_unix_s"].as_f64().unwrap() - (t0 + 2.0)).abs() < 1e-6);
+    assert_eq!(
+        gj["features"][1]["properties"]["t_start_unix_s"].as_f64(),
+        Some(t0)
+    );
+}

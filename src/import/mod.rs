@@ -366,7 +366,7 @@ fn regularize_times(
     }
     let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
     // Not increasing: left to the validation, which names the line.
-    if !(dmin > 0.0) || !mean.is_finite() {
+    if dmin.is_nan() || dmin <= 0.0 || !mean.is_finite() {
         return false;
     }
     let spread = dmax - dmin;
@@ -521,7 +521,8 @@ pub(crate) fn drop_repeated_rows(
                 dropped.push(i);
                 continue;
             }
-            if !(ti > tp) {
+            // (Stamps are parsed finite: no NaN here.)
+            if ti <= tp {
                 let message = if ti == tp {
                     format!(
                         "the time stamp repeats that of line {} with other values",
