@@ -1607,3 +1607,33 @@ fn the_absolute_time_origin_is_returned_and_exported() {
         Some(t0)
     );
 }
+
+/// A correct gyro is never "corrected": the simulated scenarios (a swinging wrist, a walk, a
+/// phone picked up), written as CSV and imported, keep their axes. On a 20-s wrist walk the
+/// accelerometer's direction is not gravity's even where its magnitude is g, and among the 144
+/// candidates one fitted that noise better by chance: the gyro was turned into (−y, −x, −z).
+#[test]
+fn a_correct_gyro_of_the_simulated_scenarios_is_left_as_it_is() {
+    use imu_selfcal::sim::{simulate, Scenario, SimConfig};
+    for scenario in [
+        Scenario::WristWalk,
+        Scenario::TorsoWalk,
+        Scenario::PhoneCheck,
+    ] {
+        for seed in 1..=3 {
+            for duration in [20.0, 60.0] {
+                let mut cfg = SimConfig::new(scenario, seed);
+                cfg.duration_s = Some(duration);
+                let s = simulate(&cfg).expect("valid simulator configuration");
+                let text = imu_selfcal::import::to_generic_csv(&s.recording);
+                let imp = read_generic_csv(&text, "sim.csv", None).expect("imports");
+                let rep = imp.report.join("\n");
+                assert!(
+                    !rep.contains("disagreement"),
+                    "{scenario:?} seed {seed}, {duration} s: {rep}"
+                );
+                assert_eq!(imp.recording.gyr[100], s.recording.gyr[100]);
+            }
+        }
+    }
+}

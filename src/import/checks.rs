@@ -342,7 +342,15 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
     // the gyro as given 2.6°; z negated 4.1° (→ 2.6°, 68 % of windows better); x/y swapped 8.8°
     // (→ 2.6°, 83 %); on trial 14 (translation, hardly any rotation) every wrong candidate is
     // worse on the median (≥ 1.02×) and better on at most 48 % of the windows.
-    let clear = s <= 0.75 * ident && ident - s >= 1f64.to_radians() && wins_better >= 0.6;
+    // It must also fit well in absolute terms (≤ 5°), over at least 10 windows: on a swinging
+    // wrist the accelerometer's direction is not gravity's even where its magnitude is g (the
+    // gyro as given disagreed by 143° over 6 windows), and among 144 candidates one fits such
+    // noise better by chance (18°): a correct gyro was "corrected" to (−y, −x, −z).
+    let clear = s <= 0.75 * ident
+        && ident - s >= 1f64.to_radians()
+        && wins_better >= 0.6
+        && s <= 5f64.to_radians()
+        && wins.len() >= 10;
     if m == DMat3::IDENTITY || !clear || (informative < 3 && what.contains("axes")) {
         return None;
     }
