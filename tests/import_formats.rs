@@ -1611,7 +1611,8 @@ fn the_absolute_time_origin_is_returned_and_exported() {
 /// A correct gyro is never "corrected": the simulated scenarios (a swinging wrist, a walk, a
 /// phone picked up), written as CSV and imported, keep their axes. On a 20-s wrist walk the
 /// accelerometer's direction is not gravity's even where its magnitude is g, and among the 144
-/// candidates one fitted that noise better by chance: the gyro was turned into (−y, −x, −z).
+/// candidates one fitted that noise better by chance: the gyro was turned into (−y, −x, −z); a
+/// 10-s torso walk's into (−z, −x, y).
 #[test]
 fn a_correct_gyro_of_the_simulated_scenarios_is_left_as_it_is() {
     use imu_selfcal::sim::{simulate, Scenario, SimConfig};
@@ -1620,8 +1621,8 @@ fn a_correct_gyro_of_the_simulated_scenarios_is_left_as_it_is() {
         Scenario::TorsoWalk,
         Scenario::PhoneCheck,
     ] {
-        for seed in 1..=3 {
-            for duration in [20.0, 60.0] {
+        for seed in 1..=5 {
+            for duration in [10.0, 20.0, 60.0] {
                 let mut cfg = SimConfig::new(scenario, seed);
                 cfg.duration_s = Some(duration);
                 let s = simulate(&cfg).expect("valid simulator configuration");

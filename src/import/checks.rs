@@ -217,9 +217,21 @@ fn windows(rec: &Recording) -> (Vec<(usize, usize)>, usize) {
     while k + w < n {
         let m0 = mean(k, k + a);
         let m1 = mean(k + w - a, k + w);
-        // Only windows whose ends are near-static: linear acceleration would tilt the
-        // apparent gravity direction.
-        if (m0.length() - g_ref).abs() < 0.1 * g_ref && (m1.length() - g_ref).abs() < 0.1 * g_ref {
+        // Only windows whose ends are near-static, in a window of quasi-static motion (the
+        // magnitude within 5 % of g throughout): linear acceleration tilts the apparent
+        // gravity direction. A walk's steps and an arm's swing pass through |f| = g at the ends
+        // of many windows, and there a wrong axis order fitted the accelerometer better by
+        // chance (a correct torso-walk gyro was "corrected" to (−z, −x, y): 6.6° → 3.8°).
+        // (on means over `a` samples, ~50 ms, so that sensor noise does not count)
+        let quasi_static = || {
+            (k..k + w - a)
+                .step_by(a)
+                .all(|j| (mean(j, j + a).length() - g_ref).abs() < 0.05 * g_ref)
+        };
+        if (m0.length() - g_ref).abs() < 0.1 * g_ref
+            && (m1.length() - g_ref).abs() < 0.1 * g_ref
+            && quasi_static()
+        {
             out.push((k, k + w));
         }
         k += w;
