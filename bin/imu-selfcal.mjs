@@ -19,8 +19,8 @@ const FORMATS = ['generic_csv', 'sensor_logger', 'phyphox', 'json'];
 
 const USAGE = `usage:
   imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
-                        [--format F] [--import-options FILE] [--json]
-  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--json]
+                        [--format F] [--import-options FILE] [--strict] [--json]
+  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
                        (also writes <stem>.ref.csv and <stem>.truth.json beside FILE)
   imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
@@ -28,7 +28,8 @@ const USAGE = `usage:
   imu-selfcal demo [--json]
 
 formats: ${FORMATS.join(', ')} (default: detected from the content)
---options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix}
+--options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix,
+drop_incomplete_rows}
 (JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
 --duration S: the motion between the scenario's two 5-s rests: the recording is S + 10 s long, and
 7·(K + 1) s more with --poses K ≥ 1 (K ≤ 4 extra 5-s rests on other faces first); default: the scenario's
@@ -36,8 +37,63 @@ formats: ${FORMATS.join(', ')} (default: detected from the content)
 filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)
 --json: the result as one JSON document on stdout; a failure as {"error": {code, message, file?, line?,
 column?, sample?}} (code USAGE for bad usage), the message on stderr as without --json
+--strict: exit 1 (after writing every file) when the calibration is flagged PRIOR_CONFLICT, i.e. not
+to be trusted; without it that is a warning only, and calibration.json keeps the flag either way
+\`imu-selfcal <command> --help\`: what the command does and writes
 exit codes: 0 success, 1 bad input (a file, or a value the library refuses as physically implausible),
 2 bad usage (unknown command or flag, a missing or stray argument, a value not of its flag's form)`;
+
+/** `imu-selfcal <command> --help`: the command's own usage, what it reads and what it writes. */
+const COMMAND_HELP = {
+  calibrate: `usage: imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I]
+                             [--place LAT,LON[,YYYY-MM-DD]] [--format F] [--import-options FILE] [--strict] [--json]
+
+Calibrates the 42 parameters of the recording's sensors and reconstructs its trajectory, on this
+machine. <file|folder>: a CSV or JSON recording, a Sensor Logger folder or zip, a phyphox export.
+Writes four files into DIR (default: <stem>.selfcal beside the input; files of an earlier run
+there are replaced, an input file never is):
+  calibration.json    the parameters with 1-sigma, the noise levels, the warnings that qualify the
+                      calibration (e.g. PRIOR_CONFLICT, ONE_POSE) and what it was made from; give it
+                      to \`apply\`, or to a later calibration as options {"prior": ...}
+  calibrated.csv      the corrected signals (t_s, acc m/s², gyr rad/s, mag µT)
+  trajectory.csv      per sample: orientation quaternion, position (m) and velocity (m/s) in the
+                      navigation frame (x east, y north, z up), rest flag, magnetic weight; and
+                      t_unix_s when the input's time stamps were epoch times
+  trajectory.geojson  the path (placed at --place when given)
+--options FILE        calibration options (JSON; misspelt fields are named with line and column)
+--earth-field F,I     the earth's field there: intensity µT, inclination deg (checks the heading)
+--place LAT,LON[,D]   the same from the World Magnetic Model, plus normal gravity; places the GeoJSON
+--strict              exit 1 (after writing) when the calibration is flagged PRIOR_CONFLICT
+--json                the summary as one JSON document on stdout`,
+  apply: `usage: imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--json]
+
+Corrects another recording of the same sensor with a saved calibration. Writes the corrected
+signals to FILE (default: <stem>.calibrated.csv beside the input). The warnings the calibration was
+saved with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
+--strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT`,
+  simulate: `usage: imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
+
+Simulates a recording with known sensor errors (DESIGN §9). Scenarios: torso_walk, phone_check,
+wrist_walk. Writes FILE (generic CSV), <stem>.ref.csv (its reference: orientation, position,
+movement flag, for \`evaluate\`) and <stem>.truth.json (the true 42 parameters) beside it; a second
+run with the same --out replaces them, another program's files are not overwritten.
+--duration S          the motion between the two 5-s rests (the recording is S + 10 s long)
+--poses K             K ≤ 4 extra 5-s rests on other faces first (7·(K + 1) s more)`,
+  evaluate: `usage: imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
+
+Scores signals against a reference (DESIGN §8): orientation RMSE of gyro integration, velocity and
+position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Writes nothing.
+--trajectory FILE     the trajectory.csv that calibrate wrote (default: the one beside <calibrated.csv>)`,
+  columns: `usage: imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
+
+Lists a CSV's columns and what the header detection made of them; with --out, writes a mapping
+template to edit and pass as --import-options.`,
+  demo: `usage: imu-selfcal demo [--json]
+
+Calibrates the bundled sample recording (a simulated walk) and prints the before/after table
+against its known truth. Writes nothing.`,
+};
+const SCENARIOS = ['torso_walk', 'phone_check', 'wrist_walk'];
 
 class UsageError extends Error {}
 
@@ -391,6 +447,18 @@ function improvement(before, after) {
   return out;
 }
 
+/**
+ * --strict: exit 1, after every file is written, when the calibration is flagged
+ * PRIOR_CONFLICT (made now, or saved so: CALIBRATION_WARNINGS names it).
+ */
+function strictCheck(o, warnings, what) {
+  if (!o.strict) return;
+  const flagged = warnings.some((w) => w.code === 'PRIOR_CONFLICT' || (w.code === 'CALIBRATION_WARNINGS' && w.message.includes('PRIOR_CONFLICT')));
+  if (!flagged) return;
+  process.stderr.write(`imu-selfcal: --strict: ${what} is flagged PRIOR_CONFLICT (the data do not fit the sensor model: not to be trusted); the files were written\n`);
+  process.exitCode = 1;
+}
+
 async function cmdCalibrate(args, o) {
   if (args.length !== 1) throw new UsageError('calibrate needs exactly one <file|folder>');
   const src = args[0];
@@ -423,11 +491,13 @@ async function cmdCalibrate(args, o) {
   const ms = Date.now() - t0;
   fs.writeFileSync(files[0], result.calibrationJson + '\n');
   fs.writeFileSync(files[1], lib.toCalibratedCsv(result));
-  fs.writeFileSync(files[2], lib.toTrajectoryCsv(result));
+  // epoch time stamps: the trajectory keeps its absolute time (t_unix_s), to line it up with GPS
+  const unix = imp.timeOriginUnix ? { unixTimeOriginS: imp.timeOriginS } : undefined;
+  fs.writeFileSync(files[2], lib.toTrajectoryCsv(result, unix));
   // At the place, the local frame's y axis is magnetic north when the heading is absolute
   // (GeoOrigin.heading_deg = −D); otherwise its direction is not known and is left at north.
   const origin = place ? { lat_deg: place.lat_deg, lon_deg: place.lon_deg, heading_deg: result.trajectory.heading === 'absolute' ? -model.declination_deg : 0 } : null;
-  fs.writeFileSync(files[3], lib.toGeoJson(result, origin));
+  fs.writeFileSync(files[3], lib.toGeoJson(result, origin, unix));
   const s = result.summary;
   if (o.json) {
     process.stdout.write(
@@ -441,6 +511,7 @@ async function cmdCalibrate(args, o) {
           out: outDir,
           files,
           time_ms: ms,
+          unix_time_origin_s: unix ? imp.timeOriginS : null,
           summary: s,
           parameters: result.parameters,
           rest_periods: result.restPeriods.length,
@@ -453,11 +524,13 @@ async function cmdCalibrate(args, o) {
         1,
       ) + '\n',
     );
+    strictCheck(o, s.warnings || [], 'the calibration');
     return;
   }
   const lines = [];
   lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${imp.recording.length} samples, ${fmt(imp.recording.duration, 1)} s${imp.recording.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
   for (const r of imp.report) lines.push(`  import: ${r}`);
+  if (unix) lines.push(`  time: t = 0 s is ${new Date(imp.timeOriginS * 1000).toISOString()} (Unix ${imp.timeOriginS.toFixed(3)} s); trajectory.csv has t_unix_s`);
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
   lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
@@ -472,6 +545,7 @@ async function cmdCalibrate(args, o) {
   lines.push('');
   lines.push(`wrote ${files.join(', ')}`);
   process.stdout.write(lines.join('\n') + '\n');
+  strictCheck(o, s.warnings || [], 'the calibration');
 }
 
 async function cmdApply(args, o) {
@@ -504,10 +578,12 @@ async function cmdApply(args, o) {
   for (const w of found) process.stderr.write(`imu-selfcal: warning: ${w.code}: ${w.message}\n`);
   if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length, warnings: found }) + '\n');
   else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);
+  strictCheck(o, found, `the calibration ${calFile}`);
 }
 
 async function cmdSimulate(args, o) {
   if (args.length !== 1) throw new UsageError('simulate needs exactly one <scenario>');
+  if (!SCENARIOS.includes(args[0])) throw new UsageError(`unknown scenario '${args[0]}' (one of ${SCENARIOS.join(', ')})`);
   if (!o.out) throw new UsageError('simulate needs --out FILE');
   const seed = flagNumber(o.seed, 'seed', { integer: true });
   const opts = { seed, duration: flagNumber(o.duration, 'duration'), rate: flagNumber(o.rate, 'rate'), extraRestPoses: flagNumber(o.poses, 'poses', { integer: true }) };
@@ -778,6 +854,7 @@ async function main() {
         poses: { type: 'string' },
         gravity: { type: 'string' },
         trajectory: { type: 'string' },
+        strict: { type: 'boolean' },
         help: { type: 'boolean', short: 'h' },
       },
     });
@@ -785,7 +862,7 @@ async function main() {
     throw new UsageError(e.message);
   }
   if (parsed.values.help) {
-    process.stdout.write(USAGE + '\n');
+    process.stdout.write((COMMAND_HELP[cmd] ?? USAGE) + '\n');
     process.exit(0);
   }
   const commands = { calibrate: cmdCalibrate, apply: cmdApply, simulate: cmdSimulate, evaluate: cmdEvaluate, columns: cmdColumns, demo: cmdDemo };
@@ -793,8 +870,8 @@ async function main() {
   if (!f) throw new UsageError(`unknown command '${cmd}'`);
   // A flag the command does not read would be ignored without a word (`simulate --options`).
   const flags = {
-    calibrate: ['out', 'options', 'earth-field', 'place', 'format', 'import-options', 'json'],
-    apply: ['out', 'format', 'import-options', 'json'],
+    calibrate: ['out', 'options', 'earth-field', 'place', 'format', 'import-options', 'strict', 'json'],
+    apply: ['out', 'format', 'import-options', 'strict', 'json'],
     simulate: ['seed', 'duration', 'rate', 'poses', 'out', 'json'],
     evaluate: ['trajectory', 'gravity', 'format', 'import-options', 'json'],
     columns: ['out', 'json'],

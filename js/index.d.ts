@@ -541,6 +541,27 @@ export interface Calibration {
   /** Field magnitude used to normalise the magnetometer (µT); 0 when 6-DoF. */
   mag_reference_ut: number;
   noise: NoiseLevels;
+  /**
+   * The adjustment's warnings that qualify this calibration (codes `PRIOR_CONFLICT`, `ONE_POSE`,
+   * `MAG_INCONSISTENT`, `GYRO_BIAS_WANDER`, `NO_REST`, `LOW_RATE`, `SATURATION`,
+   * `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning on every
+   * recording it corrects. Absent when there were none, and in files written before.
+   */
+  warnings?: Warning[];
+  /** The recording it was made from (absent in files written before). */
+  source?: CalibrationSource;
+}
+
+/** What a calibration was made from. */
+export interface CalibrationSource {
+  samples: number;
+  /** s */
+  duration_s: number;
+  /** Median sampling rate (Hz). */
+  rate_hz: number;
+  rest_periods: number;
+  /** It had a magnetometer that the adjustment used. */
+  magnetometer: boolean;
 }
 
 /**
@@ -790,8 +811,14 @@ export interface ImportOptions {
   mapping?: ColumnMapping;
   /** Resample onto a uniform time base at this rate (Hz). */
   resample_hz?: number;
-  /** Fix what the physics checks find (units, gyro scale/axes). Default true. */
+  /** Fix what the physics checks find (units, gyro scale/axes, quantised time stamps). Default true. */
   auto_fix?: boolean;
+  /**
+   * Drop the rows of a single-table CSV whose accelerometer or gyroscope cells are empty or NaN
+   * (each dropped row is reported) instead of refusing the file with a `PARSE` error naming the
+   * first one. Default false.
+   */
+  drop_incomplete_rows?: boolean;
 }
 
 export interface InputFile {
@@ -829,6 +856,26 @@ export interface Imported {
   report: string[];
   /** `android` or `ios` when the file says so. */
   platform: string | null;
+  /**
+   * What was subtracted from the file's time stamps so that the recording starts at 0 s (the
+   * file's time = `recording.t + timeOriginS`); null when nothing was.
+   */
+  timeOriginS: number | null;
+  /**
+   * `timeOriginS` is a Unix time (s since 1970, the stamps were epoch times): pass it as
+   * `unixTimeOriginS` to `toTrajectoryCsv` / `toGeoJson` to keep the absolute time.
+   */
+  timeOriginUnix: boolean;
+}
+
+/** Absolute time for the trajectory exports. */
+export interface TimeOriginOptions {
+  /**
+   * The Unix time (s) of t = 0 (an import's `timeOriginS` when its `timeOriginUnix`):
+   * `toTrajectoryCsv` adds a last column `t_unix_s`, `toGeoJson` the properties
+   * `t_start_unix_s`, `t_end_unix_s` and `start_utc`. Null or omitted: relative times only.
+   */
+  unixTimeOriginS?: number | null;
 }
 
 /** The figures of DESIGN §8 (null where not available). */
@@ -993,8 +1040,8 @@ export function trivialBaseline(rec: Recording | RecordingData, options?: { grav
  * stamps exact). A raw recording that must read back exactly: `recording.toCsv()`.
  */
 export function toCalibratedCsv(resultOrRecording: CalibrationResult | WorkerCalibrationResult | Recording | RecordingData): string;
-export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory): string;
-export function toGeoJson(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, origin?: GeoOrigin | null): string;
+export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, options?: TimeOriginOptions): string;
+export function toGeoJson(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, origin?: GeoOrigin | null, options?: TimeOriginOptions): string;
 export function toCalibrationJson(result: CalibrationResult | WorkerCalibrationResult): string;
 export declare const exports: {
   readonly toCalibratedCsv: typeof toCalibratedCsv;

@@ -756,14 +756,35 @@ export function toCalibratedCsv(resultOrRecording) {
   return call(() => glue.toCalibratedCsv(asRecording(rec)));
 }
 
-/** The trajectory (of a result, or a trajectory object) as CSV. */
-export function toTrajectoryCsv(resultOrTrajectory) {
-  return call(() => glue.toTrajectoryCsv(trajectoryOf(resultOrTrajectory)));
+/** The trajectory with the Unix time of its t = 0 (`options.unixTimeOriginS`), for the glue. */
+function withTimeOrigin(resultOrTrajectory, options, fn) {
+  const traj = trajectoryOf(resultOrTrajectory);
+  if (options === undefined || options === null) return traj;
+  if (typeof options !== 'object' || Array.isArray(options)) {
+    throw codedError('INVALID_OPTIONS', `${fn}: options must be an object {unixTimeOriginS}, got ${Array.isArray(options) ? 'an array' : typeof options}`);
+  }
+  const unknown = Object.keys(options).filter((k) => k !== 'unixTimeOriginS');
+  if (unknown.length) throw codedError('INVALID_OPTIONS', `${fn}: unknown option ${unknown.map((k) => `'${k}'`).join(', ')} (expected unixTimeOriginS)`);
+  const v = options.unixTimeOriginS;
+  if (v === undefined || v === null) return traj;
+  if (!traj || typeof traj !== 'object') return traj; // the glue names what is wrong with it
+  return { ...traj, timeOriginUnixS: v };
 }
 
-/** The trajectory as GeoJSON; `origin`: `{lat_deg, lon_deg, heading_deg}` or omitted (local metres). */
-export function toGeoJson(resultOrTrajectory, origin) {
-  return call(() => glue.toGeoJson(trajectoryOf(resultOrTrajectory), origin ?? null));
+/**
+ * The trajectory (of a result, or a trajectory object) as CSV; with
+ * `options.unixTimeOriginS` a last column `t_unix_s`.
+ */
+export function toTrajectoryCsv(resultOrTrajectory, options) {
+  return call(() => glue.toTrajectoryCsv(withTimeOrigin(resultOrTrajectory, options, 'toTrajectoryCsv')));
+}
+
+/**
+ * The trajectory as GeoJSON; `origin`: `{lat_deg, lon_deg, heading_deg}` or omitted (local
+ * metres); with `options.unixTimeOriginS` the absolute start and end times.
+ */
+export function toGeoJson(resultOrTrajectory, origin, options) {
+  return call(() => glue.toGeoJson(withTimeOrigin(resultOrTrajectory, options, 'toGeoJson'), origin ?? null));
 }
 
 /** The calibration JSON of a result (re-loadable with apply() or as `options.prior`). */

@@ -345,7 +345,14 @@ fn made_with_warnings(cal: &Calibration) -> Option<Warning> {
         .iter()
         .map(|w| {
             let first = w.message.split(". ").next().unwrap_or(&w.message);
-            let first: String = first.chars().take(240).collect();
+            // a long first sentence is cut at a word, and says so
+            let first = if first.chars().count() > 200 {
+                let head: String = first.chars().take(200).collect();
+                let cut = head.rfind(' ').unwrap_or(head.len());
+                format!("{}…", head[..cut].trim_end_matches([',', ';', ':']))
+            } else {
+                first.to_string()
+            };
             format!("{} ({first})", w.code)
         })
         .collect();

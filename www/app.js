@@ -706,6 +706,8 @@ function calibrateImported(imp, data, refs) {
     recording: imp.recording,
     report,
     reference: ref,
+    // epoch time stamps: the trajectory downloads keep the absolute time (t_unix_s)
+    unixTimeOriginS: imp.timeOriginUnix ? imp.timeOriginS : null,
   });
 }
 
@@ -1475,12 +1477,12 @@ function onDownload(kind) {
   try {
     if (kind === 'params') download(`${src.stem}.calibration.json`, lib.toCalibrationJson(result), 'application/json');
     else if (kind === 'calibrated') download(`${src.stem}.calibrated.csv`, lib.toCalibratedCsv(result), 'text/csv');
-    else if (kind === 'trajectory') download(`${src.stem}.trajectory.csv`, lib.toTrajectoryCsv(result), 'text/csv');
+    else if (kind === 'trajectory') download(`${src.stem}.trajectory.csv`, lib.toTrajectoryCsv(result, { unixTimeOriginS: src.unixTimeOriginS ?? null }), 'text/csv');
     else if (kind === 'geojson') {
       // at the looked-up place; an absolute (magnetic) heading is turned to true north by −D
       const p = state.place;
       const origin = p ? { lat_deg: p.lat_deg, lon_deg: p.lon_deg, heading_deg: result.trajectory.heading === 'absolute' ? -p.model.declination_deg : 0 } : null;
-      download(`${src.stem}.geojson`, lib.toGeoJson(result, origin), 'application/geo+json');
+      download(`${src.stem}.geojson`, lib.toGeoJson(result, origin, { unixTimeOriginS: src.unixTimeOriginS ?? null }), 'application/geo+json');
     }
   } catch (e) {
     showError(e, `the ${kind} download`);

@@ -589,3 +589,19 @@ test('the declared WarningCode, Termination, FactorKind, ParameterName/Unit and 
   assert.deepEqual(res.parameters.map((p) => p.name), info.map((p) => p.name));
   assert.deepEqual(await dtsUnion('Scenario'), lib.scenarios());
 });
+
+test('toTrajectoryCsv / toGeoJson keep an absolute time with options.unixTimeOriginS, and check the options', () => {
+  const sim = lib.simulate('torso_walk', { seed: 2, duration: 10 });
+  const res = lib.calibrate(sim.recording);
+  const csv = lib.toTrajectoryCsv(res, { unixTimeOriginS: 1.7e9 }).trim().split('\n');
+  assert.ok(csv[0].endsWith(',mag_weight,t_unix_s'), csv[0]);
+  const row = csv[csv.length - 1].split(',');
+  assert.ok(Math.abs(Number(row.at(-1)) - 1.7e9 - Number(row[0])) < 1e-3, csv.at(-1));
+  assert.ok(lib.toTrajectoryCsv(res).split('\n')[0].endsWith(',mag_weight'), 'no column without it');
+  assert.ok(lib.toTrajectoryCsv(res, { unixTimeOriginS: null }).split('\n')[0].endsWith(',mag_weight'));
+  const geo = lib.toGeoJson(res, null, { unixTimeOriginS: 1.7e9 });
+  assert.ok(geo.includes('"t_start_unix_s":1700000000'), geo.slice(0, 400));
+  assert.throws(() => lib.toTrajectoryCsv(res, { unixTime: 1 }), (e) => e.code === 'INVALID_OPTIONS' && /unknown option 'unixTime'/.test(e.message));
+  assert.throws(() => lib.toGeoJson(res, null, 5), (e) => e.code === 'INVALID_OPTIONS' && /must be an object/.test(e.message));
+  assert.throws(() => lib.toTrajectoryCsv(res, { unixTimeOriginS: NaN }), (e) => e.code === 'INVALID_OPTIONS' && /timeOriginUnixS must be a finite number/.test(e.message));
+});

@@ -149,13 +149,54 @@ test('calibrate with --options; bad options file fails with a one-line reason', 
   assert.doesNotMatch(syn.stderr, /position/);
 });
 
-test('--help / -h after a command prints the usage and exits 0', () => {
-  for (const args of [['calibrate', '--help'], ['simulate', '-h'], ['--help']]) {
-    const r = cli(args);
-    assert.equal(r.status, 0, `${args.join(' ')}: ${r.stderr}`);
-    assert.match(r.stdout, /^usage:\n {2}imu-selfcal calibrate/);
-    assert.equal(r.stderr, '');
+test('--help prints the usage, and after a command that command\'s own help; both exit 0', () => {
+  const r = cli(['--help']);
+  assert.equal(r.status, 0, r.stderr);
+  assert.match(r.stdout, /^usage:\n {2}imu-selfcal calibrate/);
+  assert.equal(r.stderr, '');
+  for (const [cmd, says] of [['calibrate', /default: <stem>\.selfcal beside the input; files of an earlier run\nthere are replaced/], ['apply', /CALIBRATION_WARNINGS/], ['simulate', /Scenarios: torso_walk, phone_check,\nwrist_walk/], ['evaluate', /Writes nothing/], ['columns', /mapping\ntemplate/], ['demo', /bundled sample/]]) {
+    for (const flag of ['--help', '-h']) {
+      const c = cli([cmd, flag]);
+      assert.equal(c.status, 0, `${cmd} ${flag}: ${c.stderr}`);
+      assert.ok(c.stdout.startsWith(`usage: imu-selfcal ${cmd}`), c.stdout);
+      assert.match(c.stdout, says);
+    }
   }
+  // an unknown scenario is bad usage, like an unknown command
+  const u = cli(['simulate', 'nosuch', '--out', join(dir, 'nosuch.csv')]);
+  assert.equal(u.status, 2, u.stderr);
+  assert.match(u.stderr, /^imu-selfcal: unknown scenario 'nosuch' \(one of torso_walk, phone_check, wrist_walk\)/);
+});
+
+test('a calibration flagged PRIOR_CONFLICT keeps the flag in calibration.json; apply repeats it; --strict exits 1 after writing', () => {
+  const sim = lib.simulate('wrist_walk', { seed: 2, duration: 20 });
+  const good = join(dir, 'wrist.imu.csv');
+  writeFileSync(good, sim.recording.toCsv());
+  // the gyro's x and y columns swapped: data that do not fit the model
+  const rows = sim.recording.toCsv().trim().split('\n').map((l) => l.split(','));
+  const swapped = rows.map((c) => [c[0], c[1], c[2], c[3], c[5], c[4], ...c.slice(6)].join(',')).join('\n') + '\n';
+  const bad = join(dir, 'wrist-swapped.imu.csv');
+  writeFileSync(bad, swapped.replace(/^[^\n]*/, rows[0].join(',')));
+  const out = join(dir, 'wrist-swapped-out');
+  const plain = cli(['calibrate', bad, '--out', out]);
+  assert.equal(plain.status, 0, plain.stderr);
+  assert.match(plain.stdout, /warning PRIOR_CONFLICT: the data do not fit the sensor model/);
+  const saved = JSON.parse(readFileSync(join(out, 'calibration.json'), 'utf8'));
+  assert.ok(saved.warnings.some((w) => w.code === 'PRIOR_CONFLICT'), JSON.stringify(saved.warnings));
+  assert.equal(saved.source.samples, rows.length - 1);
+  const strict = cli(['calibrate', bad, '--out', out, '--strict']);
+  assert.equal(strict.status, 1, strict.stderr);
+  assert.match(strict.stderr, /--strict: the calibration is flagged PRIOR_CONFLICT .*the files were written/);
+  assert.ok(existsSync(join(out, 'trajectory.geojson')));
+  const ap = cli(['apply', join(out, 'calibration.json'), good, '--out', join(dir, 'wrist-applied.csv')]);
+  assert.equal(ap.status, 0, ap.stderr);
+  assert.match(ap.stderr, /warning: CALIBRATION_WARNINGS: the calibration applied was made with \d+ warning\(s\), .*PRIOR_CONFLICT \(the data do not fit/);
+  const aps = cli(['apply', join(out, 'calibration.json'), good, '--out', join(dir, 'wrist-applied.csv'), '--strict']);
+  assert.equal(aps.status, 1, aps.stderr);
+  assert.ok(existsSync(join(dir, 'wrist-applied.csv')));
+  // the same recording with its axes right: no flag, --strict passes
+  const ok = cli(['calibrate', good, '--out', join(dir, 'wrist-out'), '--strict']);
+  assert.equal(ok.status, 0, ok.stderr);
 });
 
 test('calibrate --earth-field: the heading line says what the heading is referred to', () => {
@@ -266,7 +307,6 @@ test('bad input: non-zero exit and one line on stderr', () => {
   for (const [args, code] of [
     [['calibrate', garbage], 'UNKNOWN_FORMAT'],
     [['calibrate', join(dir, 'does-not-exist.csv')], 'IO'],
-    [['simulate', 'moonwalk', '--out', join(dir, 'm.csv')], 'INVALID_OPTIONS'],
     [['simulate', 'torso_walk', '--duration', '-1', '--out', join(dir, 'm.csv')], 'INVALID_OPTIONS'],
     [['apply', garbage, join(dir, 'walk.imu.csv'), '--out', join(dir, 'x.csv')], 'INVALID_CALIBRATION'],
   ]) {
@@ -279,6 +319,10 @@ test('bad input: non-zero exit and one line on stderr', () => {
   assert.equal(usage.status, 2);
   assert.match(usage.stderr, /unknown command/);
   assert.equal(cli(['simulate', 'torso_walk']).status, 2, '--out is required');
+  // an unknown scenario is bad usage, the list of scenarios fixed like the commands
+  const moon = cli(['simulate', 'moonwalk', '--out', join(dir, 'm.csv')]);
+  assert.equal(moon.status, 2, moon.stderr);
+  assert.match(moon.stderr, /^imu-selfcal: unknown scenario 'moonwalk'/);
   // a flag the command does not read is refused, not ignored
   const stray = cli(['simulate', 'torso_walk', '--out', join(dir, 'm.csv'), '--gravity', '9.81']);
   assert.equal(stray.status, 2);
@@ -573,5 +617,36 @@ test('apply says when the calibration did not estimate the magnetometer it passe
   const ap = cli(['apply', join(dir, 'six-out', 'calibration.json'), nineCsv, '--out', join(dir, 'nine-applied.csv'), '--json']);
   assert.equal(ap.status, 0, ap.stderr);
   assert.match(ap.stderr, /^imu-selfcal: warning: MAG_NOT_CALIBRATED: this calibration did not estimate the magnetometer/);
-  assert.deepEqual(JSON.parse(ap.stdout).warnings.map((w) => w.code), ['MAG_NOT_CALIBRATED']);
+  // (and the walk's own ONE_POSE, which the calibration was saved with)
+  assert.deepEqual(JSON.parse(ap.stdout).warnings.map((w) => w.code), ['MAG_NOT_CALIBRATED', 'CALIBRATION_WARNINGS']);
+  assert.match(ap.stderr, /warning: CALIBRATION_WARNINGS: the calibration applied was made with \d warning\(s\), which hold for it wherever it is used: .*ONE_POSE \(the 2 rest period\(s\) are all in one pose .*…\)/);
+});
+
+test('calibrate: epoch time stamps keep their absolute time in trajectory.csv (t_unix_s) and the GeoJSON', () => {
+  const sim = lib.simulate('torso_walk', { seed: 3, duration: 10 });
+  const rows = sim.recording.toCsv().trim().split('\n');
+  const t0 = 1700000000; // 2023-11-14T22:13:20Z, in ms as a phone logs it
+  const text = ['timestamp_ms' + rows[0].slice(rows[0].indexOf(','))]
+    .concat(rows.slice(1).map((l) => { const i = l.indexOf(','); return `${Math.round((t0 + Number(l.slice(0, i))) * 1000)}${l.slice(i)}`; }))
+    .join('\n') + '\n';
+  const src = join(dir, 'epoch.csv');
+  writeFileSync(src, text);
+  const out = join(dir, 'epoch-out');
+  const r = cli(['calibrate', src, '--out', out]);
+  assert.equal(r.status, 0, r.stderr);
+  assert.match(r.stdout, /time: t = 0 s is 2023-11-14T22:13:20\.000Z \(Unix 1700000000\.000 s\); trajectory\.csv has t_unix_s/);
+  const traj = lines(join(out, 'trajectory.csv'));
+  assert.equal(traj[0], TRAJ_HEADER + ',t_unix_s');
+  const last = traj[traj.length - 1].split(',');
+  assert.ok(Math.abs(Number(last[last.length - 1]) - (t0 + Number(last[0]))) < 1e-3, traj[traj.length - 1]);
+  const geo = JSON.parse(readFileSync(join(out, 'trajectory.geojson'), 'utf8'));
+  assert.ok(JSON.stringify(geo).includes('"start_utc":"2023-11-14T22:13:20.000Z"'));
+  const j = JSON.parse(cli(['calibrate', src, '--out', out, '--json']).stdout);
+  assert.equal(j.unix_time_origin_s, t0);
+  // relative time stamps: no such column
+  const rel = join(dir, 'relative.csv');
+  writeFileSync(rel, sim.recording.toCsv());
+  const r2 = cli(['calibrate', rel, '--out', join(dir, 'relative-out')]);
+  assert.equal(r2.status, 0, r2.stderr);
+  assert.equal(lines(join(dir, 'relative-out', 'trajectory.csv'))[0], TRAJ_HEADER);
 });
