@@ -137,19 +137,33 @@ fn broad_mislabelled_gyro_axes_are_found_and_fixed() {
             None => format!("-{}", g[2]),
         }
     });
-    for (what, t, fix) in [
-        ("x/y swapped", swapped, "axes taken as (y, x, z)"),
-        ("z negated", negz, "axes taken as (x, y, -z)"),
-    ] {
-        let imp = read_generic_csv(&t, &name, None).unwrap();
-        let rep = imp.report.join("\n");
-        assert!(rep.contains(fix), "{what}: {rep}");
-        assert!(!rep.contains("deg/s read as rad/s"), "{what}: {rep}");
-        for k in (0..good.len()).step_by(101) {
-            assert!(
-                (imp.recording.gyr[k] - good.gyr[k]).abs().max_element() < 1e-12,
-                "{what}: sample {k}"
-            );
-        }
+    // x/y swapped: beyond doubt (15.6° → 2.7° per window), corrected.
+    let imp = read_generic_csv(&swapped, &name, None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("axes taken as (y, x, z)") && rep.contains("corrected accordingly"),
+        "{rep}"
+    );
+    assert!(!rep.contains("deg/s read as rad/s"), "{rep}");
+    for k in (0..good.len()).step_by(101) {
+        assert!(
+            (imp.recording.gyr[k] - good.gyr[k]).abs().max_element() < 1e-12,
+            "x/y swapped: sample {k}"
+        );
+    }
+    // z negated: found (4.7° → 2.7°) but not halved, so reported and left as it is: a wrong
+    // correction of a correct gyro would be the worse error.
+    let imp = read_generic_csv(&negz, &name, None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("axes taken as (x, y, -z)") && rep.contains("Not clear enough to correct"),
+        "{rep}"
+    );
+    for k in (0..good.len()).step_by(101) {
+        let (w, g) = (imp.recording.gyr[k], good.gyr[k]);
+        assert!(
+            (w.x - g.x).abs() < 1e-12 && (w.y - g.y).abs() < 1e-12 && (w.z + g.z).abs() < 1e-12,
+            "z negated, left as it is: sample {k}"
+        );
     }
 }

@@ -1637,4 +1637,28 @@ fn a_correct_gyro_of_the_simulated_scenarios_is_left_as_it_is() {
             }
         }
     }
+    // A raw gyro's bias of a few °/s alone disagrees with the accelerometer on every quiet
+    // window: a phone pick-up with 5 °/s on x was rescaled by π/180 and its axes permuted to
+    // (−z, y, x), one with 1.5 °/s on z permuted to (z, −x, y).
+    for (seed, bias_dps) in [
+        (4, DVec3::new(5.0, 0.0, 0.0)),
+        (4, DVec3::new(0.0, 0.0, 1.5)),
+        (5, DVec3::new(1.414, 1.414, 0.0)),
+    ] {
+        let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
+        cfg.duration_s = Some(20.0);
+        let mut rec = simulate(&cfg)
+            .expect("valid simulator configuration")
+            .recording;
+        let b = bias_dps * (PI / 180.0);
+        rec.gyr.iter_mut().for_each(|w| *w += b);
+        let imp = read_generic_csv(&imu_selfcal::import::to_generic_csv(&rec), "bias.csv", None)
+            .expect("imports");
+        let rep = imp.report.join("\n");
+        assert!(
+            !rep.contains("disagreement"),
+            "seed {seed}, bias {bias_dps} °/s: {rep}"
+        );
+        assert_eq!(imp.recording.gyr[100], rec.gyr[100]);
+    }
 }

@@ -162,6 +162,8 @@ pub(crate) fn apply_platform_sign(
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct GyroFinding {
     pub matrix: DMat3,
+    /// Clear enough to correct (with `auto_fix`); else only reported.
+    pub apply: bool,
     pub message: String,
     /// Median angle (deg) between the observed and predicted gravity direction, before/after.
     pub before_deg: f64,
@@ -251,8 +253,8 @@ fn windows(rec: &Recording) -> (Vec<(usize, usize)>, usize) {
 /// turned with how the integrated gyroscope says it turned. Tries the gyro as given, scaled by
 /// π/180 or 180/π (a deg/s ↔ rad/s mix-up), and with each of the 48 axis orders and signs.
 /// Returns the best correction when it explains the accelerometer clearly better than the gyro
-/// as given (median disagreement above 2° before, cut by at least a quarter and by 1°, and
-/// smaller in at least 60 % of the windows), else `None` (also when the recording has too few
+/// as given (see the tiers in the body and src/import/README.md; `GyroFinding::apply` says
+/// whether it is clear enough to correct), else `None` (also when the recording has too few
 /// near-static windows or too little rotation to decide). Rotation about gravity does not move
 /// the gravity direction: an axis the device only turned about while it was vertical cannot
 /// be checked.
@@ -269,17 +271,45 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
             (m0.normalize_or_zero(), m1.normalize_or_zero())
         })
         .collect();
-    // Only windows with motion carry information (at rest every candidate fits): those where
-    // the accelerometer direction turned, or the gyro as given says the device turned, by more
-    // than 1°. Scores are medians over these windows only.
-    let one_deg = 1f64.to_radians();
+    // The gyro's bias first: the median rate over the windows where gravity did not turn
+    // (under 0.5°). A raw gyro's few °/s of bias alone disagree with the accelerometer on
+    // every quiet window, and a gyro shrunk by π/180 or with the bias moved onto the vertical
+    // axis then fitted better: a correct gyro with 5 °/s of bias was "corrected" (BROAD 14).
+    let still: Vec<usize> = (0..wins.len())
+        .filter(|&i| dirs[i].0.angle_between(dirs[i].1) < 0.5f64.to_radians())
+        .collect();
+    let bias = if still.len() >= 3 {
+        let axis = |c: usize| {
+            median(
+                still
+                    .iter()
+                    .map(|&i| {
+                        let (i0, i1) = wins[i];
+                        rec.gyr[i0..i1].iter().map(|w| w[c]).sum::<f64>() / (i1 - i0) as f64
+                    })
+                    .collect(),
+            )
+        };
+        DVec3::new(axis(0), axis(1), axis(2))
+    } else {
+        DVec3::ZERO
+    };
+    // Only windows where gravity really turned (over 3°) carry information on the axes: at
+    // rest every candidate fits, and a gyro that "says" it turned may be its bias speaking.
+    // Scores are medians over these windows only.
+    // The gyro too must say that the device turned (over 2°, its bias removed; an axis order
+    // or sign changes no magnitude, so this favours no candidate): in a translation the
+    // accelerometer's direction turns by a few degrees with the acceleration alone, and a wrong
+    // axis order fitted 13 such windows of BROAD 14 twice as well by chance (8.4° → 4.2°).
+    let gyro_turn = |(i0, i1): (usize, usize)| -> f64 {
+        (i0..i1)
+            .map(|k| (rec.gyr[k] - bias).length() * (rec.t[k + 1] - rec.t[k]))
+            .sum()
+    };
     let keep: Vec<usize> = (0..wins.len())
         .filter(|&i| {
-            let (i0, i1) = wins[i];
-            let turned: f64 = (i0..i1)
-                .map(|k| rec.gyr[k].length() * (rec.t[k + 1] - rec.t[k]))
-                .sum();
-            dirs[i].0.angle_between(dirs[i].1) > one_deg || turned > one_deg
+            dirs[i].0.angle_between(dirs[i].1) > 3f64.to_radians()
+                && gyro_turn(wins[i]) > 2f64.to_radians()
         })
         .collect();
     if keep.len() < 5 {
@@ -303,7 +333,7 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
                 // |φ|³/12 per step, 1e-4 relative at 0.1 rad per sample; normalised once.
                 let mut q = DQuat::IDENTITY;
                 for k in c0..c1 {
-                    let h = m * rec.gyr[k] * (0.5 * (rec.t[k + 1] - rec.t[k]));
+                    let h = m * (rec.gyr[k] - bias) * (0.5 * (rec.t[k + 1] - rec.t[k]));
                     q *= DQuat::from_xyzw(h.x, h.y, h.z, 1.0);
                 }
                 let q = q.normalize();
@@ -349,25 +379,31 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
     // candidate that wins on the median by chance does not win window after window.
     let wins_better =
         e_best.iter().zip(&e_ident).filter(|(b, i)| b < i).count() as f64 / e_ident.len() as f64;
-    // Reported when the correction cuts the median disagreement by a quarter and by at least
-    // 1°, and explains most windows better. Measured (BROAD trial 05, 285.7 Hz, 114 windows):
-    // the gyro as given 2.6°; z negated 4.1° (→ 2.6°, 68 % of windows better); x/y swapped 8.8°
-    // (→ 2.6°, 83 %); on trial 14 (translation, hardly any rotation) every wrong candidate is
-    // worse on the median (≥ 1.02×) and better on at most 48 % of the windows.
-    // It must also fit well in absolute terms (≤ 5°), over at least 10 windows: on a swinging
-    // wrist the accelerometer's direction is not gravity's even where its magnitude is g (the
-    // gyro as given disagreed by 143° over 6 windows), and among 144 candidates one fits such
-    // noise better by chance (18°): a correct gyro was "corrected" to (−y, −x, −z).
-    let clear = s <= 0.75 * ident
+    // Two tiers, both only for a candidate that fits well in absolute terms (≤ 3° per window)
+    // over at least 10 windows (fewer only for a near-perfect fit, ≤ 1°: slow motion with a
+    // deg/s gyro read as rad/s, 124° → 0.0° over 9 windows). Reported when it cuts the
+    // disagreement by a quarter and by 1° and explains 60 % of the windows better; corrected
+    // (with auto_fix) only when it halves it and explains 70 % better. Measured on BROAD trial
+    // 05 (285.7 Hz, 55 windows): x/y swapped 15.6° → 2.7° (corrected); z negated 4.7° → 2.7°
+    // (reported). Wrongly correcting a correct gyro is the worse error — a wrong one left alone
+    // is still flagged by the calibration (`PRIOR_CONFLICT`) — and it happened: on a swinging
+    // wrist, a walk or a translation the accelerometer's direction is not gravity's, and among
+    // 144 candidates one fits that better by chance (143° → 18° over 6 windows of a wrist walk;
+    // 6.6° → 3.8° on a torso walk; 8.4° → 3.8° over 10 windows of BROAD 14 at 95 Hz): with
+    // all three gates no segment of BROAD 14 is reported any more.
+    let enough = wins.len() >= 10 || s <= 1f64.to_radians();
+    let reported = s <= 0.75 * ident
         && ident - s >= 1f64.to_radians()
         && wins_better >= 0.6
-        && s <= 5f64.to_radians()
-        && wins.len() >= 10;
-    if m == DMat3::IDENTITY || !clear || (informative < 3 && what.contains("axes")) {
+        && s <= 3f64.to_radians()
+        && enough;
+    let apply = reported && s <= 0.5 * ident && wins_better >= 0.7;
+    if m == DMat3::IDENTITY || !reported || (informative < 3 && what.contains("axes")) {
         return None;
     }
     Some(GyroFinding {
         matrix: m,
+        apply,
         message: format!(
             "The accelerometer's gravity direction does not turn the way the integrated gyroscope says (median disagreement {:.1} deg per 0.5 s over {} windows); it does with the gyroscope corrected by {} (disagreement {:.1} deg).",
             ident.to_degrees(),

@@ -269,7 +269,12 @@ pub(crate) fn finish(
             .map_err(|e| locate(e, &file, &None))?
     };
     if let Some(f) = checks::gyro_finding(&rec) {
-        if opts.auto_fix {
+        if !f.apply {
+            report.push(format!(
+                "{} Not clear enough to correct: the gyroscope is left as it is; check its axes and unit (a calibration of data that do not fit warns PRIOR_CONFLICT).",
+                f.message
+            ));
+        } else if opts.auto_fix {
             rec.gyr.iter_mut().for_each(|w| *w = f.matrix * *w);
             report.push(format!(
                 "{} The gyroscope was corrected accordingly.",
