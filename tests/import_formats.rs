@@ -400,13 +400,30 @@ fn generic_csv_garbage_and_nan_cells_have_line_and_column() {
         e.message.contains("9.8x") && e.message.contains("acc_z_mps2"),
         "{e}"
     );
+    cells[3] = "nan".into();
+    lines[5] = cells.join(",");
+    let e = read_generic_csv(&lines.join("\n"), "g.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonFinite);
+    assert_eq!((e.line, e.column), (Some(6), Some(4)), "{e}");
+    assert_eq!(e.file.as_deref(), Some("g.csv"));
+    // `nan` in the magnetometer (as numpy writes a missing value) is a missing value: filled
+    // in from its neighbours and reported; `inf` there is an error
     cells[3] = "9.8".into();
-    cells[8] = "nan".into();
+    for c in 7..10 {
+        cells[c] = "nan".into();
+    }
+    lines[5] = cells.join(",");
+    let imp = read_generic_csv(&lines.join("\n"), "g.csv", None).expect("nan mag is missing");
+    assert!(
+        imp.report.join(" ").contains("interpolated linearly"),
+        "{:?}",
+        imp.report
+    );
+    cells[8] = "inf".into();
     lines[5] = cells.join(",");
     let e = read_generic_csv(&lines.join("\n"), "g.csv", None).unwrap_err();
     assert_eq!(e.code, ErrorCode::NonFinite);
     assert_eq!((e.line, e.column), (Some(6), Some(9)), "{e}");
-    assert_eq!(e.file.as_deref(), Some("g.csv"));
     // A short row in the middle of the file is an error too (not a truncated end).
     cells.truncate(5);
     lines[5] = cells.join(",");
@@ -1516,10 +1533,56 @@ fn quantised_millisecond_stamps_give_the_rate_of_the_span() {
     let imp = read_generic_csv(&text_of(STD_HEADER, &gap), "gap.csv", None).unwrap();
     let rep = imp.report.join("\n");
     assert!(
-        rep.contains("(gaps or a changing rate): used as they are"),
+        rep.contains("(gaps, a slip or a changing rate): used as they are"),
         "{rep}"
     );
     assert!((imp.recording.t[2000] - (2000.0 / rate + 0.5)).abs() < 1e-9);
+    // Nor is a slip of the clock (every stamp 2 ms later from sample 1000 on, within the
+    // quantisation bounds): it was smoothed into the uniform base.
+    let slip: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            let ms = (i as f64 * 3.5).floor() + if i >= 1000 { 2.0 } else { 0.0 };
+            c[0] = format!("{:.3}", ms * 1e-3);
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(STD_HEADER, &slip), "slip.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("a slip"), "{rep}");
+    assert!((imp.recording.t[1500] - (1500.0 * 3.5f64).floor() * 1e-3 - 2e-3).abs() < 1e-9);
+}
+
+/// A magnetometer filled on part of the recording only is not held over the rest: 35 s of a
+/// constant field were invented under a turning device. Without a value for over 1 s, the
+/// recording is imported without it, and the report says why.
+#[test]
+fn a_magnetometer_missing_for_long_is_left_out_not_held() {
+    let s = sim(40.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let cut: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i > 500 {
+                let c: Vec<&str> = l.split(',').collect();
+                format!("{},,,", c[..7].join(","))
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    let imp = read_generic_csv(&cut.join("\n"), "part.csv", None).expect("imports");
+    assert!(imp.recording.mag.is_none(), "imported as 6-DoF");
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains(
+            "a field would be invented there, so it is imported without magnetometer (6-DoF)"
+        ),
+        "{rep}"
+    );
 }
 
 #[test]

@@ -435,7 +435,8 @@ pub(crate) struct Columns {
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct ReadSpec {
     /// Positions in `cols` from this one on may be empty: an empty cell is read as NaN (a
-    /// sensor filled only on some rows, or on none). `nan` written out is still an error.
+    /// sensor filled only on some rows, or on none), and so is `nan` written out; `inf` is an
+    /// error.
     pub optional_from: Option<usize>,
     /// Drop the rows with an empty or non-finite required cell or with too few fields
     /// (`ImportOptions::drop_incomplete_rows`), with a report line.
@@ -663,7 +664,18 @@ impl<'a> Csv<'a> {
                             row[k] = v;
                         }
                     }
+                    // (`nan` written out in an optional column, as numpy writes a missing
+                    // value, is an empty cell too; `inf` stays an error)
                     Err(NumErr::Empty) if optional(k) => {
+                        if use_vec {
+                            row_vec[k] = f64::NAN;
+                        } else {
+                            row[k] = f64::NAN;
+                        }
+                    }
+                    Err(NumErr::NonFinite)
+                        if optional(k) && cell.trim().eq_ignore_ascii_case("nan") =>
+                    {
                         if use_vec {
                             row_vec[k] = f64::NAN;
                         } else {

@@ -671,7 +671,7 @@ fn fill_sparse(
         return Err(Error::new(
             ErrorCode::Parse,
             format!(
-                "the magnetometer cells of line {line} are only partly filled: column {} ('{}') is empty; fill or delete that line, or import with the option drop_incomplete_rows (such rows then count as without magnetometer value)",
+                "the magnetometer cells of line {line} are only partly filled: column {} ('{}') has no value; fill or delete that line, or import with the option drop_incomplete_rows (such rows then count as without magnetometer value)",
                 col + 1,
                 at.header.get(col).map(String::as_str).unwrap_or("?")
             ),
@@ -686,21 +686,37 @@ fn fill_sparse(
         ));
         return Ok(None);
     }
-    let mut out = v;
     let (first, last) = (filled[0], filled[filled.len() - 1]);
+    // The longest stretch without a value, the ends included (they would be held): beyond
+    // MAX_MAG_HOLD_S a field would be invented under a device that may be turning, so the
+    // magnetometer is left out instead (a field filled on the first 5 s of 40 was held for 35 s).
+    let longest = filled
+        .windows(2)
+        .map(|w| t[w[1]] - t[w[0]])
+        .chain([t[first] - t[0], t[n - 1] - t[last]])
+        .fold(0.0f64, f64::max);
+    if longest > MAX_MAG_HOLD_S {
+        report.push(format!(
+            "{file}: the magnetometer ({names}) is filled on {} of {n} rows (t = {}–{} s), with {} s without a value: a field would be invented there, so it is imported without magnetometer (6-DoF). Fill its cells, or cut the recording to where it is filled.",
+            filled.len(),
+            super::fmt_sig(t[first], 6),
+            super::fmt_sig(t[last], 6),
+            super::fmt_sig(longest, 4)
+        ));
+        return Ok(None);
+    }
+    let mut out = v;
     for i in 0..first {
         out[i] = out[first];
     }
     for i in last + 1..n {
         out[i] = out[last];
     }
-    let mut longest = 0.0f64;
     let mut steps: Vec<usize> = Vec::with_capacity(filled.len());
     for w in filled.windows(2) {
         let (a, b) = (w[0], w[1]);
         steps.push(b - a);
         let (ta, tb) = (t[a], t[b]);
-        longest = longest.max(tb - ta);
         let (va, vb) = (out[a], out[b]);
         for i in a + 1..b {
             let f = if tb > ta {
@@ -730,6 +746,10 @@ fn fill_sparse(
     ));
     Ok(Some(out))
 }
+
+/// The longest stretch (s) over which [`fill_sparse`] interpolates or holds a magnetometer:
+/// a phone's slowest magnetometer logs at ~10 Hz.
+const MAX_MAG_HOLD_S: f64 = 1.0;
 
 /// Where the magnetometer of [`fill_sparse`] was read: for its messages.
 struct Sparse<'a> {

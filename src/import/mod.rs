@@ -402,10 +402,24 @@ fn regularize_times(
         ms(dmax),
         ms(mean)
     );
+    // A step in the stamps (the clock slipped by a few ms) is no jitter: quantisation and
+    // jitter average out over 64 stamps, a slip leaves the mean residual of the stamps after it
+    // off the line. (One slip of 4 ms at 100 Hz passed the bounds below and was smoothed away.)
+    let slipped = {
+        let res: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, &ti)| ti - (a + b * i as f64))
+            .collect();
+        let chunk = (n / 8).clamp(2, 64);
+        res.chunks(chunk)
+            .filter(|c| c.len() == chunk)
+            .any(|c| (c.iter().sum::<f64>() / chunk as f64).abs() > 0.25 * spread)
+    };
     // Quantised or jittered around one rate: every stamp within 3/4 of the interval spread
     // of the uniform base, and the spread less than half an interval (a missing sample makes
     // an interval twice as long, a gap or a rate change moves stamps far from the line).
-    if spread <= 0.5 * mean && max_dev <= 0.75 * spread {
+    if spread <= 0.5 * mean && max_dev <= 0.75 * spread && !slipped {
         if auto_fix {
             match time_origin_s {
                 // Shifted epoch stamps: the intercept goes into the origin, so t starts at 0.
@@ -434,7 +448,7 @@ fn regularize_times(
         }
     } else {
         report.push(format!(
-            "{head}, up to {} ms from a uniform time base (gaps or a changing rate): used as they are.",
+            "{head}, up to {} ms from a uniform time base (gaps, a slip or a changing rate): used as they are.",
             ms(max_dev)
         ));
     }
