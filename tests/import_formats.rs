@@ -409,9 +409,7 @@ fn generic_csv_garbage_and_nan_cells_have_line_and_column() {
     // `nan` in the magnetometer (as numpy writes a missing value) is a missing value: filled
     // in from its neighbours and reported; `inf` there is an error
     cells[3] = "9.8".into();
-    for c in 7..10 {
-        cells[c] = "nan".into();
-    }
+    cells[7..10].iter_mut().for_each(|c| *c = "nan".into());
     lines[5] = cells.join(",");
     let imp = read_generic_csv(&lines.join("\n"), "g.csv", None).expect("nan mag is missing");
     assert!(
