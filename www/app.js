@@ -626,19 +626,28 @@ function addReference(refs) {
   // A reference whose time does not cover the recording is probably another recording's: it
   // does not replace the scoring shown (or score results without one) until the user says so.
   if (scores.cal.reference_note) {
-    state.refAsk = { src, scores, extra };
-    hideRefProblem();
-    $('ref-ask-title').textContent = `${ref.name} is probably not the reference of ${cur.src.name}`;
-    $('ref-ask-text').textContent = `${scores.cal.reference_note.replace(/^./, (c) => c.toUpperCase())}. ${cur.src.reference ? `The results keep their scoring against ${cur.src.reference.name} unless you choose otherwise.` : 'The results stay unscored unless you choose otherwise.'}`;
-    $('ref-ask').hidden = false;
+    askReference(src, scores, extra, cur.src.name, cur.src.reference?.name);
     $('status').hidden = true;
     markPrevious(null);
     setState('results');
-    $('ref-ask').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
-    $('ref-ask-keep').focus({ preventScroll: true });
     return;
   }
   applyReference(src, scores, extra);
+}
+
+/**
+ * A reference whose times do not match the recording's (`scores.cal.reference_note`) is
+ * probably another recording's: its figures would mean nothing, so it scores nothing until
+ * the user says so. `keeps`: the reference the results stay scored against, if any.
+ */
+function askReference(src, scores, extra, recName, keeps) {
+  state.refAsk = { src, scores, extra };
+  hideRefProblem();
+  $('ref-ask-title').textContent = `${src.reference.name} is probably not the reference of ${recName}`;
+  $('ref-ask-text').textContent = `${scores.cal.reference_note.replace(/^./, (c) => c.toUpperCase())}. ${keeps ? `The results keep their scoring against ${keeps} unless you choose otherwise.` : 'The results stay unscored unless you choose otherwise.'}`;
+  $('ref-ask').hidden = false;
+  $('ref-ask').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
+  $('ref-ask-keep').focus({ preventScroll: true });
 }
 
 /** Score the results shown against the reference of `src` (already computed: `scores`). */
@@ -1411,13 +1420,22 @@ function render(src, result, ms, opts, extra = {}) {
   // A reference that cannot score this recording (another recording's): the calibration is
   // still this recording's and usable; the reference's problem is said apart, and it is dropped.
   let scores = null;
+  let ask = null;
   hideRefProblem();
+  hideRefAsk();
   if (src.reference) {
     try {
       scores = scoreReference(src, result);
     } catch (e) {
       showRefProblem(e, src.reference.name, src.name, 'together');
       src = { ...src, reference: null };
+    }
+    // Given with the recording but spanning other times: probably another recording's. The
+    // results are shown unscored, and the user is asked (as for a reference added later).
+    if (scores?.cal.reference_note && !src.sample) {
+      ask = { src, scores };
+      src = { ...src, reference: null };
+      scores = null;
     }
   }
   $('res-title').replaceChildren(...breakable(src.name));
@@ -1447,6 +1465,7 @@ function render(src, result, ms, opts, extra = {}) {
   const refPos = src.reference ? parseReference(src.reference.csv) : null;
   const path = preparePath(result, opts, refPos);
   state.current = { src, result, path, opts };
+  if (ask) askReference(ask.src, ask.scores, '', src.name, null);
   view3d.setPath(path, state.colorMode);
   topView.setPath(path, state.colorMode);
   renderLegend(state.colorMode, path);

@@ -662,17 +662,17 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     const anon = { name: 'anon.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') };
     await page.setInputFiles('#file-input', anon);
     await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
-    // (scored against the results shown, messung.csv's, whose times it does not cover: the
-    // reference's problem is said apart, the results stay as they were, no error card)
+    // (scored against the results shown, messung.csv's, whose times it covers only in part:
+    // the page asks before it scores them, the results stay as they were, no error card)
     await page.setInputFiles('#file-input', { name: 'walk.ref.csv', mimeType: 'text/csv', buffer: Buffer.from(sim.refCsv) });
-    await page.locator('#ref-problem').waitFor({ state: 'visible', timeout: 10_000 });
+    await page.locator('#ref-ask').waitFor({ state: 'visible', timeout: 10_000 });
     assert.equal(await page.evaluate(() => document.body.dataset.state), 'results');
     assert.equal(await page.locator('#error').isVisible(), false);
-    assert.equal(await text('#ref-problem-title'), 'The reference walk.ref.csv cannot score messung.csv', 'not "Could not use this recording"');
-    assert.match(await text('#ref-problem-code'), /^[A-Z_]+$/);
-    assert.match(await text('#ref-problem-hint'), /^Nothing changed: the results shown are as before/);
+    assert.equal(await text('#ref-ask-title'), 'walk.ref.csv is probably not the reference of messung.csv', 'not "Could not use this recording"');
+    assert.match(await text('#ref-ask-text'), /^The reference spans 15\.0 s .* the recording \d+\.\d s .*only the common part is scored/);
     assert.match(await text('#res-title'), /messung\.csv/);
     assert.equal(await page.locator('#columns').isVisible(), false, 'the chooser of anon.csv stays open under the new message');
+    await page.click('#ref-ask-keep');
     // the next test starts the recorder with the chooser open
     await page.setInputFiles('#file-input', anon);
     await page.locator('#columns').waitFor({ state: 'visible', timeout: 10_000 });
@@ -921,26 +921,42 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#ref-ask').isVisible(), false);
     assert.equal(await text('#metrics'), table);
     assert.equal(await runs(page), before, 'no calibration');
-    // a pair that does not belong together: the recording is calibrated; the reference is said apart
+    // a pair that does not belong together: the recording is calibrated and shown unscored;
+    // the page asks about the reference, as for one added later
     before = await runs(page);
     await page.setInputFiles('#file-input', [BROAD_05, ref31]);
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
     assert.equal(await page.locator('#error').isVisible(), false, 'not "Could not use this recording"');
     assert.match(await text('#res-title'), /05_undisturbed_slow_rotation_with_breaks_B/);
     assert.equal(await page.locator('#params tr.param').count(), 42);
-    assert.equal(await page.locator('#ref-problem').isVisible(), true);
-    assert.equal(await text('#ref-problem-title'), 'The reference 31_disturbed_stationary_magnet_D.ref.csv cannot score 05_undisturbed_slow_rotation_with_breaks_B.imu.csv');
-    assert.equal(await text('#ref-problem-code'), 'LENGTH_MISMATCH');
-    assert.match(await text('#ref-problem-hint'), /^The recording itself is fine: it was calibrated without this reference/);
+    await page.locator('#ref-ask').waitFor({ state: 'visible', timeout: 10_000 });
+    assert.equal(await text('#ref-ask-title'), '31_disturbed_stationary_magnet_D.ref.csv is probably not the reference of 05_undisturbed_slow_rotation_with_breaks_B.imu.csv');
+    assert.match(await text('#ref-ask-text'), /The results stay unscored unless you choose otherwise\.$/);
     assert.equal(await page.locator('#metrics-card').isVisible(), false);
     assert.equal(await page.locator('#traj-ref').isVisible(), false, 'no reference drawn or compared');
     assert.ok((await page.evaluate(() => globalThis.__imuSelfcal.pathPixels())) > 100);
     await shot('reference-mismatched-pair.png', { fullPage: false });
-    // the next input without a reference problem: the card goes
+    // scored anyway when the user says so
+    await page.click('#ref-ask-use');
+    assert.equal(await page.locator('#metrics-card').isVisible(), true);
+    assert.match(await text('#metrics-refnote'), /This reference may belong to another recording/);
+    // the next input without a reference question: the card goes
     before = await runs(page);
     await page.click('#btn-sample');
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+    assert.equal(await page.locator('#ref-ask').isVisible(), false);
     assert.equal(await page.locator('#ref-problem').isVisible(), false);
+    // a reference with no time in common cannot score anything: said apart, nothing changes
+    const table2 = await text('#metrics');
+    const far = lib.simulate('torso_walk', { seed: 5, duration: 5 }).refCsv.trim().split('\n')
+      .map((l, i) => (i === 0 ? l : l.replace(/^[^,]*/, (t0) => String(Number(t0) + 1000))))
+      .join('\n') + '\n';
+    await page.setInputFiles('#file-input', { name: 'far.ref.csv', mimeType: 'text/csv', buffer: Buffer.from(far) });
+    await page.locator('#ref-problem').waitFor({ state: 'visible', timeout: 10_000 });
+    assert.equal(await text('#ref-problem-code'), 'LENGTH_MISMATCH');
+    assert.match(await text('#ref-problem-message'), /have no time in common/);
+    assert.match(await text('#ref-problem-hint'), /^Nothing changed: the results shown and their scoring against/);
+    assert.equal(await text('#metrics'), table2);
   });
 
   it('scores the results shown against a reference added afterwards (BROAD 05), without calibrating again', { timeout: 90_000 }, async (t) => {
@@ -1010,13 +1026,17 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(!items.some((i) => /ONE_POSE/.test(i)), 'ONE_POSE is the tip, not a list item');
     assert.match(await text('#res-tip'), /^To calibrate better: every rest in this recording is in one pose.*Start the next recording by resting/);
     await page.locator('.result-head').screenshot({ path: join(ARTIFACTS, 'broad31-warnings.png') });
-    // another recording's reference (BROAD 05's, 207 s, for this 174-s recording) is scored on
-    // the common part, and a warning above the table says that it may be the wrong one
+    // another recording's reference (BROAD 05's, 207 s, for this 174-s recording) given with
+    // it: the results are shown unscored and the page asks; scored anyway, on the common part,
+    // a warning above the table says that it may be the wrong one
     const ref05 = BROAD_05.replace(/\.imu\.csv$/, '.ref.csv');
     if (existsSync(ref05)) {
       const again = await runs(page);
       await page.setInputFiles('#file-input', [BROAD_MAGNET, ref05]);
       assert.equal(await waitNewRun(page, again, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+      await page.locator('#ref-ask').waitFor({ state: 'visible', timeout: 20_000 });
+      assert.equal(await page.locator('#metrics-card').isVisible(), false, 'unscored while asking');
+      await page.click('#ref-ask-use');
       assert.match(await text('#metrics-refnote'), /^This reference may belong to another recording: the reference spans 207\.2 s \(0\.0–207\.2 s\) and the recording 174\.4 s .*if this is not the recording's own reference, the figures mean nothing\.$/);
       const order = await page.evaluate(() => document.getElementById('metrics-refnote').compareDocumentPosition(document.getElementById('metrics')) & Node.DOCUMENT_POSITION_FOLLOWING);
       assert.ok(order, 'the warning comes before the table');
@@ -1158,27 +1178,30 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.ok(Math.abs(back.distance - before.distance) < 1e-6 * before.distance, `${JSON.stringify(before)} → ${JSON.stringify(back)}`);
   });
 
-  it('says when the data do not fit the model (BROAD 05 with its gyro x and y columns swapped)', { timeout: 90_000 }, async (t) => {
+  it('says when the data do not fit the model (BROAD 05 with its gyro scaled by 1.5), and shows the importer correcting swapped gyro columns', { timeout: 150_000 }, async (t) => {
     if (!existsSync(BROAD_05)) {
       t.skip(`${BROAD_05} is absent`);
       return;
     }
-    // the user's own mistake in a column mapping: it used to calibrate without a word (88.6°)
     const lines = readFileSync(BROAD_05, 'utf8').split('\n');
-    const swapped = lines
-      .map((l, i) => {
-        if (i === 0 || l === '') return l;
-        const c = l.split(',');
-        [c[4], c[5]] = [c[5], c[4]];
-        return c.join(',');
-      })
-      .join('\n');
-    const before = await runs(page);
+    const edit = (f) => lines.map((l, i) => (i === 0 || l === '' ? l : f(l.split(',')).join(','))).join('\n');
+    // the gyro's x and y columns swapped (a column-mapping mistake, which used to calibrate
+    // without a word, 88.6°): beyond doubt for the importer's check, corrected and said so
+    const swapped = edit((c) => { [c[4], c[5]] = [c[5], c[4]]; return c; });
+    let before = await runs(page);
     await page.setInputFiles('#file-input', { name: 'swapped.imu.csv', mimeType: 'text/csv', buffer: Buffer.from(swapped) });
+    assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
+    const report = (await page.locator('.import-report li').allInnerTexts()).join(' | ');
+    assert.match(report, /axes taken as \(y, x, z\).*The gyroscope was corrected accordingly/, report);
+    // a gyro scale no consumer IMU has (× 1.5): nothing the importer can fix, the calibration
+    // says the data do not fit
+    const scaled = edit((c) => { for (const k of [4, 5, 6]) c[k] = String(Number(c[k]) * 1.5); return c; });
+    before = await runs(page);
+    await page.setInputFiles('#file-input', { name: 'scaled.imu.csv', mimeType: 'text/csv', buffer: Buffer.from(scaled) });
     assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results', await text('#error').catch(() => ''));
     const items = await page.locator('#res-warn-list li').allInnerTexts();
     const conflict = items.find((i) => /PRIOR_CONFLICT/.test(i));
-    assert.match(conflict ?? '', /^The data do not fit the sensor model PRIOR_CONFLICT\n.*Check the axes/s, items.join(' | '));
+    assert.match(conflict ?? '', /^The data do not fit the sensor model PRIOR_CONFLICT\n.*s_g.*Check the axes/s, items.join(' | '));
     assert.equal(items[0], conflict, 'it is the first, most serious warning');
   });
 
