@@ -37,6 +37,7 @@ struct Input {
     format: u8,
     resample: Option<u8>,
     auto_fix: bool,
+    drop_incomplete_rows: bool,
 }
 
 fuzz_target!(|inp: Input| {
@@ -74,11 +75,14 @@ fuzz_target!(|inp: Input| {
         // 1..=256 Hz: the resampled length stays bounded by the time span of the input.
         resample_hz: inp.resample.map(|r| r as f64 + 1.0),
         auto_fix: inp.auto_fix,
+        drop_incomplete_rows: inp.drop_incomplete_rows,
     };
     if let Ok(imp) = import(&files, &opts) {
         let r = &imp.recording;
         assert!(r.len() >= 2);
         assert!(r.t.windows(2).all(|w| w[1] > w[0]));
         assert!(r.acc.iter().chain(&r.gyr).all(|v| v.is_finite()));
+        // a magnetometer, when kept, is finite too (sparse cells are filled or it is left out)
+        assert!(r.mag.as_ref().map_or(true, |m| m.iter().all(|v| v.is_finite())));
     }
 });
