@@ -191,6 +191,58 @@ fn generic_csv_reordered_and_extra_columns() {
     );
 }
 
+/// A qualifier after the axis (`gyro_x_raw`, `gyro_x_cal`) is recognised, and it decides as
+/// before the axis does: raw before plain before calibrated. `gyro_x_raw` alone was
+/// MISSING_COLUMN, and beside `gyro_x` it was left unused; `gyro_calib_x` before `gyro_x` won
+/// by position.
+#[test]
+fn a_qualifier_after_the_axis_is_read() {
+    let s = sim(8.0, 100.0, 1.0);
+    let table = |header: &str, gyro_cols: usize| {
+        let mut text = format!("{header}\n");
+        for k in 0..s.t.len() {
+            let (a, g) = (s.acc[k], s.gyr[k]);
+            let mut row = format!("{},{},{},{}", s.t[k], a.x, a.y, a.z);
+            for c in 0..gyro_cols {
+                // the first gyro group is a decoy (2× the signal), the last the real one
+                let f = if c + 1 == gyro_cols { 1.0 } else { 2.0 };
+                row += &format!(",{},{},{}", f * g.x, f * g.y, f * g.z);
+            }
+            text += &row;
+            text.push('\n');
+        }
+        text
+    };
+    let alone = table("t_s,acc_x,acc_y,acc_z,gyro_x_raw,gyro_y_raw,gyro_z_raw", 1);
+    let imp = read_generic_csv(&alone, "raw.csv", None).expect("gyro_x_raw is a gyro column");
+    assert_eq!(imp.recording.gyr[10], s.gyr[10]);
+    let both = table(
+        "t_s,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z,gyro_x_raw,gyro_y_raw,gyro_z_raw",
+        2,
+    );
+    let imp = read_generic_csv(&both, "both.csv", None).unwrap();
+    assert_eq!(
+        imp.recording.gyr[10], s.gyr[10],
+        "the raw columns are preferred"
+    );
+    let calib = table(
+        "t_s,acc_x,acc_y,acc_z,gyro_calib_x,gyro_calib_y,gyro_calib_z,gyro_x,gyro_y,gyro_z",
+        2,
+    );
+    let imp = read_generic_csv(&calib, "calib.csv", None).unwrap();
+    assert_eq!(
+        imp.recording.gyr[10], s.gyr[10],
+        "plain before calibrated, whatever the order"
+    );
+    // a qualifier and a unit after the axis: the unit is still read (deg/s here)
+    let cal_after = table(
+        "t_s,acc_x,acc_y,acc_z,gyro_x_cal_dps,gyro_y_cal_dps,gyro_z_cal_dps",
+        1,
+    );
+    let imp = read_generic_csv(&cal_after, "c.csv", None).expect("gyro_x_cal_dps is a gyro column");
+    assert!((imp.recording.gyr[10] - s.gyr[10] * (PI / 180.0)).length() < 1e-12);
+}
+
 #[test]
 fn generic_csv_bom_crlf_semicolon_decimal_comma_quotes() {
     let s = sim(8.0, 100.0, 1.0);

@@ -174,6 +174,30 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
     if TIME.contains(&base.as_str()) {
         return (Some(Role::Time), unit);
     }
+    // A qualifier after the axis (`gyro_x_raw`, `acc_x_uncal`, `gyro_x_cal`) is read without it
+    // here; [`variant`] still reads it to choose among the columns of an axis.
+    const AFTER_AXIS: &[&str] = &[
+        "uncalibrated",
+        "calibrated",
+        "compensated",
+        "corrected",
+        "filtered",
+        "smoothed",
+        "uncal",
+        "calib",
+        "fused",
+        "raw",
+        "cal",
+    ];
+    let base = if matches!(base.chars().last(), Some('x' | 'y' | 'z')) {
+        base
+    } else {
+        AFTER_AXIS
+            .iter()
+            .filter_map(|q| base.strip_suffix(q))
+            .find(|b| b.len() >= 2 && matches!(b.chars().last(), Some('x' | 'y' | 'z')))
+            .map_or(base.clone(), str::to_string)
+    };
     let axis = match base.chars().last() {
         Some('x') => 0,
         Some('y') => 1,
@@ -230,7 +254,7 @@ pub(crate) enum Variant {
     Uncalibrated,
     /// No qualifier.
     Plain,
-    /// `calibrated`, `cal`, `corrected`, `compensated`, `filtered`, `fused`, `smoothed`: already
+    /// `calibrated`, `calib`, `cal`, `corrected`, `compensated`, `filtered`, `fused`, `smoothed`: already
     /// processed by the device (used only when nothing else is there).
     Processed,
     /// `bias`, `offset`, `accuracy`, `std`, `noise`, … : not the signal at all, never used.
@@ -264,6 +288,7 @@ pub(crate) fn variant(name: &str) -> Variant {
     ];
     const PROCESSED: &[&str] = &[
         "calibrated",
+        "calib",
         "cal",
         "corrected",
         "compensated",
