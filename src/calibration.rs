@@ -171,15 +171,6 @@ impl Calibration {
             .at_line(e.line())
             .at_column(e.column())
         })?;
-        if c.version != CALIBRATION_VERSION {
-            return Err(Error::new(
-                ErrorCode::InvalidCalibration,
-                format!(
-                    "calibration version {} is not supported (expected {CALIBRATION_VERSION})",
-                    c.version
-                ),
-            ));
-        }
         if let Some(i) = c.model.x.iter().position(|v| !v.is_finite()) {
             return Err(Error::new(
                 ErrorCode::InvalidCalibration,

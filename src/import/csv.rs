@@ -176,24 +176,12 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
     }
     // A qualifier after the axis (`gyro_x_raw`, `acc_x_uncal`, `gyro_x_cal`) is read without it
     // here; [`variant`] still reads it to choose among the columns of an axis.
-    const AFTER_AXIS: &[&str] = &[
-        "uncalibrated",
-        "calibrated",
-        "compensated",
-        "corrected",
-        "filtered",
-        "smoothed",
-        "uncal",
-        "calib",
-        "fused",
-        "raw",
-        "cal",
-    ];
     let base = if matches!(base.chars().last(), Some('x' | 'y' | 'z')) {
         base
     } else {
-        AFTER_AXIS
+        UNCALIBRATED
             .iter()
+            .chain(PROCESSED)
             .filter_map(|q| base.strip_suffix(q))
             .find(|b| b.len() >= 2 && matches!(b.chars().last(), Some('x' | 'y' | 'z')))
             .map_or(base.clone(), str::to_string)
@@ -246,6 +234,20 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
     (role, unit)
 }
 
+/// Qualifiers of an uncalibrated stream ([`Variant::Uncalibrated`]), before or after the axis.
+const UNCALIBRATED: &[&str] = &["uncalibrated", "uncal", "raw"];
+/// Qualifiers of a device-processed stream ([`Variant::Processed`]), before or after the axis.
+const PROCESSED: &[&str] = &[
+    "calibrated",
+    "calib",
+    "cal",
+    "corrected",
+    "compensated",
+    "filtered",
+    "fused",
+    "smoothed",
+];
+
 /// What the words of a signal column's name say about it, to choose among several columns of
 /// the same axis (`gyro_x`, `gyro_uncal_x`, `gyro_bias_x`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -285,16 +287,6 @@ pub(crate) fn variant(name: &str) -> Variant {
         "scale",
         "misalign",
         "count",
-    ];
-    const PROCESSED: &[&str] = &[
-        "calibrated",
-        "calib",
-        "cal",
-        "corrected",
-        "compensated",
-        "filtered",
-        "fused",
-        "smoothed",
     ];
     // Word-wise on the original name where it has separators (`gyro_cal_x`), else on the
     // letters of its base (`gyroBiasX`, lower-cased).
