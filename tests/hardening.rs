@@ -1349,6 +1349,21 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
     assert_eq!(advice(&turned), None);
 }
 
+/// `full` with the samples in `cut` (s) left out: a gap in its time stamps.
+fn with_gap(full: &Recording, cut: std::ops::Range<f64>) -> Recording {
+    let keep: Vec<usize> = (0..full.len())
+        .filter(|&k| !cut.contains(&full.t[k]))
+        .collect();
+    let pick = |v: &[DVec3]| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
+    Recording::new(
+        keep.iter().map(|&k| full.t[k]).collect(),
+        pick(&full.acc),
+        pick(&full.gyr),
+        full.mag.as_deref().map(pick),
+    )
+    .expect("a recording with a gap is valid")
+}
+
 /// A gap in the time stamps (the recording paused for 5 s in the middle of a walk): no
 /// constraint crosses it and the trajectory is joined across it. Integrated through the gap
 /// with one sample's rate, the walk used to end 1.1 km from where it started.
@@ -1359,17 +1374,7 @@ fn a_gap_is_neither_integrated_through_nor_constrained_across() {
     let full = simulate(&cfg)
         .expect("valid simulator configuration")
         .recording;
-    let keep: Vec<usize> = (0..full.len())
-        .filter(|&k| !(40.0..45.0).contains(&full.t[k]))
-        .collect();
-    let pick = |v: &[DVec3]| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
-    let gap = Recording::new(
-        keep.iter().map(|&k| full.t[k]).collect(),
-        pick(&full.acc),
-        pick(&full.gyr),
-        full.mag.as_deref().map(pick),
-    )
-    .expect("a recording with a gap is valid");
+    let gap = with_gap(&full, 40.0..45.0);
     let opts = CalibrationOptions::default();
     let a = calibrate(&full, &opts, &mut |_| true).expect("calibrates");
     let b = calibrate(&gap, &opts, &mut |_| true).expect("calibrates with a gap");
@@ -1408,17 +1413,7 @@ fn a_short_gap_at_a_high_rate_is_not_crossed_by_the_constraints() {
     let full = simulate(&cfg)
         .expect("valid simulator configuration")
         .recording;
-    let keep: Vec<usize> = (0..full.len())
-        .filter(|&k| !(20.0..20.07).contains(&full.t[k]))
-        .collect();
-    let pick = |v: &[DVec3]| keep.iter().map(|&k| v[k]).collect::<Vec<_>>();
-    let gap = Recording::new(
-        keep.iter().map(|&k| full.t[k]).collect(),
-        pick(&full.acc),
-        pick(&full.gyr),
-        full.mag.as_deref().map(pick),
-    )
-    .expect("a recording with a gap is valid");
+    let gap = with_gap(&full, 20.0..20.07);
     let r = calibrate(&gap, &CalibrationOptions::default(), &mut |_| true)
         .expect("calibrates with a gap");
     let w = r

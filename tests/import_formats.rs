@@ -739,20 +739,20 @@ fn sensor_logger_android_zip_prefers_raw_streams() {
     assert_eq!(a.recording, imp.recording);
     // A repeated row (phone exports have them) is dropped and reported, with its line; the
     // recording is the same. It stopped the import with a sample index and no file.
+    let gyro_at = names
+        .iter()
+        .position(|n| *n == "GyroscopeUncalibrated.csv")
+        .expect("the gyro file");
     let dup_line = 501; // a data line of the gyro file (line 1 is the header)
     let mut gyr_lines: Vec<&str> = gyr.lines().collect();
     gyr_lines.insert(dup_line, gyr_lines[dup_line - 1]);
     let gyr_dup = gyr_lines.join("\n") + "\n";
+    let mut with_dup_datas = datas;
+    with_dup_datas[gyro_at] = gyr_dup.as_bytes();
     let with_dup: Vec<InputFile> = names
         .iter()
-        .zip(datas)
-        .map(|(n, d)| {
-            if *n == "GyroscopeUncalibrated.csv" {
-                file(n, gyr_dup.as_bytes())
-            } else {
-                file(n, d)
-            }
-        })
+        .zip(with_dup_datas)
+        .map(|(n, d)| file(n, d))
         .collect();
     let c = import(&with_dup, &opts()).unwrap();
     assert_eq!(c.recording, imp.recording);
@@ -774,16 +774,12 @@ fn sensor_logger_android_zip_prefers_raw_streams() {
     let other = cells.join(",");
     bad_lines[dup_line] = &other;
     let gyr_bad = bad_lines.join("\n") + "\n";
+    let mut with_bad_datas = datas;
+    with_bad_datas[gyro_at] = gyr_bad.as_bytes();
     let with_bad: Vec<InputFile> = names
         .iter()
-        .zip(datas)
-        .map(|(n, d)| {
-            if *n == "GyroscopeUncalibrated.csv" {
-                file(n, gyr_bad.as_bytes())
-            } else {
-                file(n, d)
-            }
-        })
+        .zip(with_bad_datas)
+        .map(|(n, d)| file(n, d))
         .collect();
     let e = import(&with_bad, &opts()).unwrap_err();
     assert_eq!(e.code, ErrorCode::NonMonotonicTime, "{e}");
