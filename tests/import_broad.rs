@@ -167,3 +167,50 @@ fn broad_mislabelled_gyro_axes_are_found_and_fixed() {
         );
     }
 }
+
+/// FNV-1a over every bit of a recording (t, acc, gyr, mag): a regression fingerprint.
+fn fingerprint(rec: &imu_selfcal::Recording) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: f64| {
+        for b in x.to_bits().to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    rec.t.iter().for_each(|&x| eat(x));
+    for v in rec
+        .acc
+        .iter()
+        .chain(&rec.gyr)
+        .chain(rec.mag.iter().flatten())
+    {
+        v.to_array().into_iter().for_each(&mut eat);
+    }
+    h
+}
+
+/// The BROAD files have every sensor on every row: they take the importer's one-table path
+/// unchanged by the sparse-sensor and repeated-stamp rules. The fingerprints were printed by
+/// this test on the importer before those rules were added (commit 8fb357f), so any change to
+/// a BROAD recording, down to one bit, fails here.
+#[test]
+fn broad_recordings_are_bit_identical_to_before_the_sparse_rules() {
+    let Some(dir) = broad_dir() else { return };
+    let expected: [u64; 3] = [
+        0x31ac_29fc_041f_8f13,
+        0xc224_33c0_2a6c_e38c,
+        0xe4bc_ddae_cc18_5303,
+    ];
+    let mut got_all = Vec::new();
+    for trial in TRIALS {
+        let name = format!("{trial}.imu.csv");
+        let text = std::fs::read_to_string(dir.join(&name)).unwrap();
+        let imp = read_generic_csv(&text, &name, None).unwrap();
+        let got = fingerprint(&imp.recording);
+        println!("{name}: fingerprint {got:#018x}");
+        let rep = imp.report.join("\n");
+        assert!(!rep.contains("merged") && !rep.contains("repeat"), "{rep}");
+        got_all.push(got);
+    }
+    assert_eq!(got_all, expected);
+}
