@@ -1771,3 +1771,204 @@ fn a_correct_gyro_of_the_simulated_scenarios_is_left_as_it_is() {
         assert_eq!(imp.recording.gyr[100], rec.gyr[100]);
     }
 }
+
+// ---------------------------------------------------------------- repeated quantised stamps
+
+/// `s` as a CSV whose time column (`header_t`) holds `stamp(i)` for sample `i`.
+fn restamped(s: &Sim, header_t: &str, stamp: impl Fn(usize) -> String) -> String {
+    let text = csv_text(s, STD_HEADER, ",", [1.0; 4], true);
+    let (_, rows) = cells_of(&text);
+    let rows: Vec<Vec<String>> = rows
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut c)| {
+            c[0] = stamp(i);
+            c
+        })
+        .collect();
+    text_of(&STD_HEADER.replacen("t_s", header_t, 1), &rows)
+}
+
+/// The rate (Hz) of the uniform base in the report line on repeated quantised stamps.
+fn uniform_base_hz(rep: &str) -> f64 {
+    let key = "median nonzero interval, ";
+    let at = rep.find(key).map_or(rep.len(), |k| k + key.len());
+    rep[at..]
+        .split(' ')
+        .next()
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// Integer-millisecond stamps of a sensor at `rate` Hz: floor(1000 i / rate).
+fn int_ms(i: usize, rate: f64) -> i64 {
+    (i as f64 * 1000.0 / rate).floor() as i64
+}
+
+#[test]
+fn stamps_repeating_only_by_their_quantisation_go_on_the_uniform_base() {
+    // 1.6 kHz in integer epoch milliseconds: 0, 0, 1, 1, 2, 3, 3, 4, … (37.5 % repeats).
+    let t0_ms = 1_700_000_000_000i64;
+    let s = sim(10.0, 1600.0, 1.0);
+    let text = restamped(&s, "time_ms", |i| (t0_ms + int_ms(i, 1600.0)).to_string());
+    let imp = read_generic_csv(&text, "1600.csv", None).unwrap();
+    let rec = &imp.recording;
+    assert_eq!(rec.len(), s.t.len(), "no sample lost");
+    assert!(
+        (1.0 / rec.median_dt() - 1600.0).abs() < 0.01,
+        "{}",
+        1.0 / rec.median_dt()
+    );
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("the time stamps repeat (6000 equal to the one before, at most 2 in a row) only as stamps quantised to 1 ms do")
+            && rep.contains("at most 2 equal stamps fit in one quantum")
+            && rep.contains("1000.00 Hz from the stamps' median nonzero interval, 1600.000 Hz on the uniform base"),
+        "{rep}"
+    );
+    // The values are the file's, row by row; every sample within a millisecond of its stamp.
+    let origin = imp.time_origin_s.unwrap();
+    for i in (0..s.t.len()).step_by(53) {
+        assert_eq!(rec.acc[i], imp.recording.acc[i]);
+        assert!(close(rec.gyr[i], s.gyr[i], 1e-8), "gyr[{i}]");
+        let stamp = (t0_ms + int_ms(i, 1600.0)) as f64 * 1e-3;
+        let d = origin + rec.t[i] - stamp;
+        assert!(d.abs() <= 1e-3, "{i}: {d}");
+    }
+    // With auto_fix off the stamps are not changed, so the repeat is the error it was, and
+    // the message says why it could be fixed.
+    let o = ImportOptions {
+        auto_fix: false,
+        ..opts()
+    };
+    let e = import(&[file("1600.csv", text.as_bytes())], &o).unwrap_err();
+    assert_eq!(e.code, ErrorCode::NonMonotonicTime);
+    assert_eq!((e.line, e.sample), (Some(3), Some(1)), "{e}");
+    assert!(
+        e.message.contains("quantised to 1 ms") && e.message.contains("auto_fix"),
+        "{e}"
+    );
+
+    // 2 kHz in integer milliseconds from 0 (no epoch): pairs 0, 0, 1, 1, …
+    let s = sim(6.0, 2000.0, 1.0);
+    let text = restamped(&s, "time_ms", |i| int_ms(i, 2000.0).to_string());
+    let imp = read_generic_csv(&text, "2000.csv", None).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len());
+    assert!((1.0 / imp.recording.median_dt() - 2000.0).abs() < 0.01);
+    assert!(imp.time_origin_s.is_none());
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("at most 2 in a row") && rep.contains("at most 3 equal stamps fit"),
+        "{rep}"
+    );
+
+    // 1 kHz whose crystal runs 0.05 % fast, in integer ms: a repeat every 2 s only.
+    let s = sim(10.0, 1000.5, 1.0);
+    let text = restamped(&s, "time_ms", |i| int_ms(i, 1000.5).to_string());
+    let imp = read_generic_csv(&text, "1000.csv", None).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len());
+    let rate = 1.0 / imp.recording.median_dt();
+    assert!((rate - 1000.5).abs() < 0.05, "{rate}");
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("(5 equal to the one before, at most 2 in a row)"),
+        "{rep}"
+    );
+
+    // 10 kHz (0.02 % fast) stamped in ms with one decimal: a quantum of 0.1 ms, not exact in
+    // binary. 10 kHz is beyond a recording's 4 kHz, so it is resampled to 1 kHz.
+    let s = sim(3.0, 10_002.0, 1.0);
+    let text = restamped(&s, "time_ms", |i| {
+        format!("{:.1}", (i as f64 * 10_000.0 / 10_002.0).floor() / 10.0)
+    });
+    let o = ImportOptions {
+        resample_hz: Some(1000.0),
+        ..opts()
+    };
+    let imp = import(&[file("10k.csv", text.as_bytes())], &o).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(rep.contains("quantised to 0.1 ms"), "{rep}");
+    let base = uniform_base_hz(&rep);
+    assert!((base - 10_002.0).abs() < 0.1, "{base} Hz: {rep}");
+    assert!((1.0 / imp.recording.median_dt() - 1000.0).abs() < 1e-6);
+    // Without resampling the rate is refused as any 10-kHz recording's is.
+    let e = read_generic_csv(&text, "10k.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::BadSampling, "{e}");
+
+    // A row repeated exactly in such a file is an export duplicate: dropped, as elsewhere.
+    let s = sim(4.0, 1600.0, 1.0);
+    let text = restamped(&s, "time_ms", |i| int_ms(i, 1600.0).to_string());
+    let mut lines: Vec<&str> = text.lines().collect();
+    let dup = lines[1001];
+    lines.insert(1001, dup);
+    let imp = read_generic_csv(&lines.join("\n"), "dup1600.csv", None).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len());
+    assert!(
+        imp.report
+            .iter()
+            .any(|r| r.contains("1 repeated row(s)") && r.contains("line 1003")),
+        "{:?}",
+        imp.report
+    );
+}
+
+#[test]
+fn repeats_that_quantisation_cannot_explain_stay_errors() {
+    let s = sim(6.0, 1600.0, 1.0);
+    let stamps: Vec<i64> = (0..s.t.len()).map(|i| int_ms(i, 1600.0)).collect();
+    let with = |f: &dyn Fn(usize) -> i64| restamped(&s, "time_ms", |i| f(i).to_string());
+    let expect_err = |text: &str, what: &str| {
+        let e = read_generic_csv(text, "bad.csv", None).unwrap_err();
+        assert_eq!(e.code, ErrorCode::NonMonotonicTime, "{what}: {e}");
+        assert!(
+            e.line.is_some() && e.file.as_deref() == Some("bad.csv"),
+            "{what}: {e}"
+        );
+        e
+    };
+    // A real step back of the clock by 1 ms in an integer-ms file.
+    let back = with(&|i| {
+        if i == 3001 {
+            stamps[3000] - 1
+        } else {
+            stamps[i]
+        }
+    });
+    let e = expect_err(&back, "backward step");
+    assert!(e.message.contains("goes back"), "{e}");
+    assert_eq!(e.line, Some(3003), "{e}");
+    // Five equal stamps at 1.6 kHz (at most 2 fit in a millisecond), the clock catching up.
+    let k = 2000;
+    let run5 = with(&|i| {
+        if (k..k + 5).contains(&i) {
+            stamps[k]
+        } else {
+            stamps[i]
+        }
+    });
+    assert!(stamps[k - 1] < stamps[k]);
+    let e = expect_err(&run5, "run of 5, catching up");
+    assert!(e.message.contains("repeats"), "{e}");
+    // Five equal stamps of a clock that paused and went on from there (every step 0 or 1 ms,
+    // the later stamps 2.5 ms late).
+    let pause = with(&|i| {
+        if i < k {
+            stamps[i]
+        } else {
+            int_ms(k.max(i.saturating_sub(4)), 1600.0)
+        }
+    });
+    expect_err(&pause, "run of 5, clock paused");
+    // One stamp repeated in an integer-ms file at exactly 1 kHz: 0, 1, …, 499, 499, 501:
+    // the 2-ms step after it is no quantisation, it is a duplicated stamp.
+    let s1 = sim(4.0, 1000.0, 1.0);
+    let dup = restamped(&s1, "time_ms", |i| {
+        (if i == 500 { 499 } else { i as i64 }).to_string()
+    });
+    let e = expect_err(&dup, "duplicated stamp at 1 kHz");
+    assert!(e.message.contains("repeats that of line 501"), "{e}");
+    // A slip of 2 ms in a 1.6-kHz integer-ms file (stamps late from sample 3000 on).
+    let slip = with(&|i| stamps[i] + if i >= 3000 { 2 } else { 0 });
+    let imp = read_generic_csv(&slip, "slip.csv", None);
+    assert_eq!(imp.unwrap_err().code, ErrorCode::NonMonotonicTime);
+}

@@ -570,10 +570,75 @@ fn read_with(
         Some(k) => k,
         None => infer_time_factor(&toff_raw, file, &mut report),
     };
+    // Stamps that repeat only by their quantisation (1.6 kHz in integer ms) are put on a
+    // uniform base below, once they are in seconds.
+    let mut quantised: Option<super::Quantised> = None;
     {
         let vals: Vec<&[f64]> = data[1..].iter().map(|c| c.as_slice()).collect();
-        let keep =
-            super::drop_repeated_rows(file, &toff_raw, &vals, &lines, k_t, true, &mut report)?;
+        let keep = match super::explain_repeats(&toff_raw, &vals) {
+            Some((keep, qz)) => {
+                let line_of = |k: usize| {
+                    keep.get(k)
+                        .and_then(|&i| lines.get(i))
+                        .copied()
+                        .unwrap_or(0) as usize
+                };
+                let (line, prev) = (line_of(qz.first_repeat), line_of(qz.first_repeat - 1));
+                if !opts.auto_fix {
+                    return Err(Error::new(
+                        ErrorCode::NonMonotonicTime,
+                        format!(
+                            "the time stamp repeats that of line {prev}, as stamps quantised to {} ms repeat at {:.2} Hz; import with auto_fix on to put them on their uniform time base",
+                            super::fmt_sig(qz.q * k_t * 1e3, 4),
+                            1.0 / (qz.b * k_t)
+                        ),
+                    )
+                    .in_file(file)
+                    .at_line(line)
+                    .at_sample(qz.first_repeat));
+                }
+                // `keep` is increasing: the first row left out is where it leaves 0, 1, 2, ….
+                let first_out = (keep.len() < lines.len()).then(|| {
+                    keep.iter()
+                        .enumerate()
+                        .find(|(j, &i)| i != *j)
+                        .map_or(keep.len(), |(j, _)| j)
+                });
+                if let Some(first) = first_out {
+                    report.push(format!(
+                        "{file}: {} repeated row(s) (same time stamp and values as the row before) dropped; the first at line {}.",
+                        lines.len() - keep.len(),
+                        lines.get(first).copied().unwrap_or(0)
+                    ));
+                }
+                quantised = Some(qz);
+                keep
+            }
+            None => {
+                // Repeats explained by quantisation up to a step back: the step back is the
+                // error to name, not the first (harmless) repeat.
+                if let Some((j, qz)) = super::step_back_after_quantised(&toff_raw) {
+                    let line_of = |i: usize| lines.get(i).copied().unwrap_or(0) as usize;
+                    let back = toff_raw
+                        .get(j - 1)
+                        .zip(toff_raw.get(j))
+                        .map_or(0.0, |(a, b)| a - b);
+                    return Err(Error::new(
+                        ErrorCode::NonMonotonicTime,
+                        format!(
+                            "the time stamp goes back {} s from line {} (the repeated stamps before it are those of stamps quantised to {} ms, a step back is not)",
+                            super::fmt_sig(back * k_t, 6),
+                            line_of(j - 1),
+                            super::fmt_sig(qz.q * k_t * 1e3, 4)
+                        ),
+                    )
+                    .in_file(file)
+                    .at_line(line_of(j))
+                    .at_sample(j));
+                }
+                super::drop_repeated_rows(file, &toff_raw, &vals, &lines, k_t, true, &mut report)?
+            }
+        };
         if keep.len() != lines.len() {
             for c in data.iter_mut() {
                 *c = keep.iter().map(|&i| c[i]).collect();
@@ -584,8 +649,24 @@ fn read_with(
     let n = lines.len();
     let mut data = data.into_iter();
     let toff = data.next().unwrap_or_default();
-    let (mut times, time_origin_s) = align_times(vec![(columns.time_base, toff, k_t)], &mut report);
-    let t = times.pop().unwrap_or_default();
+    let (mut times, mut time_origin_s) =
+        align_times(vec![(columns.time_base, toff, k_t)], &mut report);
+    let mut t = times.pop().unwrap_or_default();
+    if let Some(qz) = &quantised {
+        let b = super::put_on_uniform_base(&mut t, &mut time_origin_s);
+        let ms = |x: f64| super::fmt_sig(x * k_t * 1e3, 4);
+        report.push(format!(
+            "{file}: the time stamps repeat ({} equal to the one before, at most {} in a row) only as stamps quantised to {} ms do: every step is 0 or {} ms, at most {} equal stamps fit in one quantum at this rate, and every stamp lies within {} ms of the least-squares uniform time base; put on that time base: {:.2} Hz from the stamps' median nonzero interval, {:.3} Hz on the uniform base.",
+            qz.repeats,
+            qz.max_run,
+            ms(qz.q),
+            ms(qz.q),
+            qz.allowed_run,
+            ms(qz.max_dev),
+            1.0 / (qz.median_step * k_t),
+            1.0 / b
+        ));
+    }
     let mut vec3 = |slot0: usize| -> Vec<DVec3> {
         let x = data.next().unwrap_or_default();
         let y = data.next().unwrap_or_default();

@@ -514,6 +514,181 @@ pub(crate) fn align_times(
     (out, Some(shift))
 }
 
+/// Why the repeated stamps of one table are only their quantisation (see
+/// `src/import/README.md`, "Uneven time stamps"): what [`explain_repeats`] measured, in the
+/// stamps' own unit.
+#[derive(Debug, Clone)]
+pub(crate) struct Quantised {
+    /// The quantum: the smallest step between stamps (1 for integer milliseconds).
+    pub q: f64,
+    /// The interval of the least-squares uniform time base (0.625 ms at 1.6 kHz).
+    pub b: f64,
+    /// The median nonzero interval of the stamps themselves (the rate they seem to say).
+    pub median_step: f64,
+    /// Largest distance of a stamp from the uniform base.
+    pub max_dev: f64,
+    /// Largest number of equal stamps in a row, and the most the quantum allows.
+    pub max_run: usize,
+    pub allowed_run: usize,
+    /// Stamps equal to the one before, and the index of the first.
+    pub repeats: usize,
+    pub first_repeat: usize,
+}
+
+/// The least-squares line `t ≈ a + b·i` through `(i, t_i)`, centred for accuracy.
+fn uniform_fit(t: &[f64]) -> (f64, f64) {
+    let n = t.len();
+    let ic = (n as f64 - 1.0) / 2.0;
+    let tc = t.iter().sum::<f64>() / n as f64;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, &ti) in t.iter().enumerate() {
+        let di = i as f64 - ic;
+        sxy += di * (ti - tc);
+        sxx += di * di;
+    }
+    let b = sxy / sxx;
+    (tc - b * ic, b)
+}
+
+/// Stamps that repeat only because they are quantised more coarsely than the sampling
+/// interval (a 1.6 kHz sensor logged with integer milliseconds: 0, 0, 1, 1, 2, 3, 3, …).
+/// They are explained when all of these hold, else `None`:
+/// - they never go back, and at least one repeats;
+/// - every step is 0 or one quantum `q` (the smallest step): an interval shorter than the
+///   quantum crosses at most one tick, so a 2-tick step after a repeat (a duplicated stamp
+///   in a file at one tick per sample) is no quantisation;
+/// - no more equal stamps in a row than fit in one quantum, ⌊q/b⌋ + 1;
+/// - every stamp within `q` of the least-squares uniform base and the stamps' distances
+///   from it spread over at most 1.25 `q` (quantisation spreads them over `q`; a clock that
+///   slipped or paused moves the stamps after it off the band).
+///
+/// `t` in the file's unit, its stamps finite.
+pub(crate) fn quantised_repeats(t: &[f64]) -> Option<Quantised> {
+    let n = t.len();
+    if n < 8 || t.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let t0 = t[0];
+    let rel: Vec<f64> = t.iter().map(|&x| x - t0).collect();
+    let steps: Vec<f64> = rel.windows(2).map(|w| w[1] - w[0]).collect();
+    if steps.iter().any(|&d| d < 0.0) {
+        return None;
+    }
+    let repeats = steps.iter().filter(|&&d| d == 0.0).count();
+    let first_repeat = steps.iter().position(|&d| d == 0.0)? + 1;
+    let q = steps
+        .iter()
+        .copied()
+        .filter(|&d| d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if !q.is_finite() {
+        return None;
+    }
+    // Stamps read from decimals (0.1 ms) or large epoch values are not exact in binary.
+    let scale = rel.iter().fold(0.0f64, |m, x| m.max(x.abs())) + t0.abs();
+    let tol = 0.02 * q + 8.0 * f64::EPSILON * scale;
+    if steps.iter().any(|&d| d != 0.0 && (d - q).abs() > tol) {
+        return None;
+    }
+    let (a, b) = uniform_fit(&rel);
+    if !(b > 0.0 && b.is_finite()) {
+        return None;
+    }
+    let allowed_run = ((q / b).floor() as usize).saturating_add(1);
+    let mut max_run = 1usize;
+    let mut run = 1usize;
+    for &d in &steps {
+        run = if d == 0.0 { run + 1 } else { 1 };
+        max_run = max_run.max(run);
+    }
+    if max_run > allowed_run {
+        return None;
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, &x) in rel.iter().enumerate() {
+        let r = x - (a + b * i as f64);
+        lo = lo.min(r);
+        hi = hi.max(r);
+    }
+    let max_dev = lo.abs().max(hi.abs());
+    if max_dev > q + tol || hi - lo > 1.25 * q + tol {
+        return None;
+    }
+    let mut sorted: Vec<f64> = steps.into_iter().filter(|&d| d > 0.0).collect();
+    let mid = sorted.len() / 2;
+    sorted.select_nth_unstable_by(mid, |x, y| x.total_cmp(y));
+    Some(Quantised {
+        q,
+        b,
+        median_step: sorted[mid],
+        max_dev,
+        max_run,
+        allowed_run,
+        repeats,
+        first_repeat,
+    })
+}
+
+/// For one table whose stamps repeat but never go back: the rows kept once the rows
+/// repeating the row before exactly (time and values, as [`drop_repeated_rows`] drops them)
+/// are left out, how many were left out, and the quantisation that explains the remaining
+/// repeats ([`quantised_repeats`]). `None` when the stamps increase strictly (the common
+/// case, untouched), go back, or repeat in a way quantisation does not explain: those are
+/// left to [`drop_repeated_rows`] and its errors.
+pub(crate) fn explain_repeats(t: &[f64], values: &[&[f64]]) -> Option<(Vec<usize>, Quantised)> {
+    if t.windows(2).all(|w| w[1] > w[0]) || t.windows(2).any(|w| w[1] < w[0]) {
+        return None;
+    }
+    let same = |a: f64, b: f64| a == b || a.is_nan() && b.is_nan();
+    let mut keep: Vec<usize> = Vec::with_capacity(t.len());
+    for i in 0..t.len() {
+        if let Some(&last) = keep.last() {
+            let exact = t.get(i) == t.get(last)
+                && values
+                    .iter()
+                    .all(|c| matches!((c.get(i), c.get(last)), (Some(&x), Some(&y)) if same(x, y)));
+            if exact {
+                continue;
+            }
+        }
+        keep.push(i);
+    }
+    let kept: Vec<f64> = keep.iter().filter_map(|&i| t.get(i).copied()).collect();
+    let qz = quantised_repeats(&kept)?;
+    Some((keep, qz))
+}
+
+/// The first stamp that goes back (index `j`, `t[j] < t[j−1]`) when the repeats before it
+/// are explained by quantisation ([`quantised_repeats`]): that step is the error to name.
+pub(crate) fn step_back_after_quantised(t: &[f64]) -> Option<(usize, Quantised)> {
+    let j = t.windows(2).position(|w| w[1] < w[0])? + 1;
+    let qz = quantised_repeats(t.get(..j)?)?;
+    Some((j, qz))
+}
+
+/// Put the stamps `t` (s) of rows whose repeats [`explain_repeats`] explained on their
+/// least-squares uniform base; with an epoch origin the intercept goes into the origin, so t
+/// starts at 0 (as in [`regularize_times`]). Returns the base's interval (s).
+pub(crate) fn put_on_uniform_base(t: &mut [f64], time_origin_s: &mut Option<f64>) -> f64 {
+    if t.len() < 2 {
+        return f64::NAN;
+    }
+    let (a, b) = uniform_fit(t);
+    match time_origin_s {
+        Some(o) => {
+            *o += a;
+            t.iter_mut()
+                .enumerate()
+                .for_each(|(i, ti)| *ti = b * i as f64);
+        }
+        None => t
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, ti)| *ti = a + b * i as f64),
+    }
+    b
+}
+
 /// Drop rows that repeat the row before exactly (same time stamp, same values; phone exports
 /// do this now and then), with a report line. A time stamp that repeats with other values, or
 /// goes back, is an error naming the file and its line (found here, where lines are known).
