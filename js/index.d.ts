@@ -962,7 +962,13 @@ export type ErrorCode =
   | 'NO_SENSORS'
   | 'PERMISSION_DENIED';
 
-/** The errors this library throws. */
+/**
+ * The errors this library throws. An argument of the wrong kind (a number where a recording is
+ * expected, a string for options) is `INVALID_OPTIONS`, as a misspelt or out-of-range option is
+ * (`INVALID_CALIBRATION` for a calibration): the message names the function, the argument,
+ * what it expects and what it was given ("calibrate: its first argument: expected a Recording
+ * …, got the number 5").
+ */
 export interface ImuSelfcalError extends Error {
   name: 'ImuSelfcalError';
   code: ErrorCode;
@@ -1041,12 +1047,28 @@ export function trivialBaseline(rec: Recording | RecordingData, options?: { grav
  */
 export function toCalibratedCsv(resultOrRecording: CalibrationResult | WorkerCalibrationResult | Recording | RecordingData): string;
 export function toTrajectoryCsv(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, options?: TimeOriginOptions): string;
+/** Rows per piece of the chunked CSV exports (default 4096, about 0.5 MB of text). */
+export interface PieceOptions {
+  rows?: number;
+}
+/**
+ * `toCalibratedCsv`'s text in pieces (the header in the first): joined, exactly its bytes. For a
+ * long recording write them one by one (a file stream, a Blob's parts): the whole text is never
+ * one string (60 min at 285 Hz: 106 MB, held in wasm memory and again in JS). The rows are not
+ * validated again as a recording (a result's were), their lengths are (`LENGTH_MISMATCH`). The
+ * first piece is made at the call, so a bad argument throws there.
+ */
+export function toCalibratedCsvChunks(resultOrRecording: CalibrationResult | WorkerCalibrationResult | Recording | RecordingData, options?: PieceOptions): IterableIterator<string>;
+/** `toTrajectoryCsv`'s text in pieces, as `toCalibratedCsvChunks` (136 MB for 60 min at 285 Hz). */
+export function toTrajectoryCsvChunks(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, options?: TimeOriginOptions & PieceOptions): IterableIterator<string>;
 export function toGeoJson(resultOrTrajectory: CalibrationResult | WorkerCalibrationResult | Trajectory, origin?: GeoOrigin | null, options?: TimeOriginOptions): string;
 export function toCalibrationJson(result: CalibrationResult | WorkerCalibrationResult): string;
 export declare const exports: {
   readonly toCalibratedCsv: typeof toCalibratedCsv;
   readonly toTrajectoryCsv: typeof toTrajectoryCsv;
   readonly toGeoJson: typeof toGeoJson;
+  readonly toCalibratedCsvChunks: typeof toCalibratedCsvChunks;
+  readonly toTrajectoryCsvChunks: typeof toTrajectoryCsvChunks;
   readonly toCalibrationJson: typeof toCalibrationJson;
 };
 

@@ -6,7 +6,7 @@
 // Data model: a Recording is plain data (Float64Arrays, SI units: s, m/s², rad/s, µT), so it
 // can be posted to a Web Worker; results are plain objects with typed arrays. See index.d.ts.
 
-import { codedError } from './errors.js';
+import { codedError, kindOf } from './errors.js';
 import * as glue from '../pkg/imu_selfcal.js';
 
 const isNode =
@@ -285,7 +285,7 @@ export function validateOptions(options) {
 
 /** Options from an options file's JSON text: errors give its line and column. */
 export function parseOptions(text) {
-  if (typeof text !== 'string') throw codedError('INVALID_OPTIONS', `parseOptions expects the JSON text of an options file, got ${typeof text}`);
+  if (typeof text !== 'string') throw codedError('INVALID_OPTIONS', `parseOptions: its argument must be the JSON text of an options file (a string), got ${kindOf(text)}`);
   return call(() => glue.parseOptions(text));
 }
 
@@ -347,7 +347,7 @@ export class Recording {
    */
   static fromDeviceMotion(events, options = {}) {
     if (!Array.isArray(events)) {
-      throw codedError('INVALID_OPTIONS', 'fromDeviceMotion expects an array of DeviceMotionEvent-like objects');
+      throw codedError('INVALID_OPTIONS', `Recording.fromDeviceMotion: its first argument must be an array of DeviceMotionEvent-like objects, got ${kindOf(events)}`);
     }
     const n = events.length;
     // Plain arrays: a null stays null (not NaN) in messages, and a value that is not a number
@@ -398,7 +398,7 @@ export class Recording {
   /** From a capture returned by `recordSensors(...).stop()`. */
   static fromCapture(capture) {
     if (!capture || typeof capture !== 'object') {
-      throw codedError('INVALID_OPTIONS', 'fromCapture expects the object returned by recorder.stop()');
+      throw codedError('INVALID_OPTIONS', `Recording.fromCapture: its argument must be the object returned by recorder.stop(), got ${kindOf(capture)}`);
     }
     if (capture.source === 'devicemotion') return Recording.fromDeviceMotionArrays(capture.deviceMotion);
     return Recording.fromStreams(capture.streams);
@@ -411,7 +411,7 @@ export class Recording {
    */
   static fromData(data) {
     if (!data || typeof data !== 'object') {
-      throw codedError('INVALID_OPTIONS', 'Recording.fromData expects an object {t, acc, gyr, mag, warnings} (what recording.toData() returns)');
+      throw codedError('INVALID_OPTIONS', `Recording.fromData: its argument must be an object {t, acc, gyr, mag, warnings} (what recording.toData() returns), got ${kindOf(data)}`);
     }
     const plain = {
       t: float64s(data.t, 't'),
@@ -669,10 +669,19 @@ function float64s(v, what) {
   );
 }
 
-function asRecording(rec) {
+// `what` names the argument in the message ("calibrate: its first argument").
+function asRecording(rec, what = 'the recording') {
   if (rec instanceof Recording) return rec;
   if (rec && typeof rec === 'object' && 't' in rec) return new Recording(rec);
-  throw codedError('INVALID_OPTIONS', 'expected a Recording (from Recording.fromArrays, importFiles, simulate, …)');
+  throw codedError('INVALID_OPTIONS', `${what}: expected a Recording (from Recording.fromArrays, importFiles, simulate, …) or its data {t, acc, gyr, mag}, got ${kindOf(rec)}`);
+}
+
+// Options that must be a (partial) object; the Rust side checks the fields.
+function optionsObject(options, what) {
+  if (options !== undefined && options !== null && (typeof options !== 'object' || Array.isArray(options) || ArrayBuffer.isView(options))) {
+    throw codedError('INVALID_OPTIONS', `${what} must be an object (or omitted), got ${kindOf(options)}`);
+  }
+  return options ?? null;
 }
 
 function wrapResult(r) {
@@ -685,21 +694,27 @@ function wrapResult(r) {
  * `onProgress({stage, iteration, cost, fraction})` may return false to cancel (CANCELLED).
  */
 export function calibrate(rec, options, onProgress) {
-  const r = asRecording(rec);
+  const r = asRecording(rec, 'calibrate: its first argument');
+  const o = optionsObject(options, 'calibrate: options (its second argument)');
   if (onProgress != null && typeof onProgress !== 'function') {
-    throw codedError('INVALID_OPTIONS', `calibrate: onProgress must be a function (or omitted), got ${typeof onProgress}`);
+    throw codedError('INVALID_OPTIONS', `calibrate: onProgress (its third argument) must be a function (or omitted), got ${kindOf(onProgress)}`);
   }
   const cb = onProgress ?? undefined;
-  return wrapResult(call(() => glue.calibrate(r, options ?? null, cb)));
+  return wrapResult(call(() => glue.calibrate(r, o, cb)));
 }
 
 /** Correct a recording with a saved calibration (its JSON text or the parsed object). */
 export function apply(calibration, rec) {
-  return new Recording(call(() => glue.apply(calibration, asRecording(rec))));
+  const r = asRecording(rec, 'apply: its second argument');
+  return new Recording(call(() => glue.apply(calibration, r)));
 }
 
 /** Parse and check a calibration JSON. */
 export function parseCalibration(json) {
+  // (a number reached the glue's string copy and trapped: INTERNAL, memory access out of bounds)
+  if (typeof json !== 'string') {
+    throw codedError('INVALID_CALIBRATION', `parseCalibration: its argument must be a calibration's JSON text (a string), got ${kindOf(json)}`);
+  }
   return call(() => glue.parseCalibration(json));
 }
 
@@ -716,9 +731,10 @@ export function simulate(scenario, options = {}) {
  */
 export function importFiles(files, options) {
   if (!Array.isArray(files)) {
-    throw codedError('INVALID_OPTIONS', 'importFiles expects an array of {name, bytes}');
+    throw codedError('INVALID_OPTIONS', `importFiles: its first argument must be an array of files {name, bytes}, got ${kindOf(files)}`);
   }
-  const r = call(() => glue.importFiles(files, options ?? null));
+  const o = optionsObject(options, 'importFiles: options (its second argument)');
+  const r = call(() => glue.importFiles(files, o));
   r.recording = new Recording(r.recording);
   return r;
 }
@@ -727,9 +743,10 @@ export function importFiles(files, options) {
 export function evaluate(rec, referenceCsv, options = {}) {
   if (typeof referenceCsv !== 'string') {
     // String(5) would be read as a one-line CSV and fail as "reference.csv, line 1: …"
-    throw codedError('INVALID_OPTIONS', `evaluate: referenceCsv must be the reference's CSV text (a string), got ${referenceCsv === null ? 'null' : typeof referenceCsv}`);
+    throw codedError('INVALID_OPTIONS', `evaluate: referenceCsv (its second argument) must be the reference's CSV text (a string), got ${kindOf(referenceCsv)}`);
   }
-  return call(() => glue.evaluate(asRecording(rec), referenceCsv, options ?? {}));
+  const r = asRecording(rec, 'evaluate: its first argument');
+  return call(() => glue.evaluate(r, referenceCsv, options ?? {}));
 }
 
 /** The columns of one CSV file and what the header detection found (see index.d.ts). */
@@ -739,7 +756,8 @@ export function inspectCsv(file) {
 
 /** The trivial calibration baseline (rest gyro mean removed, accelerometer scaled to g). */
 export function trivialBaseline(rec, options = {}) {
-  return new Recording(call(() => glue.trivialBaseline(asRecording(rec), options ?? {})));
+  const r = asRecording(rec, 'trivialBaseline: its first argument');
+  return new Recording(call(() => glue.trivialBaseline(r, options ?? {})));
 }
 
 function trajectoryOf(x) {
@@ -753,18 +771,15 @@ function trajectoryOf(x) {
  */
 export function toCalibratedCsv(resultOrRecording) {
   const rec = resultOrRecording && resultOrRecording.corrected ? resultOrRecording.corrected : resultOrRecording;
-  return call(() => glue.toCalibratedCsv(asRecording(rec)));
+  const r = asRecording(rec, 'toCalibratedCsv: its argument (a result or a Recording)');
+  return call(() => glue.toCalibratedCsv(r));
 }
 
 /** The trajectory with the Unix time of its t = 0 (`options.unixTimeOriginS`), for the glue. */
-function withTimeOrigin(resultOrTrajectory, options, fn) {
+function withTimeOrigin(resultOrTrajectory, options, fn, allowed = ['unixTimeOriginS']) {
   const traj = trajectoryOf(resultOrTrajectory);
   if (options === undefined || options === null) return traj;
-  if (typeof options !== 'object' || Array.isArray(options)) {
-    throw codedError('INVALID_OPTIONS', `${fn}: options must be an object {unixTimeOriginS}, got ${Array.isArray(options) ? 'an array' : typeof options}`);
-  }
-  const unknown = Object.keys(options).filter((k) => k !== 'unixTimeOriginS');
-  if (unknown.length) throw codedError('INVALID_OPTIONS', `${fn}: unknown option ${unknown.map((k) => `'${k}'`).join(', ')} (expected unixTimeOriginS)`);
+  checkOptionKeys(options, fn, allowed);
   const v = options.unixTimeOriginS;
   if (v === undefined || v === null) return traj;
   if (!traj || typeof traj !== 'object') return traj; // the glue names what is wrong with it
@@ -787,16 +802,135 @@ export function toGeoJson(resultOrTrajectory, origin, options) {
   return call(() => glue.toGeoJson(withTimeOrigin(resultOrTrajectory, options, 'toGeoJson'), origin ?? null));
 }
 
+// ---- The CSV exports in pieces. A 60-min recording at 285 Hz made a 106-MB calibrated CSV and
+// a 136-MB trajectory CSV: each was one string in wasm memory, again in JS, and once more as
+// the Buffer written. In pieces of `rows` rows (about 7 MB of text by default) neither whole
+// text exists anywhere; the pieces joined are the same bytes as the whole-text exporters'.
+
+/** Rows per piece of the chunked exporters: about 0.5 MB of CSV text, garbage the young generation collects. */
+const PIECE_ROWS = 4096;
+
+/** `options` an object of only the `allowed` keys (undefined and null pass). */
+function checkOptionKeys(options, fn, allowed) {
+  if (options === undefined || options === null) return;
+  if (typeof options !== 'object' || Array.isArray(options)) {
+    throw codedError('INVALID_OPTIONS', `${fn}: options must be an object {${allowed.join(', ')}}, got ${kindOf(options)}`);
+  }
+  const unknown = Object.keys(options).filter((k) => !allowed.includes(k));
+  if (unknown.length) throw codedError('INVALID_OPTIONS', `${fn}: unknown option ${unknown.map((k) => `'${k}'`).join(', ')} (expected ${allowed.join(', ')})`);
+}
+
+/** `options.rows`: a whole number ≥ 1 (default PIECE_ROWS). */
+function pieceRows(options, fn) {
+  const rows = options && options.rows !== undefined && options.rows !== null ? options.rows : PIECE_ROWS;
+  if (typeof rows !== 'number' || !Number.isInteger(rows) || rows < 1) {
+    throw codedError('INVALID_OPTIONS', `${fn}: options.rows must be a whole number of rows per piece, at least 1, got ${kindOf(rows)}`);
+  }
+  return rows;
+}
+
+/** Elements [i, j) of a typed array (a view, no copy) or of a plain array. */
+function part(a, i, j) {
+  return ArrayBuffer.isView(a) ? a.subarray(i, j) : Array.prototype.slice.call(a, i, j);
+}
+
+/**
+ * The pieces of a CSV of `n` rows: `csvOf(i, j)` is the CSV (header included) of rows [i, j).
+ * The first piece is made at once, so that an argument the exporter refuses throws at the
+ * call, not at the first `next()`; the later pieces go without their header line.
+ */
+function pieces(n, rows, csvOf) {
+  const first = csvOf(0, Math.min(rows, n));
+  function* rest() {
+    yield first;
+    for (let i = rows; i < n; i += rows) {
+      const s = csvOf(i, Math.min(i + rows, n));
+      yield s.slice(s.indexOf('\n') + 1);
+    }
+  }
+  return rest();
+}
+
+/** A flat array of numbers (a typed array, or an array whose first element is not an array). */
+function isFlat(a) {
+  if (ArrayBuffer.isView(a)) return !(a instanceof DataView);
+  return Array.isArray(a) && !(a.length > 0 && a[0] !== null && typeof a[0] === 'object');
+}
+
+/** The length of a field that must be an array or a typed array (the glue names it if not). */
+function lengthOf(a) {
+  return a !== null && a !== undefined && typeof a.length === 'number' ? a.length : 0;
+}
+
+/**
+ * toCalibratedCsv's text in pieces: an iterator of strings that joined are exactly
+ * `toCalibratedCsv(resultOrRecording)`, the header in the first. `options.rows`: rows per
+ * piece (default 65536). The rows are written as they are, not validated again as a recording
+ * (a result's and an imported one's were); their lengths are checked.
+ */
+export function toCalibratedCsvChunks(resultOrRecording, options) {
+  const fn = 'toCalibratedCsvChunks';
+  checkOptionKeys(options, fn, ['rows']);
+  const rows = pieceRows(options, fn);
+  const rec = asRecording(resultOrRecording && resultOrRecording.corrected ? resultOrRecording.corrected : resultOrRecording, `${fn}: its first argument`);
+  const n = lengthOf(rec.t);
+  const mag = rec.mag ?? null;
+  // Fewer than 2 samples is no recording, and vectors per axis ({x, y, z}) are not cut here:
+  // the whole-text exporter says what is wrong, or writes the one piece.
+  if (n < 2 || ![rec.t, rec.acc, rec.gyr].every(isFlat) || !(mag === null || isFlat(mag))) {
+    return [toCalibratedCsv(rec)][Symbol.iterator]();
+  }
+  return pieces(n, rows, (i, j) =>
+    call(() =>
+      glue.calibratedCsvRows({
+        t: part(rec.t, i, j),
+        acc: part(rec.acc, 3 * i, 3 * j),
+        gyr: part(rec.gyr, 3 * i, 3 * j),
+        mag: mag === null ? null : part(mag, 3 * i, 3 * j),
+      }),
+    ),
+  );
+}
+
+/**
+ * toTrajectoryCsv's text in pieces: an iterator of strings that joined are exactly
+ * `toTrajectoryCsv(resultOrTrajectory, {unixTimeOriginS})`. `options`: `{unixTimeOriginS, rows}`
+ * (rows per piece, default 65536).
+ */
+export function toTrajectoryCsvChunks(resultOrTrajectory, options) {
+  const fn = 'toTrajectoryCsvChunks';
+  const traj = withTimeOrigin(resultOrTrajectory, options, fn, ['unixTimeOriginS', 'rows']);
+  const rows = pieceRows(options, fn);
+  // not a trajectory, or vectors per axis: one piece (the glue names what is wrong)
+  if (!traj || typeof traj !== 'object' || !['t', 'q', 'p', 'v', 'rest', 'magWeight'].every((k) => isFlat(traj[k]))) {
+    return [call(() => glue.toTrajectoryCsv(traj))][Symbol.iterator]();
+  }
+  const n = lengthOf(traj.t);
+  return pieces(n, rows, (i, j) =>
+    call(() =>
+      glue.toTrajectoryCsv({
+        ...traj,
+        t: part(traj.t, i, j),
+        q: part(traj.q, 4 * i, 4 * j),
+        p: part(traj.p, 3 * i, 3 * j),
+        v: part(traj.v, 3 * i, 3 * j),
+        rest: part(traj.rest, i, j),
+        magWeight: part(traj.magWeight, i, j),
+      }),
+    ),
+  );
+}
+
 /** The calibration JSON of a result (re-loadable with apply() or as `options.prior`). */
 export function toCalibrationJson(result) {
   if (!result || typeof result.calibrationJson !== 'string') {
-    throw codedError('INVALID_OPTIONS', 'expected a calibration result');
+    throw codedError('INVALID_OPTIONS', `toCalibrationJson: its argument must be a calibration result (from calibrate), got ${kindOf(result)}`);
   }
   return result.calibrationJson;
 }
 
 /** The exporters, grouped. */
-export const exports = Object.freeze({ toCalibratedCsv, toTrajectoryCsv, toGeoJson, toCalibrationJson });
+export const exports = Object.freeze({ toCalibratedCsv, toTrajectoryCsv, toGeoJson, toCalibrationJson, toCalibratedCsvChunks, toTrajectoryCsvChunks });
 
 export { calibrateInWorker } from './worker-client.js';
 export { recordSensors } from './sensors.js';

@@ -1155,6 +1155,53 @@ pub fn to_calibrated_csv(rec: JsValue) -> JsResult<String> {
     guard(|| Ok(crate::import::to_calibrated_csv(&recording_from_js(&rec)?)))
 }
 
+/// [`to_calibrated_csv`] of some consecutive rows of a recording, header included, for writing a
+/// long recording in pieces (a 60-min one was one 106-MB string, in wasm and again in JS, and
+/// a Buffer of it to write). `rec`: `{t, acc, gyr, mag?}` of those rows only (views of the
+/// recording's arrays). Not validated again as a recording: a piece of a valid one may fail the
+/// checks made on the whole (median rate, median magnitudes) on its own; only the lengths are
+/// checked. Concatenating the pieces without their headers gives the bytes of
+/// `toCalibratedCsv` of the whole.
+#[wasm_bindgen(js_name = calibratedCsvRows)]
+pub fn calibrated_csv_rows(rec: JsValue) -> JsResult<String> {
+    guard(|| {
+        if !rec.is_object() {
+            return Err(opt_err(
+                "expected the rows of a recording {t, acc, gyr, mag?}",
+            ));
+        }
+        let t = numbers(&get(&rec, "t"), "t")?;
+        let acc = vectors(&get(&rec, "acc"), "acc")?;
+        let gyr = vectors(&get(&rec, "gyr"), "gyr")?;
+        let m = get(&rec, "mag");
+        let mag = if present(&m) {
+            Some(vectors(&m, "mag")?)
+        } else {
+            None
+        };
+        // the exporter writes one row per time stamp and indexes the sensors by it
+        for (name, len) in [("acc", acc.len()), ("gyr", gyr.len())]
+            .into_iter()
+            .chain(mag.as_ref().map(|m| ("mag", m.len())))
+        {
+            if len != t.len() {
+                return Err(err(
+                    ErrorCode::LengthMismatch,
+                    format!("`{name}` has {len} samples but `t` has {}", t.len()),
+                ));
+            }
+        }
+        let rows = Recording {
+            t,
+            acc,
+            gyr,
+            mag,
+            warnings: Vec::new(),
+        };
+        Ok(crate::import::to_calibrated_csv(&rows))
+    })
+}
+
 /// The Unix time (s) of `t = 0` a trajectory object may carry as `timeOriginUnixS` (an
 /// import's `timeOriginS` when its `timeOriginUnix`): absent or null → `None`.
 fn unix_origin_of(trajectory: &JsValue) -> JsResult<Option<f64>> {

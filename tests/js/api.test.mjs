@@ -410,13 +410,28 @@ test('an argument of the wrong kind is an error saying so, not ignored or misrea
     [() => lib.simulate('torso_walk', 5), /^simulate options must be an object \{seed, .*\}, got a number$/],
     [() => lib.trivialBaseline(walk.recording, 'g'), /^trivialBaseline options must be an object \{gravity\}, got a string$/],
     [() => lib.evaluate(walk.recording, walk.refCsv, [1]), /^evaluate options must be an object .*got an array$/],
-    [() => lib.calibrate(walk.recording, null, 'progress'), /^calibrate: onProgress must be a function \(or omitted\), got string$/],
+    [() => lib.calibrate(walk.recording, null, 'progress'), /^calibrate: onProgress \(its third argument\) must be a function \(or omitted\), got a string \('progress'\)$/],
     // String(5) was read as a one-line CSV named reference.csv
-    [() => lib.evaluate(walk.recording, 5), /^evaluate: referenceCsv must be the reference's CSV text \(a string\), got number$/],
+    [() => lib.evaluate(walk.recording, 5), /^evaluate: referenceCsv \(its second argument\) must be the reference's CSV text \(a string\), got the number 5$/],
+    // each names the function, the argument and what it was given
+    [() => lib.calibrate(5), /^calibrate: its first argument: expected a Recording .*, got the number 5$/],
+    [() => lib.calibrate(walk.recording, 'x'), /^calibrate: options \(its second argument\) must be an object \(or omitted\), got a string \('x'\)$/],
+    // an array was read as options ("option `gravity` must be … got 1")
+    [() => lib.calibrate(walk.recording, [1]), /^calibrate: options \(its second argument\) must be an object \(or omitted\), got an array of 1$/],
+    [() => lib.apply('{}', null), /^apply: its second argument: expected a Recording .*, got null$/],
+    [() => lib.importFiles('a.csv'), /^importFiles: its first argument must be an array of files \{name, bytes\}, got a string \('a\.csv'\)$/],
+    [() => lib.importFiles([], 7), /^importFiles: options \(its second argument\) must be an object \(or omitted\), got the number 7$/],
+    [() => lib.toCalibratedCsv(new Uint8Array(3)), /^toCalibratedCsv: its argument \(a result or a Recording\): expected a Recording .*, got a Uint8Array$/],
+    [() => lib.toCalibrationJson({ a: 1 }), /^toCalibrationJson: its argument must be a calibration result \(from calibrate\), got an object \{a\}$/],
+    [() => lib.toCalibratedCsvChunks(walk.recording, { rows: 0 }), /^toCalibratedCsvChunks: options\.rows must be a whole number of rows per piece, at least 1, got the number 0$/],
+    [() => lib.toTrajectoryCsvChunks({}, { row: 5 }), /^toTrajectoryCsvChunks: unknown option 'row' \(expected unixTimeOriginS, rows\)$/],
     // JSON.stringify turns NaN into null
     [() => lib.calibrate(walk.recording, { gravity: NaN }), /^options\.gravity: invalid type: null, expected a number \(a NaN, an Infinity or undefined in JavaScript becomes null\)$/],
   ];
   for (const [f, re] of wrong) assert.throws(f, (e) => e.code === 'INVALID_OPTIONS' && re.test(e.message), f.toString());
+  // a number reached the glue's string copy and trapped (INTERNAL, memory access out of bounds)
+  assert.throws(() => lib.parseCalibration(5), (e) => e.code === 'INVALID_CALIBRATION' && /^parseCalibration: its argument must be a calibration's JSON text \(a string\), got the number 5$/.test(e.message));
+  assert.equal(lib.version().length > 0, true); // the instance is still usable
   // a calibration object with a NaN: no line and column of a text the caller never wrote
   const res = lib.calibrate(walk.recording, { max_iterations: 3 });
   const cal = structuredClone(res.calibration);
@@ -604,4 +619,30 @@ test('toTrajectoryCsv / toGeoJson keep an absolute time with options.unixTimeOri
   assert.throws(() => lib.toTrajectoryCsv(res, { unixTime: 1 }), (e) => e.code === 'INVALID_OPTIONS' && /unknown option 'unixTime'/.test(e.message));
   assert.throws(() => lib.toGeoJson(res, null, 5), (e) => e.code === 'INVALID_OPTIONS' && /must be an object/.test(e.message));
   assert.throws(() => lib.toTrajectoryCsv(res, { unixTimeOriginS: NaN }), (e) => e.code === 'INVALID_OPTIONS' && /timeOriginUnixS must be a finite number/.test(e.message));
+});
+
+test('the CSV exports in pieces join to the bytes of the whole-text exports', () => {
+  const sim = lib.simulate('torso_walk', { seed: 2, duration: 12 });
+  const r = lib.calibrate(sim.recording, {});
+  const n = r.corrected.length;
+  for (const rows of [undefined, 1, 7, n - 1, n, n + 5]) {
+    const o = rows === undefined ? undefined : { rows };
+    const cal = [...lib.toCalibratedCsvChunks(r, o)];
+    assert.equal(cal.join(''), lib.toCalibratedCsv(r), `calibrated, rows ${rows}`);
+    assert.equal(cal.length, rows === undefined ? Math.ceil(n / 4096) : Math.ceil(n / rows));
+    // one header only, in the first piece
+    assert.equal(cal.filter((p) => p.includes('t_s,')).length, 1);
+    const unix = { unixTimeOriginS: 1.7e9 + 0.123, ...(o ?? {}) };
+    assert.equal([...lib.toTrajectoryCsvChunks(r, unix)].join(''), lib.toTrajectoryCsv(r, { unixTimeOriginS: unix.unixTimeOriginS }), `trajectory, rows ${rows}`);
+    assert.equal([...lib.toTrajectoryCsvChunks(r.trajectory, o)].join(''), lib.toTrajectoryCsv(r.trajectory));
+  }
+  // 6-DoF, a plain-data recording and a worker-shaped result (plain corrected data)
+  const six = lib.simulate('torso_walk', { seed: 3, duration: 5, withMag: false }).recording;
+  assert.equal([...lib.toCalibratedCsvChunks(six, { rows: 100 })].join(''), lib.toCalibratedCsv(six));
+  assert.equal([...lib.toCalibratedCsvChunks({ corrected: r.corrected.toData() }, { rows: 333 })].join(''), lib.toCalibratedCsv(r));
+  // the rows are checked: sensors shorter than the time base
+  const d = r.corrected.toData();
+  assert.throws(() => [...lib.toCalibratedCsvChunks({ ...d, gyr: d.gyr.subarray(0, 3 * (n - 2)) }, { rows: n })], (e) => e.code === 'LENGTH_MISMATCH' && /gyr/.test(e.message));
+  // fewer than 2 samples: the whole-text exporter's error
+  assert.throws(() => lib.toCalibratedCsvChunks({ t: [0], acc: [0, 0, 9.8], gyr: [0, 0, 0] }), (e) => e.code === 'TOO_FEW_SAMPLES');
 });
