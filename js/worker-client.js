@@ -1,6 +1,6 @@
 // calibrateInWorker: run the calibration in a Web Worker (browsers) or a worker thread
 // (Node), with progress and cancellation, so that the page (or event loop) stays responsive.
-import { codedError } from './errors.js';
+import { codedError, kindOf } from './errors.js';
 import { _compiledModule } from './index.js';
 
 const isNode =
@@ -73,14 +73,14 @@ export async function calibrateInWorker(rec, options, opts = {}) {
   // The arguments are checked here, as calibrate() checks them: in the worker a wrong one
   // surfaced as an INTERNAL error (or a bare TypeError for `opts` = null).
   if (opts != null && (typeof opts !== 'object' || Array.isArray(opts))) {
-    throw codedError('INVALID_OPTIONS', `calibrateInWorker: its third argument must be an object {onProgress?, signal?, wasm?}, got ${Array.isArray(opts) ? 'an array' : typeof opts}`);
+    throw codedError('INVALID_OPTIONS', `calibrateInWorker: its third argument must be an object {onProgress?, signal?, wasm?}, got ${kindOf(opts)}`);
   }
   const { onProgress, signal, wasm } = opts ?? {};
   if (onProgress != null && typeof onProgress !== 'function') {
-    throw codedError('INVALID_OPTIONS', `calibrateInWorker: onProgress must be a function (or omitted), got ${typeof onProgress}`);
+    throw codedError('INVALID_OPTIONS', `calibrateInWorker: onProgress must be a function (or omitted), got ${kindOf(onProgress)}`);
   }
   if (!(rec && typeof rec === 'object' && (typeof rec.toData === 'function' || 't' in rec))) {
-    throw codedError('INVALID_OPTIONS', 'calibrateInWorker: expected a Recording (from Recording.fromArrays, importFiles, simulate, …)');
+    throw codedError('INVALID_OPTIONS', `calibrateInWorker: its first argument: expected a Recording (from Recording.fromArrays, importFiles, simulate, …) or its data {t, acc, gyr, mag}, got ${kindOf(rec)}`);
   }
   if (signal && signal.aborted) throw codedError('CANCELLED', 'calibration cancelled before it started');
   const data = typeof rec.toData === 'function' ? rec.toData() : rec;
