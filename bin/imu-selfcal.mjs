@@ -176,6 +176,30 @@ function fail(e) {
   process.exit(1);
 }
 
+/**
+ * Write `pieces` (strings, e.g. lib.toCalibratedCsvChunks) to `file` one after the other: a long
+ * recording's CSV never exists as one string (60 min at 285 Hz: 106 MB, then a Buffer of it).
+ * A failure part-way removes the part written (an earlier run's file is gone either way).
+ */
+function writePieces(file, pieces) {
+  const fd = fs.openSync(file, 'w');
+  try {
+    for (const s of pieces) {
+      const b = Buffer.from(s);
+      for (let off = 0; off < b.length; ) off += fs.writeSync(fd, b, off, b.length - off);
+    }
+  } catch (e) {
+    fs.closeSync(fd);
+    try {
+      fs.unlinkSync(file);
+    } catch {
+      // already gone
+    }
+    throw e;
+  }
+  fs.closeSync(fd);
+}
+
 function readInputs(p) {
   let st;
   try {
@@ -359,6 +383,9 @@ function importFrom(p, o) {
   if (o.format) io.format = o.format;
   try {
     const imp = lib.importFiles(inputs.map(({ name, bytes }) => ({ name, bytes })), Object.keys(io).length ? io : null);
+    // The files' bytes are not needed any more (the recording is made): a 60-min CSV's 197 MB
+    // stayed alive through the whole calibration. `inputs` keeps the paths, for guardOutput.
+    for (const i of inputs) i.bytes = null;
     return { inputs, imp };
   } catch (e) {
     if (e.code === 'INVALID_OPTIONS' && file) {
@@ -480,6 +507,8 @@ async function cmdCalibrate(args, o) {
   const bar = progressBar(!o.json);
   const t0 = Date.now();
   let result;
+  // what the summary says of the input, kept: its arrays are let go after the calibration
+  const rec = { length: imp.recording.length, duration: imp.recording.duration, hasMag: imp.recording.hasMag };
   try {
     result = lib.calibrate(imp.recording, options, (p) => bar.update(p));
   } catch (e) {
@@ -489,11 +518,12 @@ async function cmdCalibrate(args, o) {
     bar.done();
   }
   const ms = Date.now() - t0;
+  imp.recording = null; // (82 MB for 60 min at 285 Hz) the corrected signals are in `result`
   fs.writeFileSync(files[0], result.calibrationJson + '\n');
-  fs.writeFileSync(files[1], lib.toCalibratedCsv(result));
+  writePieces(files[1], lib.toCalibratedCsvChunks(result));
   // epoch time stamps: the trajectory keeps its absolute time (t_unix_s), to line it up with GPS
   const unix = imp.timeOriginUnix ? { unixTimeOriginS: imp.timeOriginS } : undefined;
-  fs.writeFileSync(files[2], lib.toTrajectoryCsv(result, unix));
+  writePieces(files[2], lib.toTrajectoryCsvChunks(result, unix));
   // At the place, the local frame's y axis is magnetic north when the heading is absolute
   // (GeoOrigin.heading_deg = −D); otherwise its direction is not known and is left at north.
   const origin = place ? { lat_deg: place.lat_deg, lon_deg: place.lon_deg, heading_deg: result.trajectory.heading === 'absolute' ? -model.declination_deg : 0 } : null;
@@ -507,7 +537,7 @@ async function cmdCalibrate(args, o) {
           format: imp.format,
           platform: imp.platform,
           import_report: imp.report,
-          samples: imp.recording.length,
+          samples: rec.length,
           out: outDir,
           files,
           time_ms: ms,
@@ -528,7 +558,7 @@ async function cmdCalibrate(args, o) {
     return;
   }
   const lines = [];
-  lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${imp.recording.length} samples, ${fmt(imp.recording.duration, 1)} s${imp.recording.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
+  lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${rec.length} samples, ${fmt(rec.duration, 1)} s${rec.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
   for (const r of imp.report) lines.push(`  import: ${r}`);
   if (unix) lines.push(`  time: t = 0 s is ${new Date(imp.timeOriginS * 1000).toISOString()} (Unix ${imp.timeOriginS.toFixed(3)} s); trajectory.csv has t_unix_s`);
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
@@ -571,7 +601,7 @@ async function cmdApply(args, o) {
   const out = o.out || `${stemOf(src)}.calibrated.csv`;
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(calibration, imp.recording);
-  fs.writeFileSync(out, lib.toCalibratedCsv(corrected));
+  writePieces(out, lib.toCalibratedCsvChunks(corrected));
   // what applying it found (e.g. MAG_NOT_CALIBRATED: a calibration made without a magnetometer)
   const before = new Set((imp.recording.warnings ?? []).map((w) => w.code));
   const found = (corrected.warnings ?? []).filter((w) => !before.has(w.code));
