@@ -1972,3 +1972,306 @@ fn repeats_that_quantisation_cannot_explain_stay_errors() {
     let imp = read_generic_csv(&slip, "slip.csv", None);
     assert_eq!(imp.unwrap_err().code, ErrorCode::NonMonotonicTime);
 }
+
+// ---------------------------------------------------------------- sensors at their own rates
+
+/// A table on a 200-Hz clock where each row holds only the sensors sampled then: the
+/// gyroscope on every row, the accelerometer on every `acc_every`-th, the magnetometer on
+/// every `mag_every`-th (0: never).
+fn multi_rate(s: &Sim, acc_every: usize, mag_every: usize) -> String {
+    let text = csv_text(s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    let rows: Vec<Vec<String>> = rows
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut c)| {
+            if i % acc_every != 0 {
+                c[1..4].iter_mut().for_each(String::clear);
+            }
+            if mag_every == 0 || i % mag_every != 0 {
+                c[7..10].iter_mut().for_each(String::clear);
+            }
+            c
+        })
+        .collect();
+    text_of(&header, &rows)
+}
+
+#[test]
+fn sensors_at_different_rates_in_one_table_are_merged_onto_one_time_base() {
+    // Accelerometer 100 Hz, gyroscope 200 Hz, magnetometer 50 Hz on one 200-Hz clock.
+    let s = sim(8.0, 200.0, 1.0);
+    let text = multi_rate(&s, 2, 4);
+    let imp = read_generic_csv(&text, "multi.csv", None).unwrap();
+    let rec = &imp.recording;
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("the accelerometer is filled on 800 of 1600 rows (100.00 Hz), the gyroscope on 1600 (200.00 Hz), the magnetometer on 400")
+            && rep.contains("uniform time base at 200.000 Hz (the gyroscope's median rate)"),
+        "{rep}"
+    );
+    assert!(rec.has_mag());
+    assert!((1.0 / rec.median_dt() - 200.0).abs() < 1e-6);
+    // The base is the gyroscope's clock over the time all sensors cover (the accelerometer's
+    // last sample is row 1598): the gyroscope exact, the others interpolated.
+    assert_eq!(rec.len(), 1599);
+    for k in (0..rec.len()).step_by(41) {
+        assert!((rec.t[k] - s.t[k]).abs() < 1e-9, "t[{k}]");
+        assert!(close(rec.gyr[k], s.gyr[k], 1e-8), "gyr[{k}]");
+        assert!(close(rec.acc[k], s.acc[k], 0.05), "acc[{k}]");
+        assert!(
+            close(rec.mag.as_ref().unwrap()[k], s.mag[k], 0.5),
+            "mag[{k}]"
+        );
+        if k % 2 == 0 {
+            assert!(close(rec.acc[k], s.acc[k], 1e-8), "acc[{k}] on its own row");
+        }
+    }
+    // resample_hz is honoured.
+    let o = ImportOptions {
+        resample_hz: Some(150.0),
+        ..opts()
+    };
+    let imp = import(&[file("multi.csv", text.as_bytes())], &o).unwrap();
+    assert!((1.0 / imp.recording.median_dt() - 150.0).abs() < 1e-6);
+    assert!(imp
+        .report
+        .join("\n")
+        .contains("at 150.000 Hz (resample_hz)"));
+
+    // Rows alternating between accelerometer-only and gyroscope-only, stamps apart.
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], false);
+    let header = STD_HEADER.split(",mag").next().unwrap().to_string();
+    let (_, rows) = cells_of(&text);
+    let alt: Vec<Vec<String>> = rows
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut c)| {
+            let (from, to) = if i % 2 == 0 { (4, 7) } else { (1, 4) };
+            c[from..to].iter_mut().for_each(String::clear);
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(&header, &alt), "alt.csv", None).unwrap();
+    let rec = &imp.recording;
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("the accelerometer is filled on 800 of 1600 rows (100.00 Hz), the gyroscope on 800 (100.00 Hz);")
+            && rep.contains("at 100.000 Hz"),
+        "{rep}"
+    );
+    assert!(!rec.has_mag());
+    // The base starts at the gyroscope's first sample (row 1, 5 ms) and follows its clock.
+    assert!((rec.t[0] - 0.005).abs() < 1e-12);
+    for k in (0..rec.len()).step_by(37) {
+        let i = 2 * k + 1;
+        assert!(close(rec.gyr[k], s.gyr[i], 1e-8), "gyr[{k}]");
+        assert!(close(rec.acc[k], s.acc[i], 0.05), "acc[{k}]");
+    }
+}
+
+#[test]
+fn magnetometer_only_rows_are_magnetometer_samples() {
+    // Accelerometer and gyroscope at 100 Hz on every other row, the magnetometer at 50 Hz on
+    // the rows between (5 ms after each second one), alone.
+    let s = sim(8.0, 200.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    let rows: Vec<Vec<String>> = rows
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| i % 2 == 0 || i % 4 == 1)
+        .map(|(i, mut c)| {
+            if i % 2 == 0 {
+                c[7..10].iter_mut().for_each(String::clear);
+            } else {
+                c[1..7].iter_mut().for_each(String::clear);
+            }
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(&header, &rows), "magrows.csv", None).unwrap();
+    let rec = &imp.recording;
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("400 of 1200 rows hold only the magnetometer")
+            && rep.contains("the 800 accelerometer/gyroscope rows (100.00 Hz) are the recording"),
+        "{rep}"
+    );
+    assert!(!rep.contains("resampled"), "{rep}");
+    // Not resampled: the accelerometer/gyroscope rows as they are.
+    assert_eq!(rec.len(), 800);
+    let mag = rec.mag.as_ref().unwrap();
+    for k in (0..800).step_by(29) {
+        let i = 2 * k;
+        assert!((rec.t[k] - s.t[i]).abs() < 1e-9);
+        assert!(close(rec.acc[k], s.acc[i], 1e-8) && close(rec.gyr[k], s.gyr[i], 1e-8));
+        // Halfway between two magnetometer samples (or held before the first).
+        if k >= 1 && k % 2 == 1 {
+            let lin = s.mag[i - 1].lerp(s.mag[i + 3], 0.25);
+            assert!(close(mag[k], lin, 1e-8), "mag[{k}] {} vs {lin}", mag[k]);
+        }
+    }
+    assert!(close(mag[0], s.mag[1], 1e-8));
+}
+
+#[test]
+fn broken_rows_of_a_multi_rate_table_stay_errors() {
+    let s = sim(4.0, 200.0, 1.0);
+    let text = multi_rate(&s, 2, 0);
+    let (header, rows) = cells_of(&text);
+    let read = |rows: &[Vec<String>], o: &ImportOptions| {
+        import(&[file("m.csv", text_of(&header, rows).as_bytes())], o)
+    };
+    // Only some accelerometer axes: an error at the first empty one.
+    let mut partial = rows.clone();
+    partial[10][2].clear();
+    let e = read(&partial, &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!((e.line, e.column), (Some(12), Some(3)), "{e}");
+    assert!(
+        e.message
+            .contains("accelerometer cells of line 12 are only partly filled")
+            && e.message.contains("acc_y_mps2")
+            && e.message.contains("drop_incomplete_rows"),
+        "{e}"
+    );
+    let mut gpartial = rows.clone();
+    gpartial[7][6].clear();
+    let e = read(&gpartial, &opts()).unwrap_err();
+    assert_eq!(
+        (e.code, e.line, e.column),
+        (ErrorCode::Parse, Some(9), Some(7)),
+        "{e}"
+    );
+    // With drop_incomplete_rows the row is dropped and reported.
+    let drop = ImportOptions {
+        drop_incomplete_rows: true,
+        ..opts()
+    };
+    let imp = read(&partial, &drop).unwrap();
+    assert!(
+        imp.report
+            .iter()
+            .any(|r| r.contains("1 incomplete row(s)") && r.contains("line 12")),
+        "{:?}",
+        imp.report
+    );
+    // A row with its time only.
+    let mut bare = rows.clone();
+    bare[21][4..7].iter_mut().for_each(String::clear);
+    let e = read(&bare, &opts()).unwrap_err();
+    assert_eq!(
+        (e.code, e.line, e.column),
+        (ErrorCode::Parse, Some(23), Some(2)),
+        "{e}"
+    );
+    assert!(e.message.contains("no sensor value"), "{e}");
+    // An empty time cell.
+    let mut no_t = rows.clone();
+    no_t[30][0].clear();
+    let e = read(&no_t, &opts()).unwrap_err();
+    assert_eq!(
+        (e.code, e.line, e.column),
+        (ErrorCode::Parse, Some(32), Some(1)),
+        "{e}"
+    );
+    // `nan` written out in an accelerometer cell is no absent sample.
+    let mut nan = rows.clone();
+    nan[40][1..4].iter_mut().for_each(|c| *c = "nan".into());
+    let e = read(&nan, &opts()).unwrap_err();
+    assert_eq!((e.code, e.line), (ErrorCode::NonFinite, Some(42)), "{e}");
+    // Time going back, and a sensor's stamp repeating with other values.
+    let mut back = rows.clone();
+    back.swap(50, 51);
+    let e = read(&back, &opts()).unwrap_err();
+    assert_eq!(
+        (e.code, e.line),
+        (ErrorCode::NonMonotonicTime, Some(53)),
+        "{e}"
+    );
+    assert!(e.message.contains("goes back"), "{e}");
+    let mut rep = rows.clone();
+    rep[61][0] = rep[60][0].clone();
+    let e = read(&rep, &opts()).unwrap_err();
+    assert_eq!(
+        (e.code, e.line),
+        (ErrorCode::NonMonotonicTime, Some(63)),
+        "{e}"
+    );
+    assert!(e.message.contains("repeats that of line 62"), "{e}");
+    // The accelerometer on one row only.
+    let mut one: Vec<Vec<String>> = rows.clone();
+    for r in one.iter_mut().skip(1) {
+        r[1..4].iter_mut().for_each(String::clear);
+    }
+    let e = read(&one, &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::TooFewSamples, "{e}");
+}
+
+/// Cells blanked (or written `nan`) at random over a small table, with the options drawn:
+/// the importer returns a recording or a coded error, never panics, and what it returns is
+/// finite and increasing.
+#[test]
+fn randomly_blanked_cells_never_panic() {
+    let s = sim(0.4, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    // Every other case with stamps in integer ms at 1.6 kHz (repeating by quantisation).
+    let (ms_header, ms_rows) =
+        cells_of(&restamped(&s, "time_ms", |i| int_ms(i, 1600.0).to_string()));
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move |m: u64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed % m
+    };
+    let (mut ok, mut codes) = (0, std::collections::BTreeMap::new());
+    for case in 0..400 {
+        let (header, mut r) = if case % 2 == 1 {
+            (&ms_header, ms_rows.clone())
+        } else {
+            (&header, rows.clone())
+        };
+        // Some cases blank whole sensors (the multi-rate patterns), others single cells.
+        let blanks = next(40) as usize;
+        for _ in 0..blanks {
+            let i = next(r.len() as u64) as usize;
+            match next(6) {
+                0 => r[i][1..4].iter_mut().for_each(String::clear),
+                1 => r[i][4..7].iter_mut().for_each(String::clear),
+                2 => r[i][7..10].iter_mut().for_each(String::clear),
+                3 => r[i][next(10) as usize] = "nan".into(),
+                _ => r[i][next(10) as usize].clear(),
+            }
+        }
+        if next(8) == 0 {
+            let i = next(r.len() as u64 - 1) as usize;
+            r.swap(i, i + 1);
+        }
+        let o = ImportOptions {
+            drop_incomplete_rows: next(2) == 0,
+            resample_hz: (next(4) == 0).then_some(80.0),
+            ..opts()
+        };
+        let t = text_of(header, &r);
+        let got = std::panic::catch_unwind(|| import(&[file("fuzz.csv", t.as_bytes())], &o));
+        match got {
+            Err(_) => panic!("case {case} panicked:\n{t}"),
+            Ok(Ok(imp)) => {
+                let rec = &imp.recording;
+                assert!(rec.t.windows(2).all(|w| w[1] > w[0]), "case {case}");
+                assert!(rec.acc.iter().chain(&rec.gyr).all(|v| v.is_finite()));
+                assert!(rec.mag.iter().flatten().all(|v| v.is_finite()));
+                ok += 1;
+            }
+            Ok(Err(e)) => {
+                assert!(!e.message.is_empty());
+                *codes.entry(format!("{:?}", e.code)).or_insert(0) += 1;
+            }
+        }
+    }
+    println!("{ok} imported, errors {codes:?}");
+    assert!(ok > 50, "{ok} imported, errors {codes:?}");
+}

@@ -455,6 +455,15 @@ pub(crate) struct ReadSpec {
     /// sensor filled only on some rows, or on none), and so is `nan` written out; `inf` is an
     /// error.
     pub optional_from: Option<usize>,
+    /// Positions `from..to` in `cols` hold whole sensors, three axes each (the accelerometer
+    /// and the gyroscope of a table where each row holds the sensors that gave a sample):
+    /// a sensor whose three cells are all empty on a row is read as NaN (absent); one with
+    /// only some empty is an error at its first empty cell, and so is a row with no sensor
+    /// value at all (only its time); `nan` written out stays an error. Such rows are dropped
+    /// with `drop_incomplete`.
+    pub sparse: Option<(usize, usize)>,
+    /// The names of the sensors of `sparse`, in order, for messages.
+    pub sparse_names: &'static [&'static str],
     /// Drop the rows with an empty or non-finite required cell or with too few fields
     /// (`ImportOptions::drop_incomplete_rows`), with a report line.
     pub drop_incomplete: bool,
@@ -563,6 +572,7 @@ impl<'a> Csv<'a> {
         report: &mut Vec<String>,
     ) -> Result<Columns> {
         let optional = |k: usize| spec.optional_from.is_some_and(|o| k >= o);
+        let sparse = |k: usize| spec.sparse.is_some_and(|(a, b)| (a..b).contains(&k));
         let mut dropped: Vec<usize> = Vec::new();
         let mut decimal_commas = 0usize;
         let file = self.file.as_str();
@@ -683,7 +693,7 @@ impl<'a> Csv<'a> {
                     }
                     // (`nan` written out in an optional column, as numpy writes a missing
                     // value, is an empty cell too; `inf` stays an error)
-                    Err(NumErr::Empty) if optional(k) => {
+                    Err(NumErr::Empty) if optional(k) || sparse(k) => {
                         if use_vec {
                             row_vec[k] = f64::NAN;
                         } else {
@@ -741,6 +751,28 @@ impl<'a> Csv<'a> {
                     }
                 }
             }
+            if failed.is_none() {
+                if let Some((from, to)) = spec.sparse {
+                    let val = |k: usize| {
+                        if use_vec {
+                            row_vec.get(k).copied()
+                        } else {
+                            row.get(k).copied()
+                        }
+                        .unwrap_or(f64::NAN)
+                    };
+                    failed = self.check_sparse_row(&SparseRow {
+                        cols,
+                        from,
+                        to,
+                        names: spec.sparse_names,
+                        line_no,
+                        drop: spec.drop_incomplete,
+                        val: &val,
+                        optional_filled: (0..cols.len()).any(|k| optional(k) && !val(k).is_nan()),
+                    });
+                }
+            }
             if let Some(err) = failed {
                 let Some(err) = err else {
                     // An incomplete row, dropped (`drop_incomplete`).
@@ -772,6 +804,76 @@ impl<'a> Csv<'a> {
             lines,
             decimal_commas,
         })
+    }
+}
+
+/// One row's cells as [`Csv::check_sparse_row`] needs them.
+struct SparseRow<'r> {
+    cols: &'r [usize],
+    from: usize,
+    to: usize,
+    names: &'static [&'static str],
+    line_no: usize,
+    drop: bool,
+    /// The value read at a position of `cols` (NaN: empty).
+    val: &'r dyn Fn(usize) -> f64,
+    /// Some optional (magnetometer) cell holds a value.
+    optional_filled: bool,
+}
+
+impl Csv<'_> {
+    /// The sensors of [`ReadSpec::sparse`] on one row: `None` when each is filled or empty as
+    /// a whole and the row holds some sensor value; else `Some(None)` (drop the row) with
+    /// `drop`, or `Some(Some(error))` at the first empty cell of the partly filled sensor, or
+    /// of the row without any sensor value.
+    fn check_sparse_row(&self, r: &SparseRow) -> Option<Option<Error>> {
+        let file = self.file.as_str();
+        let cell_err = |k: usize, msg: String| {
+            let c = r.cols.get(k).copied().unwrap_or(0);
+            let name = self.header.get(c).map(String::as_str).unwrap_or("?");
+            parse_err(
+                file,
+                r.line_no,
+                c + 1,
+                format!(
+                    "{msg}: column {} ('{name}') is empty; {INCOMPLETE_HINT}",
+                    c + 1
+                ),
+            )
+        };
+        let mut any = r.optional_filled;
+        let mut g = r.from;
+        while g + 3 <= r.to {
+            // (No allocation: this runs on every row of every table.)
+            let mut empty = (g..g + 3).filter(|&k| (r.val)(k).is_nan());
+            let first_empty = empty.next();
+            match first_empty.map_or(0, |_| 1 + empty.count()) {
+                0 => any = true,
+                3 => {}
+                _ => {
+                    if r.drop {
+                        return Some(None);
+                    }
+                    let sensor = r.names.get((g - r.from) / 3).copied().unwrap_or("sensor");
+                    let msg = format!(
+                        "the {sensor} cells of line {} are only partly filled",
+                        r.line_no
+                    );
+                    return Some(Some(cell_err(first_empty.unwrap_or(g), msg)));
+                }
+            }
+            g += 3;
+        }
+        if any {
+            return None;
+        }
+        if r.drop {
+            return Some(None);
+        }
+        Some(Some(cell_err(
+            r.from,
+            format!("line {} has no sensor value, only its time", r.line_no),
+        )))
     }
 }
 

@@ -547,6 +547,9 @@ fn read_with(
     let mag_from = (nslots == 10).then_some(7);
     let spec = ReadSpec {
         optional_from: mag_from,
+        // A table where each row holds only the sensors that gave a sample then.
+        sparse: Some((1, 7)),
+        sparse_names: &["accelerometer", "gyroscope"],
         drop_incomplete: opts.drop_incomplete_rows,
     };
     let columns = csv.read_columns_with(&idx, Some(0), spec, &mut report)?;
@@ -570,6 +573,23 @@ fn read_with(
         Some(k) => k,
         None => infer_time_factor(&toff_raw, file, &mut report),
     };
+    // Rows without the accelerometer or the gyroscope: each sensor's own samples (below).
+    // A table with both on every row goes on as it always did.
+    let filled = |c: usize| data.get(c).is_some_and(|v| v.iter().all(|x| !x.is_nan()));
+    if !(filled(1) && filled(4)) {
+        let table = SparseTable {
+            file,
+            header: &csv.header,
+            cols: &cols,
+            data,
+            lines,
+            time_base: columns.time_base,
+            k_t,
+            factors,
+            with_mag: nslots == 10,
+        };
+        return read_sparse_table(table, opts, report);
+    }
     // Stamps that repeat only by their quantisation (1.6 kHz in integer ms) are put on a
     // uniform base below, once they are in seconds.
     let mut quantised: Option<super::Quantised> = None;
@@ -840,4 +860,249 @@ struct Sparse<'a> {
     cols: &'a [usize],
     lines: &'a [u32],
     tolerate_partial: bool,
+}
+
+/// A table read with empty accelerometer or gyroscope cells on some rows (each row holding
+/// only the sensors that gave a sample at its time), for [`read_sparse_table`].
+struct SparseTable<'a> {
+    file: &'a str,
+    header: &'a [String],
+    /// The column of each slot (t, acc xyz, gyr xyz, mag xyz).
+    cols: &'a [Option<usize>; 10],
+    /// One vector per slot read (7 or 10), in file units, NaN where a sensor is absent.
+    data: Vec<Vec<f64>>,
+    lines: Vec<u32>,
+    time_base: i64,
+    k_t: f64,
+    factors: [f64; 10],
+    with_mag: bool,
+}
+
+/// A table whose rows hold only the sensors that gave a sample at that time (accelerometer
+/// at 100 Hz and gyroscope at 200 Hz on one clock, or rows alternating between them): each
+/// sensor's filled rows are its samples. When the accelerometer and the gyroscope are filled
+/// on the same rows and only magnetometer rows lack them, those rows are magnetometer samples
+/// and the accelerometer/gyroscope rows stay the recording's (nothing resampled). Otherwise
+/// each sensor's stream is merged onto one uniform time base by [`Recording::from_streams`]
+/// (at the gyroscope's median rate, or `resample_hz`), as the Sensor Logger streams are.
+/// The magnetometer keeps the rules of [`fill_sparse`] (partly filled rows, over 1 s without
+/// a value → 6-DoF). The stamps must not go back; a sensor's stamp repeating with other
+/// values is an error naming the line.
+///
+/// [`Recording::from_streams`]: crate::recording::Recording::from_streams
+fn read_sparse_table(
+    table: SparseTable,
+    opts: &ImportOptions,
+    mut report: Vec<String>,
+) -> Result<Imported> {
+    let SparseTable {
+        file,
+        header,
+        cols,
+        data,
+        lines,
+        time_base,
+        k_t,
+        factors,
+        with_mag,
+    } = table;
+    let n = lines.len();
+    let col = |s: usize| data.get(s).map(Vec::as_slice).unwrap_or(&[]);
+    let at = |s: usize, i: usize| col(s).get(i).copied().unwrap_or(f64::NAN);
+    let line_of = |i: usize| lines.get(i).copied().unwrap_or(0) as usize;
+    let toff = col(0).to_vec();
+    if let Some(i) = toff.windows(2).position(|w| w[1] < w[0]).map(|i| i + 1) {
+        return Err(Error::new(
+            ErrorCode::NonMonotonicTime,
+            format!(
+                "the time stamp goes back {} s from line {}",
+                super::fmt_sig((at(0, i - 1) - at(0, i)) * k_t, 6),
+                line_of(i - 1)
+            ),
+        )
+        .in_file(file)
+        .at_line(line_of(i)));
+    }
+    let rows_of = |s: usize| -> Vec<usize> { (0..n).filter(|&i| !at(s, i).is_nan()).collect() };
+    let (acc_rows, gyr_rows) = (rows_of(1), rows_of(4));
+    let (mut times, time_origin_s) = align_times(vec![(time_base, toff.clone(), k_t)], &mut report);
+    let t = times.pop().unwrap_or_default();
+    let vec3 = |s: usize, i: usize| {
+        DVec3::new(
+            at(s, i) * factors[s],
+            at(s + 1, i) * factors[s + 1],
+            at(s + 2, i) * factors[s + 2],
+        )
+    };
+    // A sensor's own samples: its rows, those repeating the row before exactly dropped; a
+    // stamp repeating with other values is an error.
+    let own = |rows: &[usize], slots: &[usize], report: &mut Vec<String>| -> Result<Vec<usize>> {
+        let ts: Vec<f64> = rows.iter().map(|&i| at(0, i)).collect();
+        let vals: Vec<Vec<f64>> = slots
+            .iter()
+            .flat_map(|&s| (s..s + 3).map(|c| rows.iter().map(|&i| at(c, i)).collect()))
+            .collect();
+        let vals: Vec<&[f64]> = vals.iter().map(Vec::as_slice).collect();
+        let ls: Vec<u32> = rows
+            .iter()
+            .map(|&i| lines.get(i).copied().unwrap_or(0))
+            .collect();
+        let keep = super::drop_repeated_rows(file, &ts, &vals, &ls, k_t, false, report)?;
+        Ok(keep.iter().filter_map(|&k| rows.get(k).copied()).collect())
+    };
+    let rate_of = |rows: &[usize]| match (rows.first(), rows.last()) {
+        (Some(&a), Some(&b)) if rows.len() > 1 => {
+            let span = t.get(b).copied().unwrap_or(0.0) - t.get(a).copied().unwrap_or(0.0);
+            (rows.len() - 1) as f64 / span
+        }
+        _ => f64::NAN,
+    };
+    for (rows, name) in [(&acc_rows, "accelerometer"), (&gyr_rows, "gyroscope")] {
+        if rows.len() < 2 {
+            return Err(Error::new(
+                ErrorCode::TooFewSamples,
+                format!(
+                    "the {name} is filled on {} of the {n} rows; a recording needs at least 2 of its samples",
+                    rows.len()
+                ),
+            )
+            .in_file(file));
+        }
+    }
+    // The magnetometer on every row (interpolated between its filled rows and held at the
+    // ends, as for any table), or None (6-DoF).
+    let mag_all = if with_mag {
+        let mag_cols: Vec<usize> = (7..10).filter_map(|s| cols[s]).collect();
+        fill_sparse(
+            (0..n).map(|i| vec3(7, i)).collect(),
+            &t,
+            &Sparse {
+                file,
+                header,
+                cols: &mag_cols,
+                lines: &lines,
+                tolerate_partial: opts.drop_incomplete_rows,
+            },
+            &mut report,
+        )?
+    } else {
+        None
+    };
+    let (raw_acc, raw_gyr, raw_mag, shared_time, raw_lines);
+    if acc_rows == gyr_rows {
+        // Only magnetometer rows lack the other two: the accelerometer/gyroscope rows are the
+        // recording, the magnetometer is interpolated onto them from all its samples.
+        let rows = own(&acc_rows, &[1, 4], &mut report)?;
+        let mag_only = n - acc_rows.len();
+        report.push(format!(
+            "{file}: {mag_only} of {n} rows hold only the magnetometer (their accelerometer and gyroscope cells are empty): they are magnetometer samples; the {} accelerometer/gyroscope rows ({:.2} Hz) are the recording{}.",
+            rows.len(),
+            rate_of(&rows),
+            if mag_all.is_some() {
+                ", the magnetometer interpolated onto their time stamps"
+            } else {
+                ""
+            }
+        ));
+        let ts: Vec<f64> = rows.iter().filter_map(|&i| t.get(i).copied()).collect();
+        raw_acc = Stream {
+            t: ts.clone(),
+            v: rows.iter().map(|&i| vec3(1, i)).collect(),
+        };
+        raw_gyr = Stream {
+            t: ts.clone(),
+            v: rows.iter().map(|&i| vec3(4, i)).collect(),
+        };
+        raw_mag = mag_all.map(|m| Stream {
+            t: ts,
+            v: rows.iter().filter_map(|&i| m.get(i).copied()).collect(),
+        });
+        shared_time = true;
+        raw_lines = Some(
+            rows.iter()
+                .map(|&i| lines.get(i).copied().unwrap_or(0))
+                .collect(),
+        );
+    } else {
+        let acc_own = own(&acc_rows, &[1], &mut report)?;
+        let gyr_own = own(&gyr_rows, &[4], &mut report)?;
+        let stream = |rows: &[usize], s: usize| Stream {
+            t: rows.iter().filter_map(|&i| t.get(i).copied()).collect(),
+            v: rows.iter().map(|&i| vec3(s, i)).collect(),
+        };
+        raw_acc = stream(&acc_own, 1);
+        raw_gyr = stream(&gyr_own, 4);
+        // The magnetometer as a stream over the table's distinct stamps: its own samples and,
+        // between them, points on the line joining them (so the merge interpolates the same),
+        // held from the table's first to its last stamp.
+        raw_mag = mag_all.map(|m| {
+            let mut s = Stream {
+                t: Vec::with_capacity(n),
+                v: Vec::with_capacity(n),
+            };
+            for (&ti, &v) in t.iter().zip(&m) {
+                if s.t.last().map_or(true, |&last| ti > last) {
+                    s.t.push(ti);
+                    s.v.push(v);
+                }
+            }
+            s
+        });
+        let gdt: Vec<f64> = raw_gyr.t.windows(2).map(|w| w[1] - w[0]).collect();
+        let base = match opts.resample_hz {
+            Some(r) => format!("{r:.3} Hz (resample_hz)"),
+            None => format!(
+                "{:.3} Hz (the gyroscope's median rate)",
+                1.0 / crate::recording::median(gdt)
+            ),
+        };
+        let gap_note = |s: &Stream, name: &str| -> String {
+            let dts: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).collect();
+            let med = crate::recording::median(dts.clone());
+            let (k, longest) = dts
+                .iter()
+                .copied()
+                .enumerate()
+                .fold((0, 0.0f64), |m, (k, d)| if d > m.1 { (k, d) } else { m });
+            if crate::recording::is_gap(longest, med) {
+                format!(
+                    " The {name} has no value for {} s after its sample {k}: the merge interpolates across it.",
+                    super::fmt_sig(longest, 4)
+                )
+            } else {
+                String::new()
+            }
+        };
+        report.push(format!(
+            "{file}: each row holds only some sensors: the accelerometer is filled on {} of {n} rows ({:.2} Hz), the gyroscope on {} ({:.2} Hz){}; each sensor's own samples are merged by linear interpolation onto one uniform time base at {base}, over the time they all cover.{}{}",
+            acc_own.len(),
+            rate_of(&acc_own),
+            gyr_own.len(),
+            rate_of(&gyr_own),
+            if raw_mag.is_some() {
+                format!(
+                    ", the magnetometer on {}",
+                    (0..n).filter(|&i| vec3(7, i).is_finite()).count()
+                )
+            } else {
+                String::new()
+            },
+            gap_note(&raw_acc, "accelerometer"),
+            gap_note(&raw_gyr, "gyroscope"),
+        ));
+        shared_time = false;
+        raw_lines = None;
+    }
+    let raw = Raw {
+        acc: raw_acc,
+        gyr: raw_gyr,
+        mag: raw_mag,
+        shared_time,
+        acc_what: format!("file {file}"),
+        acc_instead: "export the raw accelerometer (including gravity) instead".into(),
+        file: Some(file.to_string()),
+        lines: raw_lines,
+        time_origin_s,
+    };
+    finish(raw, Format::GenericCsv, None, opts, report)
 }

@@ -142,6 +142,7 @@ pub(crate) fn sensor_logger(
     let spec = ReadSpec {
         optional_from: None,
         drop_incomplete: opts.drop_incomplete_rows,
+        ..ReadSpec::default()
     };
     let mut parts = Vec::new();
     for ((f, _), csv) in chosen.iter().zip(&csvs) {
@@ -331,6 +332,7 @@ pub(crate) fn phyphox(
     let spec = ReadSpec {
         optional_from: None,
         drop_incomplete: opts.drop_incomplete_rows,
+        ..ReadSpec::default()
     };
     let mut parts = Vec::new();
     for s in &sensors {
