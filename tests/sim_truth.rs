@@ -8,6 +8,9 @@ use imu_selfcal::sim::{
 use imu_selfcal::strapdown::{integrate_navigation, quat_log};
 use imu_selfcal::ErrorCode;
 
+#[path = "common/sim_fingerprint.rs"]
+mod sim_fingerprint;
+
 fn clean(scenario: Scenario, seed: u64) -> SimConfig {
     let mut c = SimConfig::new(scenario, seed);
     c.errors = false;
@@ -560,4 +563,22 @@ fn extra_rest_poses_put_gravity_on_other_axes_before_the_scenario() {
     let e = bad.validate().unwrap_err();
     assert_eq!(e.code, ErrorCode::InvalidOptions);
     assert!(e.message.contains("extra_rest_poses"), "{e}");
+}
+
+#[test]
+fn the_simulation_matches_its_fingerprint() {
+    // The wasm tests compare their simulation with the same file (tests/wasm.rs). After a
+    // deliberate change to the simulator, rewrite it with UPDATE_SIM_FINGERPRINT=1.
+    let now = sim_fingerprint::compute();
+    if std::env::var_os("UPDATE_SIM_FINGERPRINT").is_some() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/sim_fingerprint.csv"
+        );
+        std::fs::write(path, &now).expect("write the fingerprint");
+        return;
+    }
+    if let Err(e) = sim_fingerprint::compare(sim_fingerprint::FIXTURE, &now, 1e-6) {
+        panic!("the simulation is not the one of tests/fixtures/sim_fingerprint.csv: {e}");
+    }
 }

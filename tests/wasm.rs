@@ -7,6 +7,9 @@ use js_sys::{Array, Float32Array, Float64Array, Function, Object, Reflect, Uint8
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::*;
 
+#[path = "common/sim_fingerprint.rs"]
+mod sim_fingerprint;
+
 fn get(o: &JsValue, k: &str) -> JsValue {
     Reflect::get(o, &k.into()).unwrap()
 }
@@ -400,4 +403,14 @@ fn info_entry_points() {
     let base = wasm::trivial_baseline(recording(300, false), JsValue::UNDEFINED).unwrap();
     assert_eq!(f64s(&get(&base, "t")).len(), 300);
     assert!(wasm::take_panic_message().is_none());
+}
+
+#[wasm_bindgen_test]
+fn the_simulation_is_the_native_one() {
+    // tests/fixtures/sim_fingerprint.csv is written natively (tests/sim_truth.rs): the page and
+    // the CLI must simulate the same recording for a seed as the Rust API does.
+    let now = sim_fingerprint::compute();
+    if let Err(e) = sim_fingerprint::compare(sim_fingerprint::FIXTURE, &now, 1e-6) {
+        panic!("the wasm simulation differs from the native one: {e}");
+    }
 }

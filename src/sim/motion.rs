@@ -395,7 +395,9 @@ pub(crate) fn build_walk(rng: &mut impl Rng, wrist: bool, t_a: f64, duration: f6
     let rectangle = vec![dir * FRAC_PI_2; 4];
     let mut shapes = Vec::with_capacity(2);
     if rng.gen_bool(0.5) {
-        let reflex = rng.gen_range(0..6usize);
+        // u64, not usize: rand draws a usize range from 32 bits on wasm32 and from 64 natively,
+        // so a usize draw would give the same seed a different route in the browser.
+        let reflex = rng.gen_range(0..6u64) as usize;
         let l_shape: Vec<f64> = (0..6)
             .map(|i| if i == reflex { -dir } else { dir } * FRAC_PI_2)
             .collect();
