@@ -2275,3 +2275,34 @@ fn randomly_blanked_cells_never_panic() {
     println!("{ok} imported, errors {codes:?}");
     assert!(ok > 50, "{ok} imported, errors {codes:?}");
 }
+
+#[test]
+fn rows_of_different_sensors_may_share_a_stamp() {
+    // Each time written twice, one row per sensor (accelerometer first), 100 Hz each.
+    let s = sim(4.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], false);
+    let header = STD_HEADER.split(",mag").next().unwrap().to_string();
+    let (_, rows) = cells_of(&text);
+    let split: Vec<Vec<String>> = rows
+        .iter()
+        .flat_map(|r| {
+            let (mut a, mut g) = (r.clone(), r.clone());
+            a[4..7].iter_mut().for_each(String::clear);
+            g[1..4].iter_mut().for_each(String::clear);
+            [a, g]
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(&header, &split), "pairs.csv", None).unwrap();
+    let rec = &imp.recording;
+    // (`Recording::from_streams` takes floor(span · rate) + 1 samples: 3.99 s · 100 Hz in
+    // binary is 398.99…, so the last stamp is lost.)
+    assert!(
+        (s.t.len() - 1..=s.t.len()).contains(&rec.len()),
+        "{}",
+        rec.len()
+    );
+    assert!((1.0 / rec.median_dt() - 100.0).abs() < 1e-6);
+    for k in (0..rec.len()).step_by(31) {
+        assert!(close(rec.acc[k], s.acc[k], 1e-8) && close(rec.gyr[k], s.gyr[k], 1e-8));
+    }
+}

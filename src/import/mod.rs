@@ -120,7 +120,10 @@ pub struct ImportOptions {
     pub auto_fix: bool,
     /// Drop, with a report line, the rows whose time, accelerometer or gyroscope cells are
     /// empty or not finite (`nan`, `inf`), and rows with too few fields. Off by default: such a
-    /// row is an error naming its file, line and column (and this option).
+    /// row is an error naming its file, line and column (and this option). An accelerometer
+    /// or gyroscope empty as a whole on a row is no incomplete row: that sensor gave no
+    /// sample then (a table of sensors at their own rates, `src/import/README.md`); only
+    /// partly filled sensors and rows with nothing but a time are dropped.
     pub drop_incomplete_rows: bool,
 }
 
