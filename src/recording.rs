@@ -374,7 +374,10 @@ impl Recording {
                 ),
             ));
         }
-        let n_f = ((t1 - t0) * rate).floor() + 1.0;
+        // The span is a whole number of intervals more often than not (3.99 s at 100 Hz), and
+        // its product with the rate may land a hair below (398.99999999999994): the last
+        // sample would be lost to the floor without the tolerance.
+        let n_f = ((t1 - t0) * rate + 1e-6).floor() + 1.0;
         let n_in = streams.iter().map(|(_, s)| s.t.len()).max().unwrap_or(0);
         // Upsampling by up to 100× (e.g. a 40 Hz stream onto 4 kHz) is allowed; more means
         // the streams are mostly gaps.
@@ -603,5 +606,25 @@ mod tests {
         let k = 50;
         assert!((r.acc[k].x - r.t[k] / 1.01).abs() < 1e-9);
         assert_eq!(r.warnings[0].code, "RESAMPLED");
+    }
+
+    #[test]
+    fn resampling_keeps_the_last_sample_of_a_whole_span() {
+        // The rate from the median interval of stamps i·0.01 s is a hair off 100 Hz, and the
+        // span times it a hair below a whole number: the last sample was lost (H1).
+        for n in [50usize, 400, 1001] {
+            let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+            let acc = Stream {
+                t: t.clone(),
+                v: vec![DVec3::new(0.0, 0.0, 9.81); n],
+            };
+            let s = Stream {
+                t,
+                v: vec![DVec3::ZERO; n],
+            };
+            let r = Recording::from_streams(&acc, &s, None, None).unwrap();
+            assert_eq!(r.len(), n);
+            assert!((r.t[n - 1] - s.t[n - 1]).abs() < 1e-9);
+        }
     }
 }
