@@ -581,6 +581,15 @@ where
     use serde::de::Error as _;
     let text = match serde_json::Value::deserialize(d)? {
         serde_json::Value::Null => return Ok(None),
+        // A file name is the likely mistake (R5: `"prior": "x.selfcal/calibration.json"`):
+        // this library reads no files, so say what it takes instead.
+        serde_json::Value::String(s) if !s.trim_start().starts_with('{') => {
+            return Err(D::Error::custom(format!(
+                "expected a calibration (its object or its JSON text), got the string {:?}: a file \
+                 name is not read here; give the file's content (the CLI: `calibrate --prior FILE`)",
+                s.chars().take(60).collect::<String>()
+            )));
+        }
         serde_json::Value::String(s) => s,
         v @ serde_json::Value::Object(_) => v.to_string(),
         other => {
@@ -693,6 +702,10 @@ mod tests {
             (
                 r#"{"prior": "{\"version\": 1"}"#,
                 "not a usable calibration",
+            ),
+            (
+                r#"{"prior": "w.selfcal/calibration.json"}"#,
+                "got the string \"w.selfcal/calibration.json\": a file name is not read here",
             ),
         ] {
             let e = CalibrationOptions::from_json(json).unwrap_err();
