@@ -51,7 +51,7 @@ pub fn compare(expected: &str, actual: &str, tol: f64) -> Result<(), String> {
         }
         for (x, y) in fe[4..].iter().zip(&fa[4..]) {
             let (x, y): (f64, f64) = (x.parse().unwrap_or(f64::NAN), y.parse().unwrap_or(f64::NAN));
-            if !((x - y).abs() <= tol) {
+            if (x - y).abs().is_nan() || (x - y).abs() > tol {
                 return Err(format!("expected `{le}`, computed `{la}`"));
             }
         }
