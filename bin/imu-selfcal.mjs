@@ -18,7 +18,7 @@ import * as lib from '../js/index.js';
 const FORMATS = ['generic_csv', 'sensor_logger', 'phyphox', 'json'];
 
 const USAGE = `usage:
-  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
+  imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--prior FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
                         [--format F] [--import-options FILE] [--strict] [--json]
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
@@ -31,6 +31,7 @@ formats: ${FORMATS.join(', ')} (default: detected from the content)
 --options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix,
 drop_incomplete_rows}
 (JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
+--prior FILE: an earlier calibration.json of the same sensor as the prior of this calibration
 --duration S: the motion between the scenario's two 5-s rests: the recording is S + 10 s long, and
 7·(K + 1) s more with --poses K ≥ 1 (K ≤ 4 extra 5-s rests on other faces first); default: the scenario's
 --trajectory FILE: the trajectory.csv that calibrate wrote; its orientation is scored as BROAD scores a
@@ -45,7 +46,7 @@ exit codes: 0 success, 1 bad input (a file, or a value the library refuses as ph
 
 /** `imu-selfcal <command> --help`: the command's own usage, what it reads and what it writes. */
 const COMMAND_HELP = {
-  calibrate: `usage: imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--earth-field F,I]
+  calibrate: `usage: imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--prior FILE] [--earth-field F,I]
                              [--place LAT,LON[,YYYY-MM-DD]] [--format F] [--import-options FILE] [--strict] [--json]
 
 Calibrates the 42 parameters of the recording's sensors and reconstructs its trajectory, on this
@@ -54,13 +55,14 @@ Writes four files into DIR (default: <stem>.selfcal beside the input; files of a
 there are replaced, an input file never is):
   calibration.json    the parameters with 1-sigma, the noise levels, the warnings that qualify the
                       calibration (e.g. PRIOR_CONFLICT, ONE_POSE) and what it was made from; give it
-                      to \`apply\`, or to a later calibration as options {"prior": ...}
+                      to \`apply\`, or to a later calibration with --prior
   calibrated.csv      the corrected signals (t_s, acc m/s², gyr rad/s, mag µT)
   trajectory.csv      per sample: orientation quaternion, position (m) and velocity (m/s) in the
                       navigation frame (x east, y north, z up), rest flag, magnetic weight; and
                       t_unix_s when the input's time stamps were epoch times
   trajectory.geojson  the path (placed at --place when given)
 --options FILE        calibration options (JSON; misspelt fields are named with line and column)
+--prior FILE          an earlier calibration.json of this sensor as the prior (options "prior")
 --earth-field F,I     the earth's field there: intensity µT, inclination deg (checks the heading)
 --place LAT,LON[,D]   the same from the World Magnetic Model, plus normal gravity; places the GeoJSON
 --strict              exit 1 (after writing) when the calibration is flagged PRIOR_CONFLICT
@@ -76,7 +78,8 @@ saved with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED
 Simulates a recording with known sensor errors (DESIGN §9). Scenarios: torso_walk, phone_check,
 wrist_walk. Writes FILE (generic CSV), <stem>.ref.csv (its reference: orientation, position,
 movement flag, for \`evaluate\`) and <stem>.truth.json (the true 42 parameters) beside it; a second
-run with the same --out replaces them, another program's files are not overwritten.
+run with the same --out replaces them, but a file simulate did not write (--out included) is
+never overwritten.
 --duration S          the motion between the two 5-s rests (the recording is S + 10 s long)
 --poses K             K ≤ 4 extra 5-s rests on other faces first (7·(K + 1) s more)`,
   evaluate: `usage: imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
@@ -491,6 +494,11 @@ async function cmdCalibrate(args, o) {
   const src = args[0];
   const { inputs, imp } = importFrom(src, o);
   const options = loadOptions(o.options);
+  // --prior: an earlier calibration of this sensor as the prior (options {"prior": ...} takes its text)
+  if (o.prior !== undefined) {
+    if (options.prior !== undefined && options.prior !== null) throw new UsageError(`--prior ${o.prior} and the options file's "prior" both give a prior: keep one`);
+    options.prior = readCalibrationFile(o.prior).json;
+  }
   // --place: the earth's field there from the World Magnetic Model (computed here), for the
   // heading check (unless --earth-field gives it) and to put the GeoJSON on the map
   const place = o.place !== undefined ? parsePlace(o.place) : null;
@@ -499,7 +507,8 @@ async function cmdCalibrate(args, o) {
   // and the local (normal) gravity, unless the options file sets it
   if (model && options.gravity === undefined) options.gravity = model.normal_gravity_mps2;
   if (o['earth-field'] !== undefined) options.earth_field = parseEarthField(o['earth-field']);
-  const outDir = o.out || `${stemOf(src)}.selfcal`;
+  // default beside the input, as the help says (it was the working directory)
+  const outDir = o.out || path.join(path.dirname(src), `${stemOf(src)}.selfcal`);
   const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
   for (const f of files) guardOutput(f, inputs);
   // The folder is made (or found unusable) before the solve, which may take minutes.
@@ -578,27 +587,33 @@ async function cmdCalibrate(args, o) {
   strictCheck(o, s.warnings || [], 'the calibration');
 }
 
-async function cmdApply(args, o) {
-  if (args.length !== 2) throw new UsageError('apply needs <calibration.json> <file>');
-  const [calFile, src] = args;
+/**
+ * A calibration.json read and parsed on its own, so that its errors name the file (the
+ * library's message says only "line L, column C: …") and none is mistaken for one of the
+ * recording's. Returns its text and the parsed calibration.
+ */
+function readCalibrationFile(calFile) {
   let json;
   try {
     json = fs.readFileSync(calFile, 'utf8');
   } catch {
     throw Object.assign(new Error(`cannot read ${calFile}`), { code: 'IO', file: calFile });
   }
-  // Parsed first, on its own, so that its errors name the calibration file (the library's
-  // message says only "line L, column C: …") and none is mistaken for one of the recording's.
-  let calibration;
   try {
-    calibration = lib.parseCalibration(json);
+    return { json, calibration: lib.parseCalibration(json) };
   } catch (e) {
     const reason = String(e.message).replace(/^line \d+, column \d+: /, '');
     const where = e.line ? `, line ${e.line}${e.column ? `, column ${e.column}` : ''}` : '';
     throw Object.assign(new Error(`calibration file ${calFile}${where}: ${reason}`), { code: e.code || 'INVALID_CALIBRATION', file: calFile, line: e.line, column: e.column });
   }
+}
+
+async function cmdApply(args, o) {
+  if (args.length !== 2) throw new UsageError('apply needs <calibration.json> <file>');
+  const [calFile, src] = args;
+  const { calibration } = readCalibrationFile(calFile);
   const { inputs, imp } = importFrom(src, o);
-  const out = o.out || `${stemOf(src)}.calibrated.csv`;
+  const out = o.out || path.join(path.dirname(src), `${stemOf(src)}.calibrated.csv`);
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(calibration, imp.recording);
   writePieces(out, lib.toCalibratedCsvChunks(corrected));
@@ -625,7 +640,7 @@ async function cmdSimulate(args, o) {
   if (realish(out) === realish(ref) || realish(out) === realish(truth)) {
     throw Object.assign(new Error(`--out ${out} would collide with its own reference/truth file`), { code: 'IO' });
   }
-  guardSimulationFiles(ref, truth);
+  guardSimulationFiles(out, ref, truth);
   // --poses K: K extra rest poses (other faces) before the scenario
   const sim = lib.simulate(args[0], opts);
   makeOutputFolder(dir);
@@ -663,12 +678,24 @@ function isSimulateTruth(file) {
  * not one of its earlier outputs. A real recording's reference (BROAD's) has the same header as
  * ours, so a reference counts as simulate's only with simulate's truth file beside it.
  */
-function guardSimulationFiles(ref, truth) {
+function guardSimulationFiles(out, ref, truth) {
   const refuse = (f, why) => {
     throw Object.assign(new Error(`refusing to overwrite ${f}: ${why}; choose another --out`), { code: 'IO', file: f });
   };
   const truthExists = fs.existsSync(truth);
   if (truthExists && !isSimulateTruth(truth)) refuse(truth, 'it was not written by simulate (not a truth file)');
+  // --out itself too (R5: a recording named as --out was replaced): only an earlier simulate
+  // output, i.e. our header with simulate's truth file beside it.
+  if (fs.existsSync(out)) {
+    let first = '';
+    try {
+      first = fs.readFileSync(out, 'utf8').slice(0, 200).split(/\r?\n/, 1)[0];
+    } catch {
+      refuse(out, 'it cannot be read');
+    }
+    if (!first.startsWith('t_s,acc_x_mps2,')) refuse(out, 'it exists and was not written by simulate (another header)');
+    if (!truthExists) refuse(out, `it exists and was not written by simulate (no ${path.basename(truth)} from simulate beside it)`);
+  }
   if (fs.existsSync(ref)) {
     let first = '';
     try {
@@ -836,7 +863,7 @@ async function cmdColumns(args, o) {
   lines.push(
     '',
     missing.length
-      ? `not recognised: ${missing.join(', ')}. Put their column index (or name) into the mapping, and the units (time_unit s|ms|us|ns, acc_unit mps2|g, gyr_unit radps|dps, mag_unit uT|nT|mG|G; null = SI or read from the name), then pass it with --import-options:`
+      ? `not recognised: ${missing.join(', ')}. Put their column index (or name) into the mapping, and the units (time_unit s|ms|us|ns, acc_unit mps2|g, gyr_unit radps|dps, mag_unit uT|mT|nT|T|G|mG; null = SI or read from the name), then pass it with --import-options:`
       : 'every required column is recognised; a mapping to change them, for --import-options:',
     JSON.stringify(template, null, 2),
   );
@@ -874,6 +901,7 @@ async function main() {
         out: { type: 'string', short: 'o' },
         options: { type: 'string' },
         'import-options': { type: 'string' },
+        prior: { type: 'string' },
         'earth-field': { type: 'string' },
         place: { type: 'string' },
         format: { type: 'string', short: 'f' },
@@ -900,7 +928,7 @@ async function main() {
   if (!f) throw new UsageError(`unknown command '${cmd}'`);
   // A flag the command does not read would be ignored without a word (`simulate --options`).
   const flags = {
-    calibrate: ['out', 'options', 'earth-field', 'place', 'format', 'import-options', 'strict', 'json'],
+    calibrate: ['out', 'options', 'prior', 'earth-field', 'place', 'format', 'import-options', 'strict', 'json'],
     apply: ['out', 'format', 'import-options', 'strict', 'json'],
     simulate: ['seed', 'duration', 'rate', 'poses', 'out', 'json'],
     evaluate: ['trajectory', 'gravity', 'format', 'import-options', 'json'],

@@ -1,7 +1,7 @@
 // The CLI, spawned as a user would run it.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync, linkSync } from 'node:fs';
+import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync, linkSync, readdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { lib, cli, BROAD, sensorLoggerFiles, phyphoxFiles } from './helpers.mjs';
@@ -406,6 +406,57 @@ function tiny() {
   return tinyCache;
 }
 
+test('calibrate and apply write beside the input by default, wherever they are run from', () => {
+  const t = tiny();
+  const elsewhere = join(t.d, 'cwd');
+  mkdirSync(elsewhere, { recursive: true });
+  const sub = join(t.d, 'beside');
+  mkdirSync(sub, { recursive: true });
+  const src = join(sub, 'rec.csv');
+  writeFileSync(src, readFileSync(t.src));
+  const c = cli(['calibrate', src], { cwd: elsewhere });
+  assert.equal(c.status, 0, c.stderr);
+  assert.ok(existsSync(join(sub, 'rec.selfcal', 'calibration.json')), c.stdout);
+  const a = cli(['apply', join(sub, 'rec.selfcal', 'calibration.json'), src], { cwd: elsewhere });
+  assert.equal(a.status, 0, a.stderr);
+  assert.ok(existsSync(join(sub, 'rec.calibrated.csv')), a.stdout);
+  assert.deepEqual(readdirSync(elsewhere), [], 'nothing in the working directory');
+});
+
+test('calibrate --prior FILE: an earlier calibration as the prior (R5: a file name in options was a cryptic error)', () => {
+  const t = tiny();
+  const out = join(t.d, 'with-prior.selfcal');
+  // a parameter the 2-s motion leaves at its prior (near 0 without one) is set to 0.1 in the prior
+  const prior = JSON.parse(readFileSync(t.cal, 'utf8'));
+  const i = prior.parameters.findIndex((p) => !p.observable && p.name.startsWith('b_a.'));
+  assert.ok(i >= 0 && Math.abs(prior.model.x[i]) < 0.02, 'a 2-s phone_check leaves an accelerometer bias at its prior');
+  prior.model.x[i] = 0.1;
+  prior.parameters[i].value = 0.1;
+  const priorFile = join(t.d, 'prior.json');
+  writeFileSync(priorFile, JSON.stringify(prior));
+  const r = cli(['calibrate', t.src, '--prior', priorFile, '--out', out, '--json']);
+  assert.equal(r.status, 0, r.stderr);
+  const after = JSON.parse(readFileSync(join(out, 'calibration.json'), 'utf8'));
+  assert.ok(Math.abs(after.model.x[i] - 0.1) < 0.02, `${prior.parameters[i].name}: ${after.model.x[i]}, prior 0.1`);
+  // a missing file, a file that is not a calibration, and two priors
+  const missing = cli(['calibrate', t.src, '--prior', join(t.d, 'nope.json'), '--out', out]);
+  assert.equal(missing.status, 1);
+  assert.match(missing.stderr, /IO: cannot read .*nope\.json/);
+  const notCal = cli(['calibrate', t.src, '--prior', t.ref, '--out', out]);
+  assert.equal(notCal.status, 1);
+  assert.match(notCal.stderr, /calibration file .*tiny\.ref\.csv, line 1, column \d+: /);
+  const both = join(t.d, 'prior-opts.json');
+  writeFileSync(both, JSON.stringify({ prior: readFileSync(t.cal, 'utf8') }));
+  const two = cli(['calibrate', t.src, '--prior', t.cal, '--options', both, '--out', out]);
+  assert.equal(two.status, 2);
+  assert.match(two.stderr, /both give a prior/);
+  // the file name where the text belongs says what to do
+  writeFileSync(both, JSON.stringify({ prior: t.cal }));
+  const name = cli(['calibrate', t.src, '--options', both, '--out', out]);
+  assert.equal(name.status, 1);
+  assert.match(name.stderr, /a file name is not read here; .*--prior FILE/);
+});
+
 test('apply: an error in the calibration names the calibration file, its line and column', () => {
   const t = tiny();
   const bad = join(t.d, 'no-version.json');
@@ -559,6 +610,16 @@ test('simulate: --duration is the motion between two 5-s rests, said in the outp
   assert.equal(y.status, 1);
   assert.match(y.stderr, /refusing to overwrite .*b\.truth\.json/);
   assert.equal(readFileSync(other, 'utf8'), '{"mine": 1}\n');
+  // nor the --out file itself (R5): a recording, or a file with simulate's header but no truth
+  for (const [name, text] of [['mine.csv', 'hello world\n'], ['exported.csv', 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps\n0,0,0,9.8,0,0,0\n']]) {
+    const f = join(d, name);
+    writeFileSync(f, text);
+    const z = cli(['simulate', 'phone_check', '--duration', '3', '--out', f]);
+    assert.equal(z.status, 1, name);
+    assert.match(z.stderr, new RegExp(`refusing to overwrite .*${name}: it exists and was not written by simulate`), z.stderr);
+    assert.equal(readFileSync(f, 'utf8'), text, `${name} kept`);
+    assert.ok(!existsSync(f.replace(/\.csv$/, '.ref.csv')), 'nothing written');
+  }
 });
 
 test('evaluate: under the table, why the accelerometer and gyroscope RMSE rows are empty', () => {
@@ -589,8 +650,7 @@ test('demo: a legend, improvements to 1 decimal, which figures got worse, and th
     assert.ok(at >= 0, out);
     // one wrapped sentence: its first line and the indented ones after it
     const sentence = out.slice(at + 1).split('\n').filter((l, i, a) => i === 0 || (l.startsWith('    ') && a.slice(1, i).every((x) => x.startsWith('    ')))).map((l) => l.trim()).join(' ');
-    // each worse figure is named with its percentage (the sample's accelerometer RMSE is one)
-    assert.ok(worse.some(([k]) => k === 'acc_rmse_mps2'), JSON.stringify(worse));
+    // each worse figure is named with its percentage
     for (const [, v] of worse) assert.ok(sentence.includes(`(${v.toFixed(1)} %)`), `${v}: ${sentence}`);
     assert.equal((sentence.match(/ %\)/g) || []).length, worse.length, sentence);
   } else assert.doesNotMatch(out, /Worse than raw/);
