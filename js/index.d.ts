@@ -14,7 +14,7 @@ export type Vec3Input =
 export type TimeUnit = 's' | 'ms' | 'us' | 'ns';
 export type AccUnit = 'm/s^2' | 'g';
 export type GyrUnit = 'rad/s' | 'deg/s';
-export type MagUnit = 'uT' | 'nT' | 'mG' | 'G' | 'T';
+export type MagUnit = 'uT' | 'mT' | 'nT' | 'T' | 'G' | 'mG';
 
 /** Units of the input (converted to SI on the way in). */
 export interface Units {
@@ -785,24 +785,24 @@ export type ColumnRef = string | number;
 
 /** Explicit columns and units for the generic CSV reader (overrides header detection). */
 export interface ColumnMapping {
-  t?: ColumnRef;
-  acc_x?: ColumnRef;
-  acc_y?: ColumnRef;
-  acc_z?: ColumnRef;
-  gyr_x?: ColumnRef;
-  gyr_y?: ColumnRef;
-  gyr_z?: ColumnRef;
-  mag_x?: ColumnRef;
-  mag_y?: ColumnRef;
-  mag_z?: ColumnRef;
+  t?: ColumnRef | null;
+  acc_x?: ColumnRef | null;
+  acc_y?: ColumnRef | null;
+  acc_z?: ColumnRef | null;
+  gyr_x?: ColumnRef | null;
+  gyr_y?: ColumnRef | null;
+  gyr_z?: ColumnRef | null;
+  mag_x?: ColumnRef | null;
+  mag_y?: ColumnRef | null;
+  mag_z?: ColumnRef | null;
   /** `s` | `ms` | `us` | `ns` */
-  time_unit?: string;
+  time_unit?: string | null;
   /** `mps2` | `g` */
-  acc_unit?: string;
+  acc_unit?: string | null;
   /** `radps` | `dps` */
-  gyr_unit?: string;
-  /** `uT` | `mT` | `nT` | `G` | `mG` */
-  mag_unit?: string;
+  gyr_unit?: string | null;
+  /** `uT` | `mT` | `nT` | `T` | `G` | `mG` */
+  mag_unit?: string | null;
 }
 
 export interface ImportOptions {
@@ -998,6 +998,7 @@ export function initSync(source: ArrayBuffer | ArrayBufferView | WasmModule): vo
 export function isInitialised(): boolean;
 export function isImuSelfcalError(e: unknown): e is ImuSelfcalError;
 export function version(): string;
+/** Every error code this package can throw (the Rust library's, then the JS-only ones). */
 export function errorCodes(): ErrorCode[];
 export function defaultOptions(): FullCalibrationOptions;
 /** Check (partial) options, as `calibrate` would; returns the full options that would be used. */

@@ -268,9 +268,12 @@ export function version() {
   return call(() => glue.version());
 }
 
-/** Every error code the Rust library can return. */
+/** Codes that only the JS layer throws (see `errorCodes`). */
+const JS_ERROR_CODES = ['NOT_INITIALIZED', 'NO_SENSORS', 'PERMISSION_DENIED'];
+
+/** Every error code this package can throw: the Rust library's, then the JS layer's own. */
 export function errorCodes() {
-  return call(() => glue.errorCodes());
+  return call(() => [...glue.errorCodes(), ...JS_ERROR_CODES]);
 }
 
 /** The default calibration options (every field). */

@@ -192,6 +192,18 @@ fn opt_f64(o: &JsValue, key: &str) -> JsResult<Option<f64>> {
         .ok_or_else(|| opt_err(format!("`{key}` must be a number")))
 }
 
+/// `gravity` of `what`'s options (m/s², default standard gravity), in the range calibration
+/// options accept: a metric scored with another planet's gravity is a silent wrong answer.
+fn opt_gravity(o: &JsValue, what: &str) -> JsResult<f64> {
+    let g = opt_f64(o, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
+    if !(9.7..=9.9).contains(&g) {
+        return Err(opt_err(format!(
+            "{what} options: `gravity` must be the local gravity in m/s^2 (9.7–9.9), got {g}"
+        )));
+    }
+    Ok(g)
+}
+
 fn opt_str(o: &JsValue, key: &str) -> JsResult<Option<String>> {
     let v = get(o, key);
     if !present(&v) {
@@ -351,13 +363,14 @@ fn gyr_factor(unit: Option<String>) -> JsResult<f64> {
 fn mag_factor(unit: Option<String>) -> JsResult<f64> {
     Ok(match unit.as_deref().unwrap_or("uT") {
         "uT" | "µT" => 1.0,
+        "mT" => 1e3,
         "nT" => 1e-3,
         "mG" => 0.1,
         "G" | "gauss" => 100.0,
         "T" => 1e6,
         u => {
             return Err(opt_err(format!(
-                "unknown magnetometer unit `{u}` (uT, nT, mG, G, T)"
+                "unknown magnetometer unit `{u}` (uT, mT, nT, T, G, mG)"
             )))
         }
     })
@@ -1285,7 +1298,7 @@ pub fn evaluate(rec: JsValue, reference_csv: &str, options: JsValue) -> JsResult
             reference.v = Some(v);
             reference.score_all_samples = true;
         }
-        let g = opt_f64(&options, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
+        let g = opt_gravity(&options, "evaluate")?;
         let m = crate::metrics::evaluate(&r, &reference, g).map_err(|e| js_error(&e))?;
         let out = to_js(&m)?;
         if let Some(note) = crate::metrics::span_mismatch(&reference, &r.t) {
@@ -1344,7 +1357,7 @@ pub fn trivial_baseline(rec: JsValue, options: JsValue) -> JsResult<JsValue> {
     guard(|| {
         check_keys(&options, &["gravity"], "trivialBaseline options")?;
         let r = recording_from_js(&rec)?;
-        let g = opt_f64(&options, "gravity")?.unwrap_or(crate::recording::STANDARD_GRAVITY);
+        let g = opt_gravity(&options, "trivialBaseline")?;
         recording_to_js(&crate::metrics::trivial_baseline(&r, g))
     })
 }

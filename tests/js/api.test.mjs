@@ -8,8 +8,10 @@ test('init is idempotent, info functions answer', async () => {
   await lib.init();
   assert.ok(lib.isInitialised());
   assert.match(lib.version(), /^\d+\.\d+\.\d+/);
-  assert.equal(lib.errorCodes().length, 15);
-  assert.ok(lib.errorCodes().includes('NON_FINITE'));
+  // the Rust library's 15 codes, then the JS layer's own (R5: NO_SENSORS was thrown but not listed)
+  assert.equal(lib.errorCodes().length, 18);
+  for (const c of ['NON_FINITE', 'NOT_INITIALIZED', 'NO_SENSORS', 'PERMISSION_DENIED']) assert.ok(lib.errorCodes().includes(c), c);
+  assert.equal(new Set(lib.errorCodes()).size, 18);
   const info = lib.parameterInfo();
   assert.equal(info.length, 42);
   assert.equal(info[0].name, 'b_a.x');
@@ -41,6 +43,11 @@ test('Recording.fromArrays: interleaved, per axis, Float32Array, units', () => {
   assert.equal(csv[0], 't_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps,gyr_z_radps,mag_x_uT,mag_y_uT,mag_z_uT');
   const again = lib.Recording.fromData(inter.toData());
   assert.equal(again.length, n);
+  // every magnetometer unit the importers read is a unit here too (R5: mT was refused)
+  for (const [unit, f] of [['mT', 1e3], ['nT', 1e-3], ['T', 1e6], ['G', 100], ['mG', 0.1], ['uT', 1]]) {
+    const m = lib.Recording.fromArrays({ t: Array.from(r.t), acc: Array.from(r.acc), gyr: r.gyr, mag: new Float64Array(3 * n).fill(30 / f) }, { mag: unit });
+    assert.ok(Math.abs(m.mag[0] - 30) < 1e-9, `${unit}: ${m.mag[0]}`);
+  }
 });
 
 test('Recording.fromStreams: Generic Sensor style streams with their own ms timestamps', () => {
@@ -384,6 +391,9 @@ test('a misspelt or unknown field is an error naming it, everywhere a plain obje
     [() => lib.Recording.fromDeviceMotion([], { accelerationsign: -1 }), /^input\.accelerationsign: unknown field .*did you mean `accelerationSign`\?/],
     [() => lib.evaluate(walk.recording, walk.refCsv, { gravty: 9.81 }), /^evaluate options\.gravty: unknown field .*did you mean `gravity`\?/],
     [() => lib.trivialBaseline(walk.recording, { gravty: 9.81 }), /^trivialBaseline options\.gravty: unknown field/],
+    // a gravity no calibration would accept (R5: evaluate scored with 12 m/s² without a word)
+    [() => lib.evaluate(walk.recording, walk.refCsv, { gravity: 12 }), /^evaluate options: `gravity` must be the local gravity in m\/s\^2 \(9\.7–9\.9\), got 12$/],
+    [() => lib.trivialBaseline(walk.recording, { gravity: 1 }), /^trivialBaseline options: `gravity` must be .*got 1$/],
   );
   for (const [f, re] of misspelt) {
     assert.throws(f, (e) => e.code === 'INVALID_OPTIONS' && re.test(e.message) && e.line === undefined, f.toString());

@@ -146,8 +146,12 @@ await init(url);
   const literal = JSON.stringify(every, null, 2);
   writeFileSync(
     join(app, 'options.ts'),
-    `import { defaultOptions, validateOptions, type CalibrationOptions, type FullCalibrationOptions, type InstabilityOptions } from 'imu-selfcal';
+    `import { defaultOptions, validateOptions, importFiles, inspectCsv, type CalibrationOptions, type FullCalibrationOptions, type InstabilityOptions } from 'imu-selfcal';
 const every: CalibrationOptions = ${literal};
+// the column chooser's flow as documented: the detected mapping (nulls for what was not found) is a mapping
+const file = { name: 'x.csv', bytes: 'a;b\\n1;2\\n' };
+const chosen = importFiles([file], { format: 'generic_csv', mapping: { ...inspectCsv(file).detected, acc_x: 1, mag_unit: 'mT' } });
+void chosen;
 const full: FullCalibrationOptions = ${literal};
 const d: FullCalibrationOptions = defaultOptions();
 const g: number = d.instability.gyr_bias + d.prior_sigma.o_m + validateOptions(every).instability.acc_bias;
