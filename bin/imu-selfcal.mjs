@@ -23,7 +23,7 @@ const USAGE = `usage:
   imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
                        (also writes <stem>.ref.csv and <stem>.truth.json beside FILE)
-  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
+  imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--truth FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
   imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
   imu-selfcal demo [--json]
 
@@ -82,11 +82,14 @@ run with the same --out replaces them, but a file simulate did not write (--out 
 never overwritten.
 --duration S          the motion between the two 5-s rests (the recording is S + 10 s long)
 --poses K             K ≤ 4 extra 5-s rests on other faces first (7·(K + 1) s more)`,
-  evaluate: `usage: imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
+  evaluate: `usage: imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--truth FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
 
 Scores signals against a reference (DESIGN §8): orientation RMSE of gyro integration, velocity and
 position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Writes nothing.
---trajectory FILE     the trajectory.csv that calibrate wrote (default: the one beside <calibrated.csv>)`,
+--trajectory FILE     the trajectory.csv that calibrate wrote (default: the one beside <calibrated.csv>)
+--truth FILE          a simulation's <stem>.truth.json, for the accelerometer and gyroscope RMSE against
+                      the true signals; every sample is then scored, as bench:accuracy scores a
+                      simulation (default: the one simulate wrote beside <stem>.ref.csv)`,
   columns: `usage: imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
 
 Lists a CSV's columns and what the header detection made of them; with --out, writes a mapping
@@ -440,7 +443,7 @@ function table(columns) {
 function truthNote(metrics) {
   const absent = (k) => !Number.isFinite(metrics[k]);
   if (!absent('acc_rmse_mps2') && !absent('gyr_rmse_dps')) return '';
-  return '\n(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has; `npm run bench:accuracy` scores them)';
+  return '\n(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has: --truth <stem>.truth.json, the file simulate wrote, found beside <stem>.ref.csv)';
 }
 
 /** `text` in lines of at most `width` characters (at spaces), the later ones indented. */
@@ -648,7 +651,8 @@ async function cmdSimulate(args, o) {
   fs.writeFileSync(ref, sim.refCsv);
   fs.writeFileSync(
     truth,
-    JSON.stringify({ scenario: sim.scenario, seed: seed ?? 1, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField, scenario_start_s: sim.truth.scenarioStartS }, null, 1) + '\n',
+    // config: what evaluate needs to simulate the same recording again for its true signals
+    JSON.stringify({ scenario: sim.scenario, seed: seed ?? 1, config: { duration: opts.duration ?? null, rate: opts.rate ?? null, poses: opts.extraRestPoses ?? 0 }, parameters: sim.truth.parameters, model: sim.truth.model, earth_field: sim.truth.earthField, scenario_start_s: sim.truth.scenarioStartS }, null, 1) + '\n',
   );
   // The scenario is a 5-s rest, the motion (--duration), a 5-s rest; --poses puts rests before it.
   const posesS = sim.truth.scenarioStartS || 0;
@@ -731,12 +735,53 @@ async function cmdEvaluate(args, o) {
     trajFile = null;
     trajectory = undefined;
   }
-  const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory });
-  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, metrics: m }) + '\n');
+  // The true signals of a simulation: --truth, or simulate's <stem>.truth.json beside <stem>.ref.csv.
+  const truthBeside = refFile.endsWith('.ref.csv') ? refFile.slice(0, -'.ref.csv'.length) + '.truth.json' : null;
+  const truthFile = o.truth ?? (truthBeside && fs.existsSync(truthBeside) && isSimulateTruth(truthBeside) ? truthBeside : null);
+  let truth;
+  let skippedTruth = null;
+  if (truthFile) {
+    try {
+      truth = simulationTruth(truthFile, imp.recording);
+    } catch (e) {
+      if (o.truth) throw e;
+      skippedTruth = `${e.message}; not used`;
+    }
+  }
+  const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory, ...(truth ? { truth } : {}) });
+  const truthUsed = truth ? truthFile : null;
+  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, truth: truthUsed, metrics: m }) + '\n');
   else {
-    const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (skippedTraj ? `\nnote: ${skippedTraj}` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
+    const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (truthUsed ? `\n(true signals from the simulation of ${truthUsed})` : '') + (skippedTraj ? `\nnote: ${skippedTraj}` : '') + (skippedTruth ? `\nnote: ${skippedTruth}` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
     process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${truthNote(m)}${from}\n`);
   }
+}
+
+/**
+ * The truth of the simulation a truth.json describes, simulated again (the file holds the
+ * parameters, not the signals), for `recording`: it must be the same scenario, seed and length,
+ * and the simulator must still give the parameters the file holds.
+ */
+function simulationTruth(file, recording) {
+  const fail = (why, code = 'INVALID_OPTIONS') => {
+    throw Object.assign(new Error(`${file}: ${why}`), { code, file });
+  };
+  if (!fs.existsSync(file)) throw Object.assign(new Error(`cannot read ${file}`), { code: 'IO', file });
+  if (!isSimulateTruth(file)) fail('not a truth file that simulate wrote');
+  const v = JSON.parse(fs.readFileSync(file, 'utf8'));
+  if (!v.config || typeof v.config !== 'object') fail('written by an older simulate, without the settings to simulate it again: run simulate again');
+  const c = v.config;
+  const sim = lib.simulate(v.scenario, { seed: v.seed, ...(c.duration != null ? { duration: c.duration } : {}), ...(c.rate != null ? { rate: c.rate } : {}), extraRestPoses: c.poses ?? 0 });
+  const x = sim.truth.model?.x ?? [];
+  const same = Array.isArray(v.model?.x) && v.model.x.length === x.length && v.model.x.every((a, i) => Math.abs(a - x[i]) <= 1e-12 * Math.max(1, Math.abs(a)));
+  if (!same) fail(`this version's simulator gives ${v.scenario} seed ${v.seed} other parameters than the file holds: run simulate again`);
+  const n = recording.length;
+  if (sim.recording.length !== n) fail(`its simulation has ${sim.recording.length} samples, the signals ${n}: not theirs`, 'LENGTH_MISMATCH');
+  const [t0, t1] = [sim.recording.t, recording.t];
+  for (const k of [0, n >> 1, n - 1]) {
+    if (Math.abs(t0[k] - t1[k]) > 1e-6) fail(`its simulation's sample ${k} is at ${t0[k]} s, the signals' at ${t1[k]} s: not theirs`, 'LENGTH_MISMATCH');
+  }
+  return sim.truth;
 }
 
 /** The orientation of a trajectory.csv that calibrate wrote: `{q}`, w, x, y, z per row. */
@@ -902,6 +947,7 @@ async function main() {
         options: { type: 'string' },
         'import-options': { type: 'string' },
         prior: { type: 'string' },
+        truth: { type: 'string' },
         'earth-field': { type: 'string' },
         place: { type: 'string' },
         format: { type: 'string', short: 'f' },
@@ -931,7 +977,7 @@ async function main() {
     calibrate: ['out', 'options', 'prior', 'earth-field', 'place', 'format', 'import-options', 'strict', 'json'],
     apply: ['out', 'format', 'import-options', 'strict', 'json'],
     simulate: ['seed', 'duration', 'rate', 'poses', 'out', 'json'],
-    evaluate: ['trajectory', 'gravity', 'format', 'import-options', 'json'],
+    evaluate: ['trajectory', 'truth', 'gravity', 'format', 'import-options', 'json'],
     columns: ['out', 'json'],
     demo: ['json'],
   }[cmd];

@@ -747,7 +747,10 @@ export interface NamedParameter {
   value: number;
 }
 
-/** The simulation's truth (for `<stem>.truth.json` and `evaluate(..., {truth})`). */
+/**
+ * The simulation's truth, for `evaluate(..., {truth})`. The CLI's `<stem>.truth.json` holds its
+ * parameters and the settings to simulate it again (`evaluate --truth` does that).
+ */
 export interface SimulationTruth {
   /** The true 42 parameters with names and units. */
   parameters: NamedParameter[];

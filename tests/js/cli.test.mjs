@@ -622,12 +622,44 @@ test('simulate: --duration is the motion between two 5-s rests, said in the outp
   }
 });
 
-test('evaluate: under the table, why the accelerometer and gyroscope RMSE rows are empty', () => {
+test('evaluate: a simulation is scored against its true signals (--truth, or the truth.json beside the reference); without them the rows say why they are empty', () => {
   const t = tiny();
-  const r = cli(['evaluate', t.calibrated, t.ref]);
+  // simulate's tiny.truth.json beside tiny.ref.csv is found (R5: the rows stayed empty)
+  const r = cli(['evaluate', t.calibrated, t.ref, '--json']);
   assert.equal(r.status, 0, r.stderr);
-  assert.match(r.stdout, /\naccelerometer RMSE \(m\/s\^2\) +—\n/);
-  assert.match(r.stdout, /\n\(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has; `npm run bench:accuracy` scores them\)\n/);
+  const j = JSON.parse(r.stdout);
+  assert.equal(j.truth, join(t.d, 'tiny.truth.json'));
+  assert.ok(j.metrics.acc_rmse_mps2 > 0 && j.metrics.gyr_rmse_dps > 0, r.stdout);
+  // the same figures as the library's evaluate with the simulation's truth in memory
+  const sim = lib.simulate('phone_check', { seed: 3, duration: 2 });
+  const { recording } = lib.importFiles([{ name: 'calibrated.csv', bytes: readFileSync(t.calibrated) }]);
+  const m = lib.evaluate(recording, sim.refCsv, { truth: sim.truth });
+  assert.equal(j.metrics.acc_rmse_mps2, m.acc_rmse_mps2);
+  assert.equal(j.metrics.gyr_rmse_dps, m.gyr_rmse_dps);
+  const text = cli(['evaluate', t.calibrated, t.ref]);
+  assert.match(text.stdout, /\n\(true signals from the simulation of .*tiny\.truth\.json\)/);
+  // a reference without a truth beside it: the rows are empty and the note says how to fill them
+  const lone = join(t.d, 'lone.csv');
+  copyFileSync(t.ref, lone);
+  const l = cli(['evaluate', t.calibrated, lone]);
+  assert.equal(l.status, 0, l.stderr);
+  assert.match(l.stdout, /\naccelerometer RMSE \(m\/s\^2\) +—\n/);
+  assert.match(l.stdout, /\n\(accelerometer and gyroscope RMSE: —, they need the true signals, which only a simulation has: --truth <stem>\.truth\.json, the file simulate wrote, found beside <stem>\.ref\.csv\)\n/);
+  // another simulation's truth, named: an error; the same beside the reference: a note, not used
+  const other = join(t.d, 'other.csv');
+  assert.equal(cli(['simulate', 'phone_check', '--seed', '3', '--duration', '3', '--out', other]).status, 0);
+  const x = cli(['evaluate', t.calibrated, t.ref, '--truth', join(t.d, 'other.truth.json')]);
+  assert.equal(x.status, 1);
+  assert.match(x.stderr, /LENGTH_MISMATCH: .*other\.truth\.json: its simulation has \d+ samples, the signals \d+: not theirs/);
+  const y = cli(['evaluate', t.calibrated, join(t.d, 'other.ref.csv')]);
+  assert.match(y.stdout, /\nnote: [^\n]*other\.truth\.json: its simulation has \d+ samples, the signals \d+: not theirs; not used\n/);
+  // a truth file of an older simulate (no config): named, an error that says what to do
+  const old = JSON.parse(readFileSync(join(t.d, 'tiny.truth.json'), 'utf8'));
+  delete old.config;
+  writeFileSync(join(t.d, 'old.truth.json'), JSON.stringify(old));
+  const o = cli(['evaluate', t.calibrated, t.ref, '--truth', join(t.d, 'old.truth.json')]);
+  assert.equal(o.status, 1);
+  assert.match(o.stderr, /old\.truth\.json: written by an older simulate, .*run simulate again/);
   // the demo has the truth: the rows are filled and the note is not printed
   const d = cli(['demo']);
   assert.equal(d.status, 0, d.stderr);
