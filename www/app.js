@@ -1480,8 +1480,9 @@ function render(src, result, ms, opts, extra = {}) {
 
 // ------------------------------------------------------------------ downloads
 
-function download(name, text, type) {
-  const url = URL.createObjectURL(new Blob([text], { type }));
+/** `parts`: the text, or its pieces (the CSV exporters' iterators: no one long string). */
+function download(name, parts, type) {
+  const url = URL.createObjectURL(new Blob(typeof parts === 'string' ? [parts] : Array.from(parts), { type }));
   const a = el('a', { href: url, download: name });
   document.body.append(a);
   a.click();
@@ -1495,8 +1496,8 @@ function onDownload(kind) {
   const { result, src } = cur;
   try {
     if (kind === 'params') download(`${src.stem}.calibration.json`, lib.toCalibrationJson(result), 'application/json');
-    else if (kind === 'calibrated') download(`${src.stem}.calibrated.csv`, lib.toCalibratedCsv(result), 'text/csv');
-    else if (kind === 'trajectory') download(`${src.stem}.trajectory.csv`, lib.toTrajectoryCsv(result, { unixTimeOriginS: src.unixTimeOriginS ?? null }), 'text/csv');
+    else if (kind === 'calibrated') download(`${src.stem}.calibrated.csv`, lib.toCalibratedCsvChunks(result), 'text/csv');
+    else if (kind === 'trajectory') download(`${src.stem}.trajectory.csv`, lib.toTrajectoryCsvChunks(result, { unixTimeOriginS: src.unixTimeOriginS ?? null }), 'text/csv');
     else if (kind === 'geojson') {
       // at the looked-up place; an absolute (magnetic) heading is turned to true north by −D
       const p = state.place;
