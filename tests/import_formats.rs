@@ -2294,15 +2294,157 @@ fn rows_of_different_sensors_may_share_a_stamp() {
         .collect();
     let imp = read_generic_csv(&text_of(&header, &split), "pairs.csv", None).unwrap();
     let rec = &imp.recording;
-    // (`Recording::from_streams` takes floor(span · rate) + 1 samples: 3.99 s · 100 Hz in
-    // binary is 398.99…, so the last stamp is lost.)
-    assert!(
-        (s.t.len() - 1..=s.t.len()).contains(&rec.len()),
-        "{}",
-        rec.len()
-    );
+    // every stamp kept (from_streams once lost the last to its floor of span × median rate)
+    assert_eq!(rec.len(), s.t.len());
     assert!((1.0 / rec.median_dt() - 100.0).abs() < 1e-6);
     for k in (0..rec.len()).step_by(31) {
         assert!(close(rec.acc[k], s.acc[k], 1e-8) && close(rec.gyr[k], s.gyr[k], 1e-8));
     }
+}
+
+#[test]
+fn a_row_that_lost_a_sensor_is_named_not_resampled_over() {
+    // R6: a full 200-Hz table with one row's gyroscope cells empty went through the merge:
+    // every sample resampled, the base rate from jittered stamps, the row never named.
+    let s = sim(8.0, 200.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let (header, rows) = cells_of(&text);
+    let read = |rows: &[Vec<String>], o: &ImportOptions| {
+        import(&[file("p.csv", text_of(&header, rows).as_bytes())], o)
+    };
+    for (slot, col, name) in [(4usize, 5usize, "gyroscope"), (1, 2, "accelerometer")] {
+        let mut lost = rows.clone();
+        lost[800][slot..slot + 3].iter_mut().for_each(String::clear);
+        let e = read(&lost, &opts()).unwrap_err();
+        assert_eq!(
+            (e.code, e.line, e.column),
+            (ErrorCode::Parse, Some(802), Some(col)),
+            "{e}"
+        );
+        assert!(
+            e.message
+                .contains(&format!("the {name} cells of line 802 are empty"))
+                && e.message.contains("drop_incomplete_rows"),
+            "{e}"
+        );
+        // dropped on request: the other rows exactly as in the full table, nothing resampled
+        let drop = ImportOptions {
+            drop_incomplete_rows: true,
+            ..opts()
+        };
+        let imp = read(&lost, &drop).unwrap();
+        let full = read(&rows, &opts()).unwrap();
+        let (r, f) = (&imp.recording, &full.recording);
+        assert_eq!(r.len(), f.len() - 1);
+        assert!(!r.warnings.iter().any(|w| w.code == "RESAMPLED"));
+        for k in [0usize, 799, 800, 1598] {
+            let j = if k < 800 { k } else { k + 1 };
+            assert_eq!((r.t[k], r.acc[k], r.gyr[k]), (f.t[j], f.acc[j], f.gyr[j]));
+        }
+        assert!(
+            imp.report.iter().any(|l| l
+                .contains("1 row(s) without their accelerometer or gyroscope dropped")
+                && l.contains("line 802")),
+            "{:?}",
+            imp.report
+        );
+    }
+    // A 2-s stretch without the gyroscope in the full table: named too (it was interpolated).
+    let mut hole = rows.clone();
+    for r in &mut hole[1000..1400] {
+        r[4..7].iter_mut().for_each(String::clear);
+    }
+    let e = read(&hole, &opts()).unwrap_err();
+    assert_eq!((e.code, e.line), (ErrorCode::Parse, Some(1002)), "{e}");
+    assert!(e.message.contains("400 row(s)"), "{e}");
+}
+
+#[test]
+fn a_stretch_without_one_sensor_of_a_multi_rate_table_is_refused() {
+    // Alternating accelerometer-only and gyroscope-only rows (100 Hz each), the accelerometer
+    // missing for 2 s: the merge would have invented 2 s of it (R6).
+    let s = sim(8.0, 200.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], false);
+    let header = STD_HEADER.split(",mag").next().unwrap().to_string();
+    let (_, rows) = cells_of(&text);
+    let alternating: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !(i % 2 == 0 && (600..1000).contains(i)))
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            let clear = if i % 2 == 0 { 4..7 } else { 1..4 };
+            c[clear].iter_mut().for_each(String::clear);
+            c
+        })
+        .collect();
+    // the gyroscope rows inside the stretch are where the accelerometer skipped samples
+    let e = read_generic_csv(&text_of(&header, &alternating), "alt.csv", None).unwrap_err();
+    assert_eq!((e.code, e.line), (ErrorCode::Parse, Some(601)), "{e}");
+    assert!(
+        e.message.contains("201 row(s)") && e.message.contains("skips a sample"),
+        "{e}"
+    );
+    // both sensors missing for 2 s (logging paused): a gap the merge would fill, refused
+    let paused: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !(600..1000).contains(i))
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            let clear = if i % 2 == 0 { 4..7 } else { 1..4 };
+            c[clear].iter_mut().for_each(String::clear);
+            c
+        })
+        .collect();
+    let e = read_generic_csv(&text_of(&header, &paused), "alt.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::BadSampling, "{e}");
+    assert!(
+        e.message.contains("no sample for") && e.message.contains("would invent"),
+        "{e}"
+    );
+    assert!(e.line.is_some_and(|l| (600..=602).contains(&l)), "{e}");
+    // without the stretch the same table imports, at 100 Hz
+    let whole: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let mut c = r.clone();
+            let clear = if i % 2 == 0 { 4..7 } else { 1..4 };
+            c[clear].iter_mut().for_each(String::clear);
+            c
+        })
+        .collect();
+    let imp = read_generic_csv(&text_of(&header, &whole), "alt.csv", None).unwrap();
+    assert!((1.0 / imp.recording.median_dt() - 100.0).abs() < 1e-6);
+}
+
+#[test]
+fn two_magnetometer_values_at_one_stamp_are_an_error() {
+    // R6: a magnetometer-only row with the stamp of a filled one and another value was
+    // interpolated into fields of 77, 55 and 33 µT where the truth was 10.
+    let s = sim(4.0, 200.0, 1.0);
+    let text = multi_rate(&s, 1, 4);
+    let (header, mut rows) = cells_of(&text);
+    let mut extra = rows[400].clone();
+    extra[1..7].iter_mut().for_each(String::clear);
+    extra[7] = "99".into();
+    rows.insert(401, extra);
+    let e = read_generic_csv(&text_of(&header, &rows), "m.csv", None).unwrap_err();
+    assert_eq!(
+        (e.code, e.line),
+        (ErrorCode::NonMonotonicTime, Some(403)),
+        "{e}"
+    );
+    assert!(
+        e.message.contains("line 402") && e.message.contains("two fields at one time"),
+        "{e}"
+    );
+    // the same values twice are one sample
+    let (_, mut same) = cells_of(&text);
+    let mut twin = same[400].clone();
+    twin[1..7].iter_mut().for_each(String::clear);
+    same.insert(401, twin);
+    let imp = read_generic_csv(&text_of(&header, &same), "m.csv", None).unwrap();
+    assert_eq!(imp.recording.len(), s.t.len());
 }

@@ -568,11 +568,57 @@ fn read_with(
     let mut lines = columns.lines;
     // Repeated rows (same time and values) dropped; a repeated or decreasing time stamp with
     // other values is an error naming the line.
-    let toff_raw = data.first().cloned().unwrap_or_default();
+    let mut toff_raw = data.first().cloned().unwrap_or_default();
     let k_t = match time_factor {
         Some(k) => k,
         None => infer_time_factor(&toff_raw, file, &mut report),
     };
+    let filled = |c: usize| data.get(c).is_some_and(|v| v.iter().all(|x| !x.is_nan()));
+    if !(filled(1) && filled(4)) {
+        if let Some(holes) = rows_missing_a_sensor(&data, &toff_raw, k_t) {
+            // A sensor that skips a sample where a row holds the other one: a row that lost
+            // it, not a sensor at its own rate (R6: one row without its gyroscope had the
+            // whole recording resampled, and a 2-s hole was interpolated across).
+            let (i, slot) = holes[0];
+            let line = lines.get(i).copied().unwrap_or(0) as usize;
+            let name = if slot == 1 {
+                "accelerometer"
+            } else {
+                "gyroscope"
+            };
+            if !opts.drop_incomplete_rows {
+                let col = cols[slot].unwrap_or(0) + 1;
+                return Err(Error::new(
+                    ErrorCode::Parse,
+                    format!(
+                        "the {name} cells of line {line} are empty where the {name} skips a sample (its other rows follow its own rate): {} row(s) lack a sample so; fill or delete those lines, or import with the option drop_incomplete_rows (which drops them)",
+                        holes.len()
+                    ),
+                )
+                .in_file(file)
+                .at_line(line)
+                .at_column(col));
+            }
+            let drop: std::collections::HashSet<usize> = holes.iter().map(|&(i, _)| i).collect();
+            for c in data.iter_mut() {
+                let mut k = 0usize;
+                c.retain(|_| {
+                    k += 1;
+                    !drop.contains(&(k - 1))
+                });
+            }
+            let mut k = 0usize;
+            lines.retain(|_| {
+                k += 1;
+                !drop.contains(&(k - 1))
+            });
+            report.push(format!(
+                "{file}: {} row(s) without their accelerometer or gyroscope dropped (drop_incomplete_rows; the first is line {line}, without its {name}).",
+                drop.len()
+            ));
+            toff_raw = data.first().cloned().unwrap_or_default();
+        }
+    }
     // Rows without the accelerometer or the gyroscope: each sensor's own samples (below).
     // A table with both on every row goes on as it always did.
     let filled = |c: usize| data.get(c).is_some_and(|v| v.iter().all(|x| !x.is_nan()));
@@ -735,6 +781,78 @@ fn read_with(
     finish(raw, Format::GenericCsv, None, opts, report)
 }
 
+/// The rows (index, slot 1 = accelerometer or 4 = gyroscope) where a sensor lost a sample:
+/// the row holds the other sensor, and the sensor's own samples skip that time, i.e. the
+/// interval of its own stream around the row is over 1.75 × its median interval (a skipped
+/// sample makes it 2 ×; an irregular pattern such as 3 rows of 7 at most 1.5 ×), or the row
+/// lies that far before its first or after its last sample). A sensor at its own rate
+/// (every second row, alternating rows, one row per sensor and time, its own clock) has its
+/// regular interval around the other sensor's rows and no such hole. `None` when there is none.
+fn rows_missing_a_sensor(data: &[Vec<f64>], toff: &[f64], k_t: f64) -> Option<Vec<(usize, usize)>> {
+    let n = toff.len();
+    let present = |c: usize, i: usize| {
+        data.get(c)
+            .and_then(|v| v.get(i))
+            .is_some_and(|x| !x.is_nan())
+    };
+    // Gaps of the whole table (every sensor paused): no sensor skipped a sample there; the
+    // merge refuses them with their own message.
+    let base: Vec<f64> = (0..n)
+        .filter(|&i| present(1, i) || present(4, i))
+        .filter_map(|i| toff.get(i).copied())
+        .collect();
+    let base_med = crate::recording::median(
+        base.windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|&d| d > 0.0)
+            .collect(),
+    );
+    let gaps: Vec<(f64, f64)> = base
+        .windows(2)
+        .filter(|w| crate::recording::is_gap((w[1] - w[0]) * k_t, base_med * k_t))
+        .map(|w| (w[0], w[1]))
+        .collect();
+    let has_gap = |lo: f64, hi: f64| {
+        let g = gaps.partition_point(|&(a, _)| a < lo);
+        gaps.get(g).is_some_and(|&(_, b)| b <= hi)
+    };
+    let mut holes: Vec<(usize, usize)> = Vec::new();
+    for (slot, other) in [(1usize, 4usize), (4, 1)] {
+        let ts: Vec<f64> = (0..n)
+            .filter(|&i| present(slot, i))
+            .filter_map(|i| toff.get(i).copied())
+            .collect();
+        let steps: Vec<f64> = ts
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|&d| d > 0.0)
+            .collect();
+        let med = crate::recording::median(steps);
+        let (Some(&first), Some(&last)) = (ts.first(), ts.last()) else {
+            continue;
+        };
+        if !(med.is_finite() && med > 0.0) {
+            continue;
+        }
+        for i in (0..n).filter(|&i| !present(slot, i) && present(other, i)) {
+            let t = toff.get(i).copied().unwrap_or(f64::NAN);
+            let p = ts.partition_point(|&x| x < t);
+            let skipped = if p == 0 {
+                first - t > 1.75 * med && !has_gap(t, first)
+            } else if p == ts.len() {
+                t - last > 1.75 * med && !has_gap(last, t)
+            } else {
+                ts[p] - ts[p - 1] > 1.75 * med && !has_gap(ts[p - 1], ts[p])
+            };
+            if skipped {
+                holes.push((i, slot));
+            }
+        }
+    }
+    holes.sort_unstable();
+    (!holes.is_empty()).then_some(holes)
+}
+
 /// A magnetometer read with empty (NaN) cells where a row has none: every row filled → as
 /// it is; no row filled → `None` (6-DoF); some rows filled (a slower sensor written on every
 /// n-th row) → linearly interpolated in time between the filled rows, the sensor's own
@@ -787,6 +905,32 @@ fn fill_sparse(
         ));
         return Ok(None);
     }
+    // Two samples of the magnetometer at one stamp with other values: interpolating between
+    // them would invent a field (R6: 10.3 and 99 µT at one stamp gave 77, 55, 33 µT after it).
+    // The same values twice are one sample.
+    let mut kept: Vec<usize> = Vec::with_capacity(filled.len());
+    for &i in &filled {
+        if let Some(&j) = kept.last() {
+            if t[i] <= t[j] {
+                if v[i] == v[j] {
+                    continue;
+                }
+                let line = |k: usize| at.lines.get(k).copied().unwrap_or(0) as usize;
+                return Err(Error::new(
+                    ErrorCode::NonMonotonicTime,
+                    format!(
+                        "the magnetometer sample of line {} has the time stamp of the one of line {} with other values ({names}): two fields at one time; delete one of the lines",
+                        line(i),
+                        line(j)
+                    ),
+                )
+                .in_file(file)
+                .at_line(line(i)));
+            }
+        }
+        kept.push(i);
+    }
+    let filled = kept;
     let (first, last) = (filled[0], filled[filled.len() - 1]);
     // The longest stretch without a value, the ends included (they would be held): beyond
     // MAX_MAG_HOLD_S a field would be invented under a device that may be turning, so the
@@ -1032,6 +1176,68 @@ fn read_sparse_table(
         };
         raw_acc = stream(&acc_own, 1);
         raw_gyr = stream(&gyr_own, 4);
+        // A stretch without one sensor's samples would be filled by the merge with invented
+        // ones (R6: a 2-s hole in a gyroscope was interpolated straight across): refused.
+        for (s, rows, name) in [
+            (&raw_acc, &acc_own, "accelerometer"),
+            (&raw_gyr, &gyr_own, "gyroscope"),
+        ] {
+            let dts: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).collect();
+            let med = crate::recording::median(dts.clone());
+            let (k, longest) = dts
+                .iter()
+                .copied()
+                .enumerate()
+                .fold((0, 0.0f64), |m, (k, d)| if d > m.1 { (k, d) } else { m });
+            if crate::recording::is_gap(longest, med) {
+                let line = |j: usize| {
+                    rows.get(j)
+                        .and_then(|&i| lines.get(i))
+                        .copied()
+                        .unwrap_or(0) as usize
+                };
+                return Err(Error::new(
+                    ErrorCode::BadSampling,
+                    format!(
+                        "the {name} has no sample for {} s, from line {} to line {} (its samples are {} s apart elsewhere): merging the sensors would invent its values there; cut the file at the gap, or fill those rows",
+                        super::fmt_sig(longest, 4),
+                        line(k),
+                        line(k + 1),
+                        super::fmt_sig(med, 3)
+                    ),
+                )
+                .in_file(file)
+                .at_line(line(k + 1)));
+            }
+        }
+        // The merge keeps the time all sensors cover: say what a sensor that starts late or
+        // stops early takes from the others (R6: a sensor stopping halfway cut the recording
+        // in two without a word).
+        let (start, end) = (
+            raw_acc.t[0].max(raw_gyr.t[0]),
+            raw_acc.t[raw_acc.t.len() - 1].min(raw_gyr.t[raw_gyr.t.len() - 1]),
+        );
+        let mut cut = Vec::new();
+        for (s, name) in [(&raw_acc, "accelerometer"), (&raw_gyr, "gyroscope")] {
+            let (lost_start, lost_end) = (start - s.t[0], s.t[s.t.len() - 1] - end);
+            let dt = crate::recording::median(s.t.windows(2).map(|w| w[1] - w[0]).collect());
+            for (lost, which) in [(lost_start, "first"), (lost_end, "last")] {
+                if lost > 2.0 * dt && lost > 0.05 {
+                    cut.push(format!(
+                        "the {name}'s {which} {} s",
+                        super::fmt_sig(lost, 4)
+                    ));
+                }
+            }
+        }
+        let cut_line = (!cut.is_empty()).then(|| {
+            format!(
+                "{file}: the sensors cover different times: the recording is the time they all cover, {}–{} s, and leaves out {}.",
+                super::fmt_sig(start, 6),
+                super::fmt_sig(end, 6),
+                cut.join(" and ")
+            )
+        });
         // The magnetometer as a stream over the table's distinct stamps: its own samples and,
         // between them, points on the line joining them (so the merge interpolates the same),
         // held from the table's first to its last stamp.
@@ -1056,25 +1262,8 @@ fn read_sparse_table(
                 1.0 / crate::recording::median(gdt)
             ),
         };
-        let gap_note = |s: &Stream, name: &str| -> String {
-            let dts: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).collect();
-            let med = crate::recording::median(dts.clone());
-            let (k, longest) = dts
-                .iter()
-                .copied()
-                .enumerate()
-                .fold((0, 0.0f64), |m, (k, d)| if d > m.1 { (k, d) } else { m });
-            if crate::recording::is_gap(longest, med) {
-                format!(
-                    " The {name} has no value for {} s after its sample {k}: the merge interpolates across it.",
-                    super::fmt_sig(longest, 4)
-                )
-            } else {
-                String::new()
-            }
-        };
         report.push(format!(
-            "{file}: each row holds only some sensors: the accelerometer is filled on {} of {n} rows ({:.2} Hz), the gyroscope on {} ({:.2} Hz){}; each sensor's own samples are merged by linear interpolation onto one uniform time base at {base}, over the time they all cover.{}{}",
+            "{file}: each row holds only some sensors: the accelerometer is filled on {} of {n} rows ({:.2} Hz), the gyroscope on {} ({:.2} Hz){}; each sensor's own samples are merged by linear interpolation onto one uniform time base at {base}, over the time they all cover.",
             acc_own.len(),
             rate_of(&acc_own),
             gyr_own.len(),
@@ -1087,9 +1276,8 @@ fn read_sparse_table(
             } else {
                 String::new()
             },
-            gap_note(&raw_acc, "accelerometer"),
-            gap_note(&raw_gyr, "gyroscope"),
         ));
+        report.extend(cut_line);
         shared_time = false;
         raw_lines = None;
     }
