@@ -1949,6 +1949,21 @@ fn repeats_that_quantisation_cannot_explain_stay_errors() {
     assert!(stamps[k - 1] < stamps[k]);
     let e = expect_err(&run5, "run of 5, catching up");
     assert!(e.message.contains("repeats"), "{e}");
+    // named where the explanation breaks, not at the first harmless repeat (R6: line 3)
+    assert!(e.line.is_some_and(|l| (k + 2..=k + 7).contains(&l)), "{e}");
+    assert!(
+        e.message.contains("quantised to 1 ms")
+            && e.message.contains("not explained by the quantisation"),
+        "{e}"
+    );
+    // a 1-ms slip late in the file (at 90 %): at the slip
+    let late = s.t.len() * 9 / 10;
+    let slip1 = with(&|i| stamps[i] + if i >= late { 1 } else { 0 });
+    let e = expect_err(&slip1, "1-ms slip at 90 %");
+    assert!(
+        e.line.is_some_and(|l| (late..=late + 3).contains(&l)),
+        "{e}"
+    );
     // Five equal stamps of a clock that paused and went on from there (every step 0 or 1 ms,
     // the later stamps 2.5 ms late).
     let pause = with(&|i| {

@@ -702,6 +702,21 @@ fn read_with(
                     .at_line(line_of(j))
                     .at_sample(j));
                 }
+                // Stamps quantised up to a point: that point is the error to name (R6: a
+                // slip at 90 % of a 1.6-kHz file was named at its first repeat, line 3).
+                if let Some((i, why, q)) = super::quantisation_break(&toff_raw, &vals) {
+                    let line = lines.get(i).copied().unwrap_or(0) as usize;
+                    return Err(Error::new(
+                        ErrorCode::NonMonotonicTime,
+                        format!(
+                            "the time stamps repeat as stamps quantised to {} ms do, up to line {line}, where {why}: the repeats there are not explained by the quantisation; check the time stamps around that line",
+                            super::fmt_sig(q * k_t * 1e3, 4)
+                        ),
+                    )
+                    .in_file(file)
+                    .at_line(line)
+                    .at_sample(i));
+                }
                 super::drop_repeated_rows(file, &toff_raw, &vals, &lines, k_t, true, &mut report)?
             }
         };

@@ -567,60 +567,104 @@ fn uniform_fit(t: &[f64]) -> (f64, f64) {
 ///
 /// `t` in the file's unit, its stamps finite.
 pub(crate) fn quantised_repeats(t: &[f64]) -> Option<Quantised> {
+    check_quantised(t).ok()
+}
+
+/// Where stamps that look quantised (they never go back, some repeat, and 9 of 10 of their
+/// nonzero steps are one quantum) stop being explained by it: the index of the stamp, why,
+/// and the quantum.
+pub(crate) struct QuantisationBreak {
+    pub index: usize,
+    pub why: String,
+    /// The quantum, in the stamps' unit.
+    pub q: f64,
+}
+
+/// [`quantised_repeats`], or why not: `Err(None)` when the stamps do not look quantised at
+/// all, `Err(Some(break))` when they do up to a point (R6: such files were refused at their
+/// first, harmless repeat).
+fn check_quantised(t: &[f64]) -> std::result::Result<Quantised, Option<QuantisationBreak>> {
     let n = t.len();
     if n < 8 || t.iter().any(|x| !x.is_finite()) {
-        return None;
+        return Err(None);
     }
     let t0 = t[0];
     let rel: Vec<f64> = t.iter().map(|&x| x - t0).collect();
     let steps: Vec<f64> = rel.windows(2).map(|w| w[1] - w[0]).collect();
     if steps.iter().any(|&d| d < 0.0) {
-        return None;
+        return Err(None);
     }
     let repeats = steps.iter().filter(|&&d| d == 0.0).count();
-    let first_repeat = steps.iter().position(|&d| d == 0.0)? + 1;
+    let Some(first_repeat) = steps.iter().position(|&d| d == 0.0).map(|i| i + 1) else {
+        return Err(None);
+    };
     let q = steps
         .iter()
         .copied()
         .filter(|&d| d > 0.0)
         .fold(f64::INFINITY, f64::min);
     if !q.is_finite() {
-        return None;
+        return Err(None);
     }
     // Stamps read from decimals (0.1 ms) or large epoch values are not exact in binary.
     let scale = rel.iter().fold(0.0f64, |m, x| m.max(x.abs())) + t0.abs();
     let tol = 0.02 * q + 8.0 * f64::EPSILON * scale;
-    if steps.iter().any(|&d| d != 0.0 && (d - q).abs() > tol) {
-        return None;
+    let positive = steps.iter().filter(|&&d| d > 0.0).count();
+    let one_quantum = steps
+        .iter()
+        .filter(|&&d| d > 0.0 && (d - q).abs() <= tol)
+        .count();
+    if 10 * one_quantum < 9 * positive {
+        return Err(None);
+    }
+    let broken = |index: usize, why: String| Err(Some(QuantisationBreak { index, why, q }));
+    if let Some(j) = steps.iter().position(|&d| d != 0.0 && (d - q).abs() > tol) {
+        return broken(
+            j + 1,
+            format!(
+                "the stamps step by {} quanta at once",
+                fmt_sig(steps[j] / q, 3)
+            ),
+        );
     }
     let (a, b) = uniform_fit(&rel);
     if !(b > 0.0 && b.is_finite()) {
-        return None;
+        return Err(None);
     }
     let allowed_run = ((q / b).floor() as usize).saturating_add(1);
     let mut max_run = 1usize;
     let mut run = 1usize;
-    for &d in &steps {
+    for (j, &d) in steps.iter().enumerate() {
         run = if d == 0.0 { run + 1 } else { 1 };
+        if run > allowed_run {
+            return broken(
+                j + 1,
+                format!("{run} equal stamps follow each other, more than the {allowed_run} a quantum holds at this rate"),
+            );
+        }
         max_run = max_run.max(run);
     }
-    if max_run > allowed_run {
-        return None;
-    }
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut first_off: Option<usize> = None;
     for (i, &x) in rel.iter().enumerate() {
         let r = x - (a + b * i as f64);
         lo = lo.min(r);
         hi = hi.max(r);
+        if first_off.is_none() && (r.abs() > q + tol || hi - lo > 1.25 * q + tol) {
+            first_off = Some(i);
+        }
     }
     let max_dev = lo.abs().max(hi.abs());
-    if max_dev > q + tol || hi - lo > 1.25 * q + tol {
-        return None;
+    if let Some(i) = first_off {
+        return broken(
+            i,
+            "the stamps leave the band a uniform clock's quantised stamps keep to (a lost or inserted sample, or a clock that slipped or paused)".to_string(),
+        );
     }
     let mut sorted: Vec<f64> = steps.into_iter().filter(|&d| d > 0.0).collect();
     let mid = sorted.len() / 2;
     sorted.select_nth_unstable_by(mid, |x, y| x.total_cmp(y));
-    Some(Quantised {
+    Ok(Quantised {
         q,
         b,
         median_step: sorted[mid],
@@ -632,16 +676,9 @@ pub(crate) fn quantised_repeats(t: &[f64]) -> Option<Quantised> {
     })
 }
 
-/// For one table whose stamps repeat but never go back: the rows kept once the rows
-/// repeating the row before exactly (time and values, as [`drop_repeated_rows`] drops them)
-/// are left out, how many were left out, and the quantisation that explains the remaining
-/// repeats ([`quantised_repeats`]). `None` when the stamps increase strictly (the common
-/// case, untouched), go back, or repeat in a way quantisation does not explain: those are
-/// left to [`drop_repeated_rows`] and its errors.
-pub(crate) fn explain_repeats(t: &[f64], values: &[&[f64]]) -> Option<(Vec<usize>, Quantised)> {
-    if t.windows(2).all(|w| w[1] > w[0]) || t.windows(2).any(|w| w[1] < w[0]) {
-        return None;
-    }
+/// The rows kept once the rows repeating the row before exactly (time and values, as
+/// [`drop_repeated_rows`] drops them) are left out.
+fn rows_not_repeated(t: &[f64], values: &[&[f64]]) -> Vec<usize> {
     let same = |a: f64, b: f64| a == b || a.is_nan() && b.is_nan();
     let mut keep: Vec<usize> = Vec::with_capacity(t.len());
     for i in 0..t.len() {
@@ -656,6 +693,40 @@ pub(crate) fn explain_repeats(t: &[f64], values: &[&[f64]]) -> Option<(Vec<usize
         }
         keep.push(i);
     }
+    keep
+}
+
+/// For stamps that repeat, never go back and look quantised, but are not explained by it
+/// ([`check_quantised`]): the row (index into `t`) where the explanation breaks, and why.
+pub(crate) fn quantisation_break(t: &[f64], values: &[&[f64]]) -> Option<(usize, String, f64)> {
+    if t.windows(2).all(|w| w[1] > w[0]) || t.windows(2).any(|w| w[1] < w[0]) {
+        return None;
+    }
+    let keep = rows_not_repeated(t, values);
+    let kept: Vec<f64> = keep.iter().filter_map(|&i| t.get(i).copied()).collect();
+    // Quantised stamps repeat often (a third of them at 1.6 kHz in integer ms); a file with a
+    // repeat or two is one whose duplicated stamp is the error to name.
+    let repeats = kept.windows(2).filter(|w| w[1] == w[0]).count();
+    if repeats < 3 || 100 * repeats < kept.len() {
+        return None;
+    }
+    match check_quantised(&kept) {
+        Err(Some(b)) => Some((keep.get(b.index).copied()?, b.why, b.q)),
+        _ => None,
+    }
+}
+
+/// For one table whose stamps repeat but never go back: the rows kept once the rows
+/// repeating the row before exactly (time and values, as [`drop_repeated_rows`] drops them)
+/// are left out, how many were left out, and the quantisation that explains the remaining
+/// repeats ([`quantised_repeats`]). `None` when the stamps increase strictly (the common
+/// case, untouched), go back, or repeat in a way quantisation does not explain: those are
+/// left to [`drop_repeated_rows`] and its errors.
+pub(crate) fn explain_repeats(t: &[f64], values: &[&[f64]]) -> Option<(Vec<usize>, Quantised)> {
+    if t.windows(2).all(|w| w[1] > w[0]) || t.windows(2).any(|w| w[1] < w[0]) {
+        return None;
+    }
+    let keep = rows_not_repeated(t, values);
     let kept: Vec<f64> = keep.iter().filter_map(|&i| t.get(i).copied()).collect();
     let qz = quantised_repeats(&kept)?;
     Some((keep, qz))
