@@ -2371,7 +2371,68 @@ fn a_row_that_lost_a_sensor_is_named_not_resampled_over() {
     }
     let e = read(&hole, &opts()).unwrap_err();
     assert_eq!((e.code, e.line), (ErrorCode::Parse, Some(1002)), "{e}");
-    assert!(e.message.contains("400 row(s)"), "{e}");
+    assert!(e.message.contains("400 such row(s)"), "{e}");
+    // A gyroscope that starts late, or stops early: said so, at its first empty line.
+    let mut late = rows.clone();
+    for r in &mut late[..100] {
+        r[4..7].iter_mut().for_each(String::clear);
+    }
+    let e = read(&late, &opts()).unwrap_err();
+    assert_eq!((e.code, e.line), (ErrorCode::Parse, Some(2)), "{e}");
+    assert!(
+        e.message.contains("the gyroscope starts late")
+            && e.message.contains("100 row(s) before its first sample"),
+        "{e}"
+    );
+    let mut early = rows.clone();
+    for r in &mut early[800..] {
+        r[4..7].iter_mut().for_each(String::clear);
+    }
+    let e = read(&early, &opts()).unwrap_err();
+    assert_eq!((e.code, e.line), (ErrorCode::Parse, Some(802)), "{e}");
+    assert!(
+        e.message.contains("the gyroscope stops early")
+            && e.message.contains("800 row(s) after its last sample"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_sample_lost_in_a_multi_rate_table_is_its_own_row_only() {
+    // R7: accelerometer at 100 Hz on every second row of a 200-Hz gyroscope table, one of its
+    // samples lost: only that row lacks it (the gyroscope-only rows around never held it).
+    let s = sim(4.0, 200.0, 1.0);
+    let text = multi_rate(&s, 2, 0);
+    let (header, mut rows) = cells_of(&text);
+    rows[100][1..4].iter_mut().for_each(String::clear);
+    let read = |o: &ImportOptions| import(&[file("m.csv", text_of(&header, &rows).as_bytes())], o);
+    let e = read(&opts()).unwrap_err();
+    assert_eq!(
+        (e.code, e.line, e.column),
+        (ErrorCode::Parse, Some(102), Some(2)),
+        "{e}"
+    );
+    assert!(e.message.contains("1 such row(s)"), "{e}");
+    let drop = ImportOptions {
+        drop_incomplete_rows: true,
+        ..opts()
+    };
+    let imp = read(&drop).unwrap();
+    assert!(
+        imp.report.iter().any(|l| l
+            .contains("1 row(s) without their accelerometer or gyroscope dropped")
+            && l.contains("line 102")),
+        "{:?}",
+        imp.report
+    );
+    // the gyroscope loses that one sample only: 799 of its 800 rows are merged
+    assert!(
+        imp.report
+            .iter()
+            .any(|l| l.contains("the gyroscope on 799")),
+        "{:?}",
+        imp.report
+    );
 }
 
 #[test]
@@ -2393,11 +2454,14 @@ fn a_stretch_without_one_sensor_of_a_multi_rate_table_is_refused() {
             c
         })
         .collect();
-    // the gyroscope rows inside the stretch are where the accelerometer skipped samples
+    // the gyroscope rows inside the stretch never held the accelerometer (they lie between
+    // its ticks): the stretch is the accelerometer's gap, which the merge would fill
     let e = read_generic_csv(&text_of(&header, &alternating), "alt.csv", None).unwrap_err();
-    assert_eq!((e.code, e.line), (ErrorCode::Parse, Some(601)), "{e}");
+    assert_eq!((e.code, e.line), (ErrorCode::BadSampling, Some(802)), "{e}");
     assert!(
-        e.message.contains("201 row(s)") && e.message.contains("skips a sample"),
+        e.message
+            .contains("the accelerometer has no sample for 2.01 s, from line 600 to line 802")
+            && e.message.contains("would invent"),
         "{e}"
     );
     // both sensors missing for 2 s (logging paused): a gap the merge would fill, refused

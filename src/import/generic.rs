@@ -579,7 +579,7 @@ fn read_with(
             // A sensor that skips a sample where a row holds the other one: a row that lost
             // it, not a sensor at its own rate (R6: one row without its gyroscope had the
             // whole recording resampled, and a 2-s hole was interpolated across).
-            let (i, slot) = holes[0];
+            let (i, slot, kind) = holes[0];
             let line = lines.get(i).copied().unwrap_or(0) as usize;
             let name = if slot == 1 {
                 "accelerometer"
@@ -588,18 +588,29 @@ fn read_with(
             };
             if !opts.drop_incomplete_rows {
                 let col = cols[slot].unwrap_or(0) + 1;
+                let same = holes.iter().filter(|h| h.1 == slot && h.2 == kind).count();
+                let what = match kind {
+                    Hole::Skipped => format!(
+                        "the {name} cells of line {line} are empty where the {name} has a sample at its own rate on the rows around: {same} such row(s)"
+                    ),
+                    Hole::BeforeFirst => format!(
+                        "the {name} starts late: its cells are empty from line {line}, {same} row(s) before its first sample"
+                    ),
+                    Hole::AfterLast => format!(
+                        "the {name} stops early: its cells are empty from line {line}, {same} row(s) after its last sample"
+                    ),
+                };
                 return Err(Error::new(
                     ErrorCode::Parse,
                     format!(
-                        "the {name} cells of line {line} are empty where the {name} skips a sample (its other rows follow its own rate): {} row(s) lack a sample so; fill or delete those lines, or import with the option drop_incomplete_rows (which drops them)",
-                        holes.len()
+                        "{what}; fill those cells or cut the file to where both sensors are, or import with the option drop_incomplete_rows (which drops those rows)"
                     ),
                 )
                 .in_file(file)
                 .at_line(line)
                 .at_column(col));
             }
-            let drop: std::collections::HashSet<usize> = holes.iter().map(|&(i, _)| i).collect();
+            let drop: std::collections::HashSet<usize> = holes.iter().map(|h| h.0).collect();
             for c in data.iter_mut() {
                 let mut k = 0usize;
                 c.retain(|_| {
@@ -796,14 +807,21 @@ fn read_with(
     finish(raw, Format::GenericCsv, None, opts, report)
 }
 
-/// The rows (index, slot 1 = accelerometer or 4 = gyroscope) where a sensor lost a sample:
-/// the row holds the other sensor, and the sensor's own samples skip that time, i.e. the
-/// interval of its own stream around the row is over 1.75 × its median interval (a skipped
-/// sample makes it 2 ×; an irregular pattern such as 3 rows of 7 at most 1.5 ×), or the row
-/// lies that far before its first or after its last sample). A sensor at its own rate
-/// (every second row, alternating rows, one row per sensor and time, its own clock) has its
-/// regular interval around the other sensor's rows and no such hole. `None` when there is none.
-fn rows_missing_a_sensor(data: &[Vec<f64>], toff: &[f64], k_t: f64) -> Option<Vec<(usize, usize)>> {
+/// The rows (index, slot 1 = accelerometer or 4 = gyroscope, how) that hold the other sensor
+/// where a sensor should have a sample: on one of its own ticks inside an interval of its
+/// own stream over 1.75 × its median (a lost sample makes it 2 ×; irregular patterns such as
+/// 3 rows of 7 stay under 1.5 ×), or, for a sensor at a regular rate, before its first or
+/// after its last sample; in each case on one of its own ticks (within a fifth of its
+/// interval), so that in a table at two rates the other sensor's rows between the ticks do
+/// not count.
+/// A pause of the whole table is no such row (the merge refuses it with its own message). A
+/// sensor at its own rate (every second row, alternating rows, one row per sensor and time)
+/// has no such row. `None` when there is none.
+fn rows_missing_a_sensor(
+    data: &[Vec<f64>],
+    toff: &[f64],
+    k_t: f64,
+) -> Option<Vec<(usize, usize, Hole)>> {
     let n = toff.len();
     let present = |c: usize, i: usize| {
         data.get(c)
@@ -831,7 +849,7 @@ fn rows_missing_a_sensor(data: &[Vec<f64>], toff: &[f64], k_t: f64) -> Option<Ve
         let g = gaps.partition_point(|&(a, _)| a < lo);
         gaps.get(g).is_some_and(|&(_, b)| b <= hi)
     };
-    let mut holes: Vec<(usize, usize)> = Vec::new();
+    let mut holes: Vec<(usize, usize, Hole)> = Vec::new();
     for (slot, other) in [(1usize, 4usize), (4, 1)] {
         let ts: Vec<f64> = (0..n)
             .filter(|&i| present(slot, i))
@@ -842,7 +860,15 @@ fn rows_missing_a_sensor(data: &[Vec<f64>], toff: &[f64], k_t: f64) -> Option<Ve
             .map(|w| w[1] - w[0])
             .filter(|&d| d > 0.0)
             .collect();
-        let med = crate::recording::median(steps);
+        let med = crate::recording::median(steps.clone());
+        // Regular: 9 of 10 of its own intervals within 1.25 × the median. Only a regular
+        // sensor is said to start late or stop early (an irregular pattern, 3 rows of 7,
+        // ends a row or two off the other sensor by its nature; R6's case C6).
+        let mut sorted = steps;
+        sorted.sort_unstable_by(f64::total_cmp);
+        let regular = sorted
+            .get(sorted.len() * 9 / 10)
+            .is_some_and(|&p90| p90 <= 1.25 * med);
         let (Some(&first), Some(&last)) = (ts.first(), ts.last()) else {
             continue;
         };
@@ -852,20 +878,41 @@ fn rows_missing_a_sensor(data: &[Vec<f64>], toff: &[f64], k_t: f64) -> Option<Ve
         for i in (0..n).filter(|&i| !present(slot, i) && present(other, i)) {
             let t = toff.get(i).copied().unwrap_or(f64::NAN);
             let p = ts.partition_point(|&x| x < t);
-            let skipped = if p == 0 {
-                first - t > 1.75 * med && !has_gap(t, first)
-            } else if p == ts.len() {
-                t - last > 1.75 * med && !has_gap(last, t)
-            } else {
-                ts[p] - ts[p - 1] > 1.75 * med && !has_gap(ts[p - 1], ts[p])
+            // On one of the sensor's own ticks (a fifth of its interval either way), counted
+            // from its nearest sample: in a table at two rates the other sensor's rows between
+            // the ticks never held it (R7).
+            let on_tick = |d: f64| {
+                let k = (d / med).round();
+                k >= 1.0 && (d - k * med).abs() <= 0.2 * med
             };
-            if skipped {
-                holes.push((i, slot));
+            let kind = if p == 0 {
+                (regular && on_tick(first - t) && !has_gap(t, first)).then_some(Hole::BeforeFirst)
+            } else if p == ts.len() {
+                (regular && on_tick(t - last) && !has_gap(last, t)).then_some(Hole::AfterLast)
+            } else {
+                (ts[p] - ts[p - 1] > 1.75 * med
+                    && !has_gap(ts[p - 1], ts[p])
+                    && on_tick(t - ts[p - 1]))
+                .then_some(Hole::Skipped)
+            };
+            if let Some(kind) = kind {
+                holes.push((i, slot, kind));
             }
         }
     }
-    holes.sort_unstable();
+    holes.sort_unstable_by_key(|h| (h.0, h.1));
     (!holes.is_empty()).then_some(holes)
+}
+
+/// How a row lacks a sensor ([`rows_missing_a_sensor`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Hole {
+    /// On one of its ticks, inside its span: a lost sample.
+    Skipped,
+    /// Before its first sample: it started late.
+    BeforeFirst,
+    /// After its last sample: it stopped early.
+    AfterLast,
 }
 
 /// A magnetometer read with empty (NaN) cells where a row has none: every row filled → as
@@ -1225,34 +1272,6 @@ fn read_sparse_table(
                 .at_line(line(k + 1)));
             }
         }
-        // The merge keeps the time all sensors cover: say what a sensor that starts late or
-        // stops early takes from the others (R6: a sensor stopping halfway cut the recording
-        // in two without a word).
-        let (start, end) = (
-            raw_acc.t[0].max(raw_gyr.t[0]),
-            raw_acc.t[raw_acc.t.len() - 1].min(raw_gyr.t[raw_gyr.t.len() - 1]),
-        );
-        let mut cut = Vec::new();
-        for (s, name) in [(&raw_acc, "accelerometer"), (&raw_gyr, "gyroscope")] {
-            let (lost_start, lost_end) = (start - s.t[0], s.t[s.t.len() - 1] - end);
-            let dt = crate::recording::median(s.t.windows(2).map(|w| w[1] - w[0]).collect());
-            for (lost, which) in [(lost_start, "first"), (lost_end, "last")] {
-                if lost > 2.0 * dt && lost > 0.05 {
-                    cut.push(format!(
-                        "the {name}'s {which} {} s",
-                        super::fmt_sig(lost, 4)
-                    ));
-                }
-            }
-        }
-        let cut_line = (!cut.is_empty()).then(|| {
-            format!(
-                "{file}: the sensors cover different times: the recording is the time they all cover, {}–{} s, and leaves out {}.",
-                super::fmt_sig(start, 6),
-                super::fmt_sig(end, 6),
-                cut.join(" and ")
-            )
-        });
         // The magnetometer as a stream over the table's distinct stamps: its own samples and,
         // between them, points on the line joining them (so the merge interpolates the same),
         // held from the table's first to its last stamp.
@@ -1292,7 +1311,6 @@ fn read_sparse_table(
                 String::new()
             },
         ));
-        report.extend(cut_line);
         shared_time = false;
         raw_lines = None;
     }

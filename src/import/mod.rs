@@ -658,7 +658,7 @@ fn check_quantised(t: &[f64]) -> std::result::Result<Quantised, Option<Quantisat
     if let Some(i) = first_off {
         return broken(
             i,
-            "the stamps leave the band a uniform clock's quantised stamps keep to (a lost or inserted sample, or a clock that slipped or paused)".to_string(),
+            "the stamps have left the band a uniform clock's quantised stamps keep to (fitted over the whole file, so the cause — a lost or inserted sample, a clock that slipped or paused — may lie before)".to_string(),
         );
     }
     let mut sorted: Vec<f64> = steps.into_iter().filter(|&d| d > 0.0).collect();
