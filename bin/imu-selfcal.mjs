@@ -513,7 +513,9 @@ async function cmdCalibrate(args, o) {
   // default beside the input, as the help says (it was the working directory)
   const outDir = o.out || path.join(path.dirname(src), `${stemOf(src)}.selfcal`);
   const files = ['calibration.json', 'calibrated.csv', 'trajectory.csv', 'trajectory.geojson'].map((f) => path.join(outDir, f));
-  for (const f of files) guardOutput(f, inputs);
+  // the prior's file is an input too (R7: `--prior rec.selfcal/calibration.json` was replaced)
+  const guarded = o.prior !== undefined ? [...inputs, { path: path.resolve(o.prior) }] : inputs;
+  for (const f of files) guardOutput(f, guarded);
   // The folder is made (or found unusable) before the solve, which may take minutes.
   const created = makeOutputFolder(outDir);
   const bar = progressBar(!o.json);

@@ -807,7 +807,7 @@ export function toGeoJson(resultOrTrajectory, origin, options) {
 
 // ---- The CSV exports in pieces. A 60-min recording at 285 Hz made a 106-MB calibrated CSV and
 // a 136-MB trajectory CSV: each was one string in wasm memory, again in JS, and once more as
-// the Buffer written. In pieces of `rows` rows (about 7 MB of text by default) neither whole
+// the Buffer written. In pieces of `rows` rows (about 0.5 MB of text by default) neither whole
 // text exists anywhere; the pieces joined are the same bytes as the whole-text exporters'.
 
 /** Rows per piece of the chunked exporters: about 0.5 MB of CSV text, garbage the young generation collects. */
@@ -866,9 +866,9 @@ function lengthOf(a) {
 }
 
 /**
- * toCalibratedCsv's text in pieces: an iterator of strings that joined are exactly
+ * toCalibratedCsv's text in pieces: an iterator of strings that joined are, for a valid recording, exactly
  * `toCalibratedCsv(resultOrRecording)`, the header in the first. `options.rows`: rows per
- * piece (default 65536). The rows are written as they are, not validated again as a recording
+ * piece (default 4096). The rows are written as they are, not validated again as a recording
  * (a result's and an imported one's were); their lengths are checked.
  */
 export function toCalibratedCsvChunks(resultOrRecording, options) {
@@ -898,7 +898,7 @@ export function toCalibratedCsvChunks(resultOrRecording, options) {
 /**
  * toTrajectoryCsv's text in pieces: an iterator of strings that joined are exactly
  * `toTrajectoryCsv(resultOrTrajectory, {unixTimeOriginS})`. `options`: `{unixTimeOriginS, rows}`
- * (rows per piece, default 65536).
+ * (rows per piece, default 4096).
  */
 export function toTrajectoryCsvChunks(resultOrTrajectory, options) {
   const fn = 'toTrajectoryCsvChunks';

@@ -438,6 +438,11 @@ test('calibrate --prior FILE: an earlier calibration as the prior (R5: a file na
   assert.equal(r.status, 0, r.stderr);
   const after = JSON.parse(readFileSync(join(out, 'calibration.json'), 'utf8'));
   assert.ok(Math.abs(after.model.x[i] - 0.1) < 0.02, `${prior.parameters[i].name}: ${after.model.x[i]}, prior 0.1`);
+  // the prior's own file is never the output (R7): calibrating into the folder it is in is refused
+  const inPlace = cli(['calibrate', t.src, '--prior', join(out, 'calibration.json'), '--out', out]);
+  assert.equal(inPlace.status, 1);
+  assert.match(inPlace.stderr, /refusing to overwrite the input file .*with-prior\.selfcal[\\/]calibration\.json/);
+  assert.equal(JSON.parse(readFileSync(join(out, 'calibration.json'), 'utf8')).model.x[i], after.model.x[i], 'the prior file is kept');
   // a missing file, a file that is not a calibration, and two priors
   const missing = cli(['calibrate', t.src, '--prior', join(t.d, 'nope.json'), '--out', out]);
   assert.equal(missing.status, 1);
