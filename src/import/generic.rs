@@ -808,15 +808,12 @@ fn read_with(
 }
 
 /// The rows (index, slot 1 = accelerometer or 4 = gyroscope, how) that hold the other sensor
-/// where a sensor should have a sample: on one of its own ticks inside an interval of its
-/// own stream over 1.75 × its median (a lost sample makes it 2 ×; irregular patterns such as
-/// 3 rows of 7 stay under 1.5 ×), or, for a sensor at a regular rate, before its first or
-/// after its last sample; in each case on one of its own ticks (within a fifth of its
-/// interval), so that in a table at two rates the other sensor's rows between the ticks do
-/// not count.
-/// A pause of the whole table is no such row (the merge refuses it with its own message). A
-/// sensor at its own rate (every second row, alternating rows, one row per sensor and time)
-/// has no such row. `None` when there is none.
+/// where a sensor should have had a sample, on one of its own ticks (within a fifth of its
+/// interval): inside an interval of its own stream over 1.75 × its median (a lost sample makes
+/// it 2 ×; irregular patterns such as 3 rows of 7 stay under 1.5 ×), or, for a sensor at a
+/// regular rate, before its first or after its last sample. In a table at two rates the other
+/// sensor's rows between the ticks never held it and do not count, and a pause of the whole
+/// table is no such row (the merge refuses it with its own message). `None` when there is none.
 fn rows_missing_a_sensor(
     data: &[Vec<f64>],
     toff: &[f64],
