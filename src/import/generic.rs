@@ -808,10 +808,10 @@ fn read_with(
 }
 
 /// The rows (index, slot 1 = accelerometer or 4 = gyroscope, how) that hold the other sensor
-/// where a sensor should have had a sample, on one of its own ticks (within a fifth of its
-/// interval): inside an interval of its own stream over 1.75 × its median (a lost sample makes
-/// it 2 ×; irregular patterns such as 3 rows of 7 stay under 1.5 ×), or, for a sensor at a
-/// regular rate, before its first or after its last sample. In a table at two rates the other
+/// where a sensor at a regular rate should have had a sample, on one of its own ticks (within
+/// a fifth of its interval): inside an interval of its own stream over 1.75 × its median (a
+/// lost sample makes it 2 ×), or before its first or after its last sample. A sensor at an
+/// irregular pattern (3 rows of 7) has no such rows. In a table at two rates the other
 /// sensor's rows between the ticks never held it and do not count, and a pause of the whole
 /// table is no such row (the merge refuses it with its own message). `None` when there is none.
 fn rows_missing_a_sensor(
@@ -859,8 +859,9 @@ fn rows_missing_a_sensor(
             .collect();
         let med = crate::recording::median(steps.clone());
         // Regular: 9 of 10 of its own intervals within 1.25 × the median. Only a regular
-        // sensor is said to start late or stop early (an irregular pattern, 3 rows of 7,
-        // ends a row or two off the other sensor by its nature; R6's case C6).
+        // sensor has ticks to miss (an irregular pattern, 3 rows of 7, or stamps quantised
+        // as 1, 1, 1, 2 ms, ends a row or two off the other sensor by its nature, R6's C6,
+        // and has no lost sample to find: the merge takes it as it is).
         let mut sorted = steps;
         sorted.sort_unstable_by(f64::total_cmp);
         let regular = sorted
@@ -869,6 +870,11 @@ fn rows_missing_a_sensor(
         let (Some(&first), Some(&last)) = (ts.first(), ts.last()) else {
             continue;
         };
+        // Its own stamps repeat (quantised more coarsely than its interval): no tick to tell
+        // a lost sample by; the repeats get their own error later.
+        if ts.windows(2).any(|w| w[1] == w[0]) {
+            continue;
+        }
         if !(med.is_finite() && med > 0.0) {
             continue;
         }
@@ -887,7 +893,8 @@ fn rows_missing_a_sensor(
             } else if p == ts.len() {
                 (regular && on_tick(t - last) && !has_gap(last, t)).then_some(Hole::AfterLast)
             } else {
-                (ts[p] - ts[p - 1] > 1.75 * med
+                (regular
+                    && ts[p] - ts[p - 1] > 1.75 * med
                     && !has_gap(ts[p - 1], ts[p])
                     && on_tick(t - ts[p - 1]))
                 .then_some(Hole::Skipped)
