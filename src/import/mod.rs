@@ -382,17 +382,7 @@ fn regularize_times(
     if spread <= 1e-3 * mean {
         return false;
     }
-    // Least-squares line through (i, t_i), centred for accuracy.
-    let ic = (n - 1) as f64 / 2.0;
-    let tc = t.iter().sum::<f64>() / n as f64;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, &ti) in t.iter().enumerate() {
-        let di = i as f64 - ic;
-        sxy += di * (ti - tc);
-        sxx += di * di;
-    }
-    let b = sxy / sxx;
-    let a = tc - b * ic;
+    let (a, b) = uniform_fit(t);
     let max_dev = t
         .iter()
         .enumerate()
@@ -424,19 +414,7 @@ fn regularize_times(
     // an interval twice as long, a gap or a rate change moves stamps far from the line).
     if spread <= 0.5 * mean && max_dev <= 0.75 * spread && !slipped {
         if auto_fix {
-            match time_origin_s {
-                // Shifted epoch stamps: the intercept goes into the origin, so t starts at 0.
-                Some(o) => {
-                    *o += a;
-                    t.iter_mut()
-                        .enumerate()
-                        .for_each(|(i, ti)| *ti = b * i as f64);
-                }
-                None => t
-                    .iter_mut()
-                    .enumerate()
-                    .for_each(|(i, ti)| *ti = a + b * i as f64),
-            }
+            write_uniform_base(t, a, b, time_origin_s);
             report.push(format!(
                 "{head}, but every stamp lies within {} ms of a uniform time base (quantised or jittered stamps): replaced by that time base, {:.3} Hz.",
                 ms(max_dev),
@@ -748,19 +726,23 @@ pub(crate) fn put_on_uniform_base(t: &mut [f64], time_origin_s: &mut Option<f64>
         return f64::NAN;
     }
     let (a, b) = uniform_fit(t);
-    match time_origin_s {
+    write_uniform_base(t, a, b, time_origin_s);
+    b
+}
+
+/// `t_i = a + b·i`; with an epoch origin the intercept goes into the origin instead, so t
+/// starts at 0.
+fn write_uniform_base(t: &mut [f64], a: f64, b: f64, time_origin_s: &mut Option<f64>) {
+    let a = match time_origin_s {
         Some(o) => {
             *o += a;
-            t.iter_mut()
-                .enumerate()
-                .for_each(|(i, ti)| *ti = b * i as f64);
+            0.0
         }
-        None => t
-            .iter_mut()
-            .enumerate()
-            .for_each(|(i, ti)| *ti = a + b * i as f64),
-    }
-    b
+        None => a,
+    };
+    t.iter_mut()
+        .enumerate()
+        .for_each(|(i, ti)| *ti = a + b * i as f64);
 }
 
 /// Drop rows that repeat the row before exactly (same time stamp, same values; phone exports
