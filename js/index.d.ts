@@ -124,8 +124,8 @@ export interface DeviceMotionArrays extends DeviceMotionOptions {
  * axis clipped at the sensor's range), `EVENTS_DROPPED` (DeviceMotion events without a value,
  * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
  * `LOOP_CLOSURE_REJECTED` (the motion contradicts a declared closure: not applied),
- * `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see
- * `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration did not estimate the
+ * `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `FIELD_NOT_EARTH`,
+ * `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration did not estimate the
  * magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made with warnings).
  */
 export type WarningCode =
@@ -145,6 +145,7 @@ export type WarningCode =
   | 'GYRO_BIAS_WANDER'
   | 'MAG_INCONSISTENT'
   | 'MAG_REJECTED'
+  | 'MAG_AXES'
   | 'FIELD_NOT_EARTH'
   | 'PRIOR_CONFLICT'
   | 'MAG_NOT_CALIBRATED'
@@ -548,8 +549,8 @@ export interface Calibration {
   noise: NoiseLevels;
   /**
    * The adjustment's warnings that qualify this calibration (codes `PRIOR_CONFLICT`, `ONE_POSE`,
-   * `MAG_INCONSISTENT`, `MAG_REJECTED`, `GYRO_BIAS_WANDER`, `NO_REST`, `LOW_RATE`, `SATURATION`,
-   * `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning on every
+   * `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `GYRO_BIAS_WANDER`, `NO_REST`, `LOW_RATE`,
+   * `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning on every
    * recording it corrects. Absent when there were none, and in files written before.
    */
   warnings?: Warning[];
@@ -606,6 +607,8 @@ export interface Summary {
    * pose — rest the device on other faces too for a better calibration), `LOW_RATE`,
    * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED` (most magnetic
    * updates disagree with the gyro: spikes, a swapped axis; the heading is not to be trusted),
+   * `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's but another
+   * reading of them does, which the message names: it is left out, and the heading is relative),
    * `FIELD_NOT_EARTH`,
    * `PRIOR_CONFLICT` (the data do not fit the sensor model — swapped axes, wrong units — and the
    * calibration is not to be trusted).

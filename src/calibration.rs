@@ -97,6 +97,7 @@ pub const TRUST_WARNINGS: &[&str] = &[
     "ONE_POSE",
     "MAG_INCONSISTENT",
     "MAG_REJECTED",
+    "MAG_AXES",
     "GYRO_BIAS_WANDER",
     "NO_REST",
     "LOW_RATE",
@@ -315,7 +316,8 @@ pub struct Summary {
     /// `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`, `LOOP_CLOSURE_REJECTED` (the motion contradicts a
     /// declared closure, which is not applied), `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`,
     /// `MAG_REJECTED` (most magnetic updates disagree with the gyro: spikes, a swapped axis),
-    /// `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do not fit the sensor model: swapped axes,
+    /// `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's and another
+    /// reading of them does: it is left out), `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do not fit the sensor model: swapped axes,
     /// wrong units; the calibration is not to be trusted).
     pub warnings: Vec<Warning>,
 }

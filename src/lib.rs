@@ -123,6 +123,7 @@ pub(crate) mod factors;
 pub mod geomag;
 pub mod import;
 pub mod json_input;
+pub(crate) mod mag_axes;
 pub mod metrics;
 pub(crate) mod navigate;
 pub mod options;

@@ -159,7 +159,9 @@ fn held_field_retimed(m: &[DVec3]) -> Option<Vec<DVec3>> {
 /// computer) up to 0.74, a phone with the strong dipole and 30 % of it stuck 0.83, a walk stuck
 /// for 90 % 0.25; swapped or inverted magnetometer axes on the walks 0.87–0.88, where the
 /// heading was 41–72° off with no warning (R8). Not caught: the phone with swapped axes (0.73,
-/// heading 170° off) — the margin to the strong dipole is too thin to go lower.
+/// heading 170° off) — the margin to the strong dipole is too thin to go lower. (Swapped or
+/// inverted axes on the walks are now `MAG_AXES`, found before the adjustment; the phone, with
+/// too few turns for that check, is still not caught.)
 const MAG_REJECTED_SHARE: f64 = 0.85;
 
 /// `MAG_REJECTED`: the robust weights rejected most of the magnetometer's relative updates,
@@ -186,6 +188,22 @@ fn mag_rejected_warning(last: &Pass, stuck: &[bool]) -> Option<Warning> {
         ),
         sample: None,
     })
+}
+
+/// `MAG_AXES`: the magnetometer's axes, as written, do not turn with the gyro's, and another
+/// reading of them does (`mag_axes`).
+fn mag_axes_warning(v: &crate::mag_axes::AxesVerdict) -> Warning {
+    Warning {
+        code: "MAG_AXES".into(),
+        message: format!(
+            "the magnetometer's axes do not turn with the gyro's: as written, its field changes unlike the gyro's rotations (median residual {:.0} % of the change over {} turns of 30°), but read as {} (or with all three signs flipped: the gyro cannot tell) it fits them ({:.0} %). Two of its axes are swapped or one has the wrong sign (or the gyro's are). The calibration and the trajectory go on without the magnetometer (its data are kept as they are); fix its columns and run again for a magnetic heading",
+            100.0 * v.given.sqrt(),
+            v.spans,
+            v.reading(),
+            100.0 * v.best.sqrt()
+        ),
+        sample: None,
+    }
 }
 
 /// The field of each block at the time its rotation state stands for. The strapdown steps
@@ -1595,11 +1613,20 @@ fn adjust(
     } else {
         1
     };
-    let use_mag = opts.use_magnetometer
+    let mut use_mag = opts.use_magnetometer
         && rec
             .mag
             .as_ref()
             .is_some_and(|m| m.iter().any(|v| *v != m[0]));
+    // A magnetometer whose axes do not turn with the gyro's is left out before it bends the
+    // other blocks (the `MAG_AXES` check).
+    if let Some(v) = use_mag
+        .then(|| crate::mag_axes::check_mag_axes(rec, &rests_in))
+        .flatten()
+    {
+        warnings.push(mag_axes_warning(&v));
+        use_mag = false;
+    }
     let mag_ref = rec
         .mag
         .as_ref()

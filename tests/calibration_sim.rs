@@ -602,10 +602,11 @@ fn block_means_keep_the_field_in_step_with_the_gyro() {
     }
 }
 
-/// A magnetometer whose x and y axes are swapped disagrees with the gyro everywhere; the robust
-/// weights reject nearly all its relative updates and its blocks stay at their priors, which
-/// passed without a word while the heading was 72° off (R8). It is now `MAG_REJECTED`; the
-/// same recording with its axes right is not.
+/// A magnetometer that disagrees with the gyro everywhere (here a field that turns slowly
+/// about the sensor's z axis, 0.3 rad/s, as no earth field does) has nearly all its relative
+/// updates rejected by the robust weights, and its blocks stay at their priors; R8 found this
+/// (there with swapped axes, now `MAG_AXES`) passing without a word while the heading was 72°
+/// off. It is `MAG_REJECTED`; the same recording with its field right is not.
 #[test]
 fn a_magnetometer_the_robust_weights_reject_is_named() {
     let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 7)).unwrap();
@@ -623,11 +624,93 @@ fn a_magnetometer_the_robust_weights_reject_is_named() {
             .collect()
     };
     assert!(!codes(&s.recording).contains(&"MAG_REJECTED".to_string()));
-    let mut swapped = s.recording.clone();
-    for m in swapped.mag.as_mut().unwrap().iter_mut() {
-        *m = glam::DVec3::new(m.y, m.x, m.z);
+    let mut turning = s.recording.clone();
+    for (m, t) in turning.mag.as_mut().unwrap().iter_mut().zip(&s.recording.t) {
+        *m = glam::DQuat::from_rotation_z(0.3 * t) * *m;
     }
-    assert!(codes(&swapped).contains(&"MAG_REJECTED".to_string()));
+    let got = codes(&turning);
+    assert!(got.contains(&"MAG_REJECTED".to_string()), "{got:?}");
+    // no reading of its axes fits either: it is not said to be swapped
+    assert!(!got.contains(&"MAG_AXES".to_string()), "{got:?}");
+}
+
+/// A magnetometer written with two axes swapped, or one with the wrong sign, is named
+/// (`MAG_AXES`, with the reading that fits) and left out before it bends the other blocks; its
+/// data are kept as they are. R8: the swapped walk's heading was 72° off with no warning, and
+/// the inverted ones got `PRIOR_CONFLICT` and `FIELD_NOT_EARTH` with the soft iron at −1.
+#[test]
+fn a_magnetometer_with_swapped_or_inverted_axes_is_named_and_left_out() {
+    type Fault = (&'static str, fn(glam::DVec3) -> glam::DVec3, &'static str);
+    let faults: [Fault; 3] = [
+        (
+            "x and y swapped",
+            |m| glam::DVec3::new(m.y, m.x, m.z),
+            "(x, y, z) ← (y, x, z)",
+        ),
+        (
+            "z inverted",
+            |m| glam::DVec3::new(m.x, m.y, -m.z),
+            "(x, y, z) ← (x, y, −z)",
+        ),
+        (
+            "axes cycled",
+            |m| glam::DVec3::new(m.y, m.z, m.x),
+            "(x, y, z) ← (z, x, y)",
+        ),
+    ];
+    for (scenario, seed) in [(Scenario::WristWalk, 1), (Scenario::TorsoWalk, 1)] {
+        let s = simulate(&SimConfig::new(scenario, seed)).unwrap();
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            ..Default::default()
+        };
+        let right = calibrate(&s.recording, &opts).unwrap();
+        assert!(
+            right.summary.warnings.iter().all(|w| w.code != "MAG_AXES"),
+            "{scenario:?} with its axes right: {:?}",
+            right.summary.warnings
+        );
+        assert_eq!(right.navigation.heading, "absolute");
+        for (what, fault, reading) in faults {
+            let mut rec = s.recording.clone();
+            for m in rec.mag.as_mut().unwrap().iter_mut() {
+                *m = fault(*m);
+            }
+            let r = calibrate(&rec, &opts).unwrap();
+            let codes: Vec<&str> = r.summary.warnings.iter().map(|w| w.code.as_str()).collect();
+            let w = r.summary.warnings.iter().find(|w| w.code == "MAG_AXES");
+            let w = w.unwrap_or_else(|| panic!("{scenario:?}, {what}: {codes:?}"));
+            assert!(
+                w.message.contains(reading),
+                "{scenario:?}, {what}: {}",
+                w.message
+            );
+            // left out: no magnetic heading, the blocks not estimated, nothing bent
+            assert_eq!(r.navigation.heading, "relative", "{scenario:?}, {what}");
+            assert!(!r.calibration.source.as_ref().unwrap().magnetometer);
+            assert!(
+                !codes.contains(&"PRIOR_CONFLICT") && !codes.contains(&"MAG_REJECTED"),
+                "{scenario:?}, {what}: {codes:?}"
+            );
+            assert_eq!(
+                r.corrected.mag, rec.mag,
+                "{scenario:?}, {what}: the data are kept"
+            );
+            // the inertial calibration is the 6-DoF one
+            let six = calibrate(
+                &rec,
+                &CalibrationOptions {
+                    use_magnetometer: false,
+                    ..opts.clone()
+                },
+            )
+            .unwrap();
+            assert_eq!(
+                r.calibration.model, six.calibration.model,
+                "{scenario:?}, {what}"
+            );
+        }
+    }
 }
 
 /// `GYRO_BIAS_WANDER` is a trust warning (saved with the calibration, repeated by `apply`): it

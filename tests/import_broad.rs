@@ -214,3 +214,36 @@ fn broad_recordings_are_bit_identical_to_before_the_sparse_rules() {
     }
     assert_eq!(got_all, expected);
 }
+
+/// The magnetometer's axes are checked against the gyro's (`MAG_AXES`): real data with their
+/// axes right are not flagged, and BROAD 05 with the magnetometer's x and y swapped is, with the
+/// reading that fits.
+#[test]
+fn broad_magnetometer_axes_are_checked_against_the_gyro() {
+    let Some(dir) = broad_dir() else { return };
+    let opts = imu_selfcal::CalibrationOptions {
+        gravity: 9.8128,
+        ..Default::default()
+    };
+    let axes_warning = |rec: &imu_selfcal::Recording| {
+        let r = imu_selfcal::calibrate(rec, &opts).unwrap();
+        r.summary
+            .warnings
+            .into_iter()
+            .find(|w| w.code == "MAG_AXES")
+    };
+    for trial in TRIALS {
+        let name = format!("{trial}.imu.csv");
+        let text = std::fs::read_to_string(dir.join(&name)).unwrap();
+        let rec = read_generic_csv(&text, &name, None).unwrap().recording;
+        assert_eq!(axes_warning(&rec), None, "{trial}");
+        if trial == TRIALS[0] {
+            let mut swapped = rec.clone();
+            for m in swapped.mag.as_mut().unwrap().iter_mut() {
+                *m = imu_selfcal::glam::DVec3::new(m.y, m.x, m.z);
+            }
+            let w = axes_warning(&swapped).expect("05 with x and y swapped");
+            assert!(w.message.contains("(x, y, z) ← (y, x, z)"), "{}", w.message);
+        }
+    }
+}
