@@ -269,6 +269,41 @@ mod tests {
         assert_eq!(seen.len(), 48);
     }
 
+    /// A turn at 90 °/s about z, with a 0.5-s gap in the time stamps (shorter than a span)
+    /// across which the device turned by 37° (not the 45° its rate would say), then on; hard iron
+    /// (10, −20, 5) µT; no noise. No span may cross the gap, so the axes as written fit
+    /// exactly, and x and y swapped do not.
+    #[test]
+    fn no_span_crosses_a_gap() {
+        let rate = 100.0;
+        let field_n = DVec3::new(0.0, 20.0, -40.0);
+        let o = DVec3::new(10.0, -20.0, 5.0);
+        let w = 90f64.to_radians();
+        let (mut t, mut angle) = (Vec::new(), Vec::new());
+        for k in 0..1000 {
+            let tk = k as f64 / rate + if k >= 500 { 0.5 } else { 0.0 };
+            t.push(tk);
+            // the heading at t_k: 90 °/s, plus 37° instead of 45° over the gap
+            let a = w * (tk - if k >= 500 { 0.5 } else { 0.0 })
+                + if k >= 500 { 37f64.to_radians() } else { 0.0 };
+            angle.push(a);
+        }
+        let n = t.len();
+        let gyr = vec![DVec3::new(0.0, 0.0, w); n];
+        // the field of sample k is the one at t_{k−1} (the navigation's pairing)
+        let mag: Vec<DVec3> = (0..n)
+            .map(|k| DQuat::from_rotation_z(angle[k.saturating_sub(1)]).inverse() * field_n + o)
+            .collect();
+        let rec = Recording::new(t, vec![DVec3::new(0.0, 0.0, 9.81); n], gyr, Some(mag)).unwrap();
+        let spans = turn_spans(&rec, rec.mag.as_deref().unwrap(), DVec3::ZERO);
+        assert!(spans.len() >= 30, "{} spans", spans.len());
+        let all = readings();
+        let given = score(&spans, &all[0]);
+        assert!(given < 1e-12, "the axes as written: {given:e}");
+        let swapped = [(1, 1.0), (0, 1.0), (2, 1.0)];
+        assert!(score(&spans, &swapped) > 0.5, "{}", score(&spans, &swapped));
+    }
+
     #[test]
     fn the_reading_is_written_as_the_sensor_axes_that_make_each_gyro_axis() {
         let v = AxesVerdict {
