@@ -4,27 +4,34 @@
 //! fault of logging apps and hand-made CSV files. The adjustment cannot repair it: its soft-iron
 //! block is a correction near the identity, not a permutation. Left in, such a magnetometer
 //! either pulls the other blocks far off (`PRIOR_CONFLICT`), or its updates are down-weighted
-//! until it is as good as unused, and in one case (R8: the phone with swapped x and y) the
-//! heading came out 170° off with no warning at all.
+//! until it is as good as unused: R8 found walks with swapped or inverted axes whose heading
+//! was 41–72° off with no warning.
 //!
 //! The check asks the gyro. Over a span in which the device turns by `ΔR` (the gyro's
 //! rotation from the span's start to its end), a homogeneous field seen by a magnetometer with
 //! hard iron `o` obeys `m₂ − o = ΔR⁻¹ (m₁ − o)`, that is `m₂ − ΔR⁻¹ m₁ = (I − ΔR⁻¹) o`, linear
 //! in `o`. For each of the 48 ways to read the three axes (the signed permutations `P`: the
-//! axes in another order, each with either sign), the field `P m` is fitted with its own `o`
-//! by least squares, and the fit is scored by the median over the spans of
-//! `|residual|² / |m₂ − m₁|²`: small when the axes turn as the gyro says (soft iron and noise
-//! only), of order 1 when they do not. A median, so that the spans in a disturbed field or
-//! with a stuck magnetometer do not decide.
+//! axes in another order, each with either sign; 47 are tried, below), the field `P m` is
+//! fitted with its own `o` by least squares, and the fit is scored by
+//! `|residual|² / |m₂ − m₁|²` over the spans: small
+//! when the axes turn as the gyro says (soft iron and noise only), of order 1 when they do not.
+//! The scores are summarised by their median, then by their lower quartile ([`STATISTICS`]),
+//! so that the spans in a disturbed field or with a stuck magnetometer do not decide.
 //!
 //! A reading and its negation cannot be told apart: `−m` obeys the same relation with `−o`.
-//! So a magnetometer with all three axes inverted is not found, and of a pair the one with
-//! fewer signs flipped is named.
+//! So a magnetometer with all three axes inverted is not found, and both readings of a pair
+//! are named (R12: naming the one with fewer signs flipped named the wrong one for a board
+//! turned 180°, whose fix flips two signs; applied, it gave −m, a heading 180° off that no
+//! warning catches).
+//!
+//! A held magnetometer (slower than the gyro, its values repeated) is retimed first, as the
+//! adjustment does (`solver::held_field_retimed`): the lag of a held value reads as a turn
+//! (R12: held for 10 samples, swapped axes were found on 4 of 20 walks, retimed on all).
 //!
 //! The verdict is given only when the axes as written fit badly and another reading fits well
-//! ([`GIVEN_SCORE_MIN`], [`BEST_SCORE_MAX`], [`BEST_MARGIN`]). A device that turns about one axis only cannot
-//! tell some readings apart (a turn about z commutes with a rotation of the x–y plane): those
-//! tie with the axes as written, and nothing is said.
+//! ([`GIVEN_SCORE_MIN`], [`BEST_SCORE_MAX`], [`BEST_MARGIN`], [`MIN_SPANS`]). A device that
+//! turns about one axis only cannot tell some readings apart (a turn about z commutes with a
+//! rotation of the x–y plane): those tie with the axes as written, and nothing is said.
 
 use crate::calibration::Span;
 use crate::recording::{is_gap, Recording};
@@ -39,9 +46,11 @@ const TURN_DEG: f64 = 30.0;
 const MAX_SPAN_S: f64 = 2.0;
 /// A span starts every this long (s).
 const STRIDE_S: f64 = 0.25;
-/// At least this many spans, or no verdict. The simulated phone, picked up from a desk and put
-/// back, has 14–18: with 10, a strong dipole near its path (a computer) made one of them fit a
-/// wrong reading (residual 19 % against 98 % as written), so the phone gets no verdict.
+/// At least this many spans, or no verdict. This bound is what keeps the phone from false
+/// flags: picked up from a desk and put back, it has 14–18 spans, and with a dipole near its
+/// path a wrong reading can fit ten times better than its right axes (R12: seed 33 with the
+/// strong dipole, 0.741 as written against 0.073; with 10, seed 1 with it was flagged). So the
+/// phone gets no verdict.
 const MIN_SPANS: usize = 20;
 /// The axes as written fit badly: their median residual is above a third of the field's change
 /// (squared: 0.1) …
@@ -51,19 +60,31 @@ const BEST_SCORE_MAX: f64 = 0.1;
 /// … and its score is this many times lower.
 ///
 /// Measured (`survey_of_all_readings`): with their axes right, the 15 simulations (three
-/// scenarios, seeds 1–5) score 0.009–0.28 and are never flagged. The floor is not noise: with
-/// the true calibration applied they still score 0.003–0.31, the field of the simulator's
-/// dipoles changing along the path while the device turns. A margin of 5 flagged one of them
-/// (the phone, seed 5, with 20° spans of at most 1 s), so it is 10.
+/// scenarios, seeds 1–5) have medians of 0.009–0.28 and lower quartiles of 0.004–0.17, and are
+/// never flagged. The floor is not noise: with the true calibration applied the medians are
+/// still 0.003–0.31, the field of the simulator's dipoles changing along the path while the
+/// device turns. A margin of 5 flagged one of them (the phone, seed 5, with 20° spans of at
+/// most 1 s), so it is 10. Over 675 simulations with their axes right (seeds 1–50; plain, strong
+/// dipole, 285.7 Hz, extra rest poses; seeds 1–5 also 10 min long, 25 Hz, a 3-°/s gyro bias;
+/// seeds 1–10 with the magnetometer held for 10 samples) and the three BROAD recordings: no
+/// flag.
 const BEST_MARGIN: f64 = 10.0;
+
+/// How the spans' scores are summarised, each tested in turn: the median, and the lower
+/// quartile, which speaks when most turns are in a field that changes along the path (the
+/// simulated torso walks past dipoles: with the median alone, swapped axes were found on 8–10
+/// of 20; with the quartile too, on 16–18) (quantile, name).
+const STATISTICS: [(f64, &str); 2] = [(0.5, "median"), (0.25, "lower quartile")];
 
 /// The outcome of the check when it speaks.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct AxesVerdict {
     /// The reading that fits best: row `i` is the sensor axis (0, 1, 2) and sign that make the
-    /// `i`-th axis of the gyro's frame.
+    /// `i`-th axis of the gyro's frame. Its negation fits as well (module docs).
     pub fits: [(usize, f64); 3],
-    /// Score of the axes as written (median squared residual over squared change).
+    /// The summary of the spans' scores that spoke: `median` or `lower quartile`.
+    pub statistic: &'static str,
+    /// Score of the axes as written (squared residual over squared change, so summarised).
     pub given: f64,
     /// Score of the best reading.
     pub best: f64,
@@ -72,15 +93,29 @@ pub(crate) struct AxesVerdict {
 }
 
 impl AxesVerdict {
-    /// The best reading written out, e.g. `(x, y, z) ← (y, x, −z)`.
+    /// The best reading and its negation written out, e.g. `(x, y, z) ← (y, x, −z) or
+    /// (−y, −x, z)`: the one with fewer signs flipped first.
     pub fn reading(&self) -> String {
         let axis = ["x", "y", "z"];
-        let parts: Vec<String> = self
-            .fits
-            .iter()
-            .map(|&(j, s)| format!("{}{}", if s < 0.0 { "−" } else { "" }, axis[j]))
-            .collect();
-        format!("(x, y, z) ← ({})", parts.join(", "))
+        let text = |f: &[(usize, f64); 3]| {
+            let parts: Vec<String> = f
+                .iter()
+                .map(|&(j, s)| format!("{}{}", if s < 0.0 { "−" } else { "" }, axis[j]))
+                .collect();
+            format!("({})", parts.join(", "))
+        };
+        let negated = self.fits.map(|(j, sign)| (j, -sign));
+        let flips = |f: &[(usize, f64); 3]| f.iter().filter(|(_, sign)| *sign < 0.0).count();
+        let (a, b) = if flips(&negated) < flips(&self.fits) {
+            (negated, self.fits)
+        } else {
+            (self.fits, negated)
+        };
+        format!(
+            "(x, y, z) ← {} or {} (the gyro cannot tell which: they differ in the sign of all three)",
+            text(&a),
+            text(&b)
+        )
     }
 }
 
@@ -92,7 +127,8 @@ struct TurnSpan {
     r_inv: DMat3,
 }
 
-/// The 48 signed permutations, the identity first.
+/// The signed permutations, the identity first, without its negation `(−x, −y, −z)`, which
+/// always fits as well as the identity (module docs): 47.
 fn readings() -> Vec<[(usize, f64); 3]> {
     const PERMS: [[usize; 3]; 6] = [
         [0, 1, 2],
@@ -102,11 +138,13 @@ fn readings() -> Vec<[(usize, f64); 3]> {
         [2, 0, 1],
         [2, 1, 0],
     ];
-    let mut out = Vec::with_capacity(48);
+    let mut out = Vec::with_capacity(47);
     for p in PERMS {
         for signs in 0..8u8 {
             let s = |b: u8| if signs & (1 << b) != 0 { -1.0 } else { 1.0 };
-            out.push([(p[0], s(0)), (p[1], s(1)), (p[2], s(2))]);
+            if p != [0, 1, 2] || signs != 0b111 {
+                out.push([(p[0], s(0)), (p[1], s(1)), (p[2], s(2))]);
+            }
         }
     }
     out
@@ -179,9 +217,10 @@ fn turn_spans(rec: &Recording, mag: &[DVec3], gyro_bias: DVec3) -> Vec<TurnSpan>
     spans
 }
 
-/// Score of one reading: the hard iron fitted by least squares, then the median over the
-/// spans of the squared residual over the squared change of the field.
-fn score(spans: &[TurnSpan], fits: &[(usize, f64); 3]) -> f64 {
+/// Scores of one reading: the hard iron fitted by least squares, then the squared residual
+/// over the squared change of the field of each span, summarised by its median and by its
+/// lower quartile ([`STATISTICS`]).
+fn score(spans: &[TurnSpan], fits: &[(usize, f64); 3]) -> [f64; 2] {
     let mut ata = DMat3::ZERO;
     let mut atb = DVec3::ZERO;
     for s in spans {
@@ -199,7 +238,7 @@ fn score(spans: &[TurnSpan], fits: &[(usize, f64); 3]) -> f64 {
     } else {
         DVec3::ZERO
     };
-    let ratios: Vec<f64> = spans
+    let mut ratios: Vec<f64> = spans
         .iter()
         .map(|s| {
             let (m1, m2) = (read(s.m1, fits), read(s.m2, fits));
@@ -207,7 +246,9 @@ fn score(spans: &[TurnSpan], fits: &[(usize, f64); 3]) -> f64 {
             r.length_squared() / (s.m2 - s.m1).length_squared()
         })
         .collect();
-    crate::recording::median(ratios)
+    ratios.sort_unstable_by(f64::total_cmp);
+    let at = |q: f64| ratios[((ratios.len() as f64 - 1.0) * q).round() as usize];
+    STATISTICS.map(|(q, _)| at(q))
 }
 
 /// The check: `Some` when the axes as written do not turn with the gyro and another reading
@@ -223,33 +264,30 @@ pub(crate) fn check_mag_axes(rec: &Recording, rests: &[Span]) -> Option<AxesVerd
     } else {
         DVec3::ZERO
     };
-    let spans = turn_spans(rec, mag, bias);
+    let retimed = crate::solver::held_field_retimed(mag);
+    let spans = turn_spans(rec, retimed.as_deref().unwrap_or(mag), bias);
     if spans.len() < MIN_SPANS {
         return None;
     }
     let all = readings();
-    let given = score(&spans, &all[0]);
-    if given <= GIVEN_SCORE_MIN {
-        return None;
-    }
-    let (best_fits, best) = all[1..]
-        .iter()
-        .map(|f| (*f, score(&spans, f)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
-    // A reading and its negation fit alike (the relation is linear in the field): name the
-    // one with fewer signs flipped, the likelier fault.
-    let negated = best_fits.map(|(j, sign)| (j, -sign));
-    let flips = |f: &[(usize, f64); 3]| f.iter().filter(|(_, sign)| *sign < 0.0).count();
-    let fits = if flips(&negated) < flips(&best_fits) {
-        negated
-    } else {
-        best_fits
-    };
-    (best <= BEST_SCORE_MAX && best * BEST_MARGIN < given).then_some(AxesVerdict {
-        fits,
-        given,
-        best,
-        spans: spans.len(),
+    let scores: Vec<[f64; 2]> = all.iter().map(|f| score(&spans, f)).collect();
+    (0..STATISTICS.len()).find_map(|i| {
+        let given = scores[0][i];
+        let (best_fits, best) = all[1..]
+            .iter()
+            .zip(&scores[1..])
+            .map(|(f, s)| (*f, s[i]))
+            .min_by(|a, b| a.1.total_cmp(&b.1))?;
+        if given <= GIVEN_SCORE_MIN || best > BEST_SCORE_MAX || best * BEST_MARGIN >= given {
+            return None;
+        }
+        Some(AxesVerdict {
+            fits: best_fits,
+            statistic: STATISTICS[i].1,
+            given,
+            best,
+            spans: spans.len(),
+        })
     })
 }
 
@@ -258,15 +296,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn there_are_48_distinct_readings_and_the_identity_is_first() {
+    fn there_are_47_distinct_readings_the_identity_first_and_not_its_negation() {
         let all = readings();
-        assert_eq!(all.len(), 48);
+        assert_eq!(all.len(), 47);
         assert_eq!(all[0], [(0, 1.0), (1, 1.0), (2, 1.0)]);
         let v = DVec3::new(1.0, 2.0, 3.0);
         let mut seen: Vec<[f64; 3]> = all.iter().map(|f| read(v, f).to_array()).collect();
+        assert!(!seen.contains(&[-1.0, -2.0, -3.0]));
         seen.sort_by(|a, b| a.partial_cmp(b).unwrap());
         seen.dedup();
-        assert_eq!(seen.len(), 48);
+        assert_eq!(seen.len(), 47);
+    }
+
+    /// A magnetometer held for 10 samples (10 Hz beside a 100-Hz gyro), with x and y swapped:
+    /// found once its held values are retimed (R12: 4 of 20 walks found without).
+    #[test]
+    fn a_held_magnetometer_is_retimed_before_the_check() {
+        use crate::sim::{simulate, Scenario, SimConfig};
+        let s = simulate(&SimConfig::new(Scenario::WristWalk, 1)).unwrap();
+        let rests = crate::detect::detect_rest(&s.recording, &Default::default(), 9.81);
+        let mut held = s.recording.clone();
+        let m = held.mag.as_mut().unwrap();
+        for k in 0..m.len() {
+            m[k] = m[k - k % 10];
+        }
+        assert_eq!(check_mag_axes(&held, &rests), None, "the right axes, held");
+        for v in held.mag.iter_mut().flatten() {
+            *v = DVec3::new(v.y, v.x, v.z);
+        }
+        let verdict = check_mag_axes(&held, &rests).expect("x and y swapped, held");
+        assert_eq!(verdict.fits, [(1, 1.0), (0, 1.0), (2, 1.0)]);
     }
 
     /// A turn at 90 °/s about z, with a 0.5-s gap in the time stamps (shorter than a span)
@@ -299,20 +358,32 @@ mod tests {
         assert!(spans.len() >= 30, "{} spans", spans.len());
         let all = readings();
         let given = score(&spans, &all[0]);
-        assert!(given < 1e-12, "the axes as written: {given:e}");
-        let swapped = [(1, 1.0), (0, 1.0), (2, 1.0)];
-        assert!(score(&spans, &swapped) > 0.5, "{}", score(&spans, &swapped));
+        assert!(given[0] < 1e-12, "the axes as written: {given:?}");
+        let swapped = score(&spans, &[(1, 1.0), (0, 1.0), (2, 1.0)]);
+        assert!(swapped[1] > 0.5, "{swapped:?}");
     }
 
     #[test]
     fn the_reading_is_written_as_the_sensor_axes_that_make_each_gyro_axis() {
         let v = AxesVerdict {
             fits: [(1, 1.0), (0, 1.0), (2, -1.0)],
+            statistic: "median",
             given: 1.0,
             best: 0.0,
             spans: 20,
         };
-        assert_eq!(v.reading(), "(x, y, z) ← (y, x, −z)");
+        assert_eq!(
+            v.reading(),
+            "(x, y, z) ← (y, x, −z) or (−y, −x, z) (the gyro cannot tell which: they differ in the sign of all three)"
+        );
+        // the one with fewer signs flipped first, whichever was found
+        let two = AxesVerdict {
+            fits: [(0, -1.0), (1, -1.0), (2, 1.0)],
+            ..v.clone()
+        };
+        assert!(two
+            .reading()
+            .starts_with("(x, y, z) ← (x, y, −z) or (−x, −y, z) "));
         // and `read` applies it so
         assert_eq!(
             read(DVec3::new(1.0, 2.0, 3.0), &v.fits),
@@ -341,7 +412,7 @@ mod survey {
 
     /// A probe, not a test (`cargo test --release --lib survey -- --ignored --nocapture`):
     /// for each simulation, the score of its axes as written and with the true calibration
-    /// applied, whether the check flags it, and how many of the 47 wrong ways to write its
+    /// applied, whether the check flags it, and how many of the 46 wrong ways to write its
     /// axes it flags.
     #[test]
     #[ignore]
@@ -367,7 +438,7 @@ mod survey {
                     .filter(|f| check_mag_axes(&written_as(rec, f), &rests).is_some())
                     .count();
                 println!(
-                    "{scenario:?} {seed}: {} spans, score {:.4} (true calibration {:.4}), flagged {}; wrong readings flagged {wrong} of 47",
+                    "{scenario:?} {seed}: {} spans, score {:.4?} (true calibration {:.4?}), flagged {}; wrong readings flagged {wrong} of 46",
                     spans(rec).len(),
                     score(&spans(rec), &all[0]),
                     score(&spans(&true_cal), &all[0]),

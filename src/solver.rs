@@ -134,7 +134,7 @@ impl<'r> SolverData<'r> {
 /// its repeat count; that lag, paired with the gyro's rotation, reads as a rotation between
 /// the sensors. `None` when under a tenth of the samples repeat their predecessor (a sensor
 /// at the inertial rate; a few exact repeats of a quantised field change nothing).
-fn held_field_retimed(m: &[DVec3]) -> Option<Vec<DVec3>> {
+pub(crate) fn held_field_retimed(m: &[DVec3]) -> Option<Vec<DVec3>> {
     let repeats = m.windows(2).filter(|w| w[0] == w[1]).count();
     if m.len() < 3 || repeats * 10 < m.len() {
         return None;
@@ -196,7 +196,8 @@ fn mag_axes_warning(v: &crate::mag_axes::AxesVerdict) -> Warning {
     Warning {
         code: "MAG_AXES".into(),
         message: format!(
-            "the magnetometer's axes do not turn with the gyro's: as written, its field changes unlike the gyro's rotations (median residual {:.0} % of the change over {} turns of 30°), but read as {} (or with all three signs flipped: the gyro cannot tell) it fits them ({:.0} %). Two of its axes are swapped or one has the wrong sign (or the gyro's are). The calibration and the trajectory go on without the magnetometer (its data are kept as they are); fix its columns and run again for a magnetic heading",
+            "the magnetometer's axes do not turn with the gyro's: as written, its field changes unlike the gyro's rotations ({} residual {:.0} % of the change over {} turns of 30°), but read as {} it fits them ({:.0} %). Its axes are in another order or have wrong signs (or the gyro's are). The calibration and the trajectory go on without the magnetometer (its data are kept as they are); fix its columns and run again for a magnetic heading",
+            v.statistic,
             100.0 * v.given.sqrt(),
             v.spans,
             v.reading(),

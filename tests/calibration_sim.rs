@@ -634,28 +634,35 @@ fn a_magnetometer_the_robust_weights_reject_is_named() {
     assert!(!got.contains(&"MAG_AXES".to_string()), "{got:?}");
 }
 
-/// A magnetometer written with two axes swapped, or one with the wrong sign, is named
-/// (`MAG_AXES`, with the reading that fits) and left out before it bends the other blocks; its
-/// data are kept as they are. R8: the swapped walk's heading was 72° off with no warning, and
-/// the inverted ones got `PRIOR_CONFLICT` and `FIELD_NOT_EARTH` with the soft iron at −1.
+/// A magnetometer written with two axes swapped, or with wrong signs, is named (`MAG_AXES`,
+/// with the two readings that fit: the gyro cannot tell a reading from its negation) and left
+/// out before it bends the other blocks; its data are kept as they are. R8: the swapped walk's
+/// heading was 72° off with no warning, and the inverted ones got `PRIOR_CONFLICT` and
+/// `FIELD_NOT_EARTH` with the soft iron at −1. R12: a board turned 180° (two signs flipped)
+/// was told the one-sign fix, which gives −m.
 #[test]
 fn a_magnetometer_with_swapped_or_inverted_axes_is_named_and_left_out() {
     type Fault = (&'static str, fn(glam::DVec3) -> glam::DVec3, &'static str);
-    let faults: [Fault; 3] = [
+    let faults: [Fault; 4] = [
         (
             "x and y swapped",
             |m| glam::DVec3::new(m.y, m.x, m.z),
-            "(x, y, z) ← (y, x, z)",
+            "(x, y, z) ← (y, x, z) or (−y, −x, −z)",
         ),
         (
             "z inverted",
             |m| glam::DVec3::new(m.x, m.y, -m.z),
-            "(x, y, z) ← (x, y, −z)",
+            "(x, y, z) ← (x, y, −z) or (−x, −y, z)",
+        ),
+        (
+            "turned 180° about z",
+            |m| glam::DVec3::new(-m.x, -m.y, m.z),
+            "(x, y, z) ← (x, y, −z) or (−x, −y, z)",
         ),
         (
             "axes cycled",
             |m| glam::DVec3::new(m.y, m.z, m.x),
-            "(x, y, z) ← (z, x, y)",
+            "(x, y, z) ← (z, x, y) or (−z, −x, −y)",
         ),
     ];
     for (scenario, seed) in [(Scenario::WristWalk, 1), (Scenario::TorsoWalk, 1)] {
@@ -897,4 +904,96 @@ fn a_long_walk_keeps_its_magnetometer_calibrated() {
     let reference = Reference::from_truth(&s.truth);
     let fused = imu_selfcal::metrics::fused_orientation_rmse(&r.navigation.q, &reference).unwrap();
     assert!(fused.heading_deg < 3.0, "{fused:?}");
+}
+
+/// The false-flag scan of `MAG_AXES` quoted in src/mag_axes.rs and the README (about 3 min in
+/// release: `cargo test --release --test calibration_sim mag_axes_scan -- --ignored
+/// --nocapture`): no simulation with its axes right is flagged, and the detections of four
+/// faults are printed.
+#[test]
+#[ignore]
+fn mag_axes_scan_no_false_flags_and_the_detections() {
+    use glam::DVec3;
+    let flagged = |rec: &imu_selfcal::Recording, gravity: f64| {
+        calibrate(
+            rec,
+            &CalibrationOptions {
+                gravity,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .summary
+        .warnings
+        .iter()
+        .any(|w| w.code == "MAG_AXES")
+    };
+    type Fault = fn(DVec3) -> DVec3;
+    let faults: [Fault; 4] = [
+        |m| DVec3::new(m.y, m.x, m.z),
+        |m| DVec3::new(m.x, m.y, -m.z),
+        |m| DVec3::new(-m.y, m.x, m.z),
+        |m| DVec3::new(m.y, m.z, m.x),
+    ];
+    // (variant, seeds): 0 plain, 1 strong dipole, 2 at 285.7 Hz, 3 extra rest poses, 4 ten
+    // minutes, 5 a 3-°/s gyro bias, 6 at 25 Hz, 7 the magnetometer held for 10 samples
+    let plan: [(u8, std::ops::RangeInclusive<u64>); 8] = [
+        (0, 1..=50),
+        (1, 1..=50),
+        (2, 1..=50),
+        (3, 1..=50),
+        (4, 1..=5),
+        (5, 1..=5),
+        (6, 1..=5),
+        (7, 1..=10),
+    ];
+    let (mut runs, mut false_flags) = (0, Vec::new());
+    for scenario in Scenario::ALL {
+        let (mut caught, mut tried) = ([0; 4], 0);
+        for (variant, seeds) in plan.iter().cloned() {
+            for seed in seeds {
+                let mut cfg = SimConfig::new(scenario, seed);
+                match variant {
+                    1 => cfg.strong_dipole = true,
+                    2 => cfg.rate_hz = 285.714,
+                    3 => cfg.extra_rest_poses = 3,
+                    4 => cfg.duration_s = Some(600.0),
+                    6 => cfg.rate_hz = 25.0,
+                    _ => {}
+                }
+                let mut s = simulate(&cfg).unwrap();
+                if variant == 5 {
+                    for g in s.recording.gyr.iter_mut() {
+                        *g += DVec3::new(0.03, -0.05, 0.04);
+                    }
+                }
+                if variant == 7 {
+                    let m = s.recording.mag.as_mut().unwrap();
+                    for k in 0..m.len() {
+                        m[k] = m[k - k % 10];
+                    }
+                }
+                runs += 1;
+                if flagged(&s.recording, s.truth.gravity) {
+                    false_flags.push(format!("{scenario:?} seed {seed} variant {variant}"));
+                }
+                if !(variant <= 1 && seed <= 10) {
+                    continue;
+                }
+                tried += 1;
+                for (i, fault) in faults.iter().enumerate() {
+                    let mut rec = s.recording.clone();
+                    for m in rec.mag.as_mut().unwrap().iter_mut() {
+                        *m = fault(*m);
+                    }
+                    caught[i] += usize::from(flagged(&rec, s.truth.gravity));
+                }
+            }
+        }
+        println!(
+            "{scenario:?}: x/y swapped, z inverted, axes turned 90°, axes cycled found on {caught:?} of {tried}"
+        );
+    }
+    println!("right axes flagged: {} of {runs}", false_flags.len());
+    assert!(false_flags.is_empty(), "{false_flags:?}");
 }
