@@ -174,6 +174,15 @@ fn turn_spans(rec: &Recording, mag: &[DVec3], gyro_bias: DVec3) -> Vec<TurnSpan>
     // MAX_SPAN_S skips the starts that cannot reach TURN_DEG (the rests) without integrating.
     let bound_of = |k: usize| (rec.gyr[k] - gyro_bias).length() * (rec.t[k] - rec.t[k - 1]);
     let (mut end, mut bound, mut prev) = (1usize, 0.0f64, 1usize);
+    // Each sample's rotation, once (the spans overlap, eight deep at most), and the turn test
+    // as |w| ≤ cos(turn / 2) on the accumulated quaternion.
+    let steps: Vec<DQuat> = (0..n)
+        .map(|k| match k {
+            0 => DQuat::IDENTITY,
+            _ => quat_exp((rec.gyr[k] - gyro_bias) * (rec.t[k] - rec.t[k - 1])),
+        })
+        .collect();
+    let cos_half_turn = (0.5 * turn).cos();
     let mut spans = Vec::new();
     for a in (1..n).step_by(stride) {
         for k in prev..a.min(end) {
@@ -198,8 +207,8 @@ fn turn_spans(rec: &Recording, mag: &[DVec3], gyro_bias: DVec3) -> Vec<TurnSpan>
             if is_gap(dt, dt_med) || rec.t[k] - rec.t[a - 1] > MAX_SPAN_S {
                 break;
             }
-            q *= quat_exp((rec.gyr[k] - gyro_bias) * dt);
-            if 2.0 * q.w.abs().min(1.0).acos() >= turn {
+            q *= steps[k];
+            if q.w.abs() <= cos_half_turn {
                 // the rotation of samples a … k carries the field of sample a to that of k + 1;
                 // a stuck magnetometer did not see the turn and says nothing of its axes
                 let (m1, m2) = (mag[a], mag[k + 1]);
