@@ -125,8 +125,9 @@ export interface DeviceMotionArrays extends DeviceMotionOptions {
  * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
  * `LOOP_CLOSURE_REJECTED` (the motion contradicts a declared closure: not applied),
  * `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `FIELD_NOT_EARTH`,
- * `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration did not estimate the
- * magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made with warnings).
+ * `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration
+ * did not estimate the magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made
+ * with warnings).
  */
 export type WarningCode =
   | 'GAP'
@@ -550,8 +551,8 @@ export interface Calibration {
   /**
    * The adjustment's warnings that qualify this calibration (codes `PRIOR_CONFLICT`, `ONE_POSE`,
    * `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `GYRO_BIAS_WANDER`, `NO_REST`, `LOW_RATE`,
-   * `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning on every
-   * recording it corrects. Absent when there were none, and in files written before.
+   * `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning
+   * on every recording it corrects. Absent when there were none, and in files written before.
    */
   warnings?: Warning[];
   /** The recording it was made from (absent in files written before). */

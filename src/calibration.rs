@@ -317,8 +317,9 @@ pub struct Summary {
     /// declared closure, which is not applied), `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`,
     /// `MAG_REJECTED` (most magnetic updates disagree with the gyro: spikes, a swapped axis),
     /// `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's and another
-    /// reading of them does: it is left out), `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do not fit the sensor model: swapped axes,
-    /// wrong units; the calibration is not to be trusted).
+    /// reading of them does: it is left out), `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do
+    /// not fit the sensor model: swapped axes, wrong units; the calibration is not to be
+    /// trusted).
     pub warnings: Vec<Warning>,
 }
 

@@ -52,10 +52,10 @@ const STRIDE_S: f64 = 0.25;
 /// strong dipole, 0.741 as written against 0.073; with 10, seed 1 with it was flagged). So the
 /// phone gets no verdict.
 const MIN_SPANS: usize = 20;
-/// The axes as written fit badly: their median residual is above a third of the field's change
-/// (squared: 0.1) …
+/// The axes as written fit badly: their score (one of [`STATISTICS`] of the squared residual
+/// over the squared change) is above 0.1, a residual of a third of the field's change …
 const GIVEN_SCORE_MIN: f64 = 0.1;
-/// … and another reading fits well: its median residual is at most a third of the change …
+/// … and another reading fits well: its score (the same statistic) is at most 0.1 …
 const BEST_SCORE_MAX: f64 = 0.1;
 /// … and its score is this many times lower.
 ///
