@@ -78,7 +78,7 @@ fn quantile(v: &[f64], q: f64) -> f64 {
 }
 
 /// [`quantile`] of values that may be reordered (no copy).
-fn quantile_in_place(s: &mut [f64], q: f64) -> f64 {
+pub(crate) fn quantile_in_place(s: &mut [f64], q: f64) -> f64 {
     let k = ((s.len() as f64 - 1.0) * q).round() as usize;
     s.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
     s[k]

@@ -34,6 +34,7 @@
 //! rotation of the x–y plane): those tie with the axes as written, and nothing is said.
 
 use crate::calibration::Span;
+use crate::params::AxisReading;
 use crate::recording::{is_gap, Recording};
 use crate::strapdown::quat_exp;
 use glam::{DMat3, DQuat, DVec3};
@@ -81,7 +82,7 @@ const STATISTICS: [(f64, &str); 2] = [(0.5, "median"), (0.25, "lower quartile")]
 pub(crate) struct AxesVerdict {
     /// The reading that fits best: row `i` is the sensor axis (0, 1, 2) and sign that make the
     /// `i`-th axis of the gyro's frame. Its negation fits as well (module docs).
-    pub fits: [(usize, f64); 3],
+    pub fits: AxisReading,
     /// The summary of the spans' scores that spoke: `median` or `lower quartile`.
     pub statistic: &'static str,
     /// Score of the axes as written (squared residual over squared change, so summarised).
@@ -97,7 +98,7 @@ impl AxesVerdict {
     /// (−y, −x, z)`: the one with fewer signs flipped first.
     pub fn reading(&self) -> String {
         let axis = ["x", "y", "z"];
-        let text = |f: &[(usize, f64); 3]| {
+        let text = |f: &AxisReading| {
             let parts: Vec<String> = f
                 .iter()
                 .map(|&(j, s)| format!("{}{}", if s < 0.0 { "−" } else { "" }, axis[j]))
@@ -105,7 +106,7 @@ impl AxesVerdict {
             format!("({})", parts.join(", "))
         };
         let negated = self.fits.map(|(j, sign)| (j, -sign));
-        let flips = |f: &[(usize, f64); 3]| f.iter().filter(|(_, sign)| *sign < 0.0).count();
+        let flips = |f: &AxisReading| f.iter().filter(|(_, sign)| *sign < 0.0).count();
         let (a, b) = if flips(&negated) < flips(&self.fits) {
             (negated, self.fits)
         } else {
@@ -127,30 +128,18 @@ struct TurnSpan {
     r_inv: DMat3,
 }
 
-/// The signed permutations, the identity first, without its negation `(−x, −y, −z)`, which
-/// always fits as well as the identity (module docs): 47.
-fn readings() -> Vec<[(usize, f64); 3]> {
-    const PERMS: [[usize; 3]; 6] = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
-    let mut out = Vec::with_capacity(47);
-    for p in PERMS {
-        for signs in 0..8u8 {
-            let s = |b: u8| if signs & (1 << b) != 0 { -1.0 } else { 1.0 };
-            if p != [0, 1, 2] || signs != 0b111 {
-                out.push([(p[0], s(0)), (p[1], s(1)), (p[2], s(2))]);
-            }
-        }
-    }
-    out
+/// The signed permutations ([`crate::params::signed_permutations`]), the identity first,
+/// without its negation `(−x, −y, −z)`, which always fits as well as the identity (module
+/// docs): 47.
+fn readings() -> Vec<AxisReading> {
+    let negated_identity = [(0, -1.0), (1, -1.0), (2, -1.0)];
+    crate::params::signed_permutations()
+        .into_iter()
+        .filter(|r| *r != negated_identity)
+        .collect()
 }
 
-fn read(v: DVec3, fits: &[(usize, f64); 3]) -> DVec3 {
+fn read(v: DVec3, fits: &AxisReading) -> DVec3 {
     let a = v.to_array();
     DVec3::new(
         fits[0].1 * a[fits[0].0],
@@ -229,7 +218,7 @@ fn turn_spans(rec: &Recording, mag: &[DVec3], gyro_bias: DVec3) -> Vec<TurnSpan>
 /// Scores of one reading: the hard iron fitted by least squares, then the squared residual
 /// over the squared change of the field of each span, summarised by its median and by its
 /// lower quartile ([`STATISTICS`]).
-fn score(spans: &[TurnSpan], fits: &[(usize, f64); 3]) -> [f64; 2] {
+fn score(spans: &[TurnSpan], fits: &AxisReading) -> [f64; 2] {
     let mut ata = DMat3::ZERO;
     let mut atb = DVec3::ZERO;
     for s in spans {
@@ -255,9 +244,7 @@ fn score(spans: &[TurnSpan], fits: &[(usize, f64); 3]) -> [f64; 2] {
             r.length_squared() / (s.m2 - s.m1).length_squared()
         })
         .collect();
-    ratios.sort_unstable_by(f64::total_cmp);
-    let at = |q: f64| ratios[((ratios.len() as f64 - 1.0) * q).round() as usize];
-    STATISTICS.map(|(q, _)| at(q))
+    STATISTICS.map(|(q, _)| crate::detect::quantile_in_place(&mut ratios, q))
 }
 
 /// The check: `Some` when the axes as written do not turn with the gyro and another reading
@@ -407,7 +394,7 @@ mod survey {
     use crate::sim::{simulate, Scenario, SimConfig};
 
     /// The magnetometer of `rec` written so that reading it with `fits` gives it back.
-    fn written_as(rec: &Recording, fits: &[(usize, f64); 3]) -> Recording {
+    fn written_as(rec: &Recording, fits: &AxisReading) -> Recording {
         let mut out = rec.clone();
         for m in out.mag.iter_mut().flatten() {
             let mut v = [0.0; 3];

@@ -200,6 +200,32 @@ pub fn block_of(index: usize) -> &'static BlockInfo {
         .expect("parameter index < 42")
 }
 
+/// A way to read a sensor's three axes: entry `i` is the input axis (0, 1, 2) and the sign
+/// that make axis `i` (`fixed_i = sign_i · input_{axis_i}`).
+pub(crate) type AxisReading = [(usize, f64); 3];
+
+/// The 48 signed permutations of three axes: the identity first, then the other signs of that
+/// order, then each other order with its 8 signs (sign of entry `i` negative when bit `i` of
+/// the sign index is set). The importer's gyro check and the magnetometer's (`MAG_AXES`) try
+/// them.
+pub(crate) fn signed_permutations() -> Vec<AxisReading> {
+    const ORDERS: [[usize; 3]; 6] = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
+    let sign = |signs: u8, i: u8| if signs & (1 << i) != 0 { -1.0 } else { 1.0 };
+    ORDERS
+        .iter()
+        .flat_map(|p| {
+            (0..8u8).map(move |g| [(p[0], sign(g, 0)), (p[1], sign(g, 1)), (p[2], sign(g, 2))])
+        })
+        .collect()
+}
+
 /// Skew-symmetric matrix `[v]×`.
 pub fn skew(v: DVec3) -> DMat3 {
     DMat3::from_cols(

@@ -170,38 +170,28 @@ pub(crate) struct GyroFinding {
     pub after_deg: f64,
 }
 
-/// The 48 signed permutation matrices, identity first, then sign-only, then permutations.
+/// The 48 signed permutation matrices ([`crate::params::signed_permutations`]), with their
+/// descriptions.
 fn signed_permutations() -> Vec<(DMat3, String)> {
-    let perms: [[usize; 3]; 6] = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
     let axes = ["x", "y", "z"];
-    let mut out = Vec::with_capacity(48);
-    for p in perms {
-        for signs in 0..8u32 {
-            let s = [
-                if signs & 1 != 0 { -1.0 } else { 1.0 },
-                if signs & 2 != 0 { -1.0 } else { 1.0 },
-                if signs & 4 != 0 { -1.0 } else { 1.0 },
-            ];
-            // Row i of the matrix picks input axis p[i] with sign s[i]: fixed_i = s_i ω_{p_i}.
+    crate::params::signed_permutations()
+        .into_iter()
+        .map(|r| {
+            // Row i of the matrix picks input axis p_i with sign s_i: fixed_i = s_i ω_{p_i}.
             let mut cols = [DVec3::ZERO; 3];
-            for i in 0..3 {
-                cols[p[i]][i] = s[i];
+            for (i, &(p, s)) in r.iter().enumerate() {
+                cols[p][i] = s;
             }
-            let m = DMat3::from_cols(cols[0], cols[1], cols[2]);
-            let desc: Vec<String> = (0..3)
-                .map(|i| format!("{}{}", if s[i] < 0.0 { "-" } else { "" }, axes[p[i]]))
+            let desc: Vec<String> = r
+                .iter()
+                .map(|&(p, s)| format!("{}{}", if s < 0.0 { "-" } else { "" }, axes[p]))
                 .collect();
-            out.push((m, format!("({})", desc.join(", "))));
-        }
-    }
-    out
+            (
+                DMat3::from_cols(cols[0], cols[1], cols[2]),
+                format!("({})", desc.join(", ")),
+            )
+        })
+        .collect()
 }
 
 /// Windows used by the consistency check: (start, end) sample indices.
