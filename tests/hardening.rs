@@ -17,6 +17,9 @@ use std::f64::consts::PI;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+#[path = "common/broad.rs"]
+mod broad;
+
 const G: f64 = 9.80665;
 
 /// What a case produced: an error code, or "ok" plus the warnings/report keywords seen.
@@ -1140,9 +1143,9 @@ fn write_fuzz_seeds() {
 /// (the BROAD recordings next to the crate; skipped when absent) nor on clean simulations.
 #[test]
 fn no_false_saturation_or_magnitude_warnings() {
-    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad");
+    let dir = broad::broad_dir("05_undisturbed_slow_rotation_with_breaks_B.imu.csv");
     let mut checked = 0;
-    for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+    for entry in dir.iter().flat_map(std::fs::read_dir).flatten().flatten() {
         let name = entry.file_name().to_string_lossy().to_string();
         if !name.ends_with(".imu.csv") {
             continue;

@@ -1,5 +1,5 @@
-//! The three BROAD recordings (real data, `../shared/data/broad` next to the crate) import
-//! through the generic CSV reader, fast, and survive the export round trip.
+//! The three BROAD recordings (real data, see `common/broad.rs` for where they are looked for)
+//! import through the generic CSV reader, fast, and survive the export round trip.
 
 use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
 use std::path::PathBuf;
@@ -11,17 +11,11 @@ const TRIALS: [&str; 3] = [
     "31_disturbed_stationary_magnet_D",
 ];
 
+#[path = "common/broad.rs"]
+mod broad;
+
 fn broad_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad");
-    if d.join(format!("{}.imu.csv", TRIALS[0])).exists() {
-        Some(d)
-    } else {
-        println!(
-            "note: BROAD data not found at {}; test skipped",
-            d.display()
-        );
-        None
-    }
+    broad::broad_dir(&format!("{}.imu.csv", TRIALS[0]))
 }
 
 #[test]

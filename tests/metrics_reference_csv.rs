@@ -3,6 +3,9 @@
 use imu_selfcal::metrics::Reference;
 use imu_selfcal::ErrorCode;
 
+#[path = "common/broad.rs"]
+mod broad;
+
 const HEADER: &str = "t_s,qw,qx,qy,qz,pos_x_m,pos_y_m,pos_z_m,movement";
 
 #[test]
@@ -111,12 +114,11 @@ fn values_are_validated() {
 
 #[test]
 fn reads_the_broad_files_when_present() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad");
-    let path = dir.join("05_undisturbed_slow_rotation_with_breaks_B.ref.csv");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipped: {} not found", path.display());
+    let name = "05_undisturbed_slow_rotation_with_breaks_B.ref.csv";
+    let Some(dir) = broad::broad_dir(name) else {
         return;
     };
+    let text = std::fs::read_to_string(dir.join(name)).unwrap();
     let r = Reference::from_csv(&text, "05.ref.csv").unwrap();
     assert_eq!(r.len(), 59212);
     assert_eq!(r.q.iter().filter(|q| !q.is_finite()).count(), 2009);

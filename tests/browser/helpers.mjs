@@ -13,10 +13,13 @@ import { startServer } from '../../scripts/serve.mjs';
 export const ROOT = fileURLToPath(new URL('../../', import.meta.url));
 export const ARTIFACTS = join(ROOT, 'test-artifacts');
 export const CHROMIUM = '/usr/bin/chromium';
-export const BROAD = join(ROOT, '../shared/data/broad/14_undisturbed_slow_translation_with_breaks_B.imu.csv');
+/** The BROAD recordings' directory: `$IMU_SELFCAL_BROAD_DIR`, else `../shared/data/broad` next to
+ * the repository, as for the Rust and JS tests. */
+const BROAD_DIR = process.env.IMU_SELFCAL_BROAD_DIR ?? join(ROOT, '../shared/data/broad');
+export const BROAD = join(BROAD_DIR, '14_undisturbed_slow_translation_with_breaks_B.imu.csv');
 export const BROAD_REF = BROAD.replace(/\.imu\.csv$/, '.ref.csv');
 /** A magnet beside a still device: the magnetometer is disregarded (MAG_INCONSISTENT). */
-export const BROAD_MAGNET = join(ROOT, '../shared/data/broad/31_disturbed_stationary_magnet_D.imu.csv');
+export const BROAD_MAGNET = join(BROAD_DIR, '31_disturbed_stationary_magnet_D.imu.csv');
 
 /** Why the browser tests cannot run here, or null. */
 export function skipReason() {

@@ -1,11 +1,16 @@
 // Shared helpers of the JS tests.
 import { spawnSync } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
+import { join, sep } from 'node:path';
 import * as lib from '../../js/index.js';
 
 export const ROOT = fileURLToPath(new URL('../../', import.meta.url));
 export const CLI = fileURLToPath(new URL('../../bin/imu-selfcal.mjs', import.meta.url));
-export const BROAD = fileURLToPath(new URL('../../../shared/data/broad/', import.meta.url));
+/** The BROAD recordings' directory (with a trailing separator): `$IMU_SELFCAL_BROAD_DIR`, else
+ * `../shared/data/broad/` next to the repository, as for the Rust tests. */
+export const BROAD = process.env.IMU_SELFCAL_BROAD_DIR
+  ? join(process.env.IMU_SELFCAL_BROAD_DIR, sep)
+  : fileURLToPath(new URL('../../../shared/data/broad/', import.meta.url));
 
 await lib.init();
 export { lib };
