@@ -4,7 +4,7 @@
 use crate::error::{Error, ErrorCode, Result};
 use crate::options::CalibrationOptions;
 use crate::params::{block_of, param_names, SensorModel, N_PARAMS};
-use crate::recording::{Recording, Warning};
+use crate::recording::{Recording, Warning, WarningCode};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -92,17 +92,17 @@ pub struct CalibrationSource {
 
 /// Codes of the adjustment's warnings that qualify the calibration itself (not only the
 /// recording it came from): a calibration saved with one of them carries it ([`Calibration::warnings`]).
-pub const TRUST_WARNINGS: &[&str] = &[
-    "PRIOR_CONFLICT",
-    "ONE_POSE",
-    "MAG_INCONSISTENT",
-    "MAG_REJECTED",
-    "MAG_AXES",
-    "GYRO_BIAS_WANDER",
-    "NO_REST",
-    "LOW_RATE",
-    "SATURATION",
-    "SENSOR_CONSTANT",
+pub const TRUST_WARNINGS: &[WarningCode] = &[
+    WarningCode::PriorConflict,
+    WarningCode::OnePose,
+    WarningCode::MagInconsistent,
+    WarningCode::MagRejected,
+    WarningCode::MagAxes,
+    WarningCode::GyroBiasWander,
+    WarningCode::NoRest,
+    WarningCode::LowRate,
+    WarningCode::Saturation,
+    WarningCode::SensorConstant,
 ];
 
 impl Calibration {
@@ -275,7 +275,7 @@ pub struct Span {
 }
 
 /// What the solver did (in the spirit of Ceres' `Solver::Summary`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Gauss–Newton/LM iterations over all stages.
     pub iterations: usize,
@@ -292,8 +292,8 @@ pub struct Summary {
     /// The robust cost at the solution, with the final constraints and weights: the stages
     /// add constraints and the GLRT removes disturbed spans, so it may exceed `initial_cost`.
     pub final_cost: f64,
-    /// Why the solver stopped: `converged (cost)`, `converged (step)`, `max iterations`, …
-    pub termination: String,
+    /// Why the solver stopped (its last stage).
+    pub termination: Termination,
     /// Wall time of the adjustment (ms), when a clock is available.
     pub time_ms: f64,
     /// Samples of the input and samples the adjustment used (after block averaging).
@@ -346,7 +346,7 @@ pub struct Navigation {
     ///   its magnitude is outside any earth field's): the heading is consistent over the
     ///   recording but its zero is the local field's direction, not magnetic north;
     /// - `relative`: no magnetometer; the heading at the start is 0.
-    pub heading: String,
+    pub heading: Heading,
     /// The field the magnetic heading is measured against (`None` without a magnetometer).
     pub heading_reference: Option<HeadingReference>,
 }
@@ -389,11 +389,63 @@ pub struct CalibrationResult {
     pub disturbed_spans: Vec<Span>,
 }
 
+crate::string_enum::string_enum! {
+    /// Why the solver stopped ([`Summary::termination`]; serialised as the string shown).
+    #[non_exhaustive]
+    pub enum Termination {
+        /// The robust cost decreased by less than `CalibrationOptions::cost_tolerance`.
+        ConvergedCost => "converged (cost)",
+        /// No parameter moved by more than `CalibrationOptions::step_tolerance` prior σ.
+        ConvergedStep => "converged (step)",
+        /// No damped step decreased the cost.
+        ConvergedNoDecrease => "converged (no decrease)",
+        /// `CalibrationOptions::max_iterations` ran out.
+        MaxIterations => "max iterations",
+    }
+}
+
+crate::string_enum::string_enum! {
+    /// What the heading is referred to ([`Navigation::heading`]; serialised in lower case).
+    #[non_exhaustive]
+    pub enum Heading {
+        /// Magnetic north, taken as the direction of the field at `heading_reference`.
+        Absolute => "absolute",
+        /// The local field's direction: consistent over the recording, but not magnetic north.
+        Local => "local",
+        /// No magnetometer: the heading at the start is 0.
+        Relative => "relative",
+    }
+}
+
+/// An empty navigation has no magnetometer.
+impl Default for Heading {
+    fn default() -> Self {
+        Heading::Relative
+    }
+}
+
+crate::string_enum::string_enum! {
+    /// A stage of the calibration as [`Progress`] reports it (serialised in lower case).
+    #[non_exhaustive]
+    pub enum Stage {
+        /// Rest periods and noise levels.
+        Detect => "detect",
+        /// The adjustment (its stages: rests, magnetometer, inertial, everything).
+        Solve => "solve",
+        /// GLRT rounds: re-adjustments without the magnetically disturbed spans.
+        Glrt => "glrt",
+        /// The navigation solution.
+        Navigate => "navigate",
+        /// Finished.
+        Done => "done",
+    }
+}
+
 /// Progress report passed to the callback of [`calibrate_with_progress`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Progress {
-    /// `detect`, `solve`, `glrt`, `navigate`, `done`.
-    pub stage: &'static str,
+    /// Where the calibration is.
+    pub stage: Stage,
     /// Iteration within the stage.
     pub iteration: usize,
     /// The stage's current robust cost (dimensionless).
@@ -433,7 +485,7 @@ fn push_apply_warnings(out: &mut Recording, cal: &Calibration) {
         .is_some_and(|ps| !ps.is_empty() && ps.iter().all(|p| !p.estimated));
     if out.mag.is_some() && mag_not_estimated {
         out.warnings.push(crate::recording::Warning {
-            code: "MAG_NOT_CALIBRATED".into(),
+            code: WarningCode::MagNotCalibrated,
             message: "this calibration did not estimate the magnetometer (it was made without one, with it switched off, or found its field inconsistent): the magnetometer's samples are corrected by its prior values only, which are no calibration unless options.prior gave one".into(),
             sample: None,
         });
@@ -467,7 +519,7 @@ fn made_with_warnings(cal: &Calibration) -> Option<Warning> {
         })
         .collect();
     Some(Warning {
-        code: "CALIBRATION_WARNINGS".into(),
+        code: WarningCode::CalibrationWarnings,
         message: format!(
             "the calibration applied was made with {} warning(s), which hold for it wherever it is used: {}",
             list.len(),

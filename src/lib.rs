@@ -133,14 +133,15 @@ pub(crate) mod robust;
 pub mod sim;
 pub(crate) mod solver;
 pub mod strapdown;
+mod string_enum;
 
 /// The version of this crate (and of the npm package built from it).
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub use calibration::{
     apply, apply_in_place, calibrate, calibrate_owned, calibrate_owned_with_progress,
-    calibrate_with_progress, Calibration, CalibrationResult, CalibrationSource, Navigation,
-    ParameterReport, Progress, Summary, TRUST_WARNINGS,
+    calibrate_with_progress, Calibration, CalibrationResult, CalibrationSource, Heading,
+    Navigation, ParameterReport, Progress, Stage, Summary, Termination, TRUST_WARNINGS,
 };
 pub use error::{Error, ErrorCode, Result};
 /// The vector and quaternion types of the public API ([`glam::DVec3`], [`glam::DQuat`]),
@@ -148,4 +149,4 @@ pub use error::{Error, ErrorCode, Result};
 pub use glam;
 pub use options::CalibrationOptions;
 pub use params::{SensorModel, N_PARAMS};
-pub use recording::{Recording, Stream, Warning};
+pub use recording::{Recording, Stream, Warning, WarningCode};

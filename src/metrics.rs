@@ -19,7 +19,7 @@
 //!   reference position over ±[`VELOCITY_HALF_WINDOW_S`]: `v_k = (p_{k+N} − p_{k−N}) / (t_{k+N} − t_{k−N})`.
 
 use crate::error::{Error, ErrorCode, Result};
-use crate::recording::{Recording, Warning};
+use crate::recording::{Recording, Warning, WarningCode};
 use crate::strapdown::{
     gravity_enu, integrate_navigation, integrate_orientation, midpoint_force, quat_log,
 };
@@ -777,7 +777,7 @@ pub fn trivial_baseline(rec: &Recording, gravity: f64) -> Recording {
     let mut out = rec.clone();
     if count == 0 || mag_sum <= 0.0 || !gravity.is_finite() || gravity <= 0.0 {
         out.warnings.push(Warning {
-            code: "NO_REST".into(),
+            code: WarningCode::NoRest,
             message: "no rest period found: the trivial baseline leaves the signals unchanged"
                 .into(),
             sample: None,

@@ -14,7 +14,7 @@
 //! velocity drift between two rests removed linearly, and loop closures applied as a linear
 //! position correction over their span.
 
-use crate::calibration::{HeadingReference, Navigation, Span};
+use crate::calibration::{Heading, HeadingReference, Navigation, Span};
 use crate::error::Result;
 use crate::options::{CalibrationOptions, EarthField};
 use crate::recording::Recording;
@@ -167,9 +167,9 @@ pub fn navigate(
     let m_ref_n = reference.map(|r| initial_attitude(r.f, Some(r.m)) * r.m);
     let heading_reference = reference.map(|r| r.describe(opts.earth_field.as_ref()));
     let heading = match &heading_reference {
-        None => "relative",
-        Some(h) if h.is_earth_field == Some(false) => "local",
-        Some(_) => "absolute",
+        None => Heading::Relative,
+        Some(h) if h.is_earth_field == Some(false) => Heading::Local,
+        Some(_) => Heading::Absolute,
     };
     let q0 = match (m_ref_n, mag) {
         (Some(mrn), Some(m)) => {
@@ -394,7 +394,7 @@ pub fn navigate(
         p,
         rest,
         mag_weight,
-        heading: heading.to_string(),
+        heading,
         heading_reference,
     })
 }
@@ -563,8 +563,8 @@ mod tests {
         let nav = run(None);
         let r = nav.heading_reference.unwrap();
         assert_eq!(
-            (nav.heading.as_str(), r.t_start, r.is_earth_field),
-            ("absolute", 0.0, None)
+            (nav.heading, r.t_start, r.is_earth_field),
+            (Heading::Absolute, 0.0, None)
         );
         assert!((r.inclination_deg - 49.69).abs() < 0.01, "{r:?}");
         assert!((heading_err(&nav, 500).to_degrees() - 45.0).abs() < 1.0);
@@ -575,8 +575,8 @@ mod tests {
         let nav = run(Some(declared));
         let r = nav.heading_reference.unwrap();
         assert_eq!(
-            (nav.heading.as_str(), r.t_start, r.is_earth_field),
-            ("absolute", 4.0, Some(true))
+            (nav.heading, r.t_start, r.is_earth_field),
+            (Heading::Absolute, 4.0, Some(true))
         );
         assert!((r.magnitude_ut - 44.72).abs() < 0.01, "{r:?}");
         let err = heading_err(&nav, 500).to_degrees();
@@ -586,8 +586,8 @@ mod tests {
         let nav = run(Some(elsewhere));
         let r = nav.heading_reference.unwrap();
         assert_eq!(
-            (nav.heading.as_str(), r.t_start, r.is_earth_field),
-            ("local", 0.0, Some(false))
+            (nav.heading, r.t_start, r.is_earth_field),
+            (Heading::Local, 0.0, Some(false))
         );
         // Without a magnetometer there is no reference.
         let opts = CalibrationOptions {
@@ -596,8 +596,8 @@ mod tests {
         };
         let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[]).unwrap();
         assert_eq!(
-            (nav.heading.as_str(), nav.heading_reference),
-            ("relative", None)
+            (nav.heading, nav.heading_reference),
+            (Heading::Relative, None)
         );
     }
 

@@ -33,12 +33,67 @@ pub mod limits {
 /// [`Recording::from_streams`].
 const MAX_RESAMPLE_FACTOR: usize = 100;
 
+crate::string_enum::string_enum! {
+    /// What a [`Warning`] is about: a stable code, serialised in SCREAMING_SNAKE_CASE (the JS
+    /// `WarningCode`). Codes never change meaning once released; a later version may add some,
+    /// so a `match` outside this crate ends with a `_` arm.
+    #[non_exhaustive]
+    pub enum WarningCode {
+        /// A code this library does not emit, kept as it was written: from a recording or a
+        /// calibration made elsewhere or by a later version.
+        other Other(String),
+        /// A gap in the time stamps (several sampling intervals without a sample).
+        Gap => "GAP",
+        /// Streams on their own time bases were resampled onto one.
+        Resampled => "RESAMPLED",
+        /// The magnetometer's median magnitude is plausible in µT only as milligauss or the like.
+        MagMagnitude => "MAG_MAGNITUDE",
+        /// The magnetometer reads one value throughout (it is left out).
+        MagConstant => "MAG_CONSTANT",
+        /// The magnetometer holds one value over stretches (those take no part).
+        MagStuck => "MAG_STUCK",
+        /// The accelerometer or the gyro reads one value throughout.
+        SensorConstant => "SENSOR_CONSTANT",
+        /// Samples at a sensor's range limit (clipped).
+        Saturation => "SATURATION",
+        /// Sensor events without a value were dropped (the JS capture).
+        EventsDropped => "EVENTS_DROPPED",
+        /// No rest period was found.
+        NoRest => "NO_REST",
+        /// Every rest is in one pose: advice for a better recording.
+        OnePose => "ONE_POSE",
+        /// Sampled below about 25 Hz: the integration of walking or hand motion is inaccurate.
+        LowRate => "LOW_RATE",
+        /// A declared loop closure could not be used (outside the recording, not at rest, …).
+        LoopClosureSkipped => "LOOP_CLOSURE_SKIPPED",
+        /// The motion contradicts a declared loop closure, which is not applied.
+        LoopClosureRejected => "LOOP_CLOSURE_REJECTED",
+        /// The gyro bias changes between rests more than assumed.
+        GyroBiasWander => "GYRO_BIAS_WANDER",
+        /// The magnetometer's field disagrees with the gyro and accelerometer.
+        MagInconsistent => "MAG_INCONSISTENT",
+        /// Most relative magnetic updates disagree with the gyro (spikes, a swapped axis).
+        MagRejected => "MAG_REJECTED",
+        /// The magnetometer's axes, as written, do not turn with the gyro's; another reading of
+        /// them does. It is left out.
+        MagAxes => "MAG_AXES",
+        /// The field is not the earth's (magnitude, or the declared earth field).
+        FieldNotEarth => "FIELD_NOT_EARTH",
+        /// The data do not fit the sensor model (swapped axes, wrong units, a drifting bias).
+        PriorConflict => "PRIOR_CONFLICT",
+        /// The calibration applied did not estimate the magnetometer, which is corrected by its
+        /// prior values only.
+        MagNotCalibrated => "MAG_NOT_CALIBRATED",
+        /// The calibration applied was made with trust warnings, which hold wherever it is used.
+        CalibrationWarnings => "CALIBRATION_WARNINGS",
+    }
+}
+
 /// A problem that does not stop processing but that the user should know about.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Warning {
-    /// Stable machine-readable code in SCREAMING_SNAKE_CASE, e.g. `GAP`, `ONE_POSE`,
-    /// `PRIOR_CONFLICT` (the JS `WarningCode`).
-    pub code: String,
+    /// What it is about (serialised as its stable code, e.g. `GAP`, `ONE_POSE`).
+    pub code: WarningCode,
     /// What was found, for a person (may be reworded between releases).
     pub message: String,
     /// 0-based sample index, when it concerns one sample.
@@ -202,7 +257,7 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
     if let Some(i) = dts.iter().position(|&d| is_gap(d, dt_med)) {
         let count = dts.iter().filter(|&&d| is_gap(d, dt_med)).count();
         warnings.push(Warning {
-            code: "GAP".into(),
+            code: WarningCode::Gap,
             message: format!(
                 "{count} gap(s) in the time base; the first is {:.3} s long after sample {i} (median interval {:.4} s)",
                 dts[i], dt_med
@@ -267,7 +322,7 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
         // milligauss (10× µT), which the range check above cannot tell apart.
         if mag_med > limits::MAG_MEDIAN_SUSPECT_UT && mag_med <= limits::MAG_MEDIAN_RANGE.1 {
             warnings.push(Warning {
-                code: "MAG_MAGNITUDE".into(),
+                code: WarningCode::MagMagnitude,
                 message: format!(
                     "median magnetometer magnitude is {mag_med:.1} uT, far above Earth's 25–65 uT — milligauss? (1 mG = 0.1 uT)"
                 ),
@@ -277,14 +332,14 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
         let runs = stuck_runs(m, t);
         if m.iter().all(|v| *v == m[0]) {
             warnings.push(Warning {
-                code: "MAG_CONSTANT".into(),
+                code: WarningCode::MagConstant,
                 message: "the magnetometer never changes; it will not be used".into(),
                 sample: None,
             });
         } else if let Some(&(a, b)) = runs.first() {
             let total: usize = runs.iter().map(|(a, b)| b - a).sum();
             warnings.push(Warning {
-                code: "MAG_STUCK".into(),
+                code: WarningCode::MagStuck,
                 message: format!(
                     "the magnetometer repeats one value from {:.2} s to {:.2} s ({} samples){}: stuck or dropped out; {} samples ({:.0} % of the recording) in such stretches are not used",
                     t[a],
@@ -308,7 +363,7 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
     for (name, v) in [("accelerometer", &acc), ("gyroscope", &gyr)] {
         if v.iter().all(|x| *x == v[0]) {
             warnings.push(Warning {
-                code: "SENSOR_CONSTANT".into(),
+                code: WarningCode::SensorConstant,
                 message: format!("the {name} never changes (stuck sensor?)"),
                 sample: None,
             });
@@ -499,7 +554,7 @@ impl Recording {
         rec.warnings.insert(
             0,
             Warning {
-                code: "RESAMPLED".into(),
+                code: WarningCode::Resampled,
                 message: format!(
                     "streams resampled onto a uniform {rate:.3} Hz time base from {t0:.4} s to {t1:.4} s ({n} samples)"
                 ),
@@ -597,7 +652,7 @@ fn saturation_warnings(acc: &[DVec3], gyr: &[DVec3], warnings: &mut Vec<Warning>
             }
             if count >= 3 {
                 warnings.push(Warning {
-                    code: "SATURATION".into(),
+                    code: WarningCode::Saturation,
                     message: format!(
                         "the {name} {axis} axis stays at ±{m:.4} {unit} for {count} samples (first at sample {}): clipped at the sensor's range? Those samples under-read the motion",
                         first.unwrap_or(0)

@@ -13,7 +13,10 @@
 //! sliding windows marks gradual magnetic disturbances; their factors get weight 0 and the
 //! adjustment is repeated until the set stops changing.
 
-use crate::calibration::{Calibration, CalibrationResult, NoiseLevels, Progress, Span, Summary};
+use crate::calibration::{
+    Calibration, CalibrationResult, Heading, NoiseLevels, Progress, Span, Stage, Summary,
+    Termination,
+};
 use crate::detect::{detect_rest, estimate_noise};
 use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
@@ -22,7 +25,7 @@ use crate::params::{
     idx, Jac3, JacInertial, JacMag, ModelMatrices, ParamVector, SensorModel, BLOCKS, INERTIAL,
     N_PARAMS,
 };
-use crate::recording::{median, Recording, Warning};
+use crate::recording::{median, Recording, Warning, WarningCode};
 use crate::robust::Loss;
 use crate::strapdown::{relative, Preintegration};
 use glam::{DMat3, DQuat, DVec3};
@@ -180,7 +183,7 @@ fn mag_rejected_warning(last: &Pass, stuck: &[bool]) -> Option<Warning> {
     }
     let share = down as f64 / count.max(1) as f64;
     (count > 0 && share > MAG_REJECTED_SHARE).then(|| Warning {
-        code: "MAG_REJECTED".into(),
+        code: WarningCode::MagRejected,
         message: format!(
             "{:.0} % of the magnetometer's relative updates disagree with the gyro and were down-weighted (over {:.0} % is more than a disturbed place explains): spikes, a swapped or inverted magnetometer axis, or a field that changes everywhere. The magnetometer is as good as uncalibrated and the heading it gives is not to be trusted; check its axes against the gyro's, or switch it off (use_magnetometer: false)",
             100.0 * share,
@@ -194,7 +197,7 @@ fn mag_rejected_warning(last: &Pass, stuck: &[bool]) -> Option<Warning> {
 /// reading of them does (`mag_axes`).
 fn mag_axes_warning(v: &crate::mag_axes::AxesVerdict) -> Warning {
     Warning {
-        code: "MAG_AXES".into(),
+        code: WarningCode::MagAxes,
         message: format!(
             "the magnetometer's axes do not turn with the gyro's: as written, its field changes unlike the gyro's rotations ({} residual {:.0} % of the change over {} turns of 30°), but read as {} it fits them ({:.0} %). Its axes are in another order or have wrong signs (or the gyro's are). The calibration and the trajectory go on without the magnetometer (its data are kept as they are); fix its columns and run again for a magnetic heading",
             v.statistic,
@@ -897,7 +900,7 @@ impl<'a> Problem<'a> {
 struct Solve {
     model: SensorModel,
     iterations: usize,
-    termination: String,
+    termination: Termination,
     last: Pass,
 }
 
@@ -922,7 +925,15 @@ fn lm_on_subset(
     }
     let subset = prob.free;
     let sol = lm_iterations(
-        prob, start, max_iter, tukey, disturbed, opts, progress, "solve", fraction,
+        prob,
+        start,
+        max_iter,
+        tukey,
+        disturbed,
+        opts,
+        progress,
+        Stage::Solve,
+        fraction,
     );
     prob.free = all_free;
     Ok((sol?, subset))
@@ -937,12 +948,12 @@ fn lm_iterations(
     disturbed: &[bool],
     opts: &CalibrationOptions,
     progress: &mut dyn FnMut(Progress) -> bool,
-    stage: &'static str,
+    stage: Stage,
     fraction: (f64, f64),
 ) -> Result<Solve> {
     let mut model = start;
     let mut lambda = 1e-6;
-    let mut termination = "max iterations".to_string();
+    let mut termination = Termination::MaxIterations;
     let mut it = 0;
     let mut cur = prob.pass(&model, true, tukey, disturbed, false, None)?;
     'iterations: while it < max_iter {
@@ -1030,9 +1041,9 @@ fn lm_iterations(
                 lambda = (lambda / 3.0).max(1e-9);
                 accepted = true;
                 if rel < opts.cost_tolerance {
-                    termination = "converged (cost)".into();
+                    termination = Termination::ConvergedCost;
                 } else if max_step < opts.step_tolerance {
-                    termination = "converged (step)".into();
+                    termination = Termination::ConvergedStep;
                 } else {
                     break;
                 }
@@ -1049,7 +1060,7 @@ fn lm_iterations(
             lambda *= 10.0;
         }
         if !accepted {
-            termination = "converged (no decrease)".into();
+            termination = Termination::ConvergedNoDecrease;
             break;
         }
     }
@@ -1311,7 +1322,7 @@ fn finish(
         use_mag,
         &rejected_closures,
     )?;
-    if let (Some(r), "local") = (&navigation.heading_reference, navigation.heading.as_str()) {
+    if let (Some(r), Heading::Local) = (&navigation.heading_reference, navigation.heading) {
         let why = match &opts.earth_field {
             Some(e) => format!(
                 "no undisturbed rest period sees the declared earth field ({:.1} µT, inclination {:.1}°, within {:.0} % and {:.1}°)",
@@ -1337,7 +1348,7 @@ fn finish(
             _ => String::new(),
         };
         summary.warnings.push(Warning {
-            code: "FIELD_NOT_EARTH".into(),
+            code: WarningCode::FieldNotEarth,
             message: format!(
                 "the heading is measured against the field at t = {:.1}–{:.1} s ({:.1} µT, inclination {:.1}°), which is not the earth's: {why}{flipped}. The heading is consistent over the recording, but its zero is that field's direction, not magnetic north",
                 r.t_start, r.t_end, r.magnitude_ut, r.inclination_deg
@@ -1355,7 +1366,7 @@ fn finish(
             for w in summary
                 .warnings
                 .iter_mut()
-                .filter(|w| w.code == "MAG_MAGNITUDE")
+                .filter(|w| w.code == WarningCode::MagMagnitude)
             {
                 w.message.push_str(&format!(
                     ". After calibration the field is {med:.1} µT, an earth field's: it was the sensor's hard iron, not the unit"
@@ -1367,7 +1378,7 @@ fn finish(
     calibration.warnings = summary
         .warnings
         .iter()
-        .filter(|w| crate::calibration::TRUST_WARNINGS.contains(&w.code.as_str()))
+        .filter(|w| crate::calibration::TRUST_WARNINGS.contains(&w.code))
         .cloned()
         .collect();
     calibration.source = Some(crate::calibration::CalibrationSource {
@@ -1383,7 +1394,7 @@ fn finish(
     });
     summary.time_ms = now_ms() - t_start;
     progress(Progress {
-        stage: "done",
+        stage: Stage::Done,
         iteration: summary.iterations,
         cost: final_cost,
         fraction: 1.0,
@@ -1483,7 +1494,7 @@ fn one_pose_warning(
         String::new()
     };
     Warning {
-        code: "ONE_POSE".into(),
+        code: WarningCode::OnePose,
         message: format!(
             "the {} rest period(s) are all in one pose (gravity within {spread_deg:.1}° in the sensor frame), so they show the accelerometer along one axis only; across it, the motion must tell the accelerometer's bias from a tilt of the gyro against it, which turns about the vertical alone cannot{known}{left}. For a better calibration, also rest the device for a few seconds on two or three other faces",
             rests.len(),
@@ -1552,7 +1563,7 @@ fn prior_conflict_warning(
         .collect();
     let listed: Vec<String> = failed.into_iter().map(|(_, _, s)| s).collect();
     Some(Warning {
-        code: "PRIOR_CONFLICT".into(),
+        code: WarningCode::PriorConflict,
         message: format!(
             "the data do not fit the sensor model: the estimate of {} is far beyond a consumer IMU's errors (prior test, p < {PRIOR_CONFLICT_P:.0e}). Check the axes (swapped, or with a wrong sign), the units (deg/s vs rad/s, g, µT) and that the three sensors are in one rigid device; a bias that drifts during the recording (a sensor warming up) also does this. Until then the calibration and the trajectory are not to be trusted. If the sensor's errors really are that large, widen {} to match",
             listed.join("; "),
@@ -1578,7 +1589,7 @@ fn adjust(
     report(
         progress,
         Progress {
-            stage: "detect",
+            stage: Stage::Detect,
             iteration: 0,
             cost: 0.0,
             fraction: 0.0,
@@ -1590,7 +1601,7 @@ fn adjust(
     let noise_in = estimate_noise(rec, &rests_in, &opts.noise);
     if rests_in.is_empty() {
         warnings.push(Warning {
-            code: "NO_REST".into(),
+            code: WarningCode::NoRest,
             message: "no rest period found: accelerometer and gyro bias rest on the magnetometer and the prior only; keep the device still for a second at the start and end".into(),
             sample: None,
         });
@@ -1602,7 +1613,7 @@ fn adjust(
     if rate < 25.0 {
         // Strapdown over 1/rate-long intervals cannot follow hand or walking motion (1–5 Hz).
         warnings.push(Warning {
-            code: "LOW_RATE".into(),
+            code: WarningCode::LowRate,
             message: format!(
                 "the recording is sampled at {rate:.1} Hz; below about 25 Hz the integration of walking or hand motion is inaccurate and the calibration weakly determined — record at 50–200 Hz"
             ),
@@ -1713,10 +1724,10 @@ fn adjust(
         let what = format!(
             " Nothing is known of the motion in a gap: no constraint crosses one ({skipped_across_gaps} between rest periods left out), and the navigation joins the trajectory across it, so the positions after a gap carry its unknown displacement"
         );
-        match warnings.iter_mut().find(|w| w.code == "GAP") {
+        match warnings.iter_mut().find(|w| w.code == WarningCode::Gap) {
             Some(w) => w.message.push_str(&what),
             None => warnings.push(Warning {
-                code: "GAP".into(),
+                code: WarningCode::Gap,
                 message: format!("gap(s) in the time base.{what}"),
                 sample: None,
             }),
@@ -1735,7 +1746,7 @@ fn adjust(
             ));
         } else {
             warnings.push(Warning {
-                code: "LOOP_CLOSURE_SKIPPED".into(),
+                code: WarningCode::LoopClosureSkipped,
                 message: format!(
                     "loop closure from t = {:.3} s to {:.3} s: the recording runs from {:.3} s to {:.3} s; skipped",
                     lc.t_a,
@@ -1757,7 +1768,7 @@ fn adjust(
             ));
         } else {
             warnings.push(Warning {
-                code: "LOOP_CLOSURE_SKIPPED".into(),
+                code: WarningCode::LoopClosureSkipped,
                 message:
                     "returns_to_start needs a rest period at the start and at the end; none found"
                         .into(),
@@ -1773,7 +1784,7 @@ fn adjust(
                 let to = index_at(tb);
                 if to > from + 1 && across_gap(from, to) {
                     warnings.push(Warning {
-                        code: "LOOP_CLOSURE_SKIPPED".into(),
+                        code: WarningCode::LoopClosureSkipped,
                         message: format!("loop closure from t = {ta:.3} s to {tb:.3} s: there is a gap in the time stamps between them, and the motion during it is unknown; left out of the adjustment (the trajectory is still closed there)"),
                         sample: Some(ka * block),
                     });
@@ -1783,7 +1794,7 @@ fn adjust(
                 }
             }
             None => warnings.push(Warning {
-                code: "LOOP_CLOSURE_SKIPPED".into(),
+                code: WarningCode::LoopClosureSkipped,
                 message: format!("loop closure from t = {ta:.3} s: that time is not in a rest period, so the velocity there is unknown; left out of the adjustment (the trajectory is still closed there)"),
                 sample: Some(ka * block),
             }),
@@ -1898,7 +1909,7 @@ fn adjust(
         &disturbed,
         opts,
         progress,
-        "solve",
+        Stage::Solve,
         (0.05, 0.15),
     )?;
     // The gyro bias of real sensors wanders between rests (BROAD: ~0.02 °/s over a minute),
@@ -1915,7 +1926,7 @@ fn adjust(
         }
         if change > assumed && significant {
             warnings.push(Warning {
-                code: "GYRO_BIAS_WANDER".into(),
+                code: WarningCode::GyroBiasWander,
                 message: format!(
                     "the gyro bias changes by about {:.4} °/s between rest periods, more than the {:.4} °/s assumed (options.instability.gyr_bias): the constraints between rests (levelling, zero velocity{}) were widened to match. Usual for consumer gyros warming up; a constant-bias calibration cannot follow it",
                     change.to_degrees(),
@@ -2004,7 +2015,7 @@ fn adjust(
         &disturbed,
         opts,
         progress,
-        "solve",
+        Stage::Solve,
         // from where the stages before it ended (the magnetometer's and the inertial-only one
         // run only with a magnetometer)
         (
@@ -2041,7 +2052,7 @@ fn adjust(
             report(
                 progress,
                 Progress {
-                    stage: "glrt",
+                    stage: Stage::Glrt,
                     iteration: rounds,
                     cost: sol.last.cost,
                     fraction: 0.7 + 0.05 * rounds as f64,
@@ -2055,7 +2066,7 @@ fn adjust(
                 &disturbed,
                 opts,
                 progress,
-                "solve",
+                Stage::Solve,
                 (0.75, 0.85),
             )?;
             total_iter += sol.iterations;
@@ -2066,7 +2077,7 @@ fn adjust(
     report(
         progress,
         Progress {
-            stage: "glrt",
+            stage: Stage::Glrt,
             iteration: rounds,
             cost: sol.last.cost,
             fraction: 0.85,
@@ -2102,7 +2113,7 @@ fn adjust(
             let thr = chi2_quantile(k as f64, opts.glrt.p_value);
             if chi2 > thr {
                 warnings.push(Warning {
-                    code: "MAG_INCONSISTENT".into(),
+                    code: WarningCode::MagInconsistent,
                     message: format!(
                         "the magnetometer's field disagrees with the gyro and accelerometer: it is disturbed in a way the robust weights did not catch (a magnet or steel close by). So the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration). The heading still uses the field where it looked homogeneous; to keep it out entirely, switch the magnetometer off (use_magnetometer: false). For a calibrated magnetometer, record away from the disturbance. (Test: χ² = {chi2:.0} > {thr:.0} between the gyro bias and g-sensitivity found with and without the magnetometer)"
                     ),
@@ -2131,7 +2142,7 @@ fn adjust(
                 sol = Solve {
                     model: m,
                     iterations: sol.iterations,
-                    termination: sol_i.termination.clone(),
+                    termination: sol_i.termination,
                     last,
                 };
             }
@@ -2198,7 +2209,7 @@ fn adjust(
         if u > CUPT_REJECT_U {
             rejected_closures.push(which);
             warnings.push(Warning {
-                code: "LOOP_CLOSURE_REJECTED".into(),
+                code: WarningCode::LoopClosureRejected,
                 message: format!(
                     "the loop closure from t = {ta:.3} s to {tb:.3} s disagrees with the motion ({u:.0} σ): the sensor does not seem to have been at the same place then. {} and the trajectory is not closed there; check the times",
                     if opts.robust {
@@ -2214,7 +2225,7 @@ fn adjust(
     report(
         progress,
         Progress {
-            stage: "navigate",
+            stage: Stage::Navigate,
             iteration: total_iter,
             cost: final_pass.cost,
             fraction: 0.9,

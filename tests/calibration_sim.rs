@@ -4,7 +4,7 @@
 use imu_selfcal::metrics::{evaluate, Reference};
 use imu_selfcal::params::idx;
 use imu_selfcal::sim::{simulate, Scenario, SimConfig};
-use imu_selfcal::{calibrate, calibrate_with_progress, CalibrationOptions, ErrorCode};
+use imu_selfcal::{calibrate, calibrate_with_progress, CalibrationOptions, ErrorCode, Stage};
 
 #[test]
 fn torso_walk_calibration_beats_raw_and_finds_the_gyro_bias() {
@@ -36,7 +36,7 @@ fn torso_walk_calibration_beats_raw_and_finds_the_gyro_bias() {
     }
     assert_eq!(r.summary.rest_periods, 2);
     assert_eq!(r.navigation.q.len(), s.recording.len());
-    assert!(stages.contains(&"solve") && stages.last() == Some(&"done"));
+    assert!(stages.contains(&Stage::Solve) && stages.last() == Some(&Stage::Done));
 }
 
 #[test]
@@ -620,7 +620,7 @@ fn a_magnetometer_the_robust_weights_reject_is_named() {
             .summary
             .warnings
             .into_iter()
-            .map(|w| w.code)
+            .map(|w| w.code.to_string())
             .collect()
     };
     assert!(!codes(&s.recording).contains(&"MAG_REJECTED".to_string()));
@@ -842,7 +842,7 @@ fn a_loop_closure_the_motion_contradicts_is_named_and_not_applied() {
         .summary
         .warnings
         .iter()
-        .any(|w| w.code.starts_with("LOOP_")));
+        .any(|w| w.code.as_str().starts_with("LOOP_")));
     let n = r.navigation.p.len();
     assert!((r.navigation.p[n - 1] - r.navigation.p[0]).length() < 0.5);
 }

@@ -129,8 +129,8 @@ fn calibrate_sensibly(rec: &Recording) -> std::result::Result<CalibrationResult,
 /// "ok" outcome of a calibration, with the warnings the input and solver reported.
 fn calibrated(rec: &Recording, need_warning: Option<&str>) -> CaseResult {
     let r = calibrate_sensibly(rec)?;
-    let mut codes: Vec<String> = rec.warnings.iter().map(|w| w.code.clone()).collect();
-    codes.extend(r.summary.warnings.iter().map(|w| w.code.clone()));
+    let mut codes: Vec<String> = rec.warnings.iter().map(|w| w.code.to_string()).collect();
+    codes.extend(r.summary.warnings.iter().map(|w| w.code.to_string()));
     codes.dedup();
     if let Some(w) = need_warning {
         if !codes.iter().any(|c| c == w) {

@@ -1170,7 +1170,7 @@ fn export_round_trip_and_trajectory() {
         p,
         rest: (0..n).map(|i| !(20..380).contains(&i)).collect(),
         mag_weight: vec![1.0; n],
-        heading: "relative".into(),
+        heading: imu_selfcal::calibration::Heading::Relative,
         heading_reference: None,
     };
     let csv = trajectory_csv(&nav);
@@ -1715,7 +1715,7 @@ fn the_absolute_time_origin_is_returned_and_exported() {
             .collect(),
         rest: (0..n).map(|i| i < 20).collect(),
         mag_weight: vec![1.0; n],
-        heading: "relative".into(),
+        heading: imu_selfcal::calibration::Heading::Relative,
         heading_reference: None,
     };
     let t0 = 1_700_000_000.123;

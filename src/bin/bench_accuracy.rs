@@ -93,7 +93,11 @@ fn run_methods(
     raw.eval_ms = Some(started.elapsed().as_secs_f64() * 1e3);
     let baseline = trivial_baseline(rec, gravity);
     let mut trivial = score(&baseline);
-    if let Some(w) = baseline.warnings.iter().find(|w| w.code == "NO_REST") {
+    if let Some(w) = baseline
+        .warnings
+        .iter()
+        .find(|w| w.code == imu_selfcal::WarningCode::NoRest)
+    {
         trivial.error = Some(format!("{}: {}", w.code, w.message));
     }
     let started = Instant::now();
@@ -103,7 +107,7 @@ fn run_methods(
         Ok(res) => {
             let mut o = score(&res.corrected);
             o.time_ms = Some(elapsed_ms);
-            o.heading = Some(res.navigation.heading.clone());
+            o.heading = Some(res.navigation.heading.to_string());
             match fused_orientation_rmse(&res.navigation.q, reference) {
                 Ok(f) => o.fused = Some(f),
                 Err(e) => {
@@ -468,7 +472,11 @@ with {POSES} extra rest poses before the scenario (not DESIGN §9's scenarios; t
                     .map_err(|e| e.to_string())?;
                 let fused = fused_orientation_rmse(&res.navigation.q[k0..], &reference)
                     .map_err(|e| e.to_string())?;
-                let one_pose = res.summary.warnings.iter().any(|w| w.code == "ONE_POSE");
+                let one_pose = res
+                    .summary
+                    .warnings
+                    .iter()
+                    .any(|w| w.code == imu_selfcal::WarningCode::OnePose);
                 Ok((
                     (
                         raw.orientation_rmse_deg,

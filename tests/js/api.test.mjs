@@ -581,7 +581,7 @@ test('Recording.fromData: a JSON round trip, plain arrays, and the typed-array f
 // ---- the string-literal types of index.d.ts against the sources that emit them (they were
 // plain `string`; a code added in Rust must be added to the declarations)
 
-test('the declared WarningCode, Termination, FactorKind, ParameterName/Unit and Scenario are what the library emits', async () => {
+test('the declared WarningCode, Termination, Stage, FactorKind, ParameterName/Unit and Scenario are what the library emits', async () => {
   const { readFileSync, readdirSync } = await import('node:fs');
   const { join } = await import('node:path');
   const { ROOT } = await import('./helpers.mjs');
@@ -592,17 +592,27 @@ test('the declared WarningCode, Termination, FactorKind, ParameterName/Unit and 
   const rust = files('src', '.rs');
   const js = files('js', '.js');
   const found = (texts, re) => [...new Set(texts.flatMap((t) => [...t.matchAll(re)].map((m) => m[1])))].sort();
-  // Every warning is built as `Warning { code: "…".into(), … }` in Rust, `{ code: '…', … }` in JS.
-  const codes = [...found(rust, /\bcode: "([A-Z_]+)"/g), ...found(js, /\bcode: '([A-Z_]+)'/g)].sort();
+  // The strings of a Rust `string_enum!` (`Variant => "string",` lines inside `pub enum Name {`).
+  const enumStrings = (name) => {
+    const blocks = rust.flatMap((t) => [...t.matchAll(new RegExp(`pub enum ${name} \\{([\\s\\S]*?)\\n\\s*\\}`, 'g'))].map((m) => m[1]));
+    assert.equal(blocks.length, 1, `one enum ${name} in src/`);
+    return [...blocks[0].matchAll(/^\s*\w+ => "([^"]+)",$/gm)].map((m) => m[1]).sort();
+  };
+  // Rust's warnings have a `WarningCode`; the JS layer builds `{ code: '…', … }`.
+  const codes = [...new Set([...enumStrings('WarningCode'), ...found(js, /\bcode: '([A-Z_]+)'/g)])].sort();
   assert.ok(codes.includes('ONE_POSE') && codes.includes('RESAMPLED') && codes.includes('EVENTS_DROPPED'), codes.join(' '));
   assert.deepEqual([...(await dtsUnion('WarningCode'))].sort(), codes, 'WarningCode lists exactly the codes the sources emit');
-  // The solver's `termination = "…"` (and its initial value).
-  const terms = found(rust, /\btermination = "([^"]+)"/g);
+  // The solver's `Termination`.
+  const terms = enumStrings('Termination');
   assert.ok(terms.length >= 4, terms.join(' | '));
   assert.deepEqual([...(await dtsUnion('Termination'))].sort(), terms);
   const sim = lib.simulate('torso_walk', { seed: 4, duration: 8 });
   const res = lib.calibrate(sim.recording, { max_iterations: 4 });
   assert.ok(terms.includes(res.summary.termination), res.summary.termination);
+  // Progress stages (`Stage`) and what a heading is referred to (`Heading`).
+  assert.deepEqual([...(await dtsUnion('Stage'))].sort(), enumStrings('Stage'));
+  assert.deepEqual(enumStrings('Heading'), ['absolute', 'local', 'relative']);
+  assert.ok(enumStrings('Heading').includes(res.trajectory.heading), res.trajectory.heading);
   // FactorKind::name(): `FactorKind::Gravity => "gravity"`.
   const kinds = found(rust, /FactorKind::\w+ => "(\w+)"/g);
   assert.deepEqual([...(await dtsUnion('FactorKind'))].sort(), kinds);

@@ -38,7 +38,7 @@
 //!   `interval` (ms; the spec's interval between events).
 
 use glam::{DQuat, DVec3};
-use imu_selfcal::calibration::{Calibration, CalibrationResult, Navigation, Progress};
+use imu_selfcal::calibration::{Calibration, CalibrationResult, Heading, Navigation, Progress};
 use imu_selfcal::error::{Error, ErrorCode};
 use imu_selfcal::options::CalibrationOptions;
 use imu_selfcal::recording::{Recording, Stream, Warning};
@@ -765,7 +765,7 @@ fn navigation_to_js(nav: &Navigation) -> JsResult<JsValue> {
     let rest: Vec<u8> = nav.rest.iter().map(|&b| b as u8).collect();
     set(&o, "rest", Uint8Array::from(&rest[..]));
     set(&o, "magWeight", f64_array(&nav.mag_weight));
-    set(&o, "heading", nav.heading.clone());
+    set(&o, "heading", nav.heading.as_str());
     set(&o, "headingReference", to_js(&nav.heading_reference)?);
     Ok(o.into())
 }
@@ -808,7 +808,14 @@ fn navigation_from_js(v: &JsValue) -> JsResult<Navigation> {
         p,
         rest: rest.iter().map(|&x| x != 0.0).collect(),
         mag_weight: mw,
-        heading: opt_str(v, "heading")?.unwrap_or_else(|| "relative".into()),
+        heading: match opt_str(v, "heading")? {
+            None => Heading::Relative,
+            Some(h) => Heading::from_str_opt(&h).ok_or_else(|| {
+                opt_err(format!(
+                    "trajectory.heading is `{h}`: it must be absolute, local or relative"
+                ))
+            })?,
+        },
         heading_reference: {
             let h = get(v, "headingReference");
             if present(&h) {
@@ -852,7 +859,7 @@ pub fn calibrate(
         let mut cb = |p: Progress| -> bool {
             let Some(f) = &on_progress else { return true };
             let o = Object::new();
-            set(&o, "stage", p.stage);
+            set(&o, "stage", p.stage.as_str());
             set(&o, "iteration", p.iteration as f64);
             set(&o, "cost", p.cost);
             set(&o, "fraction", p.fraction);
