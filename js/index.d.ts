@@ -368,7 +368,11 @@ export interface CalibrationOptions {
   huber_k?: number;
   /** Tukey threshold (standardised residual). Default 4.685. */
   tukey_c?: number;
-  /** Gauss–Newton iterations with Huber on the magnetometer before Tukey. Default 4. */
+  /**
+   * The Huber warm-up before Tukey: at most this many iterations of the magnetometer stage
+   * (its blocks alone under Huber, the gyro held at the rests' calibration) before the full
+   * adjustment puts the magnetometer under Tukey. 1–1000 (and at most `max_iterations`). Default 15.
+   */
   huber_warmup_iterations?: number;
   /** Maximum Gauss–Newton/LM iterations per GLRT round (1–1000). Default 30. */
   max_iterations?: number;

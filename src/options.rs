@@ -357,7 +357,10 @@ pub struct CalibrationOptions {
     pub huber_k: f64,
     /// Tukey threshold (standardised residual).
     pub tukey_c: f64,
-    /// Gauss–Newton iterations with Huber on the magnetometer before switching it to Tukey.
+    /// The Huber warm-up before Tukey (DESIGN §6): at most this many Gauss–Newton/LM
+    /// iterations of the magnetometer stage, which fits the magnetometer's blocks alone under
+    /// Huber with the gyro held at the rests' calibration; the full adjustment then puts the
+    /// magnetometer under Tukey. 1–1000, and at most `max_iterations` are run.
     pub huber_warmup_iterations: usize,
     /// Maximum Gauss–Newton/LM iterations per GLRT round.
     pub max_iterations: usize,
@@ -409,7 +412,7 @@ impl Default for CalibrationOptions {
             robust: true,
             huber_k: 1.345,
             tukey_c: 4.685,
-            huber_warmup_iterations: 4,
+            huber_warmup_iterations: 15,
             max_iterations: 30,
             cost_tolerance: 1e-5,
             step_tolerance: 1e-4,
@@ -551,6 +554,12 @@ impl CalibrationOptions {
             return bad(
                 "max_iterations",
                 format!("must be 1–1000, got {}", self.max_iterations),
+            );
+        }
+        if self.huber_warmup_iterations == 0 || self.huber_warmup_iterations > 1000 {
+            return bad(
+                "huber_warmup_iterations",
+                format!("must be 1–1000, got {}", self.huber_warmup_iterations),
             );
         }
         // 0 switches the block averaging off; below 20 Hz the strapdown between blocks no

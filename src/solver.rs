@@ -1877,8 +1877,9 @@ fn adjust(
 
     // Stages (a redescending loss needs a good start, DESIGN §6):
     //  1. rest factors only: biases and what the rest poses reveal;
-    //  2. the magnetometer blocks alone, with the gyro held at stage 1 (Huber), so that a
-    //     disturbed field cannot bend the gyro calibration to fit itself;
+    //  2. the magnetometer blocks alone, with the gyro held at stage 1 (Huber: the warm-up
+    //     before Tukey, `huber_warmup_iterations`), so that a disturbed field cannot bend the
+    //     gyro calibration to fit itself;
     //  3. everything, with the window factors (Huber) and the magnetometer under Tukey, after a
     //     variance-component estimate of its noise.
     // A stuck magnetometer's stretches (`MAG_STUCK`) take no part, as if disturbed.
@@ -1954,7 +1955,7 @@ fn adjust(
             &mut prob,
             idx::D_M..N_PARAMS,
             model,
-            opts.max_iterations.min(15),
+            opts.max_iterations.min(opts.huber_warmup_iterations),
             false,
             &disturbed,
             opts,

@@ -997,3 +997,36 @@ fn mag_axes_scan_no_false_flags_and_the_detections() {
     println!("right axes flagged: {} of {runs}", false_flags.len());
     assert!(false_flags.is_empty(), "{false_flags:?}");
 }
+
+/// `huber_warmup_iterations` bounds the magnetometer's Huber stage (it was an option that did
+/// nothing: the warm-up it once bounded had become that stage). The default is 15, and 0 is
+/// refused with the option's name.
+#[test]
+fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
+    let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 1)).unwrap();
+    let run = |n: Option<usize>| {
+        let mut opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            returns_to_start: s.truth.returns_to_start,
+            ..Default::default()
+        };
+        if let Some(n) = n {
+            opts.huber_warmup_iterations = n;
+        }
+        calibrate(&s.recording, &opts)
+    };
+    let default = run(None).unwrap();
+    let fifteen = run(Some(15)).unwrap();
+    let one = run(Some(1)).unwrap();
+    assert_eq!(default.calibration.model, fifteen.calibration.model);
+    assert_eq!(default.summary.iterations, fifteen.summary.iterations);
+    assert_ne!(one.calibration.model, default.calibration.model);
+    assert_ne!(one.summary.iterations, default.summary.iterations);
+    let e = run(Some(0)).unwrap_err();
+    assert_eq!(e.code, ErrorCode::InvalidOptions);
+    assert!(
+        e.message.contains("huber_warmup_iterations"),
+        "{}",
+        e.message
+    );
+}
