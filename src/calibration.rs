@@ -393,7 +393,8 @@ crate::string_enum::string_enum! {
     /// Why the solver stopped ([`Summary::termination`]; serialised as the string shown).
     #[non_exhaustive]
     pub enum Termination {
-        /// The robust cost decreased by less than `CalibrationOptions::cost_tolerance`.
+        /// A step decreased the robust cost by less than `CalibrationOptions::cost_tolerance`
+        /// of it.
         ConvergedCost => "converged (cost)",
         /// No parameter moved by more than `CalibrationOptions::step_tolerance` prior σ.
         ConvergedStep => "converged (step)",

@@ -46,7 +46,8 @@ crate::string_enum::string_enum! {
         Gap => "GAP",
         /// Streams on their own time bases were resampled onto one.
         Resampled => "RESAMPLED",
-        /// The magnetometer's median magnitude is plausible in µT only as milligauss or the like.
+        /// The magnetometer's median magnitude is far above the earth's field (milligauss given
+        /// as µT, or a large hard iron).
         MagMagnitude => "MAG_MAGNITUDE",
         /// The magnetometer reads one value throughout (it is left out).
         MagConstant => "MAG_CONSTANT",
