@@ -370,8 +370,9 @@ export interface CalibrationOptions {
   tukey_c?: number;
   /**
    * The Huber warm-up before Tukey: at most this many iterations of the magnetometer stage
-   * (its blocks alone under Huber, the gyro held at the rests' calibration) before the full
-   * adjustment puts the magnetometer under Tukey. 1–1000 (and at most `max_iterations`). Default 15.
+   * (its blocks alone under Huber, the gyro held at the rests' calibration; plain least squares
+   * with `robust: false`) before the full adjustment puts the magnetometer under Tukey. 1–1000
+   * (and at most `max_iterations`). Default 15.
    */
   huber_warmup_iterations?: number;
   /** Maximum Gauss–Newton/LM iterations per GLRT round (1–1000). Default 30. */
@@ -581,6 +582,9 @@ export interface CalibrationSource {
  */
 export type Termination = 'converged (cost)' | 'converged (step)' | 'converged (no decrease)' | 'max iterations';
 
+/** What a trajectory's heading is referred to (see `Trajectory.heading`). */
+export type Heading = 'absolute' | 'local' | 'relative';
+
 /** The constraint types of the adjustment (src/factors), as `Summary.factor_counts` names them. */
 export type FactorKind = 'gravity' | 'zero_rate' | 'rel_mag' | 'levelling' | 'zupt' | 'cupt' | 'rest_mag';
 
@@ -654,7 +658,7 @@ export interface Trajectory {
    * outside 20–70 µT): consistent over the recording, but its zero is not magnetic north;
    * `relative` = no magnetometer, the heading at the start is 0.
    */
-  heading: 'absolute' | 'local' | 'relative';
+  heading: Heading;
   /** The field the magnetic heading is measured against; null without a magnetometer. */
   headingReference: HeadingReference | null;
 }

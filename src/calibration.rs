@@ -431,9 +431,11 @@ crate::string_enum::string_enum! {
     pub enum Stage {
         /// Rest periods and noise levels.
         Detect => "detect",
-        /// The adjustment (its stages: rests, magnetometer, inertial, everything).
+        /// The adjustment (its stages: rests, magnetometer, inertial, everything), and the
+        /// re-adjustment after each GLRT round.
         Solve => "solve",
-        /// GLRT rounds: re-adjustments without the magnetically disturbed spans.
+        /// A GLRT round found new magnetically disturbed spans (`iteration` is the round); the
+        /// re-adjustment without them reports `Solve`.
         Glrt => "glrt",
         /// The navigation solution.
         Navigate => "navigate",

@@ -359,8 +359,9 @@ pub struct CalibrationOptions {
     pub tukey_c: f64,
     /// The Huber warm-up before Tukey (DESIGN §6): at most this many Gauss–Newton/LM
     /// iterations of the magnetometer stage, which fits the magnetometer's blocks alone under
-    /// Huber with the gyro held at the rests' calibration; the full adjustment then puts the
-    /// magnetometer under Tukey. 1–1000, and at most `max_iterations` are run.
+    /// Huber (plain least squares with `robust: false`) with the gyro held at the rests'
+    /// calibration; the full adjustment then puts the magnetometer under Tukey. 1–1000, and at
+    /// most `max_iterations` are run.
     pub huber_warmup_iterations: usize,
     /// Maximum Gauss–Newton/LM iterations per GLRT round.
     pub max_iterations: usize,

@@ -40,7 +40,9 @@ crate::string_enum::string_enum! {
     #[non_exhaustive]
     pub enum WarningCode {
         /// A code this library does not emit, kept as it was written: from a recording or a
-        /// calibration made elsewhere or by a later version.
+        /// calibration made elsewhere or by a later version. (Compared, hashed and ordered by
+        /// its string, so `Other("ONE_POSE".into()) == OnePose`; deserialising and
+        /// `WarningCode::from(&str)` give the named variant.)
         other Other(String),
         /// A gap in the time stamps (several sampling intervals without a sample).
         Gap => "GAP",

@@ -58,11 +58,46 @@ macro_rules! string_enum {
         }
     ) => {
         $(#[$meta])*
-        #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        #[derive(Debug, Clone)]
         pub enum $name {
             $( $(#[$vmeta])* $var, )+
             $(#[$ometa])*
             $other(String),
+        }
+
+        // Equal, hashed and ordered by the string, so that an `Other` built by hand with a
+        // named code's string is that code.
+        impl PartialEq for $name {
+            fn eq(&self, other: &$name) -> bool {
+                self.as_str() == other.as_str()
+            }
+        }
+
+        impl Eq for $name {}
+
+        impl std::hash::Hash for $name {
+            fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+                self.as_str().hash(h)
+            }
+        }
+
+        impl PartialOrd for $name {
+            fn partial_cmp(&self, other: &$name) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+
+        impl Ord for $name {
+            fn cmp(&self, other: &$name) -> std::cmp::Ordering {
+                self.as_str().cmp(other.as_str())
+            }
+        }
+
+        impl From<&str> for $name {
+            /// The named variant of `s`, or `Other` holding it.
+            fn from(s: &str) -> $name {
+                $name::from_str_opt(s).unwrap_or_else(|| $name::$other(s.to_string()))
+            }
         }
 
         impl $name {
@@ -102,7 +137,8 @@ macro_rules! string_enum {
 
         impl std::fmt::Display for $name {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str(self.as_str())
+                // (pad: width and alignment apply, as they did to the strings these were)
+                f.pad(self.as_str())
             }
         }
 
@@ -166,5 +202,20 @@ mod tests {
         assert_eq!(w, WarningCode::Other("IMPORTED".into()));
         assert_eq!(serde_json::to_string(&w).unwrap(), "\"IMPORTED\"");
         assert!(WarningCode::from_str_opt("IMPORTED").is_none());
+        // an `Other` holding a named code's string is that code
+        assert_eq!(WarningCode::Other("ONE_POSE".into()), WarningCode::OnePose);
+        assert_eq!(WarningCode::from("ONE_POSE"), WarningCode::OnePose);
+        assert!(matches!(
+            WarningCode::from("ONE_POSE"),
+            WarningCode::OnePose
+        ));
+        assert!(crate::calibration::TRUST_WARNINGS
+            .contains(&WarningCode::Other("PRIOR_CONFLICT".into())));
+    }
+
+    #[test]
+    fn display_pads_as_a_string_does() {
+        assert_eq!(format!("[{:>5}]", WarningCode::Gap), "[  GAP]");
+        assert_eq!(format!("[{:<8}]", Heading::Local), "[local   ]");
     }
 }

@@ -4,6 +4,7 @@
 use imu_selfcal::metrics::{evaluate, Reference};
 use imu_selfcal::params::idx;
 use imu_selfcal::sim::{simulate, Scenario, SimConfig};
+use imu_selfcal::WarningCode;
 use imu_selfcal::{calibrate, calibrate_with_progress, CalibrationOptions, ErrorCode, Stage};
 
 #[test]
@@ -61,7 +62,7 @@ fn six_dof_leaves_the_magnetometer_blocks_at_their_prior() {
     assert!(applied
         .warnings
         .iter()
-        .any(|w| w.code == "MAG_NOT_CALIBRATED"));
+        .any(|w| w.code == WarningCode::MagNotCalibrated));
     let r9 = calibrate_with_progress(&nine.recording, &CalibrationOptions::default(), &mut |_| {
         true
     })
@@ -70,7 +71,7 @@ fn six_dof_leaves_the_magnetometer_blocks_at_their_prior() {
     assert!(!applied9
         .warnings
         .iter()
-        .any(|w| w.code == "MAG_NOT_CALIBRATED"));
+        .any(|w| w.code == WarningCode::MagNotCalibrated));
 }
 
 #[test]
@@ -150,7 +151,7 @@ fn observable_parameters_are_within_three_sigma() {
                 .summary
                 .warnings
                 .iter()
-                .find(|w| w.code == "PRIOR_CONFLICT");
+                .find(|w| w.code == WarningCode::PriorConflict);
             assert!(
                 conflict.is_none(),
                 "{} seed {seed}: {conflict:?}",
@@ -460,7 +461,7 @@ fn a_declared_earth_field_tells_a_deflected_rest_field_from_magnetic_north() {
         r.summary
             .warnings
             .iter()
-            .any(|w| w.code == "FIELD_NOT_EARTH")
+            .any(|w| w.code == WarningCode::FieldNotEarth)
     };
     let phone = run(Scenario::PhoneCheck, 2, true);
     let reference = phone.navigation.heading_reference.unwrap();
@@ -503,7 +504,7 @@ fn a_declared_earth_field_tells_a_deflected_rest_field_from_magnetic_north() {
         .summary
         .warnings
         .iter()
-        .find(|w| w.code == "FIELD_NOT_EARTH");
+        .find(|w| w.code == WarningCode::FieldNotEarth);
     let msg = &w
         .expect("an inverted accelerometer does not see the earth field")
         .message;
@@ -541,7 +542,7 @@ fn a_loop_closure_outside_the_recording_is_skipped_and_said() {
         r.summary
             .warnings
             .iter()
-            .find(|w| w.code == "LOOP_CLOSURE_SKIPPED")
+            .find(|w| w.code == WarningCode::LoopClosureSkipped)
             .map(|w| w.message.clone())
     };
     let cupts = |r: &imu_selfcal::CalibrationResult| {
@@ -584,9 +585,10 @@ fn block_means_keep_the_field_in_step_with_the_gyro() {
             ..Default::default()
         };
         let r = calibrate(&s.recording, &opts).unwrap();
-        let codes: Vec<&str> = r.summary.warnings.iter().map(|w| w.code.as_str()).collect();
+        let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
         assert!(
-            !codes.contains(&"PRIOR_CONFLICT") && !codes.contains(&"MAG_INCONSISTENT"),
+            !codes.contains(&&WarningCode::PriorConflict)
+                && !codes.contains(&&WarningCode::MagInconsistent),
             "{rate} Hz: {codes:?}"
         );
         for (i, p) in r.calibration.parameters.iter().enumerate() {
@@ -614,24 +616,24 @@ fn a_magnetometer_the_robust_weights_reject_is_named() {
         gravity: s.truth.gravity,
         ..Default::default()
     };
-    let codes = |rec: &imu_selfcal::Recording| -> Vec<String> {
+    let codes = |rec: &imu_selfcal::Recording| -> Vec<WarningCode> {
         calibrate(rec, &opts)
             .unwrap()
             .summary
             .warnings
             .into_iter()
-            .map(|w| w.code.to_string())
+            .map(|w| w.code)
             .collect()
     };
-    assert!(!codes(&s.recording).contains(&"MAG_REJECTED".to_string()));
+    assert!(!codes(&s.recording).contains(&WarningCode::MagRejected));
     let mut turning = s.recording.clone();
     for (m, t) in turning.mag.as_mut().unwrap().iter_mut().zip(&s.recording.t) {
         *m = glam::DQuat::from_rotation_z(0.3 * t) * *m;
     }
     let got = codes(&turning);
-    assert!(got.contains(&"MAG_REJECTED".to_string()), "{got:?}");
+    assert!(got.contains(&WarningCode::MagRejected), "{got:?}");
     // no reading of its axes fits either: it is not said to be swapped
-    assert!(!got.contains(&"MAG_AXES".to_string()), "{got:?}");
+    assert!(!got.contains(&WarningCode::MagAxes), "{got:?}");
 }
 
 /// A magnetometer written with two axes swapped, or with wrong signs, is named (`MAG_AXES`,
@@ -673,7 +675,11 @@ fn a_magnetometer_with_swapped_or_inverted_axes_is_named_and_left_out() {
         };
         let right = calibrate(&s.recording, &opts).unwrap();
         assert!(
-            right.summary.warnings.iter().all(|w| w.code != "MAG_AXES"),
+            right
+                .summary
+                .warnings
+                .iter()
+                .all(|w| w.code != WarningCode::MagAxes),
             "{scenario:?} with its axes right: {:?}",
             right.summary.warnings
         );
@@ -684,8 +690,12 @@ fn a_magnetometer_with_swapped_or_inverted_axes_is_named_and_left_out() {
                 *m = fault(*m);
             }
             let r = calibrate(&rec, &opts).unwrap();
-            let codes: Vec<&str> = r.summary.warnings.iter().map(|w| w.code.as_str()).collect();
-            let w = r.summary.warnings.iter().find(|w| w.code == "MAG_AXES");
+            let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+            let w = r
+                .summary
+                .warnings
+                .iter()
+                .find(|w| w.code == WarningCode::MagAxes);
             let w = w.unwrap_or_else(|| panic!("{scenario:?}, {what}: {codes:?}"));
             assert!(
                 w.message.contains(reading),
@@ -696,7 +706,8 @@ fn a_magnetometer_with_swapped_or_inverted_axes_is_named_and_left_out() {
             assert_eq!(r.navigation.heading, "relative", "{scenario:?}, {what}");
             assert!(!r.calibration.source.as_ref().unwrap().magnetometer);
             assert!(
-                !codes.contains(&"PRIOR_CONFLICT") && !codes.contains(&"MAG_REJECTED"),
+                !codes.contains(&&WarningCode::PriorConflict)
+                    && !codes.contains(&&WarningCode::MagRejected),
                 "{scenario:?}, {what}: {codes:?}"
             );
             assert_eq!(
@@ -736,7 +747,7 @@ fn gyro_bias_wander_only_when_the_noise_cannot_explain_it() {
             .summary
             .warnings
             .iter()
-            .any(|w| w.code == "GYRO_BIAS_WANDER")
+            .any(|w| w.code == WarningCode::GyroBiasWander)
     };
     for scenario in [
         Scenario::TorsoWalk,
@@ -783,7 +794,7 @@ fn a_stuck_magnetometer_is_named_and_left_out() {
         .summary
         .warnings
         .iter()
-        .find(|w| w.code == "MAG_STUCK")
+        .find(|w| w.code == WarningCode::MagStuck)
         .expect("named");
     assert_eq!(w.sample, Some(half));
     let reference = Reference::from_truth(&s.truth);
@@ -797,9 +808,9 @@ fn a_stuck_magnetometer_is_named_and_left_out() {
     m[from..].iter_mut().for_each(|v| *v = held);
     let rec = with_field(r0, m);
     let r = calibrate(&rec, &opts).unwrap();
-    let codes: Vec<&str> = r.summary.warnings.iter().map(|w| w.code.as_str()).collect();
+    let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
     assert!(
-        codes.contains(&"MAG_STUCK") && !codes.contains(&"MAG_REJECTED"),
+        codes.contains(&&WarningCode::MagStuck) && !codes.contains(&&WarningCode::MagRejected),
         "{codes:?}"
     );
 }
@@ -828,7 +839,7 @@ fn a_loop_closure_the_motion_contradicts_is_named_and_not_applied() {
         .summary
         .warnings
         .iter()
-        .any(|w| w.code == "LOOP_CLOSURE_REJECTED" && w.message.contains("12.000 s")));
+        .any(|w| w.code == WarningCode::LoopClosureRejected && w.message.contains("12.000 s")));
     // not applied: the navigation does not bring 12 s back to 4.9 s
     let (ka, kb) = (490, 1200);
     let gap = (r.navigation.p[kb] - r.navigation.p[ka]).length();
@@ -861,7 +872,10 @@ fn a_hard_iron_calibrated_away_is_not_left_as_a_unit_doubt() {
         .map(|v| *v + glam::DVec3::new(120.0, 90.0, 40.0))
         .collect();
     let rec = with_field(r0, m);
-    assert!(rec.warnings.iter().any(|w| w.code == "MAG_MAGNITUDE"));
+    assert!(rec
+        .warnings
+        .iter()
+        .any(|w| w.code == WarningCode::MagMagnitude));
     let opts = CalibrationOptions {
         gravity: s.truth.gravity,
         ..Default::default()
@@ -871,7 +885,7 @@ fn a_hard_iron_calibrated_away_is_not_left_as_a_unit_doubt() {
         .summary
         .warnings
         .iter()
-        .find(|w| w.code == "MAG_MAGNITUDE")
+        .find(|w| w.code == WarningCode::MagMagnitude)
         .expect("kept");
     assert!(
         w.message.contains("it was the sensor's hard iron"),
@@ -895,9 +909,10 @@ fn a_long_walk_keeps_its_magnetometer_calibrated() {
         ..Default::default()
     };
     let r = calibrate(&s.recording, &opts).unwrap();
-    let codes: Vec<&str> = r.summary.warnings.iter().map(|w| w.code.as_str()).collect();
+    let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
     assert!(
-        !codes.contains(&"MAG_INCONSISTENT") && !codes.contains(&"GYRO_BIAS_WANDER"),
+        !codes.contains(&&WarningCode::MagInconsistent)
+            && !codes.contains(&&WarningCode::GyroBiasWander),
         "{codes:?}"
     );
     assert!(r.calibration.parameters[idx::O_M].observable);
@@ -926,7 +941,7 @@ fn mag_axes_scan_no_false_flags_and_the_detections() {
         .summary
         .warnings
         .iter()
-        .any(|w| w.code == "MAG_AXES")
+        .any(|w| w.code == WarningCode::MagAxes)
     };
     type Fault = fn(DVec3) -> DVec3;
     let faults: [Fault; 4] = [
@@ -999,8 +1014,8 @@ fn mag_axes_scan_no_false_flags_and_the_detections() {
 }
 
 /// `huber_warmup_iterations` bounds the magnetometer's Huber stage (it was an option that did
-/// nothing: the warm-up it once bounded had become that stage). The default is 15, and 0 is
-/// refused with the option's name.
+/// nothing: the warm-up it once bounded had become that stage). The default is 15 (the limit
+/// that stage had), and 0 or more than 1000 is refused with the option's name.
 #[test]
 fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
     let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 1)).unwrap();
@@ -1022,11 +1037,13 @@ fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
     assert_eq!(default.summary.iterations, fifteen.summary.iterations);
     assert_ne!(one.calibration.model, default.calibration.model);
     assert_ne!(one.summary.iterations, default.summary.iterations);
-    let e = run(Some(0)).unwrap_err();
-    assert_eq!(e.code, ErrorCode::InvalidOptions);
-    assert!(
-        e.message.contains("huber_warmup_iterations"),
-        "{}",
-        e.message
-    );
+    for bad in [0, 1001] {
+        let e = run(Some(bad)).unwrap_err();
+        assert_eq!(e.code, ErrorCode::InvalidOptions);
+        assert!(
+            e.message.contains("huber_warmup_iterations"),
+            "{}",
+            e.message
+        );
+    }
 }

@@ -9,6 +9,7 @@
 use glam::{DQuat, DVec3};
 use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
 use imu_selfcal::sim::{simulate, Scenario, SimConfig};
+use imu_selfcal::WarningCode;
 use imu_selfcal::{
     apply, calibrate, Calibration, CalibrationOptions, CalibrationResult, Error, ErrorCode,
     Recording, Stream,
@@ -514,7 +515,10 @@ fn corpus() -> Vec<Case> {
                 Err(e) => ok(e.code.as_str(), truncate(&e.to_string(), 110)),
                 Ok(r) => {
                     assert!(
-                        r.summary.warnings.iter().any(|w| w.code == "LOW_RATE"),
+                        r.summary
+                            .warnings
+                            .iter()
+                            .any(|w| w.code == WarningCode::LowRate),
                         "{:?}",
                         r.summary.warnings
                     );
@@ -587,7 +591,7 @@ fn corpus() -> Vec<Case> {
             if !rec
                 .warnings
                 .iter()
-                .any(|w| w.code == "MAG_MAGNITUDE" && w.message.contains("milligauss"))
+                .any(|w| w.code == WarningCode::MagMagnitude && w.message.contains("milligauss"))
             {
                 return Err(format!("no MAG_MAGNITUDE warning: {:?}", rec.warnings));
             }
@@ -1152,10 +1156,11 @@ fn no_false_saturation_or_magnitude_warnings() {
         }
         let text = std::fs::read_to_string(entry.path()).unwrap();
         let rec = read_generic_csv(&text, &name, None).unwrap().recording;
-        let codes: Vec<&str> = rec.warnings.iter().map(|w| w.code.as_str()).collect();
+        let codes: Vec<&WarningCode> = rec.warnings.iter().map(|w| &w.code).collect();
         println!("{name}: warnings {codes:?}");
         assert!(
-            !codes.contains(&"SATURATION") && !codes.contains(&"MAG_MAGNITUDE"),
+            !codes.contains(&&WarningCode::Saturation)
+                && !codes.contains(&&WarningCode::MagMagnitude),
             "{name}: {:?}",
             rec.warnings
         );
@@ -1185,7 +1190,7 @@ fn swapped_gyro_axes_give_a_prior_conflict_warning() {
         r.summary
             .warnings
             .iter()
-            .find(|w| w.code == "PRIOR_CONFLICT")
+            .find(|w| w.code == WarningCode::PriorConflict)
             .map(|w| w.message.clone())
     };
     let rec = sim_with(Scenario::WristWalk, 2, 20.0, 100.0, true);
@@ -1226,7 +1231,10 @@ fn a_flagged_calibration_carries_its_warning_to_apply() {
     let bad = calibrate(&swapped, &opts).expect("calibrates");
     let json = serde_json::to_string(&bad.calibration).expect("serialises");
     let saved = Calibration::from_json(&json).expect("reads back");
-    assert!(saved.warnings.iter().any(|w| w.code == "PRIOR_CONFLICT"));
+    assert!(saved
+        .warnings
+        .iter()
+        .any(|w| w.code == WarningCode::PriorConflict));
     let source = saved.source.expect("the source recording is described");
     assert_eq!(source.samples, swapped.len());
     assert!((source.rate_hz - 100.0).abs() < 0.1 && source.magnetometer);
@@ -1234,7 +1242,7 @@ fn a_flagged_calibration_carries_its_warning_to_apply() {
     let w = applied
         .warnings
         .iter()
-        .find(|w| w.code == "CALIBRATION_WARNINGS")
+        .find(|w| w.code == WarningCode::CalibrationWarnings)
         .expect("apply repeats the calibration's warnings");
     assert!(
         w.message
@@ -1248,7 +1256,7 @@ fn a_flagged_calibration_carries_its_warning_to_apply() {
         .calibration
         .warnings
         .iter()
-        .any(|w| w.code == "PRIOR_CONFLICT"));
+        .any(|w| w.code == WarningCode::PriorConflict));
     let applied = apply(&rec, &good.calibration).expect("applies");
     let repeated: Vec<&str> = good
         .calibration
@@ -1259,7 +1267,7 @@ fn a_flagged_calibration_carries_its_warning_to_apply() {
     let again = applied
         .warnings
         .iter()
-        .find(|w| w.code == "CALIBRATION_WARNINGS");
+        .find(|w| w.code == WarningCode::CalibrationWarnings);
     assert_eq!(again.is_some(), !repeated.is_empty(), "{repeated:?}");
 }
 
@@ -1347,7 +1355,7 @@ fn apply_in_place_gives_what_apply_gives() {
     assert!(in_place
         .warnings
         .iter()
-        .any(|w| w.code == "MAG_NOT_CALIBRATED"));
+        .any(|w| w.code == WarningCode::MagNotCalibrated));
 }
 
 /// A calibration file of another format version is said to be one (it used to be reported for
@@ -1380,7 +1388,7 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
         r.summary
             .warnings
             .iter()
-            .find(|w| w.code == "ONE_POSE")
+            .find(|w| w.code == WarningCode::OnePose)
             .map(|w| w.message.clone())
     };
     // A torso walk: both rests standing, in the same pose.
@@ -1430,7 +1438,7 @@ fn one_pose_advice_only_when_every_rest_is_in_one_pose() {
         .summary
         .warnings
         .iter()
-        .find(|w| w.code == "ONE_POSE")
+        .find(|w| w.code == WarningCode::OnePose)
         .expect("advice")
         .message;
     assert!(
@@ -1481,7 +1489,7 @@ fn a_gap_is_neither_integrated_through_nor_constrained_across() {
         .summary
         .warnings
         .iter()
-        .find(|w| w.code == "GAP")
+        .find(|w| w.code == WarningCode::Gap)
         .expect("GAP warning");
     assert!(
         w.message
@@ -1518,7 +1526,7 @@ fn a_short_gap_at_a_high_rate_is_not_crossed_by_the_constraints() {
         .summary
         .warnings
         .iter()
-        .find(|w| w.code == "GAP")
+        .find(|w| w.code == WarningCode::Gap)
         .expect("GAP warning");
     assert!(
         w.message.contains("no constraint crosses one"),
@@ -1605,7 +1613,10 @@ fn r10_follow_ups() {
     let held = m[from];
     m[from..].iter_mut().for_each(|v| *v = held);
     let stuck = Recording::new(rec.t.clone(), rec.acc.clone(), rec.gyr.clone(), Some(m)).unwrap();
-    assert!(stuck.warnings.iter().any(|w| w.code == "MAG_STUCK"));
+    assert!(stuck
+        .warnings
+        .iter()
+        .any(|w| w.code == WarningCode::MagStuck));
     let mut json: serde_json::Value = serde_json::to_value(&stuck).unwrap();
     json["warnings"] = serde_json::json!([{"code": "IMPORTED", "message": "kept"}]);
     let back: Recording = serde_json::from_value(json).unwrap();

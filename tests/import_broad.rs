@@ -2,6 +2,7 @@
 //! import through the generic CSV reader, fast, and survive the export round trip.
 
 use imu_selfcal::import::{import, read_generic_csv, to_generic_csv, ImportOptions, InputFile};
+use imu_selfcal::WarningCode;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -224,7 +225,7 @@ fn broad_magnetometer_axes_are_checked_against_the_gyro() {
         r.summary
             .warnings
             .into_iter()
-            .find(|w| w.code == "MAG_AXES")
+            .find(|w| w.code == WarningCode::MagAxes)
     };
     for trial in TRIALS {
         let name = format!("{trial}.imu.csv");

@@ -8,6 +8,7 @@ use imu_selfcal::import::{
     to_generic_csv, trajectory_csv, trajectory_geojson, ColumnMapping, ColumnRef, CsvLayout,
     Format, GeoOrigin, ImportOptions, InputFile,
 };
+use imu_selfcal::WarningCode;
 use imu_selfcal::{ErrorCode, Recording};
 use std::f64::consts::PI;
 use std::io::Write;
@@ -2473,7 +2474,7 @@ fn a_row_that_lost_a_sensor_is_named_not_resampled_over() {
         let full = read(&rows, &opts()).unwrap();
         let (r, f) = (&imp.recording, &full.recording);
         assert_eq!(r.len(), f.len() - 1);
-        assert!(!r.warnings.iter().any(|w| w.code == "RESAMPLED"));
+        assert!(!r.warnings.iter().any(|w| w.code == WarningCode::Resampled));
         for k in [0usize, 799, 800, 1598] {
             let j = if k < 800 { k } else { k + 1 };
             assert_eq!((r.t[k], r.acc[k], r.gyr[k]), (f.t[j], f.acc[j], f.gyr[j]));

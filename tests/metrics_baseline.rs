@@ -5,6 +5,7 @@ use imu_selfcal::detect::detect_rest;
 use imu_selfcal::metrics::trivial_baseline;
 use imu_selfcal::options::RestOptions;
 use imu_selfcal::Recording;
+use imu_selfcal::WarningCode;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
@@ -68,7 +69,7 @@ fn removes_a_constant_gyro_bias_exactly() {
     for w in &out.gyr {
         assert!(w.length() < 1e-15, "residual gyro {w:?}");
     }
-    assert!(out.warnings.iter().all(|w| w.code != "NO_REST"));
+    assert!(out.warnings.iter().all(|w| w.code != WarningCode::NoRest));
     // the accelerometer is scaled back to g at rest (noise of the 800 rest samples only)
     let rest_mean = out.acc[50..350].iter().copied().sum::<DVec3>() / 300.0;
     assert!(
@@ -124,5 +125,5 @@ fn without_rest_the_input_is_unchanged_with_a_warning() {
     let out = trivial_baseline(&rec, G);
     assert_eq!(out.acc, rec.acc);
     assert_eq!(out.gyr, rec.gyr);
-    assert!(out.warnings.iter().any(|w| w.code == "NO_REST"));
+    assert!(out.warnings.iter().any(|w| w.code == WarningCode::NoRest));
 }

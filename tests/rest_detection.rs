@@ -7,6 +7,7 @@ use imu_selfcal::detect::detect_rest;
 use imu_selfcal::metrics::{evaluate, Reference};
 use imu_selfcal::options::RestOptions;
 use imu_selfcal::sim::{simulate, Scenario, SimConfig, Simulation};
+use imu_selfcal::WarningCode;
 use imu_selfcal::{calibrate, CalibrationOptions, Recording};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
@@ -93,7 +94,10 @@ fn calibration_with_a_large_gyro_bias_uses_the_rests() {
     let r = calibrate(&rec, &opts).unwrap();
     assert_eq!(r.summary.rest_periods, 2);
     assert!(
-        r.summary.warnings.iter().all(|w| w.code != "NO_REST"),
+        r.summary
+            .warnings
+            .iter()
+            .all(|w| w.code != WarningCode::NoRest),
         "{:?}",
         r.summary.warnings
     );
@@ -132,7 +136,10 @@ fn a_recording_that_never_rests_has_no_rest() {
     };
     let r = calibrate(&biased, &opts).unwrap();
     assert!(
-        r.summary.warnings.iter().any(|w| w.code == "NO_REST"),
+        r.summary
+            .warnings
+            .iter()
+            .any(|w| w.code == WarningCode::NoRest),
         "{:?}",
         r.summary.warnings
     );
@@ -255,7 +262,7 @@ fn a_motion_onset_is_cut_from_the_rest() {
             !r.summary
                 .warnings
                 .iter()
-                .any(|w| w.code == "GYRO_BIAS_WANDER"),
+                .any(|w| w.code == WarningCode::GyroBiasWander),
             "seed {seed}: {:?}",
             r.summary.warnings
         );

@@ -369,7 +369,7 @@ fn merge(mut a: Value, b: Value) -> Value {
 }
 
 fn broad_dir() -> PathBuf {
-    match std::env::var_os("IMU_SELFCAL_BROAD_DIR") {
+    match std::env::var_os("IMU_SELFCAL_BROAD_DIR").filter(|d| !d.is_empty()) {
         Some(d) => PathBuf::from(d),
         None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/broad"),
     }

@@ -15,7 +15,7 @@ export const ARTIFACTS = join(ROOT, 'test-artifacts');
 export const CHROMIUM = '/usr/bin/chromium';
 /** The BROAD recordings' directory: `$IMU_SELFCAL_BROAD_DIR`, else `../shared/data/broad` next to
  * the repository, as for the Rust and JS tests. */
-const BROAD_DIR = process.env.IMU_SELFCAL_BROAD_DIR ?? join(ROOT, '../shared/data/broad');
+const BROAD_DIR = process.env.IMU_SELFCAL_BROAD_DIR || join(ROOT, '../shared/data/broad');
 export const BROAD = join(BROAD_DIR, '14_undisturbed_slow_translation_with_breaks_B.imu.csv');
 export const BROAD_REF = BROAD.replace(/\.imu\.csv$/, '.ref.csv');
 /** A magnet beside a still device: the magnetometer is disregarded (MAG_INCONSISTENT). */

@@ -601,7 +601,7 @@ test('the declared WarningCode, Termination, Stage, FactorKind, ParameterName/Un
   // Rust's warnings have a `WarningCode`; the JS layer builds `{ code: '…', … }`.
   const codes = [...new Set([...enumStrings('WarningCode'), ...found(js, /\bcode: '([A-Z_]+)'/g)])].sort();
   assert.ok(codes.includes('ONE_POSE') && codes.includes('RESAMPLED') && codes.includes('EVENTS_DROPPED'), codes.join(' '));
-  assert.deepEqual([...(await dtsUnion('WarningCode'))].sort(), codes, 'WarningCode lists exactly the codes the sources emit');
+  assert.deepEqual([...(await dtsUnion('WarningCode'))].sort(), codes, "WarningCode lists exactly Rust's WarningCode and the codes the JS layer builds");
   // The solver's `Termination`.
   const terms = enumStrings('Termination');
   assert.ok(terms.length >= 4, terms.join(' | '));
@@ -611,7 +611,7 @@ test('the declared WarningCode, Termination, Stage, FactorKind, ParameterName/Un
   assert.ok(terms.includes(res.summary.termination), res.summary.termination);
   // Progress stages (`Stage`) and what a heading is referred to (`Heading`).
   assert.deepEqual([...(await dtsUnion('Stage'))].sort(), enumStrings('Stage'));
-  assert.deepEqual(enumStrings('Heading'), ['absolute', 'local', 'relative']);
+  assert.deepEqual([...(await dtsUnion('Heading'))].sort(), enumStrings('Heading'));
   assert.ok(enumStrings('Heading').includes(res.trajectory.heading), res.trajectory.heading);
   // FactorKind::name(): `FactorKind::Gravity => "gravity"`.
   const kinds = found(rust, /FactorKind::\w+ => "(\w+)"/g);
@@ -638,6 +638,11 @@ test('toTrajectoryCsv / toGeoJson keep an absolute time with options.unixTimeOri
   assert.ok(geo.includes('"t_start_unix_s":1700000000'), geo.slice(0, 400));
   assert.throws(() => lib.toTrajectoryCsv(res, { unixTime: 1 }), (e) => e.code === 'INVALID_OPTIONS' && /unknown option 'unixTime'/.test(e.message));
   assert.throws(() => lib.toGeoJson(res, null, 5), (e) => e.code === 'INVALID_OPTIONS' && /must be an object/.test(e.message));
+  // a trajectory's heading is one of the three the library writes
+  const north = { ...res, trajectory: { ...res.trajectory, heading: 'north' } };
+  for (const f of [() => lib.toGeoJson(north), () => lib.toTrajectoryCsv(north)]) {
+    assert.throws(f, (e) => e.code === 'INVALID_OPTIONS' && /trajectory\.heading is `north`: it must be one of absolute, local, relative/.test(e.message));
+  }
   assert.throws(() => lib.toTrajectoryCsv(res, { unixTimeOriginS: NaN }), (e) => e.code === 'INVALID_OPTIONS' && /timeOriginUnixS must be a finite number/.test(e.message));
 });
 
