@@ -44,7 +44,8 @@ crate::string_enum::string_enum! {
         /// its string, so `Other("ONE_POSE".into()) == OnePose`; deserialising and
         /// `WarningCode::from(&str)` give the named variant.)
         other Other(String),
-        /// A gap in the time stamps (several sampling intervals without a sample).
+        /// A gap in the time stamps: an interval over ten median intervals and over 50 ms
+        /// ([`is_gap`]).
         Gap => "GAP",
         /// Streams on their own time bases were resampled onto one.
         Resampled => "RESAMPLED",
@@ -80,7 +81,8 @@ crate::string_enum::string_enum! {
         /// The magnetometer's axes, as written, do not turn with the gyro's; another reading of
         /// them does. It is left out.
         MagAxes => "MAG_AXES",
-        /// The field is not the earth's (magnitude, or the declared earth field).
+        /// The field the heading is measured against is not the earth's (its magnitude, or the
+        /// declared earth field): the heading is `local`.
         FieldNotEarth => "FIELD_NOT_EARTH",
         /// The data do not fit the sensor model (swapped axes, wrong units, a drifting bias).
         PriorConflict => "PRIOR_CONFLICT",
