@@ -7,8 +7,9 @@
 /// (`w.code == "ONE_POSE"`).
 ///
 /// With a first line `other Name(String),` the enum also has that variant, which keeps any other
-/// string as it was written (deserialising never fails, and writes it back unchanged); without
-/// it the enum is `Copy`, and an unknown string is an error that lists the known ones.
+/// string as it was written (deserialising never fails, and writes it back unchanged); such an
+/// enum is compared, hashed and ordered by its string, and has `From<&str>`. Without it the enum
+/// is `Copy`, and an unknown string is an error that lists the known ones.
 macro_rules! string_enum {
     (
         $(#[$meta:meta])*
