@@ -40,12 +40,11 @@ macro_rules! string_enum {
             ) -> std::result::Result<$name, D::Error> {
                 let s = <String as serde::Deserialize>::deserialize(d)?;
                 $name::from_str_opt(&s).ok_or_else(|| {
-                    let known: Vec<&str> = $name::ALL.iter().map(|v| v.as_str()).collect();
                     serde::de::Error::custom(format!(
                         "unknown {} `{}`: expected one of {}",
                         stringify!($name),
                         s,
-                        known.join(", ")
+                        $name::names()
                     ))
                 })
             }
@@ -126,6 +125,11 @@ macro_rules! string_enum {
         impl $name {
             /// Every named variant, in declaration order.
             pub const ALL: &'static [$name] = &[$($name::$var),+];
+
+            /// The named variants' strings, comma-separated (for messages that list them).
+            pub fn names() -> String {
+                $name::ALL.iter().map(|v| v.as_str()).collect::<Vec<_>>().join(", ")
+            }
 
             /// The named variant of a string (as in JSON), if it is one.
             pub fn from_str_opt(s: &str) -> Option<$name> {

@@ -811,10 +811,9 @@ fn navigation_from_js(v: &JsValue) -> JsResult<Navigation> {
         heading: match opt_str(v, "heading")? {
             None => Heading::Relative,
             Some(h) => Heading::from_str_opt(&h).ok_or_else(|| {
-                let known: Vec<&str> = Heading::ALL.iter().map(|v| v.as_str()).collect();
                 opt_err(format!(
                     "trajectory.heading is `{h}`: it must be one of {}",
-                    known.join(", ")
+                    Heading::names()
                 ))
             })?,
         },
