@@ -1573,6 +1573,89 @@ fn prior_conflict_warning(
     })
 }
 
+/// The χ² test of the magnetometer's consistency with the inertial sensors: the gyro bias and
+/// g-sensitivity found with it (`full`, covariance `cov`) and without it (`inertial`, `cov_i`)
+/// — the blocks a field that turns with the motion bends most, since at rests in one pose the
+/// two trade. The covariances are added as if the estimates were independent, which makes the
+/// test conservative. Returns (χ², degrees of freedom), `None` when none of them is free.
+fn gyro_consistency_chi2(
+    full: &SensorModel,
+    cov: &Mat42,
+    inertial: &SensorModel,
+    cov_i: &Mat42,
+    free: &[bool; N_PARAMS],
+) -> Option<(f64, usize)> {
+    let blocks: Vec<usize> = (idx::B_G..idx::B_G + 3)
+        .chain(idx::G_G..idx::G_G + 9)
+        .filter(|&i| free[i])
+        .collect();
+    let k = blocks.len();
+    if k == 0 {
+        return None;
+    }
+    let mut s_mat = nalgebra::DMatrix::<f64>::zeros(k, k);
+    let mut d = nalgebra::DVector::<f64>::zeros(k);
+    for (a, &i) in blocks.iter().enumerate() {
+        d[a] = full.x[i] - inertial.x[i];
+        for (b, &j) in blocks.iter().enumerate() {
+            s_mat[(a, b)] = cov[(i, j)] + cov_i[(i, j)];
+        }
+    }
+    let chi2 = s_mat
+        .cholesky()
+        .map(|c| d.dot(&c.solve(&d)))
+        .unwrap_or(f64::INFINITY);
+    Some((chi2, k))
+}
+
+/// The inertial-only solution is the reference of the magnetometer's consistency test, so it
+/// must be the minimum of its own objective. Over minutes between two rests its window factors
+/// are far from linear, and its solve can stop in a local minimum that the full solution beats
+/// on the inertial factors alone: 5-min phone checks (seeds 4, 9, 13) failed the test for that
+/// reason, and the inertial solution they fell back on was 80–95° off. When the full solution's
+/// inertial parameters fit the inertial factors better, the inertial solve is run again from
+/// them; its result replaces the reference if it is lower still. `None`: the reference stands.
+fn inertial_from_full(
+    prob: &mut Problem,
+    full: &Solve,
+    inertial: &Solve,
+    disturbed: &[bool],
+    opts: &CalibrationOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<Option<(Solve, Mat42)>> {
+    // the full solution's inertial blocks, the magnetometer's as the inertial solve held them
+    // (they do not enter its factors; this keeps the prior's share of the two costs equal)
+    let mut start = full.model;
+    start.x[idx::D_M..].copy_from_slice(&inertial.model.x[idx::D_M..]);
+    let reference = inertial.last.cost;
+    let lower = |cost: f64| cost < reference - opts.cost_tolerance * reference;
+    prob.use_mag_factors = false;
+    let found = (|| {
+        let at_full = prob.pass(&start, false, true, disturbed, false, None)?.cost;
+        if !lower(at_full) {
+            return Ok(None);
+        }
+        let (sol, subset) = lm_on_subset(
+            prob,
+            0..idx::D_M,
+            start,
+            opts.max_iterations,
+            true,
+            disturbed,
+            opts,
+            progress,
+            (0.85, 0.85),
+        )?;
+        if !lower(sol.last.cost) {
+            return Ok(None);
+        }
+        let cov = covariance(&sol.last.h, &subset)?;
+        Ok(Some((sol, cov)))
+    })();
+    prob.use_mag_factors = true;
+    found
+}
+
 /// Detection, adjustment, GLRT rounds and covariance: everything but the navigation.
 fn adjust(
     rec: &Recording,
@@ -2087,31 +2170,23 @@ fn adjust(
 
     // Covariance from the undamped normal equations at the solution.
     let mut cov = covariance(&sol.last.h, &free)?;
-    // Consistency of the magnetometer with the inertial sensors (a χ² test of the two estimates
-    // of the gyro bias and g-sensitivity — the blocks a field that turns with the motion bends
-    // most, since at rests in one pose the two trade). The covariances are added as if the
-    // estimates were independent, which makes the test conservative.
-    if let Some((sol_i, cov_i)) = &inertial {
-        let blocks: Vec<usize> = (idx::B_G..idx::B_G + 3)
-            .chain(idx::G_G..idx::G_G + 9)
-            .filter(|&i| free[i])
-            .collect();
-        let k = blocks.len();
-        if k > 0 {
-            let mut s_mat = nalgebra::DMatrix::<f64>::zeros(k, k);
-            let mut d = nalgebra::DVector::<f64>::zeros(k);
-            for (a, &i) in blocks.iter().enumerate() {
-                d[a] = sol.model.x[i] - sol_i.model.x[i];
-                for (b, &j) in blocks.iter().enumerate() {
-                    s_mat[(a, b)] = cov[(i, j)] + cov_i[(i, j)];
-                }
+    // Consistency of the magnetometer with the inertial sensors: the χ² test of the two
+    // estimates of the gyro bias and g-sensitivity (`gyro_consistency_chi2`).
+    if let Some((mut sol_i, mut cov_i)) = inertial {
+        let threshold = |k: usize| chi2_quantile(k as f64, opts.glrt.p_value);
+        let mut test = gyro_consistency_chi2(&sol.model, &cov, &sol_i.model, &cov_i, &free);
+        if test.is_some_and(|(chi2, k)| chi2 > threshold(k)) {
+            if let Some((better, cov_b)) =
+                inertial_from_full(&mut prob, &sol, &sol_i, &disturbed, opts, progress)?
+            {
+                total_iter += better.iterations;
+                sol_i = better;
+                cov_i = cov_b;
+                test = gyro_consistency_chi2(&sol.model, &cov, &sol_i.model, &cov_i, &free);
             }
-            let chi2 = s_mat
-                .clone()
-                .cholesky()
-                .map(|c| d.dot(&c.solve(&d)))
-                .unwrap_or(f64::INFINITY);
-            let thr = chi2_quantile(k as f64, opts.glrt.p_value);
+        }
+        if let Some((chi2, k)) = test {
+            let thr = threshold(k);
             if chi2 > thr {
                 warnings.push(Warning {
                     code: WarningCode::MagInconsistent,
@@ -2133,7 +2208,7 @@ fn adjust(
                 }
                 // the final weights and counts at that model (its covariance is the fits')
                 let last = prob.pass(&m, false, true, &disturbed, false, None)?;
-                cov = *cov_i;
+                cov = cov_i;
                 for i in idx::D_M..N_PARAMS {
                     for j in 0..N_PARAMS {
                         cov[(i, j)] = 0.0;

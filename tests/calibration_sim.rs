@@ -1047,3 +1047,39 @@ fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
         );
     }
 }
+
+/// The magnetometer's consistency test compares the gyro found with it and without it. On
+/// 5-min phone checks (two rests on the desk, five minutes in the hand between them) the
+/// inertial-only solve can stop in a local minimum: these three seeds failed the test against
+/// it and fell back on it, with orientation errors of 92°, 81° and 95° over the recording. The
+/// inertial solve is now re-run from the full solution when that fits its factors better.
+#[test]
+fn a_local_minimum_of_the_inertial_solve_is_not_the_consistency_tests_reference() {
+    for seed in [4u64, 9, 13] {
+        let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
+        cfg.duration_s = Some(300.0);
+        let s = simulate(&cfg).unwrap();
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            returns_to_start: s.truth.returns_to_start,
+            ..Default::default()
+        };
+        let r = calibrate(&s.recording, &opts).unwrap();
+        let m = evaluate(
+            &r.corrected,
+            &Reference::from_truth(&s.truth),
+            s.truth.gravity,
+        )
+        .unwrap();
+        let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+        eprintln!(
+            "seed {seed}: orientation {:.2}° {codes:?}",
+            m.orientation_rmse_deg
+        );
+        assert!(
+            m.orientation_rmse_deg < 5.0,
+            "seed {seed}: {:.1}° {codes:?}",
+            m.orientation_rmse_deg
+        );
+    }
+}
