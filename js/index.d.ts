@@ -124,8 +124,8 @@ export interface DeviceMotionArrays extends DeviceMotionOptions {
  * axis clipped at the sensor's range), `EVENTS_DROPPED` (DeviceMotion events without a value,
  * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
  * `LOOP_CLOSURE_REJECTED` (the motion contradicts a declared closure: not applied),
- * `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `FIELD_NOT_EARTH`,
- * `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration
+ * `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`,
+ * `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration
  * did not estimate the magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made
  * with warnings).
  */
@@ -144,6 +144,7 @@ export type WarningCode =
   | 'LOOP_CLOSURE_SKIPPED'
   | 'LOOP_CLOSURE_REJECTED'
   | 'GYRO_BIAS_WANDER'
+  | 'ACC_BIAS_WANDER'
   | 'MAG_INCONSISTENT'
   | 'MAG_REJECTED'
   | 'MAG_AXES'
@@ -256,9 +257,15 @@ export interface NoiseOptions {
  * Over 30 s a gyro bias wander of 5e-5 rad/s tilts the frame by about 0.09°.
  */
 export interface InstabilityOptions {
-  /** Gyroscope bias instability (rad/s, 1σ over a window; > 0). Default 5e-5. */
+  /**
+   * Gyroscope bias instability (rad/s, 1σ over a window; > 0). Default 5e-5. Raised to the change
+   * the rests show when that is larger (`GYRO_BIAS_WANDER` when significant).
+   */
   gyr_bias?: number;
-  /** Accelerometer bias instability (m/s², 1σ over a window; > 0). Default 0.002. */
+  /**
+   * Accelerometer bias instability (m/s², 1σ over a window; > 0). Default 0.002. Raised to the
+   * change the rests show along gravity when that is larger (`ACC_BIAS_WANDER` when significant).
+   */
   acc_bias?: number;
 }
 
@@ -555,8 +562,8 @@ export interface Calibration {
   noise: NoiseLevels;
   /**
    * The adjustment's warnings that qualify this calibration (codes `PRIOR_CONFLICT`, `ONE_POSE`,
-   * `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `GYRO_BIAS_WANDER`, `NO_REST`, `LOW_RATE`,
-   * `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning
+   * `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`,
+   * `NO_REST`, `LOW_RATE`, `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning
    * on every recording it corrects. Absent when there were none, and in files written before.
    */
   warnings?: Warning[];
@@ -614,7 +621,8 @@ export interface Summary {
   /**
    * The recording's own warnings and the calibration's: `NO_REST`, `ONE_POSE` (every rest in one
    * pose — rest the device on other faces too for a better calibration), `LOW_RATE`,
-   * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED` (most magnetic
+   * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER` (a bias that changes between
+   * rests: the constraints between them were widened), `MAG_INCONSISTENT`, `MAG_REJECTED` (most magnetic
    * updates disagree with the gyro: spikes, a swapped axis; the heading is not to be trusted),
    * `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's but another
    * reading of them does, which the message names: it is left out, and the heading is relative),

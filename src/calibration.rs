@@ -99,6 +99,7 @@ pub const TRUST_WARNINGS: &[WarningCode] = &[
     WarningCode::MagRejected,
     WarningCode::MagAxes,
     WarningCode::GyroBiasWander,
+    WarningCode::AccBiasWander,
     WarningCode::NoRest,
     WarningCode::LowRate,
     WarningCode::Saturation,
@@ -314,7 +315,8 @@ pub struct Summary {
     /// Non-fatal findings: the recording's own (input validation) and the calibration's —
     /// `NO_REST`, `ONE_POSE` (every rest in one pose: advice for a better recording),
     /// `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`, `LOOP_CLOSURE_REJECTED` (the motion contradicts a
-    /// declared closure, which is not applied), `GYRO_BIAS_WANDER`, `MAG_INCONSISTENT`,
+    /// declared closure, which is not applied), `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`,
+    /// `MAG_INCONSISTENT`,
     /// `MAG_REJECTED` (most magnetic updates disagree with the gyro: spikes, a swapped axis),
     /// `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's and another
     /// reading of them does: it is left out), `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do

@@ -79,9 +79,11 @@ impl EarthField {
 #[serde(default)]
 #[serde(deny_unknown_fields)]
 pub struct InstabilityOptions {
-    /// Gyro bias instability (rad/s, 1σ over the window).
+    /// Gyro bias instability (rad/s, 1σ over the window). Raised to the change the rests show
+    /// when that is larger (`GYRO_BIAS_WANDER` when significant).
     pub gyr_bias: f64,
-    /// Accelerometer bias instability (m/s², 1σ over the window).
+    /// Accelerometer bias instability (m/s², 1σ over the window). Raised to the change the
+    /// rests show along gravity when that is larger (`ACC_BIAS_WANDER` when significant).
     pub acc_bias: f64,
 }
 

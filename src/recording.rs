@@ -74,6 +74,8 @@ crate::string_enum::string_enum! {
         LoopClosureRejected => "LOOP_CLOSURE_REJECTED",
         /// The gyro bias changes between rests more than assumed.
         GyroBiasWander => "GYRO_BIAS_WANDER",
+        /// The accelerometer bias changes between rests more than assumed (seen along gravity).
+        AccBiasWander => "ACC_BIAS_WANDER",
         /// The magnetometer's field disagrees with the gyro and accelerometer.
         MagInconsistent => "MAG_INCONSISTENT",
         /// Most relative magnetic updates disagree with the gyro (spikes, a swapped axis).

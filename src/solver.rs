@@ -376,6 +376,9 @@ struct Pass {
     dip: Vec<f64>,
     /// Per rest period: the mean raw zero-rate residual `ȳ_ω − b_ω − G_ω f̄` and its sample count.
     rest_gyro: Vec<(DVec3, usize)>,
+    /// Per rest period: the magnitude of the mean corrected specific force less gravity,
+    /// `‖f̄‖ − g` (m/s²), and its sample count.
+    rest_gravity: Vec<(f64, usize)>,
     /// Per CUPT window (in order): its standardised residual norm.
     cupt_u: Vec<f64>,
 }
@@ -408,14 +411,45 @@ impl Pass {
         let pairs = (means.len() - 1) as f64;
         Some(((excess / pairs).sqrt(), chi2, 3.0 * pairs))
     }
+
+    /// Accelerometer bias instability seen in the data (m/s²): the RMS change of the mean
+    /// gravity residual `‖f̄‖ − g` between consecutive rest periods, less what white noise
+    /// explains, and the test of "no more than `assumed`" as for the gyro (χ², one degree of
+    /// freedom per pair of consecutive rests). Only the change along gravity is seen: it is
+    /// the one a rest shows whatever its pose, whereas a change across gravity tilts the mean as
+    /// a new pose would (a warming accelerometer drifts on every axis, so this one stands for
+    /// each). A drift the constant-bias model cannot follow otherwise bends the gyro through the
+    /// window factors: a 0.002 m/s³ drift took wrist walks from 0.7–1.9° to 8–18°.
+    fn acc_bias_change(&self, sigma_a: f64, assumed: f64) -> Option<(f64, f64, f64)> {
+        let means: Vec<(f64, usize)> = self
+            .rest_gravity
+            .iter()
+            .filter(|(_, n)| *n > 0)
+            .copied()
+            .collect();
+        if means.len() < 2 {
+            return None;
+        }
+        let mut excess = 0.0;
+        let mut chi2 = 0.0;
+        for w in means.windows(2) {
+            let d = w[1].0 - w[0].0;
+            let noise = sigma_a * sigma_a * (1.0 / w[0].1 as f64 + 1.0 / w[1].1 as f64);
+            excess += (d * d - noise).max(0.0);
+            chi2 += d * d / (noise + assumed * assumed).max(1e-300);
+        }
+        let pairs = (means.len() - 1) as f64;
+        Some(((excess / pairs).sqrt(), chi2, pairs))
+    }
 }
 
 /// A loop closure whose standardised misfit exceeds this is rejected (`LOOP_CLOSURE_REJECTED`):
 /// far beyond what its noise (the declared σ and the drift it propagates) explains.
 const CUPT_REJECT_U: f64 = 5.0;
 
-/// Significance of the `GYRO_BIAS_WANDER` test (χ² of the bias changes between rests).
-const GYRO_WANDER_P: f64 = 1e-3;
+/// Significance of the `GYRO_BIAS_WANDER` and `ACC_BIAS_WANDER` tests (χ² of the bias changes
+/// between rests).
+const BIAS_WANDER_P: f64 = 1e-3;
 
 /// What a relative magnetic factor needs of an earlier sample (only the non-zero columns).
 struct RingEntry {
@@ -508,6 +542,7 @@ impl<'a> Problem<'a> {
             mag: Vec::new(),
             dip: Vec::new(),
             rest_gyro: vec![(DVec3::ZERO, 0); self.rests.len()],
+            rest_gravity: vec![(0.0, 0); self.rests.len()],
             cupt_u: Vec::new(),
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
@@ -794,6 +829,7 @@ impl<'a> Problem<'a> {
             );
             let zr = ZeroRateFactor::linearize(&mm, y_w, mean.f, &mean.j, s_w);
             out.rest_gyro[r] = (zr.r, mean.n);
+            out.rest_gravity[r] = (mean.f.length() - self.gravity, mean.n);
             add(&mut out, FactorKind::ZeroRate, &zr, Loss::Trivial, 1.0);
         }
         let snap = |k: usize| {
@@ -2004,7 +2040,7 @@ fn adjust(
         // calibration) only a change the noise cannot explain: with two rests the estimate
         // alone exceeded the assumed instability in 9 of 30 simulations whose bias is constant
         // (R8).
-        let significant = chi2 > chi2_quantile(dof, GYRO_WANDER_P);
+        let significant = chi2 > chi2_quantile(dof, BIAS_WANDER_P);
         if change > assumed {
             prob.instability.1 = change;
         }
@@ -2019,6 +2055,29 @@ fn adjust(
                         ""
                     } else {
                         ", loop closures"
+                    }
+                ),
+                sample: None,
+            });
+        }
+    }
+    // So does the accelerometer's (warming up: a few mg over minutes), seen along gravity
+    // (`Pass::acc_bias_change`); the same widening and warning, for the factors that integrate
+    // the specific force.
+    if let Some((change, chi2, dof)) = stage1.last.acc_bias_change(sigma_a, prob.instability.0) {
+        let assumed = prob.instability.0;
+        if change > assumed {
+            prob.instability.0 = change;
+        }
+        if change > assumed && chi2 > chi2_quantile(dof, BIAS_WANDER_P) {
+            warnings.push(Warning {
+                code: WarningCode::AccBiasWander,
+                message: format!(
+                    "the accelerometer bias changes by about {change:.4} m/s² between rest periods (along gravity), more than the {assumed:.4} m/s² assumed (options.instability.acc_bias): the zero-velocity constraints between rests{} and the gravity at each rest were widened to match. Usual for consumer accelerometers warming up; a constant-bias calibration cannot follow it, and positions between the rests are less certain",
+                    if opts.loop_closures.is_empty() && !opts.returns_to_start {
+                        ""
+                    } else {
+                        " and the loop closures"
                     }
                 ),
                 sample: None,

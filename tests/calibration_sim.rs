@@ -146,12 +146,16 @@ fn observable_parameters_are_within_three_sigma() {
                 ..Default::default()
             };
             let r = calibrate(&s.recording, &opts).unwrap();
-            // Data that fit the model: no parameter is called implausible.
-            let conflict = r
-                .summary
-                .warnings
-                .iter()
-                .find(|w| w.code == WarningCode::PriorConflict);
+            // Data that fit the model: no parameter is called implausible, and the simulation's
+            // constant biases do not read as wandering.
+            let conflict = r.summary.warnings.iter().find(|w| {
+                [
+                    WarningCode::PriorConflict,
+                    WarningCode::AccBiasWander,
+                    WarningCode::GyroBiasWander,
+                ]
+                .contains(&w.code)
+            });
             assert!(
                 conflict.is_none(),
                 "{} seed {seed}: {conflict:?}",
@@ -1081,5 +1085,49 @@ fn a_local_minimum_of_the_inertial_solve_is_not_the_consistency_tests_reference(
             "seed {seed}: {:.1}° {codes:?}",
             m.orientation_rmse_deg
         );
+    }
+}
+
+/// A warming accelerometer: its bias drifts by (1, −0.5, 0.3) × 0.002 m/s² per second, 0.16 m/s²
+/// over the walk. The constant-bias model cannot follow it, and the zero-velocity factors between
+/// the rests bent the gyro to absorb it: 11.6° and 6.0° of orientation error, 87 and 38 m of
+/// position after 10 s. The change between the rests (along gravity) now widens them.
+#[test]
+fn a_drifting_accelerometer_bias_widens_the_window_factors() {
+    for (scenario, seed) in [(Scenario::WristWalk, 1u64), (Scenario::TorsoWalk, 3)] {
+        let mut s = simulate(&SimConfig::new(scenario, seed)).unwrap();
+        let t0 = s.recording.t[0];
+        let drift = glam::DVec3::new(1.0, -0.5, 0.3) * 0.002;
+        for (a, t) in s.recording.acc.iter_mut().zip(&s.recording.t) {
+            *a += drift * (t - t0);
+        }
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            returns_to_start: s.truth.returns_to_start,
+            ..Default::default()
+        };
+        let r = calibrate(&s.recording, &opts).unwrap();
+        let m = evaluate(
+            &r.corrected,
+            &Reference::from_truth(&s.truth),
+            s.truth.gravity,
+        )
+        .unwrap();
+        let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+        let name = scenario.name();
+        eprintln!(
+            "{name} seed {seed}: orientation {:.2}°, position {:.1} m, {codes:?}",
+            m.orientation_rmse_deg, m.position_10s_m
+        );
+        assert!(
+            codes.contains(&&WarningCode::AccBiasWander),
+            "{name}: {codes:?}"
+        );
+        assert!(
+            m.orientation_rmse_deg < 2.0,
+            "{name}: {:.1}°",
+            m.orientation_rmse_deg
+        );
+        assert!(m.position_10s_m < 10.0, "{name}: {:.1} m", m.position_10s_m);
     }
 }

@@ -1395,6 +1395,7 @@ const WARNINGS = {
   LOOP_CLOSURE_SKIPPED: ['The loop closure was skipped', true],
   LOOP_CLOSURE_REJECTED: ['A loop closure disagrees with the motion', true],
   GYRO_BIAS_WANDER: ['The gyro bias wanders', false],
+  ACC_BIAS_WANDER: ['The accelerometer bias wanders', false],
   RESAMPLED: ['Resampled to one time base', false],
 };
 
