@@ -120,7 +120,8 @@ export interface DeviceMotionArrays extends DeviceMotionOptions {
  * Of the recording: `GAP` (the time base has gaps), `RESAMPLED` (streams put on one uniform time
  * base), `MAG_MAGNITUDE` (the field is far above the earth's: milligauss?), `MAG_CONSTANT` (the
  * magnetometer never changes; not used), `MAG_STUCK` (it repeats one value for seconds: those
- * stretches are not used), `SENSOR_CONSTANT` (a stuck sensor), `SATURATION` (an
+ * stretches are not used), `MAG_SPIKES` (it jumps away from its neighbours and back: those samples
+ * are not used), `SENSOR_CONSTANT` (a stuck sensor), `SATURATION` (an
  * axis clipped at the sensor's range), `EVENTS_DROPPED` (DeviceMotion events without a value,
  * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
  * `LOOP_CLOSURE_REJECTED` (the motion contradicts a declared closure: not applied),
@@ -135,6 +136,7 @@ export type WarningCode =
   | 'MAG_MAGNITUDE'
   | 'MAG_CONSTANT'
   | 'MAG_STUCK'
+  | 'MAG_SPIKES'
   | 'SENSOR_CONSTANT'
   | 'SATURATION'
   | 'EVENTS_DROPPED'

@@ -308,7 +308,7 @@ pub struct Summary {
     /// Rest periods found.
     pub rest_periods: usize,
     /// Spans the GLRT judged magnetically disturbed, and those where the magnetometer was
-    /// stuck (`MAG_STUCK`): the magnetometer takes no part there.
+    /// stuck (`MAG_STUCK`) or spiked (`MAG_SPIKES`): the magnetometer takes no part there.
     pub disturbed_spans: usize,
     /// GLRT rounds run (each re-adjusts without the spans it found).
     pub glrt_rounds: usize,
@@ -387,7 +387,7 @@ pub struct CalibrationResult {
     /// The rest periods found.
     pub rest_periods: Vec<Span>,
     /// The spans the GLRT judged magnetically disturbed, and those where the magnetometer was
-    /// stuck (`MAG_STUCK`): the magnetometer takes no part there.
+    /// stuck (`MAG_STUCK`) or spiked (`MAG_SPIKES`): the magnetometer takes no part there.
     pub disturbed_spans: Vec<Span>,
 }
 

@@ -448,15 +448,25 @@ fn push_span(
 
 /// Pooled per-axis standard deviation about each rest period's mean.
 fn pooled_std(v: &[DVec3], rests: &[Span]) -> Option<f64> {
+    pooled_std_without(v, rests, &[])
+}
+
+/// [`pooled_std`] leaving out the samples `skip` (sorted indices).
+fn pooled_std_without(v: &[DVec3], rests: &[Span], skip: &[usize]) -> Option<f64> {
     let (mut ss, mut dof) = (0.0, 0usize);
     for r in rests {
-        let seg = &v[r.start..r.end];
-        let mean = seg.iter().copied().sum::<DVec3>() / seg.len() as f64;
-        ss += seg
-            .iter()
-            .map(|x| (*x - mean).length_squared())
-            .sum::<f64>();
-        dof += 3 * (seg.len() - 1);
+        let kept = || {
+            (r.start..r.end)
+                .filter(|k| skip.binary_search(k).is_err())
+                .map(|k| v[k])
+        };
+        let count = kept().count();
+        if count < 2 {
+            continue;
+        }
+        let mean = kept().sum::<DVec3>() / count as f64;
+        ss += kept().map(|x| (x - mean).length_squared()).sum::<f64>();
+        dof += 3 * (count - 1);
     }
     (dof > 0).then(|| (ss / dof as f64).sqrt())
 }
@@ -466,7 +476,10 @@ fn pooled_std(v: &[DVec3], rests: &[Span]) -> Option<f64> {
 pub fn estimate_noise(rec: &Recording, rests: &[Span], given: &NoiseOptions) -> NoiseLevels {
     let est_a = pooled_std(&rec.acc, rests);
     let est_g = pooled_std(&rec.gyr, rests);
-    let est_m = rec.mag.as_ref().and_then(|m| pooled_std(m, rests));
+    // (without its spikes, which are not noise: 2 % of samples 200 µT off made it 28 µT)
+    let est_m = rec.mag.as_ref().and_then(|m| {
+        pooled_std_without(m, rests, &crate::recording::mag_spikes(&rec.t, &rec.gyr, m))
+    });
     let estimated = given.acc.is_none() || given.gyr.is_none() || given.mag.is_none();
     NoiseLevels {
         acc: given.acc.unwrap_or(est_a.unwrap_or(0.03).max(1e-3)),

@@ -80,6 +80,9 @@ crate::string_enum::string_enum! {
         MagInconsistent => "MAG_INCONSISTENT",
         /// Most relative magnetic updates disagree with the gyro (spikes, a swapped axis).
         MagRejected => "MAG_REJECTED",
+        /// Magnetometer samples jump away from their neighbours and back (spikes); they are not
+        /// used.
+        MagSpikes => "MAG_SPIKES",
         /// The magnetometer's axes, as written, do not turn with the gyro's; another reading of
         /// them does. It is left out.
         MagAxes => "MAG_AXES",
@@ -363,6 +366,19 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
                 sample: Some(a),
             });
         }
+        let spikes = mag_spikes(t, gyr, m);
+        if let Some(&first) = spikes.first() {
+            warnings.push(Warning {
+                code: WarningCode::MagSpikes,
+                message: format!(
+                    "the magnetometer jumps away from its neighbours and back (spikes, or a strong magnet passed close by): {} samples around such jumps ({:.2} % of the recording; the first at {:.2} s, sample {first}) are not used",
+                    spikes.len(),
+                    100.0 * spikes.len() as f64 / t.len() as f64,
+                    t[first]
+                ),
+                sample: Some(first),
+            });
+        }
     }
     if !problems.is_empty() {
         return Err(combine(problems));
@@ -629,6 +645,77 @@ pub(crate) fn stuck_runs(m: &[DVec3], t: &[f64]) -> Vec<(usize, usize)> {
     out
 }
 
+/// A magnetometer sample is a spike when it lies at least this far (µT) from the midpoint of its
+/// two neighbours, and further than the recording's noise allows: [`MAG_SPIKE_NOISE_FACTOR`]
+/// times the 90th percentile of that distance over the recording (the noise, and the field's
+/// curvature in ordinary motion), or [`MAG_SPIKE_MEDIAN_FACTOR`] times its median if that is
+/// less (frequent spikes raise the percentile: one sample in ten spiked raises three in ten).
+pub const MAG_SPIKE_MIN_UT: f64 = 5.0;
+/// See [`MAG_SPIKE_MIN_UT`].
+pub const MAG_SPIKE_NOISE_FACTOR: f64 = 10.0;
+/// See [`MAG_SPIKE_MIN_UT`].
+pub const MAG_SPIKE_MEDIAN_FACTOR: f64 = 25.0;
+
+/// Samples around magnetometer spikes: readings that jump away from their neighbours and back
+/// (a phone's magnetometer does so when its own electronics switch, or on a glitch). The test is
+/// the distance `e_k = ‖m_k − (m_{k−1} + m_{k+1})/2‖` (half the second difference: zero on a
+/// ramp, and the hard iron cancels in it) against [`MAG_SPIKE_MIN_UT`] and the recording's
+/// noise, and against what the turn alone can bend the field by, `F θ (θ + Δθ)` with θ the
+/// gyro's largest angle per sample over the three and Δθ its change (F: twice the median field
+/// read, a bound on the field's own magnitude). A spike of one to three samples raises `e` at
+/// its two neighbours by half its size, so they are returned with it (sorted).
+///
+/// Why: the relative magnetic updates that pair with a spike sample misfit by the spike's size,
+/// and their bounded but consistent pull in the magnetometer's Huber stage took its whole
+/// calibration along. A walk with 2 % of its samples spiked by 200 µT had all its relative
+/// updates down-weighted (`MAG_REJECTED`) and a heading 143° off.
+///
+/// Below 100 Hz, walking past a strong magnet bends the field as sharply: with the robustness
+/// simulations' magnet (0.3 m from the path), 19 of 60 simulations at 25 Hz and 8 of 60 at
+/// 50 Hz had 1–11 samples taken for spikes, all in the magnet's field, which the GLRT leaves
+/// out anyway. At 100, 200 and 400 Hz none of the 60 (three scenarios, ten seeds, with and
+/// without the magnet) has one, nor has any BROAD recording.
+pub(crate) fn mag_spikes(t: &[f64], gyr: &[DVec3], m: &[DVec3]) -> Vec<usize> {
+    let n = m.len();
+    if n < 5 || t.len() != n || gyr.len() != n {
+        return Vec::new();
+    }
+    let e: Vec<f64> = (1..n - 1)
+        .map(|k| (m[k] - 0.5 * (m[k - 1] + m[k + 1])).length())
+        .collect();
+    let mut sorted = e.clone();
+    let mut quantile = |p: usize| {
+        *sorted
+            .select_nth_unstable_by((e.len() - 1) * p / 100, f64::total_cmp)
+            .1
+    };
+    let noise = (MAG_SPIKE_NOISE_FACTOR * quantile(90)).min(MAG_SPIKE_MEDIAN_FACTOR * quantile(50));
+    let floor = MAG_SPIKE_MIN_UT.max(noise);
+    let field = 2.0 * median(m.iter().map(|v| v.length()).collect());
+    let mut out: Vec<usize> = Vec::new();
+    for k in 1..n - 1 {
+        let ek = e[k - 1];
+        if ek <= floor {
+            continue;
+        }
+        let dt = 0.5 * (t[k + 1] - t[k - 1]);
+        let theta = gyr[k - 1]
+            .length()
+            .max(gyr[k].length())
+            .max(gyr[k + 1].length())
+            * dt;
+        let d_theta = (gyr[k + 1] - gyr[k - 1]).length() * dt;
+        if ek > field * theta * (theta + d_theta) {
+            // the middle of a three-sample spike sits on the midpoint of its neighbours
+            if out.last() == Some(&(k - 2)) {
+                out.push(k - 1);
+            }
+            out.push(k);
+        }
+    }
+    out
+}
+
 /// Shortest stretch (s) of one repeated magnetometer value taken for a stuck sensor.
 pub const MAG_STUCK_S: f64 = 2.0;
 
@@ -807,5 +894,44 @@ mod tests {
             assert_eq!(r.len(), n);
             assert!((r.t[n - 1] - s.t[n - 1]).abs() < 1e-9);
         }
+    }
+
+    /// A field turning at up to 3 rad/s (100 Hz, 0.3 µT noise) has no spike; spikes of one, two
+    /// and three samples are found with their neighbours.
+    #[test]
+    fn mag_spikes_are_found_and_a_turning_field_has_none() {
+        let n = 2000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+        let rate = |k: usize| 3.0 * (k as f64 * 0.004).sin();
+        let gyr: Vec<DVec3> = (0..n).map(|k| DVec3::new(0.0, 0.0, rate(k))).collect();
+        let mut angle = 0.0f64;
+        let mut seed = 12345u64;
+        let mut noise = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.6
+        };
+        let mut m: Vec<DVec3> = Vec::with_capacity(n);
+        for k in 0..n {
+            // the earth's field seen by a sensor turning about the vertical, plus a hard iron
+            m.push(
+                DVec3::new(20.0 * angle.cos(), -20.0 * angle.sin(), -45.0)
+                    + DVec3::new(30.0, -10.0, 5.0)
+                    + DVec3::new(noise(), noise(), noise()),
+            );
+            angle += rate(k) * 0.01;
+        }
+        assert_eq!(mag_spikes(&t, &gyr, &m), Vec::<usize>::new());
+        m[500] += DVec3::new(0.0, 40.0, 0.0);
+        m[1200] += DVec3::new(-25.0, 0.0, 25.0);
+        m[1201] += DVec3::new(-25.0, 0.0, 25.0);
+        for v in &mut m[1700..1703] {
+            *v += DVec3::new(0.0, 0.0, 60.0);
+        }
+        assert_eq!(
+            mag_spikes(&t, &gyr, &m),
+            vec![499, 500, 501, 1199, 1200, 1201, 1202, 1699, 1700, 1701, 1702, 1703]
+        );
     }
 }

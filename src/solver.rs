@@ -1142,7 +1142,10 @@ fn covariance(h: &Mat42, free: &[bool; N_PARAMS]) -> Result<Mat42> {
 /// GLRT (DESIGN §6): over sliding windows of length W, the shortest-span relative updates
 /// telescope to the update across the whole window, `m_a − ΔR_{a,b} m_b`, whose mean shift is
 /// tested against χ²(3) at level p. Windows that fail mark their samples as disturbed.
-fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
+/// `left_out`: the samples the magnetometer takes no part at anyway (stuck, spiked): no window
+/// is tested from or to one, and the quarter means leave them out (a 200-µT spike in a quarter
+/// moved its mean magnitude by 10 µT: with spikes every 50 samples, every window failed).
+fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions, left_out: &[bool]) -> Vec<bool> {
     let d = prob.data;
     let n = d.len();
     let mut out = vec![false; n];
@@ -1161,7 +1164,7 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     let gaps = &prob.gaps;
     while a + w < n {
         let b = a + w;
-        if gaps.crosses(a, b) {
+        if gaps.crosses(a, b) || left_out[a] || left_out[b] {
             // the rotation across a gap is unknown: no test there
             a += step;
             continue;
@@ -1195,8 +1198,14 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions) -> Vec<bool> {
     //    that turns with the motion (the gyro can be bent to follow it) still betrays itself;
     //  - dip, where the accelerometer shows gravity (slow, quasi-static motion; NaN elsewhere).
     let q = (w / 4).max(1);
-    let norm = PrefixMean::new(pass.mag.iter().map(|m| m.length()));
-    let dip = PrefixMean::new(pass.dip.iter().copied());
+    let kept = |k: usize, v: f64| if left_out[k] { f64::NAN } else { v };
+    let norm = PrefixMean::new(
+        pass.mag
+            .iter()
+            .enumerate()
+            .map(|(k, m)| kept(k, m.length())),
+    );
+    let dip = PrefixMean::new(pass.dip.iter().enumerate().map(|(k, d)| kept(k, *d)));
     let (tol_m, tol_dip) = (
         opts.glrt.magnitude_tolerance,
         opts.glrt.dip_tolerance_deg.to_radians(),
@@ -2001,12 +2010,17 @@ fn adjust(
     //     gyro calibration to fit itself;
     //  3. everything, with the window factors (Huber) and the magnetometer under Tukey, after a
     //     variance-component estimate of its noise.
-    // A stuck magnetometer's stretches (`MAG_STUCK`) take no part, as if disturbed.
+    // A stuck magnetometer's stretches (`MAG_STUCK`) and its spikes (`MAG_SPIKES`) take no
+    // part, as if disturbed.
     let stuck: Vec<bool> = {
         let mut v = vec![false; n];
         if use_mag {
             if let Some(m) = rec.mag.as_deref() {
-                for (a, b) in crate::recording::stuck_runs(m, &rec.t) {
+                let spikes = crate::recording::mag_spikes(&rec.t, &rec.gyr, m);
+                let runs = crate::recording::stuck_runs(m, &rec.t)
+                    .into_iter()
+                    .chain(spikes.into_iter().map(|k| (k, k + 1)));
+                for (a, b) in runs {
                     let (ja, jb) = (a / block, ((b - 1) / block).min(n.saturating_sub(1)));
                     v.iter_mut().take(jb + 1).skip(ja).for_each(|x| *x = true);
                 }
@@ -2120,7 +2134,7 @@ fn adjust(
         // gyro is free it would be explained as gyro error instead of being detected.
         if opts.robust {
             let full = prob.pass(&model, false, true, &disturbed, true, None)?;
-            disturbed = glrt(&prob, &full, opts)
+            disturbed = glrt(&prob, &full, opts, &stuck)
                 .iter()
                 .zip(&stuck)
                 .map(|(a, b)| *a || *b)
@@ -2177,7 +2191,7 @@ fn adjust(
     if use_mag && opts.robust {
         while rounds < opts.glrt.max_rounds {
             let full = prob.pass(&sol.model, false, true, &disturbed, true, None)?;
-            let new = glrt(&prob, &full, opts);
+            let new = glrt(&prob, &full, opts, &stuck);
             let merged: Vec<bool> = new.iter().zip(&disturbed).map(|(a, b)| *a || *b).collect();
             let newly = merged
                 .iter()

@@ -153,6 +153,7 @@ fn observable_parameters_are_within_three_sigma() {
                     WarningCode::PriorConflict,
                     WarningCode::AccBiasWander,
                     WarningCode::GyroBiasWander,
+                    WarningCode::MagSpikes,
                 ]
                 .contains(&w.code)
             });
@@ -1130,4 +1131,51 @@ fn a_drifting_accelerometer_bias_widens_the_window_factors() {
         );
         assert!(m.position_10s_m < 10.0, "{name}: {:.1} m", m.position_10s_m);
     }
+}
+
+/// Spikes on the magnetometer: every 50th sample (2 %) 200 µT off. The relative updates that pair
+/// with them pulled the magnetometer's calibration along in its Huber stage: every relative
+/// update ended down-weighted (`MAG_REJECTED`) and the fused heading was 143° off. The spikes are
+/// now found before the adjustment and left out (`MAG_SPIKES`).
+#[test]
+fn magnetometer_spikes_are_left_out() {
+    let s0 = simulate(&SimConfig::new(Scenario::TorsoWalk, 1)).unwrap();
+    let mut m = s0.recording.mag.clone().unwrap();
+    let mut spiked = Vec::new();
+    for k in (37..m.len()).step_by(50) {
+        m[k] += glam::DVec3::new(200.0, -120.0, 80.0);
+        spiked.push(k);
+    }
+    let rec = imu_selfcal::Recording::new(
+        s0.recording.t.clone(),
+        s0.recording.acc.clone(),
+        s0.recording.gyr.clone(),
+        Some(m),
+    )
+    .unwrap();
+    let w = rec
+        .warnings
+        .iter()
+        .find(|w| w.code == WarningCode::MagSpikes)
+        .expect("MAG_SPIKES");
+    assert_eq!(w.sample, Some(spiked[0] - 1), "{}", w.message);
+    // each spike and its two neighbours
+    assert!(
+        w.message
+            .contains(&format!(" {} samples", 3 * spiked.len())),
+        "{}",
+        w.message
+    );
+    let opts = CalibrationOptions {
+        gravity: s0.truth.gravity,
+        returns_to_start: s0.truth.returns_to_start,
+        ..Default::default()
+    };
+    let r = calibrate(&rec, &opts).unwrap();
+    let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+    let reference = Reference::from_truth(&s0.truth);
+    let fused = imu_selfcal::metrics::fused_orientation_rmse(&r.navigation.q, &reference).unwrap();
+    eprintln!("fused {:.2}° {codes:?}", fused.total_deg);
+    assert!(!codes.contains(&&WarningCode::MagRejected), "{codes:?}");
+    assert!(fused.total_deg < 3.0, "fused {:.1}°", fused.total_deg);
 }

@@ -47,6 +47,14 @@ fn broad_files_import() {
             "{rep}"
         );
         assert!(!rep.contains("disagreement"), "{rep}");
+        // A research-grade magnetometer: no spikes (its quantisation and fast turns are none).
+        assert!(
+            !rec.warnings
+                .iter()
+                .any(|w| w.code == WarningCode::MagSpikes),
+            "{:?}",
+            rec.warnings
+        );
         // The first data line, exactly.
         let first: Vec<f64> = text
             .lines()

@@ -1389,6 +1389,7 @@ const WARNINGS = {
   SENSOR_CONSTANT: ['A sensor reads a constant', true],
   MAG_CONSTANT: ['The magnetometer reads a constant', true],
   MAG_STUCK: ['The magnetometer is stuck for a while', true],
+  MAG_SPIKES: ['The magnetometer spikes (those samples are left out)', false],
   MAG_MAGNITUDE: ['The magnetometer unit looks wrong', true],
   LOW_RATE: ['Low sample rate', true],
   FIELD_NOT_EARTH: ['The heading is not magnetic north', true],
