@@ -116,8 +116,22 @@ pub fn navigate(
     opts: &CalibrationOptions,
     use_mag: bool,
     rejected_closures: &[Option<usize>],
+    mag_left_out: &[bool],
 ) -> Result<Navigation> {
     let n = rec.len();
+    // Samples whose field the calibration left out (`MAG_STUCK`, `MAG_SPIKES`; empty: none).
+    let left_out = |k: usize| mag_left_out.get(k).copied().unwrap_or(false);
+    // The mean field over s..e without them (the plain mean if all are).
+    let field_mean = |m: &[DVec3], s: usize, e: usize| {
+        let (sum, count) = (s..e)
+            .filter(|&k| !left_out(k))
+            .fold((DVec3::ZERO, 0usize), |(a, c), k| (a + m[k], c + 1));
+        if count > 0 {
+            sum / count as f64
+        } else {
+            m[s..e].iter().copied().sum::<DVec3>() / (e - s) as f64
+        }
+    };
     let g = opts.gravity;
     let mut rest = vec![false; n];
     for r in rests {
@@ -136,19 +150,24 @@ pub fn navigate(
     let mut reference = None;
     if let Some(m) = mag {
         let field_at = |s: usize, e: usize| ReferenceField {
-            m: mean(m, s, e),
+            m: field_mean(m, s, e),
             f: mean(&rec.acc, s, e),
             span: (rec.t[s], rec.t[e - 1]),
         };
         // A rest is quiet when the adjustment kept (weight > 0) at least 80 % of its field
         // samples; its field is the mean of those. (A mean weight would not do: Tukey's weight
-        // of pure noise averages about 0.75.)
+        // of pure noise averages about 0.75.) Samples left out by design (stuck, spiked) do not
+        // count, nor those paired with one in the shortest-span update (their weight is 0 too):
+        // with one spike in 14 samples no rest was quiet any more.
         let quiet: Vec<ReferenceField> = rests
             .iter()
             .filter_map(|r| {
+                let eligible = (r.start..r.end)
+                    .filter(|&k| !left_out(k) && !left_out(k + 1))
+                    .count();
                 let kept: Vec<usize> = (r.start..r.end).filter(|&k| mag_weight[k] > 0.0).collect();
                 let (&first, &last) = (kept.first()?, kept.last()?);
-                (kept.len() * 5 >= (r.end - r.start) * 4).then(|| ReferenceField {
+                (kept.len() * 5 >= eligible * 4).then(|| ReferenceField {
                     m: kept.iter().map(|&k| m[k]).sum::<DVec3>() / kept.len() as f64,
                     f: kept.iter().map(|&k| rec.acc[k]).sum::<DVec3>() / kept.len() as f64,
                     span: (rec.t[first], rec.t[last]),
@@ -174,7 +193,7 @@ pub fn navigate(
     let q0 = match (m_ref_n, mag) {
         (Some(mrn), Some(m)) => {
             // yaw at the start from the start's field, compared with the reference field
-            let m0 = mean(m, s0, e0);
+            let m0 = field_mean(m, s0, e0);
             let tilt = initial_attitude(f0, None);
             let v = tilt * m0;
             let yaw = axis_angle_between_h(v, mrn);
@@ -514,13 +533,13 @@ mod tests {
             gravity: 9.81,
             ..Default::default()
         };
-        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, true, &[]).unwrap();
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, true, &[], &[]).unwrap();
         // in the middle of the last rest (both passes of the smoother have seen the field)
         let k = 500;
         let err = nav.q[k].angle_between(q[k]).to_degrees();
         assert_eq!(nav.heading, "absolute");
         // without the magnetometer the gyro's 1.8° stays
-        let nav6 = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[]).unwrap();
+        let nav6 = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[], &[]).unwrap();
         let err6 = nav6.q[k].angle_between(q[k]).to_degrees();
         assert!(err6 > 1.6, "{err6}");
         // the smoother trusts the calibrated gyro (white noise only), so 2 s of field pull the
@@ -557,7 +576,7 @@ mod tests {
                 earth_field,
                 ..Default::default()
             };
-            navigate(&rec, &rests, vec![1.0; n], &opts, true, &[]).unwrap()
+            navigate(&rec, &rests, vec![1.0; n], &opts, true, &[], &[]).unwrap()
         };
         // Not declared: the first rest's field is taken for north, unchecked.
         let nav = run(None);
@@ -594,7 +613,7 @@ mod tests {
             gravity: 9.81,
             ..Default::default()
         };
-        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[]).unwrap();
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[], &[]).unwrap();
         assert_eq!(
             (nav.heading, nav.heading_reference),
             (Heading::Relative, None)
@@ -630,14 +649,14 @@ mod tests {
             gravity: 9.81,
             ..Default::default()
         };
-        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[]).unwrap();
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, false, &[], &[]).unwrap();
         let worst = (0..n)
             .map(|k| nav.q[k].angle_between(q[k]).to_degrees())
             .fold(0.0, f64::max);
         assert!(worst < 1e-4, "worst orientation error {worst:.3e}°");
         // with the magnetic heading too: both passes of the smoother pair each field sample
         // with the state it belongs to
-        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, true, &[]).unwrap();
+        let nav = navigate(&rec, &rests, vec![1.0; n], &opts, true, &[], &[]).unwrap();
         assert_eq!(nav.heading, "absolute");
         let worst = (0..n)
             .map(|k| nav.q[k].angle_between(q[k]).to_degrees())

@@ -371,7 +371,7 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
             warnings.push(Warning {
                 code: WarningCode::MagSpikes,
                 message: format!(
-                    "the magnetometer jumps away from its neighbours and back (spikes, or a strong magnet passed close by): {} samples around such jumps ({:.2} % of the recording; the first at {:.2} s, sample {first}) are not used",
+                    "the magnetometer jumps away from its neighbours and back (spikes, or a strong magnet passed close by) at {} samples ({:.2} % of the recording; the first at {:.2} s, sample {first}): they are not used",
                     spikes.len(),
                     100.0 * spikes.len() as f64 / t.len() as f64,
                     t[first]
@@ -645,72 +645,97 @@ pub(crate) fn stuck_runs(m: &[DVec3], t: &[f64]) -> Vec<(usize, usize)> {
     out
 }
 
-/// A magnetometer sample is a spike when it lies at least this far (µT) from the midpoint of its
-/// two neighbours, and further than the recording's noise allows: [`MAG_SPIKE_NOISE_FACTOR`]
-/// times the 90th percentile of that distance over the recording (the noise, and the field's
-/// curvature in ordinary motion), or [`MAG_SPIKE_MEDIAN_FACTOR`] times its median if that is
-/// less (frequent spikes raise the percentile: one sample in ten spiked raises three in ten).
+/// A magnetometer reading is a spike when it lies at least this far (µT) from the median of its
+/// window (component by component), and further than the recording's noise allows:
+/// [`MAG_SPIKE_NOISE_FACTOR`] times the 90th percentile of that distance over the recording (the
+/// noise, and the field's curvature in ordinary motion), or [`MAG_SPIKE_MEDIAN_FACTOR`] times its
+/// median if that is less (frequent spikes raise the percentile).
 pub const MAG_SPIKE_MIN_UT: f64 = 5.0;
 /// See [`MAG_SPIKE_MIN_UT`].
 pub const MAG_SPIKE_NOISE_FACTOR: f64 = 10.0;
 /// See [`MAG_SPIKE_MIN_UT`].
 pub const MAG_SPIKE_MEDIAN_FACTOR: f64 = 25.0;
+/// Readings on each side of the one tested: a spike of up to this many readings is found.
+const MAG_SPIKE_HALF_WINDOW: usize = 3;
 
-/// Samples around magnetometer spikes: readings that jump away from their neighbours and back
-/// (a phone's magnetometer does so when its own electronics switch, or on a glitch). The test is
-/// the distance `e_k = ‖m_k − (m_{k−1} + m_{k+1})/2‖` (half the second difference: zero on a
-/// ramp, and the hard iron cancels in it) against [`MAG_SPIKE_MIN_UT`] and the recording's
-/// noise, and against what the turn alone can bend the field by, `F θ (θ + Δθ)` with θ the
-/// gyro's largest angle per sample over the three and Δθ its change (F: twice the median field
-/// read, a bound on the field's own magnitude). A spike of one to three samples raises `e` at
-/// its two neighbours by half its size, so they are returned with it (sorted).
+/// Magnetometer spikes: readings that jump away from their neighbours and back (a phone's
+/// magnetometer does so when its own electronics switch, or on a glitch). A Hampel test on the
+/// distinct readings (a held, slower magnetometer repeats each one; a stretch of repeats counts
+/// once): reading j is a spike when its distance from the component-wise median of the seven
+/// readings around it exceeds [`MAG_SPIKE_MIN_UT`], the recording's noise, and what the turn
+/// alone can bend the field by across the window, `F Θ²`, with Θ the gyro's largest rate over
+/// the window times half its duration and F twice the median field read (a bound on the field's
+/// own magnitude; a hard iron does not turn and moves the median with the reading). On a ramp
+/// or a step the median follows the signal; a spike of up to three readings does not move it.
+/// Returns the samples of every spiked reading, sorted.
 ///
-/// Why: the relative magnetic updates that pair with a spike sample misfit by the spike's size,
-/// and their bounded but consistent pull in the magnetometer's Huber stage took its whole
-/// calibration along. A walk with 2 % of its samples spiked by 200 µT had all its relative
-/// updates down-weighted (`MAG_REJECTED`) and a heading 143° off.
+/// Why: the relative magnetic updates that pair with a spike misfit by the spike's size; the
+/// rest noise estimate and the GLRT's quarter means took the spikes in. A walk with 2 % of its
+/// samples spiked by 200 µT had every relative update down-weighted (`MAG_REJECTED`) and a
+/// heading 143° off.
 ///
-/// Below 100 Hz, walking past a strong magnet bends the field as sharply: with the robustness
-/// simulations' magnet (0.3 m from the path), 19 of 60 simulations at 25 Hz and 8 of 60 at
-/// 50 Hz had 1–11 samples taken for spikes, all in the magnet's field, which the GLRT leaves
-/// out anyway. At 100, 200 and 400 Hz none of the 60 (three scenarios, ten seeds, with and
-/// without the magnet) has one, nor has any BROAD recording.
+/// Below 100 Hz, walking past a strong magnet can bend the field as sharply (the robustness
+/// simulations' magnet, 0.3 m from the path); those samples are in a disturbed field, which the
+/// GLRT leaves out anyway. At 100 Hz and above no simulation, and no BROAD recording, has one.
 pub(crate) fn mag_spikes(t: &[f64], gyr: &[DVec3], m: &[DVec3]) -> Vec<usize> {
     let n = m.len();
     if n < 5 || t.len() != n || gyr.len() != n {
         return Vec::new();
     }
-    let e: Vec<f64> = (1..n - 1)
-        .map(|k| (m[k] - 0.5 * (m[k - 1] + m[k + 1])).length())
+    // the distinct readings: the first sample of each stretch of repeats
+    let starts: Vec<usize> = (0..n).filter(|&k| k == 0 || m[k] != m[k - 1]).collect();
+    let r = starts.len();
+    if r < 5 {
+        return Vec::new();
+    }
+    let end_of = |j: usize| starts.get(j + 1).copied().unwrap_or(n);
+    let h = MAG_SPIKE_HALF_WINDOW;
+    let window = |j: usize| (j.saturating_sub(h), (j + h + 1).min(r));
+    // component-wise median of readings a..b (at most 2h + 1 of them)
+    let median3 = |a: usize, b: usize| {
+        let mut out = [0.0; 3];
+        for (axis, o) in out.iter_mut().enumerate() {
+            let mut v = [0.0f64; 2 * MAG_SPIKE_HALF_WINDOW + 1];
+            let v = &mut v[..b - a];
+            for (x, &k) in v.iter_mut().zip(&starts[a..b]) {
+                *x = m[k][axis];
+            }
+            v.sort_unstable_by(f64::total_cmp);
+            let c = v.len() / 2;
+            *o = if v.len() % 2 == 1 {
+                v[c]
+            } else {
+                0.5 * (v[c - 1] + v[c])
+            };
+        }
+        DVec3::from_array(out)
+    };
+    let d: Vec<f64> = (0..r)
+        .map(|j| {
+            let (a, b) = window(j);
+            (m[starts[j]] - median3(a, b)).length()
+        })
         .collect();
-    let mut sorted = e.clone();
+    let mut sorted = d.clone();
     let mut quantile = |p: usize| {
         *sorted
-            .select_nth_unstable_by((e.len() - 1) * p / 100, f64::total_cmp)
+            .select_nth_unstable_by((r - 1) * p / 100, f64::total_cmp)
             .1
     };
     let noise = (MAG_SPIKE_NOISE_FACTOR * quantile(90)).min(MAG_SPIKE_MEDIAN_FACTOR * quantile(50));
     let floor = MAG_SPIKE_MIN_UT.max(noise);
     let field = 2.0 * median(m.iter().map(|v| v.length()).collect());
-    let mut out: Vec<usize> = Vec::new();
-    for k in 1..n - 1 {
-        let ek = e[k - 1];
-        if ek <= floor {
+    let mut out = Vec::new();
+    for (j, &dj) in d.iter().enumerate() {
+        if dj <= floor {
             continue;
         }
-        let dt = 0.5 * (t[k + 1] - t[k - 1]);
-        let theta = gyr[k - 1]
-            .length()
-            .max(gyr[k].length())
-            .max(gyr[k + 1].length())
-            * dt;
-        let d_theta = (gyr[k + 1] - gyr[k - 1]).length() * dt;
-        if ek > field * theta * (theta + d_theta) {
-            // the middle of a three-sample spike sits on the midpoint of its neighbours
-            if out.last() == Some(&(k - 2)) {
-                out.push(k - 1);
-            }
-            out.push(k);
+        let (a, b) = window(j);
+        let (s, e) = (starts[a], end_of(b - 1));
+        let rate = gyr[s..e].iter().map(|w| w.length()).fold(0.0, f64::max);
+        let turn = rate * 0.5 * (t[e - 1] - t[s]);
+        if dj > field * turn * turn {
+            out.extend(starts[j]..end_of(j));
         }
     }
     out
@@ -896,8 +921,8 @@ mod tests {
         }
     }
 
-    /// A field turning at up to 3 rad/s (100 Hz, 0.3 µT noise) has no spike; spikes of one, two
-    /// and three samples are found with their neighbours.
+    /// A field turning at up to 3 rad/s (100 Hz, 0.3 µT noise, a hard iron) has no spike; spikes
+    /// of one, two and three samples are found, and one at the first sample.
     #[test]
     fn mag_spikes_are_found_and_a_turning_field_has_none() {
         let n = 2000;
@@ -923,15 +948,54 @@ mod tests {
             angle += rate(k) * 0.01;
         }
         assert_eq!(mag_spikes(&t, &gyr, &m), Vec::<usize>::new());
+        let clean = m.clone();
         m[500] += DVec3::new(0.0, 40.0, 0.0);
         m[1200] += DVec3::new(-25.0, 0.0, 25.0);
         m[1201] += DVec3::new(-25.0, 0.0, 25.0);
         for v in &mut m[1700..1703] {
             *v += DVec3::new(0.0, 0.0, 60.0);
         }
+        // and at the very start (no neighbour before it)
+        m[0] += DVec3::new(30.0, 30.0, 0.0);
         assert_eq!(
             mag_spikes(&t, &gyr, &m),
-            vec![499, 500, 501, 1199, 1200, 1201, 1202, 1699, 1700, 1701, 1702, 1703]
+            vec![0, 500, 1200, 1201, 1700, 1701, 1702]
         );
+        // The same field held for 10 samples at a time (a 10-Hz magnetometer beside a 100-Hz
+        // IMU) has none, and its spikes are found once, as the held stretch they are.
+        let mut held: Vec<DVec3> = (0..n).map(|k| clean[k - k % 10]).collect();
+        assert_eq!(mag_spikes(&t, &gyr, &held), Vec::<usize>::new());
+        for v in &mut held[800..810] {
+            *v += DVec3::new(0.0, -50.0, 0.0);
+        }
+        assert_eq!(mag_spikes(&t, &gyr, &held), (800..810).collect::<Vec<_>>());
+    }
+
+    /// Short fast turns (10 rad/s at 25 Hz, 0.4 rad per sample) in a still recording bend a
+    /// 60-µT field by tens of µT between samples, far above the still noise: the gyro's turn
+    /// bound, not the noise floor, keeps them from reading as spikes.
+    #[test]
+    fn fast_turns_are_not_mag_spikes() {
+        let n = 1000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.04).collect();
+        let spinning = |k: usize| k % 200 >= 100 && k % 200 < 108;
+        let gyr: Vec<DVec3> = (0..n)
+            .map(|k| DVec3::new(0.0, 0.0, if spinning(k) { 10.0 } else { 0.0 }))
+            .collect();
+        let mut angle = 0.0f64;
+        let mut m = Vec::with_capacity(n);
+        for (k, w) in gyr.iter().enumerate() {
+            let wiggle = 0.3 * ((k * 7919 % 13) as f64 / 6.0 - 1.0);
+            m.push(DVec3::new(
+                60.0 * angle.cos() + wiggle,
+                -60.0 * angle.sin(),
+                -20.0 - wiggle,
+            ));
+            angle += w.z * 0.04;
+        }
+        assert_eq!(mag_spikes(&t, &gyr, &m), Vec::<usize>::new());
+        // the same readings with the gyro still are spikes
+        let still = vec![DVec3::ZERO; n];
+        assert!(!mag_spikes(&t, &still, &m).is_empty());
     }
 }

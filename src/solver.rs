@@ -376,9 +376,9 @@ struct Pass {
     dip: Vec<f64>,
     /// Per rest period: the mean raw zero-rate residual `ȳ_ω − b_ω − G_ω f̄` and its sample count.
     rest_gyro: Vec<(DVec3, usize)>,
-    /// Per rest period: the magnitude of the mean corrected specific force less gravity,
-    /// `‖f̄‖ − g` (m/s²), and its sample count.
-    rest_gravity: Vec<(f64, usize)>,
+    /// Per rest period: the mean corrected specific force `f̄` (m/s², sensor frame) and its
+    /// sample count.
+    rest_force: Vec<(DVec3, usize)>,
     /// Per CUPT window (in order): its standardised residual norm.
     cupt_u: Vec<f64>,
 }
@@ -412,40 +412,53 @@ impl Pass {
         Some(((excess / pairs).sqrt(), chi2, 3.0 * pairs))
     }
 
-    /// Accelerometer bias instability seen in the data (m/s²): the RMS change of the mean
-    /// gravity residual `‖f̄‖ − g` between consecutive rest periods, less what white noise
-    /// explains, and the test of "no more than `assumed`" as for the gyro (χ², one degree of
-    /// freedom per pair of consecutive rests). Only the change along gravity is seen: it is
-    /// the one a rest shows whatever its pose, whereas a change across gravity tilts the mean as
-    /// a new pose would (a warming accelerometer drifts on every axis, so this one stands for
-    /// each). A drift the constant-bias model cannot follow otherwise bends the gyro through the
-    /// window factors: a 0.002 m/s³ drift took wrist walks from 0.7–1.9° to 8–18°.
+    /// Accelerometer bias instability seen in the data (m/s²): the RMS change of `‖f̄‖ − g`
+    /// between rest periods in the same pose, less what white noise explains, and the test of
+    /// "no more than `assumed`" as for the gyro (χ², one degree of freedom per pair). Each rest
+    /// is compared with the latest earlier one in its pose (mean forces within
+    /// [`SAME_POSE_DEG`]): across poses, an accelerometer model that cannot fit every pose (its
+    /// scale held, say) reads as a change too. Only the change along gravity is seen: a change
+    /// across it tilts the mean as a new pose would (a warming accelerometer drifts on every
+    /// axis, so this one stands for each). A drift the constant-bias model cannot follow
+    /// otherwise bends the gyro through the window factors: a 0.002 m/s³ drift took wrist walks
+    /// from 0.7–1.9° to 8–18°.
     fn acc_bias_change(&self, sigma_a: f64, assumed: f64) -> Option<(f64, f64, f64)> {
-        let means: Vec<(f64, usize)> = self
-            .rest_gravity
+        let rests: Vec<(DVec3, usize)> = self
+            .rest_force
             .iter()
             .filter(|(_, n)| *n > 0)
             .copied()
             .collect();
-        if means.len() < 2 {
-            return None;
-        }
-        let mut excess = 0.0;
-        let mut chi2 = 0.0;
-        for w in means.windows(2) {
-            let d = w[1].0 - w[0].0;
-            let noise = sigma_a * sigma_a * (1.0 / w[0].1 as f64 + 1.0 / w[1].1 as f64);
+        let same_pose = SAME_POSE_DEG.to_radians();
+        let (mut excess, mut chi2, mut pairs) = (0.0, 0.0, 0usize);
+        for (i, &(f, n)) in rests.iter().enumerate() {
+            let Some(&(f0, n0)) = rests[..i]
+                .iter()
+                .rev()
+                .find(|(f0, _)| f0.angle_between(f) < same_pose)
+            else {
+                continue;
+            };
+            let d = f.length() - f0.length();
+            let noise = sigma_a * sigma_a * (1.0 / n0 as f64 + 1.0 / n as f64);
             excess += (d * d - noise).max(0.0);
             chi2 += d * d / (noise + assumed * assumed).max(1e-300);
+            pairs += 1;
         }
-        let pairs = (means.len() - 1) as f64;
-        Some(((excess / pairs).sqrt(), chi2, pairs))
+        (pairs > 0).then(|| {
+            let pairs = pairs as f64;
+            ((excess / pairs).sqrt(), chi2, pairs)
+        })
     }
 }
 
 /// A loop closure whose standardised misfit exceeds this is rejected (`LOOP_CLOSURE_REJECTED`):
 /// far beyond what its noise (the declared σ and the drift it propagates) explains.
 const CUPT_REJECT_U: f64 = 5.0;
+
+/// Two rest periods are in the same pose when their mean specific forces are within this angle
+/// (degrees): a drift of 0.15 m/s² across gravity tilts the mean by 0.9°.
+const SAME_POSE_DEG: f64 = 5.0;
 
 /// Significance of the `GYRO_BIAS_WANDER` and `ACC_BIAS_WANDER` tests (χ² of the bias changes
 /// between rests).
@@ -542,7 +555,7 @@ impl<'a> Problem<'a> {
             mag: Vec::new(),
             dip: Vec::new(),
             rest_gyro: vec![(DVec3::ZERO, 0); self.rests.len()],
-            rest_gravity: vec![(0.0, 0); self.rests.len()],
+            rest_force: vec![(DVec3::ZERO, 0); self.rests.len()],
             cupt_u: Vec::new(),
         };
         let mut mag_u: Vec<Vec<f64>> = vec![Vec::new(); self.spans.len()];
@@ -829,7 +842,7 @@ impl<'a> Problem<'a> {
             );
             let zr = ZeroRateFactor::linearize(&mm, y_w, mean.f, &mean.j, s_w);
             out.rest_gyro[r] = (zr.r, mean.n);
-            out.rest_gravity[r] = (mean.f.length() - self.gravity, mean.n);
+            out.rest_force[r] = (mean.f, mean.n);
             add(&mut out, FactorKind::ZeroRate, &zr, Loss::Trivial, 1.0);
         }
         let snap = |k: usize| {
@@ -1330,6 +1343,9 @@ struct Adjusted {
     calibration: Calibration,
     /// Per input sample: the solver weight of its block, 0 where disturbed.
     mag_weight: Vec<f64>,
+    /// Per input sample: its field is left out by design (`MAG_STUCK`, `MAG_SPIKES`); empty
+    /// without a magnetometer in use.
+    mag_left_out: Vec<bool>,
     rests: Vec<Span>,
     disturbed_spans: Vec<Span>,
     use_mag: bool,
@@ -1352,6 +1368,7 @@ fn finish(
     let Adjusted {
         calibration,
         mag_weight,
+        mag_left_out,
         rests,
         disturbed_spans,
         use_mag,
@@ -1366,6 +1383,7 @@ fn finish(
         opts,
         use_mag,
         &rejected_closures,
+        &mag_left_out,
     )?;
     if let (Some(r), Heading::Local) = (&navigation.heading_reference, navigation.heading) {
         let why = match &opts.earth_field {
@@ -1656,8 +1674,9 @@ fn gyro_consistency_chi2(
 /// The inertial-only solution is the reference of the magnetometer's consistency test, so it
 /// must be the minimum of its own objective. Over minutes between two rests its window factors
 /// are far from linear, and its solve can stop in a local minimum that the full solution beats
-/// on the inertial factors alone: 5-min phone checks (seeds 4, 9, 13) failed the test for that
-/// reason, and the inertial solution they fell back on was 80–95° off. When the full solution's
+/// on the inertial factors alone: 5-min phone checks (seeds 4, 9, 13) failed the test against
+/// such a minimum and fell back on it, 80–95° off (now 4 and 13 pass, and 9 fails against a
+/// sound reference, 1.8°). When the full solution's
 /// inertial parameters fit the inertial factors better, the inertial solve is run again from
 /// them; its result replaces the reference if it is lower still. `None`: the reference stands.
 fn inertial_from_full(
@@ -2012,16 +2031,26 @@ fn adjust(
     //     variance-component estimate of its noise.
     // A stuck magnetometer's stretches (`MAG_STUCK`) and its spikes (`MAG_SPIKES`) take no
     // part, as if disturbed.
+    let mut mag_left_out: Vec<bool> = Vec::new();
     let stuck: Vec<bool> = {
         let mut v = vec![false; n];
         if use_mag {
             if let Some(m) = rec.mag.as_deref() {
                 let spikes = crate::recording::mag_spikes(&rec.t, &rec.gyr, m);
-                let runs = crate::recording::stuck_runs(m, &rec.t)
+                let runs: Vec<(usize, usize)> = crate::recording::stuck_runs(m, &rec.t)
                     .into_iter()
-                    .chain(spikes.into_iter().map(|k| (k, k + 1)));
+                    .chain(spikes.into_iter().map(|k| (k, k + 1)))
+                    .collect();
+                mag_left_out = vec![false; rec.len()];
+                for &(a, b) in &runs {
+                    mag_left_out[a..b].iter_mut().for_each(|x| *x = true);
+                }
+                // every solver sample whose field takes in one of samples a..b: block j's is
+                // the mean over samples jB ± B/2 (`mag_at_block_starts`)
+                let h = block / 2;
                 for (a, b) in runs {
-                    let (ja, jb) = (a / block, ((b - 1) / block).min(n.saturating_sub(1)));
+                    let ja = a.saturating_sub(h).div_ceil(block);
+                    let jb = ((b - 1 + h) / block).min(n.saturating_sub(1));
                     v.iter_mut().take(jb + 1).skip(ja).for_each(|x| *x = true);
                 }
             }
@@ -2422,6 +2451,7 @@ fn adjust(
     Ok(Adjusted {
         calibration,
         mag_weight,
+        mag_left_out,
         rests: rests_in,
         disturbed_spans,
         use_mag,

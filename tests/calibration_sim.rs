@@ -1134,48 +1134,84 @@ fn a_drifting_accelerometer_bias_widens_the_window_factors() {
 }
 
 /// Spikes on the magnetometer: every 50th sample (2 %) 200 µT off. The relative updates that pair
-/// with them pulled the magnetometer's calibration along in its Huber stage: every relative
-/// update ended down-weighted (`MAG_REJECTED`) and the fused heading was 143° off. The spikes are
-/// now found before the adjustment and left out (`MAG_SPIKES`).
+/// with them pulled the magnetometer's calibration along in its Huber stage, the rest noise
+/// estimate took them in and the GLRT failed every window: every relative update ended
+/// down-weighted (`MAG_REJECTED`) and the fused heading was 143° off. The spikes are now found
+/// before the adjustment and left out (`MAG_SPIKES`). With one sample in ten spiked, no rest was
+/// quiet enough for the heading reference (46°) until the samples left out stopped counting.
 #[test]
 fn magnetometer_spikes_are_left_out() {
     let s0 = simulate(&SimConfig::new(Scenario::TorsoWalk, 1)).unwrap();
-    let mut m = s0.recording.mag.clone().unwrap();
-    let mut spiked = Vec::new();
-    for k in (37..m.len()).step_by(50) {
-        m[k] += glam::DVec3::new(200.0, -120.0, 80.0);
-        spiked.push(k);
+    for every in [50, 10] {
+        let mut m = s0.recording.mag.clone().unwrap();
+        let mut spiked = Vec::new();
+        for k in (37..m.len()).step_by(every) {
+            m[k] += glam::DVec3::new(200.0, -120.0, 80.0);
+            spiked.push(k);
+        }
+        let rec = imu_selfcal::Recording::new(
+            s0.recording.t.clone(),
+            s0.recording.acc.clone(),
+            s0.recording.gyr.clone(),
+            Some(m),
+        )
+        .unwrap();
+        let w = rec
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::MagSpikes)
+            .expect("MAG_SPIKES");
+        assert_eq!(w.sample, Some(spiked[0]), "{}", w.message);
+        assert!(
+            w.message.contains(&format!(" {} samples", spiked.len())),
+            "{}",
+            w.message
+        );
+        let opts = CalibrationOptions {
+            gravity: s0.truth.gravity,
+            returns_to_start: s0.truth.returns_to_start,
+            ..Default::default()
+        };
+        let r = calibrate(&rec, &opts).unwrap();
+        let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+        let reference = Reference::from_truth(&s0.truth);
+        let fused =
+            imu_selfcal::metrics::fused_orientation_rmse(&r.navigation.q, &reference).unwrap();
+        eprintln!("one in {every}: fused {:.2}° {codes:?}", fused.total_deg);
+        assert!(
+            !codes.contains(&&WarningCode::MagRejected),
+            "{every}: {codes:?}"
+        );
+        assert!(
+            fused.total_deg < 3.0,
+            "{every}: fused {:.1}°",
+            fused.total_deg
+        );
     }
-    let rec = imu_selfcal::Recording::new(
-        s0.recording.t.clone(),
-        s0.recording.acc.clone(),
-        s0.recording.gyr.clone(),
-        Some(m),
-    )
-    .unwrap();
-    let w = rec
-        .warnings
-        .iter()
-        .find(|w| w.code == WarningCode::MagSpikes)
-        .expect("MAG_SPIKES");
-    assert_eq!(w.sample, Some(spiked[0] - 1), "{}", w.message);
-    // each spike and its two neighbours
-    assert!(
-        w.message
-            .contains(&format!(" {} samples", 3 * spiked.len())),
-        "{}",
-        w.message
-    );
-    let opts = CalibrationOptions {
-        gravity: s0.truth.gravity,
-        returns_to_start: s0.truth.returns_to_start,
-        ..Default::default()
-    };
-    let r = calibrate(&rec, &opts).unwrap();
-    let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
-    let reference = Reference::from_truth(&s0.truth);
-    let fused = imu_selfcal::metrics::fused_orientation_rmse(&r.navigation.q, &reference).unwrap();
-    eprintln!("fused {:.2}° {codes:?}", fused.total_deg);
-    assert!(!codes.contains(&&WarningCode::MagRejected), "{codes:?}");
-    assert!(fused.total_deg < 3.0, "fused {:.1}°", fused.total_deg);
+}
+
+/// Rests in several poses with the accelerometer's scale and non-orthogonality held (only its
+/// biases estimated, as when a prior calibration is kept): the model cannot fit every pose, and
+/// `‖f̄‖ − g` differs between poses by 0.1–0.2 m/s². That is not a drift: the change is only
+/// measured between rests in the same pose (R14 found `ACC_BIAS_WANDER` on 9 of 9 such
+/// recordings, with the window factors widened and the orientation worse).
+#[test]
+fn rests_in_other_poses_are_no_accelerometer_bias_change() {
+    for seed in [1u64, 2, 3] {
+        let mut cfg = SimConfig::new(Scenario::TorsoWalk, seed);
+        cfg.extra_rest_poses = 4;
+        let s = simulate(&cfg).unwrap();
+        let mut opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            ..Default::default()
+        };
+        opts.estimate.s_a = false;
+        opts.estimate.n_a = false;
+        let r = calibrate(&s.recording, &opts).unwrap();
+        let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+        assert!(
+            !codes.contains(&&WarningCode::AccBiasWander),
+            "seed {seed}: {codes:?}"
+        );
+    }
 }
