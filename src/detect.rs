@@ -474,12 +474,28 @@ fn pooled_std_without(v: &[DVec3], rests: &[Span], skip: &[usize]) -> Option<f64
 /// Noise levels per sample: the user's where given, else estimated from the rest periods,
 /// else conservative consumer-MEMS defaults. Floors avoid zero σ on quantised or held data.
 pub fn estimate_noise(rec: &Recording, rests: &[Span], given: &NoiseOptions) -> NoiseLevels {
+    let spikes = rec
+        .mag
+        .as_deref()
+        .map(|m| crate::recording::mag_spikes(&rec.t, &rec.gyr, m))
+        .unwrap_or_default();
+    estimate_noise_without_spikes(rec, rests, given, &spikes)
+}
+
+/// [`estimate_noise`] with the magnetometer's spikes (`recording::mag_spikes`) already found.
+pub(crate) fn estimate_noise_without_spikes(
+    rec: &Recording,
+    rests: &[Span],
+    given: &NoiseOptions,
+    mag_spikes: &[usize],
+) -> NoiseLevels {
     let est_a = pooled_std(&rec.acc, rests);
     let est_g = pooled_std(&rec.gyr, rests);
     // (without its spikes, which are not noise: 2 % of samples 200 µT off made it 28 µT)
-    let est_m = rec.mag.as_ref().and_then(|m| {
-        pooled_std_without(m, rests, &crate::recording::mag_spikes(&rec.t, &rec.gyr, m))
-    });
+    let est_m = rec
+        .mag
+        .as_ref()
+        .and_then(|m| pooled_std_without(m, rests, mag_spikes));
     let estimated = given.acc.is_none() || given.gyr.is_none() || given.mag.is_none();
     NoiseLevels {
         acc: given.acc.unwrap_or(est_a.unwrap_or(0.03).max(1e-3)),

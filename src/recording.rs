@@ -246,7 +246,15 @@ fn check_structure(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]
 
 /// The checks of [`Recording::new`]: every problem found is reported (the returned error is
 /// the first one, and its message lists the others); on success, the warnings.
-fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Result<Vec<Warning>> {
+/// `warn`: also look for what only warns (costly ones: the spike test); `validate` needs only
+/// the errors.
+fn check(
+    t: &[f64],
+    acc: &[DVec3],
+    gyr: &[DVec3],
+    mag: Option<&[DVec3]>,
+    warn: bool,
+) -> Result<Vec<Warning>> {
     check_structure(t, acc, gyr, mag)?;
     let mut problems: Vec<Error> = Vec::new();
     let mut warnings = Vec::new();
@@ -366,7 +374,11 @@ fn check(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]>) -> Resu
                 sample: Some(a),
             });
         }
-        let spikes = mag_spikes(t, gyr, m);
+        let spikes = if warn {
+            mag_spikes(t, gyr, m)
+        } else {
+            Vec::new()
+        };
         if let Some(&first) = spikes.first() {
             warnings.push(Warning {
                 code: WarningCode::MagSpikes,
@@ -434,7 +446,7 @@ impl Recording {
         gyr: Vec<DVec3>,
         mag: Option<Vec<DVec3>>,
     ) -> Result<Recording> {
-        let warnings = check(&t, &acc, &gyr, mag.as_deref())?;
+        let warnings = check(&t, &acc, &gyr, mag.as_deref(), true)?;
         Ok(Recording {
             t,
             acc,
@@ -451,7 +463,7 @@ impl Recording {
     /// first, so that such a value is an error that names the sample, not a panic or a
     /// result of NaNs.
     pub fn validate(&self) -> Result<()> {
-        check(&self.t, &self.acc, &self.gyr, self.mag.as_deref()).map(|_| ())
+        check(&self.t, &self.acc, &self.gyr, self.mag.as_deref(), false).map(|_| ())
     }
 
     /// The structural part of [`Recording::validate`] only (sample counts, finite values,
@@ -677,6 +689,37 @@ const MAG_SPIKE_HALF_WINDOW: usize = 3;
 /// Below 100 Hz, walking past a strong magnet can bend the field as sharply (the robustness
 /// simulations' magnet, 0.3 m from the path); those samples are in a disturbed field, which the
 /// GLRT leaves out anyway. At 100 Hz and above no simulation, and no BROAD recording, has one.
+/// The median of seven finite values by a selection network (13 compare–exchanges; Paeth's, as
+/// in N. Devillard's "Fast median search"): `mag_spikes` takes three per reading, and sorting
+/// them made it 10 ms for a 10-min recording.
+fn median7(p: &mut [f64; 7]) -> f64 {
+    for (a, b) in [
+        (0, 5),
+        (0, 3),
+        (1, 6),
+        (2, 4),
+        (0, 1),
+        (3, 5),
+        (2, 6),
+        (2, 3),
+        (3, 6),
+        (4, 5),
+        (1, 4),
+        (1, 3),
+        (3, 4),
+    ] {
+        // (finite values: a plain comparison, not `f64::min`'s NaN handling)
+        let (lo, hi) = if p[a] <= p[b] {
+            (p[a], p[b])
+        } else {
+            (p[b], p[a])
+        };
+        p[a] = lo;
+        p[b] = hi;
+    }
+    p[3]
+}
+
 pub(crate) fn mag_spikes(t: &[f64], gyr: &[DVec3], m: &[DVec3]) -> Vec<usize> {
     let n = m.len();
     if n < 5 || t.len() != n || gyr.len() != n {
@@ -691,29 +734,28 @@ pub(crate) fn mag_spikes(t: &[f64], gyr: &[DVec3], m: &[DVec3]) -> Vec<usize> {
     let end_of = |j: usize| starts.get(j + 1).copied().unwrap_or(n);
     let h = MAG_SPIKE_HALF_WINDOW;
     let window = |j: usize| (j.saturating_sub(h), (j + h + 1).min(r));
-    // component-wise median of readings a..b (at most 2h + 1 of them)
+    // component-wise median of readings a..b (at most 2h + 1 of them; the edges have fewer)
     let median3 = |a: usize, b: usize| {
-        let mut out = [0.0; 3];
-        for (axis, o) in out.iter_mut().enumerate() {
-            let mut v = [0.0f64; 2 * MAG_SPIKE_HALF_WINDOW + 1];
-            let v = &mut v[..b - a];
-            for (x, &k) in v.iter_mut().zip(&starts[a..b]) {
-                *x = m[k][axis];
-            }
-            v.sort_unstable_by(f64::total_cmp);
-            let c = v.len() / 2;
-            *o = if v.len() % 2 == 1 {
-                v[c]
-            } else {
-                0.5 * (v[c - 1] + v[c])
-            };
-        }
-        DVec3::from_array(out)
+        let w: Vec<DVec3> = starts[a..b].iter().map(|&k| m[k]).collect();
+        let axis = |f: fn(&DVec3) -> f64| median(w.iter().map(f).collect());
+        DVec3::new(axis(|v| v.x), axis(|v| v.y), axis(|v| v.z))
     };
     let d: Vec<f64> = (0..r)
         .map(|j| {
-            let (a, b) = window(j);
-            (m[starts[j]] - median3(a, b)).length()
+            let centre = m[starts[j]];
+            let med = if j >= h && j + h < r {
+                // the hot path: seven readings, a selection network per axis
+                let w: [DVec3; 7] = std::array::from_fn(|i| m[starts[j + i - h]]);
+                DVec3::new(
+                    median7(&mut w.map(|v| v.x)),
+                    median7(&mut w.map(|v| v.y)),
+                    median7(&mut w.map(|v| v.z)),
+                )
+            } else {
+                let (a, b) = window(j);
+                median3(a, b)
+            };
+            (centre - med).length()
         })
         .collect();
     let mut sorted = d.clone();
@@ -724,12 +766,15 @@ pub(crate) fn mag_spikes(t: &[f64], gyr: &[DVec3], m: &[DVec3]) -> Vec<usize> {
     };
     let noise = (MAG_SPIKE_NOISE_FACTOR * quantile(90)).min(MAG_SPIKE_MEDIAN_FACTOR * quantile(50));
     let floor = MAG_SPIKE_MIN_UT.max(noise);
-    let field = 2.0 * median(m.iter().map(|v| v.length()).collect());
+    // (only where a reading stands out: it is a pass over every sample)
+    let mut field = None;
     let mut out = Vec::new();
     for (j, &dj) in d.iter().enumerate() {
         if dj <= floor {
             continue;
         }
+        let field =
+            *field.get_or_insert_with(|| 2.0 * median(m.iter().map(|v| v.length()).collect()));
         let (a, b) = window(j);
         let (s, e) = (starts[a], end_of(b - 1));
         let rate = gyr[s..e].iter().map(|w| w.length()).fold(0.0, f64::max);
@@ -969,6 +1014,24 @@ mod tests {
             *v += DVec3::new(0.0, -50.0, 0.0);
         }
         assert_eq!(mag_spikes(&t, &gyr, &held), (800..810).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn median7_is_the_median() {
+        let mut seed = 7u64;
+        for _ in 0..2000 {
+            let mut v = [0.0f64; 7];
+            for x in &mut v {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                // few distinct values, so that ties are common
+                *x = ((seed >> 33) % 9) as f64 - 4.0;
+            }
+            let mut sorted = v;
+            sorted.sort_by(f64::total_cmp);
+            assert_eq!(median7(&mut v.clone()), sorted[3], "{v:?}");
+        }
     }
 
     /// Short fast turns (10 rad/s at 25 Hz, 0.4 rad per sample) in a still recording bend a

@@ -17,7 +17,7 @@ use crate::calibration::{
     Calibration, CalibrationResult, Heading, NoiseLevels, Progress, Span, Stage, Summary,
     Termination,
 };
-use crate::detect::{detect_rest, estimate_noise};
+use crate::detect::{detect_rest, estimate_noise_without_spikes};
 use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
@@ -1745,7 +1745,13 @@ fn adjust(
     let mut warnings: Vec<Warning> = rec.warnings.clone();
     let g = opts.gravity;
     let rests_in = detect_rest(rec, &opts.rest, g);
-    let noise_in = estimate_noise(rec, &rests_in, &opts.noise);
+    // the magnetometer's spikes (`MAG_SPIKES`), for the noise estimate and the mask below
+    let spikes = rec
+        .mag
+        .as_deref()
+        .map(|m| crate::recording::mag_spikes(&rec.t, &rec.gyr, m))
+        .unwrap_or_default();
+    let noise_in = estimate_noise_without_spikes(rec, &rests_in, &opts.noise, &spikes);
     if rests_in.is_empty() {
         warnings.push(Warning {
             code: WarningCode::NoRest,
@@ -2036,10 +2042,9 @@ fn adjust(
         let mut v = vec![false; n];
         if use_mag {
             if let Some(m) = rec.mag.as_deref() {
-                let spikes = crate::recording::mag_spikes(&rec.t, &rec.gyr, m);
                 let runs: Vec<(usize, usize)> = crate::recording::stuck_runs(m, &rec.t)
                     .into_iter()
-                    .chain(spikes.into_iter().map(|k| (k, k + 1)))
+                    .chain(spikes.iter().map(|&k| (k, k + 1)))
                     .collect();
                 mag_left_out = vec![false; rec.len()];
                 for &(a, b) in &runs {
