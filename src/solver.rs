@@ -169,13 +169,13 @@ const MAG_REJECTED_SHARE: f64 = 0.85;
 
 /// `MAG_REJECTED`: the robust weights rejected most of the magnetometer's relative updates,
 /// so its blocks stayed near their priors and its heading is not to be trusted.
-fn mag_rejected_warning(last: &Pass, stuck: &[bool]) -> Option<Warning> {
+fn mag_rejected_warning(last: &Pass, left_out: &[bool]) -> Option<Warning> {
     // The share of solver samples whose shortest-span update the GLRT excluded or the robust
-    // weights down-weighted, over the samples outside the stuck stretches (`MAG_STUCK`): those
-    // are left out by design and say nothing of the sensor's axes (R10: stuck for 90 % of a
+    // weights down-weighted, over the samples outside the stuck stretches (`MAG_STUCK`) and the
+    // spikes (`MAG_SPIKES`): those are left out by design and say nothing of the sensor's axes (R10: stuck for 90 % of a
     // walk, the share over all updates was 0.93).
     let (mut count, mut down) = (0usize, 0usize);
-    for (w, s) in last.mag_weight.iter().zip(stuck) {
+    for (w, s) in last.mag_weight.iter().zip(left_out) {
         if !*s {
             count += 1;
             down += usize::from(*w < 0.5);
@@ -2036,9 +2036,10 @@ fn adjust(
     //  3. everything, with the window factors (Huber) and the magnetometer under Tukey, after a
     //     variance-component estimate of its noise.
     // A stuck magnetometer's stretches (`MAG_STUCK`) and its spikes (`MAG_SPIKES`) take no
-    // part, as if disturbed.
+    // part, as if disturbed: `left_out` per solver sample, `mag_left_out` per input sample
+    // (for the navigation).
     let mut mag_left_out: Vec<bool> = Vec::new();
-    let stuck: Vec<bool> = {
+    let left_out: Vec<bool> = {
         let mut v = vec![false; n];
         if use_mag {
             if let Some(m) = rec.mag.as_deref() {
@@ -2062,7 +2063,7 @@ fn adjust(
         }
         v
     };
-    let mut disturbed = stuck.clone();
+    let mut disturbed = left_out.clone();
     let start = SensorModel::from_vector(&prior);
     let initial_cost = prob
         .pass(&start, false, false, &disturbed, false, None)?
@@ -2168,9 +2169,9 @@ fn adjust(
         // gyro is free it would be explained as gyro error instead of being detected.
         if opts.robust {
             let full = prob.pass(&model, false, true, &disturbed, true, None)?;
-            disturbed = glrt(&prob, &full, opts, &stuck)
+            disturbed = glrt(&prob, &full, opts, &left_out)
                 .iter()
-                .zip(&stuck)
+                .zip(&left_out)
                 .map(|(a, b)| *a || *b)
                 .collect();
         }
@@ -2225,7 +2226,7 @@ fn adjust(
     if use_mag && opts.robust {
         while rounds < opts.glrt.max_rounds {
             let full = prob.pass(&sol.model, false, true, &disturbed, true, None)?;
-            let new = glrt(&prob, &full, opts, &stuck);
+            let new = glrt(&prob, &full, opts, &left_out);
             let merged: Vec<bool> = new.iter().zip(&disturbed).map(|(a, b)| *a || *b).collect();
             let newly = merged
                 .iter()
@@ -2378,7 +2379,7 @@ fn adjust(
         warnings.push(w);
     }
     if let Some(w) = use_mag
-        .then(|| mag_rejected_warning(&sol.last, &stuck))
+        .then(|| mag_rejected_warning(&sol.last, &left_out))
         .flatten()
     {
         warnings.push(w);
