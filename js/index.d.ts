@@ -725,8 +725,9 @@ export interface WorkerCalibrationResult extends CalibrationResultBase {
 
 /**
  * A stage of the calibration as progress reports it: `detect` (rest periods, noise), `solve`
- * (the adjustment, again after each GLRT round), `glrt` (a magnetic disturbance round),
- * `navigate` (the trajectory), `done` (last).
+ * (the adjustment, again after each GLRT round, and the inertial-only solve run again when the
+ * magnetometer's consistency test fails, so `solve` may follow `glrt`), `glrt` (a magnetic
+ * disturbance round), `navigate` (the trajectory), `done` (last). `fraction` never goes back.
  */
 export type Stage = 'detect' | 'solve' | 'glrt' | 'navigate' | 'done';
 

@@ -433,8 +433,10 @@ crate::string_enum::string_enum! {
     pub enum Stage {
         /// Rest periods and noise levels.
         Detect => "detect",
-        /// The adjustment (its stages: rests, magnetometer, inertial, everything), and the
-        /// re-adjustment after each GLRT round.
+        /// The adjustment (its stages: rests, magnetometer, inertial, everything), the
+        /// re-adjustment after each GLRT round, and, when the magnetometer's consistency test
+        /// fails, the inertial-only solve run again from the full solution (so `Solve` may
+        /// follow `Glrt`; `fraction` never goes back).
         Solve => "solve",
         /// A GLRT round found new magnetically disturbed spans (`iteration` is the round); the
         /// re-adjustment without them reports `Solve`.
