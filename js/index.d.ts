@@ -125,8 +125,8 @@ export interface DeviceMotionArrays extends DeviceMotionOptions {
  * axis clipped at the sensor's range), `EVENTS_DROPPED` (DeviceMotion events without a value,
  * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
  * `LOOP_CLOSURE_REJECTED` (the motion contradicts a declared closure: not applied),
- * `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`,
- * `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration
+ * `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`, `ORIENTATION_DRIFT`, `MAG_INCONSISTENT`, `MAG_REJECTED`,
+ * `MAG_AXES`, `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration
  * did not estimate the magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made
  * with warnings).
  */
@@ -147,6 +147,7 @@ export type WarningCode =
   | 'LOOP_CLOSURE_REJECTED'
   | 'GYRO_BIAS_WANDER'
   | 'ACC_BIAS_WANDER'
+  | 'ORIENTATION_DRIFT'
   | 'MAG_INCONSISTENT'
   | 'MAG_REJECTED'
   | 'MAG_AXES'
@@ -565,7 +566,8 @@ export interface Calibration {
   /**
    * The adjustment's warnings that qualify this calibration (codes `PRIOR_CONFLICT`, `ONE_POSE`,
    * `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`,
-   * `NO_REST`, `LOW_RATE`, `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats them as one `CALIBRATION_WARNINGS` warning
+   * `ORIENTATION_DRIFT`, `NO_REST`, `LOW_RATE`, `SATURATION`, `SENSOR_CONSTANT`): `apply` repeats
+   * them as one `CALIBRATION_WARNINGS` warning
    * on every recording it corrects. Absent when there were none, and in files written before.
    */
   warnings?: Warning[];
@@ -621,10 +623,18 @@ export interface Summary {
   disturbed_spans: number;
   glrt_rounds: number;
   /**
+   * How far the calibration's uncertainty lets the integrated orientation drift (deg, 1σ): the
+   * largest over the stretches of motion between rests, from the parameters' covariance carried
+   * through the recording's motion (`ORIENTATION_DRIFT` above 10°). `null` without motion.
+   */
+  orientation_drift_deg: number | null;
+  /**
    * The recording's own warnings and the calibration's: `NO_REST`, `ONE_POSE` (every rest in one
    * pose — rest the device on other faces too for a better calibration), `LOW_RATE`,
    * `LOOP_CLOSURE_SKIPPED`, `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER` (a bias that changes between
-   * rests: the constraints between them were widened), `MAG_INCONSISTENT`, `MAG_REJECTED` (most magnetic
+   * rests: the constraints between them were widened), `ORIENTATION_DRIFT` (the gyro is poorly
+   * determined: the orientation between rests may be as far off as `orientation_drift_deg`),
+   * `MAG_INCONSISTENT`, `MAG_REJECTED` (most magnetic
    * updates disagree with the gyro: spikes, a swapped axis; the heading is not to be trusted),
    * `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's but another
    * reading of them does, which the message names: it is left out, and the heading is relative),

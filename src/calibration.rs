@@ -100,6 +100,7 @@ pub const TRUST_WARNINGS: &[WarningCode] = &[
     WarningCode::MagAxes,
     WarningCode::GyroBiasWander,
     WarningCode::AccBiasWander,
+    WarningCode::OrientationDrift,
     WarningCode::NoRest,
     WarningCode::LowRate,
     WarningCode::Saturation,
@@ -312,10 +313,17 @@ pub struct Summary {
     pub disturbed_spans: usize,
     /// GLRT rounds run (each re-adjusts without the spans it found).
     pub glrt_rounds: usize,
+    /// How far the calibration's uncertainty lets the integrated orientation drift (deg, 1σ):
+    /// the largest over the stretches of motion between rests, from the parameters' covariance
+    /// carried through the recording's motion (`ORIENTATION_DRIFT` above 10°). `None` when
+    /// there is no motion.
+    #[serde(default)]
+    pub orientation_drift_deg: Option<f64>,
     /// Non-fatal findings: the recording's own (input validation) and the calibration's —
     /// `NO_REST`, `ONE_POSE` (every rest in one pose: advice for a better recording),
     /// `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`, `LOOP_CLOSURE_REJECTED` (the motion contradicts a
     /// declared closure, which is not applied), `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`,
+    /// `ORIENTATION_DRIFT` (the gyro is poorly determined: see `orientation_drift_deg`),
     /// `MAG_INCONSISTENT`,
     /// `MAG_REJECTED` (most magnetic updates disagree with the gyro: spikes, a swapped axis),
     /// `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's and another

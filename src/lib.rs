@@ -118,6 +118,7 @@
 
 pub mod calibration;
 pub mod detect;
+pub(crate) mod drift;
 pub mod error;
 pub(crate) mod factors;
 pub mod geomag;

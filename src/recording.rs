@@ -76,6 +76,9 @@ crate::string_enum::string_enum! {
         GyroBiasWander => "GYRO_BIAS_WANDER",
         /// The accelerometer bias changes between rests more than assumed (seen along gravity).
         AccBiasWander => "ACC_BIAS_WANDER",
+        /// The calibration's uncertainty lets the integrated orientation drift far between two
+        /// rests (`Summary::orientation_drift_deg`): the gyro is poorly determined.
+        OrientationDrift => "ORIENTATION_DRIFT",
         /// The magnetometer's field disagrees with the gyro and accelerometer.
         MagInconsistent => "MAG_INCONSISTENT",
         /// Most relative magnetic updates disagree with the gyro (spikes, a swapped axis).

@@ -1502,6 +1502,37 @@ pub fn rests_in_one_pose(rec: &Recording, rests: &[Span]) -> Option<f64> {
     Some(widest)
 }
 
+/// The inertial parameters' covariance with the reported σ (`sigma`, X order) on its diagonal:
+/// the correlations of `cov` between free parameters, none for the others (held at their prior,
+/// whose σ they report). A σ clamped to the prior's keeps its correlations, scaled down.
+fn inertial_covariance(
+    cov: &Mat42,
+    sigma: &[f64],
+    free: &[bool; N_PARAMS],
+) -> crate::drift::InertialCovariance {
+    let mut p = crate::drift::InertialCovariance::zeros();
+    let valid = |i: usize| free[i] && cov[(i, i)].is_finite() && cov[(i, i)] > 0.0;
+    for i in 0..INERTIAL {
+        p[(i, i)] = sigma[i] * sigma[i];
+        if !valid(i) {
+            continue;
+        }
+        for j in 0..i {
+            if valid(j) {
+                let c = (cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt()).clamp(-1.0, 1.0);
+                let v = if c.is_finite() {
+                    c * sigma[i] * sigma[j]
+                } else {
+                    0.0
+                };
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
+        }
+    }
+    p
+}
+
 /// The `ONE_POSE` advice. Not an error, but the one thing a user can change to calibrate
 /// better: rests in one pose show the accelerometer along one direction only, and across it
 /// the motion must tell a bias from a tilt of the gyro against the accelerometer, which turns
@@ -2372,6 +2403,22 @@ fn adjust(
         if use_mag { mag_ref } else { 0.0 },
         noise,
     );
+    let drift = crate::drift::orientation_drift(
+        rec,
+        &rests_in,
+        &calibration.model,
+        &inertial_covariance(&cov, &calibration.sigma, &free),
+    );
+    if let Some(d) = drift.filter(|d| d.sigma_deg > crate::drift::WARN_DEG) {
+        warnings.push(Warning {
+            code: WarningCode::OrientationDrift,
+            message: format!(
+                "the calibration leaves the gyro poorly determined: over the motion from t = {:.1} s to {:.1} s, its remaining uncertainty lets the orientation drift by ±{:.0}° (1σ; the parameters' covariance carried through this recording's motion, before levelling at rests and the magnetic heading correct it). The orientation between those rests may be that far off. For a better determined gyro, rest the device more often and in other poses",
+                d.t_start, d.t_at, d.sigma_deg
+            ),
+            sample: None,
+        });
+    }
     if let Some(spread) = one_pose {
         warnings.push(one_pose_warning(rec, &rests_in, spread, &cov, &calibration));
     }
@@ -2452,6 +2499,7 @@ fn adjust(
         rest_periods: rests_in.len(),
         disturbed_spans: disturbed_spans.len(),
         glrt_rounds: rounds,
+        orientation_drift_deg: drift.map(|d| d.sigma_deg),
         warnings,
     };
     Ok(Adjusted {

@@ -146,12 +146,13 @@ fn observable_parameters_are_within_three_sigma() {
                 ..Default::default()
             };
             let r = calibrate(&s.recording, &opts).unwrap();
-            // Data that fit the model: no parameter is called implausible, and the simulation's
-            // constant biases do not read as wandering.
+            // Data that fit the model: no parameter is called implausible, the simulation's
+            // constant biases do not read as wandering, and the gyro is well determined.
             let conflict = r.summary.warnings.iter().find(|w| {
                 [
                     WarningCode::PriorConflict,
                     WarningCode::AccBiasWander,
+                    WarningCode::OrientationDrift,
                     WarningCode::GyroBiasWander,
                     WarningCode::MagSpikes,
                 ]
@@ -1086,6 +1087,56 @@ fn a_local_minimum_of_the_inertial_solve_is_not_the_consistency_tests_reference(
             "seed {seed}: {:.1}° {codes:?}",
             m.orientation_rmse_deg
         );
+    }
+}
+
+/// A 5-min phone check whose two rests are in one pose: the gyro bias and its g-sensitivity
+/// along gravity cancel at the rests, and seed 16's are each off (within 2.4σ), so the
+/// orientation drifts while the phone is held up, 14° of error with no warning but `ONE_POSE`.
+/// Its covariance carried through the motion says so (`ORIENTATION_DRIFT`); seed 1's, whose
+/// calibration is sound, does not. Either way the stated drift bounds the actual error.
+#[test]
+fn a_poorly_determined_gyro_says_how_far_the_orientation_may_drift() {
+    for (seed, warns) in [(16u64, true), (1, false)] {
+        let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
+        cfg.duration_s = Some(300.0);
+        let s = simulate(&cfg).unwrap();
+        let opts = CalibrationOptions {
+            gravity: s.truth.gravity,
+            returns_to_start: s.truth.returns_to_start,
+            ..Default::default()
+        };
+        let r = calibrate(&s.recording, &opts).unwrap();
+        let m = evaluate(
+            &r.corrected,
+            &Reference::from_truth(&s.truth),
+            s.truth.gravity,
+        )
+        .unwrap();
+        let drift = r.summary.orientation_drift_deg.unwrap();
+        let warned = r
+            .summary
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::OrientationDrift);
+        eprintln!(
+            "seed {seed}: orientation {:.2}°, drift ±{drift:.1}° {:?}",
+            m.orientation_rmse_deg,
+            warned.map(|w| &w.message)
+        );
+        assert_eq!(warned.is_some(), warns, "seed {seed}: drift {drift:.1}°");
+        assert!(
+            m.orientation_rmse_deg < 3.0 * drift,
+            "seed {seed}: {:.1}° against ±{drift:.1}°",
+            m.orientation_rmse_deg
+        );
+        if let Some(w) = warned {
+            assert!(
+                w.message.contains(&format!("±{drift:.0}°")),
+                "{}",
+                w.message
+            );
+        }
     }
 }
 

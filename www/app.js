@@ -1364,6 +1364,7 @@ function renderSummary(result, ms, opts) {
   row('samples', s.solver_samples === s.samples ? String(s.samples) : `${s.samples} (${s.solver_samples} in the adjustment)`);
   row('rest periods', String(s.rest_periods));
   row('disturbed spans', `${s.disturbed_spans} (GLRT rounds ${s.glrt_rounds})`);
+  if (s.orientation_drift_deg != null) row('orientation drift', `±${fmt(s.orientation_drift_deg, 2)}° (1σ, the most over a stretch between rests, before levelling and the magnetic heading correct it)`);
   row('constraints', Object.entries(s.factor_counts).map(([k, v]) => `${k} ${v}`).join(', '));
   row('down-weighted', Object.entries(s.downweighted_fraction).map(([k, v]) => `${k} ${(100 * v).toFixed(1)} %`).join(', '));
   row('noise per sample', `acc ${fmt(c.noise.acc)} m/s², gyr ${fmt(c.noise.gyr)} rad/s, mag ${fmt(c.noise.mag)} µT${c.noise.estimated ? ' (estimated)' : ''}`);
@@ -1397,6 +1398,7 @@ const WARNINGS = {
   LOOP_CLOSURE_REJECTED: ['A loop closure disagrees with the motion', true],
   GYRO_BIAS_WANDER: ['The gyro bias wanders', false],
   ACC_BIAS_WANDER: ['The accelerometer bias wanders', false],
+  ORIENTATION_DRIFT: ['The orientation may drift far between rests', true],
   RESAMPLED: ['Resampled to one time base', false],
 };
 
