@@ -219,7 +219,8 @@ fn broad_recordings_are_bit_identical_to_before_the_sparse_rules() {
 }
 
 /// The magnetometer's axes are checked against the gyro's (`MAG_AXES`): real data with their
-/// axes right are not flagged, and BROAD 05 with the magnetometer's x and y swapped is, with the
+/// axes right are not flagged (nor is their gyro called poorly determined, `ORIENTATION_DRIFT`),
+/// and BROAD 05 with the magnetometer's x and y swapped is, with the
 /// reading that fits.
 #[test]
 fn broad_magnetometer_axes_are_checked_against_the_gyro() {
@@ -239,7 +240,19 @@ fn broad_magnetometer_axes_are_checked_against_the_gyro() {
         let name = format!("{trial}.imu.csv");
         let text = std::fs::read_to_string(dir.join(&name)).unwrap();
         let rec = read_generic_csv(&text, &name, None).unwrap().recording;
-        assert_eq!(axes_warning(&rec), None, "{trial}");
+        let summary = imu_selfcal::calibrate(&rec, &opts).unwrap().summary;
+        let codes: Vec<_> = summary.warnings.iter().map(|w| &w.code).collect();
+        assert!(
+            !codes.contains(&&WarningCode::MagAxes),
+            "{trial}: {codes:?}"
+        );
+        // A research-grade gyro, calibrated from several rests: no large drift either.
+        let drift = summary.orientation_drift_deg.unwrap();
+        println!("{trial}: orientation drift ±{drift:.2}° (1σ)");
+        assert!(
+            !codes.contains(&&WarningCode::OrientationDrift),
+            "{trial}: ±{drift:.1}° {codes:?}"
+        );
         if trial == TRIALS[0] {
             let mut swapped = rec.clone();
             for m in swapped.mag.as_mut().unwrap().iter_mut() {
