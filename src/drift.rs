@@ -93,9 +93,10 @@ pub fn orientation_drift(
         let mut rot = DMat3::IDENTITY;
         let mut j = Jac3::zeros();
         for k in a..b {
+            // sample k + 1 covers (t_k, t_{k+1}] (the strapdown's convention)
             let dt = rec.t[k + 1] - rec.t[k];
-            let f = mm.correct_acc_jac(rec.acc[k], &mut ja);
-            let w = mm.correct_gyr_jac(rec.gyr[k], f, &ja, &mut jw);
+            let f = mm.correct_acc_jac(rec.acc[k + 1], &mut ja);
+            let w = mm.correct_gyr_jac(rec.gyr[k + 1], f, &ja, &mut jw);
             let (exp_phi, jr) = exp_and_right_jacobian_so3(w * dt);
             rot *= exp_phi;
             let m = rot * jr * dt;
