@@ -9,10 +9,11 @@
 //! of `strapdown.rs`:
 //!
 //! ```text
-//! J_θ(k+1) = J_θ(k) + ΔR_{k+1} J_r(ω_k Δt_k) Δt_k ∂ω_k/∂X,   σ²(k) = tr(J_θ(k) P J_θ(k)ᵀ)
+//! J_θ(k+1) = J_θ(k) + ΔR_{k+1} J_r(ω Δt_k) Δt_k ∂ω/∂X,   σ²(k) = tr(J_θ(k) P J_θ(k)ᵀ)
 //! ```
 //!
-//! with `P` the inertial parameters' covariance. `σ` is the RMS of the rotation angle's error
+//! with ω the rate of sample k + 1 (it covers `(t_k, t_{k+1}]`), `Δt_k = t_{k+1} − t_k`, and `P`
+//! the inertial parameters' covariance. `σ` is the RMS of the rotation angle's error
 //! from the stretch's start: what integrating this calibration's gyro alone leaves, before any
 //! levelling or magnetic heading corrects it.
 
