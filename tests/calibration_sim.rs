@@ -1054,6 +1054,32 @@ fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
     }
 }
 
+/// A 5-min phone check (two rests on the desk, five minutes in the hand between them),
+/// calibrated with the simulation's gravity and loop closure, and its metrics.
+fn long_phone_check(
+    seed: u64,
+) -> (
+    imu_selfcal::CalibrationResult,
+    imu_selfcal::metrics::Metrics,
+) {
+    let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
+    cfg.duration_s = Some(300.0);
+    let s = simulate(&cfg).unwrap();
+    let opts = CalibrationOptions {
+        gravity: s.truth.gravity,
+        returns_to_start: s.truth.returns_to_start,
+        ..Default::default()
+    };
+    let r = calibrate(&s.recording, &opts).unwrap();
+    let m = evaluate(
+        &r.corrected,
+        &Reference::from_truth(&s.truth),
+        s.truth.gravity,
+    )
+    .unwrap();
+    (r, m)
+}
+
 /// The magnetometer's consistency test compares the gyro found with it and without it. On
 /// 5-min phone checks (two rests on the desk, five minutes in the hand between them) the
 /// inertial-only solve can stop in a local minimum: these three seeds failed the test against
@@ -1062,21 +1088,7 @@ fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
 #[test]
 fn a_local_minimum_of_the_inertial_solve_is_not_the_consistency_tests_reference() {
     for seed in [4u64, 9, 13] {
-        let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
-        cfg.duration_s = Some(300.0);
-        let s = simulate(&cfg).unwrap();
-        let opts = CalibrationOptions {
-            gravity: s.truth.gravity,
-            returns_to_start: s.truth.returns_to_start,
-            ..Default::default()
-        };
-        let r = calibrate(&s.recording, &opts).unwrap();
-        let m = evaluate(
-            &r.corrected,
-            &Reference::from_truth(&s.truth),
-            s.truth.gravity,
-        )
-        .unwrap();
+        let (r, m) = long_phone_check(seed);
         let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
         eprintln!(
             "seed {seed}: orientation {:.2}° {codes:?}",
@@ -1098,21 +1110,7 @@ fn a_local_minimum_of_the_inertial_solve_is_not_the_consistency_tests_reference(
 #[test]
 fn a_poorly_determined_gyro_says_how_far_the_orientation_may_drift() {
     for (seed, warns) in [(16u64, true), (1, false)] {
-        let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
-        cfg.duration_s = Some(300.0);
-        let s = simulate(&cfg).unwrap();
-        let opts = CalibrationOptions {
-            gravity: s.truth.gravity,
-            returns_to_start: s.truth.returns_to_start,
-            ..Default::default()
-        };
-        let r = calibrate(&s.recording, &opts).unwrap();
-        let m = evaluate(
-            &r.corrected,
-            &Reference::from_truth(&s.truth),
-            s.truth.gravity,
-        )
-        .unwrap();
+        let (r, m) = long_phone_check(seed);
         let drift = r.summary.orientation_drift_deg.unwrap();
         let warned = r
             .summary
