@@ -7,11 +7,11 @@
 //!   rests, so there are `M·6000 + 1` samples) and write it to `FILE` in the bench's binary
 //!   format (below). The wasm side reads the same file, so both sides calibrate bit-identical
 //!   samples.
-//! - `run --input FILE --reps N [--floor-reps K]`: calibrate the recording `N` times in this
+//! - `run --input FILE --reps N [--floor-reps K] [--trace]`: calibrate the recording `N` times in this
 //!   process with the default options and report, per run, the wall time of `calibrate()`,
 //!   the solver's iterations and `summary.time_ms`, and the peak heap of the run; then time `K`
 //!   passes of the floor (one read of every acc/gyr/mag component, summed), and report the
-//!   process' `VmHWM`.
+//!   process' `VmHWM`. `--trace` prints each stage's iterations with their times on stderr.
 //!
 //! Memory: a counting global allocator ([`Counting`]) keeps the bytes currently allocated and
 //! their peak; before each run the peak is reset to the current level, so `peak_heap_bytes`
@@ -29,7 +29,7 @@
 
 use glam::DVec3;
 use imu_selfcal::sim::{self, Scenario, SimConfig};
-use imu_selfcal::{calibrate, CalibrationOptions, Error, ErrorCode, Recording};
+use imu_selfcal::{calibrate_with_progress, CalibrationOptions, Error, ErrorCode, Recording};
 use serde_json::{json, Value};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
@@ -260,6 +260,7 @@ fn cmd_run(args: &[String]) -> Result<Value, Error> {
     let input = arg(args, "--input").ok_or_else(|| bad_args("--input FILE is required"))?;
     let reps = arg_num(args, "--reps", Some(3.0))? as usize;
     let floor_reps = arg_num(args, "--floor-reps", Some(21.0))? as usize;
+    let trace = args.iter().any(|a| a == "--trace");
     let bytes = std::fs::read(Path::new(input))
         .map_err(|e| Error::new(ErrorCode::Io, format!("reading {input}: {e}")))?;
     let rec = decode(&bytes, input)?;
@@ -271,7 +272,21 @@ fn cmd_run(args: &[String]) -> Result<Value, Error> {
         PEAK.store(live_before, Ordering::Relaxed);
         let c0 = thread_cpu_ms();
         let t0 = Instant::now();
-        let result = calibrate(black_box(&rec), &opts)?;
+        // `--trace`: each progress event (stage, iteration, cost) with its time, on stderr
+        let mut last = None;
+        let result = calibrate_with_progress(black_box(&rec), &opts, &mut |p| {
+            if trace {
+                let ms = t0.elapsed().as_secs_f64() * 1e3;
+                if last != Some((p.stage, p.iteration)) {
+                    eprintln!(
+                        "{ms:9.1} ms  {:?} {} cost {:.6e}",
+                        p.stage, p.iteration, p.cost
+                    );
+                }
+                last = Some((p.stage, p.iteration));
+            }
+            true
+        })?;
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         let cpu_ms = thread_cpu_ms().zip(c0).map(|(b, a)| b - a);
         let peak = PEAK.load(Ordering::Relaxed).saturating_sub(live_before);
@@ -282,7 +297,8 @@ fn cmd_run(args: &[String]) -> Result<Value, Error> {
         runs.push(json!({
             "wall_ms": wall_ms, "cpu_ms": cpu_ms, "iterations": s.iterations, "solver_time_ms": s.time_ms,
             "solver_samples": s.solver_samples, "termination": s.termination,
-            "final_cost": s.final_cost, "peak_heap_bytes": peak, "result_heap_bytes": result_bytes,
+            "final_cost": s.final_cost, "passes": s.passes,
+            "gradient_only_passes": s.gradient_only_passes, "peak_heap_bytes": peak, "result_heap_bytes": result_bytes,
         }));
         drop(black_box(result));
     }
