@@ -635,7 +635,8 @@ export interface Summary {
    * rests: the constraints between them were widened), `ORIENTATION_DRIFT` (the gyro is poorly
    * determined: the orientation between rests may be as far off as `orientation_drift_deg`),
    * `MAG_INCONSISTENT`, `MAG_REJECTED` (most magnetic
-   * updates disagree with the gyro: spikes, a swapped axis; the heading is not to be trusted),
+   * updates disagree with the gyro: spikes, a swapped axis; the gyro is calibrated without the
+   * magnetometer, which is not calibrated and gives no heading: it is relative),
    * `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's but another
    * reading of them does, which the message names: it is left out, and the heading is relative),
    * `FIELD_NOT_EARTH`,
@@ -676,7 +677,8 @@ export interface Trajectory {
    * field at `headingReference` (checked against `options.earth_field` when given); `local` = that
    * field is not the earth's (it differs from the declared earth field, or its magnitude is
    * outside 20–70 µT): consistent over the recording, but its zero is not magnetic north;
-   * `relative` = no magnetometer, the heading at the start is 0.
+   * `relative` = no magnetometer heading (none, left out as `MAG_AXES`, or rejected as
+   * `MAG_REJECTED`): the heading at the start is 0.
    */
   heading: Heading;
   /** The field the magnetic heading is measured against; null without a magnetometer. */

@@ -325,7 +325,8 @@ pub struct Summary {
     /// declared closure, which is not applied), `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`,
     /// `ORIENTATION_DRIFT` (the gyro is poorly determined: see `orientation_drift_deg`),
     /// `MAG_INCONSISTENT`,
-    /// `MAG_REJECTED` (most magnetic updates disagree with the gyro: spikes, a swapped axis),
+    /// `MAG_REJECTED` (most magnetic updates disagree with the gyro: spikes, a swapped axis;
+    /// the gyro is calibrated without the magnetometer, which gives no heading),
     /// `MAG_AXES` (the magnetometer's axes, as written, do not turn with the gyro's and another
     /// reading of them does: it is left out), `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (the data do
     /// not fit the sensor model: swapped axes, wrong units; the calibration is not to be
@@ -355,7 +356,8 @@ pub struct Navigation {
     /// - `local`: that field is not the earth's (it differs from the declared earth field, or
     ///   its magnitude is outside any earth field's): the heading is consistent over the
     ///   recording but its zero is the local field's direction, not magnetic north;
-    /// - `relative`: no magnetometer; the heading at the start is 0.
+    /// - `relative`: no magnetometer heading (none, left out as `MAG_AXES`, or rejected as
+    ///   `MAG_REJECTED`); the heading at the start is 0.
     pub heading: Heading,
     /// The field the magnetic heading is measured against (`None` without a magnetometer).
     pub heading_reference: Option<HeadingReference>,
@@ -423,7 +425,7 @@ crate::string_enum::string_enum! {
         Absolute => "absolute",
         /// The local field's direction: consistent over the recording, but not magnetic north.
         Local => "local",
-        /// No magnetometer: the heading at the start is 0.
+        /// No magnetometer heading (none, left out, or rejected): the heading at the start is 0.
         Relative => "relative",
     }
 }

@@ -167,13 +167,12 @@ pub(crate) fn held_field_retimed(m: &[DVec3]) -> Option<Vec<DVec3>> {
 /// too few turns for that check, is still not caught.)
 const MAG_REJECTED_SHARE: f64 = 0.85;
 
-/// `MAG_REJECTED`: the robust weights rejected most of the magnetometer's relative updates,
-/// so its blocks stayed near their priors and its heading is not to be trusted.
-fn mag_rejected_warning(last: &Pass, left_out: &[bool]) -> Option<Warning> {
-    // The share of solver samples whose shortest-span update the GLRT excluded or the robust
-    // weights down-weighted, over the samples outside the stuck stretches (`MAG_STUCK`) and the
-    // spikes (`MAG_SPIKES`): those are left out by design and say nothing of the sensor's axes (R10: stuck for 90 % of a
-    // walk, the share over all updates was 0.93).
+/// The share of solver samples whose shortest-span update the GLRT excluded or the robust
+/// weights down-weighted, over the samples outside the stuck stretches (`MAG_STUCK`) and the
+/// spikes (`MAG_SPIKES`): those are left out by design and say nothing of the sensor's axes
+/// (R10: stuck for 90 % of a walk, the share over all updates was 0.93). `Some` above
+/// [`MAG_REJECTED_SHARE`]: the magnetometer is rejected (`MAG_REJECTED`).
+fn mag_rejected_share(last: &Pass, left_out: &[bool]) -> Option<f64> {
     let (mut count, mut down) = (0usize, 0usize);
     for (w, s) in last.mag_weight.iter().zip(left_out) {
         if !*s {
@@ -182,15 +181,27 @@ fn mag_rejected_warning(last: &Pass, left_out: &[bool]) -> Option<Warning> {
         }
     }
     let share = down as f64 / count.max(1) as f64;
-    (count > 0 && share > MAG_REJECTED_SHARE).then(|| Warning {
+    (count > 0 && share > MAG_REJECTED_SHARE).then_some(share)
+}
+
+/// `MAG_REJECTED`: the robust weights rejected most of the magnetometer's relative updates
+/// (`share`), so the gyro was calibrated without it (`inertial`: the inertial-only solution
+/// was kept), its blocks stayed at their priors, and the navigation takes no heading from it.
+fn mag_rejected_warning(share: f64, inertial: bool) -> Warning {
+    let kept = if inertial {
+        "The few it kept are no evidence on the gyro (they are the ones that happened to fit it), so the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration)"
+    } else {
+        "The magnetometer is as good as uncalibrated"
+    };
+    Warning {
         code: WarningCode::MagRejected,
         message: format!(
-            "{:.0} % of the magnetometer's relative updates disagree with the gyro and were down-weighted (over {:.0} % is more than a disturbed place explains): spikes, a swapped or inverted magnetometer axis, or a field that changes everywhere. The magnetometer is as good as uncalibrated and the heading it gives is not to be trusted; check its axes against the gyro's, or switch it off (use_magnetometer: false)",
+            "{:.0} % of the magnetometer's relative updates disagree with the gyro and were down-weighted (over {:.0} % is more than a disturbed place explains): spikes, a swapped or inverted magnetometer axis, or a field that changes everywhere. {kept}. It gives no heading either: the heading is relative (0 at the start), not north. Check its axes against the gyro's, record away from magnets and steel, or switch it off (use_magnetometer: false)",
             100.0 * share,
             100.0 * MAG_REJECTED_SHARE
         ),
         sample: None,
-    })
+    }
 }
 
 /// `MAG_AXES`: the magnetometer's axes, as written, do not turn with the gyro's, and another
@@ -1376,12 +1387,18 @@ fn finish(
         final_cost,
         rejected_closures,
     } = adjusted;
+    // A magnetometer the robust weights rejected (`MAG_REJECTED`) gives no heading: its field
+    // is not the one the gyro turns (4-sample spikes on a walk: 166° off as `absolute`).
+    let rejected = summary
+        .warnings
+        .iter()
+        .any(|w| w.code == WarningCode::MagRejected);
     let navigation = crate::navigate::navigate(
         &corrected,
         &rests,
         mag_weight,
         opts,
-        use_mag,
+        use_mag && !rejected,
         &rejected_closures,
         &mag_left_out,
     )?;
@@ -2309,12 +2326,26 @@ fn adjust(
 
     // Covariance from the undamped normal equations at the solution.
     let mut cov = covariance(&sol.last.h, &free)?;
+    // The share of the magnetometer's updates the robust weights rejected at the full solution
+    // (`MAG_REJECTED`): decided here, before any fallback re-weights them at another model.
+    let rejected = if use_mag {
+        mag_rejected_share(&sol.last, &left_out)
+    } else {
+        None
+    };
     // Consistency of the magnetometer with the inertial sensors: the χ² test of the two
     // estimates of the gyro bias and g-sensitivity (`gyro_consistency_chi2`).
+    let inertial_kept = rejected.is_some() && inertial.is_some();
     if let Some((mut sol_i, mut cov_i)) = inertial {
         let threshold = |k: usize| chi2_quantile(k as f64, opts.glrt.p_value);
         let mut test = gyro_consistency_chi2(&sol.model, &cov, &sol_i.model, &cov_i, &free);
-        if test.is_some_and(|(chi2, k)| chi2 > threshold(k)) {
+        // A magnetometer whose updates were nearly all rejected says nothing the test can
+        // weigh: the few it kept are those that happened to fit the gyro the solver found.
+        // Long phone check seed 5 (84 % of its samples disturbed, beside the desk's magnets)
+        // kept 14 % and fitted G_g to them, 7σ off, with a stated drift of ±3.4° and an error of
+        // 102°; from the inertial sensors alone the drift is ±75°, and says so.
+        let fails = rejected.is_some() || test.is_some_and(|(chi2, k)| chi2 > threshold(k));
+        if fails {
             if let Some((better, cov_b)) =
                 inertial_from_full(&mut prob, &sol, &sol_i, &disturbed, opts, progress)?
             {
@@ -2324,43 +2355,45 @@ fn adjust(
                 test = gyro_consistency_chi2(&sol.model, &cov, &sol_i.model, &cov_i, &free);
             }
         }
-        if let Some((chi2, k)) = test {
-            let thr = threshold(k);
-            if chi2 > thr {
-                warnings.push(Warning {
-                    code: WarningCode::MagInconsistent,
-                    message: format!(
-                        "the magnetometer's field disagrees with the gyro and accelerometer: it is disturbed in a way the robust weights did not catch (a magnet or steel close by). So the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration). The heading still uses the field where it looked homogeneous; to keep it out entirely, switch the magnetometer off (use_magnetometer: false). For a calibrated magnetometer, record away from the disturbance. (Test: χ² = {chi2:.0} > {thr:.0} between the gyro bias and g-sensitivity found with and without the magnetometer)"
-                    ),
-                    sample: None,
-                });
-                // Keep the inertial solution. The magnetometer keeps its prior too: its own
-                // calibration comes from the relative updates through this gyro, in the field
-                // that just failed the test; fitted anyway it absorbs the gyro's misalignment
-                // and the disturbance as a rotation of the field (BROAD 31: 3°, which the
-                // absolute heading then carries).
-                let mut m = sol_i.model;
-                m.x[idx::D_M..].copy_from_slice(&prob.prior.as_slice()[idx::D_M..]);
-                // reported as not estimated
-                for f in free[idx::D_M..].iter_mut() {
-                    *f = false;
-                }
-                // the final weights and counts at that model (its covariance is the fits')
-                let last = prob.pass(&m, false, true, &disturbed, false, None)?;
-                cov = cov_i;
-                for i in idx::D_M..N_PARAMS {
-                    for j in 0..N_PARAMS {
-                        cov[(i, j)] = 0.0;
-                        cov[(j, i)] = 0.0;
-                    }
-                }
-                sol = Solve {
-                    model: m,
-                    iterations: sol.iterations,
-                    termination: sol_i.termination,
-                    last,
-                };
+        let inconsistent = test
+            .filter(|&(chi2, k)| chi2 > threshold(k))
+            .map(|(chi2, k)| (chi2, threshold(k)));
+        if let (Some((chi2, thr)), None) = (inconsistent, rejected) {
+            warnings.push(Warning {
+                code: WarningCode::MagInconsistent,
+                message: format!(
+                    "the magnetometer's field disagrees with the gyro and accelerometer: it is disturbed in a way the robust weights did not catch (a magnet or steel close by). So the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration). The heading still uses the field where it looked homogeneous; to keep it out entirely, switch the magnetometer off (use_magnetometer: false). For a calibrated magnetometer, record away from the disturbance. (Test: χ² = {chi2:.0} > {thr:.0} between the gyro bias and g-sensitivity found with and without the magnetometer)"
+                ),
+                sample: None,
+            });
+        }
+        if inconsistent.is_some() || rejected.is_some() {
+            // Keep the inertial solution. The magnetometer keeps its prior too: its own
+            // calibration comes from the relative updates through this gyro, in the field
+            // that just failed the test; fitted anyway it absorbs the gyro's misalignment
+            // and the disturbance as a rotation of the field (BROAD 31: 3°, which the
+            // absolute heading then carries).
+            let mut m = sol_i.model;
+            m.x[idx::D_M..].copy_from_slice(&prob.prior.as_slice()[idx::D_M..]);
+            // reported as not estimated
+            for f in free[idx::D_M..].iter_mut() {
+                *f = false;
             }
+            // the final weights and counts at that model (its covariance is the fits')
+            let last = prob.pass(&m, false, true, &disturbed, false, None)?;
+            cov = cov_i;
+            for i in idx::D_M..N_PARAMS {
+                for j in 0..N_PARAMS {
+                    cov[(i, j)] = 0.0;
+                    cov[(j, i)] = 0.0;
+                }
+            }
+            sol = Solve {
+                model: m,
+                iterations: sol.iterations,
+                termination: sol_i.termination,
+                last,
+            };
         }
     }
     let final_pass = &sol.last;
@@ -2425,11 +2458,8 @@ fn adjust(
     if let Some(w) = prior_conflict_warning(&sol.model, &prob.prior, &prior_sigma, &free) {
         warnings.push(w);
     }
-    if let Some(w) = use_mag
-        .then(|| mag_rejected_warning(&sol.last, &left_out))
-        .flatten()
-    {
-        warnings.push(w);
+    if let Some(share) = rejected {
+        warnings.push(mag_rejected_warning(share, inertial_kept));
     }
     // A loop closure the motion contradicts (the places are metres apart, not the declared
     // σ): the robust weight kept it from bending the calibration, but the navigation closed

@@ -1138,6 +1138,48 @@ fn a_poorly_determined_gyro_says_how_far_the_orientation_may_drift() {
     }
 }
 
+/// Long phone check seed 5 passes so close to the desk's magnets that the GLRT excludes 84 % of
+/// its samples and the robust weights most of the rest (`MAG_REJECTED`). The few updates left
+/// are those that fit whatever gyro the solver found: fitted to them, its g-sensitivity came out
+/// 7σ off, with a stated drift of ±3.4° and an actual error of 102°. A magnetometer rejected so
+/// says nothing on the gyro now: the inertial-only solution is kept, and its drift, ±75°, says
+/// how little the two rests in one pose determine. Nor does it give the heading.
+#[test]
+fn a_magnetometer_rejected_almost_everywhere_says_nothing_on_the_gyro() {
+    let (r, m) = long_phone_check(5);
+    let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
+    let drift = r.summary.orientation_drift_deg.unwrap();
+    eprintln!(
+        "seed 5: orientation {:.2}°, drift ±{drift:.1}° {codes:?}",
+        m.orientation_rmse_deg
+    );
+    assert!(codes.contains(&&WarningCode::MagRejected), "{codes:?}");
+    assert!(codes.contains(&&WarningCode::OrientationDrift), "{codes:?}");
+    assert!(
+        m.orientation_rmse_deg < 3.0 * drift,
+        "{:.1}° against ±{drift:.1}°",
+        m.orientation_rmse_deg
+    );
+    // the magnetometer keeps its prior and is reported as not estimated
+    for p in &r.calibration.parameters[idx::D_M..] {
+        assert!(!p.estimated, "{} estimated", p.name);
+    }
+    let w = r
+        .summary
+        .warnings
+        .iter()
+        .find(|w| w.code == WarningCode::MagRejected)
+        .unwrap();
+    assert!(
+        w.message.contains("inertial sensors alone"),
+        "{}",
+        w.message
+    );
+    // and it gives no heading
+    assert_eq!(r.navigation.heading, imu_selfcal::Heading::Relative);
+    assert!(r.navigation.heading_reference.is_none());
+}
+
 /// A warming accelerometer: its bias drifts by (1, −0.5, 0.3) × 0.002 m/s² per second, 0.16 m/s²
 /// over the walk. The constant-bias model cannot follow it, and the zero-velocity factors between
 /// the rests bent the gyro to absorb it: 11.6° and 6.0° of orientation error, 87 and 38 m of

@@ -376,7 +376,7 @@ function geoNote() {
 function headingText(tr, opts) {
   const r = tr.headingReference;
   const where = r ? `the field at t = ${r.t_start.toFixed(1)}–${r.t_end.toFixed(1)} s (${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°)` : '';
-  if (tr.heading === 'relative') return 'relative (no magnetometer: heading at the start = 0)';
+  if (tr.heading === 'relative') return 'relative (no magnetometer heading: none, left out or rejected; heading at the start = 0)';
   if (tr.heading === 'local') return `local: ${where} is not the earth's, so the heading is consistent but not referred to magnetic north`;
   if (r?.is_earth_field) {
     // what was compared, and within which tolerances (the library's defaults unless given)
@@ -1093,7 +1093,7 @@ function preparePath(result, opts, refPos) {
   const loops = opts.returns_to_start && (result.summary.factor_counts.cupt ?? 0) > 0 && rest.length >= 2 ? [[rest[0], rest[rest.length - 1]]] : [];
   // The reference, shifted so that at the trajectory's first time it is where the trajectory
   // starts (its origin is arbitrary). Its frame is ENU: against a heading that is not referred
-  // to north (relative: no magnetometer; local: a local field) it is also turned about the
+  // to north (relative: no magnetometer heading; local: a local field) it is also turned about the
   // vertical to the trajectory's heading there, and the legend says so.
   let ref = null;
   let turned = null;
@@ -1150,7 +1150,7 @@ function renderLegend(mode, path) {
   if (path.loops.length) item(el('span', { className: 'dash loop' }), 'loop closure');
   const dark = matchMedia('(prefers-color-scheme: dark)').matches; // (the top view's reference is white on dark)
   if (path.ref) {
-    const turn = path.turned === null || path.turned === undefined ? '' : `; turned ${Math.abs(path.turned).toFixed(0)}° ${path.turned >= 0 ? 'anticlockwise' : 'clockwise'} to the path's start heading, which is ${path.heading === 'relative' ? 'relative (no magnetometer)' : 'a local field\'s, not north'}`;
+    const turn = path.turned === null || path.turned === undefined ? '' : `; turned ${Math.abs(path.turned).toFixed(0)}° ${path.turned >= 0 ? 'anticlockwise' : 'clockwise'} to the path's start heading, which is ${path.heading === 'relative' ? 'relative (no magnetometer heading)' : 'a local field\'s, not north'}`;
     item(el('span', { className: 'dash ref' }), `reference (drawn on top: white in 3-D, ${dark ? 'white' : 'black'} from above${turn})`);
   }
 }
@@ -1159,7 +1159,7 @@ function renderLegend(mode, path) {
 const AXIS_WORDS = {
   absolute: ['x east, y north (magnetic)', 'east–north–up (magnetic north)'],
   local: ['x, y level; heading from a local field, not north', 'level x, y and up; the heading is a local field\'s, not north'],
-  relative: ['x, y level; heading 0 at the start, not north', 'level x, y and up; the heading is 0 at the start (no magnetometer), not north'],
+  relative: ['x, y level; heading 0 at the start, not north', 'level x, y and up; the heading is 0 at the start (no magnetometer heading), not north'],
 };
 
 function renderHeadingLabels(path) {

@@ -476,8 +476,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.match(await text('#res-sub'), / · 9-DoF, magnetometer not used · /);
       // no magnetometer: the heading is relative, and the labels do not claim east and north
       assert.match(await text('#top-scale'), /· x, y level; heading 0 at the start, not north$/);
-      assert.match(await text('#view3d-caption'), /the heading is 0 at the start \(no magnetometer\), not north/);
-      assert.match(await text('#legend'), /reference \(.*turned \d+° (anti)?clockwise to the path's start heading, which is relative \(no magnetometer\)\)/);
+      assert.match(await text('#view3d-caption'), /the heading is 0 at the start \(no magnetometer heading\), not north/);
+      assert.match(await text('#legend'), /reference \(.*turned \d+° (anti)?clockwise to the path's start heading, which is relative \(no magnetometer heading\)\)/);
     } finally {
       await page.check('#opt-mag');
       await page.uncheck('#opt-returns');
