@@ -1381,7 +1381,7 @@ function renderSummary(result, ms, opts) {
 // not know counts as serious.
 const WARNINGS = {
   MAG_INCONSISTENT: ['The magnetometer was not calibrated (disturbed field)', true],
-  MAG_REJECTED: ['The magnetometer disagrees with the gyro', true],
+  MAG_REJECTED: ['The magnetometer disagrees with the gyro: left out of the calibration and the heading', true],
   MAG_AXES: ['The magnetometer axes look swapped: it was left out', true],
   PRIOR_CONFLICT: ['The data do not fit the sensor model', true],
   NO_REST: ['No rest period found', true],
