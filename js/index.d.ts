@@ -583,7 +583,8 @@ export interface CalibrationSource {
   /** Median sampling rate (Hz). */
   rate_hz: number;
   rest_periods: number;
-  /** It had a magnetometer that the adjustment used. */
+  /** It had a magnetometer that the adjustment took in (the result may still leave it out:
+   * `MAG_INCONSISTENT`, `MAG_REJECTED`; the parameters say what was estimated). */
   magnetometer: boolean;
 }
 
@@ -681,7 +682,8 @@ export interface Trajectory {
    * `MAG_REJECTED`): the heading at the start is 0.
    */
   heading: Heading;
-  /** The field the magnetic heading is measured against; null without a magnetometer. */
+  /** The field the magnetic heading is measured against; null without a magnetometer heading
+   * (`heading` is `relative`). */
   headingReference: HeadingReference | null;
 }
 

@@ -86,7 +86,8 @@ pub struct CalibrationSource {
     pub rate_hz: f64,
     /// Rest periods found in it.
     pub rest_periods: usize,
-    /// Whether it had a magnetometer that the adjustment used.
+    /// Whether it had a magnetometer that the adjustment took in (its result may still leave
+    /// it out: `MAG_INCONSISTENT`, `MAG_REJECTED`; the parameters say what was estimated).
     pub magnetometer: bool,
 }
 
@@ -359,7 +360,8 @@ pub struct Navigation {
     /// - `relative`: no magnetometer heading (none, left out as `MAG_AXES`, or rejected as
     ///   `MAG_REJECTED`); the heading at the start is 0.
     pub heading: Heading,
-    /// The field the magnetic heading is measured against (`None` without a magnetometer).
+    /// The field the magnetic heading is measured against (`None` without a magnetometer
+    /// heading: `heading` is `relative`).
     pub heading_reference: Option<HeadingReference>,
 }
 
@@ -503,7 +505,7 @@ fn push_apply_warnings(out: &mut Recording, cal: &Calibration) {
     if out.mag.is_some() && mag_not_estimated {
         out.warnings.push(crate::recording::Warning {
             code: WarningCode::MagNotCalibrated,
-            message: "this calibration did not estimate the magnetometer (it was made without one, with it switched off, or found its field inconsistent): the magnetometer's samples are corrected by its prior values only, which are no calibration unless options.prior gave one".into(),
+            message: "this calibration did not estimate the magnetometer (it was made without one, with it switched off, or found its field inconsistent or rejected it): the magnetometer's samples are corrected by its prior values only, which are no calibration unless options.prior gave one".into(),
             sample: None,
         });
     }

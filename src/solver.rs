@@ -164,7 +164,10 @@ pub(crate) fn held_field_retimed(m: &[DVec3]) -> Option<Vec<DVec3>> {
 /// heading was 41–72° off with no warning (R8). Not caught: the phone with swapped axes (0.73,
 /// heading 170° off) — the margin to the strong dipole is too thin to go lower. (Swapped or
 /// inverted axes on the walks are now `MAG_AXES`, found before the adjustment; the phone, with
-/// too few turns for that check, is still not caught.)
+/// too few turns for that check, is still not caught.) Above it, the magnetometer is left out of
+/// the result: inertial-only solution, no heading. 5-min phone checks beside the desk's magnets:
+/// seed 5 0.854 (rejected), seed 12 0.75; the other fourteen down-weight 11–50 % of all their
+/// relative updates (`Summary::downweighted_fraction`).
 const MAG_REJECTED_SHARE: f64 = 0.85;
 
 /// The share of solver samples whose shortest-span update the GLRT excluded or the robust
@@ -188,15 +191,16 @@ fn mag_rejected_share(last: &Pass, left_out: &[bool]) -> Option<f64> {
 /// (`share`), so the gyro was calibrated without it (`inertial`: the inertial-only solution
 /// was kept), its blocks stayed at their priors, and the navigation takes no heading from it.
 fn mag_rejected_warning(share: f64, inertial: bool) -> Warning {
+    // (`inertial` is false only without robust weights, which reject nothing: kept for safety)
     let kept = if inertial {
-        "The few it kept are no evidence on the gyro (they are the ones that happened to fit it), so the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration)"
+        "Those it kept, if any, are no evidence on the gyro (they are the ones that happened to fit it), so the gyro and accelerometer were calibrated from the inertial sensors alone, and the magnetometer was not calibrated: it keeps its prior values (uncalibrated, unless options.prior gave a calibration)"
     } else {
         "The magnetometer is as good as uncalibrated"
     };
     Warning {
         code: WarningCode::MagRejected,
         message: format!(
-            "{:.0} % of the magnetometer's relative updates disagree with the gyro and were down-weighted (over {:.0} % is more than a disturbed place explains): spikes, a swapped or inverted magnetometer axis, or a field that changes everywhere. {kept}. It gives no heading either: the heading is relative (0 at the start), not north. Check its axes against the gyro's, record away from magnets and steel, or switch it off (use_magnetometer: false)",
+            "{:.1} % of the magnetometer's relative updates disagree with the gyro and were down-weighted or excluded (over {:.0} % is more than a disturbed place explains): spikes, a swapped or inverted magnetometer axis, or a field that changes everywhere. {kept}. It gives no heading either: the heading is relative (0 at the start), not north. Check its axes against the gyro's, record away from magnets and steel, or switch it off (use_magnetometer: false)",
             100.0 * share,
             100.0 * MAG_REJECTED_SHARE
         ),
@@ -1360,6 +1364,8 @@ struct Adjusted {
     rests: Vec<Span>,
     disturbed_spans: Vec<Span>,
     use_mag: bool,
+    /// The robust weights rejected the magnetometer (`MAG_REJECTED`): it gives no heading.
+    mag_rejected: bool,
     /// Complete but for `time_ms`.
     summary: Summary,
     final_cost: f64,
@@ -1383,22 +1389,20 @@ fn finish(
         rests,
         disturbed_spans,
         use_mag,
+        mag_rejected,
         mut summary,
         final_cost,
         rejected_closures,
     } = adjusted;
     // A magnetometer the robust weights rejected (`MAG_REJECTED`) gives no heading: its field
     // is not the one the gyro turns (4-sample spikes on a walk: 166° off as `absolute`).
-    let rejected = summary
-        .warnings
-        .iter()
-        .any(|w| w.code == WarningCode::MagRejected);
+    // (The flag, not the warning list: that also holds the input's own warnings.)
     let navigation = crate::navigate::navigate(
         &corrected,
         &rests,
         mag_weight,
         opts,
-        use_mag && !rejected,
+        use_mag && !mag_rejected,
         &rejected_closures,
         &mag_left_out,
     )?;
@@ -2328,14 +2332,14 @@ fn adjust(
     let mut cov = covariance(&sol.last.h, &free)?;
     // The share of the magnetometer's updates the robust weights rejected at the full solution
     // (`MAG_REJECTED`): decided here, before any fallback re-weights them at another model.
-    let rejected = if use_mag {
+    let mut rejected = if use_mag {
         mag_rejected_share(&sol.last, &left_out)
     } else {
         None
     };
     // Consistency of the magnetometer with the inertial sensors: the χ² test of the two
     // estimates of the gyro bias and g-sensitivity (`gyro_consistency_chi2`).
-    let inertial_kept = rejected.is_some() && inertial.is_some();
+    let mut inertial_kept = false;
     if let Some((mut sol_i, mut cov_i)) = inertial {
         let threshold = |k: usize| chi2_quantile(k as f64, opts.glrt.p_value);
         let mut test = gyro_consistency_chi2(&sol.model, &cov, &sol_i.model, &cov_i, &free);
@@ -2368,6 +2372,7 @@ fn adjust(
             });
         }
         if inconsistent.is_some() || rejected.is_some() {
+            inertial_kept = true;
             // Keep the inertial solution. The magnetometer keeps its prior too: its own
             // calibration comes from the relative updates through this gyro, in the field
             // that just failed the test; fitted anyway it absorbs the gyro's misalignment
@@ -2394,6 +2399,11 @@ fn adjust(
                 termination: sol_i.termination,
                 last,
             };
+            // The model delivered is the inertial one: its weights decide the heading too
+            // (a magnetometer the robust weights reject there gives none).
+            if rejected.is_none() && use_mag {
+                rejected = mag_rejected_share(&sol.last, &left_out);
+            }
         }
     }
     let final_pass = &sol.last;
@@ -2539,6 +2549,7 @@ fn adjust(
         rests: rests_in,
         disturbed_spans,
         use_mag,
+        mag_rejected: rejected.is_some(),
         summary,
         final_cost: final_pass.cost,
         rejected_closures,

@@ -612,9 +612,11 @@ fn block_means_keep_the_field_in_step_with_the_gyro() {
 
 /// A magnetometer that disagrees with the gyro everywhere (here a field that turns slowly
 /// about the sensor's z axis, 0.3 rad/s, as no earth field does) has nearly all its relative
-/// updates rejected by the robust weights, and its blocks stay at their priors; R8 found this
-/// (there with swapped axes, now `MAG_AXES`) passing without a word while the heading was 72°
-/// off. It is `MAG_REJECTED`; the same recording with its field right is not.
+/// updates rejected by the GLRT and the robust weights; R8 found this (there with swapped axes,
+/// now `MAG_AXES`) passing without a word while the heading was 72° off. It is `MAG_REJECTED`:
+/// the magnetometer is not calibrated and gives no heading. The same recording with its field
+/// right is not, and keeps its heading even when its own warnings (as read from a JSON file)
+/// already name a `MAG_REJECTED`.
 #[test]
 fn a_magnetometer_the_robust_weights_reject_is_named() {
     let s = simulate(&SimConfig::new(Scenario::TorsoWalk, 7)).unwrap();
@@ -622,24 +624,40 @@ fn a_magnetometer_the_robust_weights_reject_is_named() {
         gravity: s.truth.gravity,
         ..Default::default()
     };
-    let codes = |rec: &imu_selfcal::Recording| -> Vec<WarningCode> {
-        calibrate(rec, &opts)
-            .unwrap()
-            .summary
-            .warnings
-            .into_iter()
-            .map(|w| w.code)
-            .collect()
+    let codes = |r: &imu_selfcal::CalibrationResult| -> Vec<WarningCode> {
+        r.summary.warnings.iter().map(|w| w.code.clone()).collect()
     };
-    assert!(!codes(&s.recording).contains(&WarningCode::MagRejected));
+    let mut right = s.recording.clone();
+    right.warnings.push(imu_selfcal::Warning {
+        code: WarningCode::MagRejected,
+        message: "from an earlier run".into(),
+        sample: None,
+    });
+    let r = calibrate(&right, &opts).unwrap();
+    assert_eq!(
+        codes(&r)
+            .iter()
+            .filter(|c| **c == WarningCode::MagRejected)
+            .count(),
+        1,
+        "{:?}",
+        codes(&r)
+    );
+    assert_eq!(r.navigation.heading, imu_selfcal::Heading::Absolute);
+    assert!(r.calibration.parameters[idx::D_M].estimated);
     let mut turning = s.recording.clone();
     for (m, t) in turning.mag.as_mut().unwrap().iter_mut().zip(&s.recording.t) {
         *m = glam::DQuat::from_rotation_z(0.3 * t) * *m;
     }
-    let got = codes(&turning);
+    let r = calibrate(&turning, &opts).unwrap();
+    let got = codes(&r);
     assert!(got.contains(&WarningCode::MagRejected), "{got:?}");
     // no reading of its axes fits either: it is not said to be swapped
     assert!(!got.contains(&WarningCode::MagAxes), "{got:?}");
+    assert_eq!(r.navigation.heading, imu_selfcal::Heading::Relative);
+    assert!(r.calibration.parameters[idx::D_M..]
+        .iter()
+        .all(|p| !p.estimated));
 }
 
 /// A magnetometer written with two axes swapped, or with wrong signs, is named (`MAG_AXES`,
@@ -1139,11 +1157,12 @@ fn a_poorly_determined_gyro_says_how_far_the_orientation_may_drift() {
 }
 
 /// Long phone check seed 5 passes so close to the desk's magnets that the GLRT excludes 84 % of
-/// its samples and the robust weights most of the rest (`MAG_REJECTED`). The few updates left
-/// are those that fit whatever gyro the solver found: fitted to them, its g-sensitivity came out
-/// 7σ off, with a stated drift of ±3.4° and an actual error of 102°. A magnetometer rejected so
-/// says nothing on the gyro now: the inertial-only solution is kept, and its drift, ±75°, says
-/// how little the two rests in one pose determine. Nor does it give the heading.
+/// its samples, and the robust weights down-weight enough of the rest to pass 85 %
+/// (`MAG_REJECTED`). The updates left are those that fit whatever gyro the solver found: fitted
+/// to them, its g-sensitivity came out 7σ off, with a stated drift of ±3.4° and an actual error
+/// of 102°. A magnetometer rejected so says nothing on the gyro now: the inertial-only solution
+/// is kept, and its drift, ±75°, says how little the two rests in one pose determine. Nor does it
+/// give the heading.
 #[test]
 fn a_magnetometer_rejected_almost_everywhere_says_nothing_on_the_gyro() {
     let (r, m) = long_phone_check(5);
@@ -1155,8 +1174,9 @@ fn a_magnetometer_rejected_almost_everywhere_says_nothing_on_the_gyro() {
     );
     assert!(codes.contains(&&WarningCode::MagRejected), "{codes:?}");
     assert!(codes.contains(&&WarningCode::OrientationDrift), "{codes:?}");
+    // the stated drift is of the error's order (it was ±3.4° against 102°)
     assert!(
-        m.orientation_rmse_deg < 3.0 * drift,
+        drift > 0.5 * m.orientation_rmse_deg,
         "{:.1}° against ±{drift:.1}°",
         m.orientation_rmse_deg
     );
