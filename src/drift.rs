@@ -164,29 +164,31 @@ mod tests {
         for i in 0..3 {
             p[(idx::B_G + i, idx::B_G + i)] = sb * sb;
         }
-        let d = orientation_drift(&rec, &[], &SensorModel::default(), &p).unwrap();
-        let expect = (3f64.sqrt() * sb * 10.0).to_degrees();
-        assert!(
-            (d.sigma_deg - expect).abs() < 1e-6 * expect,
-            "{} {expect}",
-            d.sigma_deg
+        // σ = √3 σ_b T for the stretch (t_start, t_at) of length T
+        let check = |d: Drift, stretch: (f64, f64)| {
+            let expect = (3f64.sqrt() * sb * (stretch.1 - stretch.0)).to_degrees();
+            assert!(
+                (d.sigma_deg - expect).abs() < 1e-6 * expect,
+                "{} {expect}",
+                d.sigma_deg
+            );
+            assert_eq!((d.t_start, d.t_at), stretch);
+        };
+        check(
+            orientation_drift(&rec, &[], &SensorModel::default(), &p).unwrap(),
+            (0.0, 10.0),
         );
-        assert_eq!((d.t_start, d.t_at), (0.0, 10.0));
         // rests at both ends leave the stretch between them, from 2.49 s to 7.5 s
-        let d = orientation_drift(
-            &rec,
-            &[span(0, 250), span(750, n)],
-            &SensorModel::default(),
-            &p,
-        )
-        .unwrap();
-        let expect = (3f64.sqrt() * sb * 5.01).to_degrees();
-        assert!(
-            (d.sigma_deg - expect).abs() < 1e-6 * expect,
-            "{}",
-            d.sigma_deg
+        check(
+            orientation_drift(
+                &rec,
+                &[span(0, 250), span(750, n)],
+                &SensorModel::default(),
+                &p,
+            )
+            .unwrap(),
+            (2.49, 7.5),
         );
-        assert_eq!((d.t_start, d.t_at), (2.49, 7.5));
         // a bias fully correlated with the g-sensitivity along gravity and cancelled by it
         // (b + G·g known, each alone not) does not drift in the pose it was found in
         let gz = 9.81;

@@ -1072,17 +1072,14 @@ fn huber_warmup_iterations_bounds_the_magnetometers_huber_stage() {
     }
 }
 
-/// A 5-min phone check (two rests on the desk, five minutes in the hand between them),
-/// calibrated with the simulation's gravity and loop closure, and its metrics.
-fn long_phone_check(
-    seed: u64,
+/// A simulation's recording calibrated with the simulation's gravity and loop closure (default
+/// options otherwise), and its metrics against the truth.
+fn calibrate_scored(
+    s: &imu_selfcal::sim::Simulation,
 ) -> (
     imu_selfcal::CalibrationResult,
     imu_selfcal::metrics::Metrics,
 ) {
-    let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
-    cfg.duration_s = Some(300.0);
-    let s = simulate(&cfg).unwrap();
     let opts = CalibrationOptions {
         gravity: s.truth.gravity,
         returns_to_start: s.truth.returns_to_start,
@@ -1096,6 +1093,19 @@ fn long_phone_check(
     )
     .unwrap();
     (r, m)
+}
+
+/// A 5-min phone check (two rests on the desk, five minutes in the hand between them),
+/// calibrated as [`calibrate_scored`] does, and its metrics.
+fn long_phone_check(
+    seed: u64,
+) -> (
+    imu_selfcal::CalibrationResult,
+    imu_selfcal::metrics::Metrics,
+) {
+    let mut cfg = SimConfig::new(Scenario::PhoneCheck, seed);
+    cfg.duration_s = Some(300.0);
+    calibrate_scored(&simulate(&cfg).unwrap())
 }
 
 /// The magnetometer's consistency test compares the gyro found with it and without it. On
@@ -1213,18 +1223,7 @@ fn a_drifting_accelerometer_bias_widens_the_window_factors() {
         for (a, t) in s.recording.acc.iter_mut().zip(&s.recording.t) {
             *a += drift * (t - t0);
         }
-        let opts = CalibrationOptions {
-            gravity: s.truth.gravity,
-            returns_to_start: s.truth.returns_to_start,
-            ..Default::default()
-        };
-        let r = calibrate(&s.recording, &opts).unwrap();
-        let m = evaluate(
-            &r.corrected,
-            &Reference::from_truth(&s.truth),
-            s.truth.gravity,
-        )
-        .unwrap();
+        let (r, m) = calibrate_scored(&s);
         let codes: Vec<&WarningCode> = r.summary.warnings.iter().map(|w| &w.code).collect();
         let name = scenario.name();
         eprintln!(
