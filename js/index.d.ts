@@ -389,10 +389,17 @@ export interface CalibrationOptions {
   max_iterations?: number;
   /** Stop when the relative cost change falls below this. Default 1e-5. */
   cost_tolerance?: number;
+  /**
+   * Stop, too, when the cost (½ Σ u², standardised residuals) falls by less than this: a step
+   * of about √(2·this) posterior σ (0.045 σ at the default). It decides where the cost is small
+   * (6-DoF, the inertial-only reference stage). ≥ 0; 0 = the relative tolerance alone.
+   * Default 1e-3.
+   */
+  absolute_cost_tolerance?: number;
   /** Stop when the largest step, in prior sigmas, falls below this. Default 1e-4. */
   step_tolerance?: number;
   /**
-   * An LM trial predicted to converge (relative decrease below cost_tolerance) keeps the
+   * An LM trial predicted to converge (decrease below either cost tolerance) keeps the
    * previous normal matrix and accumulates the gradient only (half a pass); its covariance is
    * then one small step old. false = accumulate it in every pass. Default true.
    */
@@ -589,8 +596,9 @@ export interface CalibrationSource {
 }
 
 /**
- * Why the adjustment stopped: the relative cost change fell below `cost_tolerance`, the largest
- * step below `step_tolerance`, no step decreased the cost any more, or `max_iterations` ran out.
+ * Why the adjustment stopped: the cost change fell below `cost_tolerance` of the cost or below
+ * `absolute_cost_tolerance`, the largest step below `step_tolerance`, no step decreased the cost
+ * any more, or `max_iterations` ran out.
  */
 export type Termination = 'converged (cost)' | 'converged (step)' | 'converged (no decrease)' | 'max iterations';
 

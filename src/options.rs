@@ -369,10 +369,19 @@ pub struct CalibrationOptions {
     pub max_iterations: usize,
     /// Stop when the relative cost change falls below this.
     pub cost_tolerance: f64,
+    /// Stop, too, when the cost (½ Σ u², standardised residuals u) falls by less than this.
+    /// A decrease `Δ` is a step of about `√(2Δ)` in the Mahalanobis norm of the normal
+    /// equations, which bounds every parameter's move in its posterior σ: at most 0.045 σ at
+    /// the default 1e-3, which no figure of the result can show. It decides where the cost is
+    /// small (rests and windows alone: 6-DoF, and the inertial-only reference stage), where the
+    /// relative tolerance asks for far more: the 60-min walk's inertial-only stage took six
+    /// iterations, the last three moving it by at most 0.015, 0.009 and 0.005 σ.
+    /// 0 = the relative tolerance alone.
+    pub absolute_cost_tolerance: f64,
     /// Stop when the largest step, in prior sigmas, falls below this.
     pub step_tolerance: f64,
-    /// An LM trial that the quadratic model predicts to converge (relative cost decrease
-    /// below `cost_tolerance`) keeps the normal matrix of the pass before it and accumulates
+    /// An LM trial that the quadratic model predicts to converge (cost decrease below
+    /// `cost_tolerance` of the cost, or below `absolute_cost_tolerance`) keeps the normal matrix of the pass before it and accumulates
     /// the gradient only, which halves its cost; its covariance is then one small step old.
     /// false = accumulate the normal matrix in every pass.
     pub reuse_normal_matrix: bool,
@@ -418,6 +427,7 @@ impl Default for CalibrationOptions {
             huber_warmup_iterations: 15,
             max_iterations: 30,
             cost_tolerance: 1e-5,
+            absolute_cost_tolerance: 1e-3,
             step_tolerance: 1e-4,
             reuse_normal_matrix: true,
             glrt: GlrtOptions::default(),
@@ -552,6 +562,13 @@ impl CalibrationOptions {
                     return bad(name, format!("must be a positive number, got {v}"));
                 }
             }
+        }
+        let a = self.absolute_cost_tolerance;
+        if !(a.is_finite() && a >= 0.0) {
+            return bad(
+                "absolute_cost_tolerance",
+                format!("must be a number ≥ 0 (0 = off), got {a}"),
+            );
         }
         if self.max_iterations == 0 || self.max_iterations > 1000 {
             return bad(

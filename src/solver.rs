@@ -1020,6 +1020,10 @@ fn lm_iterations(
     let mut termination = Termination::MaxIterations;
     let mut it = 0;
     let mut cur = prob.pass(&model, true, tukey, disturbed, false, None)?;
+    // A cost decrease below this is convergence: relative, or absolute where the cost is small
+    // (`absolute_cost_tolerance`: a step of a few hundredths of a posterior σ).
+    let converged_below =
+        |cost: f64| (opts.cost_tolerance * cost).max(opts.absolute_cost_tolerance);
     'iterations: while it < max_iter {
         it += 1;
         report(
@@ -1079,9 +1083,8 @@ fn lm_iterations(
             // covariance: it keeps the current H, one small step old, and accumulates the
             // gradient only, half a pass's work (`reuse_normal_matrix`).
             let predicted = -g.dot(&step) - 0.5 * step.dot(&(cur.h * step));
-            let reuse = opts.reuse_normal_matrix
-                && !cur.h_reused
-                && predicted < opts.cost_tolerance * cur.cost;
+            let reuse =
+                opts.reuse_normal_matrix && !cur.h_reused && predicted < converged_below(cur.cost);
             let trial_pass = prob
                 .pass(
                     &trial,
@@ -1096,15 +1099,17 @@ fn lm_iterations(
             if let (Some(next), true) =
                 (trial_pass, trial_cost.is_finite() && trial_cost <= cur.cost)
             {
-                let rel = (cur.cost - trial_cost) / cur.cost.max(1e-300);
+                let decrease = cur.cost - trial_cost;
                 let max_step = (0..N_PARAMS)
                     .map(|i| (step[i] / prob.prior_sigma[i]).abs())
                     .fold(0.0, f64::max);
+                // (no decrease at all is convergence too, whatever the tolerances)
+                let converged = decrease <= 0.0 || decrease < converged_below(cur.cost);
                 model = trial;
                 cur = next;
                 lambda = (lambda / 3.0).max(1e-9);
                 accepted = true;
-                if rel < opts.cost_tolerance {
+                if converged {
                     termination = Termination::ConvergedCost;
                 } else if max_step < opts.step_tolerance {
                     termination = Termination::ConvergedStep;

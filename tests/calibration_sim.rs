@@ -390,6 +390,46 @@ fn chord_steps_reach_the_solution_of_full_gauss_newton_steps() {
 }
 
 #[test]
+fn a_cost_decrease_no_figure_can_show_ends_the_adjustment() {
+    // Without the magnetometer the cost is small (rests and windows: about 1), and the relative
+    // tolerance (1e-5 of it) asks for decreases of 1e-5, steps of at most 0.005 posterior σ. The
+    // absolute tolerance (default 1e-3, 0.045 σ) stops there; 0 switches it off. The wrist walk,
+    // seed 2, took 7 iterations and 17 passes with it off, 5 and 8 with it on.
+    let s = simulate(&SimConfig::new(Scenario::WristWalk, 2)).unwrap();
+    let on = CalibrationOptions {
+        gravity: s.truth.gravity,
+        returns_to_start: s.truth.returns_to_start,
+        use_magnetometer: false,
+        ..Default::default()
+    };
+    let off = CalibrationOptions {
+        absolute_cost_tolerance: 0.0,
+        ..on.clone()
+    };
+    let a = calibrate(&s.recording, &on).unwrap();
+    let b = calibrate(&s.recording, &off).unwrap();
+    assert!(
+        a.summary.iterations < b.summary.iterations && a.summary.passes < b.summary.passes,
+        "iterations {} vs {}, passes {} vs {}",
+        a.summary.iterations,
+        b.summary.iterations,
+        a.summary.passes,
+        b.summary.passes
+    );
+    let worst = a
+        .calibration
+        .parameters
+        .iter()
+        .zip(&b.calibration.parameters)
+        .filter(|(_, pb)| pb.observable)
+        .map(|(pa, pb)| (pa.value - pb.value).abs() / pb.sigma)
+        .fold(0.0, f64::max);
+    assert!(worst < 0.05, "parameters differ by {worst:.3}σ");
+    // and it is reported as convergence
+    assert_eq!(a.summary.termination.as_str(), "converged (cost)");
+}
+
+#[test]
 fn any_subset_of_blocks_can_be_estimated_even_none() {
     // A stage whose blocks are all held (the magnetometer stage when only the gyro bias is
     // estimated; every stage when nothing is) has no free parameter at all.
