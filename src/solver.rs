@@ -367,6 +367,10 @@ struct Problem<'a> {
     use_mag_factors: bool,
     /// Only the longest span's relative magnetic factors (the magnetometer stage; see there).
     longest_span_only: bool,
+    /// A trial predicted to converge also keeps the per-sample rotation and field
+    /// (`Pass::rot`, `mag`, `dip`): the full stage's last pass then serves the GLRT round that
+    /// follows at the same model, instead of a cost pass of its own.
+    keep_converging: bool,
     /// How much the field's direction may differ between the places of two rest periods (rad):
     /// the noise floor of the rest-to-rest magnetic factor.
     rest_mag_tolerance: f64,
@@ -399,6 +403,13 @@ struct Pass {
 }
 
 impl Pass {
+    /// Frees the per-sample rotation, field and dip (`keep`), which only the GLRT reads.
+    fn drop_per_sample(&mut self) {
+        self.rot = Vec::new();
+        self.mag = Vec::new();
+        self.dip = Vec::new();
+    }
+
     /// Gyro bias instability seen in the data (rad/s per axis): the RMS change of the mean
     /// zero-rate residual between consecutive rest periods, less what white noise explains.
     /// Also the test of "no more wander than `assumed` (rad/s)": the changes over their
@@ -1091,7 +1102,7 @@ fn lm_iterations(
                     true,
                     tukey,
                     disturbed,
-                    false,
+                    reuse && prob.keep_converging,
                     reuse.then_some(&cur.h),
                 )
                 .ok();
@@ -2082,6 +2093,7 @@ fn adjust(
         instability: (opts.instability.acc_bias, opts.instability.gyr_bias),
         use_mag_factors: true,
         longest_span_only: false,
+        keep_converging: false,
         rest_mag_tolerance: opts.rest_mag_tolerance,
     };
 
@@ -2212,11 +2224,10 @@ fn adjust(
         );
         prob.longest_span_only = false;
         let (stage2, _) = stage2?;
-        // the noise scale of every span, at the stage's solution (a cost-only pass)
-        let scales = prob
-            .pass(&stage2.model, false, false, &disturbed, false, None)?
-            .mag_scale;
-        for (si, s) in scales.iter().enumerate() {
+        // the noise scale of every span, at the stage's solution (a cost-only pass, which also
+        // keeps the rotation and field for the GLRT round below: they depend on the model only)
+        let at_stage2 = prob.pass(&stage2.model, false, false, &disturbed, opts.robust, None)?;
+        for (si, s) in at_stage2.mag_scale.iter().enumerate() {
             prob.sigma_m[si] *= s.clamp(0.3, 30.0);
         }
         total_iter += stage2.iterations;
@@ -2225,8 +2236,7 @@ fn adjust(
         // as the sensor moves through it (a magnet nearby) looks like rotation, and once the
         // gyro is free it would be explained as gyro error instead of being detected.
         if opts.robust {
-            let full = prob.pass(&model, false, true, &disturbed, true, None)?;
-            disturbed = glrt(&prob, &full, opts, &left_out)
+            disturbed = glrt(&prob, &at_stage2, opts, &left_out)
                 .iter()
                 .zip(&left_out)
                 .map(|(a, b)| *a || *b)
@@ -2256,6 +2266,8 @@ fn adjust(
     } else {
         None
     };
+    // The last pass of each solve below serves the GLRT round after it.
+    prob.keep_converging = use_mag && opts.robust;
     let mut sol = lm_iterations(
         &mut prob,
         model,
@@ -2282,8 +2294,18 @@ fn adjust(
     let mut rounds = 0;
     if use_mag && opts.robust {
         while rounds < opts.glrt.max_rounds {
-            let full = prob.pass(&sol.model, false, true, &disturbed, true, None)?;
-            let new = glrt(&prob, &full, opts, &left_out);
+            // The rotation and field at the solution: kept by its last pass when that was the
+            // trial predicted to converge (as nearly always), else from a cost pass.
+            let cost_pass;
+            let full = if sol.last.mag.len() == prob.data.len() {
+                &sol.last
+            } else {
+                cost_pass = prob.pass(&sol.model, false, true, &disturbed, true, None)?;
+                &cost_pass
+            };
+            let new = glrt(&prob, full, opts, &left_out);
+            // They are the GLRT's only: not held through the next solve (64 B a sample).
+            sol.last.drop_per_sample();
             let merged: Vec<bool> = new.iter().zip(&disturbed).map(|(a, b)| *a || *b).collect();
             let newly = merged
                 .iter()
@@ -2321,6 +2343,8 @@ fn adjust(
             total_iter += sol.iterations;
         }
     }
+    prob.keep_converging = false;
+    sol.last.drop_per_sample();
     // the GLRT's share is done: whether or not it found spans to re-adjust for, or ran at all
     // (6-DoF, or not robust)
     report(
