@@ -9,8 +9,9 @@
 // small binary format; both sides calibrate exactly those samples (bit-identical), with the
 // default options. Each side runs its repetitions in one fresh process per length; the wasm
 // process' first run is also reported on its own ("cold": V8 starts on its baseline compiler
-// and tiers up while it runs). Native and wasm runs of one length follow each other, so a
-// change of machine load between lengths affects both alike.
+// and tiers up while it runs). The table's medians come from those runs. The targets' ratios
+// (wasm/native, 60/10 min) come from paired rounds (`paired` below), in which each native run
+// is followed at once by its wasm run, so that the machine's drift affects both alike.
 //
 // What is timed:
 //   native  wall: `calibrate()` only (the recording is already built).
@@ -219,6 +220,44 @@ async function worker(file, reps) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Paired rounds: `node bench/speed.mjs --paired EXE ROUNDS FILE...` (ROUNDS: one count per file,
+// comma-separated). A shared machine's speed drifts by tens of per cent within a minute (on
+// 2026-12-25 the same build's 10-min wasm median was 2029 ms and, a minute later, 1183 ms), so
+// ratios of medians taken minutes apart mostly measure the drift. Here each round runs, for
+// every file in turn, one native calibration (a fresh process, its second of two runs: warm like
+// the wasm one) and then one wasm calibration in this process (after a warm-up run per file).
+// The ratios the targets use (wasm/native, 60/10 min) are taken within a round, and their
+// median over the rounds is reported.
+
+async function paired(exe, rounds, files) {
+  const api = await import('../js/index.js');
+  api.initSync(readFileSync(path.join(root, 'pkg', 'imu_selfcal_bg.wasm')));
+  const recs = files.map((f) => {
+    const r = readRecording(f);
+    return { t: r.t, acc: r.acc, gyr: r.gyr, mag: r.mag, warnings: [] };
+  });
+  const wasmOnce = (rec) => {
+    const c0 = threadCpuMs();
+    const t0 = performance.now();
+    const res = api.calibrate(rec, null);
+    return { wall_ms: performance.now() - t0, cpu_ms: threadCpuMs() - c0, iterations: res.summary.iterations };
+  };
+  for (const rec of recs) wasmOnce(rec); // warm-up (V8 tiers up; linear memory grows once)
+  const out = files.map((file) => ({ file, native: [], wasm: [] }));
+  const most = Math.max(...rounds);
+  for (let r = 0; r < most; r++) {
+    files.forEach((file, i) => {
+      if (r >= rounds[i]) return;
+      const nat = lastJson(run(exe, ['run', '--input', file, '--reps', '2', '--floor-reps', '1']));
+      const warm = nat.runs[1];
+      out[i].native.push({ wall_ms: warm.wall_ms, cpu_ms: warm.cpu_ms, iterations: warm.iterations });
+      out[i].wasm.push(wasmOnce(recs[i]));
+    });
+  }
+  console.log(JSON.stringify({ files: out }));
+}
+
+// ---------------------------------------------------------------------------------------------
 // Orchestrator
 
 function run(cmd, args, opts = {}) {
@@ -301,13 +340,13 @@ async function main(argv) {
   // Reps per length: the 60-minute wasm runs are the slowest part, so fewer of them.
   const plan = quick
     ? [
-        { minutes: 1, native: 3, wasm: 3 },
-        { minutes: 10, native: 3, wasm: 3 },
+        { minutes: 1, native: 3, wasm: 3, paired: 5 },
+        { minutes: 10, native: 3, wasm: 3, paired: 3 },
       ]
     : [
-        { minutes: 1, native: 5, wasm: 5 },
-        { minutes: 10, native: 5, wasm: 5 },
-        { minutes: 60, native: 3, wasm: 2 },
+        { minutes: 1, native: 5, wasm: 5, paired: 7 },
+        { minutes: 10, native: 5, wasm: 5, paired: 5 },
+        { minutes: 60, native: 3, wasm: 2, paired: 3 },
       ];
 
   console.error('bench: building (cargo release bench_speed, wasm release pkg/) …');
@@ -344,6 +383,37 @@ async function main(argv) {
     w.same_iterations = JSON.stringify(w.iterations_all.slice(0, 1)) === JSON.stringify(n.iterations_all.slice(0, 1));
     rows.push(n, w);
     raw.push({ minutes: p.minutes, gen, native: nat, wasm: was });
+  }
+
+  // ---- Paired rounds (see `paired`): the ratios within one round.
+  const pairedFiles = plan.map((p) => path.join(outDir, `walk-${p.minutes}min.bin`));
+  console.error(`bench: paired rounds (native, then wasm, per length; ${plan.map((p) => p.paired).join('/')} rounds) …`);
+  const pr = lastJson(
+    run(process.execPath, [fileURLToPath(import.meta.url), '--paired', exe, plan.map((p) => p.paired).join(','), ...pairedFiles]),
+  ).files;
+  const ratioMedian = (a, b, key) => median(a.map((x, i) => x[key] / b[i][key]));
+  const pairedRows = plan.map((p, i) => ({
+    minutes: p.minutes,
+    rounds: pr[i].native.length,
+    native_wall_ms: median(pr[i].native.map((x) => x.wall_ms)),
+    wasm_wall_ms: median(pr[i].wasm.map((x) => x.wall_ms)),
+    wasm_over_native: ratioMedian(pr[i].wasm, pr[i].native, 'wall_ms'),
+    wasm_over_native_cpu: ratioMedian(pr[i].wasm, pr[i].native, 'cpu_ms'),
+    wasm_over_native_all: pr[i].wasm.map((x, j) => x.cpu_ms / pr[i].native[j].cpu_ms),
+    // The fastest run of each side (load only ever adds time): its ratio is the steadiest.
+    native_fastest_cpu_ms: Math.min(...pr[i].native.map((x) => x.cpu_ms)),
+    wasm_fastest_cpu_ms: Math.min(...pr[i].wasm.map((x) => x.cpu_ms)),
+  }));
+  raw.push({ paired: pr });
+  console.log('paired rounds (one native and one wasm run after another, per length, in each round):');
+  for (const q of pairedRows) {
+    console.log(
+      `  ${q.minutes} min, ${q.rounds} rounds: native ${fmtMs(q.native_wall_ms)} ms, wasm ${fmtMs(q.wasm_wall_ms)} ms (medians); ` +
+        `wasm/native within a round: median ${q.wasm_over_native.toFixed(2)} wall, ${q.wasm_over_native_cpu.toFixed(2)} cpu ` +
+        `(cpu per round: ${q.wasm_over_native_all.map((x) => x.toFixed(2)).join(' ')}); fastest runs ` +
+        `${fmtMs(q.native_fastest_cpu_ms)} / ${fmtMs(q.wasm_fastest_cpu_ms)} ms cpu: ` +
+        `${(q.wasm_fastest_cpu_ms / q.native_fastest_cpu_ms).toFixed(2)}`,
+    );
   }
 
   // ---- Table
@@ -399,23 +469,32 @@ async function main(argv) {
   for (const side of ['native', 'wasm']) {
     const a = get(side, 10);
     const b = get(side, 60);
-    if (a && b) {
-      const k = b.wall_ms / a.wall_ms;
-      const kc = b.cpu_ms / a.cpu_ms;
+    const i10 = plan.findIndex((p) => p.minutes === 10);
+    const i60 = plan.findIndex((p) => p.minutes === 60);
+    if (a && b && i10 >= 0 && i60 >= 0) {
+      // within a round: the 60-min run against the 10-min run just before it
+      const s10 = pr[i10][side].slice(0, pr[i60][side].length);
+      const k = ratioMedian(pr[i60][side], s10, 'wall_ms');
+      const kc = ratioMedian(pr[i60][side], s10, 'cpu_ms');
       targets.push({
         target: `cost linear in length, ${side}: 60 min ≤ 6.5 × 10 min`,
-        measured: `${k.toFixed(2)} × wall, ${kc.toFixed(2)} × cpu (iterations ${a.iterations} → ${b.iterations})`,
+        measured:
+          `${k.toFixed(2)} × wall, ${kc.toFixed(2)} × cpu in ${s10.length} paired rounds; medians apart ` +
+          `${(b.cpu_ms / a.cpu_ms).toFixed(2)} × cpu (iterations ${a.iterations} → ${b.iterations})`,
         met: k <= 6.5,
         met_cpu: kc <= 6.5,
       });
     }
   }
   for (const r of rows.filter((x) => x.side === 'wasm')) {
+    const q = pairedRows.find((x) => x.minutes === r.minutes);
     targets.push({
       target: `wasm ≤ 1.5 × native, ${r.minutes} min`,
-      measured: `${r.wasm_over_native.toFixed(2)} × wall, ${r.wasm_over_native_cpu.toFixed(2)} × cpu`,
-      met: r.wasm_over_native <= 1.5,
-      met_cpu: r.wasm_over_native_cpu <= 1.5,
+      measured:
+        `${q.wasm_over_native.toFixed(2)} × wall, ${q.wasm_over_native_cpu.toFixed(2)} × cpu in ${q.rounds} paired rounds; ` +
+        `medians apart ${r.wasm_over_native_cpu.toFixed(2)} × cpu`,
+      met: q.wasm_over_native <= 1.5,
+      met_cpu: q.wasm_over_native_cpu <= 1.5,
     });
   }
   for (const r of rows) {
@@ -458,6 +537,7 @@ async function main(argv) {
     generated: new Date().toISOString(),
     machine: { cpus: os.cpus().length, model: os.cpus()[0]?.model, loadavg: load, node: process.version },
     rows,
+    paired: pairedRows,
     targets,
     profile: prof,
     raw,
@@ -570,7 +650,12 @@ function profileWasm(file) {
 }
 
 const argv = process.argv.slice(2);
-if (argv[0] === '--worker') {
+if (argv[0] === '--paired') {
+  paired(argv[1], argv[2].split(',').map(Number), argv.slice(3)).catch((e) => {
+    console.error(e);
+    process.exit(1);
+  });
+} else if (argv[0] === '--worker') {
   worker(argv[1], Number(argv[2]) || 1).catch((e) => {
     console.error(e);
     process.exit(1);
