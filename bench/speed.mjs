@@ -225,7 +225,8 @@ async function worker(file, reps) {
 // 2026-12-25 the same build's 10-min wasm median was 2029 ms and, a minute later, 1183 ms), so
 // ratios of medians taken minutes apart mostly measure the drift. Here each round runs, for
 // every file in turn, one native calibration (a fresh process, its second of two runs: warm like
-// the wasm one) and then one wasm calibration in this process (after a warm-up run per file).
+// the wasm one) and one wasm calibration in this process (after a warm-up run per file), native
+// first in even rounds and wasm first in odd ones.
 // The ratios the targets use (wasm/native, 60/10 min) are taken within a round, and their
 // median over the rounds is reported.
 
@@ -248,10 +249,15 @@ async function paired(exe, rounds, files) {
   for (let r = 0; r < most; r++) {
     files.forEach((file, i) => {
       if (r >= rounds[i]) return;
-      const nat = lastJson(run(exe, ['run', '--input', file, '--reps', '2', '--floor-reps', '1']));
-      const warm = nat.runs[1];
-      out[i].native.push({ wall_ms: warm.wall_ms, cpu_ms: warm.cpu_ms, iterations: warm.iterations });
+      const native = () => {
+        const nat = lastJson(run(exe, ['run', '--input', file, '--reps', '2', '--floor-reps', '1']));
+        const warm = nat.runs[1];
+        out[i].native.push({ wall_ms: warm.wall_ms, cpu_ms: warm.cpu_ms, iterations: warm.iterations });
+      };
+      // native first in even rounds, wasm first in odd ones: a drift within a pair cancels
+      if (r % 2 === 0) native();
       out[i].wasm.push(wasmOnce(recs[i]));
+      if (r % 2 === 1) native();
     });
   }
   console.log(JSON.stringify({ files: out }));
@@ -387,7 +393,7 @@ async function main(argv) {
 
   // ---- Paired rounds (see `paired`): the ratios within one round.
   const pairedFiles = plan.map((p) => path.join(outDir, `walk-${p.minutes}min.bin`));
-  console.error(`bench: paired rounds (native, then wasm, per length; ${plan.map((p) => p.paired).join('/')} rounds) …`);
+  console.error(`bench: paired rounds (a native and a wasm run in turn, per length; ${plan.map((p) => p.paired).join('/')} rounds) …`);
   const pr = lastJson(
     run(process.execPath, [fileURLToPath(import.meta.url), '--paired', exe, plan.map((p) => p.paired).join(','), ...pairedFiles]),
   ).files;
@@ -461,7 +467,10 @@ async function main(argv) {
   if (w10) {
     targets.push({
       target: '10-min 100 Hz recording calibrated in < 1 s as wasm on one core',
-      measured: `${fmtMs(w10.wall_ms)} ms wall, ${fmtMs(w10.cpu_ms)} ms cpu`,
+      measured:
+        `${fmtMs(w10.wall_ms)} ms wall, ${fmtMs(w10.cpu_ms)} ms cpu; in the paired rounds ` +
+        `${fmtMs(pairedRows.find((q) => q.minutes === 10).wasm_wall_ms)} ms wall (median), ` +
+        `fastest ${fmtMs(pairedRows.find((q) => q.minutes === 10).wasm_fastest_cpu_ms)} ms cpu`,
       met: w10.wall_ms < 1000,
       met_cpu: w10.cpu_ms < 1000,
     });
@@ -473,9 +482,11 @@ async function main(argv) {
     const i60 = plan.findIndex((p) => p.minutes === 60);
     if (a && b && i10 >= 0 && i60 >= 0) {
       // within a round: the 60-min run against the 10-min run just before it
-      const s10 = pr[i10][side].slice(0, pr[i60][side].length);
-      const k = ratioMedian(pr[i60][side], s10, 'wall_ms');
-      const kc = ratioMedian(pr[i60][side], s10, 'cpu_ms');
+      const m = Math.min(pr[i10][side].length, pr[i60][side].length);
+      const s10 = pr[i10][side].slice(0, m);
+      const s60 = pr[i60][side].slice(0, m);
+      const k = ratioMedian(s60, s10, 'wall_ms');
+      const kc = ratioMedian(s60, s10, 'cpu_ms');
       targets.push({
         target: `cost linear in length, ${side}: 60 min ≤ 6.5 × 10 min`,
         measured:

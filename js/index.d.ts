@@ -390,10 +390,11 @@ export interface CalibrationOptions {
   /** Stop when the relative cost change falls below this. Default 1e-5. */
   cost_tolerance?: number;
   /**
-   * Stop, too, when the cost (½ Σ u², standardised residuals) falls by less than this: a step
-   * of about √(2·this) posterior σ (0.045 σ at the default). It decides where the cost is small
-   * (6-DoF, the inertial-only reference stage). ≥ 0; 0 = the relative tolerance alone.
-   * Default 1e-3.
+   * Stop, too, when the cost (Σρ(u) over the standardised residuals) falls by less than this
+   * and the quadratic model predicted so: in that last step no parameter moved by more than
+   * √(2·this) of its σ (0.045 σ at the default). It decides where the cost is small (the rest
+   * factors alone, 6-DoF, the inertial-only reference stage). ≥ 0; 0 = the relative tolerance
+   * alone. Default 1e-3.
    */
   absolute_cost_tolerance?: number;
   /** Stop when the largest step, in prior sigmas, falls below this. Default 1e-4. */

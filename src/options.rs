@@ -369,20 +369,22 @@ pub struct CalibrationOptions {
     pub max_iterations: usize,
     /// Stop when the relative cost change falls below this.
     pub cost_tolerance: f64,
-    /// Stop, too, when the cost (½ Σ u², standardised residuals u) falls by less than this.
-    /// A decrease `Δ` is a step of about `√(2Δ)` in the Mahalanobis norm of the normal
-    /// equations, which bounds every parameter's move in its posterior σ: at most 0.045 σ at
-    /// the default 1e-3, which no figure of the result can show. It decides where the cost is
-    /// small (rests and windows alone: 6-DoF, and the inertial-only reference stage), where the
-    /// relative tolerance asks for far more: the 60-min walk's inertial-only stage took six
-    /// iterations, the last three moving it by at most 0.015, 0.009 and 0.005 σ.
-    /// 0 = the relative tolerance alone.
+    /// Stop, too, when the cost (Σ ρ(u) over the standardised residuals u; ½ Σ u² without
+    /// robust losses) falls by less than this and the quadratic model predicted a decrease
+    /// below this as well. A damped or clipped LM step `s` has a predicted decrease of at least
+    /// `½ sᵀHs` (H: the stage's normal matrix), so in that last step no parameter moved by more
+    /// than `√(2 · this)` of its σ under H: 0.045 σ at the default 1e-3. It decides where the
+    /// cost is small: the rest factors alone (the first stage), 6-DoF recordings, and the
+    /// inertial-only reference stage (costs of 1–5). There the relative tolerance asks for far
+    /// more: the 60-min walk's inertial-only stage took six iterations, the last three moving
+    /// it by at most 0.015, 0.009 and 0.005 σ. 0 = the relative tolerance alone.
     pub absolute_cost_tolerance: f64,
     /// Stop when the largest step, in prior sigmas, falls below this.
     pub step_tolerance: f64,
     /// An LM trial that the quadratic model predicts to converge (cost decrease below
-    /// `cost_tolerance` of the cost, or below `absolute_cost_tolerance`) keeps the normal matrix of the pass before it and accumulates
-    /// the gradient only, which halves its cost; its covariance is then one small step old.
+    /// `cost_tolerance` of the cost, or below `absolute_cost_tolerance`) keeps the normal
+    /// matrix of the pass before it and accumulates the gradient only, which halves its cost;
+    /// its covariance is then one small step old.
     /// false = accumulate the normal matrix in every pass.
     pub reuse_normal_matrix: bool,
     /// GLRT settings.

@@ -369,7 +369,9 @@ struct Problem<'a> {
     longest_span_only: bool,
     /// A trial predicted to converge also keeps the per-sample rotation and field
     /// (`Pass::rot`, `mag`, `dip`): the full stage's last pass then serves the GLRT round that
-    /// follows at the same model, instead of a cost pass of its own.
+    /// follows at the same model, instead of a cost pass of its own. (Only a trial that keeps
+    /// the normal matrix is predicted so: with `reuse_normal_matrix` off, each round makes its
+    /// cost pass as before.)
     keep_converging: bool,
     /// How much the field's direction may differ between the places of two rest periods (rad):
     /// the noise floor of the rest-to-rest magnetic factor.
@@ -681,6 +683,7 @@ impl<'a> Problem<'a> {
         if keep {
             out.rot.reserve(n);
             out.mag.reserve(n);
+            out.dip.reserve(n);
         }
         // Rest factors alone (the first stage) need the rest samples only.
         let rests_only = !(self.use_windows || keep || self.use_mag_factors && d.mag.is_some());
@@ -1031,8 +1034,8 @@ fn lm_iterations(
     let mut termination = Termination::MaxIterations;
     let mut it = 0;
     let mut cur = prob.pass(&model, true, tukey, disturbed, false, None)?;
-    // A cost decrease below this is convergence: relative, or absolute where the cost is small
-    // (`absolute_cost_tolerance`: a step of a few hundredths of a posterior σ).
+    // A predicted decrease below this is a trial expected to converge: relative, or absolute
+    // where the cost is small (`absolute_cost_tolerance`; see the stop below).
     let converged_below =
         |cost: f64| (opts.cost_tolerance * cost).max(opts.absolute_cost_tolerance);
     'iterations: while it < max_iter {
@@ -1089,8 +1092,8 @@ fn lm_iterations(
             // nearly always accepted, and its normal equations are the next iteration's, so
             // one pass per iteration instead of a cost pass and then a linearising one. (A
             // rejected trial costs a linearising pass instead of a cost-only one.)
-            // A trial that the quadratic model predicts to converge (relative decrease below
-            // the cost tolerance) is most likely the stage's last pass, whose H only gives the
+            // A trial that the quadratic model predicts to converge (decrease below either cost
+            // tolerance) is most likely the stage's last pass, whose H only gives the
             // covariance: it keeps the current H, one small step old, and accumulates the
             // gradient only, half a pass's work (`reuse_normal_matrix`).
             let predicted = -g.dot(&step) - 0.5 * step.dot(&(cur.h * step));
@@ -1114,8 +1117,16 @@ fn lm_iterations(
                 let max_step = (0..N_PARAMS)
                     .map(|i| (step[i] / prob.prior_sigma[i]).abs())
                     .fold(0.0, f64::max);
-                // (no decrease at all is convergence too, whatever the tolerances)
-                let converged = decrease <= 0.0 || decrease < converged_below(cur.cost);
+                // Converged: no decrease at all; a decrease below the relative tolerance; or one
+                // below the absolute tolerance that the quadratic model predicted too. The
+                // prediction bounds the step just taken: a damped or clipped LM step has
+                // `predicted ≥ ½ sᵀHs`, so no parameter moved by more than √(2·predicted) of its
+                // σ under this stage's H (the actual decrease alone bounds nothing where the
+                // residuals are nonlinear).
+                let abs = opts.absolute_cost_tolerance;
+                let converged = decrease <= 0.0
+                    || decrease < opts.cost_tolerance * cur.cost
+                    || (decrease < abs && predicted < abs);
                 model = trial;
                 cur = next;
                 lambda = (lambda / 3.0).max(1e-9);
@@ -2266,8 +2277,8 @@ fn adjust(
     } else {
         None
     };
-    // The last pass of each solve below serves the GLRT round after it.
-    prob.keep_converging = use_mag && opts.robust;
+    // The last pass of each solve below serves the GLRT round after it (when one follows).
+    prob.keep_converging = use_mag && opts.robust && opts.glrt.max_rounds > 0;
     let mut sol = lm_iterations(
         &mut prob,
         model,
@@ -2320,6 +2331,8 @@ fn adjust(
             }
             rounds += 1;
             disturbed = merged;
+            // no GLRT round reads the last re-solve's
+            prob.keep_converging = rounds < opts.glrt.max_rounds;
             report(
                 progress,
                 Progress {

@@ -28,6 +28,8 @@ struct Input {
     /// Which of the ten blocks are estimated (bit i = block i of `EstimateBlocks`, in order).
     estimate: u16,
     reuse_normal_matrix: bool,
+    /// The absolute cost tolerance off (0) instead of its default.
+    no_absolute_cost_tolerance: bool,
     /// A declared earth field: intensity 15 + (a % 66) µT, inclination (b % 91)°.
     earth: Option<(u8, i8)>,
     /// Gaps in the time stamps: after the samples with these indices (mod the count), 0.1–25.6 s
@@ -79,6 +81,11 @@ fuzz_target!(|inp: Input| {
             o_m: bit(9),
         },
         reuse_normal_matrix: inp.reuse_normal_matrix,
+        absolute_cost_tolerance: if inp.no_absolute_cost_tolerance {
+            0.0
+        } else {
+            CalibrationOptions::default().absolute_cost_tolerance
+        },
         earth_field: inp
             .earth
             .map(|(a, b)| EarthField::new(15.0 + (a % 66) as f64, (b % 91) as f64)),
