@@ -10,8 +10,9 @@
 // default options. Each side runs its repetitions in one fresh process per length; the wasm
 // process' first run is also reported on its own ("cold": V8 starts on its baseline compiler
 // and tiers up while it runs). The table's medians come from those runs. The targets' ratios
-// (wasm/native, 60/10 min) come from paired rounds (`paired` below), in which each native run
-// is followed at once by its wasm run, so that the machine's drift affects both alike.
+// (wasm/native, 60/10 min) come from paired rounds (`paired` below), in which a native and a
+// wasm run of each length follow each other at once, so that the machine's drift affects both
+// alike.
 //
 // What is timed:
 //   native  wall: `calibrate()` only (the recording is already built).

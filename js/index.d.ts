@@ -597,9 +597,9 @@ export interface CalibrationSource {
 }
 
 /**
- * Why the adjustment stopped: the cost change fell below `cost_tolerance` of the cost or below
- * `absolute_cost_tolerance`, the largest step below `step_tolerance`, no step decreased the cost
- * any more, or `max_iterations` ran out.
+ * Why the adjustment stopped: the cost change fell below `cost_tolerance` of the cost, or (as
+ * predicted) below `absolute_cost_tolerance`; the largest step below `step_tolerance`; no step
+ * decreased the cost any more; or `max_iterations` ran out.
  */
 export type Termination = 'converged (cost)' | 'converged (step)' | 'converged (no decrease)' | 'max iterations';
 

@@ -408,7 +408,8 @@ crate::string_enum::string_enum! {
     #[non_exhaustive]
     pub enum Termination {
         /// A step decreased the robust cost by less than `CalibrationOptions::cost_tolerance`
-        /// of it, or by less than `CalibrationOptions::absolute_cost_tolerance`.
+        /// of it, or (as the quadratic model predicted) by less than
+        /// `CalibrationOptions::absolute_cost_tolerance`.
         ConvergedCost => "converged (cost)",
         /// No parameter moved by more than `CalibrationOptions::step_tolerance` prior σ.
         ConvergedStep => "converged (step)",

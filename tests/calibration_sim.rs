@@ -392,9 +392,9 @@ fn chord_steps_reach_the_solution_of_full_gauss_newton_steps() {
 #[test]
 fn a_cost_decrease_no_figure_can_show_ends_the_adjustment() {
     // Without the magnetometer the cost is small (rests and windows: about 1), and the relative
-    // tolerance (1e-5 of it) asks for decreases of 1e-5, steps of at most 0.005 posterior σ. The
-    // absolute tolerance (default 1e-3, 0.045 σ) stops there; 0 switches it off. The wrist walk,
-    // seed 2, took 7 iterations and 17 passes with it off, 5 and 8 with it on.
+    // tolerance (1e-5 of it) asks for decreases of 1e-5. The absolute tolerance (default 1e-3: a
+    // last step, as predicted, of at most 0.045 σ) stops sooner; 0 switches it off. The wrist
+    // walk, seed 2, took 7 iterations and 17 passes with it off, 5 and 8 with it on.
     let s = simulate(&SimConfig::new(Scenario::WristWalk, 2)).unwrap();
     let on = CalibrationOptions {
         gravity: s.truth.gravity,
