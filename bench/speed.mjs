@@ -132,6 +132,19 @@ function timeFloor(fn, reps) {
   return { median_ms: median(ms), reps, checksum: sink / reps };
 }
 
+/** One JS `calibrate(rec)` call, timed: its wall and thread-CPU time (ms) and the result. */
+function calibrateTimed(api, rec) {
+  const c0 = threadCpuMs();
+  const t0 = performance.now();
+  const res = api.calibrate(rec, null);
+  return { wall_ms: performance.now() - t0, cpu_ms: threadCpuMs() - c0, res };
+}
+
+/** A bench recording as plain recording data, as a worker receives it. */
+function plainRecording(r) {
+  return { t: r.t, acc: r.acc, gyr: r.gyr, mag: r.mag, warnings: [] };
+}
+
 // ---------------------------------------------------------------------------------------------
 // Worker: `node bench/speed.mjs --worker FILE REPS` calibrates in wasm, prints one JSON line.
 
@@ -149,7 +162,7 @@ async function worker(file, reps) {
   // Plain recording data (as a worker receives it), not Recording.fromArrays: that would run
   // the validation in wasm first and leave freed memory behind that the calibration reuses,
   // hiding part of its peak. calibrate() validates the arrays itself.
-  const rec = { t: r.t, acc: r.acc, gyr: r.gyr, mag: r.mag, warnings: [] };
+  const rec = plainRecording(r);
   globalThis.gc?.();
   const mem0 = memory.buffer.byteLength;
   const ab0 = process.memoryUsage().arrayBuffers;
@@ -158,11 +171,7 @@ async function worker(file, reps) {
   let firstGrowth = 0;
   let abGrowth = 0;
   for (let i = 0; i < reps; i++) {
-    const c0 = threadCpuMs();
-    const t0 = performance.now();
-    const res = api.calibrate(rec, null);
-    const wall = performance.now() - t0;
-    const cpu = threadCpuMs() - c0;
+    const { wall_ms: wall, cpu_ms: cpu, res } = calibrateTimed(api, rec);
     if (i === 0) {
       firstGrowth = memory.buffer.byteLength - mem0;
       abGrowth = process.memoryUsage().arrayBuffers - ab0;
@@ -234,15 +243,10 @@ async function worker(file, reps) {
 async function paired(exe, rounds, files) {
   const api = await import('../js/index.js');
   api.initSync(readFileSync(path.join(root, 'pkg', 'imu_selfcal_bg.wasm')));
-  const recs = files.map((f) => {
-    const r = readRecording(f);
-    return { t: r.t, acc: r.acc, gyr: r.gyr, mag: r.mag, warnings: [] };
-  });
+  const recs = files.map((f) => plainRecording(readRecording(f)));
   const wasmOnce = (rec) => {
-    const c0 = threadCpuMs();
-    const t0 = performance.now();
-    const res = api.calibrate(rec, null);
-    return { wall_ms: performance.now() - t0, cpu_ms: threadCpuMs() - c0, iterations: res.summary.iterations };
+    const { wall_ms, cpu_ms, res } = calibrateTimed(api, rec);
+    return { wall_ms, cpu_ms, iterations: res.summary.iterations };
   };
   for (const rec of recs) wasmOnce(rec); // warm-up (V8 tiers up; linear memory grows once)
   const out = files.map((file) => ({ file, native: [], wasm: [] }));

@@ -1034,10 +1034,6 @@ fn lm_iterations(
     let mut termination = Termination::MaxIterations;
     let mut it = 0;
     let mut cur = prob.pass(&model, true, tukey, disturbed, false, None)?;
-    // A predicted decrease below this is a trial expected to converge: relative, or absolute
-    // where the cost is small (`absolute_cost_tolerance`; see the stop below).
-    let converged_below =
-        |cost: f64| (opts.cost_tolerance * cost).max(opts.absolute_cost_tolerance);
     'iterations: while it < max_iter {
         it += 1;
         report(
@@ -1097,8 +1093,10 @@ fn lm_iterations(
             // covariance: it keeps the current H, one small step old, and accumulates the
             // gradient only, half a pass's work (`reuse_normal_matrix`).
             let predicted = -g.dot(&step) - 0.5 * step.dot(&(cur.h * step));
+            // the two cost tolerances: relative, and absolute where the cost is small
+            let (rel_tol, abs_tol) = (opts.cost_tolerance * cur.cost, opts.absolute_cost_tolerance);
             let reuse =
-                opts.reuse_normal_matrix && !cur.h_reused && predicted < converged_below(cur.cost);
+                opts.reuse_normal_matrix && !cur.h_reused && predicted < rel_tol.max(abs_tol);
             let trial_pass = prob
                 .pass(
                     &trial,
@@ -1123,10 +1121,9 @@ fn lm_iterations(
                 // `predicted ≥ ½ sᵀHs`, so no parameter moved by more than √(2·predicted) of its
                 // σ under this stage's H (the actual decrease alone bounds nothing where the
                 // residuals are nonlinear).
-                let abs = opts.absolute_cost_tolerance;
                 let converged = decrease <= 0.0
-                    || decrease < opts.cost_tolerance * cur.cost
-                    || (decrease < abs && predicted < abs);
+                    || decrease < rel_tol
+                    || (decrease < abs_tol && predicted < abs_tol);
                 model = trial;
                 cur = next;
                 lambda = (lambda / 3.0).max(1e-9);
