@@ -18,7 +18,9 @@
 //! levelling or magnetic heading corrects it.
 
 use crate::calibration::Span;
-use crate::params::{col3, exp_and_right_jacobian_so3, put3, Jac3, SensorModel, INERTIAL};
+use crate::params::{
+    exp_and_right_jacobian_so3, InertialRows, Jac3, JacInertial, SensorModel, INERTIAL,
+};
 use crate::recording::Recording;
 use glam::DMat3;
 use nalgebra::SMatrix;
@@ -70,8 +72,8 @@ fn stretches(n: usize, rests: &[Span]) -> Vec<(usize, usize)> {
 }
 
 /// `tr(J P Jᵀ)` over the inertial columns of `j`.
-fn trace_jpj(j: &Jac3, p: &InertialCovariance) -> f64 {
-    let ji = j.fixed_columns::<INERTIAL>(0);
+fn trace_jpj(j: &InertialRows, p: &InertialCovariance) -> f64 {
+    let ji = JacInertial::from_fn(|r, c| j[r][c]);
     let jp = ji * p;
     jp.component_mul(&ji).sum()
 }
@@ -88,11 +90,11 @@ pub fn orientation_drift(
     let mm = model.matrices()?;
     let n = rec.t.len();
     // Reused across samples: the corrections write the same columns every time.
-    let (mut ja, mut jw) = (Jac3::zeros(), Jac3::zeros());
+    let (mut ja, mut jw) = (Jac3::zeros(), [[0.0; INERTIAL]; 3]);
     let mut best: Option<Drift> = None;
     for (a, b) in stretches(n, rests) {
         let mut rot = DMat3::IDENTITY;
-        let mut j = Jac3::zeros();
+        let mut j: InertialRows = [[0.0; INERTIAL]; 3];
         for k in a..b {
             // sample k + 1 covers (t_k, t_{k+1}] (the strapdown's convention)
             let dt = rec.t[k + 1] - rec.t[k];
@@ -101,9 +103,12 @@ pub fn orientation_drift(
             let (exp_phi, jr) = exp_and_right_jacobian_so3(w * dt);
             rot *= exp_phi;
             let m = rot * jr * dt;
-            let (js, dws) = (j.as_mut_slice(), jw.as_slice());
-            for c in 0..INERTIAL {
-                put3(js, c, col3(js, c) + m * col3(dws, c));
+            let [w0, w1, w2] = &jw;
+            for (r, row) in j.iter_mut().enumerate() {
+                let (m0, m1, m2) = (m.x_axis[r], m.y_axis[r], m.z_axis[r]);
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v += m0 * w0[c] + m1 * w1[c] + m2 * w2[c];
+                }
             }
             if (k + 1 - a) % EVERY == 0 || k + 1 == b {
                 let s = trace_jpj(&j, p).max(0.0).sqrt().to_degrees();

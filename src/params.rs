@@ -70,6 +70,47 @@ pub const MAG_PARAMS: usize = N_PARAMS - INERTIAL;
 pub type JacInertial = SMatrix<f64, 3, INERTIAL>;
 /// The magnetometer columns of a 3-row Jacobian (the corrected field).
 pub type JacMag = SMatrix<f64, 3, MAG_PARAMS>;
+/// The inertial columns of a 3-row Jacobian stored row by row, `rows[r][c] = ∂y_r/∂X_c`: the
+/// form the running preintegration keeps its Jacobians in, so that a step updates three
+/// contiguous rows (which vectorise) instead of thirty 3-vectors.
+pub type InertialRows = [[f64; INERTIAL]; 3];
+
+/// A 3×42 Jacobian stored row by row, `rows[r][c] = ∂y_r/∂X_c`: the form in which the
+/// solver accumulates a factor's normal equations (over contiguous rows).
+pub type JacRows = [[f64; N_PARAMS]; 3];
+
+/// The rows of a 3×42 Jacobian.
+pub fn jac3_rows(j: &Jac3) -> JacRows {
+    let mut rows = [[0.0; N_PARAMS]; 3];
+    for (r, row) in rows.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = j[(r, c)];
+        }
+    }
+    rows
+}
+
+/// A 3×42 Jacobian (magnetometer columns zero) from its inertial rows.
+pub fn rows_to_jac3(rows: &InertialRows) -> Jac3 {
+    let mut j = Jac3::zeros();
+    for (r, row) in rows.iter().enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            j[(r, c)] = *v;
+        }
+    }
+    j
+}
+
+/// The inertial rows of a 3×42 Jacobian (its magnetometer columns dropped).
+pub fn jac3_to_rows(j: &Jac3) -> InertialRows {
+    let mut rows = [[0.0; INERTIAL]; 3];
+    for (r, row) in rows.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = j[(r, c)];
+        }
+    }
+    rows
+}
 
 /// Column `c` of a column-major 3-row matrix stored as a slice.
 #[inline(always)]
@@ -480,7 +521,8 @@ impl ModelMatrices {
     ///
     /// Only those columns are written: the others must be zero on entry (a buffer used for
     /// this Jacobian alone; the solver's hot loop reuses one per pass instead of zeroing 1 KB
-    /// per sample). The same holds for [`Self::correct_gyr_jac`] and [`Self::correct_mag_jac`].
+    /// per sample). The same holds for [`Self::correct_mag_jac`]; [`Self::correct_gyr_jac`]
+    /// writes every inertial column.
     pub fn correct_acc_jac(&self, y: DVec3, jac: &mut Jac3) -> DVec3 {
         let a = self.correct_acc(y);
         debug_assert!(jac.as_slice()[3 * idx::B_G..].iter().all(|&v| v == 0.0));
@@ -503,41 +545,51 @@ impl ModelMatrices {
         a
     }
 
-    /// Corrected gyroscope and its Jacobian w.r.t. X (columns 0..30), given the corrected
-    /// accelerometer of the same sample and its Jacobian.
-    pub fn correct_gyr_jac(&self, y: DVec3, a: DVec3, jac_a: &Jac3, jac: &mut Jac3) -> DVec3 {
+    /// Corrected gyroscope and its Jacobian w.r.t. X, given the corrected accelerometer of the
+    /// same sample and its Jacobian. ω depends on the inertial columns only: the Jacobian comes
+    /// as their rows, the form the preintegration propagates ([`InertialRows`]).
+    pub fn correct_gyr_jac(
+        &self,
+        y: DVec3,
+        a: DVec3,
+        jac_a: &Jac3,
+        jac: &mut InertialRows,
+    ) -> DVec3 {
         let w = self.correct_gyr(y, a);
-        debug_assert!(jac.as_slice()[3 * idx::D_M..].iter().all(|&v| v == 0.0));
-        let js = jac.as_mut_slice();
+        let put = |jac: &mut InertialRows, c: usize, v: DVec3| {
+            jac[0][c] = v.x;
+            jac[1][c] = v.y;
+            jac[2][c] = v.z;
+        };
         // through a: −M⁻¹ G ∂a/∂X (columns 0..9)
         let mg = -(self.m_g_inv * self.g_g);
         let ja = jac_a.as_slice();
         for c in 0..idx::B_G {
-            put3(js, c, mg * col3(ja, c));
+            put(jac, c, mg * col3(ja, c));
         }
         for c in 0..3 {
-            put3(js, idx::B_G + c, -self.m_g_inv.col(c));
+            put(jac, idx::B_G + c, -self.m_g_inv.col(c));
         }
         // M = diag(1+s) N R ; ∂M/∂s_i ω = e_i (N R ω)_i
         let rw = self.r_g * w;
         let nrw = self.n_g * rw;
         let sc = DVec3::ONE + self.s_g;
         for i in 0..3 {
-            put3(js, idx::S_G + i, self.m_g_inv.col(i) * -nrw[i]);
+            put(jac, idx::S_G + i, self.m_g_inv.col(i) * -nrw[i]);
         }
         for (k, (r, c)) in [(1usize, 0usize), (2, 0), (2, 1)].into_iter().enumerate() {
-            put3(js, idx::N_G + k, self.m_g_inv.col(r) * -(sc[r] * rw[c]));
+            put(jac, idx::N_G + k, self.m_g_inv.col(r) * -(sc[r] * rw[c]));
         }
         // G (row-major): ∂(G a)/∂G_ij = e_i a_j
         for i in 0..3 {
             for j in 0..3 {
-                put3(js, idx::G_G + 3 * i + j, self.m_g_inv.col(i) * -a[j]);
+                put(jac, idx::G_G + 3 * i + j, self.m_g_inv.col(i) * -a[j]);
             }
         }
         // R = Exp([r]×), R(r+δ) ≈ R Exp(J_r δ) ⇒ ∂ω/∂r = [ω]× J_r(r)
         let jr = skew(w) * right_jacobian_so3(self.r_g_vec);
         for c in 0..3 {
-            put3(js, idx::R_G + c, jr.col(c));
+            put(jac, idx::R_G + c, jr.col(c));
         }
         w
     }
@@ -664,9 +716,9 @@ mod tests {
                 let mm = m.matrices().unwrap();
                 let mut ja = Jac3::zeros();
                 let a = mm.correct_acc_jac(ya, &mut ja);
-                let mut j = Jac3::zeros();
+                let mut j = [[0.0; INERTIAL]; 3];
                 let w = mm.correct_gyr_jac(yw, a, &ja, &mut j);
-                (w, j)
+                (w, rows_to_jac3(&j))
             };
             let mag = |m: &SensorModel| {
                 let mut j = Jac3::zeros();

@@ -22,12 +22,12 @@ use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
 use crate::params::{
-    idx, Jac3, JacInertial, JacMag, ModelMatrices, ParamVector, SensorModel, BLOCKS, INERTIAL,
+    idx, InertialRows, Jac3, JacMag, ModelMatrices, ParamVector, SensorModel, BLOCKS, INERTIAL,
     N_PARAMS,
 };
 use crate::recording::{median, Recording, Warning, WarningCode};
 use crate::robust::Loss;
-use crate::strapdown::{relative, Preintegration};
+use crate::strapdown::{relative, Increment, Preintegration};
 use glam::{DMat3, DQuat, DVec3};
 use nalgebra::SMatrix;
 use std::borrow::Cow;
@@ -622,26 +622,21 @@ impl<'a> Problem<'a> {
                     // free columns are gathered into three contiguous rows so that the inner loop
                     // vectorises. A one-row factor leaves rows 1 and 2 at zero.
                     let s = w / (lin.sigma * lin.sigma);
-                    let jd = lin.j.as_slice();
                     let r = [lin.r.x, lin.r.y, lin.r.z];
-                    let mut rows = [[0.0f64; N_PARAMS]; 3];
-                    if nf == N_PARAMS && lin.dim == 3 {
-                        // all free, the common case: a straight transpose
-                        for (c, jc) in jd.chunks_exact(3).enumerate() {
-                            rows[0][c] = jc[0];
-                            rows[1][c] = jc[1];
-                            rows[2][c] = jc[2];
-                        }
+                    // (rows beyond `dim` are zero)
+                    let mut gathered = [[0.0f64; N_PARAMS]; 3];
+                    let rows = if nf == N_PARAMS {
+                        // all free, the common case: the factor's own rows
+                        &lin.j
                     } else {
                         for (ci, &c) in free_idx.iter().enumerate() {
-                            rows[0][ci] = jd[3 * c];
-                            if lin.dim == 3 {
-                                rows[1][ci] = jd[3 * c + 1];
-                                rows[2][ci] = jd[3 * c + 2];
+                            for (g, row) in gathered.iter_mut().zip(&lin.j) {
+                                g[ci] = row[c];
                             }
                         }
-                    }
-                    let [r0, r1, r2] = &rows;
+                        &gathered
+                    };
+                    let [r0, r1, r2] = rows;
                     if !new_h {
                         for (ci, &c) in free_idx.iter().enumerate() {
                             let (a0, a1, a2) = (s * r0[ci], s * r1[ci], s * r2[ci]);
@@ -665,7 +660,7 @@ impl<'a> Problem<'a> {
                 w
             };
         let mut pre = Preintegration::new();
-        let mut snaps: Vec<Preintegration> = Vec::with_capacity(self.snaps.len());
+        let mut snaps: Vec<Increment> = Vec::with_capacity(self.snaps.len());
         let mut snap_i = 0;
         let mut means: Vec<RestMean> = vec![RestMean::new(); self.rests.len()];
         // mean corrected field per rest (normalised units), for the rest-to-rest factor
@@ -675,9 +670,9 @@ impl<'a> Problem<'a> {
         let ring_len = longest + 1;
         let mut ring: Vec<RingEntry> = Vec::with_capacity(ring_len);
         // the rotation Jacobians of the same samples, kept only when they are needed (720 B each)
-        let mut ring_j: Vec<JacInertial> = Vec::with_capacity(if need_j { ring_len } else { 0 });
-        let mut j_rel = JacInertial::zeros();
-        let (mut ja, mut jw, mut jm) = (Jac3::zeros(), Jac3::zeros(), Jac3::zeros());
+        let mut ring_j: Vec<InertialRows> = Vec::with_capacity(if need_j { ring_len } else { 0 });
+        let mut j_rel: InertialRows = [[0.0; INERTIAL]; 3];
+        let (mut ja, mut jw, mut jm) = (Jac3::zeros(), [[0.0; INERTIAL]; 3], Jac3::zeros());
         // reused per magnetic factor: its Jacobian is 1 KB
         let (mut lin_buf, mut cost_buf) = (Linearized::zeroed3(), Linearized::zeroed3());
         if keep {
@@ -702,7 +697,7 @@ impl<'a> Problem<'a> {
         }
         for k in 0..if rests_only { 0 } else { n } {
             while snap_i < self.snaps.len() && self.snaps[snap_i] == k {
-                snaps.push(pre.clone());
+                snaps.push(pre.increment());
                 snap_i += 1;
             }
             let a = if jac && inertial_free {
@@ -733,7 +728,7 @@ impl<'a> Problem<'a> {
                     t: pre.dt_sum,
                 };
                 if need_j {
-                    let j = JacInertial::from_column_slice(&pre.j_rot.as_slice()[..3 * INERTIAL]);
+                    let j = pre.j_rot;
                     if ring_j.len() < ring_len {
                         ring_j.push(j);
                     } else {
@@ -772,12 +767,11 @@ impl<'a> Problem<'a> {
                         // J_θ of the relative rotation in the origin's frame: J_k − J_i
                         // (strapdown::relative); the factor turns it into frame i with R_i.
                         if need_j {
-                            let (jc, jo) = (
-                                ring_j[k % ring_len].as_slice(),
-                                ring_j[i % ring_len].as_slice(),
-                            );
-                            for ((x, c), o) in j_rel.as_mut_slice().iter_mut().zip(jc).zip(jo) {
-                                *x = c - o;
+                            let (jc, jo) = (&ring_j[k % ring_len], &ring_j[i % ring_len]);
+                            for ((x, c), o) in j_rel.iter_mut().zip(jc).zip(jo) {
+                                for ((x, c), o) in x.iter_mut().zip(c).zip(o) {
+                                    *x = c - o;
+                                }
                             }
                         }
                         RelMagFactor::linearize(
@@ -836,7 +830,7 @@ impl<'a> Problem<'a> {
             }
         }
         while snap_i < self.snaps.len() {
-            snaps.push(pre.clone());
+            snaps.push(pre.increment());
             snap_i += 1;
         }
         if d.mag.is_some() && self.use_mag_factors && self.use_windows {

@@ -47,12 +47,15 @@
 //! every column at every sample, `J_r(k+1) = Exp(φ_k)ᵀ J_r(k) + …`, which the left form saves.)
 
 use crate::params::{
-    col3, exp_and_right_jacobian_so3, exp_so3, put3, skew, to_na3, Jac3, ACC_PARAMS, INERTIAL,
+    exp_and_right_jacobian_so3, exp_so3, rows_to_jac3, skew, to_na3, InertialRows, Jac3,
+    ACC_PARAMS, INERTIAL,
 };
 use glam::{DMat3, DQuat, DVec3};
 
-/// Rotation, velocity and position increments since the start of a window, with (optionally)
-/// their Jacobians w.r.t. X.
+/// The running increment since the start of a window, with (optionally) its Jacobians w.r.t.
+/// X: what a pass integrates sample by sample. Its Jacobians are kept row by row
+/// ([`InertialRows`]: only the inertial columns, the others are zero), so that a step updates
+/// contiguous rows; [`Preintegration::increment`] gives them as 3×42 matrices for the factors.
 #[derive(Debug, Clone)]
 pub struct Preintegration {
     /// `ΔR_{a,k}`: sensor frame at k → sensor frame at the window start.
@@ -65,10 +68,31 @@ pub struct Preintegration {
     pub dt_sum: f64,
     /// `∂θ/∂X` of the rotation perturbed in the window-start frame:
     /// `ΔR(X + δ) ≈ Exp(J_θ δ) ΔR(X)` (rad per unit of each parameter).
-    pub j_rot: Jac3,
+    pub j_rot: InertialRows,
     /// `∂Δv/∂X` (m/s per unit).
-    pub j_vel: Jac3,
+    pub j_vel: InertialRows,
     /// `∂Δp/∂X` (m per unit).
+    pub j_pos: InertialRows,
+}
+
+/// Rotation, velocity and position increments over a window with their Jacobians w.r.t. X as
+/// 3×42 matrices (zero magnetometer columns): what the window factors take. Fields as in
+/// [`Preintegration`].
+#[derive(Debug, Clone)]
+pub struct Increment {
+    /// `ΔR_{a,b}`: sensor frame at b → sensor frame at a.
+    pub rot: DMat3,
+    /// `Δv_{a,b}` (m/s), gravity not included.
+    pub vel: DVec3,
+    /// `Δp_{a,b}` (m), gravity not included.
+    pub pos: DVec3,
+    /// Elapsed time (s).
+    pub dt_sum: f64,
+    /// `∂θ/∂X`, perturbed in frame a.
+    pub j_rot: Jac3,
+    /// `∂Δv/∂X`.
+    pub j_vel: Jac3,
+    /// `∂Δp/∂X`.
     pub j_pos: Jac3,
 }
 
@@ -86,9 +110,22 @@ impl Preintegration {
             vel: DVec3::ZERO,
             pos: DVec3::ZERO,
             dt_sum: 0.0,
-            j_rot: Jac3::zeros(),
-            j_vel: Jac3::zeros(),
-            j_pos: Jac3::zeros(),
+            j_rot: [[0.0; INERTIAL]; 3],
+            j_vel: [[0.0; INERTIAL]; 3],
+            j_pos: [[0.0; INERTIAL]; 3],
+        }
+    }
+
+    /// The increment so far, its Jacobians as 3×42 matrices.
+    pub fn increment(&self) -> Increment {
+        Increment {
+            rot: self.rot,
+            vel: self.vel,
+            pos: self.pos,
+            dt_sum: self.dt_sum,
+            j_rot: rows_to_jac3(&self.j_rot),
+            j_vel: rows_to_jac3(&self.j_vel),
+            j_pos: rows_to_jac3(&self.j_pos),
         }
     }
 
@@ -102,8 +139,16 @@ impl Preintegration {
         self.dt_sum += dt;
     }
 
-    /// Advance by one interval, propagating the Jacobians; `dw`, `df` are ∂ω_k/∂X, ∂f_k/∂X.
-    pub fn step_with_jacobians(&mut self, w: DVec3, dw: &Jac3, f: DVec3, df: &Jac3, dt: f64) {
+    /// Advance by one interval, propagating the Jacobians; `dw`, `df` are ∂ω_k/∂X (its
+    /// inertial rows), ∂f_k/∂X.
+    pub fn step_with_jacobians(
+        &mut self,
+        w: DVec3,
+        dw: &InertialRows,
+        f: DVec3,
+        df: &Jac3,
+        dt: f64,
+    ) {
         let phi = w * dt;
         let (exp_phi, jr) = exp_and_right_jacobian_so3(phi);
         let fm = midpoint_force(w, f, dt);
@@ -115,25 +160,47 @@ impl Preintegration {
         let rot_next = self.rot * exp_phi;
         let m_w = rot_next * jr * dt;
         let (h, h2) = (dt, 0.5 * dt * dt);
-        let (jrot, jvel, jpos) = (
-            self.j_rot.as_mut_slice(),
-            self.j_vel.as_mut_slice(),
-            self.j_pos.as_mut_slice(),
-        );
-        let (dws, dfs) = (dw.as_slice(), df.as_slice());
-        // One fused loop over the inertial columns (ω and f do not depend on the magnetometer
-        // blocks; f depends on the accelerometer's blocks only): J_p, J_v and J_θ.
-        for c in 0..INERTIAL {
-            let jt = col3(jrot, c);
-            let dwc = col3(dws, c);
-            let mut d_rf = -(b * dwc) - rf.cross(jt);
-            if c < ACC_PARAMS {
-                d_rf += a * col3(dfs, c);
+        let Preintegration {
+            j_rot,
+            j_vel,
+            j_pos,
+            ..
+        } = self;
+        // Row by row over the inertial columns, the sums in the order of the column-wise form
+        // this replaced (the same bits). First d = −B ∂ω − rf × J_θ ...
+        let mut d = [[0.0; INERTIAL]; 3];
+        {
+            let [t0, t1, t2] = &*j_rot;
+            let [w0, w1, w2] = dw;
+            let [d0, d1, d2] = &mut d;
+            let (bx, by, bz) = (b.x_axis, b.y_axis, b.z_axis);
+            for c in 0..INERTIAL {
+                let (u0, u1, u2) = (w0[c], w1[c], w2[c]);
+                d0[c] = -(bx.x * u0 + by.x * u1 + bz.x * u2) - (rf.y * t2[c] - t1[c] * rf.z);
+                d1[c] = -(bx.y * u0 + by.y * u1 + bz.y * u2) - (rf.z * t0[c] - t2[c] * rf.x);
+                d2[c] = -(bx.z * u0 + by.z * u1 + bz.z * u2) - (rf.x * t1[c] - t0[c] * rf.y);
             }
-            let jv = col3(jvel, c);
-            put3(jpos, c, col3(jpos, c) + jv * h + d_rf * h2);
-            put3(jvel, c, jv + d_rf * h);
-            put3(jrot, c, jt + m_w * dwc);
+        }
+        // ... + A ∂f on the accelerometer's columns (f depends on those alone; ∂f comes
+        // column-major) ...
+        let dfs = df.as_slice();
+        for (c, f) in dfs.chunks_exact(3).take(ACC_PARAMS).enumerate() {
+            let v = a * DVec3::new(f[0], f[1], f[2]);
+            d[0][c] += v.x;
+            d[1][c] += v.y;
+            d[2][c] += v.z;
+        }
+        // ... then J_p, J_v and J_θ.
+        let [w0, w1, w2] = dw;
+        let (mx, my, mz) = (m_w.x_axis, m_w.y_axis, m_w.z_axis);
+        for r in 0..3 {
+            let (p, v, t, dr) = (&mut j_pos[r], &mut j_vel[r], &mut j_rot[r], &d[r]);
+            let (m0, m1, m2) = (mx[r], my[r], mz[r]);
+            for c in 0..INERTIAL {
+                p[c] = p[c] + v[c] * h + dr[c] * h2;
+                v[c] += dr[c] * h;
+                t[c] += m0 * w0[c] + m1 * w1[c] + m2 * w2[c];
+            }
         }
         // the state itself (as `step`, reusing Exp(φ))
         self.pos += self.vel * dt + rf * (0.5 * dt * dt);
@@ -153,14 +220,14 @@ impl Preintegration {
 /// Δv_{a,b} = R_aᵀ (V_b − V_a)              ∂Δv = [Δv]× J_a' + R_aᵀ (∂V_b − ∂V_a)
 /// Δp_{a,b} = R_aᵀ (P_b − P_a − V_a T)      ∂Δp = [Δp]× J_a' + R_aᵀ (∂P_b − ∂P_a − ∂V_a T)
 /// ```
-pub fn relative(a: &Preintegration, b: &Preintegration) -> Preintegration {
+pub fn relative(a: &Increment, b: &Increment) -> Increment {
     let rot = a.rot.transpose() * b.rot;
     let t = b.dt_sum - a.dt_sum;
     let vel = a.rot.transpose() * (b.vel - a.vel);
     let pos = a.rot.transpose() * (b.pos - a.pos - a.vel * t);
     let rat = to_na3(a.rot.transpose());
     let ja = rat * a.j_rot;
-    Preintegration {
+    Increment {
         rot,
         vel,
         pos,
@@ -302,7 +369,7 @@ mod tests {
         let mm = model.matrices().unwrap();
         let mut p = Preintegration::new();
         let mut ja = Jac3::zeros();
-        let mut jw = Jac3::zeros();
+        let mut jw = [[0.0; INERTIAL]; 3];
         for k in 0..ya.len() {
             let a = mm.correct_acc_jac(ya[k], &mut ja);
             let w = mm.correct_gyr_jac(yw[k], a, &ja, &mut jw);
@@ -340,7 +407,7 @@ mod tests {
                 )
             })
             .collect();
-        let base = preint(&model, &ya, &yw, dt);
+        let base = preint(&model, &ya, &yw, dt).increment();
         let h = 1e-6;
         let (mut er, mut ev, mut ep) = (0.0f64, 0.0f64, 0.0f64);
         let sr = base.j_rot.abs().max();
@@ -384,7 +451,7 @@ mod tests {
         let mut global = Preintegration::new();
         let mut direct = Preintegration::new();
         let mut snap_a = None;
-        let (mut ja, mut jw) = (Jac3::zeros(), Jac3::zeros());
+        let (mut ja, mut jw) = (Jac3::zeros(), [[0.0; INERTIAL]; 3]);
         for k in 0..n {
             if k == ia {
                 snap_a = Some(global.clone());
@@ -402,7 +469,8 @@ mod tests {
                 direct.step_with_jacobians(w, &jw, a, &ja, dt);
             }
         }
-        let rel = relative(&snap_a.unwrap(), &global);
+        let rel = relative(&snap_a.unwrap().increment(), &global.increment());
+        let direct = direct.increment();
         assert!((rel.rot - direct.rot).abs_diff_eq(DMat3::ZERO, 1e-12));
         assert!((rel.vel - direct.vel).length() < 1e-10);
         assert!((rel.pos - direct.pos).length() < 1e-10);

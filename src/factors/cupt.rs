@@ -6,7 +6,7 @@
 
 use super::{Linearized, RestMean, WindowNoise};
 use crate::params::ModelMatrices;
-use crate::strapdown::Preintegration;
+use crate::strapdown::Increment;
 
 pub struct CuptFactor;
 
@@ -16,7 +16,7 @@ impl CuptFactor {
     pub fn linearize(
         mm: &ModelMatrices,
         a: &RestMean,
-        inc: &Preintegration,
+        inc: &Increment,
         sigma_place: f64,
         noise: &WindowNoise,
     ) -> Linearized {

@@ -7,7 +7,7 @@
 //! minimum of an implicit adjustment); in raw units it cannot.
 
 use super::{na, Linearized};
-use crate::params::{idx, to_na, Jac3, ModelMatrices};
+use crate::params::{idx, jac3_rows, to_na, Jac3, ModelMatrices};
 use glam::DVec3;
 
 pub struct GravityFactor;
@@ -40,7 +40,7 @@ impl GravityFactor {
         Linearized {
             dim: 1,
             r: DVec3::new(gain * res, 0.0, 0.0),
-            j,
+            j: jac3_rows(&j),
             sigma: sigma_a,
         }
     }
@@ -56,7 +56,7 @@ mod tests {
         let s = seq(10);
         let err = fd_check(
             |m| {
-                let ([a, _, _], [ja, _, _]) = corrected(m, &s, 3);
+                let ([a, _, _], (ja, _, _)) = corrected(m, &s, 3);
                 GravityFactor::linearize(&m.matrices().unwrap(), a, &ja, 9.81, 0.02)
             },
             &model(1),

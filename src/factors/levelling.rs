@@ -6,7 +6,8 @@
 //! angle random walk over the window (σ_ω² Δt T), plus the bias instability (σ_bi T)².
 
 use super::{na, skew_na, unit_with_jacobian, Linearized, RestMean, WindowNoise};
-use crate::strapdown::Preintegration;
+use crate::params::jac3_rows;
+use crate::strapdown::Increment;
 
 pub struct LevellingFactor;
 
@@ -15,7 +16,7 @@ impl LevellingFactor {
     pub fn linearize(
         a: &RestMean,
         b: &RestMean,
-        inc: &Preintegration,
+        inc: &Increment,
         noise: &WindowNoise,
     ) -> Linearized {
         let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
@@ -34,7 +35,7 @@ impl LevellingFactor {
         Linearized {
             dim: 3,
             r,
-            j,
+            j: jac3_rows(&j),
             sigma: var.sqrt(),
         }
     }

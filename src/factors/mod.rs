@@ -20,7 +20,7 @@ pub use rest_mag::RestMagFactor;
 pub use zero_rate::ZeroRateFactor;
 pub use zupt::ZuptFactor;
 
-use crate::params::Jac3;
+use crate::params::{jac3_rows, Jac3, JacRows};
 use glam::{DMat3, DVec3};
 
 /// Window-factor noise inputs: white noise per sample and bias instability.
@@ -38,13 +38,14 @@ pub struct WindowNoise {
     pub dt: f64,
 }
 
-/// A linearised factor: residual r (first `dim` entries used), Jacobian ∂r/∂X, and an
-/// isotropic per-axis standard deviation σ (all noise models here are isotropic per axis).
+/// A linearised factor: residual r (first `dim` entries used), Jacobian ∂r/∂X (by rows, the
+/// form the solver accumulates; rows beyond `dim` zero), and an isotropic per-axis standard
+/// deviation σ (all noise models here are isotropic per axis).
 #[derive(Debug, Clone)]
 pub struct Linearized {
     pub dim: usize,
     pub r: DVec3,
-    pub j: Jac3,
+    pub j: JacRows,
     pub sigma: f64,
 }
 
@@ -54,7 +55,7 @@ impl Linearized {
         Linearized {
             dim: 3,
             r: DVec3::ZERO,
-            j: Jac3::zeros(),
+            j: [[0.0; crate::params::N_PARAMS]; 3],
             sigma: 1.0,
         }
     }
@@ -144,7 +145,7 @@ pub(crate) fn to_raw_acc_units(
     Linearized {
         dim: 3,
         r: mm.m_a * r,
-        j: na(mm.m_a) * j + dm,
+        j: jac3_rows(&(na(mm.m_a) * j + dm)),
         sigma,
     }
 }
@@ -171,8 +172,8 @@ pub(crate) fn unit_with_jacobian(m: &RestMean) -> (DVec3, Jac3) {
 #[cfg(test)]
 pub(crate) mod testutil {
     //! A small synthetic recording and a finite-difference checker shared by the factor tests.
-    use crate::params::{Jac3, SensorModel, N_PARAMS};
-    use crate::strapdown::Preintegration;
+    use crate::params::{InertialRows, Jac3, SensorModel, INERTIAL, N_PARAMS};
+    use crate::strapdown::{Increment, Preintegration};
     use glam::DVec3;
     use rand::{Rng, SeedableRng};
 
@@ -217,33 +218,37 @@ pub(crate) mod testutil {
         m
     }
 
-    /// Corrected (a, ω, m) with Jacobians at sample k.
-    pub fn corrected(m: &SensorModel, s: &Seq, k: usize) -> ([DVec3; 3], [Jac3; 3]) {
+    /// Corrected (a, ω, m) with Jacobians at sample k (ω's as its inertial rows).
+    pub fn corrected(
+        m: &SensorModel,
+        s: &Seq,
+        k: usize,
+    ) -> ([DVec3; 3], (Jac3, InertialRows, Jac3)) {
         let mm = m.matrices().unwrap();
         let mut ja = Jac3::zeros();
-        let mut jw = Jac3::zeros();
+        let mut jw = [[0.0; INERTIAL]; 3];
         let mut jm = Jac3::zeros();
         let a = mm.correct_acc_jac(s.ya[k], &mut ja);
         let w = mm.correct_gyr_jac(s.yw[k], a, &ja, &mut jw);
         let mg = mm.correct_mag_jac(s.ym[k], &mut jm);
-        ([a, w, mg], [ja, jw, jm])
+        ([a, w, mg], (ja, jw, jm))
     }
 
-    /// Preintegration over samples [a, b).
-    pub fn preint(m: &SensorModel, s: &Seq, a: usize, b: usize) -> Preintegration {
+    /// The increment over samples [a, b).
+    pub fn preint(m: &SensorModel, s: &Seq, a: usize, b: usize) -> Increment {
         let mut p = Preintegration::new();
         for k in a..b {
-            let ([acc, w, _], [ja, jw, _]) = corrected(m, s, k);
+            let ([acc, w, _], (ja, jw, _)) = corrected(m, s, k);
             p.step_with_jacobians(w, &jw, acc, &ja, s.dt);
         }
-        p
+        p.increment()
     }
 
     /// Mean of the corrected accelerometer over samples [a, b).
     pub fn rest_mean(m: &SensorModel, s: &Seq, a: usize, b: usize) -> super::RestMean {
         let mut r = super::RestMean::new();
         for k in a..b {
-            let ([acc, _, _], [ja, _, _]) = corrected(m, s, k);
+            let ([acc, _, _], (ja, _, _)) = corrected(m, s, k);
             r.add(acc, &ja);
         }
         r.finish();
@@ -265,7 +270,11 @@ pub(crate) mod testutil {
     pub fn fd_check(f: impl Fn(&SensorModel) -> super::Linearized, m: &SensorModel) -> f64 {
         let base = f(m);
         let h = 1e-6;
-        let scale = base.j.abs().max().max(1e-12);
+        let scale = base
+            .j
+            .iter()
+            .flatten()
+            .fold(1e-12f64, |m, v| m.max(v.abs()));
         let mut worst: f64 = 0.0;
         for k in 0..N_PARAMS {
             let mut p = *m;
@@ -274,7 +283,7 @@ pub(crate) mod testutil {
             q.x[k] -= h;
             let d = (f(&p).r - f(&q).r) / (2.0 * h);
             for r in 0..base.dim {
-                worst = worst.max((d[r] - base.j[(r, k)]).abs() / scale);
+                worst = worst.max((d[r] - base.j[r][k]).abs() / scale);
             }
         }
         worst

@@ -18,7 +18,7 @@
 //! its prior.
 
 use super::Linearized;
-use crate::params::{col3, idx, put3, skew, JacInertial, JacMag, INERTIAL, MAG_PARAMS};
+use crate::params::{col3, idx, skew, InertialRows, JacMag, INERTIAL, MAG_PARAMS};
 use glam::{DMat3, DVec3};
 
 pub struct RelMagFactor;
@@ -34,7 +34,7 @@ impl RelMagFactor {
     /// ones only (`params::INERTIAL`).
     ///
     /// Writes into `out`, which the solver's hot loop reuses (no 1-KB Jacobian zeroed and copied
-    /// per factor); every column of `out.j` is written.
+    /// per factor); every entry of `out.j` is written.
     #[allow(clippy::too_many_arguments)] // the inputs of the residual, one per symbol of the equation
     pub fn linearize(
         out: &mut Linearized,
@@ -44,7 +44,7 @@ impl RelMagFactor {
         m_tt: DVec3,
         jm_tt: &JacMag,
         rot: &DMat3,
-        j_rot: Option<(&DMat3, &JacInertial)>,
+        j_rot: Option<(&DMat3, &InertialRows)>,
         span: f64,
         sigma_m: f64,
         sigma_w: f64,
@@ -52,29 +52,36 @@ impl RelMagFactor {
     ) {
         let r = m_t - *rot * m_tt;
         let (r_raw, sigma) = Self::residual(d_m, m_t, m_tt, rot, span, sigma_m, sigma_w, dt);
-        // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart, column by column.
+        // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart, row by row.
         let d_rot = *d_m * *rot;
         let j = &mut out.j;
-        let js = j.as_mut_slice();
         if let Some((r_o, j_o)) = j_rot {
             // D [ΔR m_tt]× R_oᵀ = D R_oᵀ [R_o ΔR m_tt]×
             let a = *d_m * r_o.transpose() * skew(*r_o * (*rot * m_tt));
-            let jr = j_o.as_slice();
-            for c in 0..INERTIAL {
-                put3(js, c, a * col3(jr, c));
+            let [j0, j1, j2] = j_o;
+            for (r, row) in j.iter_mut().enumerate() {
+                let (a0, a1, a2) = (a.x_axis[r], a.y_axis[r], a.z_axis[r]);
+                for (c, v) in row[..INERTIAL].iter_mut().enumerate() {
+                    *v = a0 * j0[c] + a1 * j1[c] + a2 * j2[c];
+                }
             }
         } else {
             // no inertial parameter is free: the inertial columns are zero
-            js[..3 * INERTIAL].fill(0.0);
+            for row in j.iter_mut() {
+                row[..INERTIAL].fill(0.0);
+            }
         }
         let (mt, mtt) = (jm_t.as_slice(), jm_tt.as_slice());
         for c in 0..MAG_PARAMS {
-            put3(js, INERTIAL + c, *d_m * col3(mt, c) - d_rot * col3(mtt, c));
+            let v = *d_m * col3(mt, c) - d_rot * col3(mtt, c);
+            j[0][INERTIAL + c] = v.x;
+            j[1][INERTIAL + c] = v.y;
+            j[2][INERTIAL + c] = v.z;
         }
         // ∂(D r)/∂d_ij = e_i r_j
-        for i in 0..3 {
+        for (i, row) in j.iter_mut().enumerate() {
             for k in 0..3 {
-                j[(i, idx::D_M + 3 * i + k)] += r[k];
+                row[idx::D_M + 3 * i + k] += r[k];
             }
         }
         out.dim = 3;
@@ -110,8 +117,8 @@ mod tests {
         let s = seq(40);
         let err = fd_check(
             |m| {
-                let ([_, _, m0], [_, _, j0]) = corrected(m, &s, 5);
-                let ([_, _, m1], [_, _, j1]) = corrected(m, &s, 15);
+                let ([_, _, m0], (_, _, j0)) = corrected(m, &s, 5);
+                let ([_, _, m1], (_, _, j1)) = corrected(m, &s, 15);
                 let inc = preint(m, &s, 5, 15);
                 let mut out = Linearized::zeroed3();
                 RelMagFactor::linearize(
@@ -122,10 +129,7 @@ mod tests {
                     m1,
                     &j1.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
                     &inc.rot,
-                    Some((
-                        &DMat3::IDENTITY,
-                        &inc.j_rot.fixed_columns::<INERTIAL>(0).into_owned(),
-                    )),
+                    Some((&DMat3::IDENTITY, &crate::params::jac3_to_rows(&inc.j_rot))),
                     inc.dt_sum,
                     0.01,
                     0.002,

@@ -19,7 +19,8 @@
 //! makes [`super::RelMagFactor`] work in raw units cannot arise here.
 
 use super::{na, skew_na, unit_with_jacobian, Linearized, RestMean, WindowNoise};
-use crate::strapdown::Preintegration;
+use crate::params::jac3_rows;
+use crate::strapdown::Increment;
 
 /// Rests whose fields differ by more than this (relative magnitude, or dip in rad) are taken to
 /// be in different places: no factor.
@@ -41,7 +42,7 @@ impl RestMagFactor {
         m_b: &RestMean,
         f_a: &RestMean,
         f_b: &RestMean,
-        inc: &Preintegration,
+        inc: &Increment,
         sigma_m: f64,
         tolerance: f64,
         with_inertial: bool,
@@ -79,7 +80,7 @@ impl RestMagFactor {
         Some(Linearized {
             dim: 3,
             r,
-            j,
+            j: jac3_rows(&j),
             sigma: var.sqrt(),
         })
     }

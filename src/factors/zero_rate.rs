@@ -5,7 +5,7 @@
 //! non-orthogonality and misalignment do not enter: at rest they are not observable.
 
 use super::{na, Linearized};
-use crate::params::{idx, Jac3, ModelMatrices};
+use crate::params::{idx, jac3_rows, Jac3, ModelMatrices};
 use glam::DVec3;
 
 pub struct ZeroRateFactor;
@@ -33,7 +33,7 @@ impl ZeroRateFactor {
         Linearized {
             dim: 3,
             r,
-            j,
+            j: jac3_rows(&j),
             sigma: sigma_w,
         }
     }
@@ -49,7 +49,7 @@ mod tests {
         let s = seq(10);
         let err = fd_check(
             |m| {
-                let ([a, _, _], [ja, _, _]) = corrected(m, &s, 5);
+                let ([a, _, _], (ja, _, _)) = corrected(m, &s, 5);
                 ZeroRateFactor::linearize(&m.matrices().unwrap(), s.yw[5], a, &ja, 0.002)
             },
             &model(2),

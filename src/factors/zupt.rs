@@ -8,7 +8,7 @@
 
 use super::{Linearized, RestMean, WindowNoise};
 use crate::params::ModelMatrices;
-use crate::strapdown::Preintegration;
+use crate::strapdown::Increment;
 
 pub struct ZuptFactor;
 
@@ -17,7 +17,7 @@ impl ZuptFactor {
     pub fn linearize(
         mm: &ModelMatrices,
         a: &RestMean,
-        inc: &Preintegration,
+        inc: &Increment,
         noise: &WindowNoise,
     ) -> Linearized {
         let (sigma_a, sigma_w, dt) = (noise.acc, noise.gyr, noise.dt);
