@@ -411,12 +411,16 @@ pub struct ModelMatrices {
     pub r_g: DMat3,
     /// Its rotation vector `r_g` (rad).
     pub r_g_vec: DVec3,
+    /// `J_r(r_g)`, the right Jacobian of `Exp` at `r_g` (for `∂ω/∂r_g`).
+    pub jr_g: DMat3,
     /// Gyroscope g-sensitivity `G_g` (rad/s per m/s²).
     pub g_g: DMat3,
     /// `S_g N_g R_g`
     pub m_g: DMat3,
     /// `(S_g N_g R_g)⁻¹`
     pub m_g_inv: DMat3,
+    /// `∂ω/∂a = −M_g⁻¹ G_g`.
+    pub dw_da: DMat3,
     /// Magnetometer soft iron `D_m = I + d`.
     pub d_m: DMat3,
     /// `D_m⁻¹`
@@ -463,6 +467,7 @@ impl SensorModel {
         let r_g = exp_so3(r_g_vec);
         let m_g = DMat3::from_diagonal(DVec3::ONE + s_g) * n_g * r_g;
         let d_m = DMat3::IDENTITY + full3(x, idx::D_M);
+        let (g_g, m_g_inv) = (full3(x, idx::G_G), m_g.inverse());
         let ok = |m: &DMat3| m.determinant().abs() > 1e-6 && m.is_finite();
         if !ok(&m_a) || !ok(&m_g) || !ok(&d_m) {
             return None;
@@ -478,9 +483,11 @@ impl SensorModel {
             n_g,
             r_g,
             r_g_vec,
-            g_g: full3(x, idx::G_G),
+            jr_g: right_jacobian_so3(r_g_vec),
+            g_g,
             m_g,
-            m_g_inv: m_g.inverse(),
+            m_g_inv,
+            dw_da: -(m_g_inv * g_g),
             d_m,
             d_m_inv: d_m.inverse(),
             o_m: v3(x, idx::O_M),
@@ -562,10 +569,9 @@ impl ModelMatrices {
             jac[2][c] = v.z;
         };
         // through a: −M⁻¹ G ∂a/∂X (columns 0..9)
-        let mg = -(self.m_g_inv * self.g_g);
         let ja = jac_a.as_slice();
         for c in 0..idx::B_G {
-            put(jac, c, mg * col3(ja, c));
+            put(jac, c, self.dw_da * col3(ja, c));
         }
         for c in 0..3 {
             put(jac, idx::B_G + c, -self.m_g_inv.col(c));
@@ -587,7 +593,7 @@ impl ModelMatrices {
             }
         }
         // R = Exp([r]×), R(r+δ) ≈ R Exp(J_r δ) ⇒ ∂ω/∂r = [ω]× J_r(r)
-        let jr = skew(w) * right_jacobian_so3(self.r_g_vec);
+        let jr = skew(w) * self.jr_g;
         for c in 0..3 {
             put(jac, idx::R_G + c, jr.col(c));
         }
