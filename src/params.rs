@@ -68,8 +68,6 @@ pub const ACC_PARAMS: usize = idx::B_G;
 pub const MAG_PARAMS: usize = N_PARAMS - INERTIAL;
 /// The inertial columns of a 3-row Jacobian (rotation, velocity, ω, f).
 pub type JacInertial = SMatrix<f64, 3, INERTIAL>;
-/// The magnetometer columns of a 3-row Jacobian (the corrected field).
-pub type JacMag = SMatrix<f64, 3, MAG_PARAMS>;
 /// The inertial columns of a 3-row Jacobian stored row by row, `rows[r][c] = ∂y_r/∂X_c`: the
 /// form the running preintegration keeps its Jacobians in, so that a step updates three
 /// contiguous rows (which vectorise) instead of thirty 3-vectors.

@@ -22,8 +22,7 @@ use crate::error::{Error, ErrorCode, Result};
 use crate::factors::*;
 use crate::options::CalibrationOptions;
 use crate::params::{
-    idx, InertialRows, Jac3, JacMag, ModelMatrices, ParamVector, SensorModel, BLOCKS, INERTIAL,
-    N_PARAMS,
+    idx, InertialRows, Jac3, ModelMatrices, ParamVector, SensorModel, BLOCKS, INERTIAL, N_PARAMS,
 };
 use crate::recording::{median, Recording, Warning, WarningCode};
 use crate::robust::Loss;
@@ -492,10 +491,9 @@ const SAME_POSE_DEG: f64 = 5.0;
 /// between rests).
 const BIAS_WANDER_P: f64 = 1e-3;
 
-/// What a relative magnetic factor needs of an earlier sample (only the non-zero columns).
+/// What a relative magnetic factor needs of an earlier sample.
 struct RingEntry {
     m: DVec3,
-    jm: JacMag,
     rot: DMat3,
     t: f64,
 }
@@ -672,7 +670,7 @@ impl<'a> Problem<'a> {
         // the rotation Jacobians of the same samples, kept only when they are needed (720 B each)
         let mut ring_j: Vec<InertialRows> = Vec::with_capacity(if need_j { ring_len } else { 0 });
         let mut j_rel: InertialRows = [[0.0; INERTIAL]; 3];
-        let (mut ja, mut jw, mut jm) = (Jac3::zeros(), [[0.0; INERTIAL]; 3], Jac3::zeros());
+        let (mut ja, mut jw) = (Jac3::zeros(), [[0.0; INERTIAL]; 3]);
         // reused per magnetic factor: its Jacobian is 1 KB
         let (mut lin_buf, mut cost_buf) = (Linearized::zeroed3(), Linearized::zeroed3());
         if keep {
@@ -716,14 +714,10 @@ impl<'a> Problem<'a> {
             }
             if let Some(mag) = d.mag.as_deref().filter(|_| self.use_mag_factors) {
                 let y_m = mag[k] / d.mag_scale;
-                let m = if jac {
-                    mm.correct_mag_jac(y_m, &mut jm)
-                } else {
-                    mm.correct_mag(y_m)
-                };
+                // (the factor has the field's Jacobian in closed form)
+                let m = mm.correct_mag(y_m);
                 let entry = RingEntry {
                     m,
-                    jm: JacMag::from_column_slice(&jm.as_slice()[3 * INERTIAL..]),
                     rot: pre.rot,
                     t: pre.dt_sum,
                 };
@@ -777,10 +771,9 @@ impl<'a> Problem<'a> {
                         RelMagFactor::linearize(
                             &mut lin_buf,
                             &mm.d_m,
+                            &mm.d_m_inv,
                             old.m,
-                            &old.jm,
                             cur.m,
-                            &cur.jm,
                             &rot,
                             need_j.then_some((&old.rot, &j_rel)),
                             cur.t - old.t,

@@ -18,20 +18,18 @@
 //! its prior.
 
 use super::Linearized;
-use crate::params::{col3, idx, skew, InertialRows, JacMag, INERTIAL, MAG_PARAMS};
+use crate::params::{idx, skew, InertialRows, INERTIAL};
 use glam::{DMat3, DVec3};
 
 pub struct RelMagFactor;
 
 impl RelMagFactor {
-    /// `m_t`, `m_tt`: corrected field at both ends with their (magnetometer-column) Jacobians;
-    /// `rot`: the rotation from t+T to t; `j_rot = (R_o, J_o)`: its (inertial-column)
-    /// Jacobian as perturbed in a frame o, `ΔR(X+δ) ≈ R_oᵀ Exp(J_o δ) R_o ΔR`, with `R_o` the
-    /// rotation from frame t to o (`None` when no inertial parameter is estimated); `span` the
-    /// elapsed time T; `sigma_m`: noise of one raw field sample (same unit), `sigma_w`: gyro
-    /// noise per sample (rad/s); `dt`: the sampling interval. Only the non-zero column blocks are
-    /// passed: the field depends on the magnetometer blocks only, the rotation on the inertial
-    /// ones only (`params::INERTIAL`).
+    /// `d_m`, `d_m_inv`: the soft iron `D_m` and its inverse; `m_t`, `m_tt`: corrected field
+    /// at both ends; `rot`: the rotation from t+T to t; `j_rot = (R_o, J_o)`: its
+    /// (inertial-column) Jacobian as perturbed in a frame o, `ΔR(X+δ) ≈ R_oᵀ Exp(J_o δ) R_o ΔR`,
+    /// with `R_o` the rotation from frame t to o (`None` when no inertial parameter is
+    /// estimated); `span` the elapsed time T; `sigma_m`: noise of one raw field sample (same
+    /// unit), `sigma_w`: gyro noise per sample (rad/s); `dt`: the sampling interval.
     ///
     /// Writes into `out`, which the solver's hot loop reuses (no 1-KB Jacobian zeroed and copied
     /// per factor); every entry of `out.j` is written.
@@ -39,10 +37,9 @@ impl RelMagFactor {
     pub fn linearize(
         out: &mut Linearized,
         d_m: &DMat3,
+        d_m_inv: &DMat3,
         m_t: DVec3,
-        jm_t: &JacMag,
         m_tt: DVec3,
-        jm_tt: &JacMag,
         rot: &DMat3,
         j_rot: Option<(&DMat3, &InertialRows)>,
         span: f64,
@@ -50,14 +47,12 @@ impl RelMagFactor {
         sigma_w: f64,
         dt: f64,
     ) {
-        let r = m_t - *rot * m_tt;
         let (r_raw, sigma) = Self::residual(d_m, m_t, m_tt, rot, span, sigma_m, sigma_w, dt);
-        // In raw units: ∂(D r) = D ∂r + (∂D) r, column blocks computed apart, row by row.
-        let d_rot = *d_m * *rot;
+        let rm = *rot * m_tt;
         let j = &mut out.j;
         if let Some((r_o, j_o)) = j_rot {
             // D [ΔR m_tt]× R_oᵀ = D R_oᵀ [R_o ΔR m_tt]×
-            let a = *d_m * r_o.transpose() * skew(*r_o * (*rot * m_tt));
+            let a = *d_m * r_o.transpose() * skew(*r_o * rm);
             let [j0, j1, j2] = j_o;
             for (r, row) in j.iter_mut().enumerate() {
                 let (a0, a1, a2) = (a.x_axis[r], a.y_axis[r], a.z_axis[r]);
@@ -71,18 +66,26 @@ impl RelMagFactor {
                 row[..INERTIAL].fill(0.0);
             }
         }
-        let (mt, mtt) = (jm_t.as_slice(), jm_tt.as_slice());
-        for c in 0..MAG_PARAMS {
-            let v = *d_m * col3(mt, c) - d_rot * col3(mtt, c);
-            j[0][INERTIAL + c] = v.x;
-            j[1][INERTIAL + c] = v.y;
-            j[2][INERTIAL + c] = v.z;
-        }
-        // ∂(D r)/∂d_ij = e_i r_j
-        for (i, row) in j.iter_mut().enumerate() {
+        // The magnetometer columns in closed form. With m = D⁻¹ (y − o): ∂m/∂d_ij = −D⁻¹ e_i m_j
+        // and ∂m/∂o = −D⁻¹, so in raw units, ∂(D r) = D (∂m_t − ΔR ∂m_tt) + (∂D) r, with
+        // P = D ΔR D⁻¹ and r = m_t − ΔR m_tt:
+        //   ∂(D r)/∂d_ij = −e_i m_t,j + P e_i m_tt,j + e_i r_j = P e_i m_tt,j − e_i (ΔR m_tt)_j
+        //   ∂(D r)/∂o_c  = P e_c − e_c
+        let p = *d_m * *rot * *d_m_inv;
+        for i in 0..3 {
+            let p_i = p.col(i);
             for k in 0..3 {
-                row[idx::D_M + 3 * i + k] += r[k];
+                let c = idx::D_M + 3 * i + k;
+                j[0][c] = p_i.x * m_tt[k];
+                j[1][c] = p_i.y * m_tt[k];
+                j[2][c] = p_i.z * m_tt[k];
+                j[i][c] -= rm[k];
             }
+            let c = idx::O_M + i;
+            j[0][c] = p_i.x;
+            j[1][c] = p_i.y;
+            j[2][c] = p_i.z;
+            j[i][c] -= 1.0;
         }
         out.dim = 3;
         out.r = r_raw;
@@ -117,17 +120,17 @@ mod tests {
         let s = seq(40);
         let err = fd_check(
             |m| {
-                let ([_, _, m0], (_, _, j0)) = corrected(m, &s, 5);
-                let ([_, _, m1], (_, _, j1)) = corrected(m, &s, 15);
+                let ([_, _, m0], _) = corrected(m, &s, 5);
+                let ([_, _, m1], _) = corrected(m, &s, 15);
                 let inc = preint(m, &s, 5, 15);
                 let mut out = Linearized::zeroed3();
+                let mm = m.matrices().unwrap();
                 RelMagFactor::linearize(
                     &mut out,
-                    &m.matrices().unwrap().d_m,
+                    &mm.d_m,
+                    &mm.d_m_inv,
                     m0,
-                    &j0.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
                     m1,
-                    &j1.fixed_columns::<MAG_PARAMS>(INERTIAL).into_owned(),
                     &inc.rot,
                     Some((&DMat3::IDENTITY, &crate::params::jac3_to_rows(&inc.j_rot))),
                     inc.dt_sum,
