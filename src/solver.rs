@@ -616,12 +616,12 @@ impl<'a> Problem<'a> {
                 // magnetometer stage when its blocks are not estimated)
                 if jac && w > 0.0 && nf > 0 {
                     // The hot loop: H += s JᵀJ, g += s Jᵀr over the free columns only, upper
-                    // triangle (mirrored once at the end of the pass). J is column-major 3×42; its
-                    // free columns are gathered into three contiguous rows so that the inner loop
-                    // vectorises. A one-row factor leaves rows 1 and 2 at zero.
+                    // triangle (mirrored once at the end of the pass). J comes as three rows
+                    // (`Linearized::j`; a one-row factor's rows 1 and 2 are zero); a stage that
+                    // fits a subset gathers its free columns into three contiguous rows, so
+                    // that the inner loop vectorises either way.
                     let s = w / (lin.sigma * lin.sigma);
                     let r = [lin.r.x, lin.r.y, lin.r.z];
-                    // (rows beyond `dim` are zero)
                     let mut gathered = [[0.0f64; N_PARAMS]; 3];
                     let rows = if nf == N_PARAMS {
                         // all free, the common case: the factor's own rows
