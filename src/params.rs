@@ -465,11 +465,11 @@ impl SensorModel {
         let r_g = exp_so3(r_g_vec);
         let m_g = DMat3::from_diagonal(DVec3::ONE + s_g) * n_g * r_g;
         let d_m = DMat3::IDENTITY + full3(x, idx::D_M);
-        let (g_g, m_g_inv) = (full3(x, idx::G_G), m_g.inverse());
         let ok = |m: &DMat3| m.determinant().abs() > 1e-6 && m.is_finite();
         if !ok(&m_a) || !ok(&m_g) || !ok(&d_m) {
             return None;
         }
+        let (g_g, m_g_inv) = (full3(x, idx::G_G), m_g.inverse());
         Some(ModelMatrices {
             b_a: v3(x, idx::B_A),
             s_a,

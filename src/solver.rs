@@ -620,6 +620,10 @@ impl<'a> Problem<'a> {
                     // (`Linearized::j`; a one-row factor's rows 1 and 2 are zero); a stage that
                     // fits a subset gathers its free columns into three contiguous rows, so
                     // that the inner loop vectorises either way.
+                    debug_assert!(
+                        lin.j[lin.dim..].iter().flatten().all(|v| *v == 0.0),
+                        "the rows of a factor beyond its dimension must be zero"
+                    );
                     let s = w / (lin.sigma * lin.sigma);
                     let r = [lin.r.x, lin.r.y, lin.r.z];
                     let mut gathered = [[0.0f64; N_PARAMS]; 3];

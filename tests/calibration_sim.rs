@@ -429,6 +429,86 @@ fn a_cost_decrease_no_figure_can_show_ends_the_adjustment() {
     assert_eq!(a.summary.termination.as_str(), "converged (cost)");
 }
 
+/// A `minutes`-long walk calibrated with the default stop and with one a million times tighter
+/// (relative 1e-12, absolute 1e-9): the largest difference of an observable parameter (in its
+/// σ), the RMS error of the observable parameters against the truth (in σ) with each stop, and
+/// the passes each took.
+fn default_stop_against_a_tight_one(
+    scenario: Scenario,
+    minutes: f64,
+    seed: u64,
+) -> (f64, f64, f64, usize, usize) {
+    let cfg = SimConfig {
+        duration_s: Some(minutes * 60.0 - 2.0 * imu_selfcal::sim::REST_S),
+        ..SimConfig::new(scenario, seed)
+    };
+    let s = simulate(&cfg).unwrap();
+    let loose = CalibrationOptions {
+        gravity: s.truth.gravity,
+        returns_to_start: s.truth.returns_to_start,
+        ..Default::default()
+    };
+    let tight = CalibrationOptions {
+        cost_tolerance: 1e-12,
+        absolute_cost_tolerance: 1e-9,
+        max_iterations: 100,
+        ..loose.clone()
+    };
+    let a = calibrate(&s.recording, &loose).unwrap();
+    let b = calibrate(&s.recording, &tight).unwrap();
+    let truth = s.truth.model.x;
+    let (mut worst, mut za, mut zb, mut n) = (0.0f64, 0.0, 0.0, 0.0);
+    for (i, p) in a.calibration.parameters.iter().enumerate() {
+        if p.observable {
+            let (xa, xb) = (a.calibration.model.x[i], b.calibration.model.x[i]);
+            worst = worst.max((xa - xb).abs() / p.sigma);
+            za += ((xa - truth[i]) / p.sigma).powi(2);
+            zb += ((xb - truth[i]) / p.sigma).powi(2);
+            n += 1.0;
+        }
+    }
+    let (rms_a, rms_b) = ((za / n).sqrt(), (zb / n).sqrt());
+    eprintln!(
+        "{scenario:?} {minutes} min, seed {seed}: largest difference {worst:.4} σ; RMS error \
+         against the truth {rms_a:.4} σ (default stop) / {rms_b:.4} σ (tight); passes {} / {}",
+        a.summary.passes, b.summary.passes
+    );
+    (worst, rms_a, rms_b, a.summary.passes, b.summary.passes)
+}
+
+/// Where the cost is large (the magnetic factors of a long recording, 6·10⁴ on a 10-min walk),
+/// the relative stop (1e-5 of it) decides, and its bound allows a last step of up to
+/// √(2·1e-5·cost) ≈ 1.1 σ. What it costs in fact, against a stop a million times tighter: every
+/// observable parameter ends within a tenth of its σ of where the tight stop ends (measured:
+/// 0.008, 0.015 and 0.049 σ), as accurate against the truth, in fewer passes (22 against 38–53).
+#[test]
+fn the_relative_stop_ends_near_the_minimum_of_a_long_recording() {
+    for (scenario, seed) in [
+        (Scenario::TorsoWalk, 1u64),
+        (Scenario::WristWalk, 1),
+        (Scenario::WristWalk, 2),
+    ] {
+        let (worst, rms_a, rms_b, passes_a, passes_b) =
+            default_stop_against_a_tight_one(scenario, 10.0, seed);
+        assert!(worst < 0.1, "{scenario:?} seed {seed}: {worst:.3} σ");
+        assert!((rms_a - rms_b).abs() < 0.05, "{rms_a:.3} σ vs {rms_b:.3} σ");
+        assert!(passes_a < passes_b, "passes {passes_a} vs {passes_b}");
+    }
+}
+
+/// The same on a 30-min walk (by hand, about 10 s in release: `cargo test --release --test
+/// calibration_sim the_relative_stop -- --ignored --nocapture`; measured 0.023 σ, 22 passes
+/// against 44).
+#[test]
+#[ignore]
+fn the_relative_stop_ends_near_the_minimum_of_a_30_min_walk() {
+    let (worst, rms_a, rms_b, passes_a, passes_b) =
+        default_stop_against_a_tight_one(Scenario::TorsoWalk, 30.0, 1);
+    assert!(worst < 0.1, "{worst:.3} σ");
+    assert!((rms_a - rms_b).abs() < 0.05, "{rms_a:.3} σ vs {rms_b:.3} σ");
+    assert!(passes_a < passes_b, "passes {passes_a} vs {passes_b}");
+}
+
 #[test]
 fn any_subset_of_blocks_can_be_estimated_even_none() {
     // A stage whose blocks are all held (the magnetometer stage when only the gyro bias is
