@@ -22,6 +22,7 @@ use crate::params::{
     exp_and_right_jacobian_so3, InertialRows, Jac3, JacInertial, SensorModel, INERTIAL,
 };
 use crate::recording::Recording;
+use crate::strapdown::add_rotation_step;
 use glam::DMat3;
 use nalgebra::SMatrix;
 
@@ -103,13 +104,7 @@ pub fn orientation_drift(
             let (exp_phi, jr) = exp_and_right_jacobian_so3(w * dt);
             rot *= exp_phi;
             let m = rot * jr * dt;
-            let [w0, w1, w2] = &jw;
-            for (r, row) in j.iter_mut().enumerate() {
-                let (m0, m1, m2) = (m.x_axis[r], m.y_axis[r], m.z_axis[r]);
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v += m0 * w0[c] + m1 * w1[c] + m2 * w2[c];
-                }
-            }
+            add_rotation_step(&mut j, &m, &jw);
             if (k + 1 - a) % EVERY == 0 || k + 1 == b {
                 let s = trace_jpj(&j, p).max(0.0).sqrt().to_degrees();
                 if s.is_finite() && best.map_or(true, |d| s > d.sigma_deg) {

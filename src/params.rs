@@ -77,9 +77,11 @@ pub type InertialRows = [[f64; INERTIAL]; 3];
 /// solver accumulates a factor's normal equations (over contiguous rows).
 pub type JacRows = [[f64; N_PARAMS]; 3];
 
-/// The rows of a 3×42 Jacobian.
-pub fn jac3_rows(j: &Jac3) -> JacRows {
-    let mut rows = [[0.0; N_PARAMS]; 3];
+/// The first `N` columns of a 3×42 Jacobian as rows: all of them (`JacRows`), or the inertial
+/// ones (`InertialRows`, the magnetometer columns dropped).
+pub fn jac3_rows<const N: usize>(j: &Jac3) -> [[f64; N]; 3] {
+    const { assert!(N <= N_PARAMS) };
+    let mut rows = [[0.0; N]; 3];
     for (r, row) in rows.iter_mut().enumerate() {
         for (c, v) in row.iter_mut().enumerate() {
             *v = j[(r, c)];
@@ -97,17 +99,6 @@ pub fn rows_to_jac3(rows: &InertialRows) -> Jac3 {
         }
     }
     j
-}
-
-/// The inertial rows of a 3×42 Jacobian (its magnetometer columns dropped).
-pub fn jac3_to_rows(j: &Jac3) -> InertialRows {
-    let mut rows = [[0.0; INERTIAL]; 3];
-    for (r, row) in rows.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = j[(r, c)];
-        }
-    }
-    rows
 }
 
 /// Column `c` of a column-major 3-row matrix stored as a slice.

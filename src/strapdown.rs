@@ -191,22 +191,32 @@ impl Preintegration {
             d[2][c] += v.z;
         }
         // ... then J_p, J_v and J_θ.
-        let [w0, w1, w2] = dw;
-        let (mx, my, mz) = (m_w.x_axis, m_w.y_axis, m_w.z_axis);
         for r in 0..3 {
-            let (p, v, t, dr) = (&mut j_pos[r], &mut j_vel[r], &mut j_rot[r], &d[r]);
-            let (m0, m1, m2) = (mx[r], my[r], mz[r]);
+            let (p, v, dr) = (&mut j_pos[r], &mut j_vel[r], &d[r]);
             for c in 0..INERTIAL {
                 p[c] = p[c] + v[c] * h + dr[c] * h2;
                 v[c] += dr[c] * h;
-                t[c] += m0 * w0[c] + m1 * w1[c] + m2 * w2[c];
             }
         }
+        add_rotation_step(j_rot, &m_w, dw);
         // the state itself (as `step`, reusing Exp(φ))
         self.pos += self.vel * dt + rf * (0.5 * dt * dt);
         self.vel += rf * dt;
         self.rot = rot_next;
         self.dt_sum += dt;
+    }
+}
+
+/// The rotation Jacobian's step on rows, `J_θ += M ∂ω` with `M = ΔR_{a,k+1} J_r(φ_k) Δt`
+/// (module docs): [`Preintegration::step_with_jacobians`]'s, and the drift module's.
+#[inline]
+pub fn add_rotation_step(j: &mut InertialRows, m: &DMat3, dw: &InertialRows) {
+    let [w0, w1, w2] = dw;
+    for (r, row) in j.iter_mut().enumerate() {
+        let (m0, m1, m2) = (m.x_axis[r], m.y_axis[r], m.z_axis[r]);
+        for (c, v) in row.iter_mut().enumerate() {
+            *v += m0 * w0[c] + m1 * w1[c] + m2 * w2[c];
+        }
     }
 }
 

@@ -132,7 +132,7 @@ mod tests {
                     m0,
                     m1,
                     &inc.rot,
-                    Some((&DMat3::IDENTITY, &crate::params::jac3_to_rows(&inc.j_rot))),
+                    Some((&DMat3::IDENTITY, &crate::params::jac3_rows(&inc.j_rot))),
                     inc.dt_sum,
                     0.01,
                     0.002,
