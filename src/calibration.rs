@@ -150,6 +150,22 @@ impl Calibration {
 
     /// Parse and check a calibration JSON.
     pub fn from_json(text: &str) -> Result<Calibration> {
+        // Not JSON at all (a recording given in the calibration's place): said so, not as
+        // serde's "expected ident".
+        let start = text.trim_start_matches(['\u{feff}', ' ', '\t', '\r', '\n']);
+        if !start.is_empty() && !start.starts_with('{') {
+            let skipped = &text[..text.len() - start.len()];
+            let head: String = start.chars().take(30).take_while(|c| *c != '\n').collect();
+            return Err(Error::new(
+                ErrorCode::InvalidCalibration,
+                format!(
+                    "not a calibration: a calibration is the JSON object (calibration.json) that calibrate writes, and this starts with \"{head}\"{}",
+                    if head.contains(',') || head.contains(';') { " (a CSV recording?)" } else { "" }
+                ),
+            )
+            .at_line(1 + skipped.matches('\n').count())
+            .at_column(1 + skipped.rsplit('\n').next().map_or(0, |l| l.chars().count())));
+        }
         // The version first: a file of another version is said to be one, not reported for
         // the first field this version lacks.
         #[derive(Deserialize)]

@@ -92,9 +92,9 @@ fn shorten_quoted(message: &str) -> String {
 fn plain_types(message: &str) -> String {
     [
         ("expected f64", "expected a number"),
-        ("expected usize", "expected a whole number"),
-        ("expected u32", "expected a whole number"),
-        ("expected u64", "expected a whole number"),
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected u64", "expected a whole number ≥ 0"),
         ("expected a boolean", "expected true or false"),
     ]
     .iter()

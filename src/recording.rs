@@ -18,8 +18,17 @@ pub mod limits {
     pub const MAX_RATE_HZ: f64 = 4000.0;
     /// The median accelerometer magnitude must lie in this range (m/s²): catches data in g.
     pub const ACC_MEDIAN_RANGE: (f64, f64) = (4.0, 40.0);
-    /// No gyro axis may exceed this (rad/s, ≈ 2900 °/s): catches deg/s passed as rad/s.
+    /// No accelerometer axis may exceed this (m/s², 50 g): phones and watches measure ±8–16 g
+    /// (±32 g at most), so a reading beyond it is a corrupt value, which would wreck the
+    /// calibration (one cell of 10⁶ in BROAD 05 put its orientation 82° off).
+    pub const ACC_MAX: f64 = 50.0 * super::STANDARD_GRAVITY;
+    /// No gyro axis may exceed this (rad/s, ≈ 2900 °/s): catches deg/s passed as rad/s (and
+    /// corrupt values: phones and watches measure ±35 rad/s at most).
     pub const GYR_MAX: f64 = 50.0;
+    /// At most this many samples beyond [`GYR_MAX`] are taken for corrupt values, not for a
+    /// gyro in deg/s (whose every fast turn exceeds it, for many samples): the importers do
+    /// not convert the unit on their evidence, and the error says which they look like.
+    pub const GYR_SPIKES_MAX: usize = 2;
     /// The median gyro magnitude above this (rad/s) is implausible for human motion.
     pub const GYR_MEDIAN_MAX: f64 = 8.0;
     /// The median magnetometer magnitude must lie in this range (µT): catches Gauss, mG, nT.
@@ -247,6 +256,35 @@ fn check_structure(t: &[f64], acc: &[DVec3], gyr: &[DVec3], mag: Option<&[DVec3]
     }
 }
 
+/// The first sample with an axis beyond `limit` in magnitude, and how many there are.
+fn beyond(v: &[DVec3], limit: f64) -> Option<(usize, usize)> {
+    let over = |w: &DVec3| w.abs().max_element() > limit;
+    let first = v.iter().position(over)?;
+    Some((first, v[first..].iter().filter(|w| over(w)).count()))
+}
+
+/// The axis of `v` largest in magnitude ("x", "y" or "z") and its value as written (a corrupt
+/// cell is quoted as it is, not rounded to 0.1).
+fn largest_axis(v: DVec3) -> (&'static str, f64) {
+    let a = v.abs();
+    if a.x >= a.y && a.x >= a.z {
+        ("x", v.x)
+    } else if a.y >= a.z {
+        ("y", v.y)
+    } else {
+        ("z", v.z)
+    }
+}
+
+/// ", and N more samples" after the first of `count`.
+fn others(count: usize) -> String {
+    match count {
+        0 | 1 => String::new(),
+        2 => " (and 1 more sample)".into(),
+        n => format!(" (and {} more samples)", n - 1),
+    }
+}
+
 /// The checks of [`Recording::new`]: every problem found is reported (the returned error is
 /// the first one, and its message lists the others); on success, the warnings.
 /// `warn`: also look for what only warns (costly ones: the spike test); `validate` needs only
@@ -301,17 +339,36 @@ fn check(
             ),
         ));
     }
-    let gyr_med = median(gyr.iter().map(|w| w.length()).collect());
-    if let Some(i) = gyr
-        .iter()
-        .position(|w| w.abs().max_element() > limits::GYR_MAX)
-    {
+    if let Some((i, count)) = beyond(acc, limits::ACC_MAX) {
+        let (axis, v) = largest_axis(acc[i]);
         problems.push(
             Error::new(
                 ErrorCode::ImplausibleUnits,
                 format!(
-                    "gyroscope reads {:.1} rad/s at sample {i}, beyond {} rad/s — is it in deg/s?",
-                    gyr[i].abs().max_element(),
+                    "the accelerometer's {axis} axis reads {v} m/s^2 at sample {i}, beyond ±{:.0} m/s^2 (50 g, far beyond the ±8–16 g a phone or watch measures): a corrupt value{}",
+                    limits::ACC_MAX,
+                    others(count)
+                ),
+            )
+            .at_sample(i),
+        );
+    }
+    let gyr_med = median(gyr.iter().map(|w| w.length()).collect());
+    if let Some((i, count)) = beyond(gyr, limits::GYR_MAX) {
+        let (axis, v) = largest_axis(gyr[i]);
+        let why = if count <= limits::GYR_SPIKES_MAX {
+            format!(
+                ": a corrupt value{} (a gyro in deg/s exceeds it at every fast turn; if it is in deg/s, say so: gyr_unit dps)",
+                others(count)
+            )
+        } else {
+            format!(" ({count} samples) — is it in deg/s?")
+        };
+        problems.push(
+            Error::new(
+                ErrorCode::ImplausibleUnits,
+                format!(
+                    "the gyroscope's {axis} axis reads {v} rad/s at sample {i}, beyond ±{} rad/s{why}",
                     limits::GYR_MAX
                 ),
             )
@@ -927,6 +984,44 @@ mod tests {
         let e = Recording::new(t, a, vec![DVec3::ZERO; 100], Some(mag_gauss)).unwrap_err();
         assert_eq!(e.code, ErrorCode::ImplausibleUnits);
         assert!(e.message.contains("Gauss"));
+    }
+
+    #[test]
+    fn corrupt_inertial_values_are_named_apart_from_a_wrong_unit() {
+        // One accelerometer cell of 10⁶ (and one of 1000: 102 g) is no phone's reading.
+        let (t, mut a, g, m) = still(100);
+        a[40].y = 1e6;
+        a[70].x = -1000.0;
+        let e = Recording::new(t.clone(), a, g.clone(), Some(m.clone())).unwrap_err();
+        assert_eq!((e.code, e.sample), (ErrorCode::ImplausibleUnits, Some(40)));
+        assert!(
+            e.message
+                .starts_with("the accelerometer's y axis reads 1000000 m/s^2 at sample 40")
+                && e.message.contains("a corrupt value (and 1 more sample)"),
+            "{e}"
+        );
+        // Within 50 g it is a reading.
+        let (_, mut a, _, _) = still(100);
+        a[40].y = 450.0;
+        assert!(Recording::new(t.clone(), a.clone(), g.clone(), Some(m.clone())).is_ok());
+        // One gyro cell beyond 50 rad/s is a corrupt value, quoted as written...
+        let mut g1 = g.clone();
+        g1[7].z = -60.25;
+        let e = Recording::new(t.clone(), a.clone(), g1, Some(m.clone())).unwrap_err();
+        assert_eq!((e.code, e.sample), (ErrorCode::ImplausibleUnits, Some(7)));
+        assert!(
+            e.message
+                .starts_with("the gyroscope's z axis reads -60.25 rad/s at sample 7")
+                && e.message.contains("a corrupt value (a gyro in deg/s"),
+            "{e}"
+        );
+        // ...many are a gyro in deg/s.
+        let g3: Vec<DVec3> = (0..100)
+            .map(|i| DVec3::new(if i % 10 == 0 { 80.0 } else { 0.5 }, 0.0, 0.0))
+            .collect();
+        let e = Recording::new(t, a, g3, Some(m)).unwrap_err();
+        assert_eq!(e.sample, Some(0));
+        assert!(e.message.contains("(10 samples) — is it in deg/s?"), "{e}");
     }
 
     #[test]

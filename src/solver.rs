@@ -1874,7 +1874,11 @@ fn adjust(
     if n < 10 {
         return Err(Error::new(
             ErrorCode::TooFewSamples,
-            format!("only {n} samples after block averaging"),
+            format!(
+                "the recording is too short to calibrate: {:.2} s, {n} samples at the solver's {:.0} Hz (it averages blocks of {block} input samples); it needs at least 10, and a calibration worth having a rest, motion and a rest, tens of seconds",
+                rec.duration(),
+                1.0 / (rec.median_dt() * block as f64)
+            ),
         ));
     }
     let sb = (block as f64).sqrt();
@@ -2486,8 +2490,13 @@ fn adjust(
         warnings.push(Warning {
             code: WarningCode::OrientationDrift,
             message: format!(
-                "the calibration leaves the gyro poorly determined: over the motion from t = {:.1} s to {:.1} s, its remaining uncertainty lets the orientation drift by ±{:.0}° (1σ; the parameters' covariance carried through this recording's motion, before levelling at rests and the magnetic heading correct it). The orientation between those rests may be that far off. For a better determined gyro, rest the device more often and in other poses",
-                d.t_start, d.t_at, d.sigma_deg
+                "the calibration leaves the gyro poorly determined: over the motion from t = {:.1} s to {:.1} s, its remaining uncertainty lets the orientation drift by ±{:.0}° (1σ; the parameters' covariance carried through this recording's motion, before levelling at rests and the magnetic heading correct it). {} For a better determined gyro, rest the device more often and in other poses",
+                d.t_start, d.t_at, d.sigma_deg,
+                if rests_in.len() >= 2 {
+                    "The orientation between those rests may be that far off."
+                } else {
+                    "The orientation may be that far off."
+                }
             ),
             sample: None,
         });

@@ -492,6 +492,52 @@ fn corpus() -> Vec<Case> {
                 &["h.csv"],
             )
         }),
+        ("gzip_file", || {
+            // gzip (magic 1f 8b): its remedy is known, not "binary data at byte 1"
+            expect_err(
+                import(
+                    &[file("rec.csv.gz", b"\x1f\x8b\x08\x00\x00\x00\x00\x00")],
+                    &ImportOptions::default(),
+                ),
+                ErrorCode::UnknownFormat,
+                &["rec.csv.gz", "gzip-compressed", "decompress it first"],
+            )
+        }),
+        ("csv_as_calibration", || {
+            let e = Calibration::from_json(&csv_of(&phone(1))).unwrap_err();
+            if (e.line, e.column) != (Some(1), Some(1)) {
+                return Err(format!("at {:?}:{:?}", e.line, e.column));
+            }
+            check_err(
+                &e,
+                ErrorCode::InvalidCalibration,
+                &[
+                    "not a calibration",
+                    "starts with \"t_s,acc_x_mps2,",
+                    "(a CSV recording?)",
+                ],
+            )
+        }),
+        ("too_short_to_calibrate", || {
+            // 28 samples at 400 Hz, 7 at the solver's 100 Hz: what is short and what is
+            // needed, in seconds, not "only 7 samples after block averaging"
+            let r = phone(1);
+            let rec = Recording::new(
+                (0..28).map(|i| i as f64 / 400.0).collect(),
+                r.acc[..28].to_vec(),
+                r.gyr[..28].to_vec(),
+                r.mag.as_ref().map(|m| m[..28].to_vec()),
+            )
+            .map_err(|e| e.to_string())?;
+            expect_err(
+                calibrate(&rec, &CalibrationOptions::default()),
+                ErrorCode::TooFewSamples,
+                &[
+                    "the recording is too short to calibrate: 0.07 s, 7 samples at the solver's 100 Hz",
+                    "tens of seconds",
+                ],
+            )
+        }),
         ("two_samples_calibrate", || {
             // Valid as a recording; far too short to calibrate: a clean error, not a panic.
             let r = phone(1);

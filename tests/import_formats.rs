@@ -403,6 +403,101 @@ fn generic_csv_missing_column_is_named() {
 }
 
 #[test]
+fn a_file_with_too_few_columns_says_it_cannot_be_a_recording() {
+    // Three columns nobody recognises: no mapping could make a recording of them.
+    let e = read_generic_csv("foo,bar,baz\n1,2,3\n4,5,6\n", "few.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn);
+    assert!(
+        e.message
+            .starts_with("the file has 3 columns (foo, bar, baz)")
+            && e.message.contains("needs at least seven"),
+        "{e}"
+    );
+    assert_eq!((e.file.as_deref(), e.line), (Some("few.csv"), Some(1)));
+    // Markup split at its commas is such a file too.
+    let svg = r#"<svg viewBox="0 0 64 64"><path d="M12 46 C20 20, 34 52, 52 18"/></svg>"#;
+    let e = read_generic_csv(svg, "x.svg", None).unwrap_err();
+    assert!(e.message.starts_with("the file has 3 columns"), "{e}");
+    // Named columns, one short: the missing one is named, and why no choice helps.
+    let text = "t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyr_x_radps,gyr_y_radps\n0,0,0,9.8,0,0\n";
+    let e = read_generic_csv(text, "six.csv", None).unwrap_err();
+    assert!(
+        e.message.contains("missing column(s) gyr_z")
+            && e.message
+                .contains("with 6 columns the file cannot hold them all"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_mapping_that_reads_one_column_twice_is_refused() {
+    let s = sim(4.0, 100.0, 1.0);
+    let text = csv_text(&s, "a,b,c,d,e,f,g", ",", [1.0, 1.0, 1.0, 1.0], false);
+    let mapping = ColumnMapping {
+        t: Some(ColumnRef::Index(0)),
+        acc_x: Some(ColumnRef::Index(1)),
+        acc_y: Some(ColumnRef::Index(1)),
+        acc_z: Some(ColumnRef::Index(3)),
+        gyr_x: Some(ColumnRef::Index(4)),
+        gyr_y: Some(ColumnRef::Index(5)),
+        gyr_z: Some(ColumnRef::Name("g".into())),
+        ..Default::default()
+    };
+    let e = read_generic_csv(&text, "m.csv", Some(&mapping)).unwrap_err();
+    assert_eq!(e.code, ErrorCode::InvalidOptions);
+    assert!(
+        e.message
+            .contains("acc_x and acc_y are both mapped to column 2 'b'"),
+        "{e}"
+    );
+    assert_eq!((e.file.as_deref(), e.line), (Some("m.csv"), Some(1)));
+    // By name and by index alike.
+    let by_name = ColumnMapping {
+        acc_y: Some(ColumnRef::Index(2)),
+        gyr_y: Some(ColumnRef::Name("g".into())),
+        ..mapping.clone()
+    };
+    let e = read_generic_csv(&text, "m.csv", Some(&by_name)).unwrap_err();
+    assert!(
+        e.message
+            .contains("gyr_y and gyr_z are both mapped to column 7 'g'"),
+        "{e}"
+    );
+    // The same mapping with its own columns reads.
+    let ok = ColumnMapping {
+        acc_y: Some(ColumnRef::Index(2)),
+        ..mapping
+    };
+    assert!(read_generic_csv(&text, "m.csv", Some(&ok)).is_ok());
+    // A column the header detection took for another quantity is the mapping's: that
+    // quantity is then missing (named), not a duplicate.
+    let named = csv_text(
+        &s,
+        &STD_HEADER[..STD_HEADER.find(",mag").unwrap()],
+        ",",
+        [1.0; 4],
+        false,
+    );
+    let swap = ColumnMapping {
+        gyr_x: Some(ColumnRef::Index(6)),
+        ..Default::default()
+    };
+    let e = read_generic_csv(&named, "n.csv", Some(&swap)).unwrap_err();
+    assert_eq!(e.code, ErrorCode::MissingColumn, "{e}");
+    assert!(e.message.contains("missing column(s) gyr_z"), "{e}");
+    let swap = ColumnMapping {
+        gyr_z: Some(ColumnRef::Index(4)),
+        ..swap
+    };
+    let imp = read_generic_csv(&named, "n.csv", Some(&swap)).unwrap();
+    let (got, want) = (imp.recording.gyr[5], s.gyr[5]);
+    assert!(
+        close(got, DVec3::new(want.z, want.y, want.x), 1e-8),
+        "{got} {want}"
+    );
+}
+
+#[test]
 fn a_file_with_thousands_of_columns_gets_a_short_message() {
     // 5000 unnamed columns: the message names the first 20 and says how many more there are.
     let header: Vec<String> = (0..5000)
@@ -557,6 +652,41 @@ fn binary_empty_and_header_only_inputs_fail_cleanly() {
 }
 
 // ---------------------------------------------------------------- physics checks
+
+#[test]
+fn one_corrupt_cell_is_an_error_at_its_line_not_a_unit_to_convert() {
+    // A rad/s gyro with one cell of 60 at sample 400 (line 402: the header is line 1): the
+    // whole gyro used to be taken for deg/s and divided by 57.3.
+    let mut s = sim(8.0, 100.0, 1.0);
+    s.gyr[400].y = 60.0;
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let e = read_generic_csv(&text, "g.csv", None).unwrap_err();
+    assert_eq!(e.code, ErrorCode::ImplausibleUnits, "{e}");
+    assert_eq!(
+        (e.file.as_deref(), e.line, e.sample),
+        (Some("g.csv"), Some(402), Some(400))
+    );
+    assert!(
+        e.message.contains("reads 60 rad/s at sample 400") && e.message.contains("corrupt"),
+        "{e}"
+    );
+    // The same with an accelerometer cell of 10⁶ (which passed, and put BROAD 05 82° off).
+    let mut s = sim(8.0, 100.0, 1.0);
+    s.acc[500].y = 1e6;
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let e = read_generic_csv(&text, "a.csv", None).unwrap_err();
+    assert_eq!((e.line, e.sample), (Some(502), Some(500)), "{e}");
+    assert!(
+        e.message
+            .contains("accelerometer's y axis reads 1000000 m/s^2"),
+        "{e}"
+    );
+    // A gyro in deg/s labelled rad/s still converts (its turns exceed 50 on many samples).
+    let s = sim(8.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0, 1.0, 180.0 / PI, 1.0], true);
+    let imp = read_generic_csv(&text, "d.csv", None).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+}
 
 #[test]
 fn auto_fix_g_dps_gauss() {

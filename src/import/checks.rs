@@ -14,7 +14,8 @@
 //!   So the sign comes from the platform: iOS (Core Motion) reports acceleration with the
 //!   opposite sign to Android and to this crate (+g up at rest); the phone-app readers negate
 //!   it when the metadata says iOS.
-//! - **Gyroscope unit.** An axis above 50 rad/s or a median magnitude above 8 rad/s is deg/s
+//! - **Gyroscope unit.** An axis above 50 rad/s (on more than two samples: fewer are corrupt
+//!   values, which the validation names) or a median magnitude above 8 rad/s is deg/s
 //!   labelled rad/s (→ × π/180). Subtler cases, and axis order or sign mismatches, are found by
 //!   [`check_gyro_consistency`].
 //! - **Magnetometer unit.** The geomagnetic field is 25–65 µT; the median magnitude tells
@@ -95,12 +96,19 @@ pub(crate) fn fix_units(
             ));
         }
     }
+    // A few samples beyond the limit are corrupt values, not a unit: a gyro in deg/s exceeds
+    // it at every fast turn (the validation then names the first of them).
+    use crate::recording::limits::{GYR_MAX, GYR_MEDIAN_MAX, GYR_SPIKES_MAX};
+    let over = gyr
+        .iter()
+        .filter(|w| w.abs().max_element() > GYR_MAX)
+        .count();
     let gmax = gyr
         .iter()
         .map(|w| w.abs().max_element())
         .fold(0.0, f64::max);
     let gmed = median(gyr.iter().map(|w| w.length()).collect());
-    if gmax > crate::recording::limits::GYR_MAX || gmed > crate::recording::limits::GYR_MEDIAN_MAX {
+    if over > GYR_SPIKES_MAX || gmed > GYR_MEDIAN_MAX {
         if auto_fix {
             gyr.iter_mut().for_each(|w| *w *= PI / 180.0);
             report.push(format!(

@@ -416,9 +416,16 @@ fn read_with(
         report.extend(d.notes);
     }
     if let Some(m) = mapping {
-        for (slot, r) in mapping_refs(m).iter().enumerate() {
+        let refs = mapping_refs(m);
+        for (slot, r) in refs.iter().enumerate() {
             if let Some(r) = r {
                 let i = resolve(&csv, r, slot)?;
+                // The mapping's column is no longer what the header detection took it for.
+                for (other, c) in cols.iter_mut().enumerate() {
+                    if *c == Some(i) && refs[other].is_none() {
+                        *c = None;
+                    }
+                }
                 cols[slot] = Some(i);
                 units[slot] = if csv.headerless {
                     None
@@ -428,12 +435,50 @@ fn read_with(
             }
         }
     }
+    // One column read as two quantities is a wrong mapping (a hand-written template, or the
+    // page's column chooser), never a recording: its two signals would be the same numbers.
+    for a in 0..10 {
+        for b in a + 1..10 {
+            if let (Some(i), Some(j)) = (cols[a], cols[b]) {
+                if i == j {
+                    let name = if csv.headerless {
+                        format!("column {}", i + 1)
+                    } else {
+                        format!(
+                            "column {} '{}'",
+                            i + 1,
+                            super::name_list(&csv.header[i..=i])
+                        )
+                    };
+                    return Err(Error::new(
+                        ErrorCode::InvalidOptions,
+                        format!(
+                            "{} and {} are both mapped to {name}: each quantity needs a column of its own",
+                            SLOTS[a], SLOTS[b]
+                        ),
+                    )
+                    .in_file(file)
+                    .at_line(csv.header_line));
+                }
+            }
+        }
+    }
     let missing: Vec<&str> = (0..7)
         .filter(|&s| cols[s].is_none())
         .map(|s| SLOTS[s])
         .collect();
     if !missing.is_empty() {
-        let msg = if lin_acc && (1..4).all(|s| cols[s].is_none()) {
+        let n = csv.header.len();
+        let unrecognised = n < 7 && cols.iter().all(Option::is_none);
+        let mut msg = if unrecognised {
+            // No mapping can help: the file is not a table of an IMU's samples (a note, a
+            // reference, markup split at its commas), so no column chooser is offered for it.
+            format!(
+                "the file has {n} column{} ({}), and a recording needs at least seven: the time, the accelerometer's x, y, z and the gyroscope's x, y, z",
+                if n == 1 { "" } else { "s" },
+                super::name_list(&csv.header)
+            )
+        } else if lin_acc && (1..4).all(|s| cols[s].is_none()) {
             format!(
                 "the file has only gravity-free (linear) acceleration columns; self-calibration needs the raw accelerometer (with gravity). Missing: {}",
                 missing.join(", ")
@@ -445,6 +490,11 @@ fn read_with(
                 super::name_list(&csv.header)
             )
         };
+        if n < 7 && !unrecognised {
+            msg.push_str(&format!(
+                "; with {n} columns the file cannot hold them all: a recording needs at least seven"
+            ));
+        }
         return Err(Error::new(ErrorCode::MissingColumn, msg)
             .in_file(file)
             .at_line(csv.header_line));

@@ -923,6 +923,14 @@ fn decode<'a>(name: &str, bytes: &'a [u8]) -> Result<Cow<'a, str>> {
     if bytes.starts_with(&[0xFE, 0xFF]) {
         return utf16(true);
     }
+    // (a compressed file is data too, but its remedy is known)
+    if bytes.starts_with(&[0x1F, 0x8B]) {
+        return Err(Error::new(
+            ErrorCode::UnknownFormat,
+            "this is gzip-compressed data: decompress it first (gunzip, or your archive tool); CSV, JSON and zip are read",
+        )
+        .in_file(name));
+    }
     let binary = |at: usize| {
         Error::new(
             ErrorCode::UnknownFormat,
