@@ -19,13 +19,14 @@ const FORMATS = ['generic_csv', 'sensor_logger', 'phyphox', 'json'];
 
 const USAGE = `usage:
   imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--prior FILE] [--earth-field F,I] [--place LAT,LON[,YYYY-MM-DD]]
-                        [--format F] [--import-options FILE] [--strict] [--json]
-  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--json]
+                        [--format F] [--import-options FILE] [--strict] [--force] [--json]
+  imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--force] [--json]
   imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
                        (also writes <stem>.ref.csv and <stem>.truth.json beside FILE)
   imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--truth FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
-  imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
+  imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--force] [--json]
   imu-selfcal demo [--json]
+  imu-selfcal --version
 
 formats: ${FORMATS.join(', ')} (default: detected from the content)
 --options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix,
@@ -40,6 +41,8 @@ filter (default: the trajectory.csv beside <calibrated.csv>, when there is one)
 column?, sample?}} (code USAGE for bad usage), the message on stderr as without --json
 --strict: exit 1 (after writing every file) when the calibration is flagged PRIOR_CONFLICT, i.e. not
 to be trusted; without it that is a warning only, and calibration.json keeps the flag either way
+--force: replace an existing output file that this command did not write (without it that is refused:
+an input, a reference or a file of yours is never replaced by accident); an input file never is
 \`imu-selfcal <command> --help\`: what the command does and writes
 exit codes: 0 success, 1 bad input (a file, or a value the library refuses as physically implausible),
 2 bad usage (unknown command or flag, a missing or stray argument, a value not of its flag's form)`;
@@ -47,12 +50,12 @@ exit codes: 0 success, 1 bad input (a file, or a value the library refuses as ph
 /** `imu-selfcal <command> --help`: the command's own usage, what it reads and what it writes. */
 const COMMAND_HELP = {
   calibrate: `usage: imu-selfcal calibrate <file|folder> [--out DIR] [--options FILE] [--prior FILE] [--earth-field F,I]
-                             [--place LAT,LON[,YYYY-MM-DD]] [--format F] [--import-options FILE] [--strict] [--json]
+                             [--place LAT,LON[,YYYY-MM-DD]] [--format F] [--import-options FILE] [--strict] [--force] [--json]
 
 Calibrates the 42 parameters of the recording's sensors and reconstructs its trajectory, on this
 machine. <file|folder>: a CSV or JSON recording, a Sensor Logger folder or zip, a phyphox export.
 Writes four files into DIR (default: <stem>.selfcal beside the input; files of an earlier run
-there are replaced, an input file never is):
+there are replaced, other files of these names only with --force, an input file never is):
   calibration.json    the parameters with 1-sigma, the noise levels, the warnings that qualify the
                       calibration (e.g. PRIOR_CONFLICT, ONE_POSE) and what it was made from; give it
                       to \`apply\`, or to a later calibration with --prior
@@ -66,13 +69,15 @@ there are replaced, an input file never is):
 --earth-field F,I     the earth's field there: intensity µT, inclination deg (checks the heading)
 --place LAT,LON[,D]   the same from the World Magnetic Model, plus normal gravity; places the GeoJSON
 --strict              exit 1 (after writing) when the calibration is flagged PRIOR_CONFLICT
+--force               replace files of these names in DIR that an earlier run did not write
 --json                the summary as one JSON document on stdout`,
-  apply: `usage: imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--json]
+  apply: `usage: imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--force] [--json]
 
 Corrects another recording of the same sensor with a saved calibration. Writes the corrected
 signals to FILE (default: <stem>.calibrated.csv beside the input). The warnings the calibration was
 saved with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
---strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT`,
+--strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT
+--force               replace FILE when it exists (without it that is refused: it may be yours)`,
   simulate: `usage: imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
 
 Simulates a recording with known sensor errors (DESIGN §9). Scenarios: torso_walk, phone_check,
@@ -90,10 +95,11 @@ position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Write
 --truth FILE          a simulation's <stem>.truth.json, for the accelerometer and gyroscope RMSE against
                       the true signals; every sample is then scored, as bench:accuracy scores a
                       simulation (default: the one simulate wrote beside <stem>.ref.csv)`,
-  columns: `usage: imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--json]
+  columns: `usage: imu-selfcal columns <file.csv> [--out TEMPLATE.json] [--force] [--json]
 
 Lists a CSV's columns and what the header detection made of them; with --out, writes a mapping
-template to edit and pass as --import-options.`,
+template to edit and pass as --import-options (an existing TEMPLATE.json, perhaps edited, is
+replaced only with --force).`,
   demo: `usage: imu-selfcal demo [--json]
 
 Calibrates the bundled sample recording (a simulated walk) and prints the before/after table
@@ -123,7 +129,7 @@ function ioError(what, e, file) {
 function makeOutputFolder(dir) {
   let created;
   try {
-    created = fs.mkdirSync(dir, { recursive: true });
+    created = mkdirs(dir);
   } catch (e) {
     throw ioError(`cannot create the output folder ${dir}`, e, dir);
   }
@@ -133,6 +139,21 @@ function makeOutputFolder(dir) {
     throw ioError(`cannot write into the output folder ${dir}`, e, dir);
   }
   return created;
+}
+
+/**
+ * `mkdir -p`, one level at a time: Node 20's `mkdirSync(…, {recursive: true})` loops for ever
+ * where a parent cannot take folders (`--out /proc/x`). Returns the first folder created, as
+ * the recursive form does (undefined when `dir` existed).
+ */
+function mkdirs(dir) {
+  const missing = [];
+  for (let d = path.resolve(dir); !fs.existsSync(d); d = path.dirname(d)) {
+    missing.push(d);
+    if (path.dirname(d) === d) break;
+  }
+  for (const d of missing.reverse()) fs.mkdirSync(d);
+  return missing[0];
 }
 
 /** Remove the (empty) folders makeOutputFolder created, from `dir` up to `created`. */
@@ -250,6 +271,38 @@ function guardOutput(out, inputs) {
       const how = path.resolve(out) === path.resolve(i.path) ? '' : ` (--out ${out} is the same file)`;
       throw Object.assign(new Error(`refusing to overwrite the input file ${i.path}${how}`), { code: 'IO', file: i.path });
     }
+  }
+}
+
+/**
+ * An existing file at `out` that this command did not write is the user's: replacing it loses
+ * data (a reference, a recording, a hand-edited template), so it is refused unless --force.
+ * A symbolic link is refused too: writing would replace the file it points to. `ours`: the
+ * file is known to be an earlier run's output (calibrate's folder with its calibration.json).
+ */
+function guardExisting(out, force, ours = false) {
+  let st;
+  try {
+    st = fs.lstatSync(out);
+  } catch {
+    return; // (nothing there: written anew)
+  }
+  if (force) return;
+  if (st.isSymbolicLink()) {
+    throw Object.assign(new Error(`refusing to write through the symbolic link ${out} (it would replace ${fs.readlinkSync(out)}); give --force to do so, or another --out`), { code: 'IO', file: out });
+  }
+  if (ours) return;
+  if (st.isDirectory()) throw Object.assign(new Error(`${out} is a folder, not a file`), { code: 'IO', file: out });
+  throw Object.assign(new Error(`refusing to replace ${out}: it exists, and this command did not write it (give --force to replace it, or another --out)`), { code: 'IO', file: out });
+}
+
+/** Is `dir` the output folder of an earlier calibrate run (its calibration.json is one)? */
+function isEarlierRun(dir) {
+  try {
+    lib.parseCalibration(fs.readFileSync(path.join(dir, 'calibration.json'), 'utf8'));
+    return true;
+  } catch {
+    return false;
   }
 }
 
@@ -398,8 +451,9 @@ function importFrom(p, o) {
       e.message = `import options file ${file}: ${e.message}`;
       e.file ??= file;
     }
-    // Columns whose names say nothing: say how to choose them.
-    if (e.code === 'MISSING_COLUMN' && inputs.length === 1 && !/linear/.test(e.message)) {
+    // Columns whose names say nothing: say how to choose them (not when the file has too few
+    // columns to be a recording, or only gravity-free ones: no choice can help there).
+    if (e.code === 'MISSING_COLUMN' && inputs.length === 1 && !/linear|needs at least seven/.test(e.message)) {
       e.message += `. Choose them by hand: \`imu-selfcal columns ${p}\` lists the columns and writes a template for --import-options`;
     }
     throw e;
@@ -516,6 +570,9 @@ async function cmdCalibrate(args, o) {
   // the prior's file is an input too (R7: `--prior rec.selfcal/calibration.json` was replaced)
   const guarded = o.prior !== undefined ? [...inputs, { path: path.resolve(o.prior) }] : inputs;
   for (const f of files) guardOutput(f, guarded);
+  // an earlier run's four files are replaced (the help says so); anyone else's are not
+  const earlier = isEarlierRun(outDir);
+  for (const f of files) guardExisting(f, o.force, earlier);
   // The folder is made (or found unusable) before the solve, which may take minutes.
   const created = makeOutputFolder(outDir);
   const bar = progressBar(!o.json);
@@ -574,7 +631,7 @@ async function cmdCalibrate(args, o) {
   const lines = [];
   lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${rec.length} samples, ${fmt(rec.duration, 1)} s${rec.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
   for (const r of imp.report) lines.push(`  import: ${r}`);
-  if (unix) lines.push(`  time: t = 0 s is ${new Date(imp.timeOriginS * 1000).toISOString()} (Unix ${imp.timeOriginS.toFixed(3)} s); trajectory.csv has t_unix_s`);
+  if (unix) lines.push(`  time: t = 0 s is ${new Date(Math.round(imp.timeOriginS * 1000)).toISOString()} (Unix ${imp.timeOriginS.toFixed(3)} s); trajectory.csv has t_unix_s`);
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
   lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
@@ -620,6 +677,7 @@ async function cmdApply(args, o) {
   const { inputs, imp } = importFrom(src, o);
   const out = o.out || path.join(path.dirname(src), `${stemOf(src)}.calibrated.csv`);
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
+  guardExisting(out, o.force);
   const corrected = lib.apply(calibration, imp.recording);
   writePieces(out, lib.toCalibratedCsvChunks(corrected));
   // what applying it found (e.g. MAG_NOT_CALIBRATED: a calibration made without a magnetometer)
@@ -880,6 +938,7 @@ async function cmdColumns(args, o) {
   const template = { format: 'generic_csv', mapping: layout.detected };
   if (o.out) {
     guardOutput(o.out, inputs);
+    guardExisting(o.out, o.force);
     fs.writeFileSync(o.out, JSON.stringify(template, null, 2) + '\n');
   }
   if (o.json) {
@@ -929,6 +988,11 @@ async function main() {
     process.stdout.write(USAGE + '\n');
     process.exit(0);
   }
+  if (argv[0] === '--version' || argv[0] === '-v' || argv[0] === 'version') {
+    const pkg = JSON.parse(fs.readFileSync(new URL('../package.json', import.meta.url), 'utf8'));
+    process.stdout.write(`imu-selfcal ${pkg.version}\n`);
+    process.exit(0);
+  }
   const [cmd, ...raw] = argv;
   // `--duration -1` would be refused by parseArgs as ambiguous: join negative numbers so that
   // the value reaches the library, which names what is wrong with it.
@@ -961,6 +1025,7 @@ async function main() {
         gravity: { type: 'string' },
         trajectory: { type: 'string' },
         strict: { type: 'boolean' },
+        force: { type: 'boolean' },
         help: { type: 'boolean', short: 'h' },
       },
     });
@@ -976,11 +1041,11 @@ async function main() {
   if (!f) throw new UsageError(`unknown command '${cmd}'`);
   // A flag the command does not read would be ignored without a word (`simulate --options`).
   const flags = {
-    calibrate: ['out', 'options', 'prior', 'earth-field', 'place', 'format', 'import-options', 'strict', 'json'],
-    apply: ['out', 'format', 'import-options', 'strict', 'json'],
+    calibrate: ['out', 'options', 'prior', 'earth-field', 'place', 'format', 'import-options', 'strict', 'force', 'json'],
+    apply: ['out', 'format', 'import-options', 'strict', 'force', 'json'],
     simulate: ['seed', 'duration', 'rate', 'poses', 'out', 'json'],
     evaluate: ['trajectory', 'truth', 'gravity', 'format', 'import-options', 'json'],
-    columns: ['out', 'json'],
+    columns: ['out', 'force', 'json'],
     demo: ['json'],
   }[cmd];
   const stray = Object.keys(parsed.values).filter((k) => !flags.includes(k));

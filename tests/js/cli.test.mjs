@@ -1,7 +1,7 @@
 // The CLI, spawned as a user would run it.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync, linkSync, readdirSync } from 'node:fs';
+import { mkdtempSync, readFileSync, writeFileSync, existsSync, mkdirSync, statSync, copyFileSync, linkSync, readdirSync, rmSync, symlinkSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { lib, cli, BROAD, sensorLoggerFiles, phyphoxFiles } from './helpers.mjs';
@@ -191,7 +191,8 @@ test('a calibration flagged PRIOR_CONFLICT keeps the flag in calibration.json; a
   const ap = cli(['apply', join(out, 'calibration.json'), good, '--out', join(dir, 'wrist-applied.csv')]);
   assert.equal(ap.status, 0, ap.stderr);
   assert.match(ap.stderr, /warning: CALIBRATION_WARNINGS: the calibration applied was made with \d+ warning\(s\), .*PRIOR_CONFLICT \(the data do not fit/);
-  const aps = cli(['apply', join(out, 'calibration.json'), good, '--out', join(dir, 'wrist-applied.csv'), '--strict']);
+  // (the file of the run before: replaced only with --force)
+  const aps = cli(['apply', join(out, 'calibration.json'), good, '--out', join(dir, 'wrist-applied.csv'), '--strict', '--force']);
   assert.equal(aps.status, 1, aps.stderr);
   assert.ok(existsSync(join(dir, 'wrist-applied.csv')));
   // the same recording with its axes right: no flag, --strict passes
@@ -580,6 +581,58 @@ test('never overwrites the input through a hard link to it', () => {
   const c = cli(['apply', t.cal, input, '--out', calLink]);
   assert.equal(c.status, 1, c.stderr);
   assert.match(c.stderr, /refusing to overwrite the input file .*calibration\.json/);
+});
+
+test('--version (and -v) prints the package version', () => {
+  const { version } = JSON.parse(readFileSync(new URL('../../package.json', import.meta.url), 'utf8'));
+  for (const flag of ['--version', '-v']) {
+    const r = cli([flag]);
+    assert.equal(r.status, 0, r.stderr);
+    assert.equal(r.stdout, `imu-selfcal ${version}\n`);
+  }
+});
+
+test('never replaces a file it did not write without --force, nor writes through a symbolic link', () => {
+  const t = tiny();
+  const d = join(t.d, 'mine');
+  mkdirSync(d, { recursive: true });
+  const keep = (f, text) => (writeFileSync(f, text), () => assert.equal(readFileSync(f, 'utf8'), text, `${f} was replaced`));
+  // apply onto a reference (or any file of the user's)
+  const ref = join(d, 'walk.ref.csv');
+  const refKept = keep(ref, 't_s,qw,qx,qy,qz\n0,1,0,0,0\n');
+  const a = cli(['apply', t.cal, t.src, '--out', ref]);
+  assert.equal(a.status, 1, a.stderr);
+  assert.match(a.stderr, /^imu-selfcal: IO: refusing to replace .*walk\.ref\.csv: it exists, and this command did not write it \(give --force to replace it, or another --out\)\n$/);
+  refKept();
+  // columns onto an edited template
+  const tpl = join(d, 'template.json');
+  const tplKept = keep(tpl, '{"format": "generic_csv", "mapping": {"t": 0}}\n');
+  const c = cli(['columns', t.src, '--out', tpl]);
+  assert.equal(c.status, 1, c.stderr);
+  tplKept();
+  assert.equal(cli(['columns', t.src, '--out', tpl, '--force']).status, 0);
+  // calibrate into a folder of the user's that holds a trajectory.csv (no earlier run there)
+  const trajKept = keep(join(d, 'trajectory.csv'), 'my own notes\n');
+  const k = cli(['calibrate', t.src, '--out', d]);
+  assert.equal(k.status, 1, k.stderr);
+  assert.match(k.stderr, /refusing to replace .*trajectory\.csv/);
+  trajKept();
+  assert.ok(!existsSync(join(d, 'calibration.json')), 'nothing written before the refusal');
+  // a symbolic link is not written through (not even in an earlier run's folder)
+  const run = join(t.d, 'run');
+  assert.equal(cli(['calibrate', t.src, '--out', run]).status, 0);
+  const other = join(t.d, 'precious.csv');
+  const otherKept = keep(other, 'precious\n');
+  rmSync(join(run, 'trajectory.csv'));
+  symlinkSync(other, join(run, 'trajectory.csv'));
+  const s2 = cli(['calibrate', t.src, '--out', run]);
+  assert.equal(s2.status, 1, s2.stderr);
+  assert.match(s2.stderr, /refusing to write through the symbolic link .*trajectory\.csv \(it would replace .*precious\.csv\)/);
+  otherKept();
+  // an earlier run's own files are replaced, as the help says
+  rmSync(join(run, 'trajectory.csv'));
+  assert.equal(cli(['calibrate', t.src, '--out', run]).status, 0);
+  assert.match(readFileSync(join(run, 'trajectory.csv'), 'utf8'), /^t_s,qw,/);
 });
 
 test('simulate: --duration is the motion between two 5-s rests, said in the output; never overwrites a reference or truth file it did not write', () => {
