@@ -143,6 +143,9 @@ function showError(e, context, title) {
   }
   $('error-code').textContent = code;
   $('error-message').textContent = message;
+  // what to do next: bad options fail every source alike, so another file would not help
+  $('error-hint').textContent =
+    code === 'INVALID_OPTIONS' && !title ? 'The page is still working: correct the option under Options, then run again (the sample and your files use the same options).' : 'The page is still working: try another file, or run the sample.';
   const where = [];
   if (e && e.file) where.push(`file ${e.file}`);
   else if (context) where.push(context);
@@ -155,6 +158,7 @@ function showError(e, context, title) {
   err.hidden = false;
   $('status').hidden = true;
   markPrevious('kept');
+  markSource(state.current?.src.kind); // the highlighted source is that of the results shown
   setState('error');
   err.scrollIntoView({ block: 'nearest', behavior: 'smooth' });
 }
@@ -245,12 +249,16 @@ function markPrevious(mode) {
 function checkOptionsChanged() {
   const cur = state.current;
   let now;
+  let valid = true;
   try {
-    now = cur && JSON.stringify(options(cur.src));
+    const o = cur && options(cur.src);
+    now = cur && JSON.stringify(o);
+    if (o) lib.validateOptions(o);
   } catch {
-    now = 'invalid'; // (running says what is wrong with them)
+    // (running says what is wrong with them; "Run again" would only fail the same way)
+    valid = false;
   }
-  const changed = Boolean(cur) && !state.controller && now !== JSON.stringify(cur.opts);
+  const changed = Boolean(cur) && !state.controller && valid && now !== JSON.stringify(cur.opts);
   updateOptActive();
   $('opt-changed').hidden = !changed;
   $('opt-changed-text').textContent = changed ? `Options changed — run again to apply them to ${cur.src.name}; the results shown used the previous options.` : '';
@@ -323,7 +331,7 @@ function renderEarthNote(src, opts, earthCleared) {
   btn.hidden = true;
   if (opts.earth_field) {
     const from = state.earthFrom?.label ?? 'typed in under Options';
-    text = `The heading was checked against the earth field set under Options: ${opts.earth_field.magnitude_ut} µT, inclination ${opts.earth_field.inclination_deg}° (${from}). If it is not where ${src.kind === 'sample' ? 'the sample was simulated' : 'this was recorded'}, its warnings are false.`;
+    text = `The heading was checked against the earth field set under Options: ${opts.earth_field.magnitude_ut} µT, inclination ${opts.earth_field.inclination_deg}° (${from}).${src.kind === 'sample' && state.earthFrom?.kind === 'sample' ? '' : ` If it is not where ${src.kind === 'sample' ? 'the sample was simulated' : 'this was recorded'}, its warnings are false.`}`;
     btn.hidden = false;
   } else if (earthCleared) {
     text = `The earth field the sample set under Options (${earthCleared.f} µT, ${earthCleared.i}°: the simulated place's) was cleared: it is not where ${src.name} was recorded. Look up your place under Options → World Magnetic Model to have its heading checked.`;
@@ -463,6 +471,7 @@ async function calibrateSource(src) {
       $('btn-run-again').focus();
       announce($('status-line').textContent);
       markPrevious(null); // the status card says whose they are
+      markSource(state.current?.src.kind); // the highlighted source is the results' again
       setState(state.current ? 'results' : 'idle');
       return;
     }
@@ -754,6 +763,9 @@ function offerColumns(file, refs) {
   } catch {
     return false;
   }
+  // Fewer than seven columns cannot hold a recording, whatever their names (the import's
+  // error says so): a chooser there would only lead to a second error.
+  if (layout.columns.length < 7) return false;
   state.columns = { file, refs };
   $('columns-file').textContent = file.name;
   $('columns-info').textContent = `The columns of ${file.name} were not recognised: choose them below.`;
@@ -825,6 +837,16 @@ function importWithColumns() {
     $('columns-msg').textContent = `Choose a column for ${humanColumns(missing)}.`;
     $(`col-${missing[0]}`).focus();
     return;
+  }
+  // one column for two quantities (the library refuses it too; here in the chooser's words)
+  const picked = Object.entries(mapping).filter(([k]) => !k.endsWith('_unit'));
+  for (const [role, col] of picked) {
+    const same = picked.filter(([, c]) => c === col).map(([r]) => r);
+    if (same.length > 1) {
+      $('columns-msg').textContent = `${humanColumns(same).replace(/^./, (x) => x.toUpperCase())} are ${same.length === 2 ? 'both' : 'all'} column ${col + 1}: choose a column of its own for each.`;
+      $(`col-${role}`).focus();
+      return;
+    }
   }
   let imp;
   try {
@@ -1058,11 +1080,36 @@ function startYaw(tr, i, ref, k) {
   return null;
 }
 
+/**
+ * The magnetometer weight where the field is homogeneous: Tukey's weight (1 − u²/c²)² of a
+ * 3-D residual that is noise alone (u² ~ χ²₃, so E w = 1 − 6/c² + 15/c⁴: 0.76 at the default
+ * c = 4.685); 1 without robust weights. A weight at this level is not a partly disturbed field.
+ */
+function homogeneousWeight(opts) {
+  const o = lib.validateOptions(opts);
+  if (!o.robust) return 1;
+  const c2 = o.tukey_c * o.tukey_c;
+  return 1 - 6 / c2 + 15 / (c2 * c2);
+}
+
 /** Decimated path, colour parameters, rest markers and loop closures for the two views. */
 function preparePath(result, opts, refPos) {
   const tr = result.trajectory;
   const N = tr.t.length;
   const stride = Math.max(1, Math.ceil(N / MAX_PATH_POINTS));
+  // The path's magnetic colour: the weight's mean over ±⅛ s (at least the decimation's step:
+  // one sample's weight swings with its noise) against the homogeneous level, so that a
+  // homogeneous field is drawn as one (teal) and only a disturbance dips.
+  const level = homogeneousWeight(opts);
+  const rate = N > 1 ? (N - 1) / (tr.t[N - 1] - tr.t[0] || 1) : 1;
+  const half = Math.max(Math.ceil(stride / 2), Math.round(rate / 8));
+  const cum = new Float64Array(N + 1);
+  for (let i = 0; i < N; i++) cum[i + 1] = cum[i] + tr.magWeight[i];
+  const meanWeight = (i) => {
+    const a = Math.max(0, i - half);
+    const b = Math.min(N, i + half + 1);
+    return (cum[b] - cum[a]) / (b - a);
+  };
   const n = Math.ceil(N / stride);
   const p = new Float64Array(3 * n);
   const uTime = new Float32Array(n);
@@ -1079,7 +1126,7 @@ function preparePath(result, opts, refPos) {
       if (v > box.max[a]) box.max[a] = v;
     }
     uTime[k] = (tr.t[i] - t0) / T;
-    uMag[k] = tr.magWeight[i];
+    uMag[k] = Math.min(1, meanWeight(i) / level);
   }
   const meanPos = (s) => {
     const q = [0, 0, 0];
@@ -1135,7 +1182,9 @@ function preparePath(result, opts, refPos) {
     pathReach = Math.max(pathReach, dist(tr.p, N - 1, tr.p, 0));
     stats = { refReach, pathReach, endError: dist(tr.p, N - 1, ref, kEnd), worst: refPos.t ? Math.max(worst, dist(tr.p, N - 1, ref, kEnd)) : null };
   }
-  return { n, p, uTime, uMag, box, rest, loops, ref, turned, stats, heading: tr.heading };
+  // north is checked only against a declared earth field: otherwise the axes' words say so
+  const checked = tr.headingReference?.is_earth_field === true;
+  return { n, p, uTime, uMag, box, rest, loops, ref, turned, stats, heading: tr.heading, checked };
 }
 
 function renderLegend(mode, path) {
@@ -1158,12 +1207,14 @@ function renderLegend(mode, path) {
 /** The axes' words by what the heading is referred to (north only when it is absolute). */
 const AXIS_WORDS = {
   absolute: ['x east, y north (magnetic)', 'east–north–up (magnetic north)'],
+  // absolute, but no earth field was declared to check the field against
+  unchecked: ['x east, y north (magnetic, unchecked)', "east–north–up (magnetic north, if the field the heading was taken from is the earth's: see the summary)"],
   local: ['x, y level; heading from a local field, not north', 'level x, y and up; the heading is a local field\'s, not north'],
   relative: ['x, y level; heading 0 at the start, not north', 'level x, y and up; the heading is 0 at the start (no magnetometer heading), not north'],
 };
 
 function renderHeadingLabels(path) {
-  const w = AXIS_WORDS[path.heading] ?? AXIS_WORDS.absolute;
+  const w = path.heading === 'absolute' && !path.checked ? AXIS_WORDS.unchecked : (AXIS_WORDS[path.heading] ?? AXIS_WORDS.absolute);
   $('view3d-caption').textContent = `Positions in metres, ${w[1]}.`;
   topView.axisWords = w[0];
   topView.draw();
@@ -1256,7 +1307,15 @@ function renderMetrics(src, result, scores) {
     // the likely cause, when the page knows it: one rest pose leaves the accelerometer's bias
     // across gravity open, which is what the accelerometer rows measure
     const onePose = result.summary.warnings.some((x) => x.code === 'ONE_POSE');
-    if (onePose && [...worseKeys].some((k) => ACC_ROWS.has(k))) {
+    // The oracle row has the best constant bias removed: when it is worse too, a bias is not
+    // the whole story (the accelerometer's scale factors or axes were fitted worse than the
+    // raw ones for this motion), and the one-pose advice alone would mislead.
+    const notBias = worseKeys.has('integrated_acc_position_10s_best_bias_m');
+    if (notBias && [...worseKeys].some((k) => ACC_ROWS.has(k))) {
+      w.append(
+        " Not only a bias: with the best constant bias removed (the oracle row) the calibrated accelerometer is still worse, so its fitted scale factors or axes do worse than the raw ones on this recording's motion — their σ are in the table of the 42 parameters (a σ near the prior σ: the motion did not determine them).",
+      );
+    } else if (onePose && [...worseKeys].some((k) => ACC_ROWS.has(k))) {
       const a = el('a', { href: '#res-tip', textContent: 'the advice above (one rest pose)' });
       a.addEventListener('click', (e) => {
         e.preventDefault();
@@ -1282,7 +1341,7 @@ function renderMetrics(src, result, scores) {
 function renderCaveat(cal, path) {
   const p10 = cal?.position_10s_m;
   $('traj-caveat').textContent =
-    'Positions from an IMU alone drift between rests (only the rests, and a declared loop closure, hold them): read the path as a sketch, not a survey.' +
+    'Positions from an IMU alone drift between rests (a rest stops the velocity, not the position; only a declared loop closure ties a position): read the path as a sketch, not a survey.' +
     (Number.isFinite(p10) ? ` Against the reference, the calibrated position is off by ${fmt(p10)} m after 10 s of free integration (before/after table).` : '');
   // Beside the drawing, in words: how far the reference says the device went, and how far the
   // drawn path is from it (a path of metres for a device that moved centimetres is drift).
@@ -1295,6 +1354,10 @@ function renderCaveat(cal, path) {
   let text = `The reference: the device was never more than ${m(st.refReach)} from where it started. The drawn path reaches ${m(st.pathReach)} from its start and ends ${m(st.endError)} from the reference's end point${st.worst !== null ? ` (at worst ${m(st.worst)} from it)` : ''}.`;
   if (st.endError > Math.max(0.5, 2 * st.refReach) || st.pathReach > Math.max(1, 3 * st.refReach)) {
     text += ` Most of the drawn motion is integration drift, not movement of the device.`;
+    note.classList.add('drift');
+  } else if (st.endError > Math.max(0.5, st.refReach)) {
+    // the shape may hold, but the drift by the end exceeds everything the device did
+    text += ` By its end the path is off by more than the device ever went from its start: where it ends means little.`;
     note.classList.add('drift');
   }
   note.textContent = text;
@@ -1331,9 +1394,12 @@ function renderParams(result, truth) {
     if (tv) {
       const v = tv.get(p.name);
       const z = v === undefined || !(p.sigma > 0) ? null : Math.abs(p.value - v) / p.sigma;
+      // green only where the data determined the parameter: elsewhere its σ is about the
+      // prior's, and a small |err|/σ says only that the truth was drawn within the prior
+      const good = z !== null && z <= 2 && p.observable;
       cells.push(
         el('td', { className: 'num', textContent: fmt(v) }),
-        el('td', { className: `num ${z === null ? '' : z <= 2 ? 'better' : z > 3 ? 'worse' : ''}`, textContent: z === null ? '—' : z.toFixed(1) }),
+        el('td', { className: `num ${z === null ? '' : good ? 'better' : z > 3 ? 'worse' : ''}`, title: z !== null && !p.observable ? `${obsWords(p)}: σ is about the prior's` : '', textContent: z === null ? '—' : z.toFixed(1) }),
       );
     }
     cells.push(
@@ -1359,7 +1425,9 @@ function renderSummary(result, ms, opts) {
   const row = (k, v) => dl.append(el('dt', { textContent: k }), el('dd', { textContent: v }));
   row('termination', s.termination);
   row('iterations', `${s.iterations} (${s.passes} passes over the data, ${s.gradient_only_passes} of them gradient only)`);
-  row('cost', `${fmt(s.initial_cost, 4)} → ${fmt(s.final_cost, 4)}`);
+  // (a cost of 10⁵–10¹² in digits, as the one after it: "106,200 → 8366", not "1.062e+5 → 8366")
+  const cost = (v) => (Math.abs(v) >= 1e5 && Math.abs(v) < 1e12 ? Number(v.toPrecision(4)).toLocaleString('en') : fmt(v, 4));
+  row('cost', `${cost(s.initial_cost)} → ${cost(s.final_cost)}`);
   row('solver time', `${(s.time_ms / 1000).toFixed(2)} s (total in the worker ${(ms / 1000).toFixed(2)} s)`);
   row('samples', s.solver_samples === s.samples ? String(s.samples) : `${s.samples} (${s.solver_samples} in the adjustment)`);
   row('rest periods', String(s.rest_periods));
@@ -1447,10 +1515,10 @@ function render(src, result, ms, opts, extra = {}) {
     }
   }
   $('res-title').replaceChildren(...breakable(src.name));
-  $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 3)} Hz · ${rec.hasMag ? (opts.use_magnetometer ? '9-DoF' : '9-DoF, magnetometer not used') : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
+  $('res-sub').textContent = `${rec.length} samples · ${fmtDuration(rec.duration)} · ${fmt(rec.length > 1 ? (rec.length - 1) / rec.duration : 0, 5)} Hz · ${rec.hasMag ? (opts.use_magnetometer ? '9-DoF' : '9-DoF, magnetometer not used') : '6-DoF (no magnetometer)'} · calibrated in ${(ms / 1000).toFixed(1)} s on this device`;
   const rep = $('res-report');
   // (a line is text, or a function of the options that makes its item; units as they are written)
-  rep.replaceChildren(...src.report.map((r) => (typeof r === 'function' ? r(opts) : el('li', { textContent: r.replace(/m\/s\^2/g, 'm/s²') }))));
+  rep.replaceChildren(...src.report.map((r) => (typeof r === 'function' ? r(opts) : el('li', { textContent: r.replace(/m\/s\^2/g, 'm/s²').replace(/\buT\b/g, 'µT') }))));
   // The one thing the user can do better next time (bench: extra rest poses take the simulated
   // position @ 10 s from 4–8 m to 0.4–0.6 m).
   const onePose = result.summary.warnings.find((w) => w.code === 'ONE_POSE');
@@ -1477,7 +1545,7 @@ function render(src, result, ms, opts, extra = {}) {
   view3d.setPath(path, state.colorMode);
   topView.setPath(path, state.colorMode);
   renderLegend(state.colorMode, path);
-  plots.setData(rec, result.corrected, result.trajectory, result.restPeriods);
+  plots.setData(rec, result.corrected, result.trajectory, result.restPeriods, homogeneousWeight(opts));
   plots.show(state.sensor);
   renderParams(result, src.reference?.truth);
   $('params-truth').hidden = !src.reference?.truth;
@@ -1660,7 +1728,22 @@ async function compileWasm() {
 
 /** Mark the table boxes whose table is wider than they are (a hint and edge shadows show it scrolls). */
 function watchOverflow() {
-  const check = (w) => w.classList.toggle('scrolls', w.scrollWidth > w.clientWidth + 1);
+  // A box that scrolls is a tab stop (its keys scroll it) named as one; one that does not is
+  // neither: a stop that does nothing, called "scrolls sideways", misleads.
+  const check = (w) => {
+    const scrolls = w.scrollWidth > w.clientWidth + 1;
+    w.classList.toggle('scrolls', scrolls);
+    w.dataset.label ??= w.getAttribute('aria-label');
+    if (scrolls) {
+      w.tabIndex = 0;
+      w.setAttribute('role', 'region');
+      w.setAttribute('aria-label', w.dataset.label);
+    } else {
+      w.removeAttribute('tabindex');
+      w.removeAttribute('role');
+      w.removeAttribute('aria-label');
+    }
+  };
   const ro = new ResizeObserver((entries) => entries.forEach((e) => check(e.target)));
   for (const w of document.querySelectorAll('#results .table-wrap')) {
     ro.observe(w);

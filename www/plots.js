@@ -202,12 +202,16 @@ export class Plots {
     if (this.wt && Math.abs(this.wt.width - w) > 2) this.wt.setSize({ width: w, height: this.wt.height });
   }
 
-  /** `raw`, `cal`: recording data; `traj`: the trajectory (t, magWeight); `rest`: spans. */
-  setData(raw, cal, traj, rest) {
+  /**
+   * `raw`, `cal`: recording data; `traj`: the trajectory (t, magWeight); `rest`: spans;
+   * `level`: the weight of a homogeneous field (noise alone), drawn as a dashed line.
+   */
+  setData(raw, cal, traj, rest, level = null) {
     this.raw = raw;
     this.cal = cal;
     this.traj = traj;
     this.rest = rest;
+    this.level = level;
     // a new recording: its plots start unzoomed (the signals plot is redrawn by show())
     this.sig?.destroy();
     this.sig = null;
@@ -319,6 +323,8 @@ export class Plots {
     this.weightEl.replaceChildren();
     const { traj } = this;
     const data = weightSeries(traj.t, traj.magWeight);
+    // the homogeneous level only where the magnetometer was used (a 6-DoF run's weights are 0)
+    const level = this.level && traj.magWeight.some((w) => w > 0) ? this.level : null;
     const th = theme();
     const axes = [{ label: 'time (s)', size: 36 }, { label: 'weight', size: LEFT, values: (u, v) => v.map((x) => x.toFixed(1)) }];
     if (this.wtRight) axes.push({ side: 1, label: '', size: RIGHT, values: (u, v) => v.map(() => ''), grid: { show: false }, ticks: { show: false } });
@@ -329,12 +335,13 @@ export class Plots {
         scales: { x: { time: false }, y: { range: [0, 1.05] } },
         series: [
           { label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) },
-          { label: `magnetometer weight (mean over ${data.window})`, stroke: th.weight, fill: `${th.weight}29` /* (#rrggbb + alpha 0.16) */, width: 1.3 },
+          { label: `weight (mean over ${data.window})`, stroke: th.weight, fill: `${th.weight}29` /* (#rrggbb + alpha 0.16) */, width: 1.3 },
+          ...(level ? [{ label: `homogeneous field`, stroke: th.axis, dash: [5, 4], width: 1, value: (u, v) => (v == null ? '' : v.toFixed(2)) }] : []),
         ],
         axes: themed(axes, th),
         ...this.common(() => this.sig),
       },
-      data.slice(0, 2),
+      level ? [data[0], data[1], data[0].map(() => level)] : data.slice(0, 2),
       this.weightEl,
     );
     if (zoom && Number.isFinite(zoom.min)) this.wt.setScale('x', zoom);

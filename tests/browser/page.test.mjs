@@ -511,6 +511,10 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.doesNotMatch(`${msg} ${await text('#error-where')}`, /earth_field|sample —/);
       assert.equal(await page.getAttribute('#opt-earth-f', 'aria-invalid'), 'true');
       assert.equal(await page.getAttribute('#opt-earth-i', 'aria-invalid'), null);
+      // what to do: correct the option (another file would fail alike), and no "Run again" bar
+      // offering the same failure
+      assert.match(await text('#error-hint'), /correct the option under Options, then run again/);
+      assert.equal(await page.locator('#opt-changed').isVisible(), false);
       await page.locator('#options').screenshot({ path: join(ARTIFACTS, 'options-invalid.png') });
       await page.fill('#opt-earth-f', m[1]);
       before = await runs(page);
@@ -574,10 +578,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.equal(await page.locator('#res-report button').count(), 0, 'in use: no button');
       assert.equal(await page.locator('#opt-changed').isVisible(), false);
       // the field in use is said beside the results, with one click to clear it
-      assert.match(await text('#res-earth'), /^The heading was checked against the earth field set under Options: [\d.]+ µT, inclination [\d.]+° \(the sample's simulated place, for the sample only\)/);
+      assert.match(await text('#res-earth'), /^The heading was checked against the earth field set under Options: [\d.]+ µT, inclination [\d.]+° \(the sample's simulated place, for the sample only\)\. Clear it and run again$/);
+      // checked: north without a hedge; unchecked (after the clear): "unchecked"
+      assert.match(await text('#top-scale'), /x east, y north \(magnetic\)$/);
       before = await runs(page);
       await page.click('#btn-earth-clear');
       assert.equal(await waitNewRun(page, before, ['results', 'error'], 60_000), 'results');
+      assert.match(await text('#top-scale'), /x east, y north \(magnetic, unchecked\)$/);
+      assert.match(await text('#view3d-caption'), /magnetic north, if the field the heading was taken from is the earth's/);
       assert.deepEqual([await page.inputValue('#opt-earth-f'), await page.inputValue('#opt-earth-i')], ['', '']);
       assert.equal(await page.locator('#res-earth').isVisible(), false);
       assert.equal(await page.locator('#res-report button:has-text("Use it")').count(), 1);
@@ -637,6 +645,11 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     for (const name of ['time column', 'accelerometer x', 'gyroscope z', 'magnetometer (optional) y', 'accelerometer unit', 'time unit'])
       assert.equal(await page.getByRole('combobox', { name, exact: true }).count(), 1, name);
     const pick = { t: 0, acc_x: 1, acc_y: 2, acc_z: 3, gyr_x: 4, gyr_y: 5, gyr_z: 6, mag_x: 7, mag_y: 8, mag_z: 9 };
+    // one column for two quantities is refused, in the chooser's words
+    for (const [role, i] of Object.entries({ ...pick, acc_y: 1 })) await page.selectOption(`#col-${role}`, String(i));
+    await page.click('#columns-import');
+    assert.equal(await text('#columns-msg'), "The accelerometer's x and y are both column 2: choose a column of its own for each.");
+    assert.equal(await page.locator('#columns').isVisible(), true);
     for (const [role, i] of Object.entries(pick)) await page.selectOption(`#col-${role}`, String(i));
     assert.equal(await text('#columns-msg'), '', 'a new choice clears the message');
     await page.locator('#columns').screenshot({ path: join(ARTIFACTS, 'columns-chooser.png') });
@@ -653,6 +666,15 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.match(await text('#res-report'), /^Format generic_csv, with the columns you chose\./);
     assert.doesNotMatch(await text('#res-report'), /as requested/);
     assert.equal(await page.locator('#params tr.param').count(), 42);
+  });
+
+  it('offers no column chooser for a file with too few columns to be a recording: the error says why', async () => {
+    await page.setInputFiles('#file-input', { name: 'notes.csv', mimeType: 'text/csv', buffer: Buffer.from('foo,bar,baz\n1,2,3\n4,5,6\n') });
+    assert.equal(await waitState(page, ['error', 'columns'], 15_000), 'error');
+    assert.equal(await page.locator('#columns').isVisible(), false);
+    assert.equal(await text('#error-code'), 'MISSING_COLUMN');
+    assert.match(await text('#error-message'), /the file has 3 columns \(foo, bar, baz\), and a recording needs at least seven/);
+    assert.equal(await text('#error-hint'), 'The page is still working: try another file, or run the sample.');
   });
 
   it('closes a column chooser when another input is given (a reference file alone, the recorder)', async () => {
@@ -845,7 +867,8 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.match(await text('#legend'), /reference/);
       // beside the drawing, in words: how far the reference went, how far the path is from it
       assert.match(await text('#traj-ref'), /^The reference: the device was never more than [\d.]+ m from where it started\. The drawn path reaches [\d.]+ m from its start and ends [\d.]+ m from the reference's end point \(at worst [\d.]+ m from it\)\./);
-      assert.match(await text('#top-scale'), /x east, y north \(magnetic\)$/);
+      // no earth field declared: north is the field's, unchecked
+      assert.match(await text('#top-scale'), /x east, y north \(magnetic, unchecked\)$/);
     }
     await shot('broad-results.png');
   });
@@ -1232,10 +1255,14 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
         table: w.querySelector('table').id,
         overflows: w.scrollWidth > w.clientWidth + 1,
         hint: getComputedStyle(w.previousElementSibling).display !== 'none' && w.previousElementSibling.textContent,
+        // a tab stop named "… (scrolls sideways)" only where it does
+        stop: w.hasAttribute('tabindex') && w.tabIndex === 0 && w.getAttribute('role') === 'region' && /scrolls sideways/.test(w.getAttribute('aria-label')),
+        bare: !w.hasAttribute('tabindex') && !w.hasAttribute('aria-label'),
       })),
     );
     assert.ok(wraps.some((w) => w.table === 'params' && w.overflows), JSON.stringify(wraps));
     for (const w of wraps) assert.equal(w.hint, w.overflows ? 'scroll →' : false, JSON.stringify(w));
+    for (const w of wraps) assert.ok(w.overflows ? w.stop : w.bare, JSON.stringify(w));
     await page.locator('#params').evaluate((t) => t.closest('.card').scrollIntoView());
     await shot('phone-390x844-params.png', { fullPage: false });
     await shot('phone-390x844-full.png');
