@@ -713,6 +713,35 @@ fn auto_fix_g_dps_gauss() {
 }
 
 #[test]
+fn a_gyro_in_rad_per_s_labelled_deg_per_s_is_found_though_it_never_turns_2_degrees() {
+    // The header says deg/s; the values are rad/s: 57× too small once converted, so the gyro
+    // never says the device turned, and the axes check's windows used to leave it out.
+    let s = sim(24.0, 100.0, 1.0);
+    let header = STD_HEADER.replace("radps", "dps");
+    let text = csv_text(&s, &header, ",", [1.0; 4], true);
+    let imp = read_generic_csv(&text, "lab.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("rad/s read as deg/s")
+            && rep.contains("The gyroscope was corrected accordingly"),
+        "{rep}"
+    );
+    assert_matches(&imp.recording, &s, 1e-6);
+    // The same data labelled right: nothing found.
+    let ok = read_generic_csv(
+        &csv_text(&s, STD_HEADER, ",", [1.0; 4], true),
+        "ok.csv",
+        None,
+    )
+    .unwrap();
+    assert!(
+        !ok.report.join(" ").contains("disagreement"),
+        "{:?}",
+        ok.report
+    );
+}
+
+#[test]
 fn gyro_consistency_detects_slow_deg_per_s_and_swapped_axes() {
     // Slow motion in deg/s passed as rad/s: max 6.9 "rad/s", below the magnitude limits.
     let s = sim(24.0, 100.0, 0.12);

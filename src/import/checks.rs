@@ -310,8 +310,10 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
                 && gyro_turn(wins[i]) > 2f64.to_radians()
         })
         .collect();
+    // A gyro 57× too small (rad/s labelled deg/s) never turns 2°: that gate would hide it.
+    let small = || gyro_in_rad_read_as_deg(rec, &wins, &dirs, a, bias);
     if keep.len() < 5 {
-        return None;
+        return small();
     }
     let wins: Vec<(usize, usize)> = keep.iter().map(|&i| wins[i]).collect();
     let dirs: Vec<(DVec3, DVec3)> = keep.iter().map(|&i| dirs[i]).collect();
@@ -397,7 +399,7 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
         && enough;
     let apply = reported && s <= 0.5 * ident && wins_better >= 0.7;
     if m == DMat3::IDENTITY || !reported || (informative < 3 && what.contains("axes")) {
-        return None;
+        return small();
     }
     Some(GyroFinding {
         matrix: m,
@@ -407,6 +409,87 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
             ident.to_degrees(),
             wins.len(),
             what,
+            s.to_degrees()
+        ),
+        before_deg: ident.to_degrees(),
+        after_deg: s.to_degrees(),
+    })
+}
+
+/// The gyro's median disagreement with the accelerometer's gravity direction (rad per window)
+/// over `wins`, with the gyro corrected by `m` (its `bias` removed first); per window.
+fn window_errors(
+    rec: &Recording,
+    wins: &[(usize, usize)],
+    dirs: &[(DVec3, DVec3)],
+    a: usize,
+    bias: DVec3,
+    m: DMat3,
+) -> Vec<f64> {
+    wins.iter()
+        .zip(dirs)
+        .map(|(&(i0, i1), &(u0, u1))| {
+            let (c0, c1) = (i0 + a / 2, i1 - a + a / 2);
+            let mut q = DQuat::IDENTITY;
+            for k in c0..c1 {
+                let h = m * (rec.gyr[k] - bias) * (0.5 * (rec.t[k + 1] - rec.t[k]));
+                q *= DQuat::from_xyzw(h.x, h.y, h.z, 1.0);
+            }
+            (q.normalize().inverse() * u0).angle_between(u1)
+        })
+        .collect()
+}
+
+/// A gyro in rad/s labelled deg/s reads 57× too little, so it never "says" the device turned
+/// and [`gyro_finding`]'s windows leave it out. Here the windows are those where gravity turned
+/// (over 3°) whatever the gyro says, and the one candidate is × 180/π with the axes as given:
+/// in a translation, where the accelerometer's direction turns without a rotation, a gyro ×57
+/// fits worse, not better, so only a gyro that really was too small passes. The same gates as
+/// for a correction there: ≤ 3° per window over at least 10 windows, half the disagreement, and
+/// 70 % of the windows better. Measured on the BROAD recordings with their gyro labelled
+/// deg/s: 05 found and corrected (10.9° → 2.7° over 55 windows); 14 (a translation) and 31
+/// (stationary) turn too little to tell, and their calibration then warns `PRIOR_CONFLICT`.
+/// As labelled, none of the three is reported.
+fn gyro_in_rad_read_as_deg(
+    rec: &Recording,
+    wins: &[(usize, usize)],
+    dirs: &[(DVec3, DVec3)],
+    a: usize,
+    bias: DVec3,
+) -> Option<GyroFinding> {
+    let turned: Vec<usize> = (0..wins.len())
+        .filter(|&i| dirs[i].0.angle_between(dirs[i].1) > 3f64.to_radians())
+        .collect();
+    if turned.len() < 10 {
+        return None;
+    }
+    let w: Vec<(usize, usize)> = turned.iter().map(|&i| wins[i]).collect();
+    let d: Vec<(DVec3, DVec3)> = turned.iter().map(|&i| dirs[i]).collect();
+    let scale = 180.0 / PI;
+    let e_ident = window_errors(rec, &w, &d, a, bias, DMat3::IDENTITY);
+    // the bias was taken in the gyro's own (too small) unit: scaled with it
+    let e_up = window_errors(
+        rec,
+        &w,
+        &d,
+        a,
+        bias,
+        DMat3::from_diagonal(DVec3::splat(scale)),
+    );
+    let (ident, s) = (median(e_ident.clone()), median(e_up.clone()));
+    let better = e_up.iter().zip(&e_ident).filter(|(u, i)| u < i).count() as f64 / w.len() as f64;
+    let found = ident.is_finite()
+        && s <= 3f64.to_radians()
+        && s <= 0.5 * ident
+        && ident - s >= 1f64.to_radians()
+        && better >= 0.7;
+    found.then(|| GyroFinding {
+        matrix: DMat3::from_diagonal(DVec3::splat(scale)),
+        apply: true,
+        message: format!(
+            "The accelerometer's gravity direction turns while the gyroscope says it hardly does (median disagreement {:.1} deg per 0.5 s over {} windows); it agrees with the gyroscope corrected by unit rad/s read as deg/s (scale {scale:.6}) (disagreement {:.1} deg).",
+            ident.to_degrees(),
+            w.len(),
             s.to_degrees()
         ),
         before_deg: ident.to_degrees(),
