@@ -654,6 +654,21 @@ fn binary_empty_and_header_only_inputs_fail_cleanly() {
 // ---------------------------------------------------------------- physics checks
 
 #[test]
+fn an_accelerometer_in_m_per_s2_labelled_g_is_converted_back() {
+    // The header says g, the values are m/s²: × 9.80665 once too often, 96 at rest.
+    let s = sim(8.0, 100.0, 1.0);
+    let header = STD_HEADER.replace("_mps2", "_g");
+    let text = csv_text(&s, &header, ",", [1.0; 4], true);
+    let imp = read_generic_csv(&text, "g.csv", None).unwrap();
+    let rep = imp.report.join("\n");
+    assert!(
+        rep.contains("so it is in m/s^2 labelled g (converted from g once too often): multiplied by 0.101972"),
+        "{rep}"
+    );
+    assert_matches(&imp.recording, &s, 1e-6);
+}
+
+#[test]
 fn one_corrupt_cell_is_an_error_at_its_line_not_a_unit_to_convert() {
     // A rad/s gyro with one cell of 60 at sample 400 (line 402: the header is line 1): the
     // whole gyro used to be taken for deg/s and divided by 57.3.

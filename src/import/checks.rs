@@ -4,7 +4,8 @@
 //!
 //! - **Accelerometer unit.** At rest an accelerometer reads the magnitude of gravity. The
 //!   "rest magnitude" is the median magnitude of the quietest 20 % of short windows (32 samples);
-//!   ≈ 1 means g (→ × 9.80665), ≈ 1000 means milli-g.
+//!   ≈ 1 means g (→ × 9.80665), ≈ 1000 means milli-g, ≈ 96 means m/s² labelled g (the label's
+//!   × 9.80665 was one too many: → / 9.80665).
 //! - **Gravity-free accelerometer** (Android "linear acceleration", iOS "user acceleration"):
 //!   a rest magnitude below 0.5 (in any unit) is impossible for a real accelerometer; this is
 //!   an error (never fixed), whose message names the file to use instead.
@@ -81,6 +82,16 @@ pub(crate) fn fix_units(
         Some((STANDARD_GRAVITY, "g"))
     } else if (750.0..1300.0).contains(&rest) {
         Some((STANDARD_GRAVITY * 1e-3, "milli-g"))
+    } else if (0.75 * STANDARD_GRAVITY * STANDARD_GRAVITY
+        ..1.3 * STANDARD_GRAVITY * STANDARD_GRAVITY)
+        .contains(&rest)
+    {
+        // 9.81 × g at rest: m/s² labelled g, multiplied by 9.81 once too often (no unit
+        // gives that magnitude)
+        Some((
+            1.0 / STANDARD_GRAVITY,
+            "m/s^2 labelled g (converted from g once too often)",
+        ))
     } else {
         None
     };
@@ -88,7 +99,8 @@ pub(crate) fn fix_units(
         if auto_fix {
             acc.iter_mut().for_each(|a| *a *= k);
             report.push(format!(
-                "The accelerometer reads {rest:.4} at rest, so it is in {unit}: multiplied by {k} to get m/s^2."
+                "The accelerometer reads {rest:.4} at rest, so it is in {unit}: multiplied by {} to get m/s^2.",
+                super::fmt_sig(k, 6)
             ));
         } else {
             report.push(format!(
