@@ -107,6 +107,9 @@ const OPTION_WORDS = [
   [/set use_magnetometer: false/g, 'untick Options → “Use the magnetometer”'],
   [/use_magnetometer: false/g, 'Options → “Use the magnetometer” unticked'],
   [/\(options\.instability\.gyr_bias\)/g, '(the gyro-bias instability the library assumes; this page has no field for it)'],
+  // (this page gives no prior: its prior values are no calibration, said without the nesting)
+  [/\(uncalibrated, unless options\.prior gave a calibration\)/g, '(uncalibrated: this page starts from no calibration)'],
+  [/, which are no calibration unless options\.prior gave one/g, ', which are no calibration (this page starts from none)'],
   [/unless options\.prior gave a calibration/g, 'unless a prior calibration was given (the library can take one; this page does not)'],
   [/unless options\.prior gave one/g, 'unless a prior calibration was given (the library can take one; this page does not)'],
   [/or pass it as `options\.prior`/g, '(this page cannot start from a calibration; the library and the command line can, as a prior)'],
@@ -379,6 +382,17 @@ function geoNote() {
     ? `GeoJSON: placed at ${p.lat_deg}°, ${p.lon_deg}° (the place under Options).`
     : 'GeoJSON: placed at latitude 0°, longitude 0° — set the place under Options → World Magnetic Model (latitude, longitude, Look up) to put it where you recorded.';
 }
+
+/** What each constraint (factor) of the adjustment says, for the summary (DESIGN §5). */
+const FACTOR_WORDS = {
+  gravity: 'at a rest the accelerometer reads gravity',
+  zero_rate: 'at a rest the gyro reads no rotation',
+  rest_mag: 'the field at one rest equals the field at another',
+  rel_mag: 'the field turns as the gyro says, over short spans (0.01 and 0.1 s by default)',
+  levelling: 'from one rest to the next the gyro turns gravity as the accelerometer sees it',
+  zupt: 'from one rest to the next the velocity returns to zero',
+  cupt: 'the declared loop closure: back where it started',
+};
 
 /** The summary's heading line: what the heading is referred to, and whether that was checked. */
 function headingText(tr, opts) {
@@ -1431,10 +1445,16 @@ function renderSummary(result, ms, opts) {
   row('solver time', `${(s.time_ms / 1000).toFixed(2)} s (total in the worker ${(ms / 1000).toFixed(2)} s)`);
   row('samples', s.solver_samples === s.samples ? String(s.samples) : `${s.samples} (${s.solver_samples} in the adjustment)`);
   row('rest periods', String(s.rest_periods));
-  row('disturbed spans', `${s.disturbed_spans} (GLRT rounds ${s.glrt_rounds})`);
+  // (the spans include the first GLRT test's, before the full adjustment, and stuck or spiked
+  // stretches; the rounds count the re-adjustments after it)
+  row('disturbed spans', `${s.disturbed_spans} (the magnetometer left out there: a disturbance the GLRT test found, or stuck or spiked; ${s.glrt_rounds} re-adjustment round${s.glrt_rounds === 1 ? '' : 's'} after the GLRT)`);
   if (s.orientation_drift_deg != null) row('orientation drift', `±${fmt(s.orientation_drift_deg, 2)}° (1σ, the most over a stretch between rests, before levelling and the magnetic heading correct it)`);
   row('constraints', Object.entries(s.factor_counts).map(([k, v]) => `${k} ${v}`).join(', '));
-  row('down-weighted', Object.entries(s.downweighted_fraction).map(([k, v]) => `${k} ${(100 * v).toFixed(1)} %`).join(', '));
+  // the constraints' names in words (those of this run only), under their counts
+  const words = Object.keys(s.factor_counts).filter((k) => FACTOR_WORDS[k]).map((k) => `${k}: ${FACTOR_WORDS[k]}`);
+  if (words.length) dl.lastElementChild.append(el('span', { className: 'muted small factor-words', textContent: words.join('; ') }));
+  // (a non-breaking space keeps "0.0 %" on one line on a phone)
+  row('down-weighted', Object.entries(s.downweighted_fraction).map(([k, v]) => `${k} ${(100 * v).toFixed(1)}\u00a0%`).join(', '));
   row('noise per sample', `acc ${fmt(c.noise.acc)} m/s², gyr ${fmt(c.noise.gyr)} rad/s, mag ${fmt(c.noise.mag)} µT${c.noise.estimated ? ' (estimated)' : ''}`);
   row('gravity', `${fmt(c.gravity, 6)} m/s²`);
   // (the raw median includes the hard iron: not the field's magnitude, which the heading row gives)

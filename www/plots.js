@@ -336,7 +336,7 @@ export class Plots {
         series: [
           { label: 't (s)', value: (u, v) => (v == null ? '' : v.toFixed(2)) },
           { label: `weight (mean over ${data.window})`, stroke: th.weight, fill: `${th.weight}29` /* (#rrggbb + alpha 0.16) */, width: 1.3 },
-          ...(level ? [{ label: `homogeneous field`, stroke: th.axis, dash: [5, 4], width: 1, value: (u, v) => (v == null ? '' : v.toFixed(2)) }] : []),
+          ...(level ? [{ label: 'homogeneous field', stroke: th.axis, dash: [5, 4], width: 1 }] : []),
         ],
         axes: themed(axes, th),
         ...this.common(() => this.sig),

@@ -161,24 +161,6 @@ export class TopView {
       ctx.stroke();
     }
 
-    // The reference, above the estimate (which may drift far from it) so that it stays visible.
-    if (path.ref) {
-      ctx.save();
-      ctx.setLineDash([5, 4]);
-      ctx.strokeStyle = th.ref;
-      ctx.lineWidth = 2.5;
-      ctx.beginPath();
-      for (let i = 0; i + 2 < path.ref.length; i += 3) {
-        const fx = X(path.ref[i]);
-        const fy = Y(path.ref[i + 1]);
-        if (i === 0) ctx.moveTo(fx, fy);
-        else ctx.lineTo(fx, fy);
-      }
-      ctx.stroke();
-      ctx.restore();
-    }
-
-
     // Loop closures, rest periods, start and end.
     ctx.save();
     ctx.setLineDash([6, 4]);
@@ -210,6 +192,24 @@ export class TopView {
     }
     dot(p[0], p[1], 6.5, COLORS.start);
     dot(p[3 * n - 3], p[3 * n - 2], 6.5, COLORS.end);
+
+    // The reference last, above the estimate (which may drift far from it) and the markers (a
+    // device that moved centimetres has its whole reference under the start's rest ring).
+    if (path.ref) {
+      ctx.save();
+      ctx.setLineDash([5, 4]);
+      ctx.strokeStyle = th.ref;
+      ctx.lineWidth = 2.5;
+      ctx.beginPath();
+      for (let i = 0; i + 2 < path.ref.length; i += 3) {
+        const fx = X(path.ref[i]);
+        const fy = Y(path.ref[i + 1]);
+        if (i === 0) ctx.moveTo(fx, fy);
+        else ctx.lineTo(fx, fy);
+      }
+      ctx.stroke();
+      ctx.restore();
+    }
   }
 
   /** For tests: the number of pixels of the reference's colour (visible, not covered by the estimate). */

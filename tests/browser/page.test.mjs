@@ -464,6 +464,9 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
       assert.match(await text('#res-title'), /^sample — simulated torso_walk/);
       assert.equal(await page.locator('#opt-changed').isVisible(), false, 'the results now use them');
       assert.match(await text('#summary'), /cupt 1/);
+      // the constraints' names in words, this run's only
+      assert.match(await text('#summary'), /cupt: the declared loop closure: back where it started/);
+      assert.match(await text('#summary'), /rel_mag: the field turns as the gyro says/);
       assert.equal(await page.locator('#res-stale').isVisible(), false, 'new results: no "previous" label');
       assert.match(await text('#legend'), /loop closure/);
       await page.locator('.grid-traj').screenshot({ path: join(ARTIFACTS, 'sample-loop-closure.png') });
