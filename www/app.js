@@ -1247,7 +1247,7 @@ const METRIC_ROWS = [
   ['integrated_acc_position_10s_best_bias_m', '… with the best constant bias (oracle)', 'm', 'the same after removing the one constant accelerometer bias that fits REF best (an oracle: it needs REF): the floor for any calibration whose accelerometer error is a constant bias', true],
   // the navigation's own orientation (smoother with levelling and magnetic heading): only the
   // calibrated column has one
-  ['fused_total_deg', 'navigation orientation RMSE', '°', "the orientation of this page's navigation (the smoother with levelling and the magnetic heading) against REF, as BROAD scores orientation filters; only the calibrated signals have one", true],
+  ['fused_total_deg', 'navigation orientation RMSE', '°', "the orientation of this page's navigation (the smoother with levelling and the magnetic heading) against REF, as BROAD scores orientation filters; only the calibrated signals have one. It can be larger than the orientation RMSE above: that gyro-only integration is started from REF's own orientation, while the navigation finds its heading itself, from the magnetometer", true],
 ];
 
 /** The before/after figures of `result` against the reference of `src` (throws what `evaluate` throws). */
