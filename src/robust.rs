@@ -8,9 +8,14 @@ use serde::{Deserialize, Serialize};
 pub enum Loss {
     /// Plain least squares.
     Trivial,
-    /// Huber with threshold k (1.345 gives 95 % efficiency under Gaussian noise).
+    /// Huber with threshold k (1.345 gives 95 % efficiency under Gaussian noise for a 1-D
+    /// residual; on the norm of a 3-D one, as the window factors use it, 92.6 %).
     Huber(f64),
-    /// Tukey's biweight with threshold c (4.685 gives 95 % efficiency); redescending.
+    /// Tukey's biweight with threshold c (4.685 gives 95 % efficiency for a 1-D residual; on
+    /// the norm of a 3-D one, as the relative magnetic updates use it, 90.6 %, and the mean
+    /// weight of pure noise is 1 − 6/c² + 15/c⁴ = 0.76); redescending. (c = 5.5, 95 % in 3-D,
+    /// was measured and not adopted: the simulations' gyro orientation moved by −0.012 to
+    /// +0.021°, and BROAD's fused orientation got worse on all three, by 0.006–0.028°.)
     Tukey(f64),
 }
 
