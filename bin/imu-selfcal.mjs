@@ -77,7 +77,8 @@ Corrects another recording of the same sensor with a saved calibration. Writes t
 signals to FILE (default: <stem>.calibrated.csv beside the input). The warnings the calibration was
 saved with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
 --strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT
---force               replace FILE when it exists (without it that is refused: it may be yours)`,
+--force               replace FILE when it exists (without it that is refused: it may be yours;
+                      the default FILE of an earlier apply is replaced)`,
   simulate: `usage: imu-selfcal simulate <scenario> [--seed N] [--duration S] [--rate HZ] [--poses K] --out FILE [--json]
 
 Simulates a recording with known sensor errors (DESIGN §9). Scenarios: torso_walk, phone_check,
@@ -132,6 +133,10 @@ function makeOutputFolder(dir) {
     created = mkdirs(dir);
   } catch (e) {
     throw ioError(`cannot create the output folder ${dir}`, e, dir);
+  }
+  // (a file of that name is found here, before the solve, not when the first file is written)
+  if (!fs.statSync(dir).isDirectory()) {
+    throw Object.assign(new Error(`the output folder ${dir} is a file, not a folder: give another --out`), { code: 'IO', file: dir });
   }
   try {
     fs.accessSync(dir, fs.constants.W_OK);
@@ -275,10 +280,11 @@ function guardOutput(out, inputs) {
 }
 
 /**
- * An existing file at `out` that this command did not write is the user's: replacing it loses
- * data (a reference, a recording, a hand-edited template), so it is refused unless --force.
- * A symbolic link is refused too: writing would replace the file it points to. `ours`: the
- * file is known to be an earlier run's output (calibrate's folder with its calibration.json).
+ * An existing file at `out` may be the user's: replacing it loses data (a reference, a
+ * recording, a hand-edited template), so it is refused unless --force. A symbolic link is
+ * refused too: writing would replace the file it points to. `ours`: the file is known to be an
+ * earlier run's output (calibrate's folder with its calibration.json; apply's default
+ * <stem>.calibrated.csv with the header it writes).
  */
 function guardExisting(out, force, ours = false) {
   let st;
@@ -293,7 +299,23 @@ function guardExisting(out, force, ours = false) {
   }
   if (ours) return;
   if (st.isDirectory()) throw Object.assign(new Error(`${out} is a folder, not a file`), { code: 'IO', file: out });
-  throw Object.assign(new Error(`refusing to replace ${out}: it exists, and this command did not write it (give --force to replace it, or another --out)`), { code: 'IO', file: out });
+  throw Object.assign(new Error(`refusing to replace ${out}: it exists and may not be this command's output (give --force to replace it, or another --out)`), { code: 'IO', file: out });
+}
+
+/** The first line of a file ('' when it cannot be read). */
+function firstLine(file) {
+  try {
+    const fd = fs.openSync(file, 'r');
+    try {
+      const buf = Buffer.alloc(4096);
+      const n = fs.readSync(fd, buf, 0, buf.length, 0);
+      return buf.subarray(0, n).toString('utf8').split(/\r?\n/, 1)[0];
+    } finally {
+      fs.closeSync(fd);
+    }
+  } catch {
+    return '';
+  }
 }
 
 /** Is `dir` the output folder of an earlier calibrate run (its calibration.json is one)? */
@@ -677,9 +699,21 @@ async function cmdApply(args, o) {
   const { inputs, imp } = importFrom(src, o);
   const out = o.out || path.join(path.dirname(src), `${stemOf(src)}.calibrated.csv`);
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
-  guardExisting(out, o.force);
   const corrected = lib.apply(calibration, imp.recording);
-  writePieces(out, lib.toCalibratedCsvChunks(corrected));
+  const chunks = lib.toCalibratedCsvChunks(corrected);
+  const first = chunks.next();
+  const header = first.done ? '' : first.value.split('\n', 1)[0];
+  // apply's own default output, as it writes it (its header), is an earlier run's: replaced
+  // without --force, as calibrate replaces its folder's files. An --out named by hand is not
+  // assumed to be (a recording of the user's in this format has the same header).
+  guardExisting(out, o.force, !o.out && header !== '' && firstLine(out) === header);
+  writePieces(
+    out,
+    (function* () {
+      if (!first.done) yield first.value;
+      yield* chunks;
+    })(),
+  );
   // what applying it found (e.g. MAG_NOT_CALIBRATED: a calibration made without a magnetometer)
   const before = new Set((imp.recording.warnings ?? []).map((w) => w.code));
   const found = (corrected.warnings ?? []).filter((w) => !before.has(w.code));
@@ -746,6 +780,16 @@ function guardSimulationFiles(out, ref, truth) {
   const refuse = (f, why) => {
     throw Object.assign(new Error(`refusing to overwrite ${f}: ${why}; choose another --out`), { code: 'IO', file: f });
   };
+  // never through a symbolic link: it would replace the file it points to
+  for (const f of [out, ref, truth]) {
+    let link = false;
+    try {
+      link = fs.lstatSync(f).isSymbolicLink();
+    } catch {
+      // (nothing there)
+    }
+    if (link) refuse(f, `it is a symbolic link (to ${fs.readlinkSync(f)})`);
+  }
   const truthExists = fs.existsSync(truth);
   if (truthExists && !isSimulateTruth(truth)) refuse(truth, 'it was not written by simulate (not a truth file)');
   // --out itself too (R5: a recording named as --out was replaced): only an earlier simulate

@@ -155,7 +155,11 @@ impl Calibration {
         let start = text.trim_start_matches(['\u{feff}', ' ', '\t', '\r', '\n']);
         if !start.is_empty() && !start.starts_with('{') {
             let skipped = &text[..text.len() - start.len()];
-            let head: String = start.chars().take(30).take_while(|c| *c != '\n').collect();
+            let head: String = start
+                .chars()
+                .take(30)
+                .take_while(|c| *c != '\n' && *c != '\r')
+                .collect();
             return Err(Error::new(
                 ErrorCode::InvalidCalibration,
                 format!(

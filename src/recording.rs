@@ -339,7 +339,11 @@ fn check(
             ),
         ));
     }
-    if let Some((i, count)) = beyond(acc, limits::ACC_MAX) {
+    // (only where the median is plausible: a unit's error is the one to give, not thousands of
+    // "corrupt values")
+    let acc_median_ok =
+        (limits::ACC_MEDIAN_RANGE.0..=limits::ACC_MEDIAN_RANGE.1).contains(&acc_med);
+    if let Some((i, count)) = beyond(acc, limits::ACC_MAX).filter(|_| acc_median_ok) {
         let (axis, v) = largest_axis(acc[i]);
         problems.push(
             Error::new(

@@ -2490,13 +2490,8 @@ fn adjust(
         warnings.push(Warning {
             code: WarningCode::OrientationDrift,
             message: format!(
-                "the calibration leaves the gyro poorly determined: over the motion from t = {:.1} s to {:.1} s, its remaining uncertainty lets the orientation drift by ±{:.0}° (1σ; the parameters' covariance carried through this recording's motion, before levelling at rests and the magnetic heading correct it). {} For a better determined gyro, rest the device more often and in other poses",
-                d.t_start, d.t_at, d.sigma_deg,
-                if rests_in.len() >= 2 {
-                    "The orientation between those rests may be that far off."
-                } else {
-                    "The orientation may be that far off."
-                }
+                "the calibration leaves the gyro poorly determined: over the motion from t = {:.1} s to {:.1} s, its remaining uncertainty lets the orientation drift by ±{:.0}° (1σ; the parameters' covariance carried through this recording's motion, before levelling at rests and the magnetic heading correct it). The orientation there may be that far off. For a better determined gyro, rest the device more often and in other poses",
+                d.t_start, d.t_at, d.sigma_deg
             ),
             sample: None,
         });

@@ -424,7 +424,8 @@ fn a_file_with_too_few_columns_says_it_cannot_be_a_recording() {
     assert!(
         e.message.contains("missing column(s) gyr_z")
             && e.message
-                .contains("with 6 columns the file cannot hold them all"),
+                .contains(": the file has 6 columns, and a recording needs at least seven")
+            && !e.message.contains("name them"),
         "{e}"
     );
 }

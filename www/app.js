@@ -387,7 +387,7 @@ function geoNote() {
 const FACTOR_WORDS = {
   gravity: 'at a rest the accelerometer reads gravity',
   zero_rate: 'at a rest the gyro reads no rotation',
-  rest_mag: 'the field at one rest equals the field at another',
+  rest_mag: "the field's direction at one rest, turned as the gyro turned, is its direction at another",
   rel_mag: 'the field turns as the gyro says, over short spans (0.01 and 0.1 s by default)',
   levelling: 'from one rest to the next the gyro turns gravity as the accelerometer sees it',
   zupt: 'from one rest to the next the velocity returns to zero',
@@ -602,7 +602,9 @@ async function handleFiles(fileList) {
       setState('columns');
       return;
     }
-    showError(e, data.map((f) => f.name).join(', '));
+    // (an importer's INVALID_OPTIONS is the file's — "unknown unit 'furlongs' in acc_unit", two
+    // JSON files — not the page's Options: titled as the recording's, with its hint)
+    showError(e, data.map((f) => f.name).join(', '), e.code === 'INVALID_OPTIONS' ? 'Could not use this recording' : undefined);
     return;
   }
   return calibrateImported(imp, data, refs);
@@ -1098,6 +1100,8 @@ function startYaw(tr, i, ref, k) {
  * The magnetometer weight where the field is homogeneous: Tukey's weight (1 − u²/c²)² of a
  * 3-D residual that is noise alone (u² ~ χ²₃, so E w = 1 − 6/c² + 15/c⁴: 0.76 at the default
  * c = 4.685); 1 without robust weights. A weight at this level is not a partly disturbed field.
+ * (Tukey's cut at u = c is left out: exact to 10⁻⁴ at the default, off below c ≈ 3, which this
+ * page never sets.)
  */
 function homogeneousWeight(opts) {
   const o = lib.validateOptions(opts);

@@ -491,9 +491,12 @@ fn read_with(
             )
         };
         if n < 7 && !unrecognised {
-            msg.push_str(&format!(
-                "; with {n} columns the file cannot hold them all: a recording needs at least seven"
-            ));
+            // (no advice to name them: there is no column left to name)
+            msg = format!(
+                "missing column(s) {} (header: {}): the file has {n} columns, and a recording needs at least seven",
+                missing.join(", "),
+                super::name_list(&csv.header)
+            );
         }
         return Err(Error::new(ErrorCode::MissingColumn, msg)
             .in_file(file)

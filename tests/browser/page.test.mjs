@@ -671,6 +671,16 @@ describe('web page', { skip: skip ?? false, timeout: 240_000 }, () => {
     assert.equal(await page.locator('#params tr.param').count(), 42);
   });
 
+  it("titles an importer's INVALID_OPTIONS as the recording's, not the page's Options", async () => {
+    const j = JSON.stringify({ t: [0, 0.01, 0.02], acc: [[0, 0, 9.8], [0, 0, 9.8], [0, 0, 9.8]], gyr: [[0, 0, 0], [0, 0, 0], [0, 0, 0]], acc_unit: 'furlongs' });
+    await page.setInputFiles('#file-input', { name: 'x.json', mimeType: 'application/json', buffer: Buffer.from(j) });
+    assert.equal(await waitState(page, ['error'], 15_000), 'error');
+    assert.equal(await text('#error-code'), 'INVALID_OPTIONS');
+    assert.equal(await text('#error-title'), 'Could not use this recording');
+    assert.match(await text('#error-message'), /unknown unit 'furlongs' in acc_unit/);
+    assert.equal(await text('#error-hint'), 'The page is still working: try another file, or run the sample.');
+  });
+
   it('offers no column chooser for a file with too few columns to be a recording: the error says why', async () => {
     await page.setInputFiles('#file-input', { name: 'notes.csv', mimeType: 'text/csv', buffer: Buffer.from('foo,bar,baz\n1,2,3\n4,5,6\n') });
     assert.equal(await waitState(page, ['error', 'columns'], 15_000), 'error');

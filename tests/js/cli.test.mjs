@@ -422,6 +422,15 @@ test('calibrate and apply write beside the input by default, wherever they are r
   assert.equal(a.status, 0, a.stderr);
   assert.ok(existsSync(join(sub, 'rec.calibrated.csv')), a.stdout);
   assert.deepEqual(readdirSync(elsewhere), [], 'nothing in the working directory');
+  // run again: its own default output is replaced (no --force needed), as calibrate's folder is
+  const again = cli(['apply', join(sub, 'rec.selfcal', 'calibration.json'), src], { cwd: elsewhere });
+  assert.equal(again.status, 0, again.stderr);
+  // a file of that name that is not apply's output (another header) is not
+  writeFileSync(join(sub, 'rec.calibrated.csv'), 'my notes\n');
+  const mine = cli(['apply', join(sub, 'rec.selfcal', 'calibration.json'), src], { cwd: elsewhere });
+  assert.equal(mine.status, 1, mine.stderr);
+  assert.match(mine.stderr, /refusing to replace .*rec\.calibrated\.csv: it exists and may not be this command's output/);
+  assert.equal(readFileSync(join(sub, 'rec.calibrated.csv'), 'utf8'), 'my notes\n');
 });
 
 test('calibrate --prior FILE: an earlier calibration as the prior (R5: a file name in options was a cryptic error)', () => {
@@ -602,7 +611,20 @@ test('never replaces a file it did not write without --force, nor writes through
   const refKept = keep(ref, 't_s,qw,qx,qy,qz\n0,1,0,0,0\n');
   const a = cli(['apply', t.cal, t.src, '--out', ref]);
   assert.equal(a.status, 1, a.stderr);
-  assert.match(a.stderr, /^imu-selfcal: IO: refusing to replace .*walk\.ref\.csv: it exists, and this command did not write it \(give --force to replace it, or another --out\)\n$/);
+  assert.match(a.stderr, /^imu-selfcal: IO: refusing to replace .*walk\.ref\.csv: it exists and may not be this command's output \(give --force to replace it, or another --out\)\n$/);
+  refKept();
+  // an --out that is a file, for calibrate's folder: refused before the solve, not after it
+  const f = cli(['calibrate', t.src, '--out', ref]);
+  assert.equal(f.status, 1, f.stderr);
+  assert.match(f.stderr, /the output folder .*walk\.ref\.csv is a file, not a folder/);
+  assert.doesNotMatch(f.stdout, /calibrated in/);
+  refKept();
+  // simulate does not write through a symbolic link either
+  const simOut = join(d, 'sim.csv');
+  symlinkSync(ref, simOut);
+  const sl = cli(['simulate', 'phone_check', '--duration', '2', '--out', simOut]);
+  assert.equal(sl.status, 1, sl.stderr);
+  assert.match(sl.stderr, /refusing to overwrite .*sim\.csv: it is a symbolic link/);
   refKept();
   // columns onto an edited template
   const tpl = join(d, 'template.json');
