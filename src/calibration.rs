@@ -369,7 +369,10 @@ pub struct Navigation {
     pub p: Vec<DVec3>,
     /// Whether the sample lies in a rest period.
     pub rest: Vec<bool>,
-    /// Magnetometer weight in [0, 1] (1 = homogeneous field, 0 = disturbed or absent).
+    /// Magnetometer weight in [0, 1]: the robust (Tukey) weight of the sample's shortest
+    /// relative magnetic update, 0 where disturbed or absent. In a homogeneous field noise alone
+    /// keeps it near 1 − 6/c² + 15/c⁴ (0.76 at the default `tukey_c`), not at 1; without robust
+    /// weights it is 1.
     pub mag_weight: Vec<f64>,
     /// What the heading is referred to:
     /// - `absolute`: magnetic north, taken as the direction of the field at `heading_reference`
