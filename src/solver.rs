@@ -1875,9 +1875,14 @@ fn adjust(
         return Err(Error::new(
             ErrorCode::TooFewSamples,
             format!(
-                "the recording is too short to calibrate: {:.2} s, {n} samples at the solver's {:.0} Hz (it averages blocks of {block} input samples); it needs at least 10, and a calibration worth having a rest, motion and a rest, tens of seconds",
+                "the recording is too short to calibrate: {:.2} s, {n} samples at the solver's {:.0} Hz{}; it needs at least 10, and a calibration worth having a rest, motion and a rest, tens of seconds",
                 rec.duration(),
-                1.0 / (rec.median_dt() * block as f64)
+                1.0 / (rec.median_dt() * block as f64),
+                if block > 1 {
+                    format!(" (it averages blocks of {block} input samples)")
+                } else {
+                    String::new()
+                }
             ),
         ));
     }
