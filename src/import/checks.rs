@@ -331,30 +331,7 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
     let dirs: Vec<(DVec3, DVec3)> = keep.iter().map(|&i| dirs[i]).collect();
     let observed: Vec<f64> = dirs.iter().map(|(u0, u1)| u0.angle_between(*u1)).collect();
     let informative = observed.iter().filter(|&&x| x > 2f64.to_radians()).count();
-    // Per-window disagreement (rad) between the observed end direction of gravity and the one
-    // predicted by integrating the gyroscope corrected by `m`.
-    let errors = |m: DMat3| -> Vec<f64> {
-        wins.iter()
-            .zip(&dirs)
-            .map(|(&(i0, i1), &(u0, u1))| {
-                // The gravity direction is averaged over `a` samples at each end: integrate
-                // between the centres of the two averaging blocks.
-                let c0 = i0 + a / 2;
-                let c1 = i1 - a + a / 2;
-                // First-order quaternion steps (no trigonometry): the angle error is
-                // |φ|³/12 per step, 1e-4 relative at 0.1 rad per sample; normalised once.
-                let mut q = DQuat::IDENTITY;
-                for k in c0..c1 {
-                    let h = m * (rec.gyr[k] - bias) * (0.5 * (rec.t[k + 1] - rec.t[k]));
-                    q *= DQuat::from_xyzw(h.x, h.y, h.z, 1.0);
-                }
-                let q = q.normalize();
-                // u1 = ΔRᵀ u0 with ΔR the rotation from the end frame to the start frame.
-                let pred = q.inverse() * u0;
-                pred.angle_between(u1)
-            })
-            .collect()
-    };
+    let errors = |m: DMat3| window_errors(rec, &wins, &dirs, a, bias, m);
     let e_ident = errors(DMat3::IDENTITY);
     let ident = median(e_ident.clone());
     if !ident.is_finite() || ident < 2f64.to_radians() {
@@ -428,8 +405,9 @@ pub(crate) fn gyro_finding(rec: &Recording) -> Option<GyroFinding> {
     })
 }
 
-/// The gyro's median disagreement with the accelerometer's gravity direction (rad per window)
-/// over `wins`, with the gyro corrected by `m` (its `bias` removed first); per window.
+/// Per window of `wins`, the disagreement (rad) between the observed end direction of gravity
+/// (`dirs`: start and end, each averaged over `a` samples) and the one predicted by integrating
+/// the gyroscope corrected by `m` (its `bias` removed first).
 fn window_errors(
     rec: &Recording,
     wins: &[(usize, usize)],
@@ -441,13 +419,21 @@ fn window_errors(
     wins.iter()
         .zip(dirs)
         .map(|(&(i0, i1), &(u0, u1))| {
-            let (c0, c1) = (i0 + a / 2, i1 - a + a / 2);
+            // The gravity direction is averaged over `a` samples at each end: integrate
+            // between the centres of the two averaging blocks.
+            let c0 = i0 + a / 2;
+            let c1 = i1 - a + a / 2;
+            // First-order quaternion steps (no trigonometry): the angle error is
+            // |φ|³/12 per step, 1e-4 relative at 0.1 rad per sample; normalised once.
             let mut q = DQuat::IDENTITY;
             for k in c0..c1 {
                 let h = m * (rec.gyr[k] - bias) * (0.5 * (rec.t[k + 1] - rec.t[k]));
                 q *= DQuat::from_xyzw(h.x, h.y, h.z, 1.0);
             }
-            (q.normalize().inverse() * u0).angle_between(u1)
+            let q = q.normalize();
+            // u1 = ΔRᵀ u0 with ΔR the rotation from the end frame to the start frame.
+            let pred = q.inverse() * u0;
+            pred.angle_between(u1)
         })
         .collect()
 }
