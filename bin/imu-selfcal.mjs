@@ -422,6 +422,89 @@ function headingLine(tr) {
   return `${tr.heading} (field at t = ${fmt(r.t_start, 1)}–${fmt(r.t_end, 1)} s: ${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°; ${check})`;
 }
 
+/**
+ * The character offset of `text`'s first JSON syntax error (RFC 8259), -1 if there is none:
+ * V8 gives no position for an unexpected character (`"rest": tru}`), only the text around it.
+ */
+function jsonSyntaxErrorAt(text) {
+  let i = 0;
+  const fail = () => {
+    throw i;
+  };
+  const ws = () => {
+    while (i < text.length && ' \t\n\r'.includes(text[i])) i++;
+  };
+  const expect = (c) => (text[i] === c ? i++ : fail());
+  const string = () => {
+    expect('"');
+    while (text[i] !== '"') {
+      if (i >= text.length || text.charCodeAt(i) < 0x20) fail();
+      if (text[i++] === '\\') {
+        if ('"\\/bfnrt'.includes(text[i]) && i < text.length) i++;
+        else if (text[i] === 'u') {
+          i++;
+          for (let k = 0; k < 4; k++) /[0-9a-fA-F]/.test(text[i] ?? '') ? i++ : fail();
+        } else fail();
+      }
+    }
+    i++;
+  };
+  const digits = () => {
+    if (!/[0-9]/.test(text[i] ?? '')) fail();
+    while (/[0-9]/.test(text[i] ?? '')) i++;
+  };
+  const value = () => {
+    ws();
+    const c = text[i];
+    if (c === '{' || c === '[') {
+      const close = c === '{' ? '}' : ']';
+      i++;
+      ws();
+      if (text[i] === close) return i++;
+      for (;;) {
+        if (c === '{') {
+          ws();
+          string();
+          ws();
+          expect(':');
+        }
+        value();
+        ws();
+        if (text[i] === ',') i++;
+        else return expect(close);
+      }
+    }
+    if (c === '"') return string();
+    for (const word of ['true', 'false', 'null']) {
+      if (c === word[0]) {
+        for (const ch of word) expect(ch);
+        return;
+      }
+    }
+    if (c === '-') i++;
+    if (text[i] === '0') i++;
+    else digits();
+    if (text[i] === '.') {
+      i++;
+      digits();
+    }
+    if (text[i] === 'e' || text[i] === 'E') {
+      i++;
+      if (text[i] === '+' || text[i] === '-') i++;
+      digits();
+    }
+  };
+  try {
+    value();
+    ws();
+    if (i < text.length) fail();
+    return -1;
+  } catch (at) {
+    if (typeof at !== 'number') throw at;
+    return Math.min(at, text.length);
+  }
+}
+
 /** A JSON file's object (`what` names it in errors); `{}` without a file. */
 function loadJsonObject(file, what) {
   if (!file) return {};
@@ -431,22 +514,30 @@ function loadJsonObject(file, what) {
   } catch {
     throw Object.assign(new Error(`cannot read ${what} file ${file}`), { code: 'IO', file });
   }
+  // a byte-order mark (an editor's on Windows) is not part of the JSON
+  if (text.startsWith('\uFEFF')) text = text.slice(1);
   let v;
   try {
     v = JSON.parse(text);
   } catch (e) {
-    // V8 says "at position 28" (a character offset): give the line and column instead
+    // V8 says "at position 28" (a character offset), or for an unexpected character only the
+    // text around it: give the line and column instead
     const m = /at position (\d+)/.exec(e.message);
+    const at = m ? Number(m[1]) : jsonSyntaxErrorAt(text);
     let where = '';
     let reason = e.message;
     let line;
     let column;
-    if (m) {
-      const before = text.slice(0, Number(m[1]));
+    if (at >= 0) {
+      const before = text.slice(0, at);
       line = before.split('\n').length;
-      column = Number(m[1]) - before.lastIndexOf('\n');
+      column = at - before.lastIndexOf('\n');
       where = `, line ${line}, column ${column}`;
-      reason = e.message.replace(/ in JSON at position \d+( \(line \d+ column \d+\))?/, '');
+      reason = m
+        ? e.message.replace(/ in JSON at position \d+( \(line \d+ column \d+\))?/, '')
+        : at === text.length
+          ? 'unexpected end of JSON input'
+          : `unexpected ${'\r\n'.includes(text[at]) ? 'end of line' : JSON.stringify(text[at])}, not valid JSON`;
     }
     throw Object.assign(new Error(`${what} file ${file}${where}: ${reason}`), { code: 'INVALID_OPTIONS', file, line, column });
   }

@@ -150,6 +150,8 @@ impl Calibration {
 
     /// Parse and check a calibration JSON.
     pub fn from_json(text: &str) -> Result<Calibration> {
+        // A byte-order mark (an editor's on Windows) is not part of the JSON
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         // Not JSON at all (a recording given in the calibration's place): said so, not as
         // serde's "expected ident".
         let start = text.trim_start_matches(['\u{feff}', ' ', '\t', '\r', '\n']);

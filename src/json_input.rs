@@ -28,6 +28,8 @@ pub fn parse<T: DeserializeOwned>(
     code: ErrorCode,
     source: Source,
 ) -> Result<T> {
+    // A byte-order mark (an editor's on Windows) is not part of the JSON
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let de = &mut serde_json::Deserializer::from_str(text);
     let parsed: std::result::Result<T, _> = serde_path_to_error::deserialize(de);
     let value = parsed.map_err(|e| {
@@ -313,6 +315,18 @@ mod tests {
         let back: CalibrationOptions =
             parse(&text, "options", ErrorCode::InvalidOptions, Source::Text).unwrap();
         assert_eq!(back, CalibrationOptions::default());
+        // a file saved with a byte-order mark reads the same (serde_json refuses the mark)
+        let back: CalibrationOptions = parse(
+            &format!("\u{feff}{text}"),
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Text,
+        )
+        .unwrap();
+        assert_eq!(back, CalibrationOptions::default());
+        // and its positions count from the first character after it
+        let e = options_err("\u{feff}{\"gravity\": 9.8,}");
+        assert_eq!((e.line, e.column), (Some(1), Some(17)));
     }
 
     #[test]

@@ -1277,6 +1277,9 @@ fn a_flagged_calibration_carries_its_warning_to_apply() {
     let bad = calibrate(&swapped, &opts).expect("calibrates");
     let json = serde_json::to_string(&bad.calibration).expect("serialises");
     let saved = Calibration::from_json(&json).expect("reads back");
+    // saved again by an editor that writes a byte-order mark (Notepad): the same calibration
+    let marked = Calibration::from_json(&format!("\u{feff}{json}")).expect("reads back");
+    assert_eq!(serde_json::to_string(&marked).unwrap(), json);
     assert!(saved
         .warnings
         .iter()

@@ -147,6 +147,15 @@ test('calibrate with --options; bad options file fails with a one-line reason', 
   assert.equal(syn.status, 1);
   assert.match(syn.stderr, new RegExp(`^imu-selfcal: INVALID_OPTIONS: options file ${opt.replace(/[.\\]/g, '\\$&')}, line 3, column 3: `), syn.stderr);
   assert.doesNotMatch(syn.stderr, /position/);
+  // V8 gives no position for an unexpected character, only the text around it: found here
+  writeFileSync(opt, '{\n  "gravity": 9.81,\n  "rest": {"min_duration_s": tru}\n}\n');
+  const tru = cli(['calibrate', src, '--out', join(dir, 'opt-out5'), '--options', opt]);
+  assert.equal(tru.status, 1);
+  assert.ok(tru.stderr.startsWith(`imu-selfcal: INVALID_OPTIONS: options file ${opt}, line 3, column 33: unexpected "}", not valid JSON`), tru.stderr);
+  // a byte-order mark (Notepad's) is not an error
+  writeFileSync(opt, '\uFEFF{"gravity": 9.81}\n');
+  const bom = cli(['calibrate', src, '--out', join(dir, 'opt-out6'), '--options', opt]);
+  assert.equal(bom.status, 0, bom.stderr);
 });
 
 test('--help prints the usage, and after a command that command\'s own help; both exit 0', () => {
