@@ -538,7 +538,16 @@ impl Recording {
 
     /// Resample asynchronous streams onto one uniform time base by linear interpolation.
     /// The base spans the interval covered by every stream; `rate_hz` defaults to the median
-    /// rate of the gyroscope stream.
+    /// rate of the gyroscope stream. Nothing is invented where a stream has no value:
+    /// - no sample is made inside a gap ([`is_gap`]) of the accelerometer or gyroscope stream
+    ///   longer than 12 intervals of the base: the base keeps the gap (the recording's `GAP`
+    ///   warning), which the calibration never bridges;
+    /// - a magnetometer that leaves more than [`MAX_MAG_HOLD_S`] of the other two streams'
+    ///   span without a value (a gap, or a later start or earlier end) is left out (6-DoF),
+    ///   rather than interpolated over or the other streams cut to its span;
+    /// - what the common span leaves out of a stream (over half a second) is said.
+    ///
+    /// Each of these is a `RESAMPLED` warning of the result.
     pub fn from_streams(
         acc: &Stream,
         gyr: &Stream,
@@ -573,6 +582,23 @@ impl Recording {
                 )
                 .at_sample(i));
             }
+            // (before the interpolation spreads it to two samples of the base, neither of
+            // them the stream's)
+            if let Some(i) = s.v.iter().position(|v| !v.is_finite()) {
+                let axis = ["x", "y", "z"][s.v[i]
+                    .to_array()
+                    .iter()
+                    .position(|c| !c.is_finite())
+                    .unwrap_or(0)];
+                return Err(Error::new(
+                    ErrorCode::NonFinite,
+                    format!(
+                        "{name} stream value {name}.{axis} is not finite at its sample {i} (t = {:.6} s)",
+                        s.t[i]
+                    ),
+                )
+                .at_sample(i));
+            }
             if let Some(i) = (1..s.t.len()).find(|&i| s.t[i] <= s.t[i - 1]) {
                 return Err(Error::new(
                     ErrorCode::NonMonotonicTime,
@@ -585,16 +611,44 @@ impl Recording {
                 .at_sample(i));
             }
         }
-        let t0 = streams.iter().map(|(_, s)| s.t[0]).fold(f64::MIN, f64::max);
-        let t1 = streams
-            .iter()
-            .map(|(_, s)| *s.t.last().unwrap())
-            .fold(f64::MAX, f64::min);
+        let mut notes: Vec<String> = Vec::new();
+        // the span of the accelerometer and gyroscope, which the magnetometer must cover
+        let (t0, t1) = span_of(&streams[..2]);
         if t1 <= t0 {
             return Err(Error::new(
                 ErrorCode::BadSampling,
                 format!("the sensor streams do not overlap in time ({t0:.3} s .. {t1:.3} s)"),
             ));
+        }
+        let mag = mag.filter(|m| match longest_without_value(m, t0, t1) {
+            Some((hold, at)) if hold > MAX_MAG_HOLD_S => {
+                notes.push(format!(
+                    "the magnetometer stream has no value for {hold:.3} s from t = {at:.3} s of the {:.3}–{:.3} s the accelerometer and gyroscope streams cover: a field would be invented there, so the recording is made without the magnetometer (6-DoF); to calibrate it, cut the other streams to where it has values",
+                    t0, t1
+                ));
+                false
+            }
+            _ => true,
+        });
+        let streams: Vec<(&str, &Stream)> = streams
+            .into_iter()
+            .filter(|(name, _)| *name != "mag" || mag.is_some())
+            .collect();
+        let (t0, t1) = span_of(&streams);
+        for (name, s) in &streams {
+            let (before, after) = (t0 - s.t[0], s.t[s.t.len() - 1] - t1);
+            if before > 0.5 || after > 0.5 {
+                let which = if before > 0.5 && after > 0.5 {
+                    format!("first {before:.3} s and last {after:.3} s")
+                } else if before > 0.5 {
+                    format!("first {before:.3} s")
+                } else {
+                    format!("last {after:.3} s")
+                };
+                notes.push(format!(
+                    "the {name} stream's {which} are outside the {t0:.3}–{t1:.3} s every stream covers: not used"
+                ));
+            }
         }
         let rate = match rate_hz {
             Some(r) if r.is_finite() && r > 0.0 => r,
@@ -622,6 +676,59 @@ impl Recording {
         // its product with the rate may land a hair below (398.99999999999994): the last
         // sample would be lost to the floor without the tolerance.
         let n_f = ((t1 - t0) * rate + 1e-6).floor() + 1.0;
+        // The accelerometer's and gyroscope's gaps (the magnetometer's are under
+        // MAX_MAG_HOLD_S, else it was left out above, and interpolated): no sample inside.
+        // (12 intervals: the base's gap is then over 10, a GAP of the recording's own checks)
+        let mut holes: Vec<(f64, f64, &str, usize)> = Vec::new();
+        for (name, s) in streams.iter().filter(|(name, _)| *name != "mag") {
+            let med = median(s.t.windows(2).map(|w| w[1] - w[0]).collect());
+            for (i, w) in s.t.windows(2).enumerate() {
+                let d = w[1] - w[0];
+                if is_gap(d, med) && d > 12.0 / rate && w[1] > t0 && w[0] < t1 {
+                    holes.push((w[0], w[1], name, i));
+                }
+            }
+        }
+        let (n_f, holes) = if holes.is_empty() {
+            (n_f, holes)
+        } else {
+            let longest = holes
+                .iter()
+                .fold(holes[0], |a, &b| if b.1 - b.0 > a.1 - a.0 { b } else { a });
+            notes.push(format!(
+                "no sample is made in the {} gap(s) of the {} stream(s), where they have no value (the longest {:.3} s in the {} stream after its sample {}): the time base has a gap there",
+                holes.len(),
+                {
+                    let mut names: Vec<&str> = holes.iter().map(|h| h.2).collect();
+                    names.dedup();
+                    names.sort_unstable();
+                    names.dedup();
+                    names.join(" and ")
+                },
+                longest.1 - longest.0,
+                longest.2,
+                longest.3
+            ));
+            holes.sort_by(|a, b| a.0.total_cmp(&b.0));
+            // merged into disjoint intervals, for one pass over the base
+            let mut merged: Vec<(f64, f64, &str, usize)> = Vec::with_capacity(holes.len());
+            for h in holes {
+                match merged.last_mut() {
+                    Some(m) if h.0 <= m.1 => m.1 = m.1.max(h.1),
+                    _ => merged.push(h),
+                }
+            }
+            // base samples strictly inside (a, b): i with t0 + i/rate in (a, b)
+            let inside: f64 = merged
+                .iter()
+                .map(|&(a, b, ..)| {
+                    let first = ((a - t0) * rate).floor() + 1.0;
+                    let last = ((b - t0) * rate).ceil() - 1.0;
+                    (last - first + 1.0).max(0.0)
+                })
+                .sum();
+            (n_f - inside, merged)
+        };
         let n_in = streams.iter().map(|(_, s)| s.t.len()).max().unwrap_or(0);
         // Upsampling by up to 100× (e.g. a 40 Hz stream onto 4 kHz) is allowed; more means
         // the streams are mostly gaps.
@@ -644,22 +751,34 @@ impl Recording {
             )
             .at_sample(at));
         }
-        let n = n_f as usize;
-        let t: Vec<f64> = (0..n).map(|i| t0 + i as f64 / rate).collect();
+        let n_all = ((t1 - t0) * rate + 1e-6).floor() as usize + 1;
+        let mut t: Vec<f64> = Vec::with_capacity(n_f as usize);
+        let mut h = 0;
+        for i in 0..n_all {
+            let ti = t0 + i as f64 / rate;
+            while h < holes.len() && holes[h].1 <= ti {
+                h += 1;
+            }
+            if h < holes.len() && holes[h].0 < ti {
+                continue;
+            }
+            t.push(ti);
+        }
+        let n = t.len();
         let acc_v = interpolate(acc, &t);
         let gyr_v = interpolate(gyr, &t);
         let mag_v = mag.map(|m| interpolate(m, &t));
         let mut rec = Recording::new(t, acc_v, gyr_v, mag_v)?;
-        rec.warnings.insert(
-            0,
-            Warning {
-                code: WarningCode::Resampled,
-                message: format!(
-                    "streams resampled onto a uniform {rate:.3} Hz time base from {t0:.4} s to {t1:.4} s ({n} samples)"
-                ),
-                sample: None,
-            },
-        );
+        let resampled = std::iter::once(format!(
+            "streams resampled onto a uniform {rate:.3} Hz time base from {t0:.4} s to {t1:.4} s ({n} samples)"
+        ))
+        .chain(notes)
+        .map(|message| Warning {
+            code: WarningCode::Resampled,
+            message,
+            sample: None,
+        });
+        rec.warnings.splice(0..0, resampled);
         Ok(rec)
     }
 
@@ -907,6 +1026,42 @@ fn combine(mut problems: Vec<Error>) -> Error {
 }
 
 /// Linear interpolation of a stream at times `t` (clamped at the ends).
+/// The longest magnetometer stretch without a value a resampled or imported recording fills by
+/// interpolation (or by holding its first or last value) (s); beyond it the magnetometer is
+/// left out: a field would be invented under a device that may be turning.
+pub const MAX_MAG_HOLD_S: f64 = 1.0;
+
+/// The interval every stream covers: the latest first time, the earliest last.
+fn span_of(streams: &[(&str, &Stream)]) -> (f64, f64) {
+    let t0 = streams.iter().map(|(_, s)| s.t[0]).fold(f64::MIN, f64::max);
+    let t1 = streams
+        .iter()
+        .map(|(_, s)| s.t[s.t.len() - 1])
+        .fold(f64::MAX, f64::min);
+    (t0, t1)
+}
+
+/// The longest stretch of `[t0, t1]` where `s` has no sample — between two of its samples, or
+/// before its first or after its last — and where it starts; `None` when the stream has no
+/// sample in the span at all and nothing covers it either (never for a non-empty stream).
+fn longest_without_value(s: &Stream, t0: f64, t1: f64) -> Option<(f64, f64)> {
+    let first = *s.t.first()?;
+    let last = *s.t.last()?;
+    let mut best = (0.0f64, t0);
+    let mut consider = |len: f64, at: f64| {
+        if len > best.0 {
+            best = (len, at);
+        }
+    };
+    consider(first.min(t1) - t0, t0);
+    consider(t1 - last.max(t0), last.max(t0));
+    for w in s.t.windows(2) {
+        let (a, b) = (w[0].max(t0), w[1].min(t1));
+        consider(b - a, a);
+    }
+    Some(best)
+}
+
 fn interpolate(s: &Stream, t: &[f64]) -> Vec<DVec3> {
     let mut out = Vec::with_capacity(t.len());
     let mut j = 0usize;
@@ -1046,6 +1201,137 @@ mod tests {
         let k = 50;
         assert!((r.acc[k].x - r.t[k] / 1.01).abs() < 1e-9);
         assert_eq!(r.warnings[0].code, "RESAMPLED");
+    }
+
+    /// A still device's accelerometer, gyro and magnetometer values.
+    const ACC: DVec3 = DVec3::new(0.0, 0.0, 9.81);
+    const GYR: DVec3 = DVec3::new(0.001, 0.0, 0.0);
+    const MAG: DVec3 = DVec3::new(20.0, 0.0, -40.0);
+
+    /// A stream of `value` at `rate` Hz over `[a, b)` s, without the samples in `holes`.
+    fn stream(value: DVec3, a: f64, b: f64, rate: f64, holes: &[(f64, f64)]) -> Stream {
+        let t: Vec<f64> = (0..)
+            .map(|i| a + i as f64 / rate)
+            .take_while(|&t| t < b)
+            .filter(|t| !holes.iter().any(|h| *t > h.0 && *t < h.1))
+            .collect();
+        Stream {
+            v: vec![value; t.len()],
+            t,
+        }
+    }
+
+    fn notes(r: &Recording) -> Vec<&str> {
+        r.warnings
+            .iter()
+            .filter(|w| w.code == WarningCode::Resampled)
+            .map(|w| w.message.as_str())
+            .collect()
+    }
+
+    /// A sensor app paused for 3 s (all streams), or one stream's hole: nothing is made in it —
+    /// the base keeps the gap, which the recording's checks call a GAP (856 samples were
+    /// interpolated over such a pause, without a word, R21).
+    #[test]
+    fn resampling_makes_no_sample_in_a_gap_of_a_stream() {
+        let acc = stream(ACC, 0.0, 20.0, 100.0, &[]);
+        let gyr = stream(GYR, 0.003, 20.0, 100.0, &[(8.0, 11.0)]);
+        let mag = stream(MAG, 0.001, 20.0, 50.0, &[]);
+        let r = Recording::from_streams(&acc, &gyr, Some(&mag), None).unwrap();
+        assert!(r.has_mag());
+        assert!(
+            !r.t.iter().any(|&t| t > 8.005 && t < 10.995),
+            "no sample in the hole"
+        );
+        assert!(r.len() > 1690 && r.len() < 1700, "{}", r.len());
+        let gap = r.warnings.iter().find(|w| w.code == WarningCode::Gap);
+        assert!(gap.is_some(), "{:?}", r.warnings);
+        let n = notes(&r);
+        assert!(
+            n.iter().any(
+                |m| m.contains("no sample is made in the 1 gap(s) of the gyr stream(s)")
+                    && m.contains("the longest 3.010 s")
+            ),
+            "{n:?}"
+        );
+        // a hole of a few intervals is interpolated, as before (not a gap)
+        let whole = stream(GYR, 0.003, 20.0, 100.0, &[]);
+        let whole = Recording::from_streams(&acc, &whole, Some(&mag), None).unwrap();
+        let gyr = stream(GYR, 0.003, 20.0, 100.0, &[(8.0, 8.05)]);
+        let r = Recording::from_streams(&acc, &gyr, Some(&mag), None).unwrap();
+        assert_eq!(r.len(), whole.len());
+        assert_eq!(notes(&r).len(), 1, "{:?}", notes(&r));
+    }
+
+    /// A magnetometer that stops early (or has a long hole) is left out, not the other streams
+    /// cut to its span (147 s of 207 were dropped without a word, R21); a short hole in it is
+    /// interpolated.
+    #[test]
+    fn a_magnetometer_without_values_for_over_a_second_is_left_out() {
+        let acc = stream(ACC, 0.0, 30.0, 100.0, &[]);
+        let gyr = stream(GYR, 0.0, 30.0, 100.0, &[]);
+        for (mag, why) in [
+            (stream(MAG, 0.0, 12.0, 50.0, &[]), "stops at 12 s"),
+            (stream(MAG, 3.0, 30.0, 50.0, &[]), "starts at 3 s"),
+            (stream(MAG, 0.0, 30.0, 50.0, &[(10.0, 12.0)]), "a 2-s hole"),
+        ] {
+            let r = Recording::from_streams(&acc, &gyr, Some(&mag), None).unwrap();
+            assert!(!r.has_mag(), "{why}");
+            assert_eq!(r.len(), 3000, "{why}");
+            let n = notes(&r);
+            assert!(
+                n.iter()
+                    .any(|m| m.contains("the magnetometer stream has no value for")
+                        && m.contains("without the magnetometer (6-DoF)")),
+                "{why}: {n:?}"
+            );
+        }
+        let r = Recording::from_streams(
+            &acc,
+            &gyr,
+            Some(&stream(MAG, 0.0, 30.0, 50.0, &[(10.0, 10.6)])),
+            None,
+        )
+        .unwrap();
+        assert!(r.has_mag());
+        assert!(r.len() >= 2998, "{}", r.len());
+        // ends within the second: the span is cut to it, and the cut said when over 0.5 s
+        let r = Recording::from_streams(&acc, &gyr, Some(&stream(MAG, 0.8, 30.0, 50.0, &[])), None)
+            .unwrap();
+        assert!(r.has_mag());
+        assert!((r.t[0] - 0.8).abs() < 1e-9);
+        let n = notes(&r);
+        assert!(
+            n.iter()
+                .any(|m| m.contains("the acc stream's first 0.800 s are outside")),
+            "{n:?}"
+        );
+    }
+
+    /// An accelerometer that starts 20 s late: the gyro's first 20 s cannot be used, and that
+    /// is said. A NaN in a stream is named by its own sample, not the base's.
+    #[test]
+    fn what_the_common_span_leaves_out_is_said_and_a_nan_is_named_in_its_stream() {
+        let acc = stream(ACC, 20.0, 40.0, 100.0, &[]);
+        let gyr = stream(GYR, 0.0, 40.0, 100.0, &[]);
+        let r = Recording::from_streams(&acc, &gyr, None, None).unwrap();
+        let n = notes(&r);
+        assert!(
+            n.iter().any(|m| m.contains("the gyr stream's first 20.000 s are outside the 20.000–39.990 s every stream covers: not used")),
+            "{n:?}"
+        );
+        let mut acc = stream(ACC, 0.0, 5.0, 100.0, &[]);
+        acc.v[123].y = f64::NAN;
+        let gyr = stream(GYR, 0.003, 5.0, 100.0, &[]);
+        let e = Recording::from_streams(&acc, &gyr, None, None).unwrap_err();
+        assert_eq!(e.code, ErrorCode::NonFinite);
+        assert_eq!(e.sample, Some(123));
+        assert!(
+            e.message
+                .starts_with("acc stream value acc.y is not finite at its sample 123"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]
