@@ -1133,9 +1133,9 @@ fn fill_sparse(
     Ok(Some(out))
 }
 
-/// The longest stretch (s) over which [`fill_sparse`] interpolates or holds a magnetometer:
-/// a phone's slowest magnetometer logs at ~10 Hz.
-const MAX_MAG_HOLD_S: f64 = 1.0;
+// The longest stretch (s) over which `fill_sparse` interpolates or holds a magnetometer (a
+// phone's slowest magnetometer logs at ~10 Hz): the one of `Recording::from_streams`.
+use crate::recording::MAX_MAG_HOLD_S;
 
 /// Where the magnetometer of [`fill_sparse`] was read: for its messages.
 struct Sparse<'a> {
