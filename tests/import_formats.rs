@@ -268,6 +268,11 @@ fn generic_csv_bom_crlf_semicolon_decimal_comma_quotes() {
     }
     let imp16 = import(&[file("eu16.csv", &utf16)], &opts()).unwrap();
     assert_eq!(imp16.recording, imp.recording);
+    // … and with the line ends of classic Mac OS (Excel's "CSV (Macintosh)"): CR alone. It
+    // was read as one line ("missing column mag_z").
+    let mac = text.replace("\r\n", "\r");
+    let imp_mac = import(&[file("mac.csv", mac.as_bytes())], &opts()).unwrap();
+    assert_eq!(imp_mac.recording, imp.recording);
     assert!(
         imp.report.iter().any(|r| r.contains("decimal commas")),
         "{:?}",
@@ -845,6 +850,44 @@ fn zip_of(entries: &[(&str, &[u8])]) -> Vec<u8> {
         w.write_all(data).unwrap();
     }
     w.finish().unwrap().into_inner()
+}
+
+/// A spreadsheet is a zip too: said as what it is, with what to do, not as a zip whose parts
+/// are no recording.
+#[test]
+fn a_spreadsheet_is_named_and_the_user_told_to_export_csv() {
+    for (entries, what) in [
+        (
+            vec![
+                ("[Content_Types].xml", &b"<Types/>"[..]),
+                ("xl/workbook.xml", b"<workbook/>"),
+                ("xl/worksheets/sheet1.xml", b"<worksheet/>"),
+            ],
+            "an Excel workbook (.xlsx)",
+        ),
+        (
+            vec![
+                (
+                    "mimetype",
+                    &b"application/vnd.oasis.opendocument.spreadsheet"[..],
+                ),
+                ("content.xml", b"<office:document-content/>"),
+            ],
+            "an OpenDocument spreadsheet (.ods)",
+        ),
+    ] {
+        let bytes = zip_of(&entries);
+        let e = import(&[file("Raw Data.xlsx", &bytes)], &opts()).unwrap_err();
+        assert_eq!(e.code, ErrorCode::UnknownFormat);
+        assert_eq!(e.file.as_deref(), Some("Raw Data.xlsx"));
+        assert!(
+            e.message.starts_with(&format!(
+                "this is {what}, which is not read: export or save it as CSV"
+            )),
+            "{}",
+            e.message
+        );
+    }
 }
 
 #[test]

@@ -914,7 +914,7 @@ fn decode<'a>(name: &str, bytes: &'a [u8]) -> Result<Cow<'a, str>> {
             })
             .collect();
         String::from_utf16(&units)
-            .map(Cow::Owned)
+            .map(|t| classic_mac_line_ends(Cow::Owned(t)))
             .map_err(|_| Error::new(ErrorCode::UnknownFormat, "invalid UTF-16 text").in_file(name))
     };
     if bytes.starts_with(&[0xFF, 0xFE]) {
@@ -944,7 +944,18 @@ fn decode<'a>(name: &str, bytes: &'a [u8]) -> Result<Cow<'a, str>> {
     if let Some(at) = text.bytes().position(|b| b == 0) {
         return Err(binary(at));
     }
-    Ok(Cow::Borrowed(text))
+    Ok(classic_mac_line_ends(Cow::Borrowed(text)))
+}
+
+/// Text whose lines end in CR alone (classic Mac OS; Excel's "CSV (Macintosh)") read with a
+/// line per CR, as written: it was one line, and then "missing column" (R21). Line numbers
+/// are unchanged.
+fn classic_mac_line_ends(text: Cow<'_, str>) -> Cow<'_, str> {
+    if !text.contains('\n') && text.contains('\r') {
+        Cow::Owned(text.replace('\r', "\n"))
+    } else {
+        text
+    }
 }
 
 fn is_zip(bytes: &[u8]) -> bool {
@@ -966,6 +977,24 @@ fn expand_zip(
     let zip_err = |msg: String| Error::new(ErrorCode::Parse, msg).in_file(name);
     let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| zip_err(format!("cannot read the zip archive: {e}")))?;
+    // Spreadsheets are zips too: said as what they are (the message listed their parts, R21).
+    let has = |f: &str| archive.file_names().any(|n| n == f);
+    let sheet = if has("xl/workbook.xml") {
+        Some("an Excel workbook (.xlsx)")
+    } else if has("content.xml") && has("mimetype") {
+        Some("an OpenDocument spreadsheet (.ods)")
+    } else if has("Index/Document.iwa") {
+        Some("a Numbers document")
+    } else {
+        None
+    };
+    if let Some(what) = sheet {
+        return Err(Error::new(
+            ErrorCode::UnknownFormat,
+            format!("this is {what}, which is not read: export or save it as CSV (one file per sheet; phyphox: export \"CSV (comma, decimal point)\") and import that"),
+        )
+        .in_file(name));
+    }
     for i in 0..archive.len() {
         let mut entry = archive
             .by_index(i)
