@@ -648,6 +648,29 @@ function improvement(before, after) {
 }
 
 /**
+ * What the import of `src` did, as calibrate, apply and evaluate say it (one wording for the
+ * three): the format, the samples and duration, the importer's report (the columns and their
+ * units, rows dropped — a cut-off last line, repeated rows —, resampling, what was fixed) and,
+ * for epoch time stamps, what t = 0 s is. Taken when the recording is imported (calibrate lets
+ * its arrays go before it prints). `lines(timeNote)`: the text lines (`timeNote` ends the time
+ * line: where the absolute time is kept); `json`: the fields of a --json summary.
+ */
+function importSummary(src, imp) {
+  const r = imp.recording;
+  const unix = imp.timeOriginUnix ? imp.timeOriginS : null;
+  const report = imp.report;
+  const head = `${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${r.length} samples, ${fmt(r.duration, 1)} s${r.hasMag ? ', with magnetometer' : ', 6-DoF'}`;
+  return {
+    lines(timeNote = '') {
+      const lines = [head, ...report.map((x) => `  import: ${x}`)];
+      if (unix !== null) lines.push(`  time: t = 0 s is ${new Date(Math.round(unix * 1000)).toISOString()} (Unix ${unix.toFixed(3)} s)${timeNote}`);
+      return lines;
+    },
+    json: { format: imp.format, platform: imp.platform, import_report: report, samples: r.length },
+  };
+}
+
+/**
  * --strict: exit 1, after every file is written, when the calibration is flagged
  * PRIOR_CONFLICT (made now, or saved so: CALIBRATION_WARNINGS names it).
  */
@@ -663,6 +686,7 @@ async function cmdCalibrate(args, o) {
   if (args.length !== 1) throw new UsageError('calibrate needs exactly one <file|folder>');
   const src = args[0];
   const { inputs, imp } = importFrom(src, o);
+  const told = importSummary(src, imp);
   const options = loadOptions(o.options);
   // --prior: an earlier calibration of this sensor as the prior (options {"prior": ...} takes its text)
   if (o.prior !== undefined) {
@@ -691,8 +715,6 @@ async function cmdCalibrate(args, o) {
   const bar = progressBar(!o.json);
   const t0 = Date.now();
   let result;
-  // what the summary says of the input, kept: its arrays are let go after the calibration
-  const rec = { length: imp.recording.length, duration: imp.recording.duration, hasMag: imp.recording.hasMag };
   try {
     result = lib.calibrate(imp.recording, options, (p) => bar.update(p));
   } catch (e) {
@@ -718,10 +740,7 @@ async function cmdCalibrate(args, o) {
       JSON.stringify(
         {
           input: src,
-          format: imp.format,
-          platform: imp.platform,
-          import_report: imp.report,
-          samples: rec.length,
+          ...told.json,
           out: outDir,
           files,
           time_ms: ms,
@@ -742,9 +761,7 @@ async function cmdCalibrate(args, o) {
     return;
   }
   const lines = [];
-  lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${rec.length} samples, ${fmt(rec.duration, 1)} s${rec.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
-  for (const r of imp.report) lines.push(`  import: ${r}`);
-  if (unix) lines.push(`  time: t = 0 s is ${new Date(Math.round(imp.timeOriginS * 1000)).toISOString()} (Unix ${imp.timeOriginS.toFixed(3)} s); trajectory.csv has t_unix_s`);
+  lines.push(...told.lines('; trajectory.csv has t_unix_s'));
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
   lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
