@@ -74,8 +74,10 @@ there are replaced, other files of these names only with --force, an input file 
   apply: `usage: imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--force] [--json]
 
 Corrects another recording of the same sensor with a saved calibration. Writes the corrected
-signals to FILE (default: <stem>.calibrated.csv beside the input). The warnings the calibration was
-saved with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
+signals to FILE (default: <stem>.calibrated.csv beside the input). Prints what the import did, as
+calibrate does (format, samples, the import's report: columns and units, rows dropped,
+resampling). The recording's own warnings (GAP, RESAMPLED, …), those the calibration was saved
+with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
 --strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT
 --force               replace FILE when it exists (without it that is refused: it may be yours;
                       the default FILE of an earlier apply is replaced)`,
@@ -670,6 +672,11 @@ function importSummary(src, imp) {
   };
 }
 
+/** A warning on stderr, as apply and evaluate give them (stdout may be --json). */
+function warnStderr(w) {
+  process.stderr.write(`imu-selfcal: warning: ${w.code}: ${w.message}\n`);
+}
+
 /**
  * --strict: exit 1, after every file is written, when the calibration is flagged
  * PRIOR_CONFLICT (made now, or saved so: CALIBRATION_WARNINGS names it).
@@ -805,6 +812,7 @@ async function cmdApply(args, o) {
   const [calFile, src] = args;
   const { calibration } = readCalibrationFile(calFile);
   const { inputs, imp } = importFrom(src, o);
+  const told = importSummary(src, imp);
   const out = o.out || path.join(path.dirname(src), `${stemOf(src)}.calibrated.csv`);
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(calibration, imp.recording);
@@ -822,13 +830,17 @@ async function cmdApply(args, o) {
       yield* chunks;
     })(),
   );
-  // what applying it found (e.g. MAG_NOT_CALIBRATED: a calibration made without a magnetometer)
-  const before = new Set((imp.recording.warnings ?? []).map((w) => w.code));
-  const found = (corrected.warnings ?? []).filter((w) => !before.has(w.code));
-  for (const w of found) process.stderr.write(`imu-selfcal: warning: ${w.code}: ${w.message}\n`);
-  if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length, warnings: found }) + '\n');
+  // what the import did, as calibrate says it (the CSV written has relative t_s: the absolute
+  // time is in the time line only)
+  if (!o.json) process.stdout.write(told.lines().join('\n') + '\n');
+  // the recording's own warnings (GAP, RESAMPLED, …: the corrected signals keep them), then
+  // what applying the calibration found (MAG_NOT_CALIBRATED: made without a magnetometer;
+  // CALIBRATION_WARNINGS: those it was saved with)
+  const warnings = corrected.warnings ?? [];
+  for (const w of warnings) warnStderr(w);
+  if (o.json) process.stdout.write(JSON.stringify({ input: src, ...told.json, out, samples: corrected.length, warnings }) + '\n');
   else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);
-  strictCheck(o, found, `the calibration ${calFile}`);
+  strictCheck(o, warnings, `the calibration ${calFile}`);
 }
 
 async function cmdSimulate(args, o) {

@@ -831,3 +831,48 @@ test('calibrate: epoch time stamps keep their absolute time in trajectory.csv (t
   assert.equal(r2.status, 0, r2.stderr);
   assert.equal(lines(join(dir, 'relative-out', 'trajectory.csv'))[0], TRAJ_HEADER);
 });
+
+test('apply says what the import did, as calibrate does (its report, in text and in --json), and the recording\'s own warnings (GAP)', () => {
+  const t = tiny();
+  const rows = readFileSync(t.src, 'utf8').trim().split('\n');
+  // the recording in ms, g, deg/s and nT, with one row repeated exactly and its last line cut off
+  const conv = [1000, ...Array(3).fill(1 / 9.80665), ...Array(3).fill(180 / Math.PI), ...Array(3).fill(1000)];
+  const body = rows.slice(1).map((l) => l.split(',').map((x, i) => Number(x) * conv[i]).join(','));
+  const units = join(t.d, 'units.csv');
+  const cut = body[body.length - 1].split(',').slice(0, 5).join(',');
+  writeFileSync(units, ['t_ms,acc_x_g,acc_y_g,acc_z_g,gyr_x_dps,gyr_y_dps,gyr_z_dps,mag_x_nT,mag_y_nT,mag_z_nT', ...body.slice(0, 300), body[300], ...body.slice(300, -1), cut].join('\n'));
+  const report = lib.importFiles([{ name: 'units.csv', bytes: readFileSync(units) }]).report;
+  assert.ok(report.some((r) => /1 repeated row\(s\) .*dropped/.test(r)), report.join('\n'));
+  assert.ok(report.some((r) => /the last line .* was dropped/.test(r)), report.join('\n'));
+  assert.ok(report.some((r) => /t=t_ms, acc_x=acc_x_g, .*gyr_x=gyr_x_dps, .*mag_x=mag_x_nT/.test(r)), report.join('\n'));
+  // calibrate's lines that say what the import did: apply prints the same ones
+  const importLines = (out) => out.split('\n').filter((l) => l.startsWith('  import: ') || l.startsWith(`${units}: `));
+  const c = cli(['calibrate', units, '--out', join(t.d, 'units.selfcal')]);
+  assert.equal(c.status, 0, c.stderr);
+  const said = importLines(c.stdout);
+  assert.deepEqual(said.slice(1), report.map((r) => `  import: ${r}`));
+  assert.match(said[0], /^.*units\.csv: generic_csv, \d+ samples, [\d.]+ s, with magnetometer$/);
+  const a = cli(['apply', t.cal, units, '--out', join(t.d, 'units-applied.csv')]);
+  assert.equal(a.status, 0, a.stderr);
+  assert.deepEqual(importLines(a.stdout), said, a.stdout);
+  assert.match(a.stdout, /\nwrote .*units-applied\.csv \(\d+ samples\)\n$/);
+  const aj = cli(['apply', t.cal, units, '--out', join(t.d, 'units-applied.csv'), '--force', '--json']);
+  assert.equal(aj.status, 0, aj.stderr);
+  const j = JSON.parse(aj.stdout);
+  assert.deepEqual(j.import_report, report);
+  assert.equal(j.format, 'generic_csv');
+  assert.equal(j.samples, body.length - 1, 'the repeated row and the cut line dropped');
+
+  // a gap in the time base: the recording's GAP warning, beside the calibration's own
+  const gap = join(t.d, 'gap.csv');
+  writeFileSync(gap, [rows[0], ...rows.slice(1, 400), ...rows.slice(500)].join('\n') + '\n');
+  const g = cli(['apply', t.cal, gap, '--out', join(t.d, 'gap-applied.csv')]);
+  assert.equal(g.status, 0, g.stderr);
+  assert.match(g.stderr, /^imu-selfcal: warning: GAP: 1 gap\(s\) in the time base; the first is [\d.]+ s long after sample 398/m, g.stderr);
+  assert.match(g.stderr, /^imu-selfcal: warning: CALIBRATION_WARNINGS: /m, g.stderr);
+  assert.match(g.stdout, /\n {2}import: gap\.csv: the time stamps are uneven/);
+  const gj = cli(['apply', t.cal, gap, '--out', join(t.d, 'gap-applied.csv'), '--force', '--json']);
+  assert.equal(gj.status, 0, gj.stderr);
+  assert.deepEqual(JSON.parse(gj.stdout).warnings.map((w) => w.code), ['GAP', 'CALIBRATION_WARNINGS']);
+  assert.match(cli(['apply', '--help']).stdout, /GAP/);
+});
