@@ -93,7 +93,8 @@ never overwritten.
   evaluate: `usage: imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--truth FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
 
 Scores signals against a reference (DESIGN §8): orientation RMSE of gyro integration, velocity and
-position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Writes nothing.
+position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Writes nothing. Prints
+what the import of <calibrated.csv> did, as calibrate does; its own warnings (GAP, …) go to stderr.
 --trajectory FILE     the trajectory.csv that calibrate wrote (default: the one beside <calibrated.csv>)
 --truth FILE          a simulation's <stem>.truth.json, for the accelerometer and gyroscope RMSE against
                       the true signals; every sample is then scored, as bench:accuracy scores a
@@ -940,6 +941,7 @@ async function cmdEvaluate(args, o) {
   if (args.length !== 2) throw new UsageError('evaluate needs <calibrated.csv> <reference.csv>');
   const [sig, refFile] = args;
   const { imp } = importFrom(sig, o);
+  const told = importSummary(sig, imp);
   let refText;
   try {
     refText = fs.readFileSync(refFile, 'utf8');
@@ -974,7 +976,12 @@ async function cmdEvaluate(args, o) {
   }
   const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory, ...(truth ? { truth } : {}) });
   const truthUsed = truth ? truthFile : null;
-  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, truth: truthUsed, metrics: m }) + '\n');
+  // what the import of the signals did, as calibrate says it; then their own warnings (GAP, …)
+  // on stderr, as apply gives them
+  if (!o.json) process.stdout.write(told.lines().join('\n') + '\n');
+  const warnings = imp.recording.warnings ?? [];
+  for (const w of warnings) warnStderr(w);
+  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, ...told.json, reference: refFile, trajectory: trajFile, truth: truthUsed, warnings, metrics: m }) + '\n');
   else {
     const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (truthUsed ? `\n(true signals from the simulation of ${truthUsed})` : '') + (skippedTraj ? `\nnote: ${skippedTraj}` : '') + (skippedTruth ? `\nnote: ${skippedTruth}` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
     process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${truthNote(m)}${from}\n`);

@@ -832,7 +832,7 @@ test('calibrate: epoch time stamps keep their absolute time in trajectory.csv (t
   assert.equal(lines(join(dir, 'relative-out', 'trajectory.csv'))[0], TRAJ_HEADER);
 });
 
-test('apply says what the import did, as calibrate does (its report, in text and in --json), and the recording\'s own warnings (GAP)', () => {
+test('apply and evaluate say what the import did, as calibrate does (its report, in text and in --json), and the recording\'s own warnings (GAP)', () => {
   const t = tiny();
   const rows = readFileSync(t.src, 'utf8').trim().split('\n');
   // the recording in ms, g, deg/s and nT, with one row repeated exactly and its last line cut off
@@ -845,7 +845,7 @@ test('apply says what the import did, as calibrate does (its report, in text and
   assert.ok(report.some((r) => /1 repeated row\(s\) .*dropped/.test(r)), report.join('\n'));
   assert.ok(report.some((r) => /the last line .* was dropped/.test(r)), report.join('\n'));
   assert.ok(report.some((r) => /t=t_ms, acc_x=acc_x_g, .*gyr_x=gyr_x_dps, .*mag_x=mag_x_nT/.test(r)), report.join('\n'));
-  // calibrate's lines that say what the import did: apply prints the same ones
+  // calibrate's lines that say what the import did: apply and evaluate print the same ones
   const importLines = (out) => out.split('\n').filter((l) => l.startsWith('  import: ') || l.startsWith(`${units}: `));
   const c = cli(['calibrate', units, '--out', join(t.d, 'units.selfcal')]);
   assert.equal(c.status, 0, c.stderr);
@@ -862,6 +862,12 @@ test('apply says what the import did, as calibrate does (its report, in text and
   assert.deepEqual(j.import_report, report);
   assert.equal(j.format, 'generic_csv');
   assert.equal(j.samples, body.length - 1, 'the repeated row and the cut line dropped');
+  const e = cli(['evaluate', units, t.ref]);
+  assert.equal(e.status, 0, e.stderr);
+  assert.deepEqual(importLines(e.stdout), said, e.stdout);
+  const ej = cli(['evaluate', units, t.ref, '--json']);
+  assert.equal(ej.status, 0, ej.stderr);
+  assert.deepEqual(JSON.parse(ej.stdout).import_report, report);
 
   // a gap in the time base: the recording's GAP warning, beside the calibration's own
   const gap = join(t.d, 'gap.csv');
@@ -874,5 +880,8 @@ test('apply says what the import did, as calibrate does (its report, in text and
   const gj = cli(['apply', t.cal, gap, '--out', join(t.d, 'gap-applied.csv'), '--force', '--json']);
   assert.equal(gj.status, 0, gj.stderr);
   assert.deepEqual(JSON.parse(gj.stdout).warnings.map((w) => w.code), ['GAP', 'CALIBRATION_WARNINGS']);
+  const ge = cli(['evaluate', gap, t.ref, '--json']);
+  assert.deepEqual(JSON.parse(ge.stdout).warnings.map((w) => w.code), ['GAP']);
+  assert.match(ge.stderr, /^imu-selfcal: warning: GAP: /m, ge.stderr);
   assert.match(cli(['apply', '--help']).stdout, /GAP/);
 });
