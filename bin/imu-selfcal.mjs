@@ -74,8 +74,10 @@ there are replaced, other files of these names only with --force, an input file 
   apply: `usage: imu-selfcal apply <calibration.json> <file> [--out FILE] [--format F] [--import-options FILE] [--strict] [--force] [--json]
 
 Corrects another recording of the same sensor with a saved calibration. Writes the corrected
-signals to FILE (default: <stem>.calibrated.csv beside the input). The warnings the calibration was
-saved with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
+signals to FILE (default: <stem>.calibrated.csv beside the input). Prints what the import did, as
+calibrate does (format, samples, the import's report: columns and units, rows dropped,
+resampling). The recording's own warnings (GAP, RESAMPLED, …), those the calibration was saved
+with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
 --strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT
 --force               replace FILE when it exists (without it that is refused: it may be yours;
                       the default FILE of an earlier apply is replaced)`,
@@ -91,7 +93,8 @@ never overwritten.
   evaluate: `usage: imu-selfcal evaluate <calibrated.csv> <reference.csv> [--trajectory FILE] [--truth FILE] [--gravity G] [--format F] [--import-options FILE] [--json]
 
 Scores signals against a reference (DESIGN §8): orientation RMSE of gyro integration, velocity and
-position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Writes nothing.
+position after 10 s, and with a trajectory BROAD's fused-orientation RMSE. Writes nothing. Prints
+what the import of <calibrated.csv> did, as calibrate does; its own warnings (GAP, …) go to stderr.
 --trajectory FILE     the trajectory.csv that calibrate wrote (default: the one beside <calibrated.csv>)
 --truth FILE          a simulation's <stem>.truth.json, for the accelerometer and gyroscope RMSE against
                       the true signals; every sample is then scored, as bench:accuracy scores a
@@ -648,6 +651,34 @@ function improvement(before, after) {
 }
 
 /**
+ * What the import of `src` did, as calibrate, apply and evaluate say it (one wording for the
+ * three): the format, the samples and duration, the importer's report (the columns and their
+ * units, rows dropped — a cut-off last line, repeated rows —, resampling, what was fixed) and,
+ * for epoch time stamps, what t = 0 s is. Taken when the recording is imported (calibrate lets
+ * its arrays go before it prints). `lines(timeNote)`: the text lines (`timeNote` ends the time
+ * line: where the absolute time is kept); `json`: the fields of a --json summary.
+ */
+function importSummary(src, imp) {
+  const r = imp.recording;
+  const unix = imp.timeOriginUnix ? imp.timeOriginS : null;
+  const report = imp.report;
+  const head = `${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${r.length} samples, ${fmt(r.duration, 1)} s${r.hasMag ? ', with magnetometer' : ', 6-DoF'}`;
+  return {
+    lines(timeNote = '') {
+      const lines = [head, ...report.map((x) => `  import: ${x}`)];
+      if (unix !== null) lines.push(`  time: t = 0 s is ${new Date(Math.round(unix * 1000)).toISOString()} (Unix ${unix.toFixed(3)} s)${timeNote}`);
+      return lines;
+    },
+    json: { format: imp.format, platform: imp.platform, import_report: report, samples: r.length },
+  };
+}
+
+/** A warning on stderr, as apply and evaluate give them (stdout may be --json). */
+function warnStderr(w) {
+  process.stderr.write(`imu-selfcal: warning: ${w.code}: ${w.message}\n`);
+}
+
+/**
  * --strict: exit 1, after every file is written, when the calibration is flagged
  * PRIOR_CONFLICT (made now, or saved so: CALIBRATION_WARNINGS names it).
  */
@@ -663,6 +694,7 @@ async function cmdCalibrate(args, o) {
   if (args.length !== 1) throw new UsageError('calibrate needs exactly one <file|folder>');
   const src = args[0];
   const { inputs, imp } = importFrom(src, o);
+  const told = importSummary(src, imp);
   const options = loadOptions(o.options);
   // --prior: an earlier calibration of this sensor as the prior (options {"prior": ...} takes its text)
   if (o.prior !== undefined) {
@@ -691,8 +723,6 @@ async function cmdCalibrate(args, o) {
   const bar = progressBar(!o.json);
   const t0 = Date.now();
   let result;
-  // what the summary says of the input, kept: its arrays are let go after the calibration
-  const rec = { length: imp.recording.length, duration: imp.recording.duration, hasMag: imp.recording.hasMag };
   try {
     result = lib.calibrate(imp.recording, options, (p) => bar.update(p));
   } catch (e) {
@@ -718,10 +748,7 @@ async function cmdCalibrate(args, o) {
       JSON.stringify(
         {
           input: src,
-          format: imp.format,
-          platform: imp.platform,
-          import_report: imp.report,
-          samples: rec.length,
+          ...told.json,
           out: outDir,
           files,
           time_ms: ms,
@@ -742,9 +769,7 @@ async function cmdCalibrate(args, o) {
     return;
   }
   const lines = [];
-  lines.push(`${src}: ${imp.format}${imp.platform ? ` (${imp.platform})` : ''}, ${rec.length} samples, ${fmt(rec.duration, 1)} s${rec.hasMag ? ', with magnetometer' : ', 6-DoF'}`);
-  for (const r of imp.report) lines.push(`  import: ${r}`);
-  if (unix) lines.push(`  time: t = 0 s is ${new Date(Math.round(imp.timeOriginS * 1000)).toISOString()} (Unix ${imp.timeOriginS.toFixed(3)} s); trajectory.csv has t_unix_s`);
+  lines.push(...told.lines('; trajectory.csv has t_unix_s'));
   lines.push(`solver: ${s.termination} after ${s.iterations} iterations, cost ${fmt(s.initial_cost)} -> ${fmt(s.final_cost)}, ${ms} ms`);
   lines.push(`detected: ${result.restPeriods.length} rest periods, ${result.disturbedSpans.length} magnetically disturbed spans, heading ${headingLine(result.trajectory)}`);
   for (const w of s.warnings || []) lines.push(`  warning ${w.code}: ${w.message}`);
@@ -788,6 +813,7 @@ async function cmdApply(args, o) {
   const [calFile, src] = args;
   const { calibration } = readCalibrationFile(calFile);
   const { inputs, imp } = importFrom(src, o);
+  const told = importSummary(src, imp);
   const out = o.out || path.join(path.dirname(src), `${stemOf(src)}.calibrated.csv`);
   guardOutput(out, [...inputs, { path: path.resolve(calFile) }]);
   const corrected = lib.apply(calibration, imp.recording);
@@ -805,13 +831,17 @@ async function cmdApply(args, o) {
       yield* chunks;
     })(),
   );
-  // what applying it found (e.g. MAG_NOT_CALIBRATED: a calibration made without a magnetometer)
-  const before = new Set((imp.recording.warnings ?? []).map((w) => w.code));
-  const found = (corrected.warnings ?? []).filter((w) => !before.has(w.code));
-  for (const w of found) process.stderr.write(`imu-selfcal: warning: ${w.code}: ${w.message}\n`);
-  if (o.json) process.stdout.write(JSON.stringify({ input: src, out, samples: corrected.length, warnings: found }) + '\n');
+  // what the import did, as calibrate says it (the CSV written has relative t_s: the absolute
+  // time is in the time line only)
+  if (!o.json) process.stdout.write(told.lines().join('\n') + '\n');
+  // the recording's own warnings (GAP, RESAMPLED, …: the corrected signals keep them), then
+  // what applying the calibration found (MAG_NOT_CALIBRATED: made without a magnetometer;
+  // CALIBRATION_WARNINGS: those it was saved with)
+  const warnings = corrected.warnings ?? [];
+  for (const w of warnings) warnStderr(w);
+  if (o.json) process.stdout.write(JSON.stringify({ input: src, ...told.json, out, samples: corrected.length, warnings }) + '\n');
   else process.stdout.write(`wrote ${out} (${corrected.length} samples)\n`);
-  strictCheck(o, found, `the calibration ${calFile}`);
+  strictCheck(o, warnings, `the calibration ${calFile}`);
 }
 
 async function cmdSimulate(args, o) {
@@ -911,6 +941,7 @@ async function cmdEvaluate(args, o) {
   if (args.length !== 2) throw new UsageError('evaluate needs <calibrated.csv> <reference.csv>');
   const [sig, refFile] = args;
   const { imp } = importFrom(sig, o);
+  const told = importSummary(sig, imp);
   let refText;
   try {
     refText = fs.readFileSync(refFile, 'utf8');
@@ -945,7 +976,12 @@ async function cmdEvaluate(args, o) {
   }
   const m = lib.evaluate(imp.recording, refText, { name: path.basename(refFile), gravity, trajectory, ...(truth ? { truth } : {}) });
   const truthUsed = truth ? truthFile : null;
-  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, reference: refFile, trajectory: trajFile, truth: truthUsed, metrics: m }) + '\n');
+  // what the import of the signals did, as calibrate says it; then their own warnings (GAP, …)
+  // on stderr, as apply gives them
+  if (!o.json) process.stdout.write(told.lines().join('\n') + '\n');
+  const warnings = imp.recording.warnings ?? [];
+  for (const w of warnings) warnStderr(w);
+  if (o.json) process.stdout.write(JSON.stringify({ signals: sig, ...told.json, reference: refFile, trajectory: trajFile, truth: truthUsed, warnings, metrics: m }) + '\n');
   else {
     const from = (trajFile ? `\n(navigation orientation from ${trajFile})` : '') + (truthUsed ? `\n(true signals from the simulation of ${truthUsed})` : '') + (skippedTraj ? `\nnote: ${skippedTraj}` : '') + (skippedTruth ? `\nnote: ${skippedTruth}` : '') + (m.reference_note ? `\nnote: ${m.reference_note}` : '');
     process.stdout.write(`${sig} vs ${refFile}\n${table([{ title: path.basename(sig), metrics: m }])}${truthNote(m)}${from}\n`);
