@@ -280,6 +280,49 @@ fn generic_csv_bom_crlf_semicolon_decimal_comma_quotes() {
     );
 }
 
+/// Physics Toolbox Sensor Suite: g-force (`gFx`, with gravity, in g) beside `ax,ay,az`, its
+/// linear acceleration. The linear columns were taken, and the file refused as one without
+/// gravity although it holds it (R21).
+#[test]
+fn physics_toolbox_g_force_is_the_accelerometer_not_its_linear_acceleration() {
+    let s = sim(8.0, 100.0, 1.0);
+    let mut text = String::from("time,gFx,gFy,gFz,ax,ay,az,wx,wy,wz,Bx,By,Bz,Azimuth,Pitch,Roll\n");
+    for k in 0..s.t.len() {
+        let g = s.acc[k] / 9.80665;
+        let (w, b) = (s.gyr[k], s.mag[k]);
+        text.push_str(&format!(
+            "{:.3},{:.9},{:.9},{:.9},0.0123,-0.0456,0.0789,{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},0,0,0\n",
+            s.t[k], g.x, g.y, g.z, w.x, w.y, w.z, b.x, b.y, b.z
+        ));
+    }
+    let imp = import(&[file("PhysicsToolboxSuite.csv", text.as_bytes())], &opts()).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+    // its older exports stamp a time of day, `22:13:20:004`: read as seconds since midnight
+    let clock: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                return format!("{l}\n");
+            }
+            let (t, rest) = l.split_once(',').unwrap();
+            let ms = (t.parse::<f64>().unwrap() * 1000.0).round() as u64 + 80_000_000;
+            let (h, m, sec, frac) = (ms / 3_600_000, ms / 60_000 % 60, ms / 1000 % 60, ms % 1000);
+            format!("{h:02}:{m:02}:{sec:02}:{frac:03},{rest}\n")
+        })
+        .collect();
+    let imp2 = import(
+        &[file("PhysicsToolboxSuite.csv", clock.as_bytes())],
+        &opts(),
+    )
+    .unwrap();
+    assert_eq!(imp2.recording.len(), imp.recording.len());
+    assert_eq!(imp2.recording.acc, imp.recording.acc);
+    assert!((imp2.recording.t[0] - 80_000.0).abs() < 1e-9 || imp2.recording.t[0].abs() < 1e-9);
+    let dt = imp2.recording.t[1] - imp2.recording.t[0];
+    assert!((dt - 0.01).abs() < 1e-9, "{dt}");
+}
+
 #[test]
 fn generic_csv_mapping_override() {
     let s = sim(8.0, 100.0, 1.0);

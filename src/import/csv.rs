@@ -193,6 +193,10 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
         _ => return (None, unit),
     };
     let prefix = &base[..base.len() - 1];
+    // g-force (Physics Toolbox Sensor Suite's `gFx`): the accelerometer with gravity, in g
+    if is_gforce_prefix(prefix) {
+        return (Some(Role::Acc(axis)), unit.or_else(|| Some("g".into())));
+    }
     let role = if (prefix.contains("linear") || prefix.contains("user") || prefix == "la")
         && prefix.contains("acc")
         || prefix == "linacc"
@@ -232,6 +236,19 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
         None
     };
     (role, unit)
+}
+
+fn is_gforce_prefix(prefix: &str) -> bool {
+    matches!(prefix, "gf" | "gforce")
+}
+
+/// Whether a header name is a g-force column (`gFx`, `g-Force Y`): Physics Toolbox Sensor
+/// Suite writes them beside `ax,ay,az`, which there are the linear acceleration (gravity
+/// removed).
+pub(crate) fn is_gforce(name: &str) -> bool {
+    let (base, _) = split_unit(name);
+    matches!(base.chars().last(), Some('x' | 'y' | 'z'))
+        && is_gforce_prefix(&base[..base.len() - 1])
 }
 
 /// Qualifiers of an uncalibrated stream ([`Variant::Uncalibrated`]), before or after the axis.
@@ -313,6 +330,7 @@ pub(crate) fn variant(name: &str) -> Variant {
 }
 
 /// Why a numeric cell could not be read.
+#[derive(Debug)]
 enum NumErr {
     Empty,
     NonFinite,
@@ -960,11 +978,45 @@ fn parse_time_cell(
             return Ok(v.wrapping_sub(b) as f64);
         }
     }
+    // a time of day (Physics Toolbox Sensor Suite's `22:13:20:004`): seconds since midnight
+    if c.contains(':') {
+        return parse_clock(c, decimal_comma).ok_or(NumErr::Bad);
+    }
     let v = parse_num(c, decimal_comma)?;
     Ok(match base {
         Some(b) => v - *b as f64,
         None => v,
     })
+}
+
+/// `hh:mm:ss`, `hh:mm:ss.sss` or `hh:mm:ss:sss` (the last part: the second's fraction) in
+/// seconds since midnight.
+fn parse_clock(c: &str, decimal_comma: bool) -> Option<f64> {
+    let parts: Vec<&str> = c.split(':').collect();
+    if !(3..=4).contains(&parts.len()) {
+        return None;
+    }
+    let whole = |p: &str, max: u32| {
+        (!p.is_empty() && p.len() <= 2 && p.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| p.parse::<u32>().ok())
+            .flatten()
+            .filter(|&v| v < max)
+    };
+    let (h, m) = (whole(parts[0], 24)?, whole(parts[1], 60)?);
+    let mut sec = parts[2].to_string();
+    if let Some(frac) = parts.get(3) {
+        if frac.is_empty() || !frac.bytes().all(|b| b.is_ascii_digit()) || sec.contains(['.', ','])
+        {
+            return None;
+        }
+        sec = format!("{sec}.{frac}");
+    } else if decimal_comma {
+        sec = sec.replace(',', ".");
+    }
+    let (int, _) = sec.split_once('.').unwrap_or((&sec, ""));
+    whole(int, 61)?;
+    let s: f64 = sec.parse().ok().filter(|v: &f64| v.is_finite())?;
+    Some(f64::from(h) * 3600.0 + f64::from(m) * 60.0 + s)
 }
 
 /// Pick the separator that occurs most often outside quotes on the header line.
@@ -1028,6 +1080,35 @@ mod tests {
             (Some(Role::Time), Some("ns".into()))
         );
         assert_eq!(classify("label").0, None);
+        assert_eq!(classify("gFx"), (Some(Role::Acc(0)), Some("g".into())));
+        assert_eq!(classify("g-Force Z").0, Some(Role::Acc(2)));
+        assert!(is_gforce("gFy") && !is_gforce("ax") && !is_gforce("gx"));
+    }
+
+    #[test]
+    fn a_time_of_day_is_seconds_since_midnight() {
+        let mut base = None;
+        for (cell, v) in [
+            ("22:13:20:004", 80000.004),
+            ("22:13:20.5", 80000.5),
+            ("00:00:07", 7.0),
+            ("9:05:01:25", 32701.25),
+        ] {
+            let got = parse_time_cell(cell, false, &mut base).unwrap();
+            assert!((got - v).abs() < 1e-9, "{cell}: {got}");
+        }
+        assert!((parse_time_cell("22:13:20,5", true, &mut base).unwrap() - 80000.5).abs() < 1e-9);
+        for bad in [
+            "22:13",
+            "25:00:00",
+            "22:61:00",
+            "22:13:20.5:1",
+            "a:b:c",
+            "22:13:20:",
+            "1:2:3:4:5",
+        ] {
+            assert!(parse_time_cell(bad, false, &mut base).is_err(), "{bad}");
+        }
         assert_eq!(variant("gyro_bias_x"), Variant::Auxiliary);
         assert_eq!(variant("gyroBiasX"), Variant::Auxiliary);
         assert_eq!(variant("accuracy_x"), Variant::Auxiliary);

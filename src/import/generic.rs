@@ -208,8 +208,17 @@ fn detect_columns(header: &[String], file: &str) -> Detected {
     };
     let mut cands: [Vec<(Variant, usize, Option<String>)>; 10] = Default::default();
     let mut aux: [Vec<usize>; 3] = Default::default();
+    // Physics Toolbox Sensor Suite: beside its g-force columns (gFx…, with gravity), `ax,ay,az`
+    // are the linear acceleration (gravity removed); they were taken for the accelerometer
+    // and the file refused as one without gravity (R21).
+    let gforce = header.iter().any(|h| super::csv::is_gforce(h));
     for (i, h) in header.iter().enumerate() {
-        let (role, unit) = classify(h);
+        let (mut role, unit) = classify(h);
+        if let Some(Role::Acc(a)) = role {
+            if gforce && matches!(super::csv::split_unit(h).0.as_str(), "ax" | "ay" | "az") {
+                role = Some(Role::LinAcc(a));
+            }
+        }
         let slot = match role {
             Some(Role::Time) => 0,
             Some(Role::Acc(a)) => 1 + a,
