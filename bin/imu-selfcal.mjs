@@ -30,7 +30,7 @@ const USAGE = `usage:
 
 formats: ${FORMATS.join(', ')} (default: detected from the content)
 --options FILE: calibration options (JSON); --import-options FILE: {format, mapping, resample_hz, auto_fix,
-drop_incomplete_rows}
+drop_incomplete_rows, negate_acc}
 (JSON; \`columns\` lists a CSV's columns and writes a mapping template for it)
 --prior FILE: an earlier calibration.json of the same sensor as the prior of this calibration
 --duration S: the motion between the scenario's two 5-s rests: the recording is S + 10 s long, and
@@ -417,11 +417,15 @@ function parsePlace(v) {
   return { lat_deg: lat, lon_deg: lon, date: parts[2] ?? new Date().toISOString().slice(0, 10) };
 }
 
+/** Said where the field's inclination is negative and not checked against the place's. */
+const UPWARD_FIELD = 'a field pointing up is the southern hemisphere\'s, or that of an accelerometer of the opposite sign (iOS Core Motion\'s, −1 g up at rest), which mirrors the trajectory: import it with {"negate_acc": true}';
+
 /** What the heading is referred to, in a few words. */
 function headingLine(tr) {
   const r = tr.headingReference;
   if (!r) return tr.heading;
-  const check = r.is_earth_field === true ? 'matches the declared earth field' : r.is_earth_field === false ? 'not the earth\'s field' : 'not checked: pass --earth-field';
+  let check = r.is_earth_field === true ? 'matches the declared earth field' : r.is_earth_field === false ? 'not the earth\'s field' : 'not checked: pass --earth-field';
+  if (r.is_earth_field !== true && r.inclination_deg < 0) check += `; ${UPWARD_FIELD}`;
   return `${tr.heading} (field at t = ${fmt(r.t_start, 1)}–${fmt(r.t_end, 1)} s: ${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°; ${check})`;
 }
 

@@ -879,6 +879,13 @@ export interface ImportOptions {
    * first one. Default false.
    */
   drop_incomplete_rows?: boolean;
+  /**
+   * Negate the accelerometer (each negation reported): for data that give the acceleration
+   * rather than the specific force, as iOS Core Motion does (−1 g along up at rest), which would
+   * calibrate to a mirrored trajectory and a field pointing up (a negative inclination). Sensor
+   * Logger's and SensorLog's iOS files are negated already. Default false.
+   */
+  negate_acc?: boolean;
 }
 
 export interface InputFile {

@@ -323,6 +323,59 @@ fn physics_toolbox_g_force_is_the_accelerometer_not_its_linear_acceleration() {
     assert!((dt - 0.01).abs() < 1e-9, "{dt}");
 }
 
+/// SensorLog (iOS) writes Core Motion's acceleration in g, −1 g up at rest, one row per sample
+/// stamped `accelerometerTimestamp_sinceReboot(s)`: read as iOS (negated), not as a mirrored
+/// recording; other data of that sign are negated by `negate_acc`.
+#[test]
+fn ios_acceleration_of_the_opposite_sign_is_negated() {
+    let s = sim(8.0, 100.0, 1.0);
+    let mut text = String::from("loggingTime(txt),loggingSample(N),accelerometerTimestamp_sinceReboot(s),accelerometerAccelerationX(G),accelerometerAccelerationY(G),accelerometerAccelerationZ(G),gyroTimestamp_sinceReboot(s),gyroRotationX(rad/s),gyroRotationY(rad/s),gyroRotationZ(rad/s),magnetometerTimestamp_sinceReboot(s),magnetometerX(µT),magnetometerY(µT),magnetometerZ(µT),motionUserAccelerationX(G),motionUserAccelerationY(G),motionUserAccelerationZ(G)\n");
+    let mut plain = String::from(STD_HEADER);
+    plain.push('\n');
+    for k in 0..s.t.len() {
+        let (a, w, b) = (-s.acc[k] / 9.80665, s.gyr[k], s.mag[k]);
+        let t = 345_678.0 + s.t[k];
+        text.push_str(&format!(
+            "2023-11-27 14:22:01.000 +0100,{k},{t:.6},{:.9},{:.9},{:.9},{t:.6},{:.9},{:.9},{:.9},{t:.6},{:.9},{:.9},{:.9},0,0,0\n",
+            a.x, a.y, a.z, w.x, w.y, w.z, b.x, b.y, b.z
+        ));
+        let a = -s.acc[k];
+        plain.push_str(&format!(
+            "{:.3},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9}\n",
+            s.t[k], a.x, a.y, a.z, w.x, w.y, w.z, b.x, b.y, b.z
+        ));
+    }
+    let imp = import(&[file("SensorLog.csv", text.as_bytes())], &opts()).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+    assert_eq!(imp.platform.as_deref(), Some("ios"));
+    assert!(
+        imp.report
+            .iter()
+            .any(|r| r.contains("the accelerometer was negated")),
+        "{:?}",
+        imp.report
+    );
+    // a file that says nothing of its platform: negated when asked
+    let asked = ImportOptions {
+        negate_acc: true,
+        ..opts()
+    };
+    let imp = import(&[file("coremotion.csv", plain.as_bytes())], &asked).unwrap();
+    assert_matches(&imp.recording, &s, 1e-6);
+    assert!(
+        imp.report
+            .iter()
+            .any(|r| r == "The accelerometer was negated (negate_acc)."),
+        "{:?}",
+        imp.report
+    );
+    let imp = import(&[file("coremotion.csv", plain.as_bytes())], &opts()).unwrap();
+    assert!(
+        (imp.recording.acc[0] + s.acc[0]).length() < 1e-6,
+        "not negated unasked"
+    );
+}
+
 #[test]
 fn generic_csv_mapping_override() {
     let s = sim(8.0, 100.0, 1.0);

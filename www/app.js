@@ -399,7 +399,7 @@ function headingText(tr, opts) {
   const r = tr.headingReference;
   const where = r ? `the field at t = ${r.t_start.toFixed(1)}–${r.t_end.toFixed(1)} s (${r.magnitude_ut.toFixed(1)} µT, inclination ${r.inclination_deg.toFixed(1)}°)` : '';
   if (tr.heading === 'relative') return 'relative (no magnetometer heading: none, left out or rejected; heading at the start = 0)';
-  if (tr.heading === 'local') return `local: ${where} is not the earth's, so the heading is consistent but not referred to magnetic north`;
+  if (tr.heading === 'local') return `local: ${where} is not the earth's, so the heading is consistent but not referred to magnetic north${upwardField(r)}`;
   if (r?.is_earth_field) {
     // what was compared, and within which tolerances (the library's defaults unless given)
     const e = lib.validateOptions(opts).earth_field;
@@ -407,7 +407,13 @@ function headingText(tr, opts) {
     const dI = Math.abs(r.inclination_deg - e.inclination_deg);
     return `absolute (magnetic north): ${where} is within ${fmt(100 * e.magnitude_tolerance)} % and ${fmt(e.inclination_tolerance_deg)}° of the declared earth field (${e.magnitude_ut.toFixed(1)} µT, inclination ${e.inclination_deg.toFixed(1)}°): it differs by ${dF.toFixed(0)} % and ${dI.toFixed(1)}°`;
   }
-  return `absolute (magnetic north), if ${where} is the earth's: declare the earth's field under Options to check`;
+  return `absolute (magnetic north), if ${where} is the earth's: declare the earth's field under Options to check${upwardField(r)}`;
+}
+
+/** Said where the field's inclination is negative and was not checked against the place's. */
+function upwardField(r) {
+  if (!r || r.is_earth_field === true || !(r.inclination_deg < 0)) return '';
+  return ". A field pointing up is the southern hemisphere's — or that of an accelerometer of the opposite sign (iOS Core Motion's, −1 g up at rest), which mirrors the trajectory: negate its acceleration columns (the CLI's and the package's import option negate_acc does)";
 }
 
 // ------------------------------------------------------------------ calibration

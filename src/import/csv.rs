@@ -170,6 +170,8 @@ pub(crate) fn classify(name: &str) -> (Option<Role>, Option<String>) {
         "timesec",
         "timestampns",
         "sensortimestamp",
+        // SensorLog (iOS): one row per sample of all sensors, stamped by the accelerometer's
+        "accelerometertimestampsincereboot",
     ];
     if TIME.contains(&base.as_str()) {
         return (Some(Role::Time), unit);

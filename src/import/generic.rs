@@ -888,7 +888,24 @@ fn read_with(
         lines: Some(lines),
         time_origin_s,
     };
-    finish(raw, Format::GenericCsv, None, opts, report)
+    let mut raw = raw;
+    let platform = ios_app_sign(&csv.header, &mut raw.acc.v, &mut report);
+    finish(raw, Format::GenericCsv, platform, opts, report)
+}
+
+/// SensorLog (iOS), whose columns say so (`accelerometerAccelerationX(G)`), writes Core Motion's
+/// acceleration, of the opposite sign (−1 g up at rest): negated as Sensor Logger's iOS files
+/// are ("ios"). A trajectory was mirrored without a word (R21).
+fn ios_app_sign(header: &[String], acc: &mut [DVec3], report: &mut Vec<String>) -> Option<String> {
+    let sensorlog = header.iter().any(|h| {
+        h.to_ascii_lowercase()
+            .starts_with("accelerometeracceleration")
+    });
+    sensorlog.then(|| {
+        report.push("SensorLog columns (accelerometerAcceleration…): recorded on iOS.".into());
+        super::checks::apply_platform_sign(acc, Some("ios"), report);
+        "ios".to_string()
+    })
 }
 
 /// The rows (index, slot 1 = accelerometer or 4 = gyroscope, how) that hold the other sensor
@@ -1413,5 +1430,7 @@ fn read_sparse_table(
         lines: raw_lines,
         time_origin_s,
     };
-    finish(raw, Format::GenericCsv, None, opts, report)
+    let mut raw = raw;
+    let platform = ios_app_sign(header, &mut raw.acc.v, &mut report);
+    finish(raw, Format::GenericCsv, platform, opts, report)
 }

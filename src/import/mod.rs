@@ -142,6 +142,12 @@ pub struct ImportOptions {
     /// sample then (a table of sensors at their own rates, `src/import/README.md`); only
     /// partly filled sensors and rows with nothing but a time are dropped.
     pub drop_incomplete_rows: bool,
+    /// Negate the accelerometer (its three axes), with a report line: for data that give the
+    /// acceleration rather than the specific force — Core Motion's convention on iOS, −1 g
+    /// along up at rest — which would otherwise calibrate to a mirrored trajectory (and a
+    /// field that points up: a negative inclination). Sensor Logger's and SensorLog's iOS
+    /// files are negated already (their metadata or columns say iOS); this is for others.
+    pub negate_acc: bool,
 }
 
 impl Default for ImportOptions {
@@ -152,6 +158,7 @@ impl Default for ImportOptions {
             resample_hz: None,
             auto_fix: true,
             drop_incomplete_rows: false,
+            negate_acc: false,
         }
     }
 }
@@ -257,6 +264,10 @@ pub(crate) fn finish(
         }
         e
     };
+    if opts.negate_acc {
+        raw.acc.v.iter_mut().for_each(|a| *a = -*a);
+        report.push("The accelerometer was negated (negate_acc).".into());
+    }
     checks::fix_units(
         &mut raw.acc.v,
         &mut raw.gyr.v,
