@@ -620,36 +620,6 @@ impl Recording {
                 format!("the sensor streams do not overlap in time ({t0:.3} s .. {t1:.3} s)"),
             ));
         }
-        let mag = mag.filter(|m| match longest_without_value(m, t0, t1) {
-            Some((hold, at)) if hold > MAX_MAG_HOLD_S => {
-                notes.push(format!(
-                    "the magnetometer stream has no value for {hold:.3} s from t = {at:.3} s of the {:.3}–{:.3} s the accelerometer and gyroscope streams cover: a field would be invented there, so the recording is made without the magnetometer (6-DoF); to calibrate it, cut the other streams to where it has values",
-                    t0, t1
-                ));
-                false
-            }
-            _ => true,
-        });
-        let streams: Vec<(&str, &Stream)> = streams
-            .into_iter()
-            .filter(|(name, _)| *name != "mag" || mag.is_some())
-            .collect();
-        let (t0, t1) = span_of(&streams);
-        for (name, s) in &streams {
-            let (before, after) = (t0 - s.t[0], s.t[s.t.len() - 1] - t1);
-            if before > 0.5 || after > 0.5 {
-                let which = if before > 0.5 && after > 0.5 {
-                    format!("first {before:.3} s and last {after:.3} s")
-                } else if before > 0.5 {
-                    format!("first {before:.3} s")
-                } else {
-                    format!("last {after:.3} s")
-                };
-                notes.push(format!(
-                    "the {name} stream's {which} are outside the {t0:.3}–{t1:.3} s every stream covers: not used"
-                ));
-            }
-        }
         let rate = match rate_hz {
             Some(r) if r.is_finite() && r > 0.0 => r,
             Some(r) => {
@@ -672,15 +642,10 @@ impl Recording {
                 ),
             ));
         }
-        // The span is a whole number of intervals more often than not (3.99 s at 100 Hz), and
-        // its product with the rate may land a hair below (398.99999999999994): the last
-        // sample would be lost to the floor without the tolerance.
-        let n_f = ((t1 - t0) * rate + 1e-6).floor() + 1.0;
-        // The accelerometer's and gyroscope's gaps (the magnetometer's are under
-        // MAX_MAG_HOLD_S, else it was left out above, and interpolated): no sample inside.
-        // (12 intervals: the base's gap is then over 10, a GAP of the recording's own checks)
+        // The accelerometer's and gyroscope's gaps: no sample inside. (12 intervals: the
+        // base's gap is then over 10, a GAP of the recording's own checks.)
         let mut holes: Vec<(f64, f64, &str, usize)> = Vec::new();
-        for (name, s) in streams.iter().filter(|(name, _)| *name != "mag") {
+        for (name, s) in &streams[..2] {
             let med = median(s.t.windows(2).map(|w| w[1] - w[0]).collect());
             for (i, w) in s.t.windows(2).enumerate() {
                 let d = w[1] - w[0];
@@ -689,46 +654,76 @@ impl Recording {
                 }
             }
         }
-        let (n_f, holes) = if holes.is_empty() {
-            (n_f, holes)
-        } else {
+        if let Some(&first) = holes.first() {
             let longest = holes
                 .iter()
-                .fold(holes[0], |a, &b| if b.1 - b.0 > a.1 - a.0 { b } else { a });
+                .fold(first, |a, &b| if b.1 - b.0 > a.1 - a.0 { b } else { a });
+            let mut names: Vec<&str> = holes.iter().map(|h| h.2).collect();
+            names.sort_unstable();
+            names.dedup();
             notes.push(format!(
                 "no sample is made in the {} gap(s) of the {} stream(s), where they have no value (the longest {:.3} s in the {} stream after its sample {}): the time base has a gap there",
                 holes.len(),
-                {
-                    let mut names: Vec<&str> = holes.iter().map(|h| h.2).collect();
-                    names.dedup();
-                    names.sort_unstable();
-                    names.dedup();
-                    names.join(" and ")
-                },
+                names.join(" and "),
                 longest.1 - longest.0,
                 longest.2,
                 longest.3
             ));
-            holes.sort_by(|a, b| a.0.total_cmp(&b.0));
-            // merged into disjoint intervals, for one pass over the base
-            let mut merged: Vec<(f64, f64, &str, usize)> = Vec::with_capacity(holes.len());
-            for h in holes {
-                match merged.last_mut() {
-                    Some(m) if h.0 <= m.1 => m.1 = m.1.max(h.1),
-                    _ => merged.push(h),
-                }
+        }
+        // merged into disjoint intervals, for one pass over the base
+        holes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut merged: Vec<(f64, f64)> = Vec::with_capacity(holes.len());
+        for h in holes {
+            match merged.last_mut() {
+                Some(m) if h.0 <= m.1 => m.1 = m.1.max(h.1),
+                _ => merged.push((h.0, h.1)),
             }
-            // base samples strictly inside (a, b): i with t0 + i/rate in (a, b)
-            let inside: f64 = merged
-                .iter()
-                .map(|&(a, b, ..)| {
-                    let first = ((a - t0) * rate).floor() + 1.0;
-                    let last = ((b - t0) * rate).ceil() - 1.0;
-                    (last - first + 1.0).max(0.0)
-                })
-                .sum();
-            (n_f - inside, merged)
-        };
+        }
+        let holes = merged;
+        // The magnetometer must have values wherever the base has samples (not in its gaps).
+        let mag = mag.filter(|m| {
+            let (hold, at) = longest_without_value(m, t0, t1, &holes);
+            if hold > MAX_MAG_HOLD_S {
+                notes.push(format!(
+                    "the magnetometer stream has no value for {hold:.3} s from t = {at:.3} s of the {t0:.3}–{t1:.3} s the accelerometer and gyroscope streams cover: a field would be invented there, so the recording is made without the magnetometer (6-DoF); to calibrate it, cut the other streams to where it has values"
+                ));
+            }
+            hold <= MAX_MAG_HOLD_S
+        });
+        let streams: Vec<(&str, &Stream)> = streams
+            .into_iter()
+            .filter(|(name, _)| *name != "mag" || mag.is_some())
+            .collect();
+        let (t0, t1) = span_of(&streams);
+        for (name, s) in &streams {
+            let (before, after) = (t0 - s.t[0], s.t[s.t.len() - 1] - t1);
+            if before > 0.5 || after > 0.5 {
+                let which = if before > 0.5 && after > 0.5 {
+                    format!("first {before:.3} s and last {after:.3} s")
+                } else if before > 0.5 {
+                    format!("first {before:.3} s")
+                } else {
+                    format!("last {after:.3} s")
+                };
+                notes.push(format!(
+                    "the {name} stream's {which} are outside the {t0:.3}–{t1:.3} s every stream covers: not used"
+                ));
+            }
+        }
+        // The span is a whole number of intervals more often than not (3.99 s at 100 Hz), and
+        // its product with the rate may land a hair below (398.99999999999994): the last
+        // sample would be lost to the floor without the tolerance.
+        let n_f = ((t1 - t0) * rate + 1e-6).floor() + 1.0;
+        // less the base samples strictly inside a gap (a, b): i with t0 + i/rate in (a, b)
+        let inside: f64 = holes
+            .iter()
+            .map(|&(a, b)| {
+                let first = (((a - t0) * rate).floor() + 1.0).max(0.0);
+                let last = (((b - t0) * rate).ceil() - 1.0).min(n_f - 1.0);
+                (last - first + 1.0).max(0.0)
+            })
+            .sum();
+        let n_f = n_f - inside;
         let n_in = streams.iter().map(|(_, s)| s.t.len()).max().unwrap_or(0);
         // Upsampling by up to 100× (e.g. a 40 Hz stream onto 4 kHz) is allowed; more means
         // the streams are mostly gaps.
@@ -1041,25 +1036,34 @@ fn span_of(streams: &[(&str, &Stream)]) -> (f64, f64) {
     (t0, t1)
 }
 
-/// The longest stretch of `[t0, t1]` where `s` has no sample — between two of its samples, or
-/// before its first or after its last — and where it starts; `None` when the stream has no
-/// sample in the span at all and nothing covers it either (never for a non-empty stream).
-fn longest_without_value(s: &Stream, t0: f64, t1: f64) -> Option<(f64, f64)> {
-    let first = *s.t.first()?;
-    let last = *s.t.last()?;
+/// The longest stretch of `[t0, t1]` outside `holes` (sorted, disjoint) where `s` has no
+/// sample — between two of its samples, or before its first or after its last — and where it
+/// starts.
+fn longest_without_value(s: &Stream, t0: f64, t1: f64, holes: &[(f64, f64)]) -> (f64, f64) {
+    let (first, last) = (s.t[0], s.t[s.t.len() - 1]);
     let mut best = (0.0f64, t0);
-    let mut consider = |len: f64, at: f64| {
-        if len > best.0 {
-            best = (len, at);
+    let mut consider = |a: f64, b: f64| {
+        // only a stretch longer than the best can hold a longer piece
+        if b - a <= best.0 {
+            return;
+        }
+        let mut from = a;
+        for &(ha, hb) in holes.iter().filter(|h| h.1 > a && h.0 < b) {
+            if ha - from > best.0 {
+                best = (ha - from, from);
+            }
+            from = from.max(hb);
+        }
+        if b - from > best.0 {
+            best = (b - from, from);
         }
     };
-    consider(first.min(t1) - t0, t0);
-    consider(t1 - last.max(t0), last.max(t0));
+    consider(t0, first.min(t1));
+    consider(last.max(t0), t1);
     for w in s.t.windows(2) {
-        let (a, b) = (w[0].max(t0), w[1].min(t1));
-        consider(b - a, a);
+        consider(w[0].max(t0), w[1].min(t1));
     }
-    Some(best)
+    best
 }
 
 fn interpolate(s: &Stream, t: &[f64]) -> Vec<DVec3> {
@@ -1253,6 +1257,23 @@ mod tests {
                     && m.contains("the longest 3.010 s")
             ),
             "{n:?}"
+        );
+        // the app paused, every stream has the hole: the magnetometer needs no value in the
+        // base's gap, and stays
+        let acc_p = stream(ACC, 0.0, 20.0, 100.0, &[(8.0, 11.0)]);
+        let mag_p = stream(MAG, 0.001, 20.0, 50.0, &[(8.0, 11.0)]);
+        let r = Recording::from_streams(&acc_p, &gyr, Some(&mag_p), None).unwrap();
+        assert!(r.has_mag(), "{:?}", notes(&r));
+        assert!(!r.t.iter().any(|&t| t > 8.005 && t < 10.995));
+        assert!(r.warnings.iter().any(|w| w.code == WarningCode::Gap));
+        // … but not if its own hole is longer than the others' by over a second
+        let mag_l = stream(MAG, 0.001, 20.0, 50.0, &[(6.5, 11.0)]);
+        let r = Recording::from_streams(&acc_p, &gyr, Some(&mag_l), None).unwrap();
+        assert!(!r.has_mag());
+        assert!(
+            notes(&r).iter().any(|m| m.contains("no value for 1.5")),
+            "{:?}",
+            notes(&r)
         );
         // a hole of a few intervals is interpolated, as before (not a gap)
         let whole = stream(GYR, 0.003, 20.0, 100.0, &[]);
