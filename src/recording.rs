@@ -661,12 +661,15 @@ impl Recording {
             let mut names: Vec<&str> = holes.iter().map(|h| h.2).collect();
             names.sort_unstable();
             names.dedup();
+            let names: Vec<&str> = names.into_iter().map(sensor_word).collect();
             notes.push(format!(
-                "no sample is made in the {} gap(s) of the {} stream(s), where they have no value (the longest {:.3} s in the {} stream after its sample {}): the time base has a gap there",
+                "no sample is made in the {} gap(s) of the {} stream{}, where {} no value (the longest {:.3} s in the {} stream after its sample {}): the time base has a gap there",
                 holes.len(),
                 names.join(" and "),
+                if names.len() > 1 { "s" } else { "" },
+                if names.len() > 1 { "they have" } else { "it has" },
                 longest.1 - longest.0,
-                longest.2,
+                sensor_word(longest.2),
                 longest.3
             ));
         }
@@ -706,7 +709,8 @@ impl Recording {
                     format!("last {after:.3} s")
                 };
                 notes.push(format!(
-                    "the {name} stream's {which} are outside the {t0:.3}–{t1:.3} s every stream covers: not used"
+                    "the {} stream's {which} are outside the {t0:.3}–{t1:.3} s every stream covers: not used",
+                    sensor_word(name)
                 ));
             }
         }
@@ -1026,6 +1030,16 @@ fn combine(mut problems: Vec<Error>) -> Error {
 /// left out: a field would be invented under a device that may be turning.
 pub const MAX_MAG_HOLD_S: f64 = 1.0;
 
+/// A stream's name (`acc`, `gyr`, `mag`) as a word, for messages.
+fn sensor_word(name: &str) -> &str {
+    match name {
+        "acc" => "accelerometer",
+        "gyr" => "gyroscope",
+        "mag" => "magnetometer",
+        other => other,
+    }
+}
+
 /// The interval every stream covers: the latest first time, the earliest last.
 fn span_of(streams: &[(&str, &Stream)]) -> (f64, f64) {
     let t0 = streams.iter().map(|(_, s)| s.t[0]).fold(f64::MIN, f64::max);
@@ -1252,10 +1266,9 @@ mod tests {
         assert!(gap.is_some(), "{:?}", r.warnings);
         let n = notes(&r);
         assert!(
-            n.iter().any(
-                |m| m.contains("no sample is made in the 1 gap(s) of the gyr stream(s)")
-                    && m.contains("the longest 3.010 s")
-            ),
+            n.iter().any(|m| m.contains(
+                "no sample is made in the 1 gap(s) of the gyroscope stream, where it has no value"
+            ) && m.contains("the longest 3.010 s")),
             "{n:?}"
         );
         // the app paused, every stream has the hole: the magnetometer needs no value in the
@@ -1324,7 +1337,7 @@ mod tests {
         let n = notes(&r);
         assert!(
             n.iter()
-                .any(|m| m.contains("the acc stream's first 0.800 s are outside")),
+                .any(|m| m.contains("the accelerometer stream's first 0.800 s are outside")),
             "{n:?}"
         );
     }
@@ -1338,7 +1351,7 @@ mod tests {
         let r = Recording::from_streams(&acc, &gyr, None, None).unwrap();
         let n = notes(&r);
         assert!(
-            n.iter().any(|m| m.contains("the gyr stream's first 20.000 s are outside the 20.000–39.990 s every stream covers: not used")),
+            n.iter().any(|m| m.contains("the gyroscope stream's first 20.000 s are outside the 20.000–39.990 s every stream covers: not used")),
             "{n:?}"
         );
         let mut acc = stream(ACC, 0.0, 5.0, 100.0, &[]);
