@@ -418,7 +418,7 @@ function parsePlace(v) {
 }
 
 /** Said where the field's inclination is negative and not checked against the place's. */
-const UPWARD_FIELD = 'a field pointing up is the southern hemisphere\'s, or that of an accelerometer of the opposite sign (iOS Core Motion\'s, −1 g up at rest), which mirrors the trajectory: import it with {"negate_acc": true}';
+const UPWARD_FIELD = 'a field pointing up is the southern hemisphere\'s, or that of an accelerometer of the opposite sign (iOS Core Motion\'s, −1 g up at rest), which mirrors the trajectory: import it with --import-options FILE holding {"negate_acc": true}';
 
 /** What the heading is referred to, in a few words. */
 function headingLine(tr) {

@@ -885,3 +885,28 @@ test('apply and evaluate say what the import did, as calibrate does (its report,
   assert.match(ge.stderr, /^imu-selfcal: warning: GAP: /m, ge.stderr);
   assert.match(cli(['apply', '--help']).stdout, /GAP/);
 });
+
+test('an accelerometer of the opposite sign (iOS Core Motion): the field points up, and the heading line says what that may mean and how to negate it', () => {
+  const src = join(dir, 'walk.imu.csv');
+  const [head, ...rows] = lines(src);
+  // acc columns 1–3 negated: -g up at rest, as Core Motion reports it
+  const flipped = rows.map((r) => r.split(',').map((c, i) => (i >= 1 && i <= 3 ? String(-Number(c)) : c)).join(','));
+  const f = join(dir, 'coremotion.csv');
+  writeFileSync(f, [head, ...flipped].join('\n') + '\n');
+  const r = cli(['calibrate', f, '--out', join(dir, 'cm-out')]);
+  assert.equal(r.status, 0, r.stderr);
+  const heading = r.stdout.split('\n').find((l) => l.startsWith('detected:'));
+  assert.match(heading, /inclination -\d+\.\d°; not checked: pass --earth-field; a field pointing up is the southern hemisphere's, or that of an accelerometer of the opposite sign/, heading);
+  const io = join(dir, 'negate.json');
+  writeFileSync(io, '{"negate_acc": true}');
+  const n = cli(['calibrate', f, '--out', join(dir, 'cm-out2'), '--import-options', io]);
+  assert.equal(n.status, 0, n.stderr);
+  assert.match(n.stdout, /import: The accelerometer was negated \(negate_acc\)\./);
+  const h2 = n.stdout.split('\n').find((l) => l.startsWith('detected:'));
+  assert.match(h2, /inclination \d+\.\d°; not checked: pass --earth-field\)$/, h2);
+  // the calibration of the negated file is the original's
+  const o = cli(['calibrate', src, '--out', join(dir, 'cm-out3')]);
+  assert.equal(o.status, 0, o.stderr);
+  const x = (d) => JSON.parse(readFileSync(join(dir, d, 'calibration.json'), 'utf8')).model.x;
+  assert.ok(x('cm-out2').every((v, i) => Math.abs(v - x('cm-out3')[i]) < 1e-9));
+});
