@@ -751,17 +751,29 @@ impl Recording {
             .at_sample(at));
         }
         let n_all = ((t1 - t0) * rate + 1e-6).floor() as usize + 1;
+        // the base's samples but those strictly inside a gap (a, b), which are jumped over (a
+        // day-long gap is not walked through)
         let mut t: Vec<f64> = Vec::with_capacity(n_f as usize);
-        let mut h = 0;
-        for i in 0..n_all {
-            let ti = t0 + i as f64 / rate;
-            while h < holes.len() && holes[h].1 <= ti {
-                h += 1;
+        let at = |i: usize| t0 + i as f64 / rate;
+        let mut i = 0usize;
+        for &(a, b) in holes
+            .iter()
+            .chain(std::iter::once(&(f64::INFINITY, f64::INFINITY)))
+        {
+            while i < n_all && at(i) <= a {
+                t.push(at(i));
+                i += 1;
             }
-            if h < holes.len() && holes[h].0 < ti {
-                continue;
+            if b.is_finite() {
+                let mut j = (((b - t0) * rate).ceil().max(0.0) as usize).clamp(i, n_all);
+                while j > i && at(j - 1) >= b {
+                    j -= 1;
+                }
+                while j < n_all && at(j) < b {
+                    j += 1;
+                }
+                i = j;
             }
-            t.push(ti);
         }
         let n = t.len();
         let acc_v = interpolate(acc, &t);

@@ -388,17 +388,33 @@ fn corpus() -> Vec<Case> {
         }),
         ("streams_far_apart_timestamps", || {
             // Three samples per stream, 1 ms apart then one a day later: resampling at the
-            // median rate (1 kHz) would need 86 million samples (~8 GB). Refused up front.
+            // median rate (1 kHz) would need 86 million samples (~8 GB) if the day were
+            // filled. It is a gap of both streams: nothing is made in it (nor walked through).
             let st = |v: f64| Stream {
                 t: vec![0.0, 0.001, 0.002, 86_400.0],
                 v: vec![DVec3::new(0.0, 0.0, v); 4],
             };
             let t0 = Instant::now();
-            let r = expect_err(
-                Recording::from_streams(&st(G), &st(0.0), None, None),
+            let r = Recording::from_streams(&st(G), &st(0.0), None, None)
+                .map_err(|e| e.to_string())
+                .and_then(|r| {
+                    let gap = r.warnings.iter().any(|w| w.code == WarningCode::Gap);
+                    if r.len() == 4 && gap {
+                        ok("ok", "4 samples and a GAP")
+                    } else {
+                        Err(format!("{} samples, warnings {:?}", r.len(), r.warnings))
+                    }
+                });
+            // … but a day of 1-Hz streams asked at 4 kHz is refused up front
+            let day = |v: f64| Stream {
+                t: (0..=86_400).map(f64::from).collect(),
+                v: vec![DVec3::new(0.0, 0.0, v); 86_401],
+            };
+            let r = r.and(expect_err(
+                Recording::from_streams(&day(G), &day(0.0), None, Some(4000.0)),
                 ErrorCode::BadSampling,
-                &["gap", "86399.998 s", "acc stream"],
-            );
+                &["would create 345600001 samples from at most 86401 per stream"],
+            ));
             if t0.elapsed() > Duration::from_millis(200) {
                 return Err(format!(
                     "took {:?}: allocated before checking",
@@ -1006,6 +1022,31 @@ fn corpus() -> Vec<Case> {
             let imp = read_generic_csv(&body, "nohdr.csv", None).map_err(|e| e.to_string())?;
             same_samples(&imp.recording, &rec, 0.0)?;
             ok("ok", "headerless 10-column rows read as t,acc,gyr,mag")
+        }),
+        ("csv_banner_lines_then_rows", || {
+            // a serial logger's text before its rows: skipped, the rows read as without it
+            let rec = phone(12);
+            let text = csv_of(&rec);
+            let body: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+            let banner = format!("MPU9250 init OK\nCalibrating... done\n\n{body}");
+            let imp = read_generic_csv(&banner, "serial.txt", None).map_err(|e| e.to_string())?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "text lines before headerless rows skipped")
+        }),
+        ("space_separated_rows", || {
+            // values separated by runs of spaces, with a header too: read as columns
+            let rec = phone(12);
+            let text = csv_of(&rec).replace(',', "   ");
+            let read = |t: &str| {
+                import(&[file("log.txt", t.as_bytes())], &ImportOptions::default())
+                    .map_err(|e| e.to_string())
+            };
+            let imp = read(&text)?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            let body: String = text.lines().skip(1).map(|l| format!(" {l}\n")).collect();
+            let imp = read(&body)?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            ok("ok", "space-separated rows read as columns")
         }),
         ("unknown_text_format", || {
             expect_err(

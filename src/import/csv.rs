@@ -527,8 +527,8 @@ fn non_finite_err(file: &str, line: usize, col: usize, cell: &str, name: &str) -
 }
 
 impl<'a> Csv<'a> {
-    /// Split `text` into header and body. Leading blank lines and comment lines (`#`, `%`, `//`)
-    /// are skipped.
+    /// Split `text` into header and body. Leading blank lines, comment lines (`#`, `%`, `//`)
+    /// and text lines without a separator before lines with one are skipped.
     pub(crate) fn parse(text: &'a str, file: &str) -> Result<Csv<'a>> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut pos = 0usize;
@@ -554,6 +554,14 @@ impl<'a> Csv<'a> {
                 || trimmed.starts_with('%')
                 || trimmed.starts_with("//")
             {
+                pos = next;
+                continue;
+            }
+            // A text line before the table (a serial logger's "MPU9250 init OK"): no separator
+            // in it, and one in a line within the next 50. Skipped as a comment (R21: "could
+            // not recognise the format").
+            let has_sep = |l: &str| l.contains([',', ';', '\t', '|']);
+            if !has_sep(line) && text[next..].lines().take(50).any(has_sep) {
                 pos = next;
                 continue;
             }

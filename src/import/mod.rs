@@ -925,7 +925,7 @@ fn decode<'a>(name: &str, bytes: &'a [u8]) -> Result<Cow<'a, str>> {
             })
             .collect();
         String::from_utf16(&units)
-            .map(|t| classic_mac_line_ends(Cow::Owned(t)))
+            .map(|t| whitespace_separated(classic_mac_line_ends(Cow::Owned(t))))
             .map_err(|_| Error::new(ErrorCode::UnknownFormat, "invalid UTF-16 text").in_file(name))
     };
     if bytes.starts_with(&[0xFF, 0xFE]) {
@@ -955,7 +955,52 @@ fn decode<'a>(name: &str, bytes: &'a [u8]) -> Result<Cow<'a, str>> {
     if let Some(at) = text.bytes().position(|b| b == 0) {
         return Err(binary(at));
     }
-    Ok(classic_mac_line_ends(Cow::Borrowed(text)))
+    Ok(whitespace_separated(classic_mac_line_ends(Cow::Borrowed(
+        text,
+    ))))
+}
+
+/// Values separated by spaces (a serial logger's `Serial.print(ax); Serial.print(' ')`, a
+/// MATLAB `dlmwrite`): read as a comma-separated table, runs of spaces and tabs making one
+/// separator — when no line of the first 50 holds a comma, semicolon, tab or bar, and at least
+/// two of them (and most) split into the same number (4 or more) of fields. Line numbers and
+/// field numbers are unchanged. They were "could not recognise the format" (R21).
+fn whitespace_separated(text: Cow<'_, str>) -> Cow<'_, str> {
+    let sample: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with(['#', '%']) && !l.starts_with("//"))
+        .take(50)
+        .collect();
+    if sample.len() < 2 || sample.iter().any(|l| l.contains([',', ';', '\t', '|'])) {
+        return text;
+    }
+    let fields = |l: &str| l.split_whitespace().count();
+    let last = fields(sample[sample.len() - 1]);
+    let same = sample.iter().filter(|l| fields(l) == last).count();
+    if last < 4 || same < 2 || 2 * same < sample.len() {
+        return text;
+    }
+    let mut out = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        let (body, end) = match line.strip_suffix('\n') {
+            Some(b) => (b.strip_suffix('\r').unwrap_or(b), &line[b.len()..]),
+            None => (line, ""),
+        };
+        let body_trimmed = body.trim();
+        if body_trimmed.starts_with(['#', '%']) || body_trimmed.starts_with("//") {
+            out.push_str(body);
+        } else {
+            for (i, f) in body.split_whitespace().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(f);
+            }
+        }
+        out.push_str(end);
+    }
+    Cow::Owned(out)
 }
 
 /// Text whose lines end in CR alone (classic Mac OS; Excel's "CSV (Macintosh)") read with a
