@@ -1125,6 +1125,163 @@ fn phyphox_zip_and_linear_acceleration_rejected() {
     assert!(e.message.contains("gravity removed"), "{e}");
 }
 
+/// phyphox's combined export ("Raw Data.csv"): each sensor's "Time (s)" and x, y, z columns
+/// side by side, each column as long as its sensor's samples, the shorter ones padded with
+/// empty cells to the longest. `rows[g]` are sensor g's rows (time and three values, as text).
+fn phyphox_combined(header: &[&str; 12], rows: &[Vec<[String; 4]>; 3], sep: &str) -> String {
+    let quoted: Vec<String> = header.iter().map(|h| format!("\"{h}\"")).collect();
+    let mut out = quoted.join(sep) + "\n";
+    let n = rows.iter().map(Vec::len).max().unwrap_or(0);
+    for r in 0..n {
+        let cells: Vec<String> = rows
+            .iter()
+            .flat_map(|g| g.get(r).cloned().unwrap_or_default())
+            .collect();
+        out.push_str(&cells.join(sep));
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn phyphox_combined_table_padded_reads_as_the_separate_files() {
+    let s = sim(12.0, 200.0, 1.0);
+    let header = [
+        "Time (s)",
+        "Acceleration x (m/s^2)",
+        "Acceleration y (m/s^2)",
+        "Acceleration z (m/s^2)",
+        "Time (s)",
+        "Gyroscope x (rad/s)",
+        "Gyroscope y (rad/s)",
+        "Gyroscope z (rad/s)",
+        "Time (s)",
+        "Magnetic field x (µT)",
+        "Magnetic field y (µT)",
+        "Magnetic field z (µT)",
+    ];
+    // the accelerometer at 200 Hz, the gyroscope at 100 Hz (padded from half the table on),
+    // the magnetometer at 50 Hz
+    let rows = |v: &[DVec3], step: usize| -> Vec<[String; 4]> {
+        (0..s.t.len())
+            .step_by(step)
+            .map(|k| [s.t[k], v[k].x, v[k].y, v[k].z].map(|x| format!("{x:.9E}")))
+            .collect()
+    };
+    let mut parts = [rows(&s.acc, 1), rows(&s.gyr, 2), rows(&s.mag, 4)];
+    let combined = phyphox_combined(&header, &parts, ",");
+    // the same samples exported as separate files
+    let separate: Vec<String> = (0..3)
+        .map(|g| {
+            let mut t = header[4 * g..4 * g + 4]
+                .iter()
+                .map(|h| format!("\"{h}\""))
+                .collect::<Vec<_>>()
+                .join(",")
+                + "\n";
+            for r in &parts[g] {
+                t.push_str(&r.join(","));
+                t.push('\n');
+            }
+            t
+        })
+        .collect();
+    let sep_files = [
+        file("Accelerometer.csv", separate[0].as_bytes()),
+        file("Gyroscope.csv", separate[1].as_bytes()),
+        file("Magnetometer.csv", separate[2].as_bytes()),
+    ];
+    let want = import(&sep_files, &opts()).unwrap();
+    let drop = ImportOptions {
+        drop_incomplete_rows: true,
+        ..opts()
+    };
+    // Semicolons and decimal commas ("CSV (Semicolon, decimal comma)") read the same.
+    let semicolon = phyphox_combined(
+        &header,
+        &parts.clone().map(|g| {
+            g.into_iter()
+                .map(|r| r.map(|c| c.replace('.', ",")))
+                .collect()
+        }),
+        ";",
+    );
+    for (text, o) in [
+        (&combined, opts()),
+        (&combined, drop.clone()),
+        (&semicolon, opts()),
+    ] {
+        let imp = import(&[file("Raw Data.csv", text.as_bytes())], &o).unwrap();
+        assert_eq!(imp.format, Format::Phyphox);
+        let (a, b) = (&imp.recording, &want.recording);
+        assert_eq!(a.len(), b.len());
+        assert_eq!(a.t, b.t);
+        assert_eq!(a.acc, b.acc);
+        assert_eq!(a.gyr, b.gyr);
+        assert_eq!(a.mag, b.mag);
+        // No sample is lost, and the report does not say one was.
+        assert!(
+            !imp.report.iter().any(|l| l.contains("dropped")),
+            "{:?}",
+            imp.report
+        );
+        let pad = |sensor: &str, n: usize, last: usize| {
+            let want = format!("Raw Data.csv: the {sensor} ('Time (s)' in column");
+            let line = imp
+                .report
+                .iter()
+                .find(|l| l.starts_with(&want))
+                .unwrap_or_else(|| panic!("no padding line for the {sensor}: {:?}", imp.report));
+            assert!(
+                line.contains(&format!("has {n} sample(s), to line {last};")),
+                "{line}"
+            );
+        };
+        pad("gyroscope", 1200, 1201);
+        pad("magnetometer", 600, 601);
+        assert!(
+            !imp.report
+                .iter()
+                .any(|l| l.contains("the accelerometer ('Time")),
+            "the longest column is not padded: {:?}",
+            imp.report
+        );
+    }
+    // A row where the gyroscope is only partly empty stays an error at its cell (and is
+    // dropped, and said so, with drop_incomplete_rows).
+    parts[1][500][2] = String::new();
+    let partly = phyphox_combined(&header, &parts, ",");
+    let e = import(&[file("Raw Data.csv", partly.as_bytes())], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!((e.line, e.column), (Some(502), Some(7)), "{e}");
+    let imp = import(&[file("Raw Data.csv", partly.as_bytes())], &drop).unwrap();
+    assert!(
+        imp.report
+            .iter()
+            .any(|l| l.contains("1 incomplete row(s)") && l.contains("line 502")),
+        "{:?}",
+        imp.report
+    );
+    // A sensor's four cells empty with filled rows after them: a hole in its column, not
+    // the padding at its end.
+    parts[1][500][2] = parts[1][501][2].clone();
+    parts[1][500] = Default::default();
+    let hole = phyphox_combined(&header, &parts, ",");
+    let e = import(&[file("Raw Data.csv", hole.as_bytes())], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::Parse);
+    assert_eq!((e.line, e.column), (Some(502), Some(5)), "{e}");
+    assert!(e.message.contains("filled again on line 503"), "{e}");
+    let imp = import(&[file("Raw Data.csv", hole.as_bytes())], &drop).unwrap();
+    assert_eq!(imp.format, Format::Phyphox);
+    assert!(
+        imp.report
+            .iter()
+            .any(|l| l.contains("1 incomplete row(s)") && l.contains("line 502")),
+        "{:?}",
+        imp.report
+    );
+}
+
 // ---------------------------------------------------------------- JSON
 
 #[test]

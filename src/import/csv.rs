@@ -450,6 +450,9 @@ pub(crate) struct Columns {
     /// with those sensors (bit i: the i-th sensor of `sparse`): if the table shows that sensor
     /// has a sample there, the error names the `nan`.
     pub nan_lines: Vec<(u32, u8)>,
+    /// With [`ReadSpec::padded_end`]: the first line of the padding (every requested cell
+    /// empty from there to the end of the file) and how many lines it has.
+    pub padding: Option<(usize, usize)>,
 }
 
 /// `nan`, in any case, signed as C's printf writes it (`-nan`), spaces around.
@@ -481,6 +484,13 @@ pub(crate) struct ReadSpec {
     /// Drop the rows with an empty or non-finite required cell or with too few fields
     /// (`ImportOptions::drop_incomplete_rows`), with a report line.
     pub drop_incomplete: bool,
+    /// The columns are one sensor's in a table holding several sensors, each with its own
+    /// time column (phyphox's combined export): a sensor with fewer samples has its cells
+    /// empty on the last lines. Lines where every requested cell is empty (or missing), from
+    /// one on to the end of the file, are no sample of it ([`Columns::padding`]), not
+    /// incomplete rows; such a line followed by a filled one is a hole in the column, an error
+    /// at its first line (dropped with `drop_incomplete`).
+    pub padded_end: bool,
 }
 
 /// The way out named in the message of an empty, non-finite or missing cell.
@@ -616,6 +626,8 @@ impl<'a> Csv<'a> {
         let mut lines: Vec<u32> = Vec::with_capacity(est);
         let mut fields: Vec<&str> = Vec::with_capacity(need.max(16));
         let mut time_base: Option<i64> = None;
+        // `padded_end`: the lines with every requested cell empty since the last filled one
+        let mut pad_lines: Vec<usize> = Vec::new();
         let body = self.body;
         let mut pos = 0usize;
         let mut line_no = self.body_line - 1;
@@ -632,6 +644,41 @@ impl<'a> Csv<'a> {
             }
             let is_last = pos >= body.len() || body[pos.min(body.len())..].trim().is_empty();
             split_fields(line, self.sep, &mut fields);
+            if spec.padded_end {
+                let blank = cols
+                    .iter()
+                    .all(|&c| fields.get(c).map_or(true, |f| f.trim().is_empty()));
+                if blank {
+                    pad_lines.push(line_no);
+                    continue;
+                }
+                if let Some(&first) = pad_lines.first() {
+                    // Empty lines with filled ones after them: a hole, not the padding.
+                    if !spec.drop_incomplete {
+                        let names: Vec<&str> = cols
+                            .iter()
+                            .map(|&c| self.header.get(c).map(String::as_str).unwrap_or("?"))
+                            .collect();
+                        let nums: Vec<String> = cols.iter().map(|&c| (c + 1).to_string()).collect();
+                        return Err(parse_err(
+                            file,
+                            first,
+                            cols[0] + 1,
+                            format!(
+                                "columns {} ({}) are empty on line {first}{} but filled again on line {line_no}: a sensor's columns in a table of several sensors may end early (empty to the end of the file), not pause; {INCOMPLETE_HINT}",
+                                nums.join(", "),
+                                super::name_list(&names),
+                                if pad_lines.len() > 1 {
+                                    format!(" to {}", pad_lines[pad_lines.len() - 1])
+                                } else {
+                                    String::new()
+                                }
+                            ),
+                        ));
+                    }
+                    dropped.append(&mut pad_lines);
+                }
+            }
             if fields.len() < need {
                 if is_last {
                     report.push(format!(
@@ -870,6 +917,7 @@ impl<'a> Csv<'a> {
             lines,
             decimal_commas,
             nan_lines,
+            padding: pad_lines.first().map(|&first| (first, pad_lines.len())),
         })
     }
 }

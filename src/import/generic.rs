@@ -606,6 +606,7 @@ fn read_with(
         sparse: Some((1, 7)),
         sparse_names: &["accelerometer", "gyroscope"],
         drop_incomplete: opts.drop_incomplete_rows,
+        padded_end: false,
     };
     let columns = csv.read_columns_with(&idx, Some(0), spec, &mut report)?;
     if csv.sep != b',' {

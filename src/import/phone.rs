@@ -23,9 +23,24 @@ fn read_part(
     k_t: f64,
     k_v: f64,
     spec: ReadSpec,
+    sensor: Option<&str>,
     report: &mut Vec<String>,
 ) -> Result<Part> {
     let c = csv.read_columns_with(&cols, Some(0), spec, report)?;
+    if let (Some((first, n)), Some(sensor)) = (c.padding, sensor) {
+        // (phyphox pads a sensor with fewer samples in a combined table: no sample lost)
+        let time = csv.header.get(cols[0]).map(String::as_str).unwrap_or("?");
+        report.push(format!(
+            "{}: the {sensor} ('{time}' in column {} and the 3 columns after it) has {} sample(s){}; its cells on the {n} line(s) from line {first} to the end are empty, the padding of a table of several sensors to its longest one (no sample lost).",
+            csv.file,
+            cols[0] + 1,
+            c.lines.len(),
+            match c.lines.last() {
+                Some(l) => format!(", to line {l}"),
+                None => String::new(),
+            },
+        ));
+    }
     let lines = c.lines;
     let mut d = c.data.into_iter();
     let t_in = d.next().unwrap_or_default();
@@ -162,7 +177,7 @@ pub(crate) fn sensor_logger(
             (col("seconds_elapsed")?, 1.0)
         };
         let cols = [tc, col("x")?, col("y")?, col("z")?];
-        parts.push(read_part(csv, cols, k_t, 1.0, spec, &mut report)?);
+        parts.push(read_part(csv, cols, k_t, 1.0, spec, None, &mut report)?);
     }
     let (streams, time_origin_s) = streams_from_parts(parts, &mut report);
     let mut streams = streams.into_iter();
@@ -196,6 +211,9 @@ struct Found {
     time: usize,
     cols: [usize; 3],
     factor: f64,
+    /// The file holds several time columns, one per sensor (phyphox's combined export): the
+    /// sensor's columns may end early, padded with empty cells.
+    padded: bool,
 }
 
 /// phyphox CSV export: one or several files, each with a `Time (s)` column and sensor
@@ -299,6 +317,7 @@ pub(crate) fn phyphox(
                 time,
                 cols: [x, y, z],
                 factor,
+                padded: times.len() > 1,
             });
         }
     }
@@ -335,14 +354,21 @@ pub(crate) fn phyphox(
         ..ReadSpec::default()
     };
     let mut parts = Vec::new();
-    for s in &sensors {
+    for (s, sensor) in sensors
+        .iter()
+        .zip(["accelerometer", "gyroscope", "magnetometer"])
+    {
         let Some(csv) = &csvs[s.file] else { continue };
         parts.push(read_part(
             csv,
             [s.time, s.cols[0], s.cols[1], s.cols[2]],
             1.0,
             s.factor,
-            spec,
+            ReadSpec {
+                padded_end: s.padded,
+                ..spec
+            },
+            Some(sensor),
             &mut report,
         )?);
     }
