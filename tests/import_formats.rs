@@ -1282,6 +1282,113 @@ fn phyphox_combined_table_padded_reads_as_the_separate_files() {
     );
 }
 
+#[test]
+fn a_table_with_a_time_column_per_sensor_has_no_mapping_of_one_time_column() {
+    let s = sim(6.0, 200.0, 1.0);
+    let rows = |v: &[DVec3], step: usize| -> Vec<[String; 4]> {
+        (0..s.t.len())
+            .step_by(step)
+            .map(|k| [s.t[k], v[k].x, v[k].y, v[k].z].map(|x| format!("{x:.9E}")))
+            .collect()
+    };
+    let parts = [rows(&s.acc, 1), rows(&s.gyr, 2), rows(&s.mag, 4)];
+    let header = [
+        "Time (s)",
+        "Acceleration x (m/s^2)",
+        "Acceleration y (m/s^2)",
+        "Acceleration z (m/s^2)",
+        "Time (s)",
+        "Gyroscope x (rad/s)",
+        "Gyroscope y (rad/s)",
+        "Gyroscope z (rad/s)",
+        "Time (s)",
+        "Magnetic field x (µT)",
+        "Magnetic field y (µT)",
+        "Magnetic field z (µT)",
+    ];
+    let combined = phyphox_combined(&header, &parts, ",");
+    let raw = file("Raw Data.csv", combined.as_bytes());
+    // `columns` (inspect_csv) does not offer a template with the accelerometer's time for
+    // every sensor: it says the table is read as phyphox and needs no mapping.
+    let e = inspect_csv(&raw).unwrap_err();
+    assert_eq!(e.code, ErrorCode::UnknownFormat, "{e}");
+    assert!(e.message.contains("read as phyphox"), "{e}");
+    assert!(e.message.contains("no column mapping is needed"), "{e}");
+    assert!(
+        e.message.contains(
+            "'Time (s)' (column 1) for the accelerometer, 'Time (s)' (column 5) for the gyroscope, 'Time (s)' (column 9) for the magnetometer"
+        ),
+        "{e}"
+    );
+    // The template it used to write (one `t`, the accelerometer's, for every sensor), with
+    // drop_incomplete_rows: refused, naming the time columns (it read the gyroscope at the
+    // accelerometer's times and dropped the magnetometer).
+    let by_index = |i: usize| Some(ColumnRef::Index(i));
+    let template = ColumnMapping {
+        t: by_index(0),
+        acc_x: by_index(1),
+        acc_y: by_index(2),
+        acc_z: by_index(3),
+        gyr_x: by_index(5),
+        gyr_y: by_index(6),
+        gyr_z: by_index(7),
+        mag_x: by_index(9),
+        mag_y: by_index(10),
+        mag_z: by_index(11),
+        ..Default::default()
+    };
+    for mapping in [Some(template), None] {
+        let o = ImportOptions {
+            format: Some(Format::GenericCsv),
+            mapping,
+            drop_incomplete_rows: true,
+            ..opts()
+        };
+        let e = import(&[raw], &o).unwrap_err();
+        assert_eq!(e.code, ErrorCode::InvalidOptions, "{e}");
+        assert!(
+            e.message
+                .contains("'Time (s)' (column 5) for the gyroscope"),
+            "{e}"
+        );
+        assert!(e.message.contains("with format phyphox"), "{e}");
+    }
+    assert_eq!(import(&[raw], &opts()).unwrap().format, Format::Phyphox);
+    // Any table so made: the generic reader refuses it, inspect_csv too (no mapping can help).
+    let generic = combined
+        .replacen(
+            &header.map(|h| format!("\"{h}\"")).join(","),
+            "time_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,time_s,gyr_x_radps,gyr_y_radps,gyr_z_radps,time_s,mag_x_uT,mag_y_uT,mag_z_uT",
+            1,
+        );
+    let g = file("per_sensor.csv", generic.as_bytes());
+    let e = import(&[g], &opts()).unwrap_err();
+    assert_eq!(e.code, ErrorCode::UnknownFormat, "{e}");
+    assert!(
+        e.message.contains("split it into one table per sensor"),
+        "{e}"
+    );
+    let e = inspect_csv(&g).unwrap_err();
+    assert_eq!(e.code, ErrorCode::UnknownFormat, "{e}");
+    assert!(e.message.contains("cannot describe it"), "{e}");
+    // Two time columns before all the sensors (Sensor Logger's `time,seconds_elapsed`) are
+    // one time base: read and inspected as before.
+    let mut two = String::from("time,seconds_elapsed,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z\n");
+    for k in 0..s.t.len() {
+        let (a, w) = (s.acc[k], s.gyr[k]);
+        two.push_str(&format!(
+            "{},{},{},{},{},{},{},{}\n",
+            s.t[k], s.t[k], a.x, a.y, a.z, w.x, w.y, w.z
+        ));
+    }
+    let t2 = file("two.csv", two.as_bytes());
+    assert_eq!(import(&[t2], &opts()).unwrap().recording.len(), s.t.len());
+    assert_eq!(
+        inspect_csv(&t2).unwrap().detected.t,
+        Some(ColumnRef::Index(0))
+    );
+}
+
 // ---------------------------------------------------------------- JSON
 
 #[test]

@@ -155,6 +155,24 @@ pub(crate) fn layout(text: &str, file: &str) -> Result<CsvLayout> {
     };
     if !csv.headerless {
         let d = detect_columns(&csv.header, file);
+        if let Some(found) = per_sensor_times(&csv.header, &d.cols) {
+            // A mapping (and the generic reader) has one time column for every sensor.
+            let lower: Vec<String> = csv.header.iter().map(|h| h.to_lowercase()).collect();
+            let msg = if super::is_phyphox_header(&lower) {
+                format!(
+                    "this is a phyphox export with a time column per sensor ({}): it is read as phyphox, each sensor at its own time column, as it is; no column mapping is needed (a mapping has one time column for every sensor and cannot describe this table)",
+                    per_sensor_times_text(&csv.header, &found)
+                )
+            } else {
+                format!(
+                    "the table has a time column per sensor ({}); a column mapping has one time column for every sensor and cannot describe it: split it into one table per sensor or write one time column for all",
+                    per_sensor_times_text(&csv.header, &found)
+                )
+            };
+            return Err(Error::new(ErrorCode::UnknownFormat, msg)
+                .in_file(file)
+                .at_line(csv.header_line));
+        }
         for slot in 0..10 {
             let Some(i) = d.cols[slot] else { continue };
             *mapping_refs_mut(&mut detected)[slot] = Some(ColumnRef::Index(i));
@@ -183,6 +201,55 @@ pub(crate) fn layout(text: &str, file: &str) -> Result<CsvLayout> {
         detected,
         preview,
     })
+}
+
+/// The time columns of a table holding a time column per sensor (phyphox's combined export,
+/// `"Time (s)",acc x,y,z,"Time (s)",gyr x,y,z,…`): for each sensor of `cols` (accelerometer,
+/// gyroscope, magnetometer; all three axes mapped), the nearest time column before its first
+/// column (a column the header calls a time, or `cols[0]`). `Some` when the sensors have two or
+/// more different ones: one time column cannot read that table (a sensor would get another
+/// sensor's times).
+fn per_sensor_times(header: &[String], cols: &[Option<usize>; 10]) -> Option<Vec<(usize, usize)>> {
+    let times: Vec<usize> = (0..header.len())
+        .filter(|&i| classify(&header[i]).0 == Some(Role::Time) || cols[0] == Some(i))
+        .collect();
+    let mut found: Vec<(usize, usize)> = Vec::new();
+    for g in 0..3 {
+        let axes = &cols[1 + 3 * g..4 + 3 * g];
+        let Some(first) = axes.iter().map(|c| c.unwrap_or(usize::MAX)).min() else {
+            continue;
+        };
+        if first == usize::MAX || axes.iter().any(Option::is_none) {
+            continue;
+        }
+        if let Some(&t) = times.iter().rev().find(|&&t| t < first) {
+            found.push((g, t));
+        }
+    }
+    let distinct = found
+        .iter()
+        .map(|&(_, t)| t)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len();
+    (distinct > 1).then_some(found)
+}
+
+/// The time columns of [`per_sensor_times`] in words: `'Time (s)' (column 1) for the
+/// accelerometer, …`.
+fn per_sensor_times_text(header: &[String], found: &[(usize, usize)]) -> String {
+    const SENSORS: [&str; 3] = ["accelerometer", "gyroscope", "magnetometer"];
+    let each: Vec<String> = found
+        .iter()
+        .map(|&(g, t)| {
+            format!(
+                "'{}' (column {}) for the {}",
+                super::name_list(&header[t..=t]),
+                t + 1,
+                SENSORS[g]
+            )
+        })
+        .collect();
+    each.join(", ")
 }
 
 /// What the header detection assigns: the column of each slot, the unit read from its name,
@@ -517,6 +584,33 @@ fn read_with(
         )
         .in_file(file)
         .at_line(csv.header_line));
+    }
+    if !csv.headerless {
+        if let Some(found) = per_sensor_times(&csv.header, &cols) {
+            let t = cols[0].unwrap_or(0);
+            let lower: Vec<String> = csv.header.iter().map(|h| h.to_lowercase()).collect();
+            let way_out = if super::is_phyphox_header(&lower) {
+                "this is a phyphox export: import it without a format or mapping (it is detected as phyphox), or with format phyphox, which reads each sensor at its own time column"
+            } else {
+                "split it into one table per sensor, or write one time column for all sensors"
+            };
+            let chosen = opts.mapping.is_some() || opts.format == Some(Format::GenericCsv);
+            return Err(Error::new(
+                if chosen {
+                    ErrorCode::InvalidOptions
+                } else {
+                    ErrorCode::UnknownFormat
+                },
+                format!(
+                    "the table has a time column per sensor ({}), and a generic CSV is read at one time column for every sensor (t: column {} '{}'), which would give the other sensors its times; {way_out}",
+                    per_sensor_times_text(&csv.header, &found),
+                    t + 1,
+                    super::name_list(&csv.header[t..=t])
+                ),
+            )
+            .in_file(file)
+            .at_line(csv.header_line));
+        }
     }
     let nslots = if mag_count == 3 { 10 } else { 7 };
     // Unit factors per column: mapping > header > default.

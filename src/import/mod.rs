@@ -1048,6 +1048,18 @@ const SENSOR_LOGGER_FILES: &[&str] = &[
     "metadata",
 ];
 
+/// A header (lower case) of phyphox's: `Time (s)` and a sensor's `… x (unit)` column.
+pub(crate) fn is_phyphox_header(h: &[String]) -> bool {
+    let has_time = h.iter().any(|x| x == "time (s)");
+    let sensor = h.iter().any(|x| {
+        x.starts_with("acceleration x")
+            || x.starts_with("linear acceleration x")
+            || x.starts_with("gyroscope x")
+            || x.starts_with("magnetic field x")
+    });
+    has_time && sensor
+}
+
 fn detect(files: &[TextFile]) -> Result<Format> {
     if files.iter().all(|f| looks_json(&f.text)) {
         return Ok(Format::Json);
@@ -1070,14 +1082,7 @@ fn detect(files: &[TextFile]) -> Result<Format> {
         {
             return Ok(Format::SensorLogger);
         }
-        let has_time = h.iter().any(|x| x == "time (s)");
-        let sensor = h.iter().any(|x| {
-            x.starts_with("acceleration x")
-                || x.starts_with("linear acceleration x")
-                || x.starts_with("gyroscope x")
-                || x.starts_with("magnetic field x")
-        });
-        phyphox |= has_time && sensor;
+        phyphox |= is_phyphox_header(&h);
     }
     if phyphox {
         return Ok(Format::Phyphox);
@@ -1097,7 +1102,10 @@ fn detect(files: &[TextFile]) -> Result<Format> {
 
 /// The layout of one CSV file for the generic reader (columns, what the header detection
 /// found, the first rows): to choose its columns by hand when the names say nothing
-/// (`MISSING_COLUMN`). Errors: a zip or binary data (`UNKNOWN_FORMAT`), an empty file (`PARSE`).
+/// (`MISSING_COLUMN`). Errors: a zip or binary data (`UNKNOWN_FORMAT`), an empty file (`PARSE`),
+/// a table with a time column per sensor (phyphox's combined export; `UNKNOWN_FORMAT`: a
+/// mapping has one time column for all sensors, and the message says a phyphox table is read
+/// as it is, without one).
 pub fn inspect_csv(file: &InputFile) -> Result<CsvLayout> {
     if is_zip(file.bytes) {
         return Err(Error::new(
