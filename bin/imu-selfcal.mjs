@@ -103,7 +103,8 @@ what the import of <calibrated.csv> did, as calibrate does; its own warnings (GA
 
 Lists a CSV's columns and what the header detection made of them; with --out, writes a mapping
 template to edit and pass as --import-options (an existing TEMPLATE.json, perhaps edited, is
-replaced only with --force).`,
+replaced only with --force). A file that another reader takes as it is (phyphox, Sensor Logger
+streams, JSON) needs no mapping: it says so, and writes nothing.`,
   demo: `usage: imu-selfcal demo [--json]
 
 Calibrates the bundled sample recording (a simulated walk) and prints the before/after table
@@ -1108,6 +1109,25 @@ async function cmdColumns(args, o) {
   const inputs = readInputs(args[0]);
   if (inputs.length !== 1) {
     throw Object.assign(new Error(`${args[0]} is a folder of ${inputs.length} files: give one CSV file`), { code: 'INVALID_OPTIONS' });
+  }
+  // A file another reader takes as it is (a phyphox table with a time column per sensor, a
+  // JSON recording) needs no mapping: said so, rather than a template of one time column for
+  // every sensor (R21: orientation 127° off when used).
+  let imported = null;
+  try {
+    imported = lib.importFiles([{ name: inputs[0].name, bytes: inputs[0].bytes }]);
+  } catch {
+    // a file columns is for: its layout below
+  }
+  if (imported && imported.format !== 'generic_csv') {
+    const s = importSummary(args[0], imported);
+    if (o.json) {
+      process.stdout.write(JSON.stringify({ layout: null, template: null, out: null, ...s.json }) + '\n');
+      return;
+    }
+    const lines = [...s.lines(), '', `read as ${imported.format}: no column mapping is needed; calibrate it as it is${o.out ? ` (nothing written to ${o.out})` : ''}`];
+    process.stdout.write(lines.join('\n') + '\n');
+    return;
   }
   const layout = lib.inspectCsv({ name: inputs[0].name, bytes: inputs[0].bytes });
   const template = { format: 'generic_csv', mapping: layout.detected };

@@ -910,3 +910,25 @@ test('an accelerometer of the opposite sign (iOS Core Motion): the field points 
   const x = (d) => JSON.parse(readFileSync(join(dir, d, 'calibration.json'), 'utf8')).model.x;
   assert.ok(x('cm-out2').every((v, i) => Math.abs(v - x('cm-out3')[i]) < 1e-9));
 });
+
+test('columns on a file another reader takes as it is (a phyphox table with a time column per sensor) says so, and writes no one-time-column template', () => {
+  const [, ...rows] = lines(join(dir, 'walk.imu.csv'));
+  const head = ['Time (s)', 'Acceleration x (m/s^2)', 'Acceleration y (m/s^2)', 'Acceleration z (m/s^2)', 'Time (s)', 'Gyroscope x (rad/s)', 'Gyroscope y (rad/s)', 'Gyroscope z (rad/s)', 'Time (s)', 'Magnetic field x (µT)', 'Magnetic field y (µT)', 'Magnetic field z (µT)'];
+  const body = rows.map((r) => {
+    const c = r.split(',');
+    return [c[0], c[1], c[2], c[3], c[0], c[4], c[5], c[6], c[0], c[7], c[8], c[9]].join(',');
+  });
+  const f = join(dir, 'Raw Data.csv');
+  writeFileSync(f, [head.map((h) => `"${h}"`).join(','), ...body].join('\n') + '\n');
+  const out = join(dir, 'raw-template.json');
+  const r = cli(['columns', f, '--out', out]);
+  assert.equal(r.status, 0, r.stderr);
+  assert.match(r.stdout, /^.*Raw Data\.csv: phyphox, 2001 samples/);
+  assert.match(r.stdout, /read as phyphox: no column mapping is needed; calibrate it as it is \(nothing written to /);
+  assert.ok(!existsSync(out));
+  const j = cli(['columns', f, '--json']);
+  assert.equal(j.status, 0, j.stderr);
+  const v = JSON.parse(j.stdout);
+  assert.equal(v.format, 'phyphox');
+  assert.equal(v.template, null);
+});
