@@ -1200,7 +1200,10 @@ fn glrt(prob: &Problem, pass: &Pass, opts: &CalibrationOptions, left_out: &[bool
         .max(2)
         .min(n - 1);
     let thr = chi2_3_quantile(opts.glrt.p_value);
-    let sig_m = prob.sigma_m[0];
+    // (the noise of the shortest span; none without the magnetometer's factors)
+    let Some(&sig_m) = prob.sigma_m.first() else {
+        return out;
+    };
     let step = (w / 4).max(1);
     let mut stats = Vec::new();
     let mut a = 0;
@@ -2033,17 +2036,32 @@ fn adjust(
     snaps.sort_unstable();
     snaps.dedup();
     let dt_s = data.dt(0);
-    let mut spans: Vec<usize> = opts
-        .mag_spans_s
-        .iter()
-        .map(|s| ((s / dt_s).round() as usize).max(1))
-        .filter(|&s| s < n)
-        .collect();
+    // In solver intervals; a span shorter than one is one (the documented rounding). A span the
+    // recording cannot hold is an error: dropped, it left no span at all when it was the only
+    // one (and `sigma_m[0]` panicked), or was left out silently.
+    let mut spans: Vec<usize> = Vec::new();
+    if use_mag {
+        for (i, &s) in opts.mag_spans_s.iter().enumerate() {
+            let k = ((s / dt_s).round() as usize).max(1);
+            if k >= n {
+                return Err(Error::new(
+                    ErrorCode::InvalidOptions,
+                    format!(
+                        "option `mag_spans_s[{i}]` = {s} s is not shorter than the recording ({:.3} s{}): a relative magnetic update compares the field across that span; give shorter spans (default [0.01, 0.1]), or set use_magnetometer: false",
+                        data.t[n - 1] - data.t[0],
+                        if block > 1 {
+                            format!(", {n} samples at the solver's {:.0} Hz", 1.0 / dt_s)
+                        } else {
+                            String::new()
+                        }
+                    ),
+                ));
+            }
+            spans.push(k);
+        }
+    }
     spans.sort_unstable();
     spans.dedup();
-    if !use_mag {
-        spans.clear();
-    }
 
     // Prior and free parameters.
     let mut prior = ParamVector::zeros();
@@ -2469,10 +2487,9 @@ fn adjust(
     let noise = NoiseLevels {
         acc: noise_in.acc,
         gyr: noise_in.gyr,
-        mag: if use_mag {
-            prob.sigma_m[0] * sb * mag_ref
-        } else {
-            noise_in.mag
+        mag: match prob.sigma_m.first() {
+            Some(s) if use_mag => s * sb * mag_ref,
+            _ => noise_in.mag,
         },
         estimated: noise_in.estimated,
     };

@@ -1687,3 +1687,58 @@ fn r10_follow_ups() {
         ErrorCode::InvalidCalibration
     );
 }
+
+/// The first `n` samples of a 9-DoF phone check (seed 1), as a new recording.
+fn phone_head(n: usize) -> Recording {
+    let s = simulate(&SimConfig::new(Scenario::PhoneCheck, 1)).unwrap();
+    let r = s.recording;
+    Recording::new(
+        r.t[..n].to_vec(),
+        r.acc[..n].to_vec(),
+        r.gyr[..n].to_vec(),
+        r.mag.map(|m| m[..n].to_vec()),
+    )
+    .unwrap()
+}
+
+/// A relative magnetic span the recording cannot hold is an error naming it and the figures:
+/// as the only span it left none and `calibrate` panicked (index out of bounds, robust or
+/// not); beside a shorter one it was dropped without a word.
+#[test]
+fn a_magnetic_span_longer_than_the_recording_is_an_error_not_a_panic() {
+    let rec = phone_head(400); // 3.99 s at 100 Hz
+    for (spans, robust, at) in [
+        (vec![5.0], true, "mag_spans_s[0]` = 5 s"),
+        (vec![5.0], false, "mag_spans_s[0]` = 5 s"),
+        (vec![0.01, 5.0], true, "mag_spans_s[1]` = 5 s"),
+        (vec![3.996], true, "mag_spans_s[0]` = 3.996 s"),
+    ] {
+        let o = CalibrationOptions {
+            mag_spans_s: spans.clone(),
+            robust,
+            ..Default::default()
+        };
+        let r = std::panic::catch_unwind(|| calibrate(&rec, &o));
+        let r = r.unwrap_or_else(|_| panic!("{spans:?} (robust {robust}) panicked"));
+        let e = r.expect_err("a span longer than the recording");
+        assert_eq!(e.code, ErrorCode::InvalidOptions, "{e}");
+        assert!(
+            e.message.contains(at)
+                && e.message
+                    .contains("is not shorter than the recording (3.990 s)"),
+            "{e}"
+        );
+    }
+    // the longest span it holds is used; without the magnetometer the spans do not matter
+    let o = CalibrationOptions {
+        mag_spans_s: vec![3.99],
+        ..Default::default()
+    };
+    assert!(calibrate(&rec, &o).is_ok());
+    let o = CalibrationOptions {
+        mag_spans_s: vec![5.0],
+        use_magnetometer: false,
+        ..Default::default()
+    };
+    assert!(calibrate(&rec, &o).is_ok());
+}
