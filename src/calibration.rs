@@ -417,7 +417,10 @@ pub struct CalibrationResult {
     pub calibration: Calibration,
     /// What the adjustment did, and its warnings.
     pub summary: Summary,
-    /// The corrected recording (same samples as the input).
+    /// The corrected recording (same samples as the input). Its warnings are the input's,
+    /// and `MAG_NOT_CALIBRATED` when it has a magnetometer that the adjustment did not
+    /// estimate (`use_magnetometer: false`, `MAG_INCONSISTENT`, `MAG_REJECTED`, `MAG_AXES`, a
+    /// constant field): that field is corrected by its prior values only, as [`apply`] says.
     pub corrected: Recording,
     /// Orientation, velocity and position per input sample (JS: `trajectory`).
     pub navigation: Navigation,
@@ -523,6 +526,17 @@ pub fn apply_in_place(rec: &mut Recording, cal: &Calibration) -> Result<()> {
 
 /// The warnings of [`apply`]: `MAG_NOT_CALIBRATED` and `CALIBRATION_WARNINGS`.
 fn push_apply_warnings(out: &mut Recording, cal: &Calibration) {
+    push_mag_not_calibrated(out, cal);
+    if let Some(w) = made_with_warnings(cal) {
+        out.warnings.push(w);
+    }
+}
+
+/// `MAG_NOT_CALIBRATED` on a recording with a magnetometer corrected by a calibration that did
+/// not estimate it: its field would otherwise pass as calibrated. [`apply`]'s, and that of
+/// [`calibrate`]'s corrected recording (made with `use_magnetometer: false`, or with the field
+/// found inconsistent, rejected or constant).
+pub(crate) fn push_mag_not_calibrated(out: &mut Recording, cal: &Calibration) {
     // (a hand-made calibration without the per-parameter reports says nothing: no warning)
     let mag_not_estimated = cal
         .parameters
@@ -534,9 +548,6 @@ fn push_apply_warnings(out: &mut Recording, cal: &Calibration) {
             message: "this calibration did not estimate the magnetometer (it was made without one, with it switched off, or found its field inconsistent or rejected it): the magnetometer's samples are corrected by its prior values only, which are no calibration unless options.prior gave one".into(),
             sample: None,
         });
-    }
-    if let Some(w) = made_with_warnings(cal) {
-        out.warnings.push(w);
     }
 }
 
@@ -575,7 +586,8 @@ fn made_with_warnings(cal: &Calibration) -> Option<Warning> {
 }
 
 /// The corrected signals in place of the raw ones, nothing else (the calibration's own
-/// recording: its warnings are the summary's, not repeated on it).
+/// recording: its warnings are the summary's, not repeated on it; [`calibrate`] adds
+/// `MAG_NOT_CALIBRATED` when the magnetometer was not estimated).
 pub(crate) fn correct_in_place(rec: &mut Recording, cal: &Calibration) -> Result<()> {
     let mm = cal.checked_matrices()?;
     for (a, w) in rec.acc.iter_mut().zip(rec.gyr.iter_mut()) {

@@ -1395,7 +1395,7 @@ struct Adjusted {
 /// Navigation with the corrected signals, and the result.
 fn finish(
     adjusted: Adjusted,
-    corrected: Recording,
+    mut corrected: Recording,
     opts: &CalibrationOptions,
     progress: &mut dyn FnMut(Progress) -> bool,
     t_start: f64,
@@ -1494,6 +1494,8 @@ fn finish(
         rest_periods: rests.len(),
         magnetometer: use_mag,
     });
+    // a magnetometer the adjustment did not estimate is not calibrated in `corrected` either
+    crate::calibration::push_mag_not_calibrated(&mut corrected, &calibration);
     summary.time_ms = now_ms() - t_start;
     progress(Progress {
         stage: Stage::Done,

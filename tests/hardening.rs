@@ -1742,3 +1742,43 @@ fn a_magnetic_span_longer_than_the_recording_is_an_error_not_a_panic() {
     };
     assert!(calibrate(&rec, &o).is_ok());
 }
+
+/// With the magnetometer switched off, `calibrate`'s corrected recording passes the raw field
+/// through: it says so as `apply` does (`MAG_NOT_CALIBRATED`), instead of a CSV labelled
+/// calibrated holding the raw field. A calibrated magnetometer gets no such warning.
+#[test]
+fn an_uncalibrated_magnetometer_in_the_corrected_recording_is_named() {
+    let rec = phone(1);
+    let not_calibrated = |r: &Recording| {
+        r.warnings
+            .iter()
+            .filter(|w| w.code == WarningCode::MagNotCalibrated)
+            .count()
+    };
+    let off = CalibrationOptions {
+        use_magnetometer: false,
+        ..Default::default()
+    };
+    let r = calibrate(&rec, &off).expect("calibrates");
+    assert_eq!(r.corrected.mag, rec.mag, "passed through");
+    assert_eq!(not_calibrated(&r.corrected), 1);
+    // the same warning as apply's, and calibrate_owned's the same as calibrate's
+    let applied = apply(&rec, &r.calibration).unwrap();
+    assert_eq!(
+        r.corrected
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::MagNotCalibrated),
+        applied
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::MagNotCalibrated)
+    );
+    let owned = imu_selfcal::calibrate_owned(rec.clone(), &off).unwrap();
+    assert_eq!(owned.corrected, r.corrected);
+    let on = calibrate(&rec, &CalibrationOptions::default()).unwrap();
+    assert_eq!(not_calibrated(&on.corrected), 0);
+    // without a magnetometer there is nothing to warn about
+    let six = sim_with(Scenario::PhoneCheck, 1, 10.0, 100.0, false);
+    assert_eq!(not_calibrated(&calibrate(&six, &off).unwrap().corrected), 0);
+}
