@@ -5,6 +5,11 @@
 //! would use the default — a silent wrong answer. The error names the field by its path in the
 //! document (`instability.acc_bia`), suggests the nearest valid name, and gives the line and
 //! column when the text is the user's own.
+//!
+//! A document must be an object: a top-level array, whose elements serde's derived structs
+//! would match to the fields by position (`[9.81]` = gravity 9.81), is refused. A nested
+//! struct written as an array (`{"rest": [0.25, 0.5]}`) is not: it is still read by position
+//! (see [`parse`]).
 
 use crate::error::{Error, ErrorCode, Result};
 use serde::de::DeserializeOwned;
@@ -22,6 +27,12 @@ pub enum Source {
 
 /// Parse `text` as a `T`; `what` names the document in the message ("options", "place").
 /// Errors carry `code` and say which field is wrong and why.
+///
+/// The document must be a JSON object (`T` a struct): serde's derived structs also read an
+/// array, matching its elements to the fields by position, and a top-level array (`[9.81]`)
+/// or any other non-object is refused here. A nested struct given as an array
+/// (`{"rest": [0.25]}`) is still read by position: refusing it needs a deserializer that
+/// wraps serde_json's at every level, which this module does not have.
 pub fn parse<T: DeserializeOwned>(
     text: &str,
     what: &str,
@@ -30,6 +41,29 @@ pub fn parse<T: DeserializeOwned>(
 ) -> Result<T> {
     // A byte-order mark (an editor's on Windows) is not part of the JSON
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // serde's derived structs also read an array, by position (`[9.81]` was gravity 9.81)
+    let start = text.trim_start_matches([' ', '\t', '\r', '\n']);
+    let got = match start.chars().next() {
+        Some('[') => Some("an array"),
+        Some('"') => Some("a string"),
+        Some('-' | '0'..='9') => Some("a number"),
+        Some('t' | 'f') => Some("a boolean"),
+        Some('n') => Some("null"),
+        _ => None, // an object, or no JSON at all: serde says what is wrong
+    };
+    if let Some(got) = got {
+        let err = Error::new(
+            code,
+            format!("{what}: expected a JSON object `{{…}}`, got {got}"),
+        );
+        let skipped = &text[..text.len() - start.len()];
+        let line = 1 + skipped.matches('\n').count();
+        let column = 1 + skipped.rsplit('\n').next().map_or(0, |l| l.chars().count());
+        return Err(match source {
+            Source::Text => err.at_line(line).at_column(column),
+            Source::Value => err,
+        });
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
     let parsed: std::result::Result<T, _> = serde_path_to_error::deserialize(de);
     let value = parsed.map_err(|e| {
@@ -284,6 +318,60 @@ mod tests {
             e.message
         );
         assert_eq!((e.line, e.column), (Some(1), Some(17)));
+    }
+
+    #[test]
+    fn a_document_that_is_not_an_object_is_refused() {
+        // `[9.81]` was read by position: gravity 9.81
+        let e = options_err("[9.81]");
+        assert_eq!(e.code, ErrorCode::InvalidOptions);
+        assert_eq!(
+            e.message,
+            "options: expected a JSON object `{…}`, got an array"
+        );
+        assert_eq!((e.line, e.column), (Some(1), Some(1)));
+        let e = options_err("\u{feff}\n  [9.81, {}]");
+        assert_eq!((e.line, e.column), (Some(2), Some(3)));
+        for (text, got) in [
+            ("\"x\"", "a string"),
+            ("9.81", "a number"),
+            ("-1", "a number"),
+            ("true", "a boolean"),
+            ("null", "null"),
+        ] {
+            assert_eq!(
+                options_err(text).message,
+                format!("options: expected a JSON object `{{…}}`, got {got}"),
+                "{text}"
+            );
+        }
+        // from a value: no position
+        let e = parse::<CalibrationOptions>(
+            "[9.81]",
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Value,
+        )
+        .unwrap_err();
+        assert_eq!((e.line, e.column), (None, None));
+        assert!(e.message.contains("got an array"), "{}", e.message);
+        // and through from_json
+        let e = CalibrationOptions::from_json("[9.81]").unwrap_err();
+        assert!(e.message.contains("got an array"), "{}", e.message);
+        // an object, an empty document and text that is no JSON are as before
+        assert!(parse::<CalibrationOptions>(
+            " {} ",
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Text
+        )
+        .is_ok());
+        assert!(
+            options_err("").message.starts_with("options: EOF"),
+            "{}",
+            options_err("").message
+        );
+        assert!(!options_err("gravity").message.contains("JSON object"));
     }
 
     #[test]
