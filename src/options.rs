@@ -11,11 +11,14 @@ use serde::{Deserialize, Serialize};
 #[serde(default)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseOptions {
-    /// Accelerometer noise per sample (m/s²).
+    /// Accelerometer noise per sample (m/s²; 1e-7–10: from a navigation-grade accelerometer's
+    /// 1e-5 m/s²/√Hz at 1 Hz to a consumer one's 0.01 m/s²/√Hz at 4 kHz, with margin).
     pub acc: Option<f64>,
-    /// Gyroscope noise per sample (rad/s).
+    /// Gyroscope noise per sample (rad/s; 1e-8–1: from a navigation-grade gyro's 1e-7
+    /// rad/s/√Hz at 1 Hz to a consumer one's 0.01 rad/s/√Hz at 4 kHz, with margin; a
+    /// tactical-grade 1e-5 rad/s/√Hz at 100 Hz is 7e-5).
     pub gyr: Option<f64>,
-    /// Magnetometer noise per sample (µT).
+    /// Magnetometer noise per sample (µT; 1e-5–100: from 10 pT to twice the earth's field).
     pub mag: Option<f64>,
 }
 
@@ -35,11 +38,12 @@ pub struct EarthField {
     /// Inclination I (deg, positive when the field points below the horizon: the northern
     /// hemisphere).
     pub inclination_deg: f64,
-    /// How far the calibrated field's magnitude may differ, relative. Generous by default: the
-    /// magnetometer's common scale factor is not observable from rotations and stays at its prior.
+    /// How far the calibrated field's magnitude may differ, relative (0–1, default 0.2).
+    /// Generous by default: the magnetometer's common scale factor is not observable from
+    /// rotations and stays at its prior.
     #[serde(default = "EarthField::default_magnitude_tolerance")]
     pub magnitude_tolerance: f64,
-    /// How far its inclination may differ (deg).
+    /// How far its inclination may differ (deg; 0–90, default 2).
     #[serde(default = "EarthField::default_inclination_tolerance_deg")]
     pub inclination_tolerance_deg: f64,
 }
@@ -101,9 +105,9 @@ impl Default for InstabilityOptions {
 #[serde(default)]
 #[serde(deny_unknown_fields)]
 pub struct RestOptions {
-    /// Sliding window length (s).
+    /// Sliding window length (s; up to 10, default 0.25).
     pub window_s: f64,
-    /// Minimum duration of a rest period (s).
+    /// Minimum duration of a rest period (s; up to 3600, default 0.5).
     pub min_duration_s: f64,
     /// Largest accelerometer standard deviation inside a window at rest, per axis (m/s²).
     pub acc_std_max: f64,
@@ -130,7 +134,9 @@ impl Default for RestOptions {
 
 /// Prior standard deviations per parameter block (the L2 regularisation, DESIGN §5 #7). The
 /// defaults are the error ranges of consumer MEMS (DESIGN §9) — what is known about the device
-/// class before the recording says more; a previous calibration can replace them.
+/// class before the recording says more. They are always these σ: a previous calibration given
+/// as `CalibrationOptions::prior` sets the prior mean only, not its σ (to trust it more,
+/// lower these).
 /// Units as the blocks: m/s², 1, rad, rad/s, 1, rad, rad/s per m/s², rad, 1, µT.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -343,6 +349,12 @@ pub struct CalibrationOptions {
     /// Rest detector.
     pub rest: RestOptions,
     /// Spans of the relative magnetic updates (s). Default: 0.01 s and 0.1 s ("100 Hz and 10 Hz").
+    /// Each from 0.00025 s (one sample at the highest supported rate, 4 kHz) to 10 s. The
+    /// adjustment rounds each to a whole number of its sample intervals, at least one: at
+    /// 40 Hz both 0.01 s and 0.02 s are one interval (0.025 s), and spans that round alike
+    /// count once. A span not shorter than the recording is an error of `calibrate`. At least
+    /// one span is needed while the magnetometer is used; with `use_magnetometer: false` the
+    /// list may be empty.
     pub mag_spans_s: Vec<f64>,
     /// How much the field's direction may differ between the places of two consecutive rest
     /// periods (rad): the noise floor of the rest-to-rest magnetic factor, which compares the
@@ -355,9 +367,10 @@ pub struct CalibrationOptions {
     pub use_magnetometer: bool,
     /// Robust weights (Huber/Tukey) and GLRT; false = plain least squares (for comparisons).
     pub robust: bool,
-    /// Huber threshold (standardised residual).
+    /// Huber threshold (standardised residual; 0.1 up to `tukey_c`, default 1.345).
     pub huber_k: f64,
-    /// Tukey threshold (standardised residual).
+    /// Tukey threshold (standardised residual; 2–100, default 4.685: below 2 it rejects a
+    /// good share of residuals that are plain noise).
     pub tukey_c: f64,
     /// The Huber warm-up before Tukey (DESIGN §6): at most this many Gauss–Newton/LM
     /// iterations of the magnetometer stage, which fits the magnetometer's blocks alone under
@@ -393,7 +406,8 @@ pub struct CalibrationOptions {
     pub prior_sigma: PriorSigmas,
     /// Prior mean: a previous calibration, else zero. Read as the calibration object or as its
     /// JSON text (what `calibrationJson` / `calibration.json` hold), checked as
-    /// [`crate::Calibration::from_json`] checks it.
+    /// [`crate::Calibration::from_json`] checks it. Only its values are taken: the prior σ
+    /// stay `prior_sigma`'s (its posterior σ are not used).
     #[serde(deserialize_with = "calibration_object_or_text")]
     pub prior: Option<Box<crate::calibration::Calibration>>,
     /// Blocks to estimate.
@@ -412,6 +426,21 @@ pub struct CalibrationOptions {
     /// of the first undisturbed rest, which is magnetic north only if that field is the earth's).
     pub earth_field: Option<EarthField>,
 }
+
+/// A number for a message: in exponent notation when very small or large (`1e-300`, not 300
+/// zeros).
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The noise levels `NoiseOptions` accepts (per sample; m/s², rad/s, µT): see its fields.
+const NOISE_ACC_RANGE: (f64, f64) = (1e-7, 10.0);
+const NOISE_GYR_RANGE: (f64, f64) = (1e-8, 1.0);
+const NOISE_MAG_RANGE: (f64, f64) = (1e-5, 100.0);
 
 impl Default for CalibrationOptions {
     fn default() -> Self {
@@ -447,8 +476,11 @@ impl Default for CalibrationOptions {
 
 impl CalibrationOptions {
     /// Read options from JSON text (a partial object: missing fields take their defaults) and
-    /// check them. An unknown or misspelt field is an error, not ignored; errors name the field
-    /// by its path and give the line and column (`INVALID_OPTIONS`).
+    /// check them (`INVALID_OPTIONS`). An unknown or misspelt field is an error, not ignored.
+    /// Errors of the JSON itself (syntax, an unknown field, a wrong type, a document that is
+    /// not an object) name the field by its path and give the line and column; the range
+    /// checks of [`CalibrationOptions::validate`], run on the values read, name the field but
+    /// have no line or column.
     pub fn from_json(text: &str) -> Result<CalibrationOptions> {
         let o: CalibrationOptions = crate::json_input::parse(
             text,
@@ -489,21 +521,44 @@ impl CalibrationOptions {
                 }
             }
         }
-        if self.mag_spans_s.is_empty() {
+        // Per sample, beyond any sensor's (the fields' docs): 1e-300 or 1e9 gave weights of
+        // 1e600 or nothing at all.
+        for (name, v, (lo, hi), unit) in [
+            ("noise.acc", self.noise.acc, NOISE_ACC_RANGE, "m/s²"),
+            ("noise.gyr", self.noise.gyr, NOISE_GYR_RANGE, "rad/s"),
+            ("noise.mag", self.noise.mag, NOISE_MAG_RANGE, "µT"),
+        ] {
+            if let Some(v) = v.filter(|v| !(lo..=hi).contains(v)) {
+                return bad(
+                    name,
+                    format!(
+                        "must be a noise level per sample from {} to {} {unit}, got {}",
+                        num(lo),
+                        num(hi),
+                        num(v)
+                    ),
+                );
+            }
+        }
+        if self.mag_spans_s.is_empty() && self.use_magnetometer {
             // The magnetometer's noise and its GLRT are those of the first span.
             return bad(
                 "mag_spans_s",
-                "must hold at least one span in seconds (default [0.01, 0.1]); to calibrate without the magnetometer, set use_magnetometer: false".to_string(),
+                "must hold at least one span in seconds while the magnetometer is used (default [0.01, 0.1]); to calibrate without the magnetometer, set use_magnetometer: false".to_string(),
             );
         }
-        if self.mag_spans_s.iter().any(|s| !pos(*s) || *s > 10.0) {
-            return bad(
-                "mag_spans_s",
-                format!(
-                    "must hold spans in seconds between 0 and 10, got {:?}",
-                    self.mag_spans_s
-                ),
-            );
+        let shortest = 1.0 / crate::recording::limits::MAX_RATE_HZ;
+        for (i, &s) in self.mag_spans_s.iter().enumerate() {
+            if !(s.is_finite() && (shortest..=10.0).contains(&s)) {
+                return bad(
+                    &format!("mag_spans_s[{i}]"),
+                    format!(
+                        "must be a span from {shortest} s (one sample at the highest supported rate, {} Hz) to 10 s, got {}",
+                        crate::recording::limits::MAX_RATE_HZ,
+                        num(s)
+                    ),
+                );
+            }
         }
         for (name, v) in [
             ("rest.window_s", self.rest.window_s),
@@ -527,6 +582,44 @@ impl CalibrationOptions {
             if !pos(v) {
                 return bad(name, format!("must be a positive number, got {v}"));
             }
+        }
+        for (name, v, most, unit) in [
+            ("rest.window_s", self.rest.window_s, 10.0, " s"),
+            (
+                "rest.min_duration_s",
+                self.rest.min_duration_s,
+                3600.0,
+                " s",
+            ),
+        ] {
+            if v > most {
+                return bad(
+                    name,
+                    format!(
+                        "must be a positive number up to {most}{unit}, got {}",
+                        num(v)
+                    ),
+                );
+            }
+        }
+        if !(2.0..=100.0).contains(&self.tukey_c) {
+            return bad(
+                "tukey_c",
+                format!(
+                    "must be a standardised residual from 2 to 100 (default 4.685), got {}",
+                    num(self.tukey_c)
+                ),
+            );
+        }
+        if !(0.1..=self.tukey_c).contains(&self.huber_k) {
+            return bad(
+                "huber_k",
+                format!(
+                    "must be a standardised residual from 0.1 up to tukey_c ({}), got {}",
+                    self.tukey_c,
+                    num(self.huber_k)
+                ),
+            );
         }
         if !(self.glrt.p_value > 0.0 && self.glrt.p_value < 0.5) {
             return bad(
@@ -562,6 +655,30 @@ impl CalibrationOptions {
             ] {
                 if !pos(v) {
                     return bad(name, format!("must be a positive number, got {v}"));
+                }
+            }
+            for (name, v, most, unit) in [
+                (
+                    "earth_field.magnitude_tolerance",
+                    e.magnitude_tolerance,
+                    1.0,
+                    "",
+                ),
+                (
+                    "earth_field.inclination_tolerance_deg",
+                    e.inclination_tolerance_deg,
+                    90.0,
+                    " deg",
+                ),
+            ] {
+                if v > most {
+                    return bad(
+                        name,
+                        format!(
+                            "must be a positive number up to {most}{unit}, got {}",
+                            num(v)
+                        ),
+                    );
                 }
             }
         }
@@ -779,6 +896,128 @@ mod tests {
             e.message.contains("mag_spans_s") && e.message.contains("use_magnetometer"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn values_no_sensor_or_robust_loss_has_are_refused_with_their_range() {
+        let refused = |f: &dyn Fn(&mut CalibrationOptions), field: &str, range: &str| {
+            let mut o = CalibrationOptions::default();
+            f(&mut o);
+            let e = o.validate().expect_err(field);
+            assert_eq!(e.code, ErrorCode::InvalidOptions);
+            assert!(
+                e.message.contains(&format!("`{field}`")) && e.message.contains(range),
+                "{field}: {e}"
+            );
+        };
+        refused(
+            &|o| o.huber_k = 10.0,
+            "huber_k",
+            "up to tukey_c (4.685), got 10",
+        );
+        refused(
+            &|o| {
+                o.huber_k = 10.0;
+                o.tukey_c = 0.1;
+            },
+            "tukey_c",
+            "from 2 to 100 (default 4.685), got 0.1",
+        );
+        refused(
+            &|o| o.tukey_c = 1e-9,
+            "tukey_c",
+            "from 2 to 100 (default 4.685), got 1e-9",
+        );
+        refused(&|o| o.huber_k = 1e-9, "huber_k", "from 0.1");
+        refused(
+            &|o| o.noise.acc = Some(1e9),
+            "noise.acc",
+            "from 1e-7 to 10 m/s², got 1e9",
+        );
+        refused(
+            &|o| o.noise.gyr = Some(1e-300),
+            "noise.gyr",
+            "from 1e-8 to 1 rad/s, got 1e-300",
+        );
+        refused(&|o| o.noise.mag = Some(1e3), "noise.mag", "to 100 µT");
+        refused(
+            &|o| o.rest.window_s = 1e6,
+            "rest.window_s",
+            "up to 10 s, got 1e6",
+        );
+        refused(
+            &|o| o.rest.min_duration_s = 1e6,
+            "rest.min_duration_s",
+            "up to 3600 s",
+        );
+        refused(
+            &|o| {
+                o.earth_field = Some(EarthField {
+                    magnitude_tolerance: 1e9,
+                    ..EarthField::new(49.0, 65.0)
+                })
+            },
+            "earth_field.magnitude_tolerance",
+            "up to 1, got 1e9",
+        );
+        refused(
+            &|o| {
+                o.earth_field = Some(EarthField {
+                    inclination_tolerance_deg: 1e9,
+                    ..EarthField::new(49.0, 65.0)
+                })
+            },
+            "earth_field.inclination_tolerance_deg",
+            "up to 90 deg",
+        );
+        refused(
+            &|o| o.mag_spans_s = vec![0.01, 1e-9],
+            "mag_spans_s[1]",
+            "from 0.00025 s (one sample at the highest supported rate, 4000 Hz) to 10 s, got 1e-9",
+        );
+        refused(
+            &|o| o.mag_spans_s = vec![11.0],
+            "mag_spans_s[0]",
+            "to 10 s, got 11",
+        );
+        // what a real sensor has is accepted: a tactical-grade gyro (1e-5 rad/s/√Hz) at 1 Hz
+        // and a cheap one (0.01) at 4 kHz, the bounds themselves, Huber = Tukey
+        let fine: [fn(&mut CalibrationOptions); 7] = [
+            |o| o.noise.gyr = Some(7e-6),
+            |o| o.noise.gyr = Some(0.45),
+            |o| o.noise.acc = Some(1e-5),
+            |o| o.noise.mag = Some(0.001),
+            |o| o.rest.window_s = 10.0,
+            |o| o.huber_k = o.tukey_c,
+            |o| o.mag_spans_s = vec![0.00025, 10.0],
+        ];
+        for f in fine {
+            let mut o = CalibrationOptions::default();
+            f(&mut o);
+            o.validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn no_magnetic_span_is_fine_without_the_magnetometer() {
+        // it was refused with the advice to set use_magnetometer: false, which was set
+        let o = CalibrationOptions::from_json(r#"{"mag_spans_s": [], "use_magnetometer": false}"#)
+            .unwrap();
+        assert!(o.mag_spans_s.is_empty());
+        let e = CalibrationOptions::from_json(r#"{"mag_spans_s": []}"#).unwrap_err();
+        assert!(
+            e.message.contains("while the magnetometer is used")
+                && e.message.contains("set use_magnetometer: false"),
+            "{e}"
+        );
+        // and calibrate runs with it (the solver has no span to index)
+        let mut cfg = crate::sim::SimConfig::new(crate::sim::Scenario::PhoneCheck, 1);
+        cfg.duration_s = Some(5.0);
+        let rec = crate::sim::simulate(&cfg).unwrap().recording;
+        let r = crate::calibrate(&rec, &o).unwrap();
+        assert!(r.calibration.parameters[crate::params::INERTIAL..]
+            .iter()
+            .all(|p| !p.estimated));
     }
 
     #[test]
