@@ -14,6 +14,7 @@ pub const CALIBRATION_VERSION: u32 = 1;
 
 /// One of the 42 parameters as reported to the user.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ParameterReport {
     /// e.g. `b_g.z`.
     pub name: String,
@@ -35,6 +36,7 @@ pub struct ParameterReport {
 
 /// Noise levels (per sample) that the adjustment used.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct NoiseLevels {
     /// m/s²
     pub acc: f64,
@@ -42,13 +44,20 @@ pub struct NoiseLevels {
     pub gyr: f64,
     /// µT
     pub mag: f64,
-    /// Whether each level was estimated from the rest periods (else given by the user).
+    /// One flag for the three levels, not one per level: true when at least one of them was
+    /// not given in `CalibrationOptions::noise` (it was then estimated from the rest periods,
+    /// or without them taken from a consumer-MEMS default), false when all three were given.
+    /// Which ones were given, the options say.
     pub estimated: bool,
 }
 
 /// A saved calibration: everything needed to correct another recording of the same sensor,
 /// or to serve as the prior of a new adjustment.
+///
+/// Its JSON ([`Calibration::from_json`]) refuses fields it does not know, as the options do: a
+/// misspelt one (`"warning"`) would otherwise be dropped without a word.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Calibration {
     /// Format version of the saved calibration ([`CALIBRATION_VERSION`]).
     pub version: u32,
@@ -77,6 +86,7 @@ pub struct Calibration {
 
 /// What a calibration was made from.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CalibrationSource {
     /// Samples of the recording.
     pub samples: usize,
@@ -230,13 +240,57 @@ impl Calibration {
     }
 
     /// The checks of [`Calibration::from_json`] beyond the JSON's shape: those of
-    /// [`Calibration::check_model`], 42 finite σ, and per-parameter reports (when present) that
+    /// [`Calibration::check_model`], parameter values within ten times the largest prior σ
+    /// the options accept (errors no sensor has: a bias of 1e300 was applied as ±1e300), 42
+    /// finite σ, a gravity the options accept (9.7–9.9 m/s²), a field magnitude and noise
+    /// levels that are finite numbers ≥ 0, and per-parameter reports (when present) that
     /// agree with the model they report on — the file holds each value twice, and one edited
     /// without the other was applied silently from `model.x` (R9).
     pub fn check_consistent(&self) -> Result<()> {
         self.check_model()?;
         let bad = |msg: String| Err(Error::new(ErrorCode::InvalidCalibration, msg));
         let names = param_names();
+        for (i, &x) in self.model.x.iter().enumerate() {
+            let b = block_of(i);
+            let Some(&(_, most, unit)) = crate::options::PRIOR_SIGMA_MAX
+                .iter()
+                .find(|(name, _, _)| *name == b.name)
+            else {
+                continue;
+            };
+            let most = 10.0 * most;
+            if x.abs() > most {
+                let unit = if unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {unit}")
+                };
+                return bad(format!(
+                    "model.x[{i}] ({}) is {x:e}{unit}: beyond ±{most}{unit}, an error no sensor has",
+                    names[i]
+                ));
+            }
+        }
+        if !(self.gravity.is_finite() && (9.7..=9.9).contains(&self.gravity)) {
+            return bad(format!(
+                "gravity is {}, expected the local gravity in m/s² (9.7–9.9)",
+                self.gravity
+            ));
+        }
+        for (name, v, unit) in [
+            (
+                "mag_reference_ut",
+                self.mag_reference_ut,
+                "µT; 0 without a magnetometer",
+            ),
+            ("noise.acc", self.noise.acc, "m/s²"),
+            ("noise.gyr", self.noise.gyr, "rad/s"),
+            ("noise.mag", self.noise.mag, "µT"),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{name} is {v}, expected a number ≥ 0 ({unit})"));
+            }
+        }
         if self.sigma.len() != N_PARAMS {
             return bad(format!(
                 "sigma holds {} values, expected one per parameter ({N_PARAMS})",
@@ -286,7 +340,9 @@ impl Calibration {
     }
 }
 
-/// A rest period found by the detector (sample indices at the input rate, end exclusive).
+/// A span of samples (indices at the input rate, end exclusive): a rest period found by the
+/// detector (`rest_periods`), or a span where the magnetometer takes no part
+/// (`disturbed_spans`: judged disturbed by the GLRT, stuck or spiked).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Span {
     /// First sample (index into the input recording).
@@ -321,7 +377,7 @@ pub struct Summary {
     pub termination: Termination,
     /// Wall time of the adjustment (ms), when a clock is available.
     pub time_ms: f64,
-    /// Samples of the input and samples the adjustment used (after block averaging).
+    /// Samples of the input.
     pub samples: usize,
     /// Samples the adjustment used (block means above `solver_rate_hz`).
     pub solver_samples: usize,

@@ -427,6 +427,21 @@ pub struct CalibrationOptions {
     pub earth_field: Option<EarthField>,
 }
 
+/// The largest prior σ of each block (name as in [`crate::params::BLOCKS`], unit): errors no
+/// IMU has (a 1-g bias, 100 % scale, a 57°/s gyro bias, 1000 µT of hard iron).
+pub(crate) const PRIOR_SIGMA_MAX: [(&str, f64, &str); 10] = [
+    ("b_a", 10.0, "m/s²"),
+    ("s_a", 1.0, ""),
+    ("n_a", 1.0, "rad"),
+    ("b_g", 1.0, "rad/s"),
+    ("s_g", 1.0, ""),
+    ("n_g", 1.0, "rad"),
+    ("G_g", 0.05, "rad/s per m/s²"),
+    ("r_g", 1.0, "rad"),
+    ("D_m", 1.0, ""),
+    ("o_m", 1000.0, "µT"),
+];
+
 /// A number for a message: in exponent notation when very small or large (`1e-300`, not 300
 /// zeros).
 fn num(v: f64) -> String {
@@ -714,19 +729,9 @@ impl CalibrationOptions {
         // The upper bounds are errors no IMU has (a 1-g bias, 100 % scale, a 57°/s gyro bias,
         // 1000 µT of hard iron): a prior wider than that leaves the normal equations
         // numerically singular, with negative variances (R8: 1e6 gave σ = 0 on 12 parameters).
-        let p = &self.prior_sigma;
-        for (name, v, most, unit) in [
-            ("prior_sigma.b_a", p.b_a, 10.0, "m/s²"),
-            ("prior_sigma.s_a", p.s_a, 1.0, ""),
-            ("prior_sigma.n_a", p.n_a, 1.0, "rad"),
-            ("prior_sigma.b_g", p.b_g, 1.0, "rad/s"),
-            ("prior_sigma.s_g", p.s_g, 1.0, ""),
-            ("prior_sigma.n_g", p.n_g, 1.0, "rad"),
-            ("prior_sigma.G_g", p.g_g, 0.05, "rad/s per m/s²"),
-            ("prior_sigma.r_g", p.r_g, 1.0, "rad"),
-            ("prior_sigma.D_m", p.d_m, 1.0, ""),
-            ("prior_sigma.o_m", p.o_m, 1000.0, "µT"),
-        ] {
+        for &(block, most, unit) in PRIOR_SIGMA_MAX.iter() {
+            let name = format!("prior_sigma.{block}");
+            let v = self.prior_sigma.of_block(block).unwrap_or(f64::NAN);
             if !(pos(v) && v <= most) {
                 let unit = if unit.is_empty() {
                     String::new()
@@ -734,7 +739,7 @@ impl CalibrationOptions {
                     format!(" {unit}")
                 };
                 return bad(
-                    name,
+                    &name,
                     format!("must be a positive number up to {most}{unit}, got {v}"),
                 );
             }

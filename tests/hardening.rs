@@ -1782,3 +1782,72 @@ fn an_uncalibrated_magnetometer_in_the_corrected_recording_is_named() {
     let six = sim_with(Scenario::PhoneCheck, 1, 10.0, 100.0, false);
     assert_eq!(not_calibrated(&calibrate(&six, &off).unwrap().corrected), 0);
 }
+
+/// `Calibration::from_json` refuses fields it does not know (a misspelt one was dropped), and
+/// values no calibration has: a gravity or field magnitude below zero, negative noise, a bias
+/// of 1e300 (applied as ±1e300). What the crate writes reads back unchanged.
+#[test]
+fn a_calibration_file_with_unknown_fields_or_impossible_values_is_refused() {
+    let r = calibrate(&phone(1), &CalibrationOptions::default()).unwrap();
+    let text = r.calibration.to_json();
+    assert_eq!(Calibration::from_json(&text).unwrap(), r.calibration);
+    // a 6-DoF one too (no field magnitude), and one without the optional fields
+    let six = calibrate(
+        &sim_with(Scenario::PhoneCheck, 1, 10.0, 100.0, false),
+        &CalibrationOptions::default(),
+    )
+    .unwrap()
+    .calibration;
+    assert_eq!(Calibration::from_json(&six.to_json()).unwrap(), six);
+    let base: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut old = base.clone();
+    old.as_object_mut().unwrap().remove("warnings");
+    old.as_object_mut().unwrap().remove("source");
+    Calibration::from_json(&old.to_string()).unwrap();
+
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = base.clone();
+        f(&mut v);
+        Calibration::from_json(&serde_json::to_string_pretty(&v).unwrap())
+    };
+    for (f, needles) in [
+        (
+            &(|v: &mut serde_json::Value| v["warning"] = serde_json::json!([]))
+                as &dyn Fn(&mut serde_json::Value),
+            &["unknown field `warning`"][..],
+        ),
+        (&|v| v["noise"]["accel"] = 0.1.into(), &["unknown field `accel`"]),
+        (&|v| v["source"]["hz"] = 100.into(), &["unknown field `hz`"]),
+        (&|v| v["parameters"][0]["note"] = "x".into(), &["unknown field `note`"]),
+        (
+            &|v| v["gravity"] = (-9.81).into(),
+            &["gravity is -9.81", "9.7–9.9"],
+        ),
+        (
+            &|v| v["mag_reference_ut"] = (-48.0).into(),
+            &["mag_reference_ut is -48"],
+        ),
+        (&|v| v["noise"]["gyr"] = (-0.002).into(), &["noise.gyr is -0.002"]),
+        (&|v| v["noise"]["mag"] = (-1.0).into(), &["noise.mag is -1"]),
+        (
+            &|v| {
+                v["model"]["x"][0] = 1e300.into();
+                v["parameters"][0]["value"] = 1e300.into();
+            },
+            &["model.x[0] (b_a.x) is 1e300 m/s²: beyond ±100 m/s²"],
+        ),
+        (
+            &|v| {
+                v["model"]["x"][39] = (-2e5).into();
+                v["parameters"][39]["value"] = (-2e5).into();
+            },
+            &["(o_m.x) is -2e5 µT: beyond ±10000 µT"],
+        ),
+    ] {
+        let e = edit(f).expect_err(needles[0]);
+        assert_eq!(e.code, ErrorCode::InvalidCalibration, "{e}");
+        for n in needles {
+            assert!(e.message.contains(n), "{n}: {e}");
+        }
+    }
+}
