@@ -169,12 +169,40 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// An I/O failure (reading a file) as an [`Error`] with code `IO` and the I/O error's message,
+/// so that `?` works on both in one function:
+///
+/// ```
+/// fn options(path: &str) -> imu_selfcal::Result<imu_selfcal::CalibrationOptions> {
+///     imu_selfcal::CalibrationOptions::from_json(&std::fs::read_to_string(path)?)
+/// }
+/// let e = options("/no/such/options.json").unwrap_err();
+/// assert_eq!(e.code, imu_selfcal::ErrorCode::Io);
+/// ```
+impl From<std::io::Error> for Error {
+    fn from(e: std::io::Error) -> Self {
+        Error::new(ErrorCode::Io, e.to_string())
+    }
+}
+
 /// `Result` with this crate's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_io_error_is_an_io_error() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = Error::from(io);
+        assert_eq!(
+            (e.code, e.message.as_str()),
+            (ErrorCode::Io, "no such file")
+        );
+        let read = || -> Result<String> { Ok(std::fs::read_to_string("/no/such/file")?) };
+        assert_eq!(read().unwrap_err().code, ErrorCode::Io);
+    }
 
     #[test]
     fn codes_are_distinct_and_match_serde() {

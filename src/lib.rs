@@ -148,6 +148,10 @@ pub use error::{Error, ErrorCode, Result};
 /// The vector and quaternion types of the public API ([`glam::DVec3`], [`glam::DQuat`]),
 /// re-exported so that a user's glam is the same version as the crate's.
 pub use glam;
-pub use options::CalibrationOptions;
+/// The options and the types their fields take, so that filling them needs no `options::` path.
+pub use options::{
+    CalibrationOptions, EarthField, EstimateBlocks, GlrtOptions, InstabilityOptions, LoopClosure,
+    NoiseOptions, PriorSigmas, RestOptions,
+};
 pub use params::{SensorModel, N_PARAMS};
 pub use recording::{Recording, Stream, Warning, WarningCode};

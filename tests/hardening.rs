@@ -1816,9 +1816,15 @@ fn a_calibration_file_with_unknown_fields_or_impossible_values_is_refused() {
                 as &dyn Fn(&mut serde_json::Value),
             &["unknown field `warning`"][..],
         ),
-        (&|v| v["noise"]["accel"] = 0.1.into(), &["unknown field `accel`"]),
+        (
+            &|v| v["noise"]["accel"] = 0.1.into(),
+            &["unknown field `accel`"],
+        ),
         (&|v| v["source"]["hz"] = 100.into(), &["unknown field `hz`"]),
-        (&|v| v["parameters"][0]["note"] = "x".into(), &["unknown field `note`"]),
+        (
+            &|v| v["parameters"][0]["note"] = "x".into(),
+            &["unknown field `note`"],
+        ),
         (
             &|v| v["gravity"] = (-9.81).into(),
             &["gravity is -9.81", "9.7–9.9"],
@@ -1827,7 +1833,10 @@ fn a_calibration_file_with_unknown_fields_or_impossible_values_is_refused() {
             &|v| v["mag_reference_ut"] = (-48.0).into(),
             &["mag_reference_ut is -48"],
         ),
-        (&|v| v["noise"]["gyr"] = (-0.002).into(), &["noise.gyr is -0.002"]),
+        (
+            &|v| v["noise"]["gyr"] = (-0.002).into(),
+            &["noise.gyr is -0.002"],
+        ),
         (&|v| v["noise"]["mag"] = (-1.0).into(), &["noise.mag is -1"]),
         (
             &|v| {
@@ -1850,4 +1859,27 @@ fn a_calibration_file_with_unknown_fields_or_impossible_values_is_refused() {
             assert!(e.message.contains(n), "{n}: {e}");
         }
     }
+}
+
+/// Every type a user names to fill the options is at the crate root beside them.
+#[test]
+fn the_options_types_are_at_the_crate_root() {
+    let o = CalibrationOptions {
+        loop_closures: vec![imu_selfcal::LoopClosure {
+            t_a: 1.0,
+            t_b: 9.0,
+            sigma_m: None,
+        }],
+        earth_field: Some(imu_selfcal::EarthField::new(49.0, 65.0)),
+        glrt: imu_selfcal::GlrtOptions::default(),
+        noise: imu_selfcal::NoiseOptions::default(),
+        instability: imu_selfcal::InstabilityOptions::default(),
+        rest: imu_selfcal::RestOptions::default(),
+        prior_sigma: imu_selfcal::PriorSigmas::default(),
+        estimate: imu_selfcal::EstimateBlocks::default(),
+        ..Default::default()
+    };
+    o.validate().unwrap();
+    let e: Error = std::io::Error::other("disk gone").into();
+    assert_eq!((e.code, e.message.as_str()), (ErrorCode::Io, "disk gone"));
 }
