@@ -7,9 +7,10 @@
 //! column when the text is the user's own.
 //!
 //! A document must be an object: a top-level array, whose elements serde's derived structs
-//! would match to the fields by position (`[9.81]` = gravity 9.81), is refused. A nested
-//! struct written as an array (`{"rest": [0.25, 0.5]}`) is not: it is still read by position
-//! (see [`parse`]).
+//! would match to the fields by position (`[9.81]` = gravity 9.81), is refused, and so is a
+//! nested struct of the options written as an array (`{"rest": [0.25, 0.5]}`). (A struct of
+//! another module read through [`parse`] refuses a nested array only where its fields say so:
+//! the import options' own nested structs do not yet.)
 
 use crate::error::{Error, ErrorCode, Result};
 use serde::de::DeserializeOwned;
@@ -100,6 +101,52 @@ pub fn parse<T: DeserializeOwned>(
         }
     })?;
     Ok(value)
+}
+
+/// `#[serde(deserialize_with)]` helpers for a field whose value is a struct: they read it
+/// from an object only. serde's derived structs also read an array, matching its elements to
+/// the fields by position (`{"rest": [0.25, 0.5]}` set `window_s` and `min_duration_s`).
+pub(crate) mod object {
+    use serde::de::{Deserialize, Deserializer, MapAccess, Visitor};
+    use std::marker::PhantomData;
+
+    /// A `T` read from a map (an object) and nothing else.
+    pub(crate) struct Object<T>(pub T);
+
+    impl<'de, T: Deserialize<'de>> Deserialize<'de> for Object<T> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V<T>(PhantomData<T>);
+            impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+                type Value = Object<T>;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("an object `{…}`")
+                }
+                fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Object<T>, A::Error> {
+                    T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(Object)
+                }
+            }
+            d.deserialize_map(V(PhantomData))
+        }
+    }
+
+    /// A struct field.
+    pub(crate) fn one<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<T, D::Error> {
+        Object::deserialize(d).map(|o| o.0)
+    }
+
+    /// An optional struct field (null: `None`).
+    pub(crate) fn option<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Option<T>, D::Error> {
+        Option::<Object<T>>::deserialize(d).map(|o| o.map(|o| o.0))
+    }
+
+    /// A list of structs.
+    pub(crate) fn list<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Vec<T>, D::Error> {
+        Vec::<Object<T>>::deserialize(d).map(|v| v.into_iter().map(|o| o.0).collect())
+    }
 }
 
 /// serde quotes a misplaced string whole (`invalid type: string "…"`): a calibration's text
@@ -372,6 +419,49 @@ mod tests {
             options_err("").message
         );
         assert!(!options_err("gravity").message.contains("JSON object"));
+    }
+
+    #[test]
+    fn a_nested_struct_given_as_an_array_is_refused() {
+        // `{"rest": [1.0]}` set rest.window_s by position
+        for (text, at) in [
+            (r#"{"rest": [1.0]}"#, "options.rest"),
+            (r#"{"noise": [0.02]}"#, "options.noise"),
+            (r#"{"instability": [1e-4]}"#, "options.instability"),
+            (r#"{"glrt": [2.0]}"#, "options.glrt"),
+            (r#"{"prior_sigma": [0.1]}"#, "options.prior_sigma"),
+            (r#"{"estimate": [false]}"#, "options.estimate"),
+            (r#"{"earth_field": [49.0, 65.0]}"#, "options.earth_field"),
+            (
+                r#"{"loop_closures": [[1.0, 9.0]]}"#,
+                "options.loop_closures[0]",
+            ),
+        ] {
+            let e = options_err(text);
+            assert_eq!(
+                e.message,
+                format!("{at}: invalid type: sequence, expected an object `{{…}}`"),
+                "{text}"
+            );
+            assert_eq!(e.line, Some(1), "{text}");
+        }
+        // objects, null and the defaults read as before
+        let o: CalibrationOptions = parse(
+            r#"{"rest": {"window_s": 1.0}, "earth_field": null, "loop_closures": [{"t_a": 1, "t_b": 9}]}"#,
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Text,
+        )
+        .unwrap();
+        assert_eq!(o.rest.window_s, 1.0);
+        assert_eq!((o.earth_field, o.loop_closures.len()), (None, 1));
+        let e = options_err(r#"{"earth_field": {"magnitude_ut": 49}}"#);
+        assert!(
+            e.message
+                .starts_with("options.earth_field: missing field `inclination_deg`"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]

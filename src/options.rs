@@ -343,10 +343,13 @@ pub struct CalibrationOptions {
     /// Local gravity (m/s²).
     pub gravity: f64,
     /// Noise levels; missing ones are estimated from the rest periods.
+    #[serde(deserialize_with = "crate::json_input::object::one")]
     pub noise: NoiseOptions,
     /// Bias instability, for the noise of the long-window factors.
+    #[serde(deserialize_with = "crate::json_input::object::one")]
     pub instability: InstabilityOptions,
     /// Rest detector.
+    #[serde(deserialize_with = "crate::json_input::object::one")]
     pub rest: RestOptions,
     /// Spans of the relative magnetic updates (s). Default: 0.01 s and 0.1 s ("100 Hz and 10 Hz").
     /// Each from 0.00025 s (one sample at the highest supported rate, 4 kHz) to 10 s. The
@@ -401,8 +404,10 @@ pub struct CalibrationOptions {
     /// false = accumulate the normal matrix in every pass.
     pub reuse_normal_matrix: bool,
     /// GLRT settings.
+    #[serde(deserialize_with = "crate::json_input::object::one")]
     pub glrt: GlrtOptions,
     /// Prior standard deviations.
+    #[serde(deserialize_with = "crate::json_input::object::one")]
     pub prior_sigma: PriorSigmas,
     /// Prior mean: a previous calibration, else zero. Read as the calibration object or as its
     /// JSON text (what `calibrationJson` / `calibration.json` hold), checked as
@@ -411,8 +416,10 @@ pub struct CalibrationOptions {
     #[serde(deserialize_with = "calibration_object_or_text")]
     pub prior: Option<Box<crate::calibration::Calibration>>,
     /// Blocks to estimate.
+    #[serde(deserialize_with = "crate::json_input::object::one")]
     pub estimate: EstimateBlocks,
     /// User-declared loop closures.
+    #[serde(deserialize_with = "crate::json_input::object::list")]
     pub loop_closures: Vec<LoopClosure>,
     /// The recording ends where it started (adds a loop closure from the first to the last rest).
     pub returns_to_start: bool,
@@ -424,6 +431,7 @@ pub struct CalibrationOptions {
     /// The earth's field at the place of the recording, to check that the magnetic heading
     /// is referred to magnetic north (`None`: not checked; the heading is referred to the field
     /// of the first undisturbed rest, which is magnetic north only if that field is the earth's).
+    #[serde(deserialize_with = "crate::json_input::object::option")]
     pub earth_field: Option<EarthField>,
 }
 
