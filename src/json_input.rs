@@ -5,6 +5,12 @@
 //! would use the default — a silent wrong answer. The error names the field by its path in the
 //! document (`instability.acc_bia`), suggests the nearest valid name, and gives the line and
 //! column when the text is the user's own.
+//!
+//! A document must be an object: a top-level array, whose elements serde's derived structs
+//! would match to the fields by position (`[9.81]` = gravity 9.81), is refused, and so is a
+//! nested struct of the options written as an array (`{"rest": [0.25, 0.5]}`). (A struct of
+//! another module read through [`parse`] refuses a nested array only where its fields say so:
+//! the import options' own nested structs do not yet.)
 
 use crate::error::{Error, ErrorCode, Result};
 use serde::de::DeserializeOwned;
@@ -22,6 +28,12 @@ pub enum Source {
 
 /// Parse `text` as a `T`; `what` names the document in the message ("options", "place").
 /// Errors carry `code` and say which field is wrong and why.
+///
+/// The document must be a JSON object (`T` a struct): serde's derived structs also read an
+/// array, matching its elements to the fields by position, and a top-level array (`[9.81]`)
+/// or any other non-object is refused here. A nested struct given as an array
+/// (`{"rest": [0.25]}`) is still read by position: refusing it needs a deserializer that
+/// wraps serde_json's at every level, which this module does not have.
 pub fn parse<T: DeserializeOwned>(
     text: &str,
     what: &str,
@@ -30,6 +42,29 @@ pub fn parse<T: DeserializeOwned>(
 ) -> Result<T> {
     // A byte-order mark (an editor's on Windows) is not part of the JSON
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // serde's derived structs also read an array, by position (`[9.81]` was gravity 9.81)
+    let start = text.trim_start_matches([' ', '\t', '\r', '\n']);
+    let got = match start.chars().next() {
+        Some('[') => Some("an array"),
+        Some('"') => Some("a string"),
+        Some('-' | '0'..='9') => Some("a number"),
+        Some('t' | 'f') => Some("a boolean"),
+        Some('n') => Some("null"),
+        _ => None, // an object, or no JSON at all: serde says what is wrong
+    };
+    if let Some(got) = got {
+        let err = Error::new(
+            code,
+            format!("{what}: expected a JSON object `{{…}}`, got {got}"),
+        );
+        let skipped = &text[..text.len() - start.len()];
+        let line = 1 + skipped.matches('\n').count();
+        let column = 1 + skipped.rsplit('\n').next().map_or(0, |l| l.chars().count());
+        return Err(match source {
+            Source::Text => err.at_line(line).at_column(column),
+            Source::Value => err,
+        });
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
     let parsed: std::result::Result<T, _> = serde_path_to_error::deserialize(de);
     let value = parsed.map_err(|e| {
@@ -66,6 +101,52 @@ pub fn parse<T: DeserializeOwned>(
         }
     })?;
     Ok(value)
+}
+
+/// `#[serde(deserialize_with)]` helpers for a field whose value is a struct: they read it
+/// from an object only. serde's derived structs also read an array, matching its elements to
+/// the fields by position (`{"rest": [0.25, 0.5]}` set `window_s` and `min_duration_s`).
+pub(crate) mod object {
+    use serde::de::{Deserialize, Deserializer, MapAccess, Visitor};
+    use std::marker::PhantomData;
+
+    /// A `T` read from a map (an object) and nothing else.
+    pub(crate) struct Object<T>(pub T);
+
+    impl<'de, T: Deserialize<'de>> Deserialize<'de> for Object<T> {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V<T>(PhantomData<T>);
+            impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+                type Value = Object<T>;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("an object `{…}`")
+                }
+                fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Object<T>, A::Error> {
+                    T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(Object)
+                }
+            }
+            d.deserialize_map(V(PhantomData))
+        }
+    }
+
+    /// A struct field.
+    pub(crate) fn one<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<T, D::Error> {
+        Object::deserialize(d).map(|o| o.0)
+    }
+
+    /// An optional struct field (null: `None`).
+    pub(crate) fn option<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Option<T>, D::Error> {
+        Option::<Object<T>>::deserialize(d).map(|o| o.map(|o| o.0))
+    }
+
+    /// A list of structs.
+    pub(crate) fn list<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Vec<T>, D::Error> {
+        Vec::<Object<T>>::deserialize(d).map(|v| v.into_iter().map(|o| o.0).collect())
+    }
 }
 
 /// serde quotes a misplaced string whole (`invalid type: string "…"`): a calibration's text
@@ -284,6 +365,103 @@ mod tests {
             e.message
         );
         assert_eq!((e.line, e.column), (Some(1), Some(17)));
+    }
+
+    #[test]
+    fn a_document_that_is_not_an_object_is_refused() {
+        // `[9.81]` was read by position: gravity 9.81
+        let e = options_err("[9.81]");
+        assert_eq!(e.code, ErrorCode::InvalidOptions);
+        assert_eq!(
+            e.message,
+            "options: expected a JSON object `{…}`, got an array"
+        );
+        assert_eq!((e.line, e.column), (Some(1), Some(1)));
+        let e = options_err("\u{feff}\n  [9.81, {}]");
+        assert_eq!((e.line, e.column), (Some(2), Some(3)));
+        for (text, got) in [
+            ("\"x\"", "a string"),
+            ("9.81", "a number"),
+            ("-1", "a number"),
+            ("true", "a boolean"),
+            ("null", "null"),
+        ] {
+            assert_eq!(
+                options_err(text).message,
+                format!("options: expected a JSON object `{{…}}`, got {got}"),
+                "{text}"
+            );
+        }
+        // from a value: no position
+        let e = parse::<CalibrationOptions>(
+            "[9.81]",
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Value,
+        )
+        .unwrap_err();
+        assert_eq!((e.line, e.column), (None, None));
+        assert!(e.message.contains("got an array"), "{}", e.message);
+        // and through from_json
+        let e = CalibrationOptions::from_json("[9.81]").unwrap_err();
+        assert!(e.message.contains("got an array"), "{}", e.message);
+        // an object, an empty document and text that is no JSON are as before
+        assert!(parse::<CalibrationOptions>(
+            " {} ",
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Text
+        )
+        .is_ok());
+        assert!(
+            options_err("").message.starts_with("options: EOF"),
+            "{}",
+            options_err("").message
+        );
+        assert!(!options_err("gravity").message.contains("JSON object"));
+    }
+
+    #[test]
+    fn a_nested_struct_given_as_an_array_is_refused() {
+        // `{"rest": [1.0]}` set rest.window_s by position
+        for (text, at) in [
+            (r#"{"rest": [1.0]}"#, "options.rest"),
+            (r#"{"noise": [0.02]}"#, "options.noise"),
+            (r#"{"instability": [1e-4]}"#, "options.instability"),
+            (r#"{"glrt": [2.0]}"#, "options.glrt"),
+            (r#"{"prior_sigma": [0.1]}"#, "options.prior_sigma"),
+            (r#"{"estimate": [false]}"#, "options.estimate"),
+            (r#"{"earth_field": [49.0, 65.0]}"#, "options.earth_field"),
+            (
+                r#"{"loop_closures": [[1.0, 9.0]]}"#,
+                "options.loop_closures[0]",
+            ),
+        ] {
+            let e = options_err(text);
+            assert_eq!(
+                e.message,
+                format!("{at}: invalid type: sequence, expected an object `{{…}}`"),
+                "{text}"
+            );
+            assert_eq!(e.line, Some(1), "{text}");
+        }
+        // objects, null and the defaults read as before
+        let o: CalibrationOptions = parse(
+            r#"{"rest": {"window_s": 1.0}, "earth_field": null, "loop_closures": [{"t_a": 1, "t_b": 9}]}"#,
+            "options",
+            ErrorCode::InvalidOptions,
+            Source::Text,
+        )
+        .unwrap();
+        assert_eq!(o.rest.window_s, 1.0);
+        assert_eq!((o.earth_field, o.loop_closures.len()), (None, 1));
+        let e = options_err(r#"{"earth_field": {"magnitude_ut": 49}}"#);
+        assert!(
+            e.message
+                .starts_with("options.earth_field: missing field `inclination_deg`"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]

@@ -1728,3 +1728,199 @@ fn r10_follow_ups() {
         ErrorCode::InvalidCalibration
     );
 }
+
+/// The first `n` samples of a 9-DoF phone check (seed 1), as a new recording.
+fn phone_head(n: usize) -> Recording {
+    let s = simulate(&SimConfig::new(Scenario::PhoneCheck, 1)).unwrap();
+    let r = s.recording;
+    Recording::new(
+        r.t[..n].to_vec(),
+        r.acc[..n].to_vec(),
+        r.gyr[..n].to_vec(),
+        r.mag.map(|m| m[..n].to_vec()),
+    )
+    .unwrap()
+}
+
+/// A relative magnetic span the recording cannot hold is an error naming it and the figures:
+/// as the only span it left none and `calibrate` panicked (index out of bounds, robust or
+/// not); beside a shorter one it was dropped without a word.
+#[test]
+fn a_magnetic_span_longer_than_the_recording_is_an_error_not_a_panic() {
+    let rec = phone_head(400); // 3.99 s at 100 Hz
+    for (spans, robust, at) in [
+        (vec![5.0], true, "mag_spans_s[0]` = 5 s"),
+        (vec![5.0], false, "mag_spans_s[0]` = 5 s"),
+        (vec![0.01, 5.0], true, "mag_spans_s[1]` = 5 s"),
+        (vec![3.996], true, "mag_spans_s[0]` = 3.996 s"),
+    ] {
+        let o = CalibrationOptions {
+            mag_spans_s: spans.clone(),
+            robust,
+            ..Default::default()
+        };
+        let r = std::panic::catch_unwind(|| calibrate(&rec, &o));
+        let r = r.unwrap_or_else(|_| panic!("{spans:?} (robust {robust}) panicked"));
+        let e = r.expect_err("a span longer than the recording");
+        assert_eq!(e.code, ErrorCode::InvalidOptions, "{e}");
+        assert!(
+            e.message.contains(at)
+                && e.message
+                    .contains("is not shorter than the recording (3.990 s)"),
+            "{e}"
+        );
+    }
+    // the longest span it holds is used; without the magnetometer the spans do not matter
+    let o = CalibrationOptions {
+        mag_spans_s: vec![3.99],
+        ..Default::default()
+    };
+    assert!(calibrate(&rec, &o).is_ok());
+    let o = CalibrationOptions {
+        mag_spans_s: vec![5.0],
+        use_magnetometer: false,
+        ..Default::default()
+    };
+    assert!(calibrate(&rec, &o).is_ok());
+}
+
+/// With the magnetometer switched off, `calibrate`'s corrected recording passes the raw field
+/// through: it says so as `apply` does (`MAG_NOT_CALIBRATED`), instead of a CSV labelled
+/// calibrated holding the raw field. A calibrated magnetometer gets no such warning.
+#[test]
+fn an_uncalibrated_magnetometer_in_the_corrected_recording_is_named() {
+    let rec = phone(1);
+    let not_calibrated = |r: &Recording| {
+        r.warnings
+            .iter()
+            .filter(|w| w.code == WarningCode::MagNotCalibrated)
+            .count()
+    };
+    let off = CalibrationOptions {
+        use_magnetometer: false,
+        ..Default::default()
+    };
+    let r = calibrate(&rec, &off).expect("calibrates");
+    assert_eq!(r.corrected.mag, rec.mag, "passed through");
+    assert_eq!(not_calibrated(&r.corrected), 1);
+    // the same warning as apply's, and calibrate_owned's the same as calibrate's
+    let applied = apply(&rec, &r.calibration).unwrap();
+    assert_eq!(
+        r.corrected
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::MagNotCalibrated),
+        applied
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::MagNotCalibrated)
+    );
+    let owned = imu_selfcal::calibrate_owned(rec.clone(), &off).unwrap();
+    assert_eq!(owned.corrected, r.corrected);
+    let on = calibrate(&rec, &CalibrationOptions::default()).unwrap();
+    assert_eq!(not_calibrated(&on.corrected), 0);
+    // without a magnetometer there is nothing to warn about
+    let six = sim_with(Scenario::PhoneCheck, 1, 10.0, 100.0, false);
+    assert_eq!(not_calibrated(&calibrate(&six, &off).unwrap().corrected), 0);
+}
+
+/// `Calibration::from_json` refuses fields it does not know (a misspelt one was dropped), and
+/// values no calibration has: a gravity or field magnitude below zero, negative noise, a bias
+/// of 1e300 (applied as ±1e300). What the crate writes reads back unchanged.
+#[test]
+fn a_calibration_file_with_unknown_fields_or_impossible_values_is_refused() {
+    let r = calibrate(&phone(1), &CalibrationOptions::default()).unwrap();
+    let text = r.calibration.to_json();
+    assert_eq!(Calibration::from_json(&text).unwrap(), r.calibration);
+    // a 6-DoF one too (no field magnitude), and one without the optional fields
+    let six = calibrate(
+        &sim_with(Scenario::PhoneCheck, 1, 10.0, 100.0, false),
+        &CalibrationOptions::default(),
+    )
+    .unwrap()
+    .calibration;
+    assert_eq!(Calibration::from_json(&six.to_json()).unwrap(), six);
+    let base: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut old = base.clone();
+    old.as_object_mut().unwrap().remove("warnings");
+    old.as_object_mut().unwrap().remove("source");
+    Calibration::from_json(&old.to_string()).unwrap();
+
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = base.clone();
+        f(&mut v);
+        Calibration::from_json(&serde_json::to_string_pretty(&v).unwrap())
+    };
+    for (f, needles) in [
+        (
+            &(|v: &mut serde_json::Value| v["warning"] = serde_json::json!([]))
+                as &dyn Fn(&mut serde_json::Value),
+            &["unknown field `warning`"][..],
+        ),
+        (
+            &|v| v["noise"]["accel"] = 0.1.into(),
+            &["unknown field `accel`"],
+        ),
+        (&|v| v["source"]["hz"] = 100.into(), &["unknown field `hz`"]),
+        (
+            &|v| v["parameters"][0]["note"] = "x".into(),
+            &["unknown field `note`"],
+        ),
+        (
+            &|v| v["gravity"] = (-9.81).into(),
+            &["gravity is -9.81", "9.7–9.9"],
+        ),
+        (
+            &|v| v["mag_reference_ut"] = (-48.0).into(),
+            &["mag_reference_ut is -48"],
+        ),
+        (
+            &|v| v["noise"]["gyr"] = (-0.002).into(),
+            &["noise.gyr is -0.002"],
+        ),
+        (&|v| v["noise"]["mag"] = (-1.0).into(), &["noise.mag is -1"]),
+        (
+            &|v| {
+                v["model"]["x"][0] = 1e300.into();
+                v["parameters"][0]["value"] = 1e300.into();
+            },
+            &["model.x[0] (b_a.x) is 1e300 m/s²: beyond ±100 m/s²"],
+        ),
+        (
+            &|v| {
+                v["model"]["x"][39] = (-2e5).into();
+                v["parameters"][39]["value"] = (-2e5).into();
+            },
+            &["(o_m.x) is -2e5 µT: beyond ±10000 µT"],
+        ),
+    ] {
+        let e = edit(f).expect_err(needles[0]);
+        assert_eq!(e.code, ErrorCode::InvalidCalibration, "{e}");
+        for n in needles {
+            assert!(e.message.contains(n), "{n}: {e}");
+        }
+    }
+}
+
+/// Every type a user names to fill the options is at the crate root beside them.
+#[test]
+fn the_options_types_are_at_the_crate_root() {
+    let o = CalibrationOptions {
+        loop_closures: vec![imu_selfcal::LoopClosure {
+            t_a: 1.0,
+            t_b: 9.0,
+            sigma_m: None,
+        }],
+        earth_field: Some(imu_selfcal::EarthField::new(49.0, 65.0)),
+        glrt: imu_selfcal::GlrtOptions::default(),
+        noise: imu_selfcal::NoiseOptions::default(),
+        instability: imu_selfcal::InstabilityOptions::default(),
+        rest: imu_selfcal::RestOptions::default(),
+        prior_sigma: imu_selfcal::PriorSigmas::default(),
+        estimate: imu_selfcal::EstimateBlocks::default(),
+        ..Default::default()
+    };
+    o.validate().unwrap();
+    let e: Error = std::io::Error::other("disk gone").into();
+    assert_eq!((e.code, e.message.as_str()), (ErrorCode::Io, "disk gone"));
+}
