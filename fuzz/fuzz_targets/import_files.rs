@@ -38,6 +38,7 @@ struct Input {
     resample: Option<u8>,
     auto_fix: bool,
     drop_incomplete_rows: bool,
+    negate_acc: bool,
 }
 
 fuzz_target!(|inp: Input| {
@@ -76,6 +77,7 @@ fuzz_target!(|inp: Input| {
         resample_hz: inp.resample.map(|r| r as f64 + 1.0),
         auto_fix: inp.auto_fix,
         drop_incomplete_rows: inp.drop_incomplete_rows,
+        negate_acc: inp.negate_acc,
     };
     if let Ok(imp) = import(&files, &opts) {
         let r = &imp.recording;
