@@ -246,11 +246,11 @@ export declare class Recording implements RecordingData {
 
 /** White-noise standard deviations per sample; omitted = estimated from the rest periods. */
 export interface NoiseOptions {
-  /** Accelerometer noise per sample (m/s²). */
+  /** Accelerometer noise per sample (m/s²; 1e-7 to 10). */
   acc?: number | null;
-  /** Gyroscope noise per sample (rad/s). */
+  /** Gyroscope noise per sample (rad/s; 1e-8 to 1). */
   gyr?: number | null;
-  /** Magnetometer noise per sample (µT). */
+  /** Magnetometer noise per sample (µT; 1e-5 to 100). */
   mag?: number | null;
 }
 
@@ -274,9 +274,9 @@ export interface InstabilityOptions {
 
 /** Rest (quasi-static) period detector, SHOE-style on variances. */
 export interface RestOptions {
-  /** Sliding window length (s). Default 0.25. */
+  /** Sliding window length (s; up to 10). Default 0.25. */
   window_s?: number;
-  /** Minimum duration of a rest period (s). Default 0.5. */
+  /** Minimum duration of a rest period (s; up to 3600). Default 0.5. */
   min_duration_s?: number;
   /** Largest accelerometer std inside a window at rest, per axis (m/s²). Default 0.06. */
   acc_std_max?: number;
@@ -368,15 +368,18 @@ export interface CalibrationOptions {
   instability?: InstabilityOptions;
   /** Rest detector. */
   rest?: RestOptions;
-  /** Spans of the relative magnetic updates (s). Default [0.01, 0.1]. */
+  /**
+   * Spans of the relative magnetic updates (s; each from 0.00025 to 10, and shorter than the
+   * recording; at least one while the magnetometer is used). Default [0.01, 0.1].
+   */
   mag_spans_s?: number[];
   /** Use the magnetometer at all (false = 6-DoF calibration). Default true. */
   use_magnetometer?: boolean;
   /** Robust weights (Huber/Tukey) and GLRT; false = plain least squares. Default true. */
   robust?: boolean;
-  /** Huber threshold (standardised residual). Default 1.345. */
+  /** Huber threshold (standardised residual; 0.1 up to `tukey_c`). Default 1.345. */
   huber_k?: number;
-  /** Tukey threshold (standardised residual). Default 4.685. */
+  /** Tukey threshold (standardised residual; 2 to 100). Default 4.685. */
   tukey_c?: number;
   /**
    * The Huber warm-up before Tukey: at most this many iterations of the magnetometer stage
@@ -475,11 +478,11 @@ export interface EarthField {
   /** Inclination I (deg, positive below the horizon: the northern hemisphere). */
   inclination_deg: number;
   /**
-   * How far the calibrated field's magnitude may differ, relative. Default 0.2 (the magnetometer's
-   * common scale factor is not observable from rotations and stays at its prior).
+   * How far the calibrated field's magnitude may differ, relative (positive, up to 1). Default 0.2 (the
+   * magnetometer's common scale factor is not observable from rotations and stays at its prior).
    */
   magnitude_tolerance?: number;
-  /** How far its inclination may differ (deg). Default 2. */
+  /** How far its inclination may differ (deg; positive, up to 90). Default 2. */
   inclination_tolerance_deg?: number;
 }
 
