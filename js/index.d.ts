@@ -478,8 +478,9 @@ export interface EarthField {
   /** Inclination I (deg, positive below the horizon: the northern hemisphere). */
   inclination_deg: number;
   /**
-   * How far the calibrated field's magnitude may differ, relative (positive, up to 1). Default 0.2 (the
-   * magnetometer's common scale factor is not observable from rotations and stays at its prior).
+   * How far the calibrated field's magnitude may differ, relative (positive, up to 1). Default
+   * 0.2 (the magnetometer's common scale factor is not observable from rotations and stays at
+   * its prior).
    */
   magnitude_tolerance?: number;
   /** How far its inclination may differ (deg; positive, up to 90). Default 2. */
