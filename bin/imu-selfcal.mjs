@@ -77,7 +77,8 @@ Corrects another recording of the same sensor with a saved calibration. Writes t
 signals to FILE (default: <stem>.calibrated.csv beside the input). Prints what the import did, as
 calibrate does (format, samples, the import's report: columns and units, rows dropped,
 resampling). The recording's own warnings (GAP, RESAMPLED, …), those the calibration was saved
-with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr.
+with (CALIBRATION_WARNINGS) and what applying it finds (MAG_NOT_CALIBRATED) go to stderr, and
+with --json into its warnings, the recording's first.
 --strict              exit 1 (after writing) when the calibration was flagged PRIOR_CONFLICT
 --force               replace FILE when it exists (without it that is refused: it may be yours;
                       the default FILE of an earlier apply is replaced)`,
@@ -508,6 +509,8 @@ function jsonSyntaxErrorAt(text) {
     if (i < text.length) fail();
     return -1;
   } catch (at) {
+    // (nested beyond the stack, 10⁵ deep: no position, V8's message alone)
+    if (at instanceof RangeError) return -1;
     if (typeof at !== 'number') throw at;
     return Math.min(at, text.length);
   }

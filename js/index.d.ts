@@ -58,7 +58,11 @@ export interface StreamsInput {
   acc: StreamInput;
   gyr: StreamInput;
   mag?: StreamInput | null;
-  /** Rate of the uniform time base (Hz); default the gyroscope's median rate. */
+  /**
+   * Rate of the uniform time base (Hz); default the gyroscope's median rate. No sample is made in
+   * a gap of the accelerometer or gyroscope (the base keeps it: `GAP`), and a magnetometer
+   * without values for over 1 s is left out (`RESAMPLED` warnings say what was left out).
+   */
   rateHz?: number;
   /** Unit of every stream's `t` (default `s`; the Generic Sensor API's timestamps are `ms`). */
   timeUnit?: TimeUnit;
@@ -126,8 +130,9 @@ export interface DeviceMotionArrays extends DeviceMotionOptions {
  * dropped). Of the calibration: `NO_REST`, `ONE_POSE`, `LOW_RATE`, `LOOP_CLOSURE_SKIPPED`,
  * `LOOP_CLOSURE_REJECTED` (the motion contradicts a declared closure: not applied),
  * `GYRO_BIAS_WANDER`, `ACC_BIAS_WANDER`, `ORIENTATION_DRIFT`, `MAG_INCONSISTENT`, `MAG_REJECTED`,
- * `MAG_AXES`, `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`: `MAG_NOT_CALIBRATED` (the calibration
- * did not estimate the magnetometer), `CALIBRATION_WARNINGS` (the calibration applied was made
+ * `MAG_AXES`, `FIELD_NOT_EARTH`, `PRIOR_CONFLICT` (see `Summary.warnings`). Of `apply`, and of `calibrate`'s `corrected`:
+ * `MAG_NOT_CALIBRATED` (the calibration did not estimate the magnetometer, which is passed
+ * through by its prior values). Of `apply`: `CALIBRATION_WARNINGS` (the calibration applied was made
  * with warnings).
  */
 export type WarningCode =
@@ -732,7 +737,10 @@ export interface CalibrationResultBase {
   /** Same as `calibration.parameters`. */
   parameters: ParameterReport[];
   summary: Summary;
-  /** The corrected signals (same samples as the input). */
+  /**
+   * The corrected signals (same samples as the input); its warnings hold `MAG_NOT_CALIBRATED`
+   * when the magnetometer was not estimated (its field is then not calibrated).
+   */
   corrected: Recording | RecordingData;
   trajectory: Trajectory;
   restPeriods: Span[];

@@ -8,9 +8,9 @@
 //!
 //! A document must be an object: a top-level array, whose elements serde's derived structs
 //! would match to the fields by position (`[9.81]` = gravity 9.81), is refused, and so is a
-//! nested struct of the options written as an array (`{"rest": [0.25, 0.5]}`). (A struct of
-//! another module read through [`parse`] refuses a nested array only where its fields say so:
-//! the import options' own nested structs do not yet.)
+//! nested struct of the options or the import options written as an array (`{"rest": [0.25,
+//! 0.5]}`, `{"mapping": [0, 1, 2]}`): a nested struct refuses an array where its field says so
+//! (`object::one`, `object::option`, `object::list`).
 
 use crate::error::{Error, ErrorCode, Result};
 use serde::de::DeserializeOwned;
@@ -32,8 +32,9 @@ pub enum Source {
 /// The document must be a JSON object (`T` a struct): serde's derived structs also read an
 /// array, matching its elements to the fields by position, and a top-level array (`[9.81]`)
 /// or any other non-object is refused here. A nested struct given as an array
-/// (`{"rest": [0.25]}`) is still read by position: refusing it needs a deserializer that
-/// wraps serde_json's at every level, which this module does not have.
+/// (`{"rest": [0.25]}`) is refused where its field says so (`#[serde(deserialize_with =
+/// "crate::json_input::object::one")]`, as every nested struct of the options and the import
+/// options does).
 pub fn parse<T: DeserializeOwned>(
     text: &str,
     what: &str,
@@ -179,6 +180,9 @@ fn plain_types(message: &str) -> String {
         ("expected u32", "expected a whole number ≥ 0"),
         ("expected u64", "expected a whole number ≥ 0"),
         ("expected a boolean", "expected true or false"),
+        // serde's names of JSON's types
+        ("invalid type: sequence", "invalid type: an array"),
+        ("invalid type: map", "invalid type: an object"),
     ]
     .iter()
     .fold(message.to_string(), |m, (a, b)| m.replace(a, b))
@@ -440,7 +444,7 @@ mod tests {
             let e = options_err(text);
             assert_eq!(
                 e.message,
-                format!("{at}: invalid type: sequence, expected an object `{{…}}`"),
+                format!("{at}: invalid type: an array, expected an object `{{…}}`"),
                 "{text}"
             );
             assert_eq!(e.line, Some(1), "{text}");

@@ -542,9 +542,11 @@ impl Recording {
     /// - no sample is made inside a gap ([`is_gap`]) of the accelerometer or gyroscope stream
     ///   longer than 12 intervals of the base: the base keeps the gap (the recording's `GAP`
     ///   warning), which the calibration never bridges;
-    /// - a magnetometer that leaves more than [`MAX_MAG_HOLD_S`] of the other two streams'
-    ///   span without a value (a gap, or a later start or earlier end) is left out (6-DoF),
-    ///   rather than interpolated over or the other streams cut to its span;
+    /// - a magnetometer without values for over [`MAX_MAG_HOLD_S`] on end within the other two
+    ///   streams' span (outside their gaps) is left out (6-DoF), rather than interpolated over;
+    ///   one that starts later or ends earlier than they do is cut to when that is at most
+    ///   [`MAX_MAG_CUT_S`] and [`MAX_MAG_CUT_SHARE`] of their span (or at most
+    ///   [`MAX_MAG_HOLD_S`]), and left out beyond;
     /// - what the common span leaves out of a stream (over half a second) is said.
     ///
     /// Each of these is a `RESAMPLED` warning of the result.
@@ -683,15 +685,33 @@ impl Recording {
             }
         }
         let holes = merged;
-        // The magnetometer must have values wherever the base has samples (not in its gaps).
+        // The magnetometer must have values wherever the base has samples (not in its gaps);
+        // a late start or an early end is cut off the others when it is small.
         let mag = mag.filter(|m| {
-            let (hold, at) = longest_without_value(m, t0, t1, &holes);
-            if hold > MAX_MAG_HOLD_S {
-                notes.push(format!(
-                    "the magnetometer stream has no value for {hold:.3} s from t = {at:.3} s of the {t0:.3}–{t1:.3} s the accelerometer and gyroscope streams cover: a field would be invented there, so the recording is made without the magnetometer (6-DoF); to calibrate it, cut the other streams to where it has values"
-                ));
-            }
-            hold <= MAX_MAG_HOLD_S
+            let ((hold, at), cut) = without_value(m, t0, t1, &holes);
+            let (what, why) = if hold > MAX_MAG_HOLD_S {
+                (
+                    format!("has no value for {hold:.3} s from t = {at:.3} s within"),
+                    "a field would be invented there",
+                )
+            } else if cut > MAX_MAG_HOLD_S
+                && (cut > MAX_MAG_CUT_S || cut > MAX_MAG_CUT_SHARE * (t1 - t0))
+            {
+                (
+                    format!(
+                        "covers {:.3}–{:.3} s, {cut:.3} s less than",
+                        m.t[0],
+                        m.t[m.t.len() - 1]
+                    ),
+                    "cutting them to it would lose over 5 s or 10 % of them",
+                )
+            } else {
+                return true;
+            };
+            notes.push(format!(
+                "the magnetometer stream {what} the {t0:.3}–{t1:.3} s the accelerometer and gyroscope streams cover: {why}, so the recording is made without the magnetometer (6-DoF); to calibrate it, cut the other streams to where it has values"
+            ));
+            false
         });
         let streams: Vec<(&str, &Stream)> = streams
             .into_iter()
@@ -766,6 +786,8 @@ impl Recording {
             }
             if b.is_finite() {
                 let mut j = (((b - t0) * rate).ceil().max(0.0) as usize).clamp(i, n_all);
+                // (a sample a hair before b, by rounding, is the one at b: kept)
+                let b = b - 1e-6 / rate;
                 while j > i && at(j - 1) >= b {
                     j -= 1;
                 }
@@ -781,7 +803,10 @@ impl Recording {
         let mag_v = mag.map(|m| interpolate(m, &t));
         let mut rec = Recording::new(t, acc_v, gyr_v, mag_v)?;
         let resampled = std::iter::once(format!(
-            "streams resampled onto a uniform {rate:.3} Hz time base from {t0:.4} s to {t1:.4} s ({n} samples)"
+            "streams resampled onto a uniform {rate:.3} Hz time base from {:.4} s to {:.4} s ({n} samples{})",
+            rec.t[0],
+            rec.t[n - 1],
+            if holes.is_empty() { "" } else { ", less those in its gaps" }
         ))
         .chain(notes)
         .map(|message| Warning {
@@ -1036,11 +1061,17 @@ fn combine(mut problems: Vec<Error>) -> Error {
     first
 }
 
-/// Linear interpolation of a stream at times `t` (clamped at the ends).
 /// The longest magnetometer stretch without a value a resampled or imported recording fills by
 /// interpolation (or by holding its first or last value) (s); beyond it the magnetometer is
 /// left out: a field would be invented under a device that may be turning.
 pub const MAX_MAG_HOLD_S: f64 = 1.0;
+/// A magnetometer that starts later or ends earlier than the accelerometer and gyroscope by up to
+/// this much in all (s), and up to [`MAX_MAG_CUT_SHARE`] of their span, has the others cut to it
+/// by [`Recording::from_streams`]; beyond, it is left out (a sensor that starts a second late is
+/// common, one that stops after 60 s of 207 is not worth 147 s of motion).
+pub const MAX_MAG_CUT_S: f64 = 5.0;
+/// See [`MAX_MAG_CUT_S`].
+pub const MAX_MAG_CUT_SHARE: f64 = 0.1;
 
 /// A stream's name (`acc`, `gyr`, `mag`) as a word, for messages.
 fn sensor_word(name: &str) -> &str {
@@ -1062,16 +1093,26 @@ fn span_of(streams: &[(&str, &Stream)]) -> (f64, f64) {
     (t0, t1)
 }
 
-/// The longest stretch of `[t0, t1]` outside `holes` (sorted, disjoint) where `s` has no
-/// sample — between two of its samples, or before its first or after its last — and where it
-/// starts.
-fn longest_without_value(s: &Stream, t0: f64, t1: f64, holes: &[(f64, f64)]) -> (f64, f64) {
+/// Where `s` has no sample in `[t0, t1]` outside `holes` (sorted, disjoint): the longest stretch
+/// between two of its samples and where it starts, and the time cut off at the ends (before its
+/// first sample and after its last).
+fn without_value(s: &Stream, t0: f64, t1: f64, holes: &[(f64, f64)]) -> ((f64, f64), f64) {
     let (first, last) = (s.t[0], s.t[s.t.len() - 1]);
+    // the length of (a, b) outside the holes
+    let outside = |a: f64, b: f64| {
+        let covered: f64 = holes
+            .iter()
+            .map(|&(ha, hb)| (hb.min(b) - ha.max(a)).max(0.0))
+            .sum();
+        (b - a - covered).max(0.0)
+    };
+    let cut = outside(t0, first.clamp(t0, t1)) + outside(last.clamp(t0, t1), t1);
     let mut best = (0.0f64, t0);
-    let mut consider = |a: f64, b: f64| {
+    for w in s.t.windows(2) {
+        let (a, b) = (w[0].max(t0), w[1].min(t1));
         // only a stretch longer than the best can hold a longer piece
         if b - a <= best.0 {
-            return;
+            continue;
         }
         let mut from = a;
         for &(ha, hb) in holes.iter().filter(|h| h.1 > a && h.0 < b) {
@@ -1083,15 +1124,11 @@ fn longest_without_value(s: &Stream, t0: f64, t1: f64, holes: &[(f64, f64)]) -> 
         if b - from > best.0 {
             best = (b - from, from);
         }
-    };
-    consider(t0, first.min(t1));
-    consider(last.max(t0), t1);
-    for w in s.t.windows(2) {
-        consider(w[0].max(t0), w[1].min(t1));
     }
-    best
+    (best, cut)
 }
 
+/// Linear interpolation of a stream at times `t` (clamped at the ends).
 fn interpolate(s: &Stream, t: &[f64]) -> Vec<DVec3> {
     let mut out = Vec::with_capacity(t.len());
     let mut j = 0usize;
@@ -1316,19 +1353,31 @@ mod tests {
     fn a_magnetometer_without_values_for_over_a_second_is_left_out() {
         let acc = stream(ACC, 0.0, 30.0, 100.0, &[]);
         let gyr = stream(GYR, 0.0, 30.0, 100.0, &[]);
-        for (mag, why) in [
-            (stream(MAG, 0.0, 12.0, 50.0, &[]), "stops at 12 s"),
-            (stream(MAG, 3.0, 30.0, 50.0, &[]), "starts at 3 s"),
-            (stream(MAG, 0.0, 30.0, 50.0, &[(10.0, 12.0)]), "a 2-s hole"),
+        for (mag, why, says) in [
+            (
+                stream(MAG, 0.0, 12.0, 50.0, &[]),
+                "stops at 12 s",
+                "covers 0.000–11.980 s, 18.010 s less than",
+            ),
+            (
+                stream(MAG, 6.0, 30.0, 50.0, &[]),
+                "starts at 6 s (over 5 s)",
+                "covers 6.000–29.980 s, 6.010 s less than",
+            ),
+            (
+                stream(MAG, 0.0, 30.0, 50.0, &[(10.0, 12.0)]),
+                "a 2-s hole",
+                "has no value for 2.000 s from t = 10.000 s within",
+            ),
         ] {
             let r = Recording::from_streams(&acc, &gyr, Some(&mag), None).unwrap();
             assert!(!r.has_mag(), "{why}");
             assert_eq!(r.len(), 3000, "{why}");
             let n = notes(&r);
             assert!(
-                n.iter()
-                    .any(|m| m.contains("the magnetometer stream has no value for")
-                        && m.contains("without the magnetometer (6-DoF)")),
+                n.iter().any(|m| m.starts_with(&format!(
+                    "the magnetometer stream {says} the 0.000–29.990 s"
+                )) && m.contains("without the magnetometer (6-DoF)")),
                 "{why}: {n:?}"
             );
         }
@@ -1341,17 +1390,25 @@ mod tests {
         .unwrap();
         assert!(r.has_mag());
         assert!(r.len() >= 2998, "{}", r.len());
-        // ends within the second: the span is cut to it, and the cut said when over 0.5 s
-        let r = Recording::from_streams(&acc, &gyr, Some(&stream(MAG, 0.8, 30.0, 50.0, &[])), None)
+        // a late start of at most 5 s and 10 % of the span: the others are cut to it, and the
+        // cut is said when over 0.5 s
+        for start in [0.8, 2.9] {
+            let mag = stream(MAG, start, 30.0, 50.0, &[]);
+            let r = Recording::from_streams(&acc, &gyr, Some(&mag), None).unwrap();
+            assert!(r.has_mag(), "{start}");
+            assert!((r.t[0] - start).abs() < 1e-9);
+            let n = notes(&r);
+            assert!(
+                n.iter().any(|m| m.contains(&format!(
+                    "the accelerometer stream's first {start:.3} s are outside"
+                ))),
+                "{n:?}"
+            );
+        }
+        // 3.5 s of 30 is over 10 %: left out
+        let r = Recording::from_streams(&acc, &gyr, Some(&stream(MAG, 3.5, 30.0, 50.0, &[])), None)
             .unwrap();
-        assert!(r.has_mag());
-        assert!((r.t[0] - 0.8).abs() < 1e-9);
-        let n = notes(&r);
-        assert!(
-            n.iter()
-                .any(|m| m.contains("the accelerometer stream's first 0.800 s are outside")),
-            "{n:?}"
-        );
+        assert!(!r.has_mag());
     }
 
     /// An accelerometer that starts 20 s late: the gyro's first 20 s cannot be used, and that

@@ -1046,6 +1046,12 @@ fn corpus() -> Vec<Case> {
             let body: String = text.lines().skip(1).map(|l| format!(" {l}\n")).collect();
             let imp = read(&body)?;
             same_samples(&imp.recording, &rec, 0.0)?;
+            // … after a logger's banner, with or without the header (R21: the banner was
+            // converted too and taken for the header)
+            let imp = read(&format!("MPU9250 init OK\nready\n{text}"))?;
+            same_samples(&imp.recording, &rec, 0.0)?;
+            let imp = read(&format!("MPU9250 init OK\nready\n{body}"))?;
+            same_samples(&imp.recording, &rec, 0.0)?;
             ok("ok", "space-separated rows read as columns")
         }),
         ("unknown_text_format", || {

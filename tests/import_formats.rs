@@ -376,6 +376,24 @@ fn ios_acceleration_of_the_opposite_sign_is_negated() {
     );
 }
 
+/// An import-options mapping given as an array was matched to the fields by position.
+#[test]
+fn a_mapping_given_as_an_array_is_refused() {
+    let e = imu_selfcal::json_input::parse::<ImportOptions>(
+        r#"{"format": "generic_csv", "mapping": [0, 1, 2, 3, 4, 5, 6]}"#,
+        "import options",
+        ErrorCode::InvalidOptions,
+        imu_selfcal::json_input::Source::Text,
+    )
+    .unwrap_err();
+    assert!(
+        e.message.starts_with("import options.mapping: "),
+        "{}",
+        e.message
+    );
+    assert!(e.message.contains("array"), "{}", e.message);
+}
+
 #[test]
 fn generic_csv_mapping_override() {
     let s = sim(8.0, 100.0, 1.0);
@@ -3137,9 +3155,10 @@ fn a_sample_lost_in_a_multi_rate_table_is_its_own_row_only() {
 }
 
 #[test]
-fn a_stretch_without_one_sensor_of_a_multi_rate_table_is_refused() {
+fn a_stretch_without_one_sensor_of_a_multi_rate_table_is_a_gap_not_invented() {
     // Alternating accelerometer-only and gyroscope-only rows (100 Hz each), the accelerometer
-    // missing for 2 s: the merge would have invented 2 s of it (R6).
+    // missing for 2 s: the merge interpolated 2 s of it (R6), then refused the file; now no
+    // sample is made in the stretch and the recording keeps the gap, as a one-rate table does.
     let s = sim(8.0, 200.0, 1.0);
     let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], false);
     let header = STD_HEADER.split(",mag").next().unwrap().to_string();
@@ -3155,17 +3174,39 @@ fn a_stretch_without_one_sensor_of_a_multi_rate_table_is_refused() {
             c
         })
         .collect();
+    let gap_of = |imp: &imu_selfcal::import::Imported| {
+        let r = &imp.recording;
+        let (k, d) =
+            r.t.windows(2)
+                .map(|w| w[1] - w[0])
+                .enumerate()
+                .fold((0, 0.0f64), |m, (k, d)| if d > m.1 { (k, d) } else { m });
+        assert!(
+            r.warnings.iter().any(|w| w.code == WarningCode::Gap),
+            "{:?}",
+            r.warnings
+        );
+        (r.t[k], d)
+    };
     // the gyroscope rows inside the stretch never held the accelerometer (they lie between
-    // its ticks): the stretch is the accelerometer's gap, which the merge would fill
-    let e = read_generic_csv(&text_of(&header, &alternating), "alt.csv", None).unwrap_err();
-    assert_eq!((e.code, e.line), (ErrorCode::BadSampling, Some(802)), "{e}");
+    // its ticks): the stretch is the accelerometer's gap, and the base's
+    let imp = read_generic_csv(&text_of(&header, &alternating), "alt.csv", None).unwrap();
+    let (at, d) = gap_of(&imp);
     assert!(
-        e.message
-            .contains("the accelerometer has no sample for 2.01 s, from line 600 to line 802")
-            && e.message.contains("would invent"),
-        "{e}"
+        (at - 2.99).abs() < 0.02 && (d - 2.02).abs() < 0.02,
+        "{at} {d}"
     );
-    // both sensors missing for 2 s (logging paused): a gap the merge would fill, refused
+    assert!(
+        imp.recording
+            .warnings
+            .iter()
+            .any(|w| w.code == WarningCode::Resampled
+                && w.message
+                    .contains("no sample is made in the 1 gap(s) of the accelerometer stream")),
+        "{:?}",
+        imp.recording.warnings
+    );
+    // both sensors missing for 2 s (logging paused): the same
     let paused: Vec<Vec<String>> = rows
         .iter()
         .enumerate()
@@ -3177,13 +3218,12 @@ fn a_stretch_without_one_sensor_of_a_multi_rate_table_is_refused() {
             c
         })
         .collect();
-    let e = read_generic_csv(&text_of(&header, &paused), "alt.csv", None).unwrap_err();
-    assert_eq!(e.code, ErrorCode::BadSampling, "{e}");
+    let imp = read_generic_csv(&text_of(&header, &paused), "alt.csv", None).unwrap();
+    let (at, d) = gap_of(&imp);
     assert!(
-        e.message.contains("no sample for") && e.message.contains("would invent"),
-        "{e}"
+        (at - 2.99).abs() < 0.02 && (d - 2.02).abs() < 0.02,
+        "{at} {d}"
     );
-    assert!(e.line.is_some_and(|l| (600..=602).contains(&l)), "{e}");
     // without the stretch the same table imports, at 100 Hz
     let whole: Vec<Vec<String>> = rows
         .iter()

@@ -839,6 +839,16 @@ impl<'a> Csv<'a> {
                                 ),
                             ),
                             NumErr::NonFinite => non_finite_err(file, line_no, c + 1, cell, name),
+                            // the header again: files joined one after the other (R21)
+                            NumErr::Bad if unquote(cell).trim().eq_ignore_ascii_case(name.trim()) => parse_err(
+                                file,
+                                line_no,
+                                c + 1,
+                                format!(
+                                    "line {line_no} repeats the header ('{shown}' in column {}): files joined one after the other? Delete that line (and check that the time goes on after it), or import the files separately",
+                                    c + 1
+                                ),
+                            ),
                             NumErr::Bad => parse_err(
                                 file,
                                 line_no,

@@ -1438,40 +1438,9 @@ fn read_sparse_table(
         };
         raw_acc = stream(&acc_own, 1);
         raw_gyr = stream(&gyr_own, 4);
-        // A stretch without one sensor's samples would be filled by the merge with invented
-        // ones (R6: a 2-s hole in a gyroscope was interpolated straight across): refused.
-        for (s, rows, name) in [
-            (&raw_acc, &acc_own, "accelerometer"),
-            (&raw_gyr, &gyr_own, "gyroscope"),
-        ] {
-            let dts: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).collect();
-            let med = crate::recording::median(dts.clone());
-            let (k, longest) = dts
-                .iter()
-                .copied()
-                .enumerate()
-                .fold((0, 0.0f64), |m, (k, d)| if d > m.1 { (k, d) } else { m });
-            if crate::recording::is_gap(longest, med) {
-                let line = |j: usize| {
-                    rows.get(j)
-                        .and_then(|&i| lines.get(i))
-                        .copied()
-                        .unwrap_or(0) as usize
-                };
-                return Err(Error::new(
-                    ErrorCode::BadSampling,
-                    format!(
-                        "the {name} has no sample for {} s, from line {} to line {} (its samples are {} s apart elsewhere): merging the sensors would invent its values there; cut the file at the gap, or fill those rows",
-                        super::fmt_sig(longest, 4),
-                        line(k),
-                        line(k + 1),
-                        super::fmt_sig(med, 3)
-                    ),
-                )
-                .in_file(file)
-                .at_line(line(k + 1)));
-            }
-        }
+        // A stretch without one sensor's samples (a 2-s hole in a gyroscope, R6; the whole table
+        // paused) is no longer filled by the merge: `from_streams` makes no sample in it, and the
+        // recording keeps the gap (a GAP warning), as a table at one rate does.
         // The magnetometer as a stream over the table's distinct stamps: its own samples and,
         // between them, points on the line joining them (so the merge interpolates the same),
         // held from the table's first to its last stamp.

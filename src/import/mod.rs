@@ -128,6 +128,7 @@ pub struct ImportOptions {
     /// `None`: detect from the content.
     pub format: Option<Format>,
     /// Column override for the generic CSV format.
+    #[serde(deserialize_with = "crate::json_input::object::option")]
     pub mapping: Option<ColumnMapping>,
     /// Resample onto a uniform time base at this rate (Hz). Phone formats with separate
     /// streams are always resampled, by default at the gyroscope's median rate.
@@ -963,8 +964,9 @@ fn decode<'a>(name: &str, bytes: &'a [u8]) -> Result<Cow<'a, str>> {
 /// Values separated by spaces (a serial logger's `Serial.print(ax); Serial.print(' ')`, a
 /// MATLAB `dlmwrite`): read as a comma-separated table, runs of spaces and tabs making one
 /// separator — when no line of the first 50 holds a comma, semicolon, tab or bar, and at least
-/// two of them (and most) split into the same number (4 or more) of fields. Line numbers and
-/// field numbers are unchanged. They were "could not recognise the format" (R21).
+/// two of them (and most) split into the same number (4 or more) of fields; only the lines of
+/// that number of fields are converted. Line numbers and field numbers are unchanged. They
+/// were "could not recognise the format" (R21).
 fn whitespace_separated(text: Cow<'_, str>) -> Cow<'_, str> {
     let sample: Vec<&str> = text
         .lines()
@@ -988,7 +990,12 @@ fn whitespace_separated(text: Cow<'_, str>) -> Cow<'_, str> {
             None => (line, ""),
         };
         let body_trimmed = body.trim();
-        if body_trimmed.starts_with(['#', '%']) || body_trimmed.starts_with("//") {
+        // (a line of another count — a banner, a header whose names hold spaces — is left as it
+        // is: without a separator it is skipped as text before the table)
+        if body_trimmed.starts_with(['#', '%'])
+            || body_trimmed.starts_with("//")
+            || fields(body) != last
+        {
             out.push_str(body);
         } else {
             for (i, f) in body.split_whitespace().enumerate() {
@@ -1034,13 +1041,25 @@ fn expand_zip(
     let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| zip_err(format!("cannot read the zip archive: {e}")))?;
     // Spreadsheets are zips too: said as what they are (the message listed their parts, R21).
-    let has = |f: &str| archive.file_names().any(|n| n == f);
+    let names: Vec<String> = archive.file_names().map(str::to_string).collect();
+    let has = |f: &str| names.iter().any(|n| n == f);
+    let opendocument = has("content.xml") && has("mimetype");
+    let spreadsheet = opendocument && {
+        let mut kind = String::new();
+        archive
+            .by_name("mimetype")
+            .ok()
+            .and_then(|mut m| m.by_ref().take(200).read_to_string(&mut kind).ok());
+        kind.contains("spreadsheet")
+    };
     let sheet = if has("xl/workbook.xml") {
         Some("an Excel workbook (.xlsx)")
-    } else if has("content.xml") && has("mimetype") {
+    } else if spreadsheet {
         Some("an OpenDocument spreadsheet (.ods)")
+    } else if opendocument {
+        Some("an OpenDocument document")
     } else if has("Index/Document.iwa") {
-        Some("a Numbers document")
+        Some("an Apple iWork document (Numbers, Pages or Keynote)")
     } else {
         None
     };
