@@ -376,6 +376,31 @@ fn ios_acceleration_of_the_opposite_sign_is_negated() {
     );
 }
 
+/// Two logs joined one after the other repeat the header mid-file: said so, not "cannot read
+/// 't_s' as a number".
+#[test]
+fn a_header_repeated_mid_file_is_named() {
+    let s = sim(4.0, 100.0, 1.0);
+    let text = csv_text(&s, STD_HEADER, ",", [1.0; 4], true);
+    let lines: Vec<&str> = text.lines().collect();
+    let joined = [&lines[..200], &[STD_HEADER], &lines[200..]]
+        .concat()
+        .join("\n");
+    let e = read_generic_csv(&joined, "joined.csv", None).unwrap_err();
+    assert_eq!(
+        (e.code, e.line, e.column),
+        (ErrorCode::Parse, Some(201), Some(1)),
+        "{e}"
+    );
+    assert!(
+        e.message.starts_with(
+            "line 201 repeats the header ('t_s' in column 1): files joined one after the other?"
+        ),
+        "{}",
+        e.message
+    );
+}
+
 /// An import-options mapping given as an array was matched to the fields by position.
 #[test]
 fn a_mapping_given_as_an_array_is_refused() {
