@@ -1307,6 +1307,30 @@ fn phyphox_zip_and_linear_acceleration_rejected() {
     assert!(e.message.contains("gravity removed"), "{e}");
 }
 
+/// The header of phyphox's combined export of the three sensors.
+const PHYPHOX_COMBINED_HEADER: [&str; 12] = [
+    "Time (s)",
+    "Acceleration x (m/s^2)",
+    "Acceleration y (m/s^2)",
+    "Acceleration z (m/s^2)",
+    "Time (s)",
+    "Gyroscope x (rad/s)",
+    "Gyroscope y (rad/s)",
+    "Gyroscope z (rad/s)",
+    "Time (s)",
+    "Magnetic field x (µT)",
+    "Magnetic field y (µT)",
+    "Magnetic field z (µT)",
+];
+
+/// A sensor's rows for [`phyphox_combined`]: every `step`-th sample of `v`, with its time.
+fn phyphox_rows(s: &Sim, v: &[DVec3], step: usize) -> Vec<[String; 4]> {
+    (0..s.t.len())
+        .step_by(step)
+        .map(|k| [s.t[k], v[k].x, v[k].y, v[k].z].map(|x| format!("{x:.9E}")))
+        .collect()
+}
+
 /// phyphox's combined export ("Raw Data.csv"): each sensor's "Time (s)" and x, y, z columns
 /// side by side, each column as long as its sensor's samples, the shorter ones padded with
 /// empty cells to the longest. `rows[g]` are sensor g's rows (time and three values, as text).
@@ -1328,28 +1352,10 @@ fn phyphox_combined(header: &[&str; 12], rows: &[Vec<[String; 4]>; 3], sep: &str
 #[test]
 fn phyphox_combined_table_padded_reads_as_the_separate_files() {
     let s = sim(12.0, 200.0, 1.0);
-    let header = [
-        "Time (s)",
-        "Acceleration x (m/s^2)",
-        "Acceleration y (m/s^2)",
-        "Acceleration z (m/s^2)",
-        "Time (s)",
-        "Gyroscope x (rad/s)",
-        "Gyroscope y (rad/s)",
-        "Gyroscope z (rad/s)",
-        "Time (s)",
-        "Magnetic field x (µT)",
-        "Magnetic field y (µT)",
-        "Magnetic field z (µT)",
-    ];
+    let header = PHYPHOX_COMBINED_HEADER;
     // the accelerometer at 200 Hz, the gyroscope at 100 Hz (padded from half the table on),
     // the magnetometer at 50 Hz
-    let rows = |v: &[DVec3], step: usize| -> Vec<[String; 4]> {
-        (0..s.t.len())
-            .step_by(step)
-            .map(|k| [s.t[k], v[k].x, v[k].y, v[k].z].map(|x| format!("{x:.9E}")))
-            .collect()
-    };
+    let rows = |v: &[DVec3], step: usize| phyphox_rows(&s, v, step);
     let mut parts = [rows(&s.acc, 1), rows(&s.gyr, 2), rows(&s.mag, 4)];
     let combined = phyphox_combined(&header, &parts, ",");
     // the same samples exported as separate files
@@ -1467,27 +1473,9 @@ fn phyphox_combined_table_padded_reads_as_the_separate_files() {
 #[test]
 fn a_table_with_a_time_column_per_sensor_has_no_mapping_of_one_time_column() {
     let s = sim(6.0, 200.0, 1.0);
-    let rows = |v: &[DVec3], step: usize| -> Vec<[String; 4]> {
-        (0..s.t.len())
-            .step_by(step)
-            .map(|k| [s.t[k], v[k].x, v[k].y, v[k].z].map(|x| format!("{x:.9E}")))
-            .collect()
-    };
+    let rows = |v: &[DVec3], step: usize| phyphox_rows(&s, v, step);
     let parts = [rows(&s.acc, 1), rows(&s.gyr, 2), rows(&s.mag, 4)];
-    let header = [
-        "Time (s)",
-        "Acceleration x (m/s^2)",
-        "Acceleration y (m/s^2)",
-        "Acceleration z (m/s^2)",
-        "Time (s)",
-        "Gyroscope x (rad/s)",
-        "Gyroscope y (rad/s)",
-        "Gyroscope z (rad/s)",
-        "Time (s)",
-        "Magnetic field x (µT)",
-        "Magnetic field y (µT)",
-        "Magnetic field z (µT)",
-    ];
+    let header = PHYPHOX_COMBINED_HEADER;
     let combined = phyphox_combined(&header, &parts, ",");
     let raw = file("Raw Data.csv", combined.as_bytes());
     // `columns` (inspect_csv) does not offer a template with the accelerometer's time for
