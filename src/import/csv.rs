@@ -1046,11 +1046,15 @@ fn parse_time_cell(
             return Ok(v.wrapping_sub(b) as f64);
         }
     }
-    // a time of day (Physics Toolbox Sensor Suite's `22:13:20:004`): seconds since midnight
-    if c.contains(':') {
-        return parse_clock(c, decimal_comma).ok_or(NumErr::Bad);
-    }
-    let v = parse_num(c, decimal_comma)?;
+    let v = match parse_num(c, decimal_comma) {
+        Ok(v) => v,
+        // a time of day (Physics Toolbox Sensor Suite's `22:13:20:004`): seconds since
+        // midnight (tried only where the cell is no number: not on every row of a file)
+        Err(NumErr::Bad) if c.contains(':') => {
+            return parse_clock(c, decimal_comma).ok_or(NumErr::Bad)
+        }
+        Err(e) => return Err(e),
+    };
     Ok(match base {
         Some(b) => v - *b as f64,
         None => v,
